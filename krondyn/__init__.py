@@ -1,0 +1,26 @@
+"""krondyn — closed-form dynamic models of serial robot manipulators.
+
+τ = M(q) q̈ + C(q, q̇) q̇ + g(q), with C from the Kronecker-product formula of
+Le, Nguyen & Nguyen (2020), eq. (52), so that Ṁ − 2C is skew-symmetric.
+
+>>> import krondyn
+>>> robot = krondyn.load("paper-3link")
+>>> model = krondyn.derive(robot)
+>>> model.M.shape
+(3, 3)
+"""
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from .errors import KrondynError, PhysicalWarning, RobotFileError, StateError
+from .io.loader import load
+from .kinematics import Kinematics, kinematics
+from .dynamics import Dynamics, dynamics
+from .model import Model, derive
+from .robot import Robot, substitute
+from .robots import builtin_names
+
+__all__ = ["__version__", "load", "derive", "kinematics", "dynamics", "substitute", "builtin_names",
+           "Robot", "Kinematics", "Dynamics", "Model",
+           "KrondynError", "RobotFileError", "StateError", "PhysicalWarning"]

@@ -1,0 +1,45 @@
+"""``krondyn eval ROBOT --q ...``: numeric M, C, g, τ at one state."""
+from __future__ import annotations
+
+from . import robot_arguments
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help="evaluate M, C, g and tau = M qdd + C qd + g at one state")
+    robot_arguments(p)
+    p.add_argument("--q", required=True, metavar="Q1,...,QN", help="joint positions (rad or m)")
+    p.add_argument("--qd", metavar="QD1,...", help="joint rates (default zeros)")
+    p.add_argument("--qdd", metavar="QDD1,...", help="joint accelerations (default zeros)")
+    p.add_argument("--format", choices=["text", "json"], default="text")
+    p.add_argument("--backend", choices=["c", "numpy"], default=None,
+                   help="numeric backend (default: compiled C where a compiler is found)")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    return p
+
+
+def run(args):
+    import json
+
+    import numpy as np
+
+    from ..errors import KrondynError
+    from ..state import parse_state
+    from . import load_robot
+    from ..numeric import evaluate_once
+
+    robot = load_robot(args)
+    missing = robot.free_symbols
+    if missing:
+        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(missing)}")
+    n = robot.n
+    q = parse_state(args.q, n, "--q")
+    qd = parse_state(args.qd, n, "--qd")
+    qdd = parse_state(args.qdd, n, "--qdd")
+    res = evaluate_once(robot, q, qd, qdd, backend=args.backend, quiet=args.quiet)
+    if args.format == "json":
+        print(json.dumps({k: np.asarray(v).tolist() for k, v in res.items()}, indent=1))
+    else:
+        np.set_printoptions(precision=10, suppress=False, linewidth=120)
+        for k, v in res.items():
+            print(f"{k} =\n{np.asarray(v)}")
+    return 0

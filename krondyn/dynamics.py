@@ -1,0 +1,100 @@
+r"""The dynamic model τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (paper §4, eqs 28–55).
+
+* ``M`` — generalized inertia matrix, eq. (28):
+  :math:`\mathbf M = \sum_i m_i (\mathbf J^0_{T_i})^T\mathbf J^0_{T_i} + \mathbf J_{R_i}^T\mathbf I_i\mathbf J_{R_i}`
+* ``dM_dq`` — ∂M/∂q in the layout of Definition 2, n × n² (eq. 31)
+* ``U``, ``V`` — eq. (53): :math:`\mathbf U = \frac{\partial\mathbf M}{\partial\mathbf q}(\mathbf 1_n\otimes\dot{\mathbf q})`,
+  :math:`\mathbf V = \frac{\partial\mathbf M}{\partial\mathbf q}(\dot{\mathbf q}\otimes\mathbf 1_n)`; U = Ṁ (eq. 40)
+* ``C`` — the Kronecker formula (52): :math:`\mathbf C = \tfrac12(\mathbf U + \mathbf V - \mathbf V^T)`,
+  so that Ṁ − 2C = Vᵀ − V is skew-symmetric (eq. 55)
+* ``C_christoffel`` — :math:`C_{ij} = \sum_k \tfrac12(\partial_k M_{ij} + \partial_j M_{ik} - \partial_i M_{jk})\dot q_k`
+* ``C_factor`` — the factorisation of refs [11, 12] read off eq. (46): C' = U − Vᵀ/2 (same C q̇, not skew)
+* ``P`` — potential energy, eq. (17); ``g`` = (∂P/∂q)ᵀ, eq. (45)
+* ``K`` — kinetic energy ½ q̇ᵀ M q̇, eq. (27)
+
+(52) and the Christoffel matrix are the same matrix, entry by entry:
+:math:`U_{ij} = \sum_k \partial_k M_{ij}\dot q_k`, :math:`V_{ij} = \sum_k \partial_j M_{ik}\dot q_k`,
+:math:`V_{ji} = \sum_k \partial_i M_{jk}\dot q_k`; ``tests/test_dynamics.py`` checks it symbolically.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import symengine as se
+
+from .kinematics import Kinematics
+from .matcalc import column, identity, kron, matrix_derivative
+from .robot import Robot
+
+__all__ = ["Dynamics", "dynamics"]
+
+Matrix = se.ImmutableMatrix
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """The symbolic model (SymEngine immutable matrices)."""
+    robot: Robot
+    kinematics: Kinematics
+    M: Matrix              # (28), n×n
+    dM_dq: Matrix          # Definition 2, n×n²
+    U: Matrix              # (53), = Mdot (40)
+    V: Matrix              # (53)
+    C: Matrix              # (52)
+    C_christoffel: Matrix  # Christoffel symbols of the first kind
+    C_factor: Matrix       # U - V^T/2, refs [11, 12]
+    g: Matrix              # (45), n×1
+    P: se.Basic            # (17)
+    K: se.Basic            # (27)
+
+
+def inertia_matrix(kin: Kinematics) -> se.DenseMatrix:
+    """M of eq. (28), built symmetric (upper triangle mirrored)."""
+    robot = kin.robot
+    n = robot.n
+    M = se.zeros(n, n)
+    for i, link in enumerate(robot.links):
+        m = link.inertial.mass
+        I = se.DenseMatrix(link.inertial.tensor)
+        JT, JR = se.DenseMatrix(kin.J_T0_i[i]), se.DenseMatrix(kin.J_R_i[i])
+        M = M + (JT.T * JT) * m + JR.T * I * JR
+    for r in range(n):
+        for c in range(r + 1, n):
+            M[c, r] = M[r, c]
+    return M
+
+
+def dynamics(kin: Kinematics) -> Dynamics:
+    """Derive M, ∂M/∂q, U, V, C, g of *kin*'s robot (paper eqs 28–55).
+
+    Parameters
+    ----------
+    kin : Kinematics
+        From :func:`krondyn.kinematics`.
+
+    Returns
+    -------
+    Dynamics
+    """
+    robot: Robot = kin.robot
+    n, q, qd = robot.n, robot.q, robot.qd
+    M = inertia_matrix(kin)
+    dM = matrix_derivative(M, q)                                    # Definition 2
+    qdv = column(qd)
+    U = dM * kron(identity(n), qdv)                                 # (53), = Mdot (40)
+    V = dM * kron(qdv, identity(n))                                 # (53)
+    C = (U + V - V.T) / 2                                           # (52)
+    Cc = se.zeros(n, n)
+    for i in range(n):
+        for j in range(n):
+            Cc[i, j] = sum((dM[i, j * n + k] + dM[i, k * n + j] - dM[j, k * n + i]) * qd[k]
+                           for k in range(n)) / 2
+    Cf = U - V.T / 2                                                # refs [11, 12], from (46)
+    g0 = column(list(robot.gravity))
+    P = se.Integer(0)
+    for i, link in enumerate(robot.links):
+        P = P - link.inertial.mass * (g0.T * se.DenseMatrix(kin.p_C0_i[i]))[0, 0]   # (17)
+    g = column([P.diff(qk) for qk in q])                            # (45)
+    K = (qdv.T * M * qdv)[0, 0] / 2                                 # (27)
+    return Dynamics(robot, kin, Matrix(M), Matrix(dM), Matrix(U), Matrix(V), Matrix(C),
+                    Matrix(Cc), Matrix(Cf), Matrix(g), P, K)

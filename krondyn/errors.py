@@ -1,0 +1,41 @@
+"""Exceptions and warnings raised by krondyn.
+
+Every error a user can cause carries a one-line message naming the file and
+field it comes from; the command line prints that line and exits non-zero.
+"""
+from __future__ import annotations
+
+__all__ = ["KrondynError", "RobotFileError", "StateError", "PhysicalWarning"]
+
+
+class KrondynError(Exception):
+    """Base class of every error krondyn raises on purpose."""
+
+
+class RobotFileError(KrondynError, ValueError):
+    """A robot description is malformed or physically impossible.
+
+    Parameters
+    ----------
+    source : str
+        The file (or "<string>") the description came from.
+    field : str
+        Where in the description, e.g. ``links[2].inertia``.
+    message : str
+        What is wrong.
+    """
+
+    def __init__(self, source: str, field: str, message: str):
+        self.source, self.field, self.message = source, field, message
+        where = f"{source}: {field}" if field else source
+        super().__init__(f"{where}: {message}")
+
+
+class StateError(KrondynError, ValueError):
+    """A joint state (q, qd, qdd, tau) has the wrong length or is not numeric."""
+
+
+class PhysicalWarning(UserWarning):
+    """Inertial data that is physically questionable but loads (zero mass,
+    semi-definite inertia, broken triangle inequality). ``strict=True``
+    turns it into a :class:`RobotFileError`."""

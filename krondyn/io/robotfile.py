@@ -1,0 +1,327 @@
+"""Read robot files (YAML) into a frozen :class:`~krondyn.robot.Robot`.
+
+The schema (see ``docs/robot-file.md``)::
+
+    name: paper-3link
+    convention: standard            # standard | modified (needed by DH links)
+    gravity: [0, 0, -g]             # base frame; default [0, 0, -9.80665]
+    parameters: {g: 9.807, l0: 0.294}
+    source: "where the numbers come from"
+    links:
+      - joint: revolute             # revolute | prismatic
+        theta: 0                    # DH row: theta, d, a, alpha (default 0)
+        d: l0
+        alpha: -pi/2
+        mass: m1
+        com: [0, l0 - r0, 0]
+        inertia: [I1xx, I1yy, I1zz] # or [xx, yy, zz, xy, xz, yz] or a 3×3 list
+        actuator: {gear_ratio: G, rotor_inertia: Jm, viscous: B, coulomb: [Tc+, Tc-]}
+      - joint: revolute             # or a general joint, as URDF has it:
+        origin: {xyz: [0, 0, 0.3], rpy: [0, 0, 0]}
+        axis: [0, 0, 1]
+
+The file is read with ``yaml.safe_load`` and every expression with the
+whitelist parser of :mod:`krondyn.io.expr`.
+"""
+from __future__ import annotations
+
+import math
+import os
+import warnings
+
+import numpy as np
+import symengine as se
+import yaml
+
+from ..errors import PhysicalWarning, RobotFileError
+from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Link, Robot
+from ..transforms import dh_modified, dh_standard, rpy_transform
+from .expr import ExpressionError, to_expression, valid_name
+
+__all__ = ["load_robot_file", "robot_from_mapping", "check_inertial"]
+
+_TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes"}
+_DH_KEYS = {"theta", "d", "a", "alpha"}
+_LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis"} | _DH_KEYS
+_ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb"}
+_MAX_BYTES = 4_000_000
+_MAX_LINKS = 256
+DEFAULT_GRAVITY = (0, 0, -9.80665)
+
+
+def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: str | None = None) -> Robot:
+    """Read a YAML robot file.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    strict : bool, keyword-only
+        Turn the physical warnings (zero mass, semi-definite inertia, broken
+        triangle inequality) into errors.
+    display : str, optional
+        The name used for the file in messages (default: *path*).
+
+    Raises
+    ------
+    RobotFileError
+        With a one-line message naming the file and the field.
+    """
+    source = display or str(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(_MAX_BYTES + 1)
+    except FileNotFoundError:
+        raise RobotFileError(source, "", "no such file") from None
+    except IsADirectoryError:
+        raise RobotFileError(source, "", "is a directory, not a robot file") from None
+    except OSError as exc:
+        raise RobotFileError(source, "", f"cannot read: {exc.strerror}") from None
+    if len(raw) > _MAX_BYTES:
+        raise RobotFileError(source, "", f"file larger than {_MAX_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise RobotFileError(source, "", "not UTF-8 text") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
+        raise RobotFileError(source, "", f"YAML syntax error at {where}: {exc.problem}") from None
+    except (yaml.YAMLError, RecursionError) as exc:
+        raise RobotFileError(source, "", f"YAML error: {type(exc).__name__}") from None
+    return robot_from_mapping(data, source=source, strict=strict)
+
+
+def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False) -> Robot:
+    """Build a robot from the mapping a robot file holds (see module docs)."""
+    if not isinstance(data, dict):
+        raise RobotFileError(source, "", "a robot file must be a mapping with keys name, links, ...")
+    _no_unknown(source, "", data, _TOP_KEYS)
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise RobotFileError(source, "name", "missing or not a string")
+    params = _parameters(source, data.get("parameters", {}))
+    convention = None
+    if "convention" in data:
+        try:
+            convention = Convention(data["convention"])
+        except (ValueError, TypeError):
+            raise RobotFileError(source, "convention",
+                                 f"unknown convention {data['convention']!r} (standard or modified)") from None
+    gravity = _vector(source, "gravity", data.get("gravity", list(DEFAULT_GRAVITY)), 3)
+    links_data = data.get("links")
+    if not isinstance(links_data, list) or not links_data:
+        raise RobotFileError(source, "links", "missing, empty or not a list")
+    if len(links_data) > _MAX_LINKS:
+        raise RobotFileError(source, "links", f"more than {_MAX_LINKS} links")
+    links = tuple(_link(source, i + 1, item, convention) for i, item in enumerate(links_data))
+    names = [link.name for link in links]
+    if len(set(names)) != len(names):
+        raise RobotFileError(source, "links", "link names are not unique")
+    notes = data.get("notes", ())
+    notes = tuple(str(n) for n in notes) if isinstance(notes, list) else ((str(notes),) if notes else ())
+    robot = Robot(name=name.strip(), links=links, gravity=gravity, parameters=params,
+                  convention=convention, source=source, notes=notes)
+    _check_names(robot)
+    for i, link in enumerate(robot.links):
+        check_inertial(source, _link_field(i + 1, link.name), link.inertial, robot.values, strict=strict)
+    return robot
+
+
+def _link_field(i: int, name: str) -> str:
+    return f"links[{i}]" if name == f"link{i}" else f"links[{i}] ({name})"
+
+
+def _no_unknown(source, where, mapping, allowed):
+    unknown = sorted(str(k) for k in mapping if k not in allowed)
+    if unknown:
+        prefix = f"{where}." if where else ""
+        raise RobotFileError(source, f"{prefix}{unknown[0]}",
+                             f"unknown key (allowed: {', '.join(sorted(allowed))})")
+
+
+def _expr(source, field, value) -> se.Basic:
+    try:
+        return to_expression(value)
+    except ExpressionError as exc:
+        raise RobotFileError(source, field, str(exc)) from None
+
+
+def _vector(source, field, value, length) -> tuple:
+    if not isinstance(value, list):
+        raise RobotFileError(source, field, f"expected a list of {length} values")
+    if len(value) != length:
+        raise RobotFileError(source, field, f"expected {length} values, got {len(value)}")
+    return tuple(_expr(source, f"{field}[{k}]", v) for k, v in enumerate(value))
+
+
+def _parameters(source, value) -> tuple[tuple[str, float], ...]:
+    if value is None:
+        return ()
+    if not isinstance(value, dict):
+        raise RobotFileError(source, "parameters", "expected a mapping of names to numbers")
+    out = []
+    for key, raw in value.items():
+        field = f"parameters.{key}"
+        if not isinstance(key, str) or not valid_name(key):
+            raise RobotFileError(source, field, "invalid or reserved parameter name")
+        expr = _expr(source, field, raw)
+        if expr.free_symbols:
+            raise RobotFileError(source, field, "a parameter value must be a number, not use other names")
+        number = float(expr)
+        if not math.isfinite(number):
+            raise RobotFileError(source, field, f"non-finite value {number}")
+        out.append((key, number))
+    return tuple(sorted(out))
+
+
+def _link(source, i, item, convention) -> Link:
+    where = f"links[{i}]"
+    if not isinstance(item, dict):
+        raise RobotFileError(source, where, "a link must be a mapping")
+    _no_unknown(source, where, item, _LINK_KEYS)
+    name = item.get("name", f"link{i}")
+    if not isinstance(name, str) or not name:
+        raise RobotFileError(source, f"{where}.name", "not a string")
+    if "joint" not in item:
+        raise RobotFileError(source, f"{where}.joint", "missing (revolute or prismatic)")
+    try:
+        joint = JointType(item["joint"])
+    except (ValueError, TypeError):
+        raise RobotFileError(source, f"{where}.joint",
+                             f"unknown joint type {item['joint']!r} (revolute or prismatic)") from None
+    if "mass" not in item:
+        raise RobotFileError(source, f"{where}.mass", "missing")
+    mass = _expr(source, f"{where}.mass", item["mass"])
+    com = _vector(source, f"{where}.com", item.get("com", [0, 0, 0]), 3)
+    inertia = _inertia(source, f"{where}.inertia", item.get("inertia", [0, 0, 0]))
+    inertial = Inertial(mass=mass, com=com, inertia=inertia)
+    actuator = _actuator(source, f"{where}.actuator", item["actuator"]) if "actuator" in item else None
+    has_dh = bool(_DH_KEYS & item.keys())
+    has_general = bool({"origin", "axis"} & item.keys())
+    if has_dh and has_general:
+        raise RobotFileError(source, where, "give either DH keys (theta, d, a, alpha) or origin/axis, not both")
+    if has_general:
+        origin = _origin(source, f"{where}.origin", item.get("origin", {}))
+        axis = _vector(source, f"{where}.axis", item.get("axis", [0, 0, 1]), 3)
+        _check_axis(source, f"{where}.axis", axis)
+        return Link(name=name, joint=joint, origin=origin, axis=axis, tip=IDENTITY,
+                    inertial=inertial, actuator=actuator)
+    if convention is None:
+        raise RobotFileError(source, "convention", "missing (standard or modified), needed by the DH links")
+    dh = DH(*(_expr(source, f"{where}.{k}", item.get(k, 0)) for k in ("theta", "d", "a", "alpha")))
+    z = (se.Integer(0), se.Integer(0), se.Integer(1))
+    if convention is Convention.STANDARD:
+        origin, tip = IDENTITY, dh_standard(dh.theta, dh.d, dh.a, dh.alpha)
+    else:
+        origin, tip = dh_modified(dh.alpha, dh.a, dh.theta, dh.d), IDENTITY
+    return Link(name=name, joint=joint, origin=origin, axis=z, tip=tip, inertial=inertial,
+                dh=dh, actuator=actuator)
+
+
+def _origin(source, field, value):
+    if not isinstance(value, dict):
+        raise RobotFileError(source, field, "expected a mapping with xyz and rpy")
+    _no_unknown(source, field, value, {"xyz", "rpy"})
+    xyz = _vector(source, f"{field}.xyz", value.get("xyz", [0, 0, 0]), 3)
+    rpy = _vector(source, f"{field}.rpy", value.get("rpy", [0, 0, 0]), 3)
+    return rpy_transform(xyz, rpy)
+
+
+def _check_axis(source, field, axis):
+    if all(a.is_Number for a in axis):
+        norm = math.sqrt(sum(float(a) ** 2 for a in axis))
+        if norm == 0:
+            raise RobotFileError(source, field, "zero axis")
+        if abs(norm - 1) > 1e-9:
+            raise RobotFileError(source, field, f"axis is not a unit vector (norm {norm:.6g})")
+
+
+def _inertia(source, field, value):
+    if not isinstance(value, list):
+        raise RobotFileError(source, field, "expected [xx, yy, zz], [xx, yy, zz, xy, xz, yz] or a 3×3 list")
+    if len(value) == 3 and all(isinstance(row, list) for row in value):
+        rows = [_vector(source, f"{field}[{r}]", row, 3) for r, row in enumerate(value)]
+        for r, c in ((0, 1), (0, 2), (1, 2)):
+            diff = rows[r][c] - rows[c][r]
+            if diff != 0 and not (diff.is_Number and abs(float(diff)) <= 1e-12 * (1 + abs(float(rows[r][c])))):
+                raise RobotFileError(source, field, f"not symmetric: entry [{r}][{c}] = {rows[r][c]} "
+                                     f"but [{c}][{r}] = {rows[c][r]}")
+        return (rows[0][0], rows[1][1], rows[2][2], rows[0][1], rows[0][2], rows[1][2])
+    if len(value) == 3:
+        xx, yy, zz = _vector(source, field, value, 3)
+        return (xx, yy, zz, se.Integer(0), se.Integer(0), se.Integer(0))
+    if len(value) == 6:
+        return _vector(source, field, value, 6)
+    raise RobotFileError(source, field, f"expected 3 or 6 values or a 3×3 list, got {len(value)} values")
+
+
+def _actuator(source, field, value) -> Actuator:
+    if not isinstance(value, dict):
+        raise RobotFileError(source, field, "expected a mapping")
+    _no_unknown(source, field, value, _ACTUATOR_KEYS)
+    gear = _expr(source, f"{field}.gear_ratio", value.get("gear_ratio", 1))
+    jm = _expr(source, f"{field}.rotor_inertia", value.get("rotor_inertia", 0))
+    visc = _expr(source, f"{field}.viscous", value.get("viscous", 0))
+    coulomb = value.get("coulomb", [0, 0])
+    if not isinstance(coulomb, list):
+        coulomb = [coulomb, -coulomb] if isinstance(coulomb, (int, float)) and not isinstance(coulomb, bool) else coulomb
+    tc = _vector(source, f"{field}.coulomb", coulomb, 2)
+    return Actuator(gear_ratio=gear, rotor_inertia=jm, viscous=visc, coulomb=tc)
+
+
+def _check_names(robot: Robot) -> None:
+    # every name is valid by construction of the parser; nothing more to check
+    # beyond parameters that no field uses, which we allow (documentation values).
+    return None
+
+
+def _numeric(expr: se.Basic, values: dict[str, float]) -> float | None:
+    if not expr.free_symbols:
+        return float(expr)
+    if all(str(s) in values for s in expr.free_symbols):
+        return float(expr.subs({se.Symbol(k): v for k, v in values.items()}))
+    return None
+
+
+def check_inertial(source: str, field: str, inertial: Inertial, values: dict[str, float], *,
+                   strict: bool = False) -> None:
+    """Check one link's inertial data where it is numeric.
+
+    Errors: negative mass, a non-finite value, an inertia tensor with a
+    negative eigenvalue beyond round-off. Warnings (errors if *strict*): zero
+    mass, a zero eigenvalue, a broken triangle inequality.
+    """
+    def warn(msg):
+        if strict:
+            raise RobotFileError(source, field, msg + " (strict)")
+        warnings.warn(PhysicalWarning(f"{source}: {field}: {msg}"), stacklevel=4)
+
+    mass = _numeric(inertial.mass, values)
+    if mass is not None:
+        if not math.isfinite(mass):
+            raise RobotFileError(source, f"{field}.mass", f"non-finite value {mass}")
+        if mass < 0:
+            raise RobotFileError(source, f"{field}.mass", f"negative mass {mass:g}")
+        if mass == 0:
+            warn("zero mass")
+    entries = [_numeric(e, values) for e in inertial.inertia]
+    if any(e is None for e in entries):
+        return
+    if not all(math.isfinite(e) for e in entries):
+        raise RobotFileError(source, f"{field}.inertia", "non-finite value")
+    xx, yy, zz, xy, xz, yz = entries
+    tensor = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    eig = np.linalg.eigvalsh(tensor)
+    scale = max(float(np.abs(eig).max()), 1e-300)
+    tol = 1e-9 * scale
+    if eig[0] < -tol:
+        raise RobotFileError(source, f"{field}.inertia",
+                             f"negative eigenvalue {eig[0]:.6g} (not positive semi-definite)")
+    if scale == 1e-300 or abs(eig[0]) <= tol:
+        warn(f"inertia only positive semi-definite (eigenvalues {', '.join(f'{e:.6g}' for e in eig)})")
+    a, b, c = eig
+    if a + b < c - tol:
+        warn(f"inertia breaks the triangle inequality ({a:.6g} + {b:.6g} < {c:.6g})")

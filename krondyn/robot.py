@@ -1,0 +1,238 @@
+"""The robot description: a serial chain of links (frozen dataclasses).
+
+Conventions (see ``docs/conventions.md``):
+
+* Link frame i is ``T_0_i = T_0_{i-1} · origin_i · motion_i(q_i) · tip_i``
+  (paper eq. 15), where ``motion_i`` is a rotation about (revolute) or a
+  translation along (prismatic) the unit vector ``axis_i`` of the frame after
+  ``origin_i``. Standard DH puts the DH transform in ``tip``, modified DH in
+  ``origin``, URDF the joint's ``<origin>`` in ``origin``.
+* ``Inertial.com`` is r_Ci, the centre of mass in link frame i; the inertia
+  tensor I_i is about the centre of mass with axes parallel to frame i
+  (paper eq. 19), stored as its entries (xx, yy, zz, xy, xz, yz).
+* ``gravity`` is the vector g^0 in the base frame (paper eq. 17).
+
+Every entry is a SymEngine expression over named parameters; ``parameters``
+gives numbers for any subset of the names.
+"""
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import symengine as se
+
+__all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Link", "Robot", "substitute",
+           "Transform", "IDENTITY"]
+
+Expr = se.Basic
+#: A homogeneous transform as a 4×4 tuple of tuples of expressions.
+Transform = tuple[tuple[Expr, ...], ...]
+IDENTITY: Transform = tuple(tuple(se.Integer(int(i == j)) for j in range(4)) for i in range(4))
+
+
+class JointType(str, enum.Enum):
+    """How a joint moves: about its axis (revolute) or along it (prismatic)."""
+    REVOLUTE = "revolute"
+    PRISMATIC = "prismatic"
+
+
+class Convention(str, enum.Enum):
+    """Denavit–Hartenberg convention of a DH table.
+
+    ``STANDARD`` (Spong, Siciliano): T = Rz(θ) Tz(d) Tx(a) Rx(α).
+    ``MODIFIED`` (Craig): T = Rx(α_{i-1}) Tx(a_{i-1}) Rz(θ_i) Tz(d_i).
+    """
+    STANDARD = "standard"
+    MODIFIED = "modified"
+
+
+@dataclass(frozen=True)
+class DH:
+    """One row of a DH table (the joint variable is added to theta or d)."""
+    theta: Expr
+    d: Expr
+    a: Expr
+    alpha: Expr
+
+
+@dataclass(frozen=True)
+class Inertial:
+    """Mass m_i, centre of mass r_Ci (link frame) and inertia I_i about the
+    centre of mass, entries (xx, yy, zz, xy, xz, yz)."""
+    mass: Expr
+    com: tuple[Expr, Expr, Expr]
+    inertia: tuple[Expr, Expr, Expr, Expr, Expr, Expr]
+
+    @property
+    def tensor(self) -> tuple[tuple[Expr, ...], ...]:
+        """I_i as a 3×3 tuple of tuples."""
+        xx, yy, zz, xy, xz, yz = self.inertia
+        return ((xx, xy, xz), (xy, yy, yz), (xz, yz, zz))
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """A geared motor, given at the motor side as in Corke's toolbox.
+
+    Joint-side effects: G² Jm on M's diagonal; friction G² B q̇ + |G| Tc±.
+    """
+    gear_ratio: Expr
+    rotor_inertia: Expr
+    viscous: Expr
+    coulomb: tuple[Expr, Expr]  # (Tc+, Tc-)
+
+
+@dataclass(frozen=True)
+class Link:
+    """One link and the joint that moves it."""
+    name: str
+    joint: JointType
+    origin: Transform
+    axis: tuple[Expr, Expr, Expr]
+    tip: Transform
+    inertial: Inertial
+    dh: DH | None = None
+    actuator: Actuator | None = None
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A serial chain of ``n`` links, gravity and parameter values.
+
+    Build one with :func:`krondyn.load`; it never changes after that.
+    """
+    name: str
+    links: tuple[Link, ...]
+    gravity: tuple[Expr, Expr, Expr]
+    parameters: tuple[tuple[str, float], ...] = ()
+    convention: Convention | None = None
+    source: str = "<robot>"
+    notes: tuple[str, ...] = field(default=(), compare=False)
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.links)
+
+    @cached_property
+    def q(self) -> tuple[se.Symbol, ...]:
+        """Joint variables q1..qn."""
+        return tuple(se.Symbol(f"q{i + 1}") for i in range(self.n))
+
+    @cached_property
+    def qd(self) -> tuple[se.Symbol, ...]:
+        """Joint rates qd1..qdn."""
+        return tuple(se.Symbol(f"qd{i + 1}") for i in range(self.n))
+
+    @cached_property
+    def qdd(self) -> tuple[se.Symbol, ...]:
+        """Joint accelerations qdd1..qddn."""
+        return tuple(se.Symbol(f"qdd{i + 1}") for i in range(self.n))
+
+    @property
+    def values(self) -> dict[str, float]:
+        """The parameter values as a new dict."""
+        return dict(self.parameters)
+
+    @cached_property
+    def symbols(self) -> tuple[str, ...]:
+        """Sorted names of every parameter used by the description."""
+        names: set[str] = set()
+        for expr in self._expressions():
+            names.update(str(s) for s in expr.free_symbols)
+        return tuple(sorted(names))
+
+    @property
+    def free_symbols(self) -> tuple[str, ...]:
+        """Names used by the description that have no value."""
+        values = self.values
+        return tuple(s for s in self.symbols if s not in values)
+
+    def _expressions(self):
+        yield from self.gravity
+        for link in self.links:
+            for row in (*link.origin, *link.tip):
+                yield from row
+            yield from link.axis
+            yield link.inertial.mass
+            yield from link.inertial.com
+            yield from link.inertial.inertia
+            if link.actuator is not None:
+                a = link.actuator
+                yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb)
+
+    def canonical(self) -> str:
+        """A text that identifies the description exactly (for hashing)."""
+        parts = [f"name={self.name}", f"gravity={list(map(str, self.gravity))}",
+                 f"parameters={sorted(self.parameters)}"]
+        for link in self.links:
+            parts.append(repr((link.name, link.joint.value,
+                               [[str(e) for e in row] for row in link.origin],
+                               [str(e) for e in link.axis],
+                               [[str(e) for e in row] for row in link.tip],
+                               str(link.inertial.mass), [str(e) for e in link.inertial.com],
+                               [str(e) for e in link.inertial.inertia],
+                               None if link.actuator is None else
+                               [str(link.actuator.gear_ratio), str(link.actuator.rotor_inertia),
+                                str(link.actuator.viscous), [str(c) for c in link.actuator.coulomb]])))
+        return "\n".join(parts)
+
+    def with_parameters(self, **values: float) -> "Robot":
+        """A copy with some parameter values replaced or added."""
+        merged = dict(self.parameters)
+        merged.update({k: float(v) for k, v in values.items()})
+        return _replace(self, parameters=tuple(sorted(merged.items())))
+
+    def without_values(self, names) -> "Robot":
+        """A copy in which *names* keep no numeric value (they stay symbolic)."""
+        names = set(names)
+        return _replace(self, parameters=tuple((k, v) for k, v in self.parameters if k not in names))
+
+
+def _replace(robot: Robot, **changes) -> Robot:
+    from dataclasses import replace
+    return replace(robot, **changes)
+
+
+def substitute(robot: Robot, values: dict[str, float] | None = None, *, keep=()) -> Robot:
+    """A copy of *robot* with parameter values folded into every expression.
+
+    Parameters
+    ----------
+    robot : Robot
+    values : mapping, optional
+        Name → number; default: the robot's own ``parameters``.
+    keep : iterable of str, keyword-only
+        Names that stay symbolic (runtime inputs, e.g. for identification).
+
+    Numbers replace names only; exact constants such as ``pi/2`` stay exact, so
+    ``cos(-pi/2)`` is 0 and not 6e-17.
+    """
+    from dataclasses import replace
+
+    values = robot.values if values is None else dict(values)
+    keep = set(keep)
+    sub = {se.Symbol(k): se.RealDouble(v) for k, v in values.items() if k not in keep}
+    if not sub:
+        return robot
+
+    def f(e):
+        return e.subs(sub) if e.free_symbols else e
+
+    def ft(t):
+        return tuple(tuple(f(e) for e in row) for row in t)
+
+    links = []
+    for link in robot.links:
+        inertial = Inertial(f(link.inertial.mass), tuple(map(f, link.inertial.com)),
+                            tuple(map(f, link.inertial.inertia)))
+        act = link.actuator
+        if act is not None:
+            act = Actuator(f(act.gear_ratio), f(act.rotor_inertia), f(act.viscous), tuple(map(f, act.coulomb)))
+        dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
+        links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
+                             inertial=inertial, actuator=act, dh=dh))
+    kept = tuple((k, v) for k, v in robot.parameters if k in keep)
+    return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)), parameters=kept)

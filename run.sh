@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Set-up and entry points for krondyn on a fresh machine.
+#   ./run.sh paper   install into .venv, then reproduce the paper's Section 5 example
+#   ./run.sh test    install into .venv (with test dependencies), then run the whole test suite
+set -euo pipefail
+cd "$(dirname "$0")"
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+  "$PY" -m venv .venv
+fi
+stamp=.venv/.krondyn-installed
+if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
+  .venv/bin/python -m pip install -q --upgrade pip >/dev/null
+  .venv/bin/python -m pip install -q -e '.[test,all]'
+  touch "$stamp"
+fi
+case "${1:-}" in
+  paper)
+    shift
+    .venv/bin/krondyn derive paper-3link --simplify "$@"
+    ;;
+  test)
+    shift
+    .venv/bin/python -m pytest -q "$@"
+    ;;
+  *)
+    echo "usage: ./run.sh paper|test [args]" >&2
+    exit 2
+    ;;
+esac
