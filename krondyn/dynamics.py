@@ -11,6 +11,11 @@ r"""The dynamic model τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (paper §4, eqs 28–
 * ``C_factor`` — the factorisation of refs [11, 12] read off eq. (46): C' = U − Vᵀ/2 (same C q̇, not skew)
 * ``P`` — potential energy, eq. (17); ``g`` = (∂P/∂q)ᵀ, eq. (45)
 * ``K`` — kinetic energy ½ q̇ᵀ M q̇, eq. (27)
+* actuators (optional, per link, motor-side values as in Corke's toolbox): the
+  reflected rotor inertia G² Jm is added to M's diagonal, and ``viscous`` (G² B)
+  and ``coulomb`` (|G| Tc+, |G| Tc−) give the joint-side friction
+  τ_f = G² B q̇ + |G| Tc± (Tc+ for q̇ > 0, Tc− for q̇ < 0, zero at rest),
+  kept apart from C q̇ (see ``docs/conventions.md``).
 
 (52) and the Christoffel matrix are the same matrix, entry by entry:
 :math:`U_{ij} = \sum_k \partial_k M_{ij}\dot q_k`, :math:`V_{ij} = \sum_k \partial_j M_{ik}\dot q_k`,
@@ -46,6 +51,8 @@ class Dynamics:
     g: Matrix              # (45), n×1
     P: se.Basic            # (17)
     K: se.Basic            # (27)
+    viscous: Matrix        # n×1, G² B per joint (0 without actuator)
+    coulomb: Matrix        # n×2, |G| Tc+, |G| Tc- per joint
 
 
 def inertia_matrix(kin: Kinematics) -> se.DenseMatrix:
@@ -58,6 +65,8 @@ def inertia_matrix(kin: Kinematics) -> se.DenseMatrix:
         I = se.DenseMatrix(link.inertial.tensor)
         JT, JR = se.DenseMatrix(kin.J_T0_i[i]), se.DenseMatrix(kin.J_R_i[i])
         M = M + (JT.T * JT) * m + JR.T * I * JR
+        if link.actuator is not None:
+            M[i, i] = M[i, i] + link.actuator.gear_ratio**2 * link.actuator.rotor_inertia
     for r in range(n):
         for c in range(r + 1, n):
             M[c, r] = M[r, c]
@@ -96,5 +105,12 @@ def dynamics(kin: Kinematics) -> Dynamics:
         P = P - link.inertial.mass * (g0.T * se.DenseMatrix(kin.p_C0_i[i]))[0, 0]   # (17)
     g = column([P.diff(qk) for qk in q])                            # (45)
     K = (qdv.T * M * qdv)[0, 0] / 2                                 # (27)
+    viscous, coulomb = se.zeros(n, 1), se.zeros(n, 2)
+    for i, link in enumerate(robot.links):
+        a = link.actuator
+        if a is not None:
+            viscous[i, 0] = a.gear_ratio**2 * a.viscous
+            coulomb[i, 0] = se.Abs(a.gear_ratio) * a.coulomb[0]
+            coulomb[i, 1] = se.Abs(a.gear_ratio) * a.coulomb[1]
     return Dynamics(robot, kin, Matrix(M), Matrix(dM), Matrix(U), Matrix(V), Matrix(C),
-                    Matrix(Cc), Matrix(Cf), Matrix(g), P, K)
+                    Matrix(Cc), Matrix(Cf), Matrix(g), P, K, Matrix(viscous), Matrix(coulomb))

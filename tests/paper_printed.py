@@ -33,8 +33,8 @@ paper's abbreviations ``s_i, c_i, s_ij, c_ij`` (``sin(q_i)``,
 
 Public names
 ------------
-PRINTED : dict[str, sympy.Expr | sympy.Matrix]
-    key -> the printed value (4x4 / 3x3 / 3x1 Matrices or scalars).
+PRINTED : dict[str, sympy.Expr | sympy.ImmutableMatrix]
+    key -> the printed value (4x4 / 3x3 / 3x1 matrices or scalars).
 EQUATION : dict[str, str]
     key -> the equation number it is printed in, e.g. ``"(56)"``.
 NOTES : dict[str, str]
@@ -86,7 +86,7 @@ s12, c12 = sp.sin(q1 + q2), sp.cos(q1 + q2)
 s13, c13 = sp.sin(q1 + q3), sp.cos(q1 + q3)
 s23, c23 = sp.sin(q2 + q3), sp.cos(q2 + q3)
 
-M = sp.Matrix  # short alias for the tables below
+M = sp.ImmutableMatrix  # short alias for the tables below
 
 PRINTED = {}
 EQUATION = {}
@@ -221,7 +221,7 @@ _put(
 # --------------------------------------------------------------------------
 _put(
     "(62)",
-    J_T0_1=sp.zeros(3, 3),
+    J_T0_1=sp.ImmutableMatrix.zeros(3, 3),
     J_T0_2=M([
         [-s1 * c2 * r1, -c1 * s2 * r1, 0],
         [c1 * c2 * r1, -s1 * s2 * r1, 0],

@@ -106,7 +106,7 @@ def _tidy(expr):
     Expand, rewrite every sin(x)**2 as 1 - cos(x)**2 (so that
     sin^2 + cos^2 cancels), fold products into angle sums with Fu's rule
     TR10i (c2 c3 - s2 s3 -> cos(q2 + q3), ...), and pull out common factors.
-    Full ``trigsimp`` gives the same results here but is ~50x slower.
+    Full ``trigsimp`` gives the same results here but is much slower.
     """
     e = sp.expand(expr)
     e = sp.expand(e.replace(_is_sin_squared, lambda x: 1 - sp.cos(x.base.args[0]) ** 2))
@@ -118,9 +118,17 @@ def _simp(m):
     return m.applyfunc(_tidy)
 
 
-@functools.lru_cache(maxsize=None)
 def reference():
-    """Derive all Section 5 quantities; see the module docstring."""
+    """Derive all Section 5 quantities; see the module docstring.
+
+    Returns a new dict each call (the derivation itself is cached); matrices
+    are ``sympy.ImmutableMatrix``.
+    """
+    return dict(_derive())
+
+
+@functools.lru_cache(maxsize=None)
+def _derive():
     out = {}
     n = 3
     T = sp.eye(4)
@@ -182,4 +190,7 @@ def reference():
             out[f"Mdot_minus_2C_{i + 1}{j + 1}"] = D[i, j]
     out["P"] = P
     out["g"] = gvec
-    return out
+    return {
+        k: sp.ImmutableMatrix(v) if isinstance(v, sp.MatrixBase) else v
+        for k, v in out.items()
+    }
