@@ -112,17 +112,22 @@ def symbolic_evaluator(model):
         res, k = {}, 0
         for name, m in zip(["M", "C", "g", "C_christoffel", "C_factor", "Mdot"], mats):
             size = m.rows * m.cols
-            res[name] = out[k:k + size].reshape((n,) if m.cols == 1 else (n, n))
+            res[name] = out[k:k + size].reshape((n,) if name == "g" else (n, n))
             k += size
         return res
     return ev
 
 
-def assert_close(actual, expected, rtol=1e-10, what=""):
-    """|actual − expected| ≤ rtol · max(1e-300, max|expected|), elementwise."""
+def assert_close(actual, expected, rtol=1e-10, what="", floor=0.0):
+    """|actual − expected| ≤ rtol · max(max|expected|, floor), elementwise.
+
+    *floor* is the natural magnitude of the quantity when the expected value
+    happens to be zero (e.g. |M|·|q̇|² for C q̇), so that round-off of a zero
+    entry is judged against the problem's scale, not against zero.
+    """
     actual, expected = np.asarray(actual, float), np.asarray(expected, float)
     assert actual.shape == expected.shape, (what, actual.shape, expected.shape)
-    scale = max(float(np.abs(expected).max(initial=0.0)), 1e-12)
+    scale = max(float(np.abs(expected).max(initial=0.0)), floor, 1e-300)
     err = float(np.abs(actual - expected).max(initial=0.0))
     assert err <= rtol * scale, f"{what}: max error {err:.3e} > {rtol:.0e} × {scale:.3e}"
 

@@ -20,6 +20,7 @@ COMMANDS = {
     "derive": "derive",
     "eval": "evaluate",
     "robots": "robots",
+    "check": "check",
 }
 
 

@@ -1,0 +1,148 @@
+r"""Checks of the model's structural properties (paper eqs 28, 52–55).
+
+* M symmetric positive definite (eq. 28);
+* Ṁ − 2C skew-symmetric (eq. 55): Ṁ − 2C = Vᵀ − V;
+* C q̇ the same for the Kronecker C (52), the Christoffel C and C' = U − Vᵀ/2 (eq. 46);
+* (52) and the Christoffel matrix are the same matrix.
+
+Each holds symbolically (after expansion, where that is affordable) and at
+numeric states.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import symengine as se
+
+from .model import Model
+
+__all__ = ["CheckReport", "check_model"]
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """Results of :func:`check_model`; worst values over the sampled states."""
+    states: int
+    symmetric_error: float          # max |M − Mᵀ| / max |M|
+    min_eigenvalue: float           # smallest eigenvalue of M seen
+    skew_error: float               # max |S + Sᵀ| / max |Ṁ|, S = Ṁ − 2C
+    Cqd_error: float                # max relative spread of C q̇ over the three C's
+    C_vs_christoffel: float         # max |C − C_christoffel| / max |C|
+    factor_skew_error: float        # the same measure for C' (not skew in general)
+    symbolic: dict                  # name → True/False/None (None: not attempted)
+
+    @property
+    def ok(self) -> bool:
+        tol = 1e-9
+        sym_ok = all(v is not False for v in self.symbolic.values())
+        return (self.symmetric_error <= tol and self.min_eigenvalue > 0 and self.skew_error <= tol
+                and self.Cqd_error <= tol and self.C_vs_christoffel <= tol and sym_ok)
+
+    def lines(self) -> list[str]:
+        def flag(b):
+            return "ok" if b else "FAILED"
+        tol = 1e-9
+        out = [
+            f"states sampled: {self.states}",
+            f"M symmetric: max |M - M^T| / max|M| = {self.symmetric_error:.2e} ({flag(self.symmetric_error <= tol)})",
+            f"M positive definite: smallest eigenvalue {self.min_eigenvalue:.6g} ({flag(self.min_eigenvalue > 0)})",
+            f"Mdot - 2C skew (eq. 55): max |S + S^T| / max|Mdot| = {self.skew_error:.2e} ({flag(self.skew_error <= tol)})",
+            f"C qd agrees for (52), Christoffel, U - V^T/2: {self.Cqd_error:.2e} ({flag(self.Cqd_error <= tol)})",
+            f"(52) equals the Christoffel C: {self.C_vs_christoffel:.2e} ({flag(self.C_vs_christoffel <= tol)})",
+            f"for comparison, Mdot - 2C' with C' = U - V^T/2: {self.factor_skew_error:.2e} (not skew in general)",
+        ]
+        for name, value in self.symbolic.items():
+            out.append(f"symbolic: {name}: {'not attempted' if value is None else flag(value)}")
+        return out
+
+
+def _is_zero(expr) -> bool:
+    return se.expand(expr) == 0
+
+
+def symbolic_checks(model: Model, *, max_n: int = 4) -> dict:
+    """The identities checked by expansion (for n ≤ *max_n*; larger arms: None)."""
+    dyn = model.dynamics
+    n = model.n
+    names = ["M symmetric", "Mdot - 2C skew", "C equals Christoffel C", "C' qd equals C qd"]
+    if n > max_n:
+        return dict.fromkeys(names, None)
+    qd = se.DenseMatrix(n, 1, list(dyn.robot.qd))
+    S = se.DenseMatrix(dyn.U) - 2 * se.DenseMatrix(dyn.C)
+    res = {
+        names[0]: all(_is_zero(dyn.M[i, j] - dyn.M[j, i]) for i in range(n) for j in range(n)),
+        names[1]: all(_is_zero(S[i, j] + S[j, i]) for i in range(n) for j in range(i, n)),
+        names[2]: all(_is_zero(dyn.C[i, j] - dyn.C_christoffel[i, j]) for i in range(n) for j in range(n)),
+    }
+    d = (se.DenseMatrix(dyn.C_factor) - se.DenseMatrix(dyn.C)) * qd
+    res[names[3]] = all(_is_zero(d[i, 0]) for i in range(n))
+    return res
+
+
+def check_model(model: Model, *, states: int = 20, seed: int = 0, symbolic: bool = True,
+                values: dict | None = None) -> CheckReport:
+    """Check M, C of *model* symbolically and at *states* seeded random states.
+
+    Parameters
+    ----------
+    model : Model
+    states : int, keyword-only
+        Number of random states (q uniform in [-π, π], q̇ in [-2, 2]).
+    seed : int, keyword-only
+    symbolic : bool, keyword-only
+        Also check the identities by symbolic expansion (n ≤ 4).
+    values : mapping, optional
+        Values for parameters without one (default: the robot file's; a name
+        with no value at all gets a random positive number, so that the
+        structural checks still run — M is then SPD only if those numbers are
+        physically consistent, so SPD is reported for the file's values only).
+
+    Returns
+    -------
+    CheckReport
+    """
+    dyn = model.dynamics
+    robot = dyn.robot
+    n = robot.n
+    rng = np.random.default_rng(seed)
+    vals = dict(robot.values)
+    if values:
+        vals.update(values)
+    names = [s for s in _free(dyn) if s not in {str(x) for x in (*robot.q, *robot.qd)}]
+    for name in names:
+        vals.setdefault(name, float(rng.uniform(0.5, 1.5)))
+    sub_syms = [se.Symbol(k) for k in names]
+    args = list(robot.q) + list(robot.qd) + sub_syms
+    mats = [dyn.M, dyn.C, dyn.C_christoffel, dyn.C_factor, dyn.U]
+    f = se.Lambdify(args, [e for m in mats for e in m], cse=True)
+    pvals = [vals[k] for k in names]
+    worst = dict(sym=0.0, eig=np.inf, skew=0.0, cqd=0.0, cc=0.0, fskew=0.0)
+    for _ in range(states):
+        q = rng.uniform(-np.pi, np.pi, n)
+        qd = rng.uniform(-2, 2, n)
+        out = np.asarray(f(np.concatenate([q, qd, pvals]))).reshape(5, n, n)
+        M, C, Cc, Cf, Md = out
+        scale_m = max(np.abs(M).max(), 1e-300)
+        scale_d = max(np.abs(Md).max(), np.abs(C).max(), 1e-300)
+        worst["sym"] = max(worst["sym"], np.abs(M - M.T).max() / scale_m)
+        worst["eig"] = min(worst["eig"], float(np.linalg.eigvalsh((M + M.T) / 2)[0]))
+        S = Md - 2 * C
+        worst["skew"] = max(worst["skew"], np.abs(S + S.T).max() / scale_d)
+        Sf = Md - 2 * Cf
+        worst["fskew"] = max(worst["fskew"], np.abs(Sf + Sf.T).max() / scale_d)
+        v = [C @ qd, Cc @ qd, Cf @ qd]
+        sv = max(max(np.abs(x).max() for x in v), 1e-300)
+        worst["cqd"] = max(worst["cqd"], max(np.abs(v[0] - v[1]).max(), np.abs(v[0] - v[2]).max()) / sv)
+        worst["cc"] = max(worst["cc"], np.abs(C - Cc).max() / scale_d)
+    sym = symbolic_checks(model) if symbolic else {}
+    return CheckReport(states, worst["sym"], worst["eig"], worst["skew"], worst["cqd"], worst["cc"],
+                       worst["fskew"], sym)
+
+
+def _free(dyn) -> list[str]:
+    names: set[str] = set()
+    for m in (dyn.M, dyn.C):
+        for e in m:
+            names.update(str(s) for s in e.free_symbols)
+    return sorted(names)
