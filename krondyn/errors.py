@@ -26,6 +26,7 @@ class RobotFileError(KrondynError, ValueError):
     """
 
     def __init__(self, source: str, field: str, message: str):
+        source, field, message = (_one_line(str(x)) for x in (source, field, message))
         self.source, self.field, self.message = source, field, message
         where = f"{source}: {field}" if field else source
         super().__init__(f"{where}: {message}")
@@ -39,3 +40,9 @@ class PhysicalWarning(UserWarning):
     """Inertial data that is physically questionable but loads (zero mass,
     semi-definite inertia, broken triangle inequality). ``strict=True``
     turns it into a :class:`RobotFileError`."""
+
+
+def _one_line(text: str, limit: int = 300) -> str:
+    """Control characters escaped and length capped, so that a message is one line."""
+    text = "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
+    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -43,10 +43,12 @@ def dh_numbers(robot):
         inertials.append((num(link.inertial.mass), np.array([num(c) for c in link.inertial.com]),
                           np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])))
     gravity = np.array([num(x) for x in robot.gravity])
-    return robot.convention.value, rows, kinds, inertials, gravity
+    armature = [0.0 if l.actuator is None else num(l.actuator.gear_ratio) ** 2 * num(l.actuator.rotor_inertia)
+                for l in robot.links]
+    return robot.convention.value, rows, kinds, inertials, gravity, armature
 
 
-def pinocchio_from_dh(convention, rows, kinds, inertials, gravity, rotor=None):
+def pinocchio_from_dh(convention, rows, kinds, inertials, gravity, armature=None):
     """A Pinocchio model of a DH chain.
 
     Standard DH: joint i moves about/along z_{i-1}; link i's frame is the joint
@@ -67,11 +69,10 @@ def pinocchio_from_dh(convention, rows, kinds, inertials, gravity, rotor=None):
         jid = model.addJoint(parent, jm, pin.SE3(placement[:3, :3], placement[:3, 3]), f"j{i + 1}")
         inertia = pin.Inertia(m, com, I)
         model.appendBodyToJoint(jid, pin.SE3(tip[:3, :3], tip[:3, 3]).act(inertia), pin.SE3.Identity())
-        if rotor is not None:
-            model.rotorInertia[jid - 1] = rotor[i][0]
-            model.rotorGearRatio[jid - 1] = rotor[i][1]
         parent, prev_tip = jid, tip
     model.gravity.linear = np.asarray(gravity, dtype=float)
+    if armature is not None:
+        model.armature = np.asarray(armature, dtype=float)   # reflected rotor inertia G² Jm
     return model
 
 

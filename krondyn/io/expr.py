@@ -159,8 +159,10 @@ def _build(node: ast.AST, depth: int) -> se.Basic:
             return _finite(left**right)
         return _reject(f"the operator {type(op).__name__}")
     if isinstance(node, ast.Call):
-        if not isinstance(node.func, ast.Name) or node.func.id not in _FUNCTIONS:
-            name = node.func.id if isinstance(node.func, ast.Name) else ast.dump(node.func)[:30]
+        if not isinstance(node.func, ast.Name):
+            return _reject("calling anything but cos, sin, sqrt")
+        if node.func.id not in _FUNCTIONS:
+            name = node.func.id
             raise ExpressionError(
                 f"function '{name}' is not allowed (allowed: {', '.join(sorted(_FUNCTIONS))})")
         if node.keywords or len(node.args) != 1 or isinstance(node.args[0], ast.Starred):
@@ -169,7 +171,10 @@ def _build(node: ast.AST, depth: int) -> se.Basic:
         if node.func.id == "sqrt" and arg.is_Number and float(arg) < 0:
             raise ExpressionError("square root of a negative number")
         return _finite(_FUNCTIONS[node.func.id](arg))
-    return _reject(type(node).__name__)
+    names = {"Attribute": "attribute access", "Subscript": "indexing", "Lambda": "lambda",
+             "Compare": "comparison", "BoolOp": "and/or", "IfExp": "if-else", "List": "a list",
+             "Tuple": "a tuple", "Dict": "a dict", "Set": "a set", "Starred": "unpacking"}
+    return _reject(names.get(type(node).__name__, f"the syntax {type(node).__name__}"))
 
 
 def _finite(expr: se.Basic) -> se.Basic:
