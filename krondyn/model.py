@@ -144,9 +144,10 @@ def derive(robot: Robot, *, numeric: bool = False, keep=()) -> Model:
     Examples
     --------
     >>> import krondyn
+    >>> import sympy as sp
     >>> model = krondyn.derive(krondyn.load("paper-3link"))
-    >>> model.M[0, 1], model.M[0, 2]
-    (0, 0)
+    >>> [sp.simplify(model.M[0, k]) for k in (1, 2)]     # eq. (65): M12 = M13 = 0
+    [0, 0]
     >>> model.g[0]
     0
     """

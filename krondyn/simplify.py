@@ -50,6 +50,8 @@ def simplify_entry(expr: sp.Expr, q) -> sp.Expr:
     if expr.is_Number:
         return expr
     expr = sp.expand(expr)
+    if any(not a.args[0].is_Symbol for a in expr.atoms(sp.sin, sp.cos)):
+        expr = sp.expand(sp.expand_trig(expr))       # angle sums → products of sin q_k, cos q_k
     trig_atoms = sorted({a for a in expr.atoms(sp.sin, sp.cos) if a.args[0] in q}, key=sp.default_sort_key)
     if not trig_atoms:
         return sp.factor_terms(expr)
