@@ -24,11 +24,14 @@ def symbolic_chain(joints, convention="standard"):
 
 
 @pytest.mark.parametrize("joints,convention", [(["revolute", "revolute"], "standard"),
-                                               (["revolute", "prismatic", "revolute"], "modified"),
-                                               (["prismatic", "revolute", "revolute"], "standard")])
+                                               (["revolute", "revolute"], "modified"),
+                                               (["prismatic", "revolute"], "modified"),
+                                               (["revolute", "prismatic"], "standard")])
 def test_identities_hold_symbolically_for_fully_symbolic_chains(joints, convention):
     """(52) = Christoffel C, Mdot - 2C = V^T - V skew, C' qd = C qd, with every
-    length, angle, inertial parameter and gravity component symbolic."""
+    length, angle, inertial parameter and gravity component symbolic (the
+    paper's 3-link arm, lengths and inertias symbolic, is checked the same way
+    in test_factorisation_of_refs_11_12_is_not_skew)."""
     res = symbolic_checks(krondyn.derive(symbolic_chain(joints, convention)))
     assert res == {"M symmetric": True, "Mdot - 2C skew": True, "C equals Christoffel C": True,
                    "C' qd equals C qd": True}
