@@ -20,6 +20,7 @@ COMMANDS = {
     "derive": "derive",
     "eval": "evaluate",
     "robots": "robots",
+    "convert": "convert",
     "check": "check",
 }
 
@@ -37,7 +38,15 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
 def load_robot(args):
     """Load the robot named on the command line."""
     from ..io.loader import load
-    return load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok)
+    robot = load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok)
+    print_notes(robot)
+    return robot
+
+
+def print_notes(robot) -> None:
+    """Say on stderr what loading did that the user should know (e.g. URDF joints held at zero)."""
+    for note in robot.notes:
+        print(f"krondyn: note: {note}", file=sys.stderr)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,0 +1,417 @@
+r"""Write a :class:`~krondyn.robot.Robot` as URDF text or as a robot file (YAML).
+
+Both writers are exact: loading what they write gives the same M, C, g
+(to the last bit or two of a float where a rotation becomes rpy angles).
+
+**Robot → URDF** (:func:`robot_to_urdf`). URDF is numeric, so the robot's
+parameter values are folded in first. Link i becomes a URDF joint ``joint{i}``
+whose ``<origin>`` is the link's fixed ``origin`` transform and whose
+``<axis>`` is the link's axis; its child link is the frame after the motion.
+Where the link has a ``tip`` transform (standard DH: Rz(θ) Tz(d) Tx(a) Rx(α)
+comes *after* the motion), the joint's child link ``{name}`` is the joint
+frame (massless) and the tip becomes a fixed joint ``joint{i}_tip`` to a link
+``{name}_dh``, which is DH frame i and carries link i's inertial data verbatim
+(com and tensor as the robot gives them, no rotation). Revolute joints are written
+``continuous`` (krondyn has no joint limits); prismatic joints get the
+``<limit>`` urdfdom requires, with placeholder values. URDF has no gravity: if
+the robot's gravity is not along −z of its base, a root link ``world`` is
+added with a fixed joint that turns the base so that gravity points along −z;
+the magnitude is in a comment (the URDF reader uses g = 9.80665; change it with
+``robot.with_parameters(g=...)``). Actuator data (rotor inertia, friction) has
+no exact URDF equivalent: it is an error unless ``drop_actuators=True``.
+
+**Robot → robot file** (:func:`robot_to_mapping`, :func:`robot_to_yaml`). DH
+links stay DH rows with their expressions; other links (from a URDF) become
+general links ``origin: {xyz, rpy}`` + ``axis``, with the origin transform's
+numbers. Inertial data, gravity and parameters keep their expressions.
+
+>>> import krondyn
+>>> text = robot_to_urdf(krondyn.load("planar2r"))
+>>> "<joint name=\"joint1\" type=\"continuous\">" in text
+True
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+import symengine as se
+
+from ..errors import RobotFileError
+from ..robot import IDENTITY, JointType, Robot, substitute
+from .expr import ExpressionError, parse_expression
+
+__all__ = ["robot_to_urdf", "robot_to_mapping", "robot_to_yaml", "rpy_from_rotation", "xyz_rpy"]
+
+
+# ---------------------------------------------------------------------------
+# numbers and transforms
+
+def _fmt(v: float) -> str:
+    """The shortest text that reads back as exactly *v*."""
+    v = float(v)
+    if v == 0:
+        return "0"
+    if v.is_integer() and abs(v) < 1e15:
+        return str(int(v))
+    return repr(v)
+
+
+def _float(source, field, e) -> float:
+    if e.free_symbols:
+        raise RobotFileError(source, field, f"{e} has no numeric value (no value for "
+                             f"{', '.join(sorted(str(s) for s in e.free_symbols))})")
+    v = float(e)
+    if not math.isfinite(v):
+        raise RobotFileError(source, field, f"non-finite value {v}")
+    return v
+
+
+def rpy_from_rotation(R) -> tuple[float, float, float]:
+    """Roll, pitch, yaw with R = Rz(yaw) Ry(pitch) Rx(roll) (URDF's convention).
+
+    >>> import numpy as np
+    >>> rpy_from_rotation(np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]))
+    (1.5707963267948966, 0.0, 0.0)
+    """
+    R = np.asarray(R, dtype=float)
+    cp = math.hypot(R[0, 0], R[1, 0])
+    pitch = math.atan2(-R[2, 0], cp)
+    if cp > 1e-12:
+        roll = math.atan2(R[2, 1], R[2, 2])
+        yaw = math.atan2(R[1, 0], R[0, 0])
+    else:  # pitch = ±π/2: only yaw ∓ roll is defined; take roll = 0
+        roll = 0.0
+        yaw = math.atan2(-R[0, 1], R[1, 1])
+    return tuple(0.0 if a == 0 else a for a in (roll, pitch, yaw))
+
+
+def xyz_rpy(T, *, source="<robot>", field="origin") -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The URDF (xyz, rpy) of a numeric 4×4 transform given as a tuple of tuples."""
+    F = np.array([[_float(source, field, e) for e in row] for row in T])
+    return tuple(0.0 if x == 0 else float(x) for x in F[:3, 3]), rpy_from_rotation(F[:3, :3])
+
+
+def _is_identity(T) -> bool:
+    return T is IDENTITY or all(T[i][j] == IDENTITY[i][j] for i in range(4) for j in range(4))
+
+
+# ---------------------------------------------------------------------------
+# URDF
+
+def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
+    """URDF text for *robot* (see the module docs for the layout).
+
+    Parameters
+    ----------
+    robot : Robot
+        Every parameter it uses needs a value.
+    drop_actuators : bool, keyword-only
+        Leave out actuator data (rotor inertia, friction) instead of raising.
+
+    Raises
+    ------
+    RobotFileError
+        A parameter without a value, or actuator data without *drop_actuators*.
+    """
+    from .. import __version__
+
+    source = robot.source
+    missing = robot.free_symbols
+    if missing:
+        raise RobotFileError(source, "parameters", f"URDF needs numbers: no value for {', '.join(missing)}")
+    with_actuators = [link.name for link in robot.links if link.actuator is not None]
+    if with_actuators and not drop_actuators:
+        raise RobotFileError(source, f"links ({with_actuators[0]}).actuator",
+                             "URDF cannot hold rotor inertia or motor friction exactly; "
+                             "pass --drop-actuators (drop_actuators=True) to leave them out")
+    num = substitute(robot)
+    used_links: set[str] = set()
+
+    def unique(name: str) -> str:
+        out = name
+        while out in used_links:
+            out += "_"
+        used_links.add(out)
+        return out
+
+    for link in robot.links:
+        used_links.add(link.name)
+    gravity = [_float(source, "gravity", e) for e in num.gravity]
+    g_norm = math.sqrt(sum(x * x for x in gravity))
+    out = ['<?xml version="1.0"?>',
+           _comment(f"Written by krondyn {__version__} from {source} (robot {robot.name}"
+                    + (f", {robot.convention.value} DH" if robot.convention else "") + ").")]
+    for note in _layout_notes(robot):
+        out.append(_comment(note))
+    out.append(f"<robot name={quoteattr(robot.name)}>")
+    base = unique("base")
+    if g_norm == 0:
+        out.append("  " + _comment("the robot has no gravity; a URDF cannot say so "
+                                   "(krondyn reads g = 9.80665 m/s^2 along -z)"))
+    else:
+        out.append("  " + _comment(f"gravity {_fmt(g_norm)} m/s^2 along -z of the root link; URDF has no gravity "
+                                   f"element: krondyn reads g = 9.80665, set robot.with_parameters(g={_fmt(g_norm)})"))
+    R_world = _gravity_rotation(gravity) if g_norm else None
+    if R_world is not None:
+        world = unique("world")
+        out.append(f"  <link name={quoteattr(world)}/>")
+        out += _joint("world_to_base", "fixed", world, base, _origin_attrs(_xyz_rpy_of(R_world)), None)
+    out.append(f"  <link name={quoteattr(base)}/>")
+    parent = base
+    for i, (link, nlink) in enumerate(zip(robot.links, num.links), start=1):
+        field = f"links[{i}] ({link.name})"
+        xyz, rpy = xyz_rpy(nlink.origin, source=source, field=f"{field}.origin")
+        axis = [_float(source, f"{field}.axis", a) for a in nlink.axis]
+        kind = "continuous" if link.joint is JointType.REVOLUTE else "prismatic"
+        out += _joint(f"joint{i}", kind, parent, link.name, _origin_attrs((xyz, rpy)), axis)
+        inertial = _inertial(source, field, nlink)
+        frame = link.name                      # the link frame i of the robot
+        if not _is_identity(nlink.tip):
+            frame = unique(f"{link.name}_dh")
+            out.append(f"  <link name={quoteattr(link.name)}/>")
+            txyz, trpy = xyz_rpy(nlink.tip, source=source, field=f"{field}.tip")
+            out += _joint(f"joint{i}_tip", "fixed", link.name, frame, _origin_attrs((txyz, trpy)), None)
+        out.append(f"  <link name={quoteattr(frame)}>")
+        out += inertial
+        out.append("  </link>")
+        parent = frame
+    out.append("</robot>")
+    return "\n".join(out) + "\n"
+
+
+def _comment(text: str) -> str:
+    return "<!-- " + text.replace("--", "- -") + " -->"
+
+
+def _layout_notes(robot: Robot) -> list[str]:
+    notes = ["Link i of the chain is moved by joint{i} and named as in the robot; it carries link i's "
+             "inertial data (com, inertia about the com, axes of link frame i)."]
+    if any(not _is_identity(link.tip) for link in robot.links):
+        notes.append("Standard DH: joint{i} turns about (slides along) z of frame i-1, and link '<name>' is the "
+                     "joint frame; the fixed joint 'joint{i}_tip', Rz(theta) Tz(d) Tx(a) Rx(alpha), leads to "
+                     "link '<name>_dh', which is DH frame i and carries the inertial data verbatim.")
+    notes.append("Revolute joints are written continuous: krondyn knows no joint limits.")
+    return notes
+
+
+def _gravity_rotation(gravity):
+    """R with R·ĝ = (0, 0, −1), or None if gravity already points along −z."""
+    u = np.array(gravity, dtype=float) / math.sqrt(sum(x * x for x in gravity))
+    if u[0] == 0 and u[1] == 0 and u[2] < 0:
+        return None
+    exact = {(0, -1, 0): (1, 0, 0, 0, 0, -1, 0, 1, 0),      # Rx(+90°)
+             (0, 1, 0): (1, 0, 0, 0, 0, 1, 0, -1, 0),       # Rx(−90°)
+             (1, 0, 0): (0, 0, 1, 0, 1, 0, -1, 0, 0),       # Ry(+90°)
+             (-1, 0, 0): (0, 0, -1, 0, 1, 0, 1, 0, 0),      # Ry(−90°)
+             (0, 0, 1): (1, 0, 0, 0, -1, 0, 0, 0, -1)}      # Rx(180°)
+    key = tuple(int(x) for x in u) if all(x in (-1.0, 0.0, 1.0) for x in u) else None
+    if key in exact:
+        return np.array(exact[key], dtype=float).reshape(3, 3)
+    v = np.array([0.0, 0.0, -1.0])
+    k = np.cross(u, v)
+    s, c = float(np.linalg.norm(k)), float(u @ v)
+    k = k / s
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+def _xyz_rpy_of(R):
+    return (0.0, 0.0, 0.0), rpy_from_rotation(R)
+
+
+def _origin_attrs(xyz_rpy_pair) -> str:
+    xyz, rpy = xyz_rpy_pair
+    if not any(xyz) and not any(rpy):
+        return ""
+    return f'    <origin xyz="{" ".join(map(_fmt, xyz))}" rpy="{" ".join(map(_fmt, rpy))}"/>'
+
+
+def _joint(name, kind, parent, child, origin, axis) -> list[str]:
+    lines = [f"  <joint name={quoteattr(name)} type=\"{kind}\">",
+             f"    <parent link={quoteattr(parent)}/>",
+             f"    <child link={quoteattr(child)}/>"]
+    if origin:
+        lines.append(origin)
+    if axis is not None:
+        lines.append(f'    <axis xyz="{" ".join(map(_fmt, axis))}"/>')
+    if kind == "prismatic":
+        lines.append('    <limit effort="0" velocity="0" lower="0" upper="0"/>  '
+                     + _comment("placeholder: urdfdom requires a limit; krondyn has none"))
+    lines.append("  </joint>")
+    return lines
+
+
+def _inertial(source, field, link) -> list[str]:
+    ine = link.inertial
+    m = _float(source, f"{field}.mass", ine.mass)
+    com = [_float(source, f"{field}.com", c) for c in ine.com]
+    xx, yy, zz, xy, xz, yz = (_float(source, f"{field}.inertia", e) for e in ine.inertia)
+    lines = ["    <inertial>"]
+    if any(com):
+        lines.append(f'      <origin xyz="{" ".join(map(_fmt, com))}" rpy="0 0 0"/>')
+    lines.append(f'      <mass value="{_fmt(m)}"/>')
+    lines.append(f'      <inertia ixx="{_fmt(xx)}" ixy="{_fmt(xy)}" ixz="{_fmt(xz)}" '
+                 f'iyy="{_fmt(yy)}" iyz="{_fmt(yz)}" izz="{_fmt(zz)}"/>')
+    lines.append("    </inertial>")
+    return lines
+
+
+# ---------------------------------------------------------------------------
+# robot file
+
+def _text(e: se.Basic):
+    """A number, or an expression text the robot-file parser reads back as exactly *e*."""
+    if not e.free_symbols:
+        if isinstance(e, se.Integer):
+            return int(e)
+        if isinstance(e, se.RealDouble):
+            return float(e)                 # written with a decimal point: read back as the same float
+    text = str(e)
+    if _reads_back(text, e):
+        return text
+    text = _exact(e)
+    if not _reads_back(text, e):  # pragma: no cover - every whitelisted form prints exactly
+        raise RobotFileError("<robot>", "", f"cannot write the expression {e} exactly")
+    return text
+
+
+def _plain(v: float):
+    """An integer where the float is one (0, 1), else the float."""
+    return int(v) if v.is_integer() and abs(v) < 1e15 else v
+
+
+def _reads_back(text, e) -> bool:
+    try:
+        return parse_expression(text) == e
+    except ExpressionError:
+        return False
+
+
+def _exact(e: se.Basic) -> str:
+    """Fully parenthesised text of *e* with floats written to the last bit."""
+    if isinstance(e, se.Integer):
+        return f"({int(e)})"
+    if isinstance(e, se.Rational):
+        p, q = e.get_num_den()
+        return f"({int(p)}/{int(q)})"
+    if isinstance(e, se.RealDouble):
+        return f"({_fmt(float(e))})"
+    if isinstance(e, se.Symbol):
+        return str(e)
+    if e == se.pi:
+        return "pi"
+    if isinstance(e, se.Add):
+        return "(" + " + ".join(_exact(a) for a in e.args) + ")"
+    if isinstance(e, se.Mul):
+        return "(" + "*".join(_exact(a) for a in e.args) + ")"
+    if isinstance(e, se.Pow):
+        b, x = e.args
+        if x == se.Rational(1, 2):
+            return f"sqrt({_exact(b)})"
+        return f"({_exact(b)}**{_exact(x)})"
+    if isinstance(e, (se.sin, se.cos)):
+        return f"{type(e).__name__}({_exact(e.args[0])})"
+    raise RobotFileError("<robot>", "", f"the expression {e} uses a function robot files do not allow")
+
+
+def robot_to_mapping(robot: Robot) -> dict:
+    """The robot-file mapping of *robot* (what :func:`~krondyn.io.robotfile.robot_from_mapping` reads)."""
+    source = robot.source
+    data: dict = {"name": robot.name}
+    if robot.convention is not None and any(link.dh is not None for link in robot.links):
+        data["convention"] = robot.convention.value
+    data["source"] = f"converted by krondyn from {source}"
+    data["gravity"] = [_text(e) for e in robot.gravity]
+    if robot.parameters:
+        data["parameters"] = {k: v for k, v in robot.parameters}
+    num = None
+    links = []
+    for i, link in enumerate(robot.links, start=1):
+        item: dict = {"name": link.name, "joint": link.joint.value}
+        if link.dh is not None and robot.convention is not None:
+            for key in ("theta", "d", "a", "alpha"):
+                value = getattr(link.dh, key)
+                if not (isinstance(value, se.Integer) and value == 0):     # the default is exactly 0
+                    item[key] = _text(value)
+        else:
+            if not _is_identity(link.tip):
+                raise RobotFileError(source, f"links[{i}] ({link.name}).tip",
+                                     "a general link with a tip transform has no robot-file form")
+            if num is None:
+                num = substitute(robot)
+            xyz, rpy = xyz_rpy(num.links[i - 1].origin, source=source, field=f"links[{i}] ({link.name}).origin")
+            item["origin"] = {"xyz": [_plain(x) for x in xyz], "rpy": [_plain(x) for x in rpy]}
+            item["axis"] = [_text(a) for a in link.axis]
+        ine = link.inertial
+        item["mass"] = _text(ine.mass)
+        item["com"] = [_text(c) for c in ine.com]
+        item["inertia"] = [_text(e) for e in ine.inertia]
+        if link.actuator is not None:
+            a = link.actuator
+            item["actuator"] = {"gear_ratio": _text(a.gear_ratio), "rotor_inertia": _text(a.rotor_inertia),
+                                "viscous": _text(a.viscous), "coulomb": [_text(c) for c in a.coulomb]}
+        links.append(item)
+    data["links"] = links
+    return data
+
+
+def robot_to_yaml(robot: Robot) -> str:
+    """A robot file (YAML text) for *robot*; loading it gives the same model.
+
+    >>> import krondyn
+    >>> from krondyn.io.robotfile import robot_from_mapping
+    >>> import yaml
+    >>> text = robot_to_yaml(krondyn.load("paper-3link"))
+    >>> robot_from_mapping(yaml.safe_load(text)).canonical() == krondyn.load("paper-3link").canonical()
+    True
+    """
+    from .. import __version__
+
+    data = robot_to_mapping(robot)
+    out = [f"# Written by krondyn {__version__} from {robot.source}."]
+    if any(link.dh is None for link in robot.links):
+        out.append("# General links: link frame i = frame i-1 · origin (xyz, then R = Rz(yaw) Ry(pitch) Rx(roll))"
+                   " · motion about/along axis.")
+    out += [f"# {note}" for note in robot.notes]
+    out.append(f"name: {_y(data['name'])}")
+    for key in ("convention", "source"):
+        if key in data:
+            out.append(f"{key}: {_y(data[key])}")
+    out.append(f"gravity: {_y(data['gravity'])}")
+    if "parameters" in data:
+        out.append("parameters:")
+        out += [f"  {k}: {_y(v)}" for k, v in data["parameters"].items()]
+    out.append("links:")
+    for item in data["links"]:
+        first = True
+        for key, value in item.items():
+            out.append(f"  {'- ' if first else '  '}{key}: {_y(value)}")
+            first = False
+    return "\n".join(out) + "\n"
+
+
+_PLAIN = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
+_YAML_WORDS = {"true", "false", "yes", "no", "on", "off", "null", "y", "n", "nan", "inf"}
+
+
+def _y(value) -> str:
+    """YAML flow text for a scalar, list or mapping of numbers and strings."""
+    if isinstance(value, bool):  # pragma: no cover - never produced
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return _fmt(value) if not value.is_integer() else f"{value!r}"
+    if isinstance(value, str):
+        if _PLAIN.match(value) and value.lower() not in _YAML_WORDS:
+            return value
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, list):
+        return "[" + ", ".join(_y(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k}: {_y(v)}" for k, v in value.items()) + "}"
+    raise TypeError(type(value))  # pragma: no cover

@@ -1,0 +1,637 @@
+r"""Read URDF files into a frozen :class:`~krondyn.robot.Robot`.
+
+A URDF joint is a fixed ``<origin>`` (xyz, rpy) followed by a motion about or
+along its ``<axis>``; the link it moves has its frame at the joint frame. That
+is krondyn's general link with ``origin = (xyz, rpy)`` and ``tip = 1`` (see
+``docs/architecture.md`` and ``docs/urdf.md``), so the kinematics stage never
+knows the robot came from a URDF.
+
+What the reader does to the URDF tree:
+
+* ``revolute`` and ``continuous`` joints become revolute links, ``prismatic``
+  joints prismatic links; limits, ``<dynamics>``, visuals, collisions,
+  meshes, ``<gazebo>`` and ``<transmission>`` elements are ignored.
+* the chain runs from *base* (default: the root link) to *tip*; without
+  *tip* the tree must be a single chain once fixed joints are merged.
+* a ``fixed`` joint's child is merged into its parent: the child's inertial
+  data is carried into the parent's link frame exactly (com by the fixed
+  transform, tensor rotated :math:`R I R^T`, then the parallel-axis theorem
+  about the combined centre of mass). Moving joints off the base→tip chain
+  are held at zero and merged the same way (as Pinocchio's
+  ``buildReducedModel`` does); the robot's ``notes`` say which.
+* links before the first moving joint are fixed to the world: their
+  inertia plays no part and is dropped; their transforms are composed into
+  the first moving joint's origin. Gravity is :math:`(0, 0, -g)` in the
+  root link's frame, turned into the base link's frame, with ``g`` a
+  parameter (9.80665 m/s²; change it with ``robot.with_parameters(g=...)``).
+
+The XML is parsed with :mod:`defusedxml` (no entity expansion, no DTD entities,
+no external references); numbers are read with :func:`float` after a regular
+expression has checked them, never with ``eval``.
+
+>>> robot = robot_from_urdf_string('''<robot name="pendulum">
+...   <link name="base"/>
+...   <joint name="hinge" type="continuous">
+...     <parent link="base"/> <child link="rod"/> <axis xyz="0 1 0"/>
+...   </joint>
+...   <link name="rod">
+...     <inertial><origin xyz="0 0 -0.5"/><mass value="2"/>
+...       <inertia ixx="0.1" iyy="0.1" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+...   </link>
+... </robot>''')
+>>> robot.n, robot.links[0].name, robot.links[0].axis
+(1, 'rod', (0, 1, 0))
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import warnings
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+import numpy as np
+import symengine as se
+
+from ..errors import PhysicalWarning, RobotFileError
+from ..robot import IDENTITY, Inertial, JointType, Link, Robot
+from ..transforms import matmul4, rpy_transform
+from .robotfile import check_inertial
+
+__all__ = ["load_urdf", "robot_from_urdf_string", "read_urdf_tree", "URDFTree", "URDFLink", "URDFJoint",
+           "URDFInertial", "STANDARD_GRAVITY"]
+
+#: m/s², the value of the gravity parameter ``g`` of a robot read from a URDF.
+STANDARD_GRAVITY = 9.80665
+_MAX_BYTES = 32_000_000
+_NUMBER_RE = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
+_MOVING = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC}
+_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+_MAX_LISTED = 12
+
+
+# ---------------------------------------------------------------------------
+# the parsed tree (plain numbers, exactly as the file gives them)
+
+@dataclass(frozen=True)
+class URDFInertial:
+    """An ``<inertial>`` element: origin (xyz, rpy), mass, tensor entries (xx, yy, zz, xy, xz, yz)."""
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    mass: float
+    inertia: tuple[float, float, float, float, float, float]
+
+
+@dataclass(frozen=True)
+class URDFLink:
+    """A ``<link>``: its name and inertial data (None without ``<inertial>``)."""
+    name: str
+    inertial: URDFInertial | None
+
+
+@dataclass(frozen=True)
+class URDFJoint:
+    """A ``<joint>``: type, parent and child link, origin, axis, mimicked joint."""
+    name: str
+    type: str
+    parent: str
+    child: str
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    mimic: str | None = None
+
+
+@dataclass(frozen=True)
+class URDFTree:
+    """The links and joints of a URDF file, checked to form one tree."""
+    name: str
+    source: str
+    links: dict[str, URDFLink]
+    joints: dict[str, URDFJoint]
+    root: str
+
+    def children(self, link: str) -> list[URDFJoint]:
+        """The joints whose parent is *link*, in file order."""
+        return [j for j in self.joints.values() if j.parent == link]
+
+    def parent_joint(self, link: str) -> URDFJoint | None:
+        """The joint whose child is *link* (None for the root)."""
+        for j in self.joints.values():
+            if j.child == link:
+                return j
+        return None
+
+    def leaves(self, below: str) -> list[str]:
+        """The links without children in the subtree of *below*, in depth-first order."""
+        out, stack = [], [below]
+        while stack:
+            link = stack.pop()
+            kids = self.children(link)
+            if not kids:
+                out.append(link)
+            stack.extend(j.child for j in reversed(kids))
+        return out
+
+
+# ---------------------------------------------------------------------------
+# public entry points
+
+def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None = None,
+              tip: str | None = None, massless_ok: bool = False) -> Robot:
+    """Read a URDF file into a serial-chain :class:`~krondyn.robot.Robot`.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.urdf`` file (xacro files must be expanded first).
+    strict : bool, keyword-only
+        Turn the physical warnings (zero mass, semi-definite inertia, broken
+        triangle inequality, a non-unit axis) into errors.
+    base : str, optional, keyword-only
+        The link the chain starts from (frame 0); default the root link.
+    tip : str, optional, keyword-only
+        The link the chain ends at. Moving joints off the base→tip chain are
+        held at zero and their links merged. Without it the tree must be a
+        single chain once fixed joints are merged.
+    massless_ok : bool, keyword-only
+        Let a moving link without any ``<inertial>`` be massless instead of
+        an error.
+
+    Returns
+    -------
+    Robot
+        Links named after the child link of each moving joint, base to tip;
+        ``notes`` say which joints were held at zero.
+
+    Raises
+    ------
+    RobotFileError
+        Naming the file, the link or joint, and what is wrong.
+    """
+    source = str(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(_MAX_BYTES + 1)
+    except FileNotFoundError:
+        raise RobotFileError(source, "", "no such file") from None
+    except IsADirectoryError:
+        raise RobotFileError(source, "", "is a directory, not a URDF file") from None
+    except OSError as exc:
+        raise RobotFileError(source, "", f"cannot read: {exc.strerror}") from None
+    if len(raw) > _MAX_BYTES:
+        raise RobotFileError(source, "", f"file larger than {_MAX_BYTES} bytes")
+    return robot_from_urdf_string(raw, source=source, strict=strict, base=base, tip=tip,
+                                  massless_ok=massless_ok)
+
+
+def robot_from_urdf_string(text: str | bytes, *, source: str = "<string>", strict: bool = False,
+                           base: str | None = None, tip: str | None = None,
+                           massless_ok: bool = False) -> Robot:
+    """Like :func:`load_urdf`, from the URDF text itself (*source* names it in messages)."""
+    tree = read_urdf_tree(text, source=source)
+    return _reduce(tree, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
+
+
+def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
+    """Parse URDF text safely and check that its links and joints form one tree.
+
+    Raises
+    ------
+    RobotFileError
+        Malformed XML, entity declarations, unknown joint types, non-numeric
+        values, a missing parent or child link, a closed loop or cycle.
+    """
+    root = _parse_xml(text, source)
+    if root.tag != "robot":
+        raise RobotFileError(source, f"<{_local(root.tag)}>", "the root element of a URDF file must be <robot>")
+    for el in root.iter():
+        if isinstance(el.tag, str) and el.tag.startswith("{") and "xacro" in el.tag:
+            raise RobotFileError(source, f"<xacro:{_local(el.tag)}>",
+                                 "an unexpanded xacro element; run xacro on the file first")
+    links: dict[str, URDFLink] = {}
+    for el in root.findall("link"):
+        link = _read_link(source, el)
+        if link.name in links:
+            raise RobotFileError(source, f"link '{link.name}'", "defined twice")
+        links[link.name] = link
+    if not links:
+        raise RobotFileError(source, "<robot>", "no <link> elements")
+    joints: dict[str, URDFJoint] = {}
+    for el in root.findall("joint"):
+        joint = _read_joint(source, el)
+        if joint.name in joints:
+            raise RobotFileError(source, f"joint '{joint.name}'", "defined twice")
+        joints[joint.name] = joint
+    if len(root.findall("loop_joint")) or len(root.findall("loop")):
+        raise RobotFileError(source, "<loop_joint>", "closed kinematic loops are not supported (serial chains only)")
+    root_link = _check_tree(source, links, joints)
+    # urdfdom requires a name; it is harmless to lack one, so use the file's
+    name = (root.get("name") or "").strip() or (os.path.splitext(os.path.basename(source))[0] or "robot")
+    return URDFTree(name=name, source=source, links=links, joints=joints, root=root_link)
+
+
+# ---------------------------------------------------------------------------
+# XML and values
+
+def _parse_xml(text, source) -> ET.Element:
+    import defusedxml
+    import defusedxml.ElementTree as DET
+
+    try:
+        return DET.fromstring(text, forbid_dtd=False, forbid_entities=True, forbid_external=True)
+    except defusedxml.EntitiesForbidden:
+        raise RobotFileError(source, "<!ENTITY>", "XML entity declarations are not allowed "
+                             "(they can expand without bound or read other files)") from None
+    except defusedxml.ExternalReferenceForbidden:
+        raise RobotFileError(source, "<!DOCTYPE>", "external references in the XML are not allowed") from None
+    except defusedxml.DTDForbidden:  # pragma: no cover - forbid_dtd is False
+        raise RobotFileError(source, "<!DOCTYPE>", "a DTD is not allowed") from None
+    except defusedxml.DefusedXmlException as exc:
+        raise RobotFileError(source, "", f"unsafe XML: {type(exc).__name__}") from None
+    except ET.ParseError as exc:
+        raise RobotFileError(source, "", f"malformed XML: {exc}") from None
+    except (ValueError, RecursionError) as exc:  # e.g. a bad encoding declaration
+        raise RobotFileError(source, "", f"malformed XML: {exc}") from None
+
+
+def _local(tag) -> str:
+    return tag.rsplit("}", 1)[-1] if isinstance(tag, str) else "?"
+
+
+def _number(source, field, attr, text) -> float:
+    word = text.strip()
+    if not _NUMBER_RE.match(word):
+        hint = " (an unexpanded xacro expression? run xacro first)" if "$" in word else ""
+        raise RobotFileError(source, field, f"{attr}: {word!r} is not a number{hint}")
+    value = float(word)
+    if not math.isfinite(value):
+        raise RobotFileError(source, field, f"{attr}: {word!r} is not finite")
+    return 0.0 if value == 0 else value
+
+
+def _numbers(source, field, el, attr, count, default):
+    text = el.get(attr) if el is not None else None
+    if text is None:
+        return default
+    words = text.split()
+    if len(words) != count:
+        raise RobotFileError(source, field, f"{attr}={text!r}: expected {count} numbers, got {len(words)}")
+    return tuple(_number(source, field, attr, w) for w in words)
+
+
+def _single(source, field, el, tag):
+    found = el.findall(tag)
+    if len(found) > 1:
+        raise RobotFileError(source, field, f"more than one <{tag}>")
+    return found[0] if found else None
+
+
+def _origin(source, field, el):
+    origin = _single(source, field, el, "origin")
+    xyz = _numbers(source, f"{field} <origin>", origin, "xyz", 3, (0.0, 0.0, 0.0))
+    rpy = _numbers(source, f"{field} <origin>", origin, "rpy", 3, (0.0, 0.0, 0.0))
+    return xyz, rpy
+
+
+def _read_link(source, el) -> URDFLink:
+    name = (el.get("name") or "").strip()
+    if not name:
+        raise RobotFileError(source, "<link>", "missing name attribute")
+    field = f"link '{name}' <inertial>"
+    inertial_el = _single(source, f"link '{name}'", el, "inertial")
+    if inertial_el is None:
+        return URDFLink(name, None)
+    xyz, rpy = _origin(source, field, inertial_el)
+    mass_el = _single(source, field, inertial_el, "mass")
+    if mass_el is None or mass_el.get("value") is None:
+        raise RobotFileError(source, field, "missing <mass value=...>")
+    mass = _number(source, f"{field} <mass>", "value", mass_el.get("value"))
+    inertia_el = _single(source, field, inertial_el, "inertia")
+    if inertia_el is None:
+        raise RobotFileError(source, field, "missing <inertia ixx=... iyy=... izz=... ixy=... ixz=... iyz=...>")
+    entries = []
+    for attr in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"):
+        value = inertia_el.get(attr)
+        if value is None:
+            raise RobotFileError(source, f"{field} <inertia>", f"missing attribute {attr}")
+        entries.append(_number(source, f"{field} <inertia>", attr, value))
+    return URDFLink(name, URDFInertial(xyz, rpy, mass, tuple(entries)))
+
+
+def _read_joint(source, el) -> URDFJoint:
+    name = (el.get("name") or "").strip()
+    if not name:
+        raise RobotFileError(source, "<joint>", "missing name attribute")
+    field = f"joint '{name}'"
+    kind = (el.get("type") or "").strip()
+    if not kind:
+        raise RobotFileError(source, field, "missing type attribute")
+    if kind not in _JOINT_TYPES:
+        raise RobotFileError(source, field, f"unknown joint type {kind!r} (allowed: {', '.join(_JOINT_TYPES)})")
+    ends = {}
+    for end in ("parent", "child"):
+        e = _single(source, field, el, end)
+        link = (e.get("link") or "").strip() if e is not None else ""
+        if not link:
+            raise RobotFileError(source, f"{field} <{end}>", "missing (expected <%s link=\"...\"/>)" % end)
+        ends[end] = link
+    xyz, rpy = _origin(source, field, el)
+    axis_el = _single(source, field, el, "axis")
+    axis = _numbers(source, f"{field} <axis>", axis_el, "xyz", 3, (1.0, 0.0, 0.0))
+    mimic_el = _single(source, field, el, "mimic")
+    mimic = None
+    if mimic_el is not None:
+        mimic = (mimic_el.get("joint") or "").strip() or "?"
+    return URDFJoint(name, kind, ends["parent"], ends["child"], xyz, rpy, axis, mimic)
+
+
+def _check_tree(source, links, joints) -> str:
+    parent_of: dict[str, URDFJoint] = {}
+    for j in joints.values():
+        for end, link in (("parent", j.parent), ("child", j.child)):
+            if link not in links:
+                raise RobotFileError(source, f"joint '{j.name}' <{end}>", f"no link named '{link}'")
+        if j.parent == j.child:
+            raise RobotFileError(source, f"joint '{j.name}'", f"link '{j.child}' is its own parent (a cycle)")
+        if j.child in parent_of:
+            raise RobotFileError(source, f"link '{j.child}'",
+                                 f"is the child of two joints, '{parent_of[j.child].name}' and '{j.name}' "
+                                 "(a closed loop; krondyn handles serial chains only)")
+        parent_of[j.child] = j
+    # every link must reach a root by following parents; a repeat is a cycle
+    for start in links:
+        seen = [start]
+        link = start
+        while link in parent_of:
+            link = parent_of[link].parent
+            if link in seen:
+                loop = seen[seen.index(link):]
+                down = [loop[0], *reversed(loop[1:]), loop[0]]
+                raise RobotFileError(source, f"link '{link}'", "the joints form a cycle: "
+                                     + " -> ".join(f"'{k}'" for k in down) + " (no link is the root)")
+            seen.append(link)
+    roots = [k for k in links if k not in parent_of]
+    if len(roots) > 1:
+        raise RobotFileError(source, "<robot>", f"more than one root link ({_listing(roots)}): "
+                             "every link but one must be the child of a joint")
+    return roots[0]
+
+
+def _listing(names) -> str:
+    names = list(names)
+    shown = ", ".join(f"'{k}'" for k in names[:_MAX_LISTED])
+    return shown + (f", ... ({len(names)} in all)" if len(names) > _MAX_LISTED else "")
+
+
+# ---------------------------------------------------------------------------
+# the chain: base → tip, fixed and held joints merged
+
+def _num(v: float) -> se.Basic:
+    """An exact SymEngine number: integers stay integers, other floats RealDouble."""
+    v = float(v)
+    if v == 0:
+        return se.Integer(0)
+    if v.is_integer() and abs(v) < 2**53:
+        return se.Integer(int(v))
+    return se.RealDouble(v)
+
+
+def _transform(joint_or_inertial) -> tuple:
+    """The fixed transform (xyz, rpy) of a joint origin or an inertial origin."""
+    xyz, rpy = joint_or_inertial.xyz, joint_or_inertial.rpy
+    if not any(xyz) and not any(rpy):
+        return IDENTITY
+    return rpy_transform(tuple(map(_num, xyz)), tuple(map(_num, rpy)))
+
+
+def _compose(a, b):
+    if a is IDENTITY:
+        return b
+    if b is IDENTITY:
+        return a
+    return matmul4(a, b)
+
+
+def _floats(t) -> np.ndarray:
+    return np.array([[float(e) for e in row] for row in t], dtype=float)
+
+
+def _path(tree: URDFTree, base: str, tip: str) -> list[URDFJoint]:
+    """The joints from *base* down to *tip*."""
+    path, link = [], tip
+    while link != base:
+        j = tree.parent_joint(link)
+        if j is None:
+            raise RobotFileError(tree.source, "--tip", f"link '{tip}' is not below the base link '{base}'")
+        path.append(j)
+        link = j.parent
+    return path[::-1]
+
+
+def _single_chain(tree: URDFTree, base: str) -> list[URDFJoint]:
+    """The base→tip path of a tree that is a single chain once fixed joints are merged."""
+    path, link = [], base
+    while True:
+        moving = []          # (joint, fixed joints leading to it), in depth-first file order
+        stack = [(link, [])]
+        while stack:
+            here, fixed = stack.pop()
+            kids = tree.children(here)
+            moving += [(j, fixed) for j in kids if j.type != "fixed"]
+            stack += [(j.child, fixed + [j]) for j in reversed(kids) if j.type == "fixed"]
+        if not moving:
+            return path
+        if len(moving) > 1:
+            parents = {j.parent for j, _ in moving}
+            where = f"at link '{moving[0][0].parent}'" if len(parents) == 1 else f"below link '{link}'"
+            raise RobotFileError(
+                tree.source, "--tip",
+                f"the robot is not a single chain: {where} the joints "
+                f"{_listing(j.name for j, _ in moving)} branch; choose the chain's end with --tip LINK "
+                f"(the other joints are then held at zero). Candidate tips: {_listing(tree.leaves(base))}")
+        joint, fixed = moving[0]
+        path += fixed + [joint]
+        link = joint.child
+
+
+def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
+            massless_ok: bool) -> Robot:
+    source = tree.source
+    notes: list[str] = []
+    if base is None:
+        base = tree.root
+    elif base not in tree.links:
+        raise RobotFileError(source, "--base", f"no link named '{base}' (links: {_listing(tree.links)})")
+    if tip is not None and tip not in tree.links:
+        raise RobotFileError(source, "--tip", f"no link named '{tip}' (links: {_listing(tree.links)})")
+    path = _single_chain(tree, base) if tip is None else _path(tree, base, tip)
+    chain = [j for j in path if j.type != "fixed"]
+    for j in chain:
+        if j.type in ("floating", "planar"):
+            hint = f"; start the chain after it with --base {j.child}" if j is chain[0] else ""
+            raise RobotFileError(source, f"joint '{j.name}'",
+                                 f"{j.type} joints are not supported (one degree of freedom per joint){hint}")
+        if j.mimic is not None:
+            raise RobotFileError(source, f"joint '{j.name}' <mimic>",
+                                 f"mimic joints are not supported (it follows joint '{j.mimic}'); "
+                                 "end the chain before it with --tip")
+    if not chain:
+        end = f"'{tip}'" if tip is not None else "any link"
+        raise RobotFileError(source, "--tip" if tip else "<robot>",
+                             f"no moving joint between the base link '{base}' and {end}")
+    chain_names = {j.name for j in chain}
+
+    # gravity: (0, 0, -g) in the root link's frame, expressed in the base link's frame
+    g = se.Symbol("g")
+    gravity = (se.Integer(0), se.Integer(0), -g)
+    if base != tree.root:
+        T = IDENTITY
+        for j in _path(tree, tree.root, base):
+            T = _compose(T, _transform(j))
+        gravity = tuple(-g * T[2][c] for c in range(3))
+        notes.append(f"the links above the base link '{base}' are fixed to the world and left out; "
+                     "gravity is (0, 0, -g) in the root link's frame, turned into the base link's frame")
+
+    held: list[str] = []
+
+    def members(body_link: str):
+        """The links rigidly attached to *body_link*: (name, transform) pairs, held joints at zero."""
+        out, stack = [], [(body_link, IDENTITY)]
+        while stack:
+            link, X = stack.pop()
+            out.append((link, X))
+            for j in reversed(tree.children(link)):
+                if j.name in chain_names:
+                    continue
+                if j.type != "fixed":
+                    held.append(j.name)
+                stack.append((j.child, _compose(X, _transform(j))))
+        return out
+
+    # composition of fixed transforms along the path from each body's link to the next moving joint
+    links: list[Link] = []
+    X = IDENTITY
+    members(base)                            # world-fixed: only to record held joints
+    world_held = list(held)
+    body_of: dict[str, str] = {}
+    for j in path:
+        if j.type == "fixed":
+            X = _compose(X, _transform(j))
+            continue
+        origin = _compose(X, _transform(j))
+        kind = _MOVING[j.type]
+        axis = _axis(source, j, strict)
+        parts = members(j.child)
+        for name, _ in parts:
+            body_of[name] = j.child
+        inertial = _body_inertial(source, tree, j, parts, strict=strict, massless_ok=massless_ok, notes=notes)
+        links.append(Link(name=j.child, joint=kind, origin=origin, axis=axis, tip=IDENTITY, inertial=inertial))
+        X = IDENTITY
+    if held:
+        order = list(tree.joints)
+        held.sort(key=order.index)
+        merged = [k for k in held if k not in world_held]
+        text = f"held at zero (not on the chain '{base}' -> '{links[-1].name if tip is None else tip}'): " \
+               f"joints {_listing(held)}"
+        if merged:
+            into = sorted({body_of.get(tree.joints[k].child, "?") for k in merged})
+            text += f"; their links are merged into {_listing(into)}"
+        notes.append(text)
+    for k in held:
+        jt = tree.joints[k]
+        if jt.mimic is not None and jt.mimic in chain_names:
+            raise RobotFileError(source, f"joint '{k}' <mimic>",
+                                 f"follows joint '{jt.mimic}' on the chain, so it cannot be held at zero; "
+                                 "mimic joints are not supported")
+    return Robot(name=tree.name, links=tuple(links), gravity=gravity,
+                 parameters=(("g", STANDARD_GRAVITY),), convention=None, source=source, notes=tuple(notes))
+
+
+def _axis(source, j: URDFJoint, strict: bool):
+    field = f"joint '{j.name}' <axis>"
+    norm = math.sqrt(sum(a * a for a in j.axis))
+    if norm == 0:
+        raise RobotFileError(source, field, f"zero axis xyz=\"{_show(j.axis)}\"")
+    axis = j.axis
+    if abs(norm - 1) > 1e-9:
+        msg = f"axis xyz=\"{_show(j.axis)}\" is not a unit vector (norm {norm:.9g}); normalised"
+        if strict:
+            raise RobotFileError(source, field, msg.replace("; normalised", "") + " (strict)")
+        warnings.warn(PhysicalWarning(f"{source}: {field}: {msg}"), stacklevel=5)
+        axis = tuple(a / norm for a in axis)
+    return tuple(_num(a) for a in axis)
+
+
+def _show(values) -> str:
+    return " ".join(f"{v:.17g}" for v in values)
+
+
+def _inertial_expr(m, c, I) -> Inertial:
+    return Inertial(mass=_num(m), com=tuple(_num(x) for x in c),
+                    inertia=tuple(_num(x) for x in (I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2])))
+
+
+def _is_empty(inertial: URDFInertial) -> bool:
+    return inertial.mass == 0 and not any(inertial.inertia)
+
+
+def _body_inertial(source, tree: URDFTree, joint: URDFJoint, parts, *, strict, massless_ok, notes) -> Inertial:
+    """Mass, com and inertia of the rigid body moved by *joint*, in the joint frame."""
+    with_data = [(name, X, tree.links[name].inertial) for name, X in parts if tree.links[name].inertial is not None]
+    body = joint.child
+    merged = [name for name, _ in parts if name != body]
+    label = f"link '{body}'" + (f" (with {_listing(merged)} merged)" if merged else "")
+    if not with_data:
+        if not massless_ok:
+            raise RobotFileError(source, f"link '{body}' <inertial>",
+                                 f"missing: the link moved by joint '{joint.name}' has no inertial data"
+                                 + (f" (nor have {_listing(merged)})" if merged else "")
+                                 + "; pass --massless-ok (massless_ok=True) to treat it as massless")
+        notes.append(f"link '{body}' (moved by joint '{joint.name}') has no <inertial>: taken as massless")
+        zero = se.Integer(0)
+        return Inertial(zero, (zero, zero, zero), (zero,) * 6)
+    for name, _, ui in with_data:
+        # every link's own data is checked; all-zero data (a massless frame) is not a warning
+        _check(source, f"link '{name}' <inertial>", ui, strict=strict, warn=not _is_empty(ui))
+    if len(with_data) == 1 and with_data[0][1] is IDENTITY:
+        name, _, ui = with_data[0]
+        if not any(ui.rpy):
+            inertial = Inertial(mass=_num(ui.mass), com=tuple(map(_num, ui.xyz)), inertia=tuple(map(_num, ui.inertia)))
+            if _is_empty(ui):
+                check_inertial(source, label, inertial, {}, strict=strict)
+            return inertial
+    masses, coms, tensors = [], [], []
+    for name, X, ui in with_data:
+        F = _floats(_compose(X, _transform(ui)))       # inertial frame in the body frame
+        R, p = F[:3, :3], F[:3, 3]
+        xx, yy, zz, xy, xz, yz = ui.inertia
+        I = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        masses.append(ui.mass)
+        coms.append(p)
+        tensors.append(R @ I @ R.T)
+    m = float(sum(masses))
+    if len(with_data) == 1:
+        com, I = coms[0], tensors[0]
+    else:
+        com = sum(mk * ck for mk, ck in zip(masses, coms)) / m if m > 0 else np.zeros(3)
+        I = np.zeros((3, 3))
+        for mk, ck, Ik in zip(masses, coms, tensors):
+            d = ck - com
+            I = I + Ik + mk * (float(d @ d) * np.eye(3) - np.outer(d, d))    # parallel-axis theorem
+    I = (I + I.T) / 2
+    inertial = _inertial_expr(m, com, I)
+    if len(with_data) > 1 or all(_is_empty(ui) for _, _, ui in with_data):
+        check_inertial(source, label, inertial, {}, strict=strict)
+    return inertial
+
+
+def _check(source, field, ui: URDFInertial, *, strict, warn):
+    inertial = Inertial(mass=_num(ui.mass), com=tuple(map(_num, ui.xyz)), inertia=tuple(map(_num, ui.inertia)))
+    if warn:
+        check_inertial(source, field, inertial, {}, strict=strict)
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PhysicalWarning)
+        check_inertial(source, field, inertial, {}, strict=False)

@@ -1,0 +1,7 @@
+<?xml version="1.0"?>
+<!-- link l1 has a negative mass -->
+<robot name="bad">
+  <link name="base"/>
+  <joint name="j1" type="continuous"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/></joint>
+  <link name="l1"><inertial><mass value="-1.5"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+</robot>

@@ -1,0 +1,208 @@
+"""Conversion both ways (krondyn.io.convert, ``krondyn convert``).
+
+* every built-in DH robot → URDF → krondyn.load gives the same M, C, g at 20
+  seeded random states, and Pinocchio's buildModelFromXML of that URDF text
+  (its own parser, its own algorithms) gives them too, to 1e-10 relative;
+* URDF → robot file (YAML) → load gives the same description and model;
+* DH robot → robot file → load gives the identical description.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import warnings
+
+import numpy as np
+import pytest
+import symengine as se
+import yaml
+
+import krondyn
+from krondyn.io.convert import robot_to_mapping, robot_to_urdf, robot_to_yaml, rpy_from_rotation
+from krondyn.io.robotfile import robot_from_mapping
+from krondyn.io.urdf import robot_from_urdf_string
+from krondyn.transforms import rpy_transform
+from engines import PinocchioRef, assert_close, random_states
+from test_urdf import DATA, evaluator, example_robot_data, pin_config
+
+pin = pytest.importorskip("pinocchio")  # a test dependency: CI installs it
+
+
+def quiet_load(name, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.PhysicalWarning)
+        return krondyn.load(name, **kw)
+
+
+def gravity_magnitude(robot) -> float:
+    values = {se.Symbol(k): v for k, v in robot.parameters}
+    return float(np.linalg.norm([float(e.subs(values)) for e in robot.gravity]))
+
+
+def without_actuators(robot):
+    return dataclasses.replace(robot, links=tuple(dataclasses.replace(link, actuator=None) for link in robot.links))
+
+
+def numbers(t):
+    return np.array([[float(e) for e in row] for row in t])
+
+
+@pytest.mark.parametrize("name", krondyn.builtin_names())
+def test_dh_robot_to_urdf_and_back_and_pinocchio(name):
+    robot = without_actuators(quiet_load(name))       # URDF cannot hold actuator data
+    text = robot_to_urdf(robot)
+    g = gravity_magnitude(robot)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.PhysicalWarning)   # the built-ins' own warnings, again
+        back = robot_from_urdf_string(text, source=f"{name}.urdf").with_parameters(g=g)
+    assert back.n == robot.n
+    assert [link.joint for link in back.links] == [link.joint for link in robot.links]
+    assert [link.name for link in back.links] == [link.name for link in robot.links]
+    model = pin.buildModelFromXML(text)
+    model.gravity.linear = np.array([0.0, 0.0, -g])
+    ref = PinocchioRef(model)
+    ours, theirs = evaluator(robot), evaluator(back)
+    for q, qd, qdd in random_states(robot.n, 20, seed=7):
+        M0, C0, g0 = ours(q, qd)
+        M1, C1, g1 = theirs(q, qd)
+        floor_c = float(np.abs(M0).max() * np.abs(qd).max())
+        assert_close(M1, M0, what=f"{name} M (URDF)")
+        assert_close(C1, C0, what=f"{name} C (URDF)", floor=floor_c)
+        assert_close(g1, g0, what=f"{name} g (URDF)")
+        qp = pin_config(model, q)
+        assert_close(ref.M(qp), M0, what=f"{name} M (Pinocchio)")
+        assert_close(ref.C(qp, qd), C0, what=f"{name} C (Pinocchio)", floor=floor_c)
+        assert_close(ref.g(qp), g0, what=f"{name} g (Pinocchio)")
+        assert_close(ref.tau(qp, qd, qdd), M0 @ qdd + C0 @ qd + g0, what=f"{name} tau (Pinocchio)")
+
+
+def test_standard_dh_layout_keeps_inertial_data_verbatim():
+    robot = quiet_load("paper-3link")
+    text = robot_to_urdf(robot)
+    # link1 is the joint frame; the fixed joint1_tip = Rz(0) Tz(l0) Tx(0) Rx(-pi/2) leads to DH frame 1
+    assert '<joint name="joint1_tip" type="fixed">' in text
+    assert '<origin xyz="0 0 0.294" rpy="-1.5707963267948966 0 0"/>' in text
+    assert '<inertia ixx="0.0835" ixy="0" ixz="0" iyy="0.0304" iyz="0" izz="0.0835"/>' in text
+    assert "<link name=\"world\"/>" not in text        # gravity is already along -z
+
+
+def test_gravity_not_along_minus_z_turns_the_base():
+    robot = quiet_load("planar2r")                     # gravity (0, -g, 0)
+    text = robot_to_urdf(robot)
+    assert '<link name="world"/>' in text and 'rpy="1.5707963267948966 0 0"' in text
+    assert "with_parameters(g=9.81)" in text
+    # an arbitrary direction too: gravity (1, 2, -3)/|.| * 9.81
+    tilted = dataclasses.replace(robot, gravity=(se.Integer(1), se.Integer(2), se.Integer(-3)))
+    back = robot_from_urdf_string(robot_to_urdf(tilted)).with_parameters(g=float(np.sqrt(14)))
+    ours, theirs = evaluator(tilted), evaluator(back)
+    for q, qd, _ in random_states(2, 5, seed=3):
+        assert_close(theirs(q, qd)[2], ours(q, qd)[2], what="g, tilted gravity")
+
+
+def test_actuators_need_drop():
+    robot = quiet_load("puma560")
+    with pytest.raises(krondyn.RobotFileError, match="--drop-actuators"):
+        robot_to_urdf(robot)
+    assert "<robot" in robot_to_urdf(robot, drop_actuators=True)
+
+
+def test_symbolic_parameters_need_values():
+    robot = quiet_load("planar2r").without_values(["m1"])
+    with pytest.raises(krondyn.RobotFileError, match="URDF needs numbers: no value for m1"):
+        robot_to_urdf(robot)
+
+
+def test_urdf_to_robot_file_and_back():
+    path = DATA / "testarm.urdf"
+    robot = krondyn.load(path)
+    data = yaml.safe_load(robot_to_yaml(robot))
+    assert data == yaml.safe_load(yaml.safe_dump(robot_to_mapping(robot)))      # the text is the mapping
+    assert all("origin" in link and "axis" in link for link in data["links"])
+    again = robot_from_mapping(data, source="testarm.yaml")
+    assert again.n == robot.n and again.values == robot.values and again.gravity == robot.gravity
+    for a, b in zip(robot.links, again.links):
+        assert (a.name, a.joint, a.axis, a.inertial) == (b.name, b.joint, b.axis, b.inertial)
+        np.testing.assert_allclose(numbers(b.origin), numbers(a.origin), rtol=0, atol=4e-16)
+    ours, theirs = evaluator(robot), evaluator(again)
+    for q, qd, _ in random_states(robot.n, 20, seed=9):
+        for x, y, what in zip(theirs(q, qd), ours(q, qd), "MCg"):
+            assert_close(x, y, what=f"testarm {what} (YAML)", floor=1.0)
+
+
+def test_real_urdf_to_robot_file_keeps_the_numbers():
+    robot = krondyn.load(example_robot_data("ur_description/urdf/ur5_robot.urdf"))
+    again = robot_from_mapping(yaml.safe_load(robot_to_yaml(robot)))
+    for a, b in zip(robot.links, again.links):
+        assert a.inertial == b.inertial and a.axis == b.axis
+        np.testing.assert_allclose(numbers(b.origin), numbers(a.origin), rtol=0, atol=4e-16)
+    text = robot_to_yaml(robot)
+    assert "origin: {xyz: [0, 0.13585, 0], rpy: [0, 1.57079632679, 0]}" in text
+
+
+@pytest.mark.parametrize("name", krondyn.builtin_names())
+def test_dh_robot_to_robot_file_is_identical(name):
+    robot = quiet_load(name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.PhysicalWarning)
+        again = robot_from_mapping(yaml.safe_load(robot_to_yaml(robot)), source=robot.source)
+    assert again.canonical() == robot.canonical()
+
+
+def test_rpy_from_rotation_round_trip_including_gimbal_lock():
+    rng = np.random.default_rng(0)
+    angles = [tuple(rng.uniform(-np.pi, np.pi, 3)) for _ in range(50)]
+    angles += [(0.3, np.pi / 2, -0.2), (0.3, -np.pi / 2, 1.0), (0, 0, np.pi), (np.pi, 0, 0)]
+    for rpy in angles:
+        R = numbers(rpy_transform((0, 0, 0), tuple(se.RealDouble(a) for a in rpy)))[:3, :3]
+        back = numbers(rpy_transform((0, 0, 0), tuple(se.RealDouble(a) for a in rpy_from_rotation(R))))[:3, :3]
+        np.testing.assert_allclose(back, R, atol=1e-15)
+
+
+# ---------------------------------------------------------------------------
+# command line
+
+def test_cli_convert_stdout_and_atomic_output(tmp_path, capsys):
+    from krondyn.cli import main
+    assert main(["convert", "paper-3link", "--to", "urdf"]) == 0
+    printed = capsys.readouterr().out
+    target = tmp_path / "paper.urdf"
+    target.write_text("old contents")
+    assert main(["convert", "paper-3link", "--to", "urdf", "--output", str(target)]) == 0
+    assert target.read_text() == printed
+    assert sorted(os.listdir(tmp_path)) == ["paper.urdf"]         # no temporary file left behind
+    umask = os.umask(0)
+    os.umask(umask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask        # a normal file's mode, not mkstemp's 0600
+    out_yaml = tmp_path / "paper.yaml"
+    assert main(["convert", str(target), "--to", "yaml", "-o", str(out_yaml)]) == 0
+    assert krondyn.load(out_yaml).n == 3
+
+
+def test_cli_convert_errors_and_notes(tmp_path, capsys):
+    from krondyn.cli import main
+    assert main(["convert", "puma560", "--to", "urdf"]) == 2
+    assert "--drop-actuators" in capsys.readouterr().err
+    assert main(["convert", "puma560", "--to", "urdf", "--drop-actuators"]) == 0
+    assert "krondyn: note: actuator data" in capsys.readouterr().err
+    assert main(["convert", str(DATA / "branched.urdf"), "--tip", "a_tip", "--to", "yaml"]) == 0
+    captured = capsys.readouterr()
+    assert "krondyn: note: held at zero" in captured.err
+    assert "# held at zero" in captured.out                      # the note goes into the file as a comment
+    missing = tmp_path / "no" / "such" / "dir" / "x.urdf"
+    assert main(["convert", "planar2r", "--to", "urdf", "--output", str(missing)]) == 2
+    assert "--output: cannot write" in capsys.readouterr().err
+
+
+def test_panda_urdf_round_trip_through_krondyn_is_exact():
+    """Vendor URDF → krondyn → URDF: Pinocchio sees the same (reduced) Panda."""
+    path = example_robot_data("panda_description/urdf/panda.urdf")
+    robot = krondyn.load(path, tip="panda_hand_tcp")
+    text = robot_to_urdf(robot)
+    mine = pin.buildModelFromXML(text)
+    full = pin.buildModelFromUrdf(str(path))
+    lock = [full.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
+    vendor = pin.buildReducedModel(full, lock, pin.neutral(full))
+    a, b = PinocchioRef(mine), PinocchioRef(vendor)
+    for q, qd, qdd in random_states(7, 20, seed=2):
+        assert_close(a.tau(pin_config(mine, q), qd, qdd), b.tau(q, qd, qdd), what="Panda tau")
+        assert_close(a.M(pin_config(mine, q)), b.M(q), what="Panda M")
