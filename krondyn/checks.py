@@ -53,7 +53,8 @@ class CheckReport:
             f"for comparison, Mdot - 2C' with C' = U - V^T/2: {self.factor_skew_error:.2e} (not skew in general)",
         ]
         for name, value in self.symbolic.items():
-            out.append(f"symbolic: {name}: {'not attempted' if value is None else flag(value)}")
+            shown = "not attempted (n > 4 or floating-point coefficients)" if value is None else flag(value)
+            out.append(f"symbolic: {name}: {shown}")
         return out
 
 
@@ -66,7 +67,9 @@ def symbolic_checks(model: Model, *, max_n: int = 4) -> dict:
     dyn = model.dynamics
     n = model.n
     names = ["M symmetric", "Mdot - 2C skew", "C equals Christoffel C", "C' qd equals C qd"]
-    if n > max_n:
+    if n > max_n or _has_floats(dyn.M):
+        # Floating-point coefficients (URDF numbers, substituted values) leave
+        # round-off residues that expansion cannot cancel: numeric checks only.
         return dict.fromkeys(names, None)
     qd = se.DenseMatrix(n, 1, list(dyn.robot.qd))
     S = se.DenseMatrix(dyn.U) - 2 * se.DenseMatrix(dyn.C)
@@ -138,6 +141,14 @@ def check_model(model: Model, *, states: int = 20, seed: int = 0, symbolic: bool
     sym = symbolic_checks(model) if symbolic else {}
     return CheckReport(states, worst["sym"], worst["eig"], worst["skew"], worst["cqd"], worst["cc"],
                        worst["fskew"], sym)
+
+
+def _has_floats(m) -> bool:
+    def walk(e):
+        if isinstance(e, se.RealDouble):
+            return True
+        return any(walk(a) for a in e.args)
+    return any(walk(e) for e in m)
 
 
 def _free(dyn) -> list[str]:
