@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Set-up and entry points for krondyn on a fresh machine.
-#   ./run.sh paper   install into .venv, then reproduce the paper's Section 5 example
+#   ./run.sh paper   install into .venv, then reproduce the paper's Section 5 example:
+#                    the closed-form M, C, g (simplified) and the feedforward experiment
+#                    on Pinocchio and MuJoCo, written to out/paper/
 #   ./run.sh test    install into .venv (with test dependencies), then run the whole test suite
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -17,7 +19,9 @@ fi
 case "${1:-}" in
   paper)
     shift
-    .venv/bin/krondyn derive paper-3link --simplify "$@"
+    .venv/bin/krondyn derive paper-3link --simplify
+    .venv/bin/krondyn paper --output out/paper "$@"
+    echo "report: out/paper/report.md (figures torques.png, tracking.png; results.json)"
     ;;
   test)
     shift

@@ -21,6 +21,20 @@ from .model import Model, derive
 from .robot import Robot, substitute
 from .robots import builtin_names
 
-__all__ = ["__version__", "load", "derive", "kinematics", "dynamics", "substitute", "builtin_names",
+
+def compile(robot, backend=None, free=None, **options):
+    """A fast numeric model (C or NumPy) of *robot*; see :func:`krondyn.codegen.compile`."""
+    from .codegen import compile as _compile  # imported on first use: keeps `import krondyn` cheap
+    return _compile(robot, backend, free, **options)
+
+# The function, not the module: imported eagerly so that ``krondyn.simulate`` stays the
+# function after ``krondyn.simulate`` the module is loaded (it imports only NumPy at
+# import time; SciPy is imported on the first call).
+from .simulate import simulate
+# Likewise the function ``regressor`` (NumPy and SymEngine only at import; SciPy on first use).
+from .regressor import regressor
+
+__all__ = ["__version__", "load", "derive", "compile", "kinematics", "dynamics", "substitute", "builtin_names", "simulate",
+           "regressor",
            "Robot", "Kinematics", "Dynamics", "Model",
            "KrondynError", "RobotFileError", "StateError", "PhysicalWarning"]

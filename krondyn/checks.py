@@ -118,7 +118,7 @@ def check_model(model: Model, *, states: int = 20, seed: int = 0, symbolic: bool
     sub_syms = [se.Symbol(k) for k in names]
     args = list(robot.q) + list(robot.qd) + sub_syms
     mats = [dyn.M, dyn.C, dyn.C_christoffel, dyn.C_factor, dyn.U]
-    f = se.Lambdify(args, [e for m in mats for e in m], cse=True)
+    f = se.Lambdify(args, [e for m in mats for e in m], cse=True, backend="lambda")
     pvals = [vals[k] for k in names]
     worst = dict(sym=0.0, eig=np.inf, skew=0.0, cqd=0.0, cc=0.0, fskew=0.0)
     for _ in range(states):

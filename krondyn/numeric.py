@@ -1,4 +1,5 @@
-"""Numeric evaluation at one state, for ``krondyn eval``."""
+"""Numeric evaluation at one state, for ``krondyn eval``: through the compiled
+model of :func:`krondyn.compile` (cached on disk, so a second call is fast)."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,19 +8,30 @@ __all__ = ["evaluate_once"]
 
 
 def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False) -> dict:
-    """M, C, g, τ (and friction where the robot has actuators) at one state."""
-    import symengine as se
+    """M, C, g and τ at one state, and the friction where the robot has actuators.
 
-    from .dynamics import dynamics
-    from .kinematics import kinematics
-    from .robot import substitute
+    Parameters
+    ----------
+    robot : Robot
+    q, qd, qdd : array_like, shape (n,)
+    backend : {"c", "numpy"}, optional
+        As in :func:`krondyn.compile` (default: compiled C, NumPy where no compiler is found).
+    quiet : bool
+        No progress display.
 
-    dyn = dynamics(kinematics(substitute(robot)))
-    n = robot.n
-    flat = [e for m in (dyn.M, dyn.C, dyn.g) for e in m]
-    f = se.Lambdify(list(robot.q) + list(robot.qd), flat, cse=True)
-    out = np.asarray(f(np.concatenate([q, qd]))).ravel()
-    M = out[: n * n].reshape(n, n)
-    C = out[n * n: 2 * n * n].reshape(n, n)
-    g = out[2 * n * n:]
-    return {"M": M, "C": C, "g": g, "tau": M @ qdd + C @ qd + g}
+    Returns
+    -------
+    dict
+        ``M`` (n, n), ``C`` (n, n), ``g`` (n,), ``tau`` (n,) = M q̈ + C q̇ + g
+        (+ ``friction`` (n,) = G²B q̇ + |G|Tc±, included in τ, when the robot
+        has actuators).
+    """
+    from .codegen import compile as compile_model
+
+    model = compile_model(robot, backend, quiet=quiet)
+    q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
+    M, C, g = model.MCg(q, qd)
+    out = {"M": M, "C": C, "g": g, "tau": model.tau(q, qd, qdd)}
+    if model.has_friction:
+        out["friction"] = model.friction(qd)
+    return out

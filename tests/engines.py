@@ -106,7 +106,7 @@ def symbolic_evaluator(model):
     n = robot.n
     mats = [dyn.M, dyn.C, dyn.g, dyn.C_christoffel, dyn.C_factor, dyn.U]
     flat = [e for m in mats for e in m]
-    f = se.Lambdify(args, flat, cse=True)
+    f = se.Lambdify(args, flat, cse=True, backend="lambda")
 
     def ev(q, qd):
         out = np.asarray(f(np.concatenate([q, qd]))).ravel()

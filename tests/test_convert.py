@@ -25,7 +25,7 @@ from krondyn.transforms import rpy_transform
 from engines import PinocchioRef, assert_close, random_states
 from test_urdf import DATA, evaluator, example_robot_data, pin_config
 
-pin = pytest.importorskip("pinocchio")  # a test dependency: CI installs it
+import pinocchio as pin  # a test dependency (pyproject [test]): never skipped
 
 
 def quiet_load(name, **kw):

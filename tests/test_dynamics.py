@@ -11,7 +11,7 @@ from krondyn.checks import check_model, symbolic_checks
 from krondyn.io.robotfile import robot_from_mapping
 from engines import PinocchioRef, assert_close, dh_numbers, pinocchio_from_dh, random_states, symbolic_evaluator
 
-pytest.importorskip("pinocchio")
+import pinocchio  # noqa: F401  a test dependency (pyproject [test]): never skipped
 
 
 def symbolic_chain(joints, convention="standard"):

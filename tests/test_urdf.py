@@ -27,7 +27,7 @@ import krondyn
 from krondyn.io.urdf import STANDARD_GRAVITY, load_urdf, robot_from_urdf_string
 from engines import PinocchioRef, assert_close, random_states
 
-pin = pytest.importorskip("pinocchio")  # a test dependency: CI installs it
+import pinocchio as pin  # a test dependency (pyproject [test]): never skipped
 
 DATA = Path(__file__).parent / "data" / "urdf"
 STATES = 20

@@ -7,7 +7,7 @@ import krondyn
 from engines import (PinocchioRef, assert_close, dh_numbers, pinocchio_from_dh, random_states,
                      symbolic_evaluator)
 
-pin = pytest.importorskip("pinocchio")  # a test dependency: CI installs it
+import pinocchio as pin  # a test dependency (pyproject [test]): never skipped
 
 DH_ROBOTS = [name for name in krondyn.builtin_names()]
 

@@ -22,6 +22,12 @@ COMMANDS = {
     "robots": "robots",
     "convert": "convert",
     "check": "check",
+    "simulate": "simulate",
+    "paper": "paper",
+    "cache": "cache",
+    "export": "export",
+    "regressor": "regressor",
+    "identify": "identify",
 }
 
 

@@ -1,11 +1,13 @@
-"""``krondyn eval ROBOT --q ...``: numeric M, C, g, τ at one state."""
+"""``krondyn eval ROBOT --q ...``: numeric M, C, g, τ at one state, through the
+compiled model of :func:`krondyn.compile` (cached, so repeated calls are fast)."""
 from __future__ import annotations
 
 from . import robot_arguments
 
 
 def add_parser(sub, name):
-    p = sub.add_parser(name, help="evaluate M, C, g and tau = M qdd + C qd + g at one state")
+    p = sub.add_parser(name, help="evaluate M, C, g and tau = M qdd + C qd + g (+ friction with actuators) "
+                                  "at one state")
     robot_arguments(p)
     p.add_argument("--q", required=True, metavar="Q1,...,QN", help="joint positions (rad or m)")
     p.add_argument("--qd", metavar="QD1,...", help="joint rates (default zeros)")

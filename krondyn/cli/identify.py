@@ -1,0 +1,146 @@
+"""``krondyn identify ROBOT --data run.csv [--validate run2.csv]``: base parameters from measured torques."""
+from __future__ import annotations
+
+from . import robot_arguments
+
+
+def add_parser(sub, name):
+    from .regressor import base_arguments
+    p = sub.add_parser(name, help="estimate the base parameters from a run (CSV of t, q, qd, qdd, tau) "
+                                  "by least squares and a physically consistent fit")
+    robot_arguments(p)
+    p.add_argument("--data", required=True, metavar="RUN.csv",
+                   help="the identification run: header t,q1..qn,qd1..qdn,qdd1..qddn,tau1..taun, numbers only")
+    p.add_argument("--validate", metavar="RUN2.csv", help="a second run to report the torque prediction error on")
+    p.add_argument("--format", choices=["text", "json"], default="text")
+    p.add_argument("--output", "-o", metavar="FILE", help="also write the report to FILE (atomically)")
+    p.add_argument("--unweighted", action="store_true",
+                   help="ordinary least squares (default: weighted by each joint's estimated noise level)")
+    p.add_argument("--no-consistent", action="store_true", help="skip the physically consistent estimate")
+    p.add_argument("--constraint", choices=["pd", "density"], default="pd",
+                   help="consistency: mass > 0 and inertia positive definite (pd, default), or a positive "
+                        "pseudo-inertia (density: adds the triangle inequalities)")
+    p.add_argument("--prior", choices=["generic", "robot"], default="generic",
+                   help="what the consistent fit is pulled to in directions the data cannot see "
+                        "(default generic values; robot: the robot file's values)")
+    base_arguments(p)
+    return p
+
+
+def _num(x):
+    import math
+    x = float(x)
+    return None if not math.isfinite(x) else x
+
+
+def _list(a):
+    return [_num(x) for x in a]
+
+
+def report(robot, ident, data, validation) -> dict:
+    """The JSON-ready report."""
+    import numpy as np
+
+    from ..regressor import inertial_from_standard
+
+    reg, base = ident.base.regressor, ident.base
+    out = {"robot": robot.name, "data": {"file": data.source, "samples": data.samples},
+           "base_count": base.count, "base_names": list(base.expressions),
+           "weighted": ident.weighted, "noise_std": _list(ident.noise_std), "condition": _num(ident.condition),
+           "ls": _list(ident.ls), "ls_std": _list(ident.ls_std),
+           "truth": None if np.isnan(ident.truth).all() else _list(ident.truth)}
+    estimates = ["ls"]
+    if ident.consistent is not None:
+        estimates.append("consistent")
+        th = ident.consistent_standard
+        links = []
+        for i in range(reg.n):
+            idx = [k for k in range(reg.p) if reg.link_of[k] == i]
+            m, c, IC = inertial_from_standard(th[idx[:10]])
+            entry = {"mass": float(m), "com": c.tolist(),
+                     "inertia": [IC[0, 0], IC[1, 1], IC[2, 2], IC[0, 1], IC[0, 2], IC[1, 2]],
+                     "inertia_eigenvalues": np.linalg.eigvalsh(IC).tolist()}
+            for k in idx[10:]:
+                entry[reg.names[k].rstrip("0123456789")] = float(th[k])
+            links.append(entry)
+        out["consistent"] = {"constraint": ident.constraint, "base": _list(ident.consistent),
+                             "standard": dict(zip(reg.names, map(float, th))), "links": links,
+                             "fit": ident.fit}
+    if not np.isnan(ident.truth).all():
+        out["errors"] = {}
+        for est in estimates:
+            e = ident.errors(est)
+            out["errors"][est] = {"error": _list(e["error"]), "relative": _list(e["relative"]),
+                                  "normalized": _list(e["normalized"]),
+                                  "max_abs_normalized": _num(np.nanmax(np.abs(e["normalized"])))}
+    if validation is not None:
+        from ..identify import prediction_error
+        out["validation"] = {"file": validation.source, "samples": validation.samples}
+        for est in estimates:
+            pe = prediction_error(ident, validation, estimate=est)
+            out["validation"][est] = {"rms": _list(pe["rms"]), "relative_rms": _list(pe["relative"]),
+                                      "overall": pe["overall"]}
+    return out
+
+
+def text(rep: dict) -> str:
+    lines = [f"{rep['robot']}: {rep['base_count']} base parameters from {rep['data']['samples']} samples of "
+             f"{rep['data']['file']} ({'weighted' if rep['weighted'] else 'ordinary'} least squares; "
+             f"condition number {rep['condition']:.3g})",
+             "noise std per joint: " + ", ".join(f"{s:.3g}" for s in rep["noise_std"])]
+    cons = rep.get("consistent")
+    head = f"{'base parameter':<44} {'LS':>12} {'std':>9}"
+    if cons:
+        head += f" {'consistent':>12}"
+    if rep["truth"] is not None:
+        head += f" {'truth':>12} {'LS err/std':>10}"
+    lines.append(head)
+    for k, name in enumerate(rep["base_names"]):
+        label = name if len(name) <= 44 else name[:41] + "..."
+        row = f"{label:<44} {rep['ls'][k]:>12.5g} {rep['ls_std'][k]:>9.2g}"
+        if cons:
+            row += f" {cons['base'][k]:>12.5g}"
+        if rep["truth"] is not None:
+            t = rep["truth"][k]
+            nrm = rep["errors"]["ls"]["normalized"][k]
+            row += f" {t:>12.5g} {nrm:>10.2f}" if t is not None and nrm is not None else f" {'?':>12} {'':>10}"
+        lines.append(row)
+    if "errors" in rep:
+        for est, e in rep["errors"].items():
+            lines.append(f"{est}: max |error| / std = {e['max_abs_normalized']:.3g}")
+    if cons:
+        lines.append(f"consistent fit ({cons['constraint']}): {cons['fit']['message']}, "
+                     f"{cons['fit']['newton_steps']} Newton steps, chi2 increase {cons['fit']['misfit']:.3g}")
+        for i, link in enumerate(cons["links"], start=1):
+            lines.append(f"  link {i}: m = {link['mass']:.5g} kg, r_C = {[round(c, 5) for c in link['com']]}, "
+                         f"eig(I_C) = {[float(f'{e:.4g}') for e in link['inertia_eigenvalues']]}")
+    if "validation" in rep:
+        v = rep["validation"]
+        for est in [k for k in ("ls", "consistent") if k in v]:
+            lines.append(f"prediction on {v['file']} ({est}): RMS error "
+                         + ", ".join(f"{100 * r:.3g}%" if r is not None else "-" for r in v[est]["relative_rms"])
+                         + f" of each joint's RMS torque; overall {100 * v[est]['overall']:.3g}%")
+    return "\n".join(lines)
+
+
+def run(args):
+    import json
+
+    from ..identify import identify, read_run, write_text_atomic
+    from ..regressor import regressor
+    from . import load_robot
+    from .regressor import base_of
+
+    robot = load_robot(args)
+    data = read_run(args.data, robot.n)
+    validation = read_run(args.validate, robot.n) if args.validate else None
+    reg = regressor(robot)
+    base = base_of(reg, args)
+    ident = identify(reg, data, base=base, weighted=not args.unweighted, consistent=not args.no_consistent,
+                     constraint=args.constraint, prior=args.prior)
+    rep = report(robot, ident, data, validation)
+    body = json.dumps(rep, indent=1) if args.format == "json" else text(rep)
+    print(body)
+    if args.output:
+        write_text_atomic(args.output, body + "\n")
+    return 0

@@ -1,0 +1,206 @@
+"""``krondyn simulate ROBOT --controller C --reference sin|FILE.csv --duration T --output DIR``.
+
+Simulates the robot (krondyn's forward dynamics, or an independent Pinocchio
+or MuJoCo plant) under one of the controllers of :mod:`krondyn.control`
+built on krondyn's model, and writes DIR/q.png, error.png, torque.png,
+run.csv and summary.json.
+"""
+from __future__ import annotations
+
+from . import robot_arguments
+
+PLANTS = ("krondyn", "pinocchio", "mujoco")
+
+
+def add_parser(sub, name):
+    from ..control import CONTROLLERS
+    p = sub.add_parser(name, help="simulate a controller tracking a reference; plots, CSV and a JSON summary")
+    robot_arguments(p)
+    p.add_argument("--controller", required=True, choices=sorted(CONTROLLERS), help="the control law")
+    p.add_argument("--reference", default="sin", metavar="sin|FILE.csv",
+                   help="'sin': a_i (1 - cos 2 pi t) as the paper's eq. (73) (a = 1, 0.75, 0.5, 0.5, ... rad); "
+                        "or a CSV file with header t,q1..qn[,qd1..qdn[,qdd1..qddn]]")
+    p.add_argument("--duration", type=float, default=2.0, metavar="T", help="simulated time in s (default 2)")
+    p.add_argument("--output", "-o", required=True, metavar="DIR", help="directory for the plots, CSV and JSON")
+    p.add_argument("--plant", choices=PLANTS, default="krondyn",
+                   help="what the controller drives: krondyn's forward dynamics (default), Pinocchio ABA, "
+                        "or MuJoCo's forward dynamics (each integrated by solve_ivp)")
+    p.add_argument("--kp", default="100", metavar="K[,K...]", help="computed-torque / PD gain Kp (default 100)")
+    p.add_argument("--kd", default="20", metavar="K[,K...]", help="computed-torque / PD gain Kd (default 20)")
+    p.add_argument("--lambda", dest="lam", default="10", metavar="L[,L...]", help="Slotine-Li Lambda (default 10)")
+    p.add_argument("--k", default="20", metavar="K[,K...]", help="Slotine-Li gain K (default 20)")
+    p.add_argument("--q0", metavar="Q1,...,QN", help="initial q (default: the reference at t = 0)")
+    p.add_argument("--qd0", metavar="QD1,...", help="initial qd (default: the reference's at t = 0)")
+    p.add_argument("--method", default="DOP853", help="solve_ivp method (default DOP853)")
+    p.add_argument("--rtol", type=float, default=1e-10, help="solve_ivp rtol (default 1e-10)")
+    p.add_argument("--atol", type=float, default=1e-10, help="solve_ivp atol (default 1e-10)")
+    p.add_argument("--sample", type=float, default=1e-3, metavar="DT", help="sample interval in s (default 1e-3)")
+    p.add_argument("--friction", choices=["auto", "on", "off"], default="auto",
+                   help="whether the controller adds the model's joint friction (robots with actuators). "
+                        "auto (default): when the plant has friction, i.e. krondyn's plant of a robot with "
+                        "actuators; Pinocchio and MuJoCo have none")
+    p.add_argument("--regularize", action="store_true",
+                   help="MuJoCo plant: raise inertial numbers MuJoCo rejects minimally (reported), instead of failing")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    return p
+
+
+def _gain(text: str, n: int, option: str):
+    from ..errors import KrondynError
+    from ..state import parse_state
+    items = [t for t in text.split(",")]
+    if len(items) == 1:
+        return float(parse_state(text, 1, option)[0])
+    if len(items) != n:
+        raise KrondynError(f"{option}: expected one value or {n} comma-separated values, got {len(items)}")
+    return parse_state(text, n, option)
+
+
+def run(args):
+    import json
+    import math
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+
+    from ..control import CONTROLLERS, SineReference, read_reference_csv
+    from ..errors import KrondynError
+    from ..paper import atomic_write, numeric_model
+    from ..progress import Progress
+    from ..simulate import METHODS, simulate
+    from ..state import parse_state
+    from . import load_robot
+
+    for option, value in (("--duration", args.duration), ("--rtol", args.rtol), ("--atol", args.atol),
+                          ("--sample", args.sample)):
+        if not (math.isfinite(value) and value > 0):
+            raise KrondynError(f"{option}: must be positive, got {value}")
+    if args.method not in METHODS:
+        raise KrondynError(f"--method: {args.method!r} is not one of {', '.join(METHODS)}")
+    robot = load_robot(args)
+    if robot.free_symbols:
+        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(robot.free_symbols)}")
+    n = robot.n
+    if args.reference == "sin":
+        reference = SineReference.default(robot)
+    else:
+        reference = read_reference_csv(args.reference, n)
+        if args.duration > reference.t_end - reference.t[0] + 1e-9 or reference.t[0] > 0:
+            raise KrondynError(f"--duration: the reference {args.reference} covers t = {reference.t[0]:g} … "
+                               f"{reference.t_end:g} s, not 0 … {args.duration:g} s")
+    out = Path(args.output)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise KrondynError(f"--output: cannot create {out}: {exc.strerror or exc}") from None
+
+    with Progress(quiet=args.quiet) as progress:
+        progress.stage("compiling the model")
+        model = numeric_model(robot)
+        if args.plant == "krondyn":
+            plant = model
+        elif args.plant == "pinocchio":
+            from ..validate import pinocchio_plant
+            plant = pinocchio_plant(robot)
+        else:
+            from ..validate import mujoco_plant
+            plant = mujoco_plant(robot, regularize=args.regularize)
+            for change in plant.regularization:
+                print(f"krondyn: warning: MuJoCo plant regularised: {change}", file=sys.stderr)
+        plant_friction = bool(args.plant == "krondyn" and getattr(model, "has_friction", False))
+        friction = plant_friction if args.friction == "auto" else args.friction == "on"
+        cls = CONTROLLERS[args.controller]
+        if args.controller in ("computed-torque", "pd-gravity"):
+            controller = cls(model, reference, kp=_gain(args.kp, n, "--kp"), kd=_gain(args.kd, n, "--kd"),
+                             friction=friction)
+        elif args.controller == "slotine-li":
+            controller = cls(model, reference, lam=_gain(args.lam, n, "--lambda"), k=_gain(args.k, n, "--k"),
+                             friction=friction)
+        else:
+            controller = cls(model, reference, friction=friction)
+        q_r0, qd_r0, _ = reference(0.0)
+        q0 = q_r0 if args.q0 is None else parse_state(args.q0, n, "--q0")
+        qd0 = qd_r0 if args.qd0 is None else parse_state(args.qd0, n, "--qd0")
+        steps = int(math.floor(args.duration / args.sample + 1e-9))
+        t_eval = np.append(args.sample * np.arange(steps + 1), [] if steps * args.sample >= args.duration - 1e-12
+                           else [args.duration])
+        progress.stage("simulating", 0.0)
+        res = simulate(plant, controller, (0.0, args.duration), q0, qd0, method=args.method, rtol=args.rtol,
+                       atol=args.atol, t_eval=t_eval, progress=lambda f: progress.stage(_bar(f), f))
+        progress.stage("writing")
+        q_r, qd_r, _ = reference.sample(res.t) if len(res.t) else (np.empty((0, n)),) * 3
+        e = q_r - res.q
+        header = (["t"] + [f"q_r{j}" for j in range(1, n + 1)] + [f"q{j}" for j in range(1, n + 1)]
+                  + [f"e{j}" for j in range(1, n + 1)] + [f"qd{j}" for j in range(1, n + 1)]
+                  + [f"tau{j}" for j in range(1, n + 1)] + ["energy"])
+        table = np.column_stack([res.t, q_r, res.q, e, res.qd, res.tau, res.energy]) if len(res.t) else \
+            np.empty((0, len(header)))
+        rows = [",".join(header)] + [",".join(repr(float(x)) for x in row) for row in table]
+        atomic_write(out / "run.csv", "\n".join(rows) + "\n")
+        summary = {
+            "robot": robot.name, "controller": args.controller, "plant": args.plant,
+            "plant_description": getattr(plant, "description", "krondyn's forward dynamics, integrated by solve_ivp"),
+            "reference": args.reference, "duration": args.duration, "method": res.method,
+            "success": res.success, "status": res.status, "message": res.message,
+            "samples": int(len(res.t)), "nfev": res.nfev, "wall_time_s": round(res.wall_time, 3),
+            "max_abs_error": [float(x) for x in np.abs(e).max(axis=0)] if len(e) else None,
+            "rms_error": [float(x) for x in np.sqrt((e ** 2).mean(axis=0))] if len(e) else None,
+            "final_abs_error": [float(x) for x in np.abs(e[-1])] if len(e) else None,
+            "max_abs_torque": [float(x) for x in np.abs(res.tau).max(axis=0)] if len(e) else None,
+            "units": "rad or m; N m or N",
+            "plant_friction": plant_friction,
+            "controller_friction_compensation": friction,
+            "regularization": list(getattr(plant, "regularization", ())),
+        }
+        if getattr(plant, "regularization", ()):
+            summary["regularization_effect"] = plant.regularization_effect()
+        atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+        if len(res.t):
+            _plots(res, q_r, e, robot, args, out)
+    if not res.success:
+        print(f"krondyn: error: {res.message} (wrote what was done to {out})", file=sys.stderr)
+        return 1
+    if len(e):
+        print(f"{args.controller} on {args.plant}: max |e| = {float(np.abs(e).max()):.3e}, "
+              f"final |e| = {float(np.abs(e[-1]).max()):.3e}; wrote {out}/q.png, error.png, torque.png, "
+              "run.csv, summary.json")
+    return 0
+
+
+def _bar(fraction: float, width: int = 24) -> str:
+    """'simulating [#########...............]' for the progress line."""
+    done = int(round(max(0.0, min(1.0, fraction)) * width))
+    return f"simulating [{'#' * done}{'.' * (width - done)}]"
+
+
+def _plots(res, q_r, e, robot, args, out):
+    from ..paper import pyplot, save_figure
+    plt = pyplot()
+    n = robot.n
+    title = f"{robot.name}: {args.controller} on {args.plant}"
+    fig, axes = plt.subplots(n, 1, figsize=(7, 1.6 * n + 1), sharex=True, squeeze=False)
+    for j in range(n):
+        ax = axes[j, 0]
+        ax.plot(res.t, q_r[:, j], color="k", lw=2.5, alpha=0.3, label="reference")
+        ax.plot(res.t, res.q[:, j], color=f"C{j % 10}", lw=1.2, label=f"q{j + 1}")
+        ax.set_ylabel(f"q{j + 1}")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    axes[0, 0].set_title(title + ": q and reference")
+    axes[-1, 0].set_xlabel("t (s)")
+    fig.tight_layout()
+    save_figure(fig, out / "q.png")
+    plt.close(fig)
+    for name, data, ylabel, label in (("error.png", e, "e = q_r − q", "e"), ("torque.png", res.tau, "τ", "τ")):
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for j in range(n):
+            ax.plot(res.t, data[:, j], lw=1.2, label=f"{label}{j + 1}")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"{title}: {'tracking error' if name == 'error.png' else 'torque'}")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, ncol=min(n, 6))
+        fig.tight_layout()
+        save_figure(fig, out / name)
+        plt.close(fig)

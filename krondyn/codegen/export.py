@@ -1,0 +1,389 @@
+"""Standalone source for M, C, g and τ in C, Python, Octave or Julia.
+
+The exported code needs nothing from krondyn: C99 with ``<math.h>``
+(``cc -std=c99 -Wall -Wextra -Werror -c`` compiles it), Python with
+:mod:`math`, Octave / MATLAB function files, a Julia module. Every file starts
+with a header giving the robot, the sha256 of its description, the argument
+order and units, and the layout of the results.
+
+The kernels are the ones the compiled models use
+(:mod:`krondyn.codegen.spatial`, one state at a time).
+"""
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+from typing import Literal
+
+from ..errors import KrondynError
+from ..robot import JointType, Robot
+from .printers import C, JULIA, OCTAVE, PYTHON_SCALAR, to_source
+from .program import Program, upper_index
+
+__all__ = ["export", "LANGUAGES"]
+
+LANGUAGES = ("c", "python", "octave", "julia")
+Language = Literal["c", "python", "octave", "julia"]
+
+
+def _ident(name: str) -> str:
+    s = re.sub(r"[^A-Za-z0-9_]", "_", name)
+    if not s or not (s[0].isalpha() or s[0] == "_"):
+        s = "r_" + s
+    return s.lower()
+
+
+def _units(robot: Robot) -> list[str]:
+    kinds = ["revolute" if link.joint is JointType.REVOLUTE else "prismatic" for link in robot.links]
+    out = []
+    for i, k in enumerate(kinds, 1):
+        u = "rad, rad/s, rad/s^2; torque N m" if k == "revolute" else "m, m/s, m/s^2; force N"
+        out.append(f"q{i}: {k} ({u})")
+    return out
+
+
+def _header_lines(robot: Robot, prepared, version: str, lang: str, has_friction: bool) -> list[str]:
+    n = robot.n
+    lines = [
+        f"krondyn {version}: closed-form dynamics of {robot.name!r} (n = {n}), generated; do not edit.",
+        f"Robot description sha256: {prepared.robot_hash}",
+        f"Source: {robot.source}",
+        "",
+        "tau = M(q) qdd + C(q, qd) qd + g(q)" + (" + friction(qd)" if has_friction else ""),
+        "  M: inertia matrix (Le, Nguyen & Nguyen 2020, eq. 28), symmetric, incl. rotor inertia G^2 Jm",
+        "  C: Coriolis/centrifugal matrix by the Kronecker formula (eq. 52), Mdot - 2C skew-symmetric",
+        "  g: gravity vector (eq. 45)",
+    ]
+    if has_friction:
+        lines.append("  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest")
+    lines += ["", "Joint order and units (SI):"] + ["  " + u for u in _units(robot)]
+    if prepared.free:
+        lines += ["", f"p: runtime parameters, {len(prepared.free)} values in this order:",
+                  "  " + ", ".join(prepared.free)]
+        lines += ["  (inertial: mass kg, centre of mass m in the link frame, inertia kg m^2 about the"
+                  " centre of mass)"] if any(n_.startswith(("m", "c", "I")) for n_ in prepared.free) else []
+    lines.append("")
+    if lang == "c":
+        lines += [f"Arrays are row-major: M[i*{n} + j] = M_ij (0-based).", "Functions:"]
+    elif lang == "python":
+        lines += ["Functions take sequences of floats and return lists (M as a list of rows).", "Functions:"]
+    else:
+        lines += ["Indices are 1-based; M(i, j) = M_ij.", "Functions:"]
+    return lines
+
+
+def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None, name: str | None = None,
+           quiet: bool = False) -> list[Path]:
+    """Write standalone source for M, C, g and τ of *robot*.
+
+    Parameters
+    ----------
+    robot : Robot
+    lang : {"c", "python", "octave", "julia"}
+    output : path-like
+        Directory to write to (created if needed).
+    free : None, "inertial" or sequence of str
+        Runtime parameters, as in :func:`krondyn.compile`; they become an
+        argument ``p`` (after the states) of every function.
+    name : str, optional
+        Prefix of the functions and files (default: the robot's name, as an identifier).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+
+    Examples
+    --------
+    ``krondyn export panda --lang c --output build/`` writes ``panda.h`` and
+    ``panda.c`` with ``void panda_M(const double *q, double *M)`` etc.
+    """
+    from .. import __version__
+    from ..progress import Progress
+    from .prepare import prepare
+    from .spatial import spatial_programs
+
+    if lang not in LANGUAGES:
+        raise KrondynError(f"--lang: expected one of {', '.join(LANGUAGES)}, got {lang!r}")
+    ident = _ident(name or robot.name)
+    out = Path(output)
+    with Progress(quiet=quiet) as progress:
+        progress.stage("preparing")
+        prepared = prepare(robot, free, options="export")
+        progress.stage("generating code")
+        programs = spatial_programs(prepared.robot, prepared.free)
+        has_friction = any(link.actuator is not None for link in robot.links)
+        header = _header_lines(robot, prepared, __version__, lang, has_friction)
+        writer = {"c": _c, "python": _python, "octave": _octave, "julia": _julia}[lang]
+        files = writer(programs, robot.n, len(prepared.free), ident, header, has_friction)
+        out.mkdir(parents=True, exist_ok=True)
+        written = []
+        for fname, text in files.items():
+            path = out / fname
+            tmp = out / (fname + ".tmp")
+            tmp.write_text(text, encoding="utf-8")
+            os.replace(tmp, path)
+            written.append(path)
+    return written
+
+
+# --------------------------------------------------------------------------- C
+
+def _c_kernel(prog: Program, fname: str, args) -> str:
+    syms = prog.symbols
+
+    def sym(s):
+        arr, i = syms[s]
+        return f"t{i}" if arr == "t" else f"{arr}[{i}]"
+    used = set()
+    for _, e in prog.temps:
+        used |= e.free_symbols
+    for e in prog.outputs:
+        used |= e.free_symbols
+    sig = ", ".join([f"const double *{a}" for a in args] + ["double *out"])
+    lines = [f"static void {fname}({sig})", "{"]
+    for a in args:
+        if not any(syms.get(s, ("", 0))[0] == a for s in used):
+            lines.append(f"    (void){a};")
+    for s, e in prog.temps:
+        lines.append(f"    const double {sym(s)} = {to_source(e, C, sym)};")
+    for j, e in enumerate(prog.outputs):
+        lines.append(f"    out[{j}] = {to_source(e, C, sym)};")
+    lines.append("}")
+    return "\n".join(lines)
+
+
+def _c(programs, n, m, ident, header, has_friction):
+    nk = max(dict(programs["kin"].groups)["k"], 1)
+    nu = n * (n + 1) // 2
+    P = ", const double *p" if m else ""
+    Pa = "p" if m else "0"
+    protos = [
+        (f"void {ident}_M(const double *q{P}, double *M)", f"M: {n}x{n}, row-major"),
+        (f"void {ident}_C(const double *q, const double *qd{P}, double *C)", f"C: {n}x{n}, row-major"),
+        (f"void {ident}_g(const double *q{P}, double *g)", f"g: {n}"),
+        (f"void {ident}_tau(const double *q, const double *qd, const double *qdd{P}, double *tau)",
+         f"tau: {n}" + (" (includes friction)" if has_friction else "")),
+    ]
+    guard = f"KRONDYN_{ident.upper()}_H"
+    doc = header + [f"  {p};  -- {d}" for p, d in protos]
+    h = ["/*"] + [(" * " + ln).rstrip() for ln in doc] + [" */", f"#ifndef {guard}", f"#define {guard}", "",
+                                                          f"#define {ident.upper()}_N {n}",
+                                                          f"#define {ident.upper()}_NP {m}", ""]
+    h += [f"{p};" for p, _ in protos]
+    h += ["", f"#endif /* {guard} */", ""]
+    c = ["/*"] + [(" * " + ln).rstrip() for ln in header[:3]] + [" */", f'#include "{ident}.h"',
+                                                                  "#include <math.h>", ""]
+    for k in ("kin", "g", "M", "C", "tau") + (("friction",) if has_friction else ()):
+        args = {"kin": ("q", "p"), "g": ("q", "p"), "M": ("k", "p"), "C": ("k", "qd", "p"),
+                "tau": ("k", "qd", "qdd", "p"), "friction": ("p",)}[k]
+        c.append(_c_kernel(programs[k], f"kd_{k}", args))
+        c.append("")
+    c += [
+        f"{protos[0][0]}",
+        "{",
+        f"    double k[{nk}], mu[{nu}];",
+        "    int u = 0;",
+        f"    kd_kin(q, {Pa}, k);",
+        f"    kd_M(k, {Pa}, mu);",
+        f"    for (int i = 0; i < {n}; i++)",
+        f"        for (int j = i; j < {n}; j++, u++) {{ M[i * {n} + j] = mu[u]; M[j * {n} + i] = mu[u]; }}",
+        "}", "",
+        f"{protos[1][0]}",
+        "{",
+        f"    double k[{nk}];",
+        f"    kd_kin(q, {Pa}, k);",
+        f"    kd_C(k, qd, {Pa}, C);",
+        "}", "",
+        f"{protos[2][0]}",
+        "{",
+        f"    kd_g(q, {Pa}, g);",
+        "}", "",
+        f"{protos[3][0]}",
+        "{",
+        f"    double k[{nk}];",
+        f"    kd_kin(q, {Pa}, k);",
+        f"    kd_tau(k, qd, qdd, {Pa}, tau);",
+    ]
+    if has_friction:
+        c += [
+            f"    double fr[{3 * n}];",
+            f"    kd_friction({Pa}, fr);",
+            f"    for (int i = 0; i < {n}; i++)",
+            f"        tau[i] += fr[i] * qd[i] + (qd[i] > 0 ? fr[{n} + i] : (qd[i] < 0 ? fr[{2 * n} + i] : 0.0));",
+        ]
+    c += ["}", ""]
+    return {f"{ident}.h": "\n".join(h), f"{ident}.c": "\n".join(c)}
+
+
+# --------------------------------------------------------------------------- Python
+
+def _py_kernel(prog: Program, fname: str, args) -> str:
+    syms = prog.symbols
+
+    def sym(s):
+        arr, i = syms[s]
+        return f"t{i}" if arr == "t" else f"{arr}{i}"
+    used = set()
+    for _, e in prog.temps:
+        used |= e.free_symbols
+    for e in prog.outputs:
+        used |= e.free_symbols
+    lines = [f"def {fname}({', '.join(args)}):"]
+    for a in args:
+        idx = sorted({i for s, (arr, i) in syms.items() if arr == a and s in used})
+        for i in idx:
+            lines.append(f"    {a}{i} = {a}[{i}]")
+    for s, e in prog.temps:
+        lines.append(f"    {sym(s)} = {to_source(e, PYTHON_SCALAR, sym)}")
+    outs = ", ".join(to_source(e, PYTHON_SCALAR, sym) for e in prog.outputs)
+    lines.append(f"    return [{outs}]")
+    return "\n".join(lines)
+
+
+def _python(programs, n, m, ident, header, has_friction):
+    P = ", p" if m else ""
+    Pa = "p" if m else "()"
+    sigs = [f"M(q{P}) -> {n} lists of {n}", f"C(q, qd{P}) -> {n} lists of {n}", f"g(q{P}) -> list of {n}",
+            f"tau(q, qd, qdd{P}) -> list of {n}"]
+    doc = header + ["  " + s for s in sigs]
+    lines = ['"""' + doc[0]] + [ln.replace("\\", "\\\\") for ln in doc[1:]] + ['"""',
+             "from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log",
+             "", f"N = {n}", f"NP = {m}", "", ""]
+    for k, args in (("kin", ("q", "p")), ("g", ("q", "p")), ("M", ("k", "p")), ("C", ("k", "qd", "p")),
+                    ("tau", ("k", "qd", "qdd", "p")), ("friction", ("p",))):
+        lines.append(_py_kernel(programs[k], f"_{k}", args))
+        lines += ["", ""]
+    up = upper_index(n)
+    lines += [
+        f"def M(q{P}):",
+        f'    """Inertia matrix (eq. 28) as {n} rows."""',
+        f"    mu = _M(_kin(q, {Pa}), {Pa})",
+        f"    out = [[0.0] * {n} for _ in range({n})]",
+        f"    for u, (i, j) in enumerate({up!r}):",
+        "        out[i][j] = out[j][i] = mu[u]",
+        "    return out", "", "",
+        f"def C(q, qd{P}):",
+        f'    """Coriolis/centrifugal matrix (eq. 52) as {n} rows."""',
+        f"    c = _C(_kin(q, {Pa}), qd, {Pa})",
+        f"    return [c[i * {n}:(i + 1) * {n}] for i in range({n})]", "", "",
+        f"def g(q{P}):",
+        '    """Gravity vector (eq. 45)."""',
+        f"    return _g(q, {Pa})", "", "",
+        f"def tau(q, qd, qdd{P}):",
+        '    """Inverse dynamics M qdd + C qd + g' + (' + friction."""' if has_friction else '."""'),
+        f"    t = _tau(_kin(q, {Pa}), qd, qdd, {Pa})",
+    ]
+    if has_friction:
+        lines += [
+            f"    fr = _friction({Pa})",
+            f"    for i in range({n}):",
+            f"        c = fr[{n} + i] if qd[i] > 0 else (fr[{2 * n} + i] if qd[i] < 0 else 0.0)",
+            "        t[i] += fr[i] * qd[i] + c",
+        ]
+    lines += ["    return t", ""]
+    return {f"{ident}.py": "\n".join(lines)}
+
+
+# --------------------------------------------------------------------------- Octave and Julia
+
+def _ml_body(prog: Program, lang, index, indent="  ", end=";"):
+    syms = prog.symbols
+
+    def sym(s):
+        arr, i = syms[s]
+        return f"t{i}" if arr == "t" else index(arr, i)
+    lines = [f"{indent}{sym(s)} = {to_source(e, lang, sym)}{end}" for s, e in prog.temps]
+    outs = [to_source(e, lang, sym) for e in prog.outputs]
+    return lines, outs
+
+
+def _octave(programs, n, m, ident, header, has_friction):
+    P = ", p" if m else ""
+
+    def idx(arr, i):
+        return f"{arr}({i + 1})"
+    files = {}
+    comment = ["% " + ln if ln else "%" for ln in header]
+
+    def local(kernel, args):
+        lines, outs = _ml_body(programs[kernel], OCTAVE, idx)
+        size = len(outs)
+        body = [f"function out = kd_{kernel}({', '.join(args)})"] + lines
+        body.append(f"  out = zeros({size}, 1);")
+        body += [f"  out({j + 1}) = {o};" for j, o in enumerate(outs)]
+        body.append("end")
+        return body
+
+    def file(fname, sig, doc, body, locals_):
+        text = [f"function {sig}"] + ["  " + ln for ln in comment] + [f"  % {doc}"] + body + ["end", ""]
+        for lk in locals_:
+            text += lk + [""]
+        files[f"{fname}.m"] = "\n".join(text)
+
+    pa = "p" if m else "[]"
+    up = upper_index(n)
+    mbody = [f"  mu = kd_M(kd_kin(q, {pa}), {pa});", f"  M = zeros({n}, {n});"]
+    for u, (i, j) in enumerate(up):
+        mbody.append(f"  M({i + 1}, {j + 1}) = mu({u + 1});" + (f" M({j + 1}, {i + 1}) = mu({u + 1});" if i != j else ""))
+    file(f"{ident}_M", f"M = {ident}_M(q{P})", f"M = {ident}_M(q{P}): {n}x{n} inertia matrix (eq. 28)", mbody,
+         [local("kin", ("q", "p")), local("M", ("k", "p"))])
+    file(f"{ident}_C", f"C = {ident}_C(q, qd{P})", f"C = {ident}_C(q, qd{P}): {n}x{n} Coriolis matrix (eq. 52)",
+         [f"  c = kd_C(kd_kin(q, {pa}), qd, {pa});", f"  C = reshape(c, {n}, {n}).';"],
+         [local("kin", ("q", "p")), local("C", ("k", "qd", "p"))])
+    file(f"{ident}_g", f"g = {ident}_g(q{P})", f"g = {ident}_g(q{P}): gravity vector (eq. 45), {n}x1",
+         [f"  g = kd_g(q, {pa});"], [local("g", ("q", "p"))])
+    tbody = [f"  tau = kd_tau(kd_kin(q, {pa}), qd, qdd, {pa});"]
+    locs = [local("kin", ("q", "p")), local("tau", ("k", "qd", "qdd", "p"))]
+    if has_friction:
+        tbody += [f"  fr = kd_friction({pa});", "  qd = qd(:);",
+                  f"  coul = fr({n + 1}:{2 * n}) .* (qd > 0) + fr({2 * n + 1}:{3 * n}) .* (qd < 0);",
+                  f"  tau = tau + fr(1:{n}) .* qd + coul;"]
+        locs.append(local("friction", ("p",)))
+    file(f"{ident}_tau", f"tau = {ident}_tau(q, qd, qdd{P})",
+         f"tau = {ident}_tau(q, qd, qdd{P}): inverse dynamics, {n}x1", tbody, locs)
+    return files
+
+
+def _julia(programs, n, m, ident, header, has_friction):
+    P = ", p" if m else ""
+    pa = "p" if m else "Float64[]"
+
+    def idx(arr, i):
+        return f"{arr}[{i + 1}]"
+    modname = "".join(part.capitalize() for part in ident.split("_")) + "Dynamics"
+    lines = ['"""'] + [ln.replace("\\", "\\\\").replace("$", "\\$") for ln in header] + \
+        [f"  {ident}_M(q{P}), {ident}_C(q, qd{P}), {ident}_g(q{P}), {ident}_tau(q, qd, qdd{P})", '"""',
+         f"module {modname}", "", f"export {ident}_M, {ident}_C, {ident}_g, {ident}_tau", ""]
+
+    def kern(kernel, args):
+        body, outs = _ml_body(programs[kernel], JULIA, idx, indent="    ", end="")
+        out = [f"function _kd_{kernel}({', '.join(args)})"] + body
+        out.append(f"    return Float64[{', '.join(outs)}]" if outs else "    return Float64[]")
+        out.append("end")
+        return out
+
+    for k, args in (("kin", ("q", "p")), ("g", ("q", "p")), ("M", ("k", "p")), ("C", ("k", "qd", "p")),
+                    ("tau", ("k", "qd", "qdd", "p")), ("friction", ("p",))):
+        lines += kern(k, args) + [""]
+    up = upper_index(n)
+    lines += [f'"""{ident}_M(q{P}): {n}×{n} inertia matrix (eq. 28)."""',
+              f"function {ident}_M(q{P})", f"    mu = _kd_M(_kd_kin(q, {pa}), {pa})",
+              f"    M = zeros({n}, {n})"]
+    for u, (i, j) in enumerate(up):
+        lines.append(f"    M[{i + 1}, {j + 1}] = mu[{u + 1}]" + (f"; M[{j + 1}, {i + 1}] = mu[{u + 1}]" if i != j else ""))
+    lines += ["    return M", "end", "",
+              f'"""{ident}_C(q, qd{P}): {n}×{n} Coriolis matrix (eq. 52)."""',
+              f"function {ident}_C(q, qd{P})", f"    c = _kd_C(_kd_kin(q, {pa}), qd, {pa})",
+              f"    return permutedims(reshape(c, {n}, {n}))", "end", "",
+              f'"""{ident}_g(q{P}): gravity vector (eq. 45)."""',
+              f"function {ident}_g(q{P})", f"    return _kd_g(q, {pa})", "end", "",
+              f'"""{ident}_tau(q, qd, qdd{P}): inverse dynamics."""',
+              f"function {ident}_tau(q, qd, qdd{P})", f"    t = _kd_tau(_kd_kin(q, {pa}), qd, qdd, {pa})"]
+    if has_friction:
+        lines += [f"    fr = _kd_friction({pa})", f"    for i in 1:{n}",
+                  f"        c = qd[i] > 0 ? fr[{n} + i] : (qd[i] < 0 ? fr[{2 * n} + i] : 0.0)",
+                  "        t[i] += fr[i] * qd[i] + c", "    end"]
+    lines += ["    return t", "end", "", "end # module", ""]
+    return {f"{ident}.jl": "\n".join(lines)}

@@ -1,0 +1,364 @@
+"""The NumPy backend: the kernels as a generated Python module.
+
+The module (a real ``.py`` file in the cache directory, imported with
+importlib — no ``exec`` of strings) holds two versions of every kernel:
+
+* ``<kernel>_1(…)`` on Python floats with :mod:`math` (one state: far faster
+  than NumPy on arrays of one element);
+* ``<kernel>_N(…)`` on NumPy arrays, vectorised over the batch: each input is
+  an array of shape (size, N) — one row per quantity — and each output too.
+
+Both are printed from the same CSE'd :class:`~krondyn.codegen.program.Program`.
+:class:`NumpyKernel` gives them the interface of the compiled ``Kernel``
+(shapes, checks, parameters, friction, the Cholesky solve of forward dynamics).
+"""
+from __future__ import annotations
+
+import importlib.machinery
+import importlib.util
+
+import numpy as np
+
+from ..errors import StateError
+from .c_backend import KERNEL_ARGS
+from .printers import NUMPY, PYTHON_SCALAR, to_source
+from .program import Program, upper_index
+
+__all__ = ["generate_module", "load_module", "NumpyKernel"]
+
+#: states per vectorised call (bounds the memory of the temporaries: ~ CHUNK × 8 B each)
+CHUNK = 4096
+
+
+def _spell_scalar(prog: Program):
+    syms = prog.symbols
+
+    def sym(s):
+        arr, i = syms[s]
+        return f"{arr}{i}" if arr != "t" else f"t{i}"
+    return sym
+
+
+def _vector_symbols(prog: Program) -> set:
+    vec = {s for s, (arr, _) in prog.symbols.items() if arr in ("q", "qd", "qdd", "k")}
+    for s, e in prog.temps:
+        if e.free_symbols & vec:
+            vec.add(s)
+    return vec
+
+
+def _used_symbols(prog: Program) -> set:
+    used = set()
+    for _, e in prog.temps:
+        used |= e.free_symbols
+    for e in prog.outputs:
+        used |= e.free_symbols
+    return used
+
+
+def _unpack(prog: Program, arr: str, size: int, used: set) -> str | None:
+    """``q0, q1, ... = q`` (or single items) for the entries the program reads."""
+    idx = sorted({i for s, (a, i) in prog.symbols.items() if a == arr and s in used})
+    if not idx:
+        return None
+    if len(idx) == size:
+        targets = ", ".join(f"{arr}{i}" for i in range(size))
+        return f"    {targets}, = {arr}" if size == 1 else f"    {targets} = {arr}"
+    return "\n".join(f"    {arr}{i} = {arr}[{i}]" for i in idx)
+
+
+def _emit(prog: Program, sizes: dict, vector: bool) -> str:
+    args = KERNEL_ARGS[prog.name]
+    name = f"{prog.name}_{'N' if vector else '1'}"
+    sym = _spell_scalar(prog)
+    lines = [f"def {name}({', '.join(args)}):"]
+    used = _used_symbols(prog)
+    for a in args:
+        u = _unpack(prog, a, sizes[a], used)
+        if u:
+            lines.append(u)
+    if vector:
+        vsyms = _vector_symbols(prog)
+        first = next((a for a in args if a != "p"), None)
+        lines.append(f"    _out = _np.empty(({len(prog.outputs)}, {first}.shape[1]))" if first else
+                     f"    _out = _np.empty(({len(prog.outputs)}, 1))")
+        for s, e in prog.temps:
+            lang = NUMPY if e.free_symbols & vsyms else PYTHON_SCALAR
+            lines.append(f"    {sym(s)} = {to_source(e, lang, sym)}")
+        for j, e in enumerate(prog.outputs):
+            lang = NUMPY if e.free_symbols & vsyms else PYTHON_SCALAR
+            lines.append(f"    _out[{j}] = {to_source(e, lang, sym)}")
+        lines.append("    return _out")
+    else:
+        for s, e in prog.temps:
+            lines.append(f"    {sym(s)} = {to_source(e, PYTHON_SCALAR, sym)}")
+        outs = ", ".join(to_source(e, PYTHON_SCALAR, sym) for e in prog.outputs)
+        lines.append(f"    return [{outs}]")
+    return "\n".join(lines)
+
+
+def generate_module(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
+                    param_names: tuple[str, ...]) -> str:
+    """The Python source of the NumPy backend's module."""
+    nk = dict(programs["kin"].groups)["k"]
+    sizes = {"q": n, "qd": n, "qdd": n, "p": m, "k": nk}
+    head = [
+        f'"""krondyn {version}: NumPy kernels for {robot_name!r} (n = {n}); generated, do not edit."""',
+        "import numpy as _np",
+        "from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log",
+        "",
+        f"N = {n}",
+        f"NP = {m}",
+        f"NK = {nk}",
+        f"PARAM_NAMES = {tuple(param_names)!r}",
+        "",
+    ]
+    body = []
+    for kernel in KERNEL_ARGS:
+        body.append(_emit(programs[kernel], sizes, vector=False))
+        if kernel != "friction":
+            body.append(_emit(programs[kernel], sizes, vector=True))
+    return "\n".join(head) + "\n\n" + "\n\n\n".join(body) + "\n"
+
+
+class _VerifiedSourceLoader(importlib.machinery.SourceFileLoader):
+    """Import a module from source bytes already read and verified (no
+    bytecode cache, so nothing unverified is ever executed)."""
+
+    def __init__(self, fullname, path, data: bytes):
+        super().__init__(fullname, path)
+        self._data = data
+
+    def get_data(self, path):
+        if path == self.path:
+            return self._data
+        raise OSError(f"{path}: not read by this loader")
+
+    def get_code(self, fullname):
+        return self.source_to_code(self._data, self.path)
+
+
+def load_module(name: str, path: str, data: bytes):
+    """Import the generated module at *path* whose verified content is *data*."""
+    loader = _VerifiedSourceLoader(name, path, data)
+    spec = importlib.util.spec_from_file_location(name, path, loader=loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+class NumpyKernel:
+    """The NumPy backend with the interface of the compiled ``Kernel``.
+
+    Parameters
+    ----------
+    module : module
+        From :func:`load_module`.
+    params : array_like, shape (m,)
+        Default values of the runtime parameters (NaN: none).
+    """
+
+    def __init__(self, module, params=()):
+        self._m = module
+        self.n = module.N
+        self._np = module.NP
+        self._names = module.PARAM_NAMES
+        p = np.asarray(params, dtype=float).reshape(-1)
+        if p.shape != (self._np,):
+            raise ValueError(f"params: expected {self._np} values")
+        self._p = p.copy()
+        self._fr = self._friction_constants(self._p)
+        up = upper_index(self.n)
+        n = self.n
+        self._sym_idx = np.empty(n * n, dtype=np.intp)
+        for u, (i, j) in enumerate(up):
+            self._sym_idx[i * n + j] = u
+            self._sym_idx[j * n + i] = u
+
+    @property
+    def params(self):
+        return self._p.copy()
+
+    # ---- argument handling (mirrors the C module's messages)
+    def _states(self, fn, names, values):
+        n = self.n
+        out, shape = [], None
+        for name, x in zip(names, values):
+            if x is None:
+                raise StateError(f"{fn}: {name}: missing")
+            try:
+                a = np.asarray(x, dtype=float)
+            except (TypeError, ValueError):
+                raise StateError(f"{fn}: {name}: not an array of numbers") from None
+            if a.ndim not in (1, 2) or a.shape[-1] != n:
+                raise StateError(f"{fn}: {name}: expected shape ({n},) or (N, {n}), got {a.shape}")
+            if shape is None:
+                shape = a.shape
+            elif a.shape != shape:
+                raise StateError(f"{fn}: {name}: expected shape {shape} like the first argument")
+            if not np.all(np.isfinite(a)):
+                raise StateError(f"{fn}: {name}: contains non-finite values")
+            out.append(a)
+        return out
+
+    def _params(self, fn, params):
+        if params is None:
+            if np.isnan(self._p).any():
+                missing = [nm for nm, v in zip(self._names, self._p) if np.isnan(v)]
+                raise StateError(f"{fn}: params: no value for {missing[0]}: pass params=")
+            return self._p, self._fr
+        try:
+            p = np.asarray(params, dtype=float)
+        except (TypeError, ValueError):
+            raise StateError(f"{fn}: params: not an array of numbers") from None
+        if p.shape != (self._np,):
+            raise StateError(f"{fn}: params: expected {self._np} values (the names in free)")
+        if not np.all(np.isfinite(p)):
+            raise StateError(f"{fn}: params: contains non-finite values")
+        return p, self._friction_constants(p)
+
+    def _friction_constants(self, p):
+        return np.asarray(self._m.friction_1(list(p)), dtype=float).reshape(3, self.n)
+
+    @staticmethod
+    def _friction(fr, qd):
+        coul = np.where(qd > 0, fr[1], np.where(qd < 0, fr[2], 0.0))
+        return fr[0] * qd + coul
+
+    # ---- evaluation helpers: single state (lists of floats) / batch ((size, N) arrays)
+    def _kin1(self, q, p):
+        return self._m.kin_1(q.tolist(), p)
+
+    def _kinN(self, q, p):
+        return self._m.kin_N(np.ascontiguousarray(q.T), p)
+
+    def _full(self, mu):
+        n = self.n
+        mu = np.asarray(mu)
+        if mu.ndim == 1:
+            return mu[self._sym_idx].reshape(n, n)
+        return mu[self._sym_idx].T.reshape(-1, n, n)
+
+    @staticmethod
+    def _batched(f, *arrays):
+        """f over chunks of CHUNK states (the vectorised kernels hold every
+        temporary as an array of the chunk's length: chunks bound the memory)."""
+        N = arrays[0].shape[0]
+        if N <= CHUNK:
+            return f(*arrays)
+        parts = [f(*(a[i:i + CHUNK] for a in arrays)) for i in range(0, N, CHUNK)]
+        if isinstance(parts[0], tuple):
+            return tuple(np.concatenate(col) for col in zip(*parts))
+        return np.concatenate(parts)
+
+    @staticmethod
+    def _T(x):
+        return np.ascontiguousarray(x.T)
+
+    # ---- the methods
+    def M(self, q, *, params=None):
+        (q,) = self._states("M", ("q",), (q,))
+        p, _ = self._params("M", params)
+        pl = list(p)
+        if q.ndim == 1:
+            return self._full(self._m.M_1(self._kin1(q, pl), pl))
+        return self._batched(lambda Q: self._full(self._m.M_N(self._kinN(Q, pl), pl)), q)
+
+    def g(self, q, *, params=None):
+        (q,) = self._states("g", ("q",), (q,))
+        p, _ = self._params("g", params)
+        pl = list(p)
+        if q.ndim == 1:
+            return np.asarray(self._m.g_1(q.tolist(), pl), dtype=float)
+        return self._batched(lambda Q: self._T(self._m.g_N(self._T(Q), pl)), q)
+
+    def C(self, q, qd, *, params=None):
+        q, qd = self._states("C", ("q", "qd"), (q, qd))
+        p, _ = self._params("C", params)
+        pl, n = list(p), self.n
+        if q.ndim == 1:
+            return np.asarray(self._m.C_1(self._kin1(q, pl), qd.tolist(), pl), dtype=float).reshape(n, n)
+        return self._batched(lambda Q, QD: self._T(self._m.C_N(self._kinN(Q, pl), self._T(QD), pl)).reshape(-1, n, n),
+                             q, qd)
+
+    def MCg(self, q, qd, *, params=None):
+        q, qd = self._states("MCg", ("q", "qd"), (q, qd))
+        p, _ = self._params("MCg", params)
+        pl, n = list(p), self.n
+        if q.ndim == 1:
+            k = self._kin1(q, pl)
+            return (self._full(self._m.M_1(k, pl)),
+                    np.asarray(self._m.C_1(k, qd.tolist(), pl), dtype=float).reshape(n, n),
+                    np.asarray(self._m.gk_1(k, pl), dtype=float))
+
+        def f(Q, QD):
+            k = self._kinN(Q, pl)
+            C = self._T(self._m.C_N(k, self._T(QD), pl)).reshape(-1, n, n)
+            return self._full(self._m.M_N(k, pl)), C, self._T(self._m.gk_N(k, pl))
+        return self._batched(f, q, qd)
+
+    def _tau(self, q, qd, qdd, p, fr):
+        pl = list(p)
+        if q.ndim == 1:
+            t = np.asarray(self._m.tau_1(self._kin1(q, pl), qd.tolist(), qdd.tolist(), pl), dtype=float)
+        else:
+            t = self._batched(lambda Q, QD, QDD: self._T(self._m.tau_N(self._kinN(Q, pl), self._T(QD), self._T(QDD), pl)),
+                              q, qd, qdd)
+        if fr.any():
+            t = t + self._friction(fr, qd)
+        return t
+
+    def tau(self, q, qd, qdd, *, params=None):
+        q, qd, qdd = self._states("tau", ("q", "qd", "qdd"), (q, qd, qdd))
+        p, fr = self._params("tau", params)
+        return self._tau(q, qd, qdd, p, fr)
+
+    def qdd(self, q, qd, tau, *, params=None):
+        q, qd, tau = self._states("qdd", ("q", "qd", "tau"), (q, qd, tau))
+        p, fr = self._params("qdd", params)
+        M = self.M(q, params=p)
+        b = tau - self._tau(q, qd, np.zeros_like(q), p, fr)
+        try:
+            L = np.linalg.cholesky(M)
+        except np.linalg.LinAlgError:
+            raise StateError("qdd: q: M(q) is not positive definite") from None
+        return _cho_solve(L, b)
+
+    def Mdot(self, q, qd, *, params=None):
+        C = self.C(q, qd, params=params)
+        return C + np.swapaxes(C, -1, -2)
+
+    def dM_dq(self, q, *, params=None):
+        (q,) = self._states("dM_dq", ("q",), (q,))
+        n = self.n
+        single = q.ndim == 1
+        Q = q[None, :] if single else q
+        out = np.empty((Q.shape[0], n, n, n))        # [state, a, b, k]
+        for c in range(n):
+            e = np.zeros_like(Q)
+            e[:, c] = 1.0
+            C = self.C(Q, e, params=params)
+            out[..., c] = C + np.swapaxes(C, -1, -2)
+        out = out.reshape(Q.shape[0], n, n * n)
+        return out[0] if single else out
+
+    def friction(self, qd, *, params=None):
+        (qd,) = self._states("friction", ("qd",), (qd,))
+        _, fr = self._params("friction", params)
+        return self._friction(fr, qd)
+
+
+def _cho_solve(L, b):
+    """Solve L Lᵀ x = b by forward and back substitution (vectorised over a
+    batch: L (N, n, n), b (N, n); or one system)."""
+    single = b.ndim == 1
+    if single:
+        L, b = L[None], b[None]
+    n = b.shape[-1]
+    y = np.empty_like(b)
+    for i in range(n):
+        y[:, i] = (b[:, i] - np.einsum("ij,ij->i", L[:, i, :i], y[:, :i])) / L[:, i, i]
+    x = np.empty_like(b)
+    for i in reversed(range(n)):
+        x[:, i] = (y[:, i] - np.einsum("ij,ij->i", L[:, i + 1:, i], x[:, i + 1:])) / L[:, i, i]
+    return x[0] if single else x

@@ -1,0 +1,634 @@
+r"""The regressor: τ = Y(q, q̇, q̈) θ, linear in the standard parameters θ, and the base parameters.
+
+Derived from the same Lagrangian as :mod:`krondyn.dynamics`, rewritten so that it is
+linear in the parameters (see ``docs/identification.md`` for the conventions).
+
+Standard parameters of link i (frame i, in this order)
+    ``m{i}``; the first moments h = m r_C: ``mx{i} my{i} mz{i}``; the inertia tensor about
+    the **origin of link frame i** (axes of frame i), entries
+    ``I{i}xx I{i}yy I{i}zz I{i}xy I{i}xz I{i}yz`` (I_O = I_C + m S(r_C)ᵀS(r_C), parallel
+    axes); then, where the link has an actuator, the motor-side ``Jm{i} B{i} Tcp{i} Tcn{i}``
+    (rotor inertia, viscous friction, Coulomb friction Tc⁺ and Tc⁻).
+
+Kinetic and potential energy, linear in θ
+    With p_O, R the origin and rotation of frame i, ω_i its angular velocity in frame i,
+    v_O = J_O q̇ (J_O = ∂p_O/∂q) and ω_i = J_R q̇ (paper eq. 25), the centre of mass moves
+    with v_C = v_O + R S(ω_i) r_C, so that
+
+    .. math::
+       K_i = \tfrac12 m\,\mathbf v_O^T\mathbf v_O - \mathbf v_O^T\mathbf R\,\mathbf S(\mathbf h)\,\boldsymbol\omega_i
+             + \tfrac12\boldsymbol\omega_i^T\mathbf I_O\boldsymbol\omega_i,\qquad
+       P_i = -\mathbf g_0^T(m\,\mathbf p_O + \mathbf R\,\mathbf h)
+
+    and M(θ) = Σ_k θ_k M_k with
+
+    * m: :math:`\mathbf J_O^T\mathbf J_O`,
+    * h_a: :math:`-(\mathbf A_a + \mathbf A_a^T)`, :math:`\mathbf A_a = \mathbf J_O^T\mathbf R\,\mathbf S(\mathbf e_a)\mathbf J_R`,
+    * I_O entries: :math:`\mathbf J_R^T\mathbf E\,\mathbf J_R` (E the symmetric unit tensor of the entry),
+    * Jm: G² on the diagonal entry (i, i).
+
+    Each column of Y is τ_k = M_k q̈ + C_k q̇ + g_k, C_k from M_k by the Kronecker formula (52),
+    :math:`\mathbf C_k = \tfrac12(\mathbf U_k + \mathbf V_k - \mathbf V_k^T)`,
+    :math:`\mathbf U_k = \tfrac{\partial\mathbf M_k}{\partial\mathbf q}(\mathbf 1_n\otimes\dot{\mathbf q})`,
+    :math:`\mathbf V_k = \tfrac{\partial\mathbf M_k}{\partial\mathbf q}(\dot{\mathbf q}\otimes\mathbf 1_n)` (eq. 53),
+    g_k = (∂P_k/∂q)ᵀ (eq. 45). Friction columns: B: G² q̇_i; Tc⁺: |G| [q̇_i > 0]; Tc⁻: |G| [q̇_i < 0]
+    (zero at rest).
+
+Numerics
+    SymEngine derives the link kinematics R, J_O, J_R and their ∂/∂q (Definition 2) with the
+    robot's numbers folded in, and ``Lambdify(cse=True)`` evaluates them; M_k, ∂M_k/∂q (by the
+    product rule, Theorem 1), g_k and the Kronecker products of (53) are then assembled with
+    NumPy for a whole batch of states. :func:`linear_dynamics` gives the same M(θ), P(θ)
+    symbolically.
+
+Base parameters
+    :meth:`Regressor.base_parameters` stacks Y over seeded random states, finds the rank by
+    QR with column pivoting and keeps, in θ order, each column not in the span of the columns
+    kept before it; every other parameter regroups into them:
+    θ_b = θ_indep + β θ_dep with Y_dep = Y_indep β.
+
+>>> import krondyn
+>>> reg = krondyn.regressor(krondyn.load("planar2r"))
+>>> reg.names[:5]
+('m1', 'mx1', 'my1', 'mz1', 'I1xx')
+>>> base = reg.base_parameters()
+>>> base.count
+6
+>>> base.expressions[0]
+'mx1 + m1 + m2'
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import symengine as se
+
+from .errors import KrondynError, StateError
+from .kinematics import kinematics, skew
+from .matcalc import column, matrix_derivative
+from .robot import Robot, substitute
+
+__all__ = ["Regressor", "BaseParameters", "regressor", "linear_dynamics", "parameter_names",
+           "standard_parameters", "standard_from_inertial", "inertial_from_standard"]
+
+#: The ten inertial parameters of a link, in θ order (the index i is inserted by ``parameter_names``).
+INERTIAL_FIELDS = ("m", "mx", "my", "mz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
+#: The actuator parameters of a link with an actuator (motor side), in θ order.
+ACTUATOR_FIELDS = ("Jm", "B", "Tcp", "Tcn")
+
+_CHUNK = 128  # states per NumPy batch (bounds the memory of ∂M_k/∂q)
+
+
+def _name(field_: str, i: int) -> str:
+    if field_.startswith("I"):
+        return f"I{i}{field_[1:]}"        # I1xx
+    return f"{field_}{i}"                 # m1, mx1, Jm1, Tcp1
+
+
+def parameter_names(robot: Robot) -> tuple[str, ...]:
+    """Names of the standard parameters θ of *robot*, in order (see the module docstring).
+
+    >>> import warnings, krondyn
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", krondyn.PhysicalWarning)   # the PUMA's m1 = 0
+    ...     puma = krondyn.load("puma560")
+    >>> parameter_names(puma)[10:16]
+    ('Jm1', 'B1', 'Tcp1', 'Tcn1', 'm2', 'mx2')
+    """
+    names = []
+    for i, link in enumerate(robot.links, start=1):
+        names += [_name(f, i) for f in INERTIAL_FIELDS]
+        if link.actuator is not None:
+            names += [_name(f, i) for f in ACTUATOR_FIELDS]
+    return tuple(names)
+
+
+def standard_from_inertial(mass, com, inertia) -> np.ndarray:
+    """A link's ten standard parameters from mass, centre of mass and inertia about it.
+
+    Parameters
+    ----------
+    mass : float
+    com : array_like, shape (3,)
+        r_C in the link frame.
+    inertia : array_like, shape (6,) or (3, 3)
+        I_C, entries (xx, yy, zz, xy, xz, yz) or the tensor.
+
+    Returns
+    -------
+    ndarray, shape (10,)
+        (m, m r_C, I_O entries (xx, yy, zz, xy, xz, yz)), I_O = I_C + m S(r_C)ᵀ S(r_C).
+
+    >>> standard_from_inertial(2.0, [0.5, 0, 0], [0.1, 0.2, 0.3, 0, 0, 0]).round(6).tolist()
+    [2.0, 1.0, 0.0, 0.0, 0.1, 0.7, 0.8, 0.0, 0.0, 0.0]
+    """
+    m = float(mass)
+    c = np.asarray(com, dtype=float).reshape(3)
+    I = _tensor(inertia)
+    IO = I + m * (c @ c * np.eye(3) - np.outer(c, c))
+    return np.array([m, *(m * c), IO[0, 0], IO[1, 1], IO[2, 2], IO[0, 1], IO[0, 2], IO[1, 2]])
+
+
+def inertial_from_standard(theta) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass, centre of mass and inertia about it (3×3) from a link's ten standard parameters.
+
+    The inverse of :func:`standard_from_inertial`; needs m ≠ 0.
+    """
+    th = np.asarray(theta, dtype=float).reshape(10)
+    m = th[0]
+    if m == 0:
+        raise ValueError("inertial_from_standard: zero mass has no centre of mass")
+    c = th[1:4] / m
+    IO = _tensor(th[4:10])
+    return m, c, IO - m * (c @ c * np.eye(3) - np.outer(c, c))
+
+
+def _tensor(inertia) -> np.ndarray:
+    a = np.asarray(inertia, dtype=float)
+    if a.shape == (3, 3):
+        return a
+    xx, yy, zz, xy, xz, yz = a.reshape(6)
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def _value(expr, values: dict) -> float:
+    if expr.free_symbols:
+        if not all(str(s) in values for s in expr.free_symbols):
+            return math.nan
+        expr = expr.subs({se.Symbol(k): v for k, v in values.items()})
+    return float(expr)
+
+
+def standard_parameters(robot: Robot) -> np.ndarray:
+    """θ of *robot* from its inertial and actuator values (NaN where a value is not given).
+
+    Returns
+    -------
+    ndarray, shape (p,), in the order of :func:`parameter_names`.
+    """
+    values = robot.values
+    out = []
+    for link in robot.links:
+        ine = link.inertial
+        nums = [_value(e, values) for e in (ine.mass, *ine.com, *ine.inertia)]
+        if any(math.isnan(x) for x in nums):
+            out += [math.nan] * 10
+        else:
+            out += list(standard_from_inertial(nums[0], nums[1:4], nums[4:10]))
+        a = link.actuator
+        if a is not None:
+            out += [_value(e, values) for e in (a.rotor_inertia, a.viscous, *a.coulomb)]
+    return np.array(out, dtype=float)
+
+
+def _geometry_symbols(robot: Robot) -> set[str]:
+    """Names used by the geometry, gravity and gear ratios (what the regressor depends on)."""
+    names: set[str] = set()
+    for e in robot.gravity:
+        names.update(str(s) for s in e.free_symbols)
+    for link in robot.links:
+        for e in (*(x for row in (*link.origin, *link.tip) for x in row), *link.axis):
+            names.update(str(s) for s in e.free_symbols)
+        if link.actuator is not None:
+            names.update(str(s) for s in link.actuator.gear_ratio.free_symbols)
+    return names
+
+
+def linear_dynamics(robot: Robot):
+    """M(θ) and P(θ) of *robot* as SymEngine expressions, linear in the standard parameters.
+
+    The derivation of the module docstring, done symbolically (any parameter values of the
+    robot stay as they are; call :func:`krondyn.substitute` first to fold them in).
+
+    Returns
+    -------
+    M : symengine matrix, shape (n, n)
+    P : symengine expression
+    theta : tuple of Symbol
+        The standard parameters, named as :func:`parameter_names`.
+    """
+    names = parameter_names(robot)
+    clash = sorted(_geometry_symbols(robot) & set(names))
+    if clash:
+        raise KrondynError(f"{robot.source}: the geometry uses {', '.join(clash)}, a name of a standard "
+                           "parameter; rename it or substitute its value first")
+    kin = kinematics(robot)
+    n, q = robot.n, robot.q
+    qv = se.DenseMatrix(list(q))
+    g0 = column(list(robot.gravity))
+    theta = tuple(se.Symbol(s) for s in names)
+    M = se.zeros(n, n)
+    P = se.Integer(0)
+    k = 0
+    for i, link in enumerate(robot.links):
+        m, hx, hy, hz, xx, yy, zz, xy, xz, yz = theta[k:k + 10]
+        k += 10
+        h = column([hx, hy, hz])
+        IO = se.DenseMatrix([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        pO, R = se.DenseMatrix(kin.p_0_i[i]), se.DenseMatrix(kin.R_0_i[i])
+        JO, JR = pO.jacobian(qv), se.DenseMatrix(kin.J_R_i[i])
+        A = JO.T * R * skew(h) * JR
+        M = M + JO.T * JO * m + JR.T * IO * JR - A - A.T
+        P = P - (g0.T * (pO * m + R * h))[0, 0]
+        if link.actuator is not None:
+            M[i, i] = M[i, i] + link.actuator.gear_ratio ** 2 * theta[k]
+            k += 4
+    return M, P, theta
+
+
+# ---- the numeric regressor ---------------------------------------------------------------
+
+_E = np.array([[[0, 0, 0], [0, 0, -1], [0, 1, 0]],        # S(e_x)
+               [[0, 0, 1], [0, 0, 0], [-1, 0, 0]],        # S(e_y)
+               [[0, -1, 0], [1, 0, 0], [0, 0, 0]]], float)  # S(e_z)
+
+
+def _unit_tensors() -> np.ndarray:
+    """The symmetric unit tensors of the entries xx, yy, zz, xy, xz, yz, shape (6, 3, 3)."""
+    F = np.zeros((6, 3, 3))
+    for k, (a, b) in enumerate([(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]):
+        F[k, a, b] = F[k, b, a] = 1.0
+    return F
+
+
+_F = _unit_tensors()
+
+
+@dataclass(frozen=True)
+class Regressor:
+    """τ = Y(q, q̇, q̈) θ for one robot (build it with :func:`regressor`).
+
+    Attributes
+    ----------
+    robot : Robot
+        The description it was built from.
+    names : tuple of str
+        The standard parameters θ, in order (see the module docstring).
+    theta : tuple of float
+        Their values from the robot file (NaN where not given); :attr:`theta_array` as an array.
+    link_of : tuple of int
+        The link (0-based) each parameter belongs to.
+    """
+    robot: Robot
+    names: tuple[str, ...]
+    theta: tuple[float, ...]
+    link_of: tuple[int, ...]
+    gear_ratios: tuple[float | None, ...]
+    gravity: tuple[float, float, float]
+    _kin: object = field(repr=False, compare=False)
+
+    @property
+    def n(self) -> int:
+        return self.robot.n
+
+    @property
+    def p(self) -> int:
+        """Number of standard parameters."""
+        return len(self.names)
+
+    @property
+    def theta_array(self) -> np.ndarray:
+        return np.array(self.theta, dtype=float)
+
+    def Y(self, q, qd, qdd) -> np.ndarray:
+        """The regressor at one state or a batch.
+
+        Parameters
+        ----------
+        q, qd, qdd : array_like, shape (n,) or (N, n)
+
+        Returns
+        -------
+        ndarray, shape (n, p) or (N, n, p)
+        """
+        q, qd, qdd, single = _states(self.n, q, qd, qdd)
+        out = np.empty((q.shape[0], self.n, self.p))
+        for s in range(0, q.shape[0], _CHUNK):
+            out[s:s + _CHUNK] = self._batch(q[s:s + _CHUNK], qd[s:s + _CHUNK], qdd[s:s + _CHUNK])
+        return out[0] if single else out
+
+    def tau(self, q, qd, qdd, theta=None) -> np.ndarray:
+        """Y θ: the actuator torques (default θ: the robot file's values).
+
+        Returns
+        -------
+        ndarray, shape (n,) or (N, n)
+        """
+        th = self.theta_array if theta is None else np.asarray(theta, dtype=float)
+        if th.shape != (self.p,):
+            raise StateError(f"theta: expected shape ({self.p},), got {th.shape}")
+        if np.isnan(th).any():
+            missing = [self.names[k] for k in np.flatnonzero(np.isnan(th))]
+            raise KrondynError(f"theta: no value for {', '.join(missing)}")
+        return self.Y(q, qd, qdd) @ th
+
+    def base_parameters(self, *, samples: int = 300, seed: int = 0, rtol: float = 1e-8) -> "BaseParameters":
+        """The base (minimal identifiable) parameters, see :class:`BaseParameters`.
+
+        Parameters
+        ----------
+        samples : int, keyword-only
+            Random states to stack Y over (q uniform in [−π, π], q̇ in [−2, 2], q̈ in [−3, 3]).
+        seed : int, keyword-only
+            Seed of the states (the result is reproducible).
+        rtol : float, keyword-only
+            Rank tolerance: with every column scaled to unit norm, a column counts as
+            independent when its distance from the span of the others kept is above *rtol*
+            (and the rank is the number of |R_ii| > rtol |R_00| of the pivoted QR).
+        """
+        return base_parameters(self, samples=samples, seed=seed, rtol=rtol)
+
+    # -- assembly ----------------------------------------------------------------------------
+    def _batch(self, q, qd, qdd) -> np.ndarray:
+        n, N = self.n, q.shape[0]
+        raw = np.asarray(self._kin(q)).reshape(N, -1)
+        g0 = np.array(self.gravity)
+        eye = np.eye(n)
+        # Kronecker products of (53) for every state: (1_n ⊗ q̇) and (q̇ ⊗ 1_n), each n² × n
+        K1 = np.einsum("jc,Nl->Njlc", eye, qd).reshape(N, n * n, n)
+        K2 = np.einsum("Nj,lc->Njlc", qd, eye).reshape(N, n * n, n)
+        cols = []
+        off = 0
+        sizes = (9, 3 * n, 3 * n, 9 * n, 3 * n * n, 3 * n * n)
+        for i, link in enumerate(self.robot.links):
+            parts = []
+            for size in sizes:
+                parts.append(raw[:, off:off + size])
+                off += size
+            R = parts[0].reshape(N, 3, 3)
+            JO = parts[1].reshape(N, 3, n)
+            JR = parts[2].reshape(N, 3, n)
+            dR = parts[3].reshape(N, 3, 3, n)        # Definition 2: [a, b, l] = ∂R[a, b]/∂q_l
+            dJO = parts[4].reshape(N, 3, n, n)
+            dJR = parts[5].reshape(N, 3, n, n)
+            Mk = np.empty((N, 10, n, n))
+            dMk = np.empty((N, 10, n, n, n))
+            gk = np.zeros((N, 10, n))
+            # m: J_Oᵀ J_O
+            Mk[:, 0] = np.einsum("Nai,Naj->Nij", JO, JO)
+            d = np.einsum("Nail,Naj->Nijl", dJO, JO)
+            dMk[:, 0] = d + d.transpose(0, 2, 1, 3)
+            gk[:, 0] = -np.einsum("a,Nal->Nl", g0, JO)
+            # h_a: −(A_a + A_aᵀ), A_a = J_Oᵀ R S(e_a) J_R
+            B = np.einsum("Nbc,acd->Nabd", R, _E)
+            dB = np.einsum("Nbcl,acd->Nabdl", dR, _E)
+            A = np.einsum("Nbi,Nabd,Ndj->Naij", JO, B, JR, optimize=True)
+            dA = (np.einsum("Nbil,Nabd,Ndj->Naijl", dJO, B, JR, optimize=True)
+                  + np.einsum("Nbi,Nabdl,Ndj->Naijl", JO, dB, JR, optimize=True)
+                  + np.einsum("Nbi,Nabd,Ndjl->Naijl", JO, B, dJR, optimize=True))
+            Mk[:, 1:4] = -(A + A.transpose(0, 1, 3, 2))
+            dMk[:, 1:4] = -(dA + dA.transpose(0, 1, 3, 2, 4))
+            gk[:, 1:4] = -np.einsum("c,Ncal->Nal", g0, dR)
+            # I_O entries: J_Rᵀ E J_R
+            Mk[:, 4:10] = np.einsum("Nci,kcd,Ndj->Nkij", JR, _F, JR, optimize=True)
+            d = np.einsum("Ncil,kcd,Ndj->Nkijl", dJR, _F, JR, optimize=True)
+            dMk[:, 4:10] = d + d.transpose(0, 1, 3, 2, 4)
+            # τ_k = M_k q̈ + C_k q̇ + g_k, C_k = (U_k + V_k − V_kᵀ)/2 by (52)–(53)
+            dM2 = dMk.reshape(N, 10, n, n * n)                 # Definition 2 layout, n × n²
+            U = dM2 @ K1[:, None]
+            V = dM2 @ K2[:, None]
+            C = (U + V - V.transpose(0, 1, 3, 2)) / 2
+            tau = (np.einsum("Nkij,Nj->Nki", Mk, qdd) + np.einsum("Nkij,Nj->Nki", C, qd) + gk)
+            cols.append(tau.transpose(0, 2, 1))                # (N, n, 10)
+            G = self.gear_ratios[i]
+            if G is not None:
+                act = np.zeros((N, n, 4))
+                act[:, i, 0] = G * G * qdd[:, i]
+                act[:, i, 1] = G * G * qd[:, i]
+                act[:, i, 2] = abs(G) * (qd[:, i] > 0)
+                act[:, i, 3] = abs(G) * (qd[:, i] < 0)
+                cols.append(act)
+        return np.concatenate(cols, axis=2)
+
+
+def _states(n, q, qd, qdd):
+    from .state import as_state
+    arrs = [as_state(x, n, name) for x, name in ((q, "q"), (qd, "qd"), (qdd, "qdd"))]
+    shapes = {a.shape for a in arrs}
+    if len(shapes) != 1:
+        raise StateError(f"q, qd, qdd: shapes differ: {', '.join(str(a.shape) for a in arrs)}")
+    single = arrs[0].ndim == 1
+    return (*(np.atleast_2d(a) for a in arrs), single)
+
+
+def regressor(robot: Robot) -> Regressor:
+    """Build the regressor Y(q, q̇, q̈) of *robot*: τ = Y θ (see the module docstring).
+
+    Parameters
+    ----------
+    robot : Robot
+        Geometry, gravity and gear ratios must have values; inertial and friction values
+        are optional (they only give :attr:`Regressor.theta`).
+
+    Returns
+    -------
+    Regressor
+
+    Raises
+    ------
+    KrondynError
+        A value the regressor needs is missing.
+
+    Examples
+    --------
+    >>> import krondyn, numpy as np
+    >>> robot = krondyn.load("planar2r")
+    >>> reg = krondyn.regressor(robot)
+    >>> Y = reg.Y([0.3, -0.4], [0.5, 1.0], [-1.0, 2.0])
+    >>> Y.shape
+    (2, 20)
+    """
+    values = robot.values
+    needed = _geometry_symbols(robot)
+    missing = sorted(s for s in needed if s not in values)
+    if missing:
+        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(missing)} "
+                           "(the regressor needs numeric geometry, gravity and gear ratios)")
+    folded = substitute(robot)
+    kin = kinematics(folded)
+    n, q = folded.n, folded.q
+    qv = se.DenseMatrix(list(q))
+    flat = []
+    for i in range(n):
+        pO, R, JR = se.DenseMatrix(kin.p_0_i[i]), se.DenseMatrix(kin.R_0_i[i]), se.DenseMatrix(kin.J_R_i[i])
+        JO = pO.jacobian(qv)
+        for mat in (R, JO, JR, matrix_derivative(R, q), matrix_derivative(JO, q), matrix_derivative(JR, q)):
+            flat.extend(mat)
+    fun = se.Lambdify(list(q), flat, cse=True)
+    gears = tuple(None if link.actuator is None else float(link.actuator.gear_ratio) for link in folded.links)
+    names = parameter_names(robot)
+    link_of = []
+    for i, link in enumerate(robot.links):
+        link_of += [i] * (10 if link.actuator is None else 14)
+    return Regressor(robot=robot, names=names, theta=tuple(float(x) for x in standard_parameters(robot)),
+                     link_of=tuple(link_of), gear_ratios=gears,
+                     gravity=tuple(float(e) for e in folded.gravity), _kin=fun)
+
+
+# ---- base parameters -------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class BaseParameters:
+    """The base parameters θ_b = K θ: a minimal set that Y θ depends on.
+
+    Attributes
+    ----------
+    regressor : Regressor
+    independent : tuple of int
+        Indices (into θ) of the standard parameters kept, in θ order; base parameter k is
+        θ[independent[k]] plus the regrouped parameters.
+    dependent : tuple of int
+        Parameters regrouped into the kept ones (their columns are combinations of them).
+    unidentifiable : tuple of int
+        Parameters with no effect on τ at all (zero columns); part of *dependent*, with
+        zero coefficients.
+    K : ndarray, shape (count, p)
+        θ_b = K θ; K[:, independent] = 1, K[:, dependent] = β.
+    expressions : tuple of str
+        Base parameter k as a linear combination of the standard parameters, e.g.
+        ``"I1yy + 3920.15*Jm1 + I2xx + ..."``.
+    rtol, samples, seed
+        The settings used; ``gap`` = (smallest |R_ii| counted, largest not counted) of the
+        pivoted QR, both relative to |R_00| (a clear gap means a clear rank).
+    """
+    regressor: Regressor
+    independent: tuple[int, ...]
+    dependent: tuple[int, ...]
+    unidentifiable: tuple[int, ...]
+    K: np.ndarray = field(repr=False)
+    expressions: tuple[str, ...]
+    rtol: float
+    samples: int
+    seed: int
+    gap: tuple[float, float]
+
+    @property
+    def count(self) -> int:
+        """Number of base parameters (the numerical rank of the stacked regressor)."""
+        return len(self.independent)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The name of the standard parameter each base parameter is built on."""
+        return tuple(self.regressor.names[k] for k in self.independent)
+
+    def theta(self, theta=None) -> np.ndarray:
+        """θ_b = K θ (default θ: the robot file's values)."""
+        th = self.regressor.theta_array if theta is None else np.asarray(theta, dtype=float)
+        return self.K @ th
+
+    def Y(self, q, qd, qdd) -> np.ndarray:
+        """The base regressor Y[:, independent]: τ = Y_b θ_b. Shape (n, count) or (N, n, count)."""
+        return self.regressor.Y(q, qd, qdd)[..., list(self.independent)]
+
+
+def random_state_batch(n: int, count: int, seed: int):
+    """Seeded random states: q in [−π, π], q̇ in [−2, 2], q̈ in [−3, 3], each shape (count, n)."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-np.pi, np.pi, (count, n)), rng.uniform(-2, 2, (count, n)), rng.uniform(-3, 3, (count, n))
+
+
+def base_parameters(reg: Regressor, *, samples: int = 300, seed: int = 0, rtol: float = 1e-8) -> BaseParameters:
+    """See :meth:`Regressor.base_parameters`."""
+    from scipy.linalg import qr
+
+    if samples < 1:
+        raise KrondynError(f"samples: expected a positive number, got {samples}")
+    if not 0 < rtol < 1:
+        raise KrondynError(f"rtol: expected a number in (0, 1), got {rtol}")
+    W = reg.Y(*random_state_batch(reg.n, samples, seed)).reshape(-1, reg.p)
+    norms = np.linalg.norm(W, axis=0)
+    zero = norms <= 1e-10 * norms.max(initial=0.0)
+    live = np.flatnonzero(~zero)
+    Wn = W[:, live] / norms[live]
+    # the rank, by QR with column pivoting of the unit-norm columns
+    _, Rp, _ = qr(Wn, mode="economic", pivoting=True)
+    diag = np.abs(np.diag(Rp))
+    rank = int(np.sum(diag > rtol * diag[0])) if diag.size else 0
+    gap = (float(diag[rank - 1] / diag[0]) if rank else 0.0,
+           float(diag[rank] / diag[0]) if rank < diag.size else 0.0)
+    # which parameters: scanning in the preference order, keep a column unless it lies in
+    # the span of those kept before it
+    column_of = {int(k): c for c, k in enumerate(live)}
+    basis = np.zeros((Wn.shape[0], 0))
+    keep = []
+    for k in preference_order(reg):
+        if k not in column_of:
+            continue
+        v = Wn[:, column_of[k]]
+        for _ in range(2):                                  # Gram–Schmidt, twice for round-off
+            v = v - basis @ (basis.T @ v)
+        r = np.linalg.norm(v)
+        if r > rtol:
+            keep.append(k)
+            basis = np.column_stack([basis, v / r])
+    keep.sort()
+    if len(keep) != rank:
+        raise KrondynError(f"base parameters: the rank is not clear at rtol={rtol:g} (pivoted QR "
+                           f"gives {rank}, the ordered selection {len(keep)}); try other samples or rtol")
+    indep = np.array(keep, dtype=int)
+    dep = np.array([k for k in range(reg.p) if k not in set(keep)], dtype=int)
+    # Y_dep = Y_indep β, from the unit-norm columns (β_n) and scaled back
+    K = np.zeros((rank, reg.p))
+    K[np.arange(rank), indep] = 1.0
+    live_dep = np.array([k for k in dep if not zero[k]], dtype=int)
+    if live_dep.size:
+        Wi = W[:, indep] / norms[indep]
+        Wd = W[:, live_dep] / norms[live_dep]
+        beta_n, *_ = np.linalg.lstsq(Wi, Wd, rcond=None)
+        beta_n[np.abs(beta_n) < 1e-10] = 0.0
+        beta = beta_n / norms[indep][:, None] * norms[live_dep][None, :]
+        K[:, live_dep] = _snap(beta)
+    exprs = tuple(_expression(K[k], indep[k], reg.names) for k in range(rank))
+    K.flags.writeable = False
+    return BaseParameters(regressor=reg, independent=tuple(int(k) for k in indep),
+                          dependent=tuple(int(k) for k in dep),
+                          unidentifiable=tuple(int(k) for k in np.flatnonzero(zero)),
+                          K=K, expressions=exprs, rtol=rtol, samples=samples, seed=seed, gap=gap)
+
+
+def preference_order(reg: Regressor) -> list[int]:
+    """The order in which columns are offered to the base set: links 1..n, and within a link
+    the inertia entries (xx yy zz xy xz yz), the first moments (x y z), the mass, then the
+    motor parameters (Jm B Tc⁺ Tc⁻). Earlier parameters absorb later ones they are combined
+    with, as in the classical regrouping (e.g. ZZ1R = ZZ1 + Ia1 + …)."""
+    rank = {"I": 0, "mx": 1, "my": 1, "mz": 1, "m": 2, "Jm": 3, "B": 3, "Tcp": 3, "Tcn": 3}
+    order = []
+    for i in range(reg.n):
+        idx = [k for k in range(reg.p) if reg.link_of[k] == i]
+        order += sorted(idx, key=lambda k: (rank[_kind(reg.names[k])], k))
+    return order
+
+
+def _kind(name: str) -> str:
+    if name[0] == "I" and name[1].isdigit():
+        return "I"
+    return name.rstrip("0123456789")
+
+
+def _snap(beta: np.ndarray) -> np.ndarray:
+    """Coefficients within 1e-10 (relative) of an integer become that integer."""
+    r = np.round(beta)
+    near = (r != 0) & (np.abs(beta - r) <= 1e-10 * np.maximum(1.0, np.abs(beta)))
+    return np.where(near, r, beta)
+
+
+def _coefficient(x: float) -> str:
+    if x == int(x) and abs(x) < 1e15:
+        return str(int(x))
+    return f"{x:.12g}"
+
+
+def _expression(row: np.ndarray, lead: int, names) -> str:
+    """``"I1yy + 3920.15*Jm1 - 0.5*m2"``: the leading parameter first, the rest in θ order."""
+    text = names[lead]
+    for k in np.flatnonzero(row):
+        if k == lead:
+            continue
+        c = float(row[k])
+        sign = "-" if c < 0 else "+"
+        mag = _coefficient(abs(c))
+        text += f" {sign} {names[k]}" if mag == "1" else f" {sign} {mag}*{names[k]}"
+    return text

@@ -1,0 +1,348 @@
+r"""Simulation: integrate M(q) q̈ + C(q, q̇) q̇ + g(q) = τ with scipy's ``solve_ivp`` integrators.
+
+:func:`simulate` integrates the first-order system y = (q, q̇),
+ẏ = (q̇, q̈(q, q̇, τ(t, q, q̇))), where q̈ comes from the *plant*'s forward
+dynamics ``plant.qdd(q, qd, tau)`` — a krondyn NumericModel
+(``krondyn.compile``) or one of the independent plants of
+:mod:`krondyn.validate` — and τ from a controller (:mod:`krondyn.control`)
+or any function ``tau(t, q, qd)``.
+
+At every sample the result holds q, q̇, q̈, τ and the energies
+:math:`K = \tfrac12\dot{\mathbf q}^T\mathbf M\dot{\mathbf q}` (eq. 27) and P (eq. 17), so
+that the power balance :math:`\tfrac{d}{dt}(K + P) = \dot{\mathbf q}^T\boldsymbol\tau`
+can be checked along a run (it holds because Ṁ − 2C is skew, eq. 55).
+
+A run that cannot go on — a non-finite torque or acceleration, a state that
+diverges, a solver that gives up (too small a step, too many evaluations) —
+ends with ``success=False`` and a message saying what happened and when; the
+arrays then hold the samples up to the last good step, never NaN.
+
+>>> import numpy as np
+>>> from krondyn.simulate import simulate
+>>> class Pendulum:                      # any object with n, M, qdd (and g or potential)
+...     n = 1
+...     def M(self, q): return np.ones(np.shape(q) + (1,))
+...     def qdd(self, q, qd, tau): return tau - 9.81 * np.sin(q)
+...     def potential(self, q): return 9.81 * (1 - np.cos(np.asarray(q)[..., 0]))
+>>> res = simulate(Pendulum(), lambda t, q, qd: np.zeros(1), (0, 1), [0.1], [0.0])
+>>> res.success, res.q.shape
+(True, (1001, 1))
+>>> bool(np.ptp(res.energy) < 1e-9)
+True
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .errors import KrondynError, StateError
+
+__all__ = ["simulate", "SimulationResult", "METHODS", "energies", "SimulationError"]
+
+#: integrators accepted by ``method`` (those of ``scipy.integrate.solve_ivp``)
+METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+
+
+class SimulationError(KrondynError, ValueError):
+    """A bad argument to :func:`simulate` (the message names it)."""
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Samples of a simulated run (arrays of shape (N,) or (N, n)).
+
+    Attributes
+    ----------
+    t : (N,) sample times
+    q, qd, qdd, tau : (N, n) joint positions, rates, accelerations, torques
+    kinetic, potential : (N,) K = ½ q̇ᵀ M q̇ and P
+    energy : (N,) K + P
+    power : (N,) q̇ᵀ τ, the rate of work of the torques
+    success : bool, status : int, message : str
+        As ``scipy.integrate.solve_ivp``: status 0 reached the end, −1 failed.
+    nfev : int — evaluations of the right-hand side
+    plant : str — what computed q̈ (e.g. "krondyn", "pinocchio")
+    method : str — the integrator, with its tolerances or step
+    """
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    kinetic: np.ndarray
+    potential: np.ndarray
+    energy: np.ndarray
+    power: np.ndarray
+    success: bool
+    status: int
+    message: str
+    nfev: int = 0
+    plant: str = ""
+    method: str = ""
+    wall_time: float = field(default=0.0, compare=False)
+
+    @property
+    def n(self) -> int:
+        return self.q.shape[1]
+
+    def __repr__(self):
+        return (f"SimulationResult(plant={self.plant!r}, method={self.method!r}, samples={len(self.t)}, "
+                f"success={self.success}, message={self.message!r})")
+
+
+def _potential(model, q) -> np.ndarray:
+    if hasattr(model, "potential"):
+        return np.asarray(model.potential(q), dtype=float).reshape(len(q))
+    robot = getattr(model, "robot", None)
+    if robot is None:
+        raise SimulationError("model: has neither potential(q) nor robot, so P cannot be computed")
+    from .validate import chain_numbers, potential_energy
+    chain = getattr(model, "_krondyn_chain", None)
+    if chain is None:
+        chain = chain_numbers(robot)
+        try:
+            model._krondyn_chain = chain
+        except (AttributeError, TypeError):
+            pass
+    return np.asarray(potential_energy(chain, q), dtype=float).reshape(len(q))
+
+
+def energies(model, q, qd) -> tuple[np.ndarray, np.ndarray]:
+    """K = ½ q̇ᵀ M(q) q̇ (eq. 27) and P(q) (eq. 17) at samples of shape (N, n).
+
+    P is ``model.potential(q)`` where the model has it (the plants of
+    :mod:`krondyn.validate`), else −Σ mᵢ g⁰ᵀ p⁰_Cᵢ from numeric forward
+    kinematics of ``model.robot``.
+    """
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    qd = np.atleast_2d(np.asarray(qd, dtype=float))
+    M = np.asarray(model.M(q), dtype=float).reshape(len(q), q.shape[1], q.shape[1])
+    K = 0.5 * np.einsum("ni,nij,nj->n", qd, M, qd)
+    return K, _potential(model, q)
+
+
+def _samples(model, torque, t, q, qd, *, success, status, message, nfev, plant, method, wall):
+    """A :class:`SimulationResult` from sampled states: τ and q̈ recomputed at each sample."""
+    n = model.n
+    N = len(t)
+    tau = np.empty((N, n))
+    for k in range(N):
+        tau[k] = torque(float(t[k]), q[k], qd[k])
+    qdd = np.asarray(model.qdd(q, qd, tau), dtype=float).reshape(N, n) if N else np.empty((0, n))
+    if N:
+        K, P = energies(model, q, qd)
+    else:
+        K = P = np.empty(0)
+    power = np.einsum("ni,ni->n", qd, tau)
+    arrays = [np.asarray(a) for a in (t, q, qd, qdd, tau, K, P, K + P, power)]
+    for a in arrays:
+        a.setflags(write=False)
+    return SimulationResult(*arrays, success=success, status=status, message=message, nfev=nfev,
+                            plant=plant, method=method, wall_time=wall)
+
+
+def _plant_name(model) -> str:
+    name = getattr(model, "name", None)
+    if isinstance(name, str) and name:
+        return name
+    return "krondyn" if hasattr(model, "robot") else type(model).__name__
+
+
+def _check_number(name, value, *, positive=True):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise SimulationError(f"{name}: expected a number, got {value!r}") from None
+    if not math.isfinite(v) and not (name == "max_step" and v == math.inf):
+        raise SimulationError(f"{name}: must be finite, got {value!r}")
+    if positive and not v > 0:
+        raise SimulationError(f"{name}: must be positive, got {value!r}")
+    return v
+
+
+class _Stop:
+    """Why the right-hand side refused to go on (set once)."""
+    def __init__(self):
+        self.reason: str | None = None
+
+
+class _Halt(Exception):
+    """Raised by the right-hand side to end a run that cannot go on."""
+
+
+def simulate(model, torque: Callable, t_span, q0, qd0, *, method: str = "DOP853",
+             rtol: float = 1e-10, atol: float = 1e-10, t_eval=None, max_step: float = math.inf,
+             max_nfev: int = 2_000_000, max_state: float = 1e6, max_wall_time: float | None = None,
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
+    r"""Simulate a robot driven by *torque* from (q0, qd0) over *t_span*.
+
+    Parameters
+    ----------
+    model : NumericModel or plant
+        Has ``n``, ``qdd(q, qd, tau)`` (forward dynamics) and ``M(q)``; P comes
+        from ``potential(q)`` if it has one, else from ``robot``. A krondyn
+        NumericModel, a :class:`~krondyn.validate.pinocchio.PinocchioPlant` or a
+        :class:`~krondyn.validate.mujoco.MujocoPlant`.
+    torque : callable
+        ``torque(t, q, qd) -> tau`` of shape (n,): a controller of
+        :mod:`krondyn.control` or any function.
+    t_span : (t0, t1)
+    q0, qd0 : array_like, shape (n,)
+    method : {"DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA"}, keyword-only
+        The ``solve_ivp`` integrator (default DOP853, 8th order).
+    rtol, atol : float, keyword-only
+        Tolerances of ``solve_ivp``.
+    t_eval : array_like, optional
+        Sample times within *t_span*; default every millisecond (and t1).
+    max_step : float, keyword-only
+        Largest step the integrator may take.
+    max_nfev : int, keyword-only
+        Give up after this many evaluations of the right-hand side (a stiff or
+        chattering problem would otherwise run for hours).
+    max_state : float, keyword-only
+        Stop when any |q| or |q̇| exceeds this (a diverging run).
+    max_wall_time : float, optional
+        Give up after this many seconds.
+    progress : callable, optional
+        Called with the fraction of *t_span* done, as the integration goes.
+
+    Returns
+    -------
+    SimulationResult
+        ``success`` is False, with a message saying why and when, if the run
+        stopped early; the arrays then end at the last good sample.
+    """
+    if method not in METHODS:
+        raise SimulationError(f"method: {method!r} is not one of {', '.join(METHODS)}")
+    rtol = _check_number("rtol", rtol)
+    atol = _check_number("atol", atol)
+    max_step = _check_number("max_step", max_step)
+    max_state = _check_number("max_state", max_state)
+    if isinstance(max_nfev, bool) or not isinstance(max_nfev, (int, np.integer)) or max_nfev < 1:
+        raise SimulationError(f"max_nfev: expected a positive integer, got {max_nfev!r}")
+    if max_wall_time is not None:
+        max_wall_time = _check_number("max_wall_time", max_wall_time)
+    if not callable(torque):
+        raise SimulationError("torque: expected a controller or a function tau(t, q, qd)")
+    try:
+        t0, t1 = (float(x) for x in t_span)
+    except (TypeError, ValueError):
+        raise SimulationError(f"t_span: expected (t0, t1), got {t_span!r}") from None
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
+        raise SimulationError(f"t_span: need finite t0 < t1, got ({t0}, {t1})")
+    n = int(model.n)
+    q0 = _state(q0, n, "q0")
+    qd0 = _state(qd0, n, "qd0")
+    if t_eval is None:
+        count = int(math.floor((t1 - t0) / 1e-3 + 1e-9))
+        t_eval = t0 + 1e-3 * np.arange(count + 1)
+        if t_eval[-1] < t1 - 1e-12:
+            t_eval = np.append(t_eval, t1)
+    else:
+        t_eval = np.asarray(t_eval, dtype=float).ravel()
+        if t_eval.size == 0 or not np.all(np.isfinite(t_eval)):
+            raise SimulationError("t_eval: expected finite sample times")
+        if np.any(np.diff(t_eval) <= 0) or t_eval[0] < t0 or t_eval[-1] > t1:
+            raise SimulationError(f"t_eval: must be increasing and within t_span ({t0}, {t1})")
+
+    import scipy.integrate as integrate
+
+    stop = _Stop()
+    counter = [0]
+    start = time.monotonic()
+    span = t1 - t0
+
+    def halt(reason):
+        stop.reason = reason
+        raise _Halt
+
+    def rhs(t, y):
+        counter[0] += 1
+        q, qd = y[:n], y[n:]
+        if counter[0] > max_nfev:
+            halt(f"gave up after {max_nfev} evaluations at t = {t:.6g} "
+                 f"(a stiff problem? try method='Radau' or looser tolerances)")
+        if max_wall_time is not None and counter[0] % 256 == 0 and time.monotonic() - start > max_wall_time:
+            halt(f"gave up after {max_wall_time:g} s of computing, at t = {t:.6g}")
+        if not np.all(np.isfinite(y)):
+            halt(f"the state is not finite at t = {t:.6g}")
+        tau = np.asarray(torque(t, q, qd), dtype=float)
+        if tau.shape != (n,):
+            raise SimulationError(f"torque: returned shape {tau.shape}, expected ({n},)")
+        if not np.all(np.isfinite(tau)):
+            halt(f"the torque is not finite at t = {t:.6g} (tau = {tau.tolist()})")
+        qdd = np.asarray(model.qdd(q, qd, tau), dtype=float).reshape(n)
+        if not np.all(np.isfinite(qdd)):
+            halt(f"the acceleration is not finite at t = {t:.6g} (a singular M(q)?) q = {q.tolist()}")
+        return np.concatenate([qd, qdd])
+
+    # solve_ivp's own loop over its solver classes, written out so that a run that
+    # cannot go on keeps every sample up to its last good step (solve_ivp would lose
+    # them when the right-hand side raises, as the implicit methods need it to).
+    y0 = np.concatenate([q0, qd0])
+    solver = getattr(integrate, method)(rhs, t0, y0, t1, rtol=rtol, atol=atol, max_step=max_step)
+    T, Y = [], []
+    k = 0
+    if t_eval[0] == t0:
+        T.append(t0)
+        Y.append(y0)
+        k = 1
+    status, reason = 0, None
+    while k < len(t_eval):
+        try:
+            msg = solver.step()
+        except _Halt:
+            status, reason = -1, stop.reason
+            break
+        if solver.status == "failed":
+            status = -1
+            reason = f"the integrator failed after t = {solver.t:.6g}: {msg}"
+            break
+        t_new = solver.t
+        j = int(np.searchsorted(t_eval, t_new, side="right"))
+        if solver.status == "finished":
+            j = len(t_eval)
+        if j > k:
+            dense = solver.dense_output()
+            ys = np.asarray(dense(t_eval[k:j])).reshape(2 * n, j - k).T
+            T.extend(t_eval[k:j])
+            Y.extend(ys)
+            k = j
+        if float(np.max(np.abs(solver.y))) > max_state:
+            status = -1
+            reason = f"the state diverged (|q| or |qd| > {max_state:g}) at t = {t_new:.6g}"
+            break
+        if progress is not None:
+            progress(min(1.0, (t_new - t0) / span))
+        if solver.status == "finished":
+            break
+    wall = time.monotonic() - start
+    T = np.asarray(T, dtype=float)
+    Y = np.asarray(Y, dtype=float).reshape(-1, 2 * n)
+    good = np.all(np.isfinite(Y), axis=1)
+    if not np.all(good):                      # never hand out NaN samples
+        first_bad = int(np.argmin(good))
+        T, Y = T[:first_bad], Y[:first_bad]
+    success = status == 0
+    message = "reached the end of the run" if success else f"simulation stopped: {reason}"
+    if progress is not None:
+        progress(1.0 if success else min(1.0, ((T[-1] if len(T) else t0) - t0) / span))
+    return _samples(model, torque, T, Y[:, :n], Y[:, n:], success=success, status=status, message=message,
+                    nfev=counter[0], plant=_plant_name(model),
+                    method=f"{method} (rtol={rtol:g}, atol={atol:g})", wall=wall)
+
+
+def _state(x, n, name):
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise StateError(f"{name}: not an array of numbers") from None
+    if arr.shape != (n,):
+        raise StateError(f"{name}: expected shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise StateError(f"{name}: contains non-finite values")
+    return arr.copy()

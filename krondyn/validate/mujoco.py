@@ -1,0 +1,350 @@
+"""The robot as a MuJoCo model (an independent plant), from generated MJCF.
+
+:func:`mjcf` writes one nested ``<body>`` per link (``pos``/``quat`` from
+``tip_{i-1} · origin_i``), a ``hinge`` or ``slide`` joint along ``axis_i``
+(no damping, no limits, ``armature`` = G² Jm), and an ``<inertial>`` with
+the link's mass, centre of mass and inertia moved into the body frame by
+``tip_i`` (given as its principal moments ``diaginertia`` and the principal
+axes ``quat``, computed here with ``numpy.linalg.eigh``). Contacts are
+disabled, gravity is the robot's, the integrator is RK4.
+
+Two ways to move it:
+
+* as a dynamics engine (:class:`MujocoPlant` has the plant protocol:
+  ``qdd`` is ``mj_forward``'s ``qacc`` for ``qfrc_applied = tau``), inside
+  :func:`krondyn.simulate` — "MuJoCo forward dynamics, integrated by DOP853";
+* with MuJoCo's own stepping, :meth:`MujocoPlant.rollout` — ``mj_step`` with
+  the RK4 integrator at a fixed ``timestep``. There the torque is set either
+  at every RK4 stage (``mjcb_control`` reads the stage time, so a
+  time-varying feedforward keeps RK4's 4th order) or once per step and held
+  (zero-order hold, 1st order in the step).
+
+MuJoCo refuses bodies whose mass or principal moments are below ``mjMINVAL``
+(1e-15) or whose moments break the triangle inequality. :class:`MujocoPlant`
+checks that first and raises :class:`~krondyn.validate.PlantError` naming the
+link; ``regularize=True`` instead changes exactly those numbers (minimally)
+and records what it changed in ``regularization`` — it never does so unasked.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from . import PlantError, batch, chain_numbers, joint_placement, require
+
+__all__ = ["MujocoPlant", "mjcf", "inertia_problems", "regularized_chain", "MJMINVAL"]
+
+#: MuJoCo's smallest mass / principal moment of a moving body
+MJMINVAL = 1e-15
+
+
+def _mujoco():
+    return require("mujoco", "MuJoCo (PyPI package 'mujoco')")
+
+
+def _principal(link):
+    """Principal moments (ascending) and axes (columns, det +1) of link i's inertia, in link frame i."""
+    w, V = np.linalg.eigh(link.inertia)
+    if np.linalg.det(V) < 0:
+        V[:, 0] = -V[:, 0]
+    return w, V
+
+
+def inertia_problems(chain) -> list[tuple[int, str]]:
+    """What MuJoCo would reject, per link: [(index, message), ...]."""
+    out = []
+    for i, link in enumerate(chain.links):
+        w, _ = _principal(link)
+        msgs = []
+        if link.mass < MJMINVAL:
+            msgs.append(f"mass {link.mass:g} kg is below MuJoCo's minimum {MJMINVAL:g}")
+        if w[0] < MJMINVAL:
+            msgs.append(f"principal moment {w[0]:g} kg m^2 is below MuJoCo's minimum {MJMINVAL:g}")
+        if w[0] + w[1] < w[2]:
+            msgs.append(f"principal moments ({w[0]:g}, {w[1]:g}, {w[2]:g}) kg m^2 break the triangle "
+                        f"inequality ({w[0]:g} + {w[1]:g} < {w[2]:g})")
+        if msgs:
+            out.append((i, "; ".join(msgs)))
+    return out
+
+
+def regularized_chain(chain, eps: float = 1e-9):
+    """The smallest change that MuJoCo accepts, and a list of what changed.
+
+    Per offending link: mass → max(mass, eps); principal moments (a ≤ b ≤ c)
+    with a + b < c → a and b each raised by (c − a − b)/2; every moment at
+    least eps. Principal axes, centre of mass and everything else stay.
+    """
+    links, changes = [], []
+    for i, link in enumerate(chain.links):
+        w, V = _principal(link)
+        mass = link.mass
+        new_w = w.copy()
+        if new_w[0] + new_w[1] < new_w[2]:
+            deficit = new_w[2] - new_w[0] - new_w[1]
+            new_w[0] += deficit / 2
+            new_w[1] += deficit / 2
+        new_w = np.maximum(new_w, eps)
+        if new_w[0] + new_w[1] < new_w[2]:      # eps raised only a, keep a + b >= c
+            new_w[1] = new_w[2] - new_w[0]
+        new_mass = max(mass, eps)
+        parts = []
+        if new_mass != mass:
+            parts.append(f"mass {mass:g} → {new_mass:g} kg")
+        if not np.array_equal(new_w, w):
+            parts.append(f"principal moments ({', '.join(f'{x:g}' for x in w)}) → "
+                         f"({', '.join(f'{x:g}' for x in new_w)}) kg m^2")
+        if parts:
+            inertia = V @ np.diag(new_w) @ V.T
+            inertia = (inertia + inertia.T) / 2
+            inertia.setflags(write=False)
+            link = replace(link, mass=new_mass, inertia=inertia)
+            changes.append(f"link {i + 1} ({link.name}): " + ", ".join(parts))
+        links.append(link)
+    return replace(chain, links=tuple(links)), tuple(changes)
+
+
+def _f(x: float) -> str:
+    return repr(float(x)) if x != 0 else "0"
+
+
+def _vec(v) -> str:
+    return " ".join(_f(x) for x in v)
+
+
+def _quat(R) -> np.ndarray:
+    mujoco = _mujoco()
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(R, dtype=float).ravel())
+    return quat
+
+
+def mjcf(chain, *, timestep: float = 1e-4, name: str | None = None) -> str:
+    """MJCF text of a :class:`~krondyn.validate.ChainNumbers` (module docstring)."""
+    from xml.sax.saxutils import quoteattr
+
+    model_name = name or chain.name or "robot"
+    lines = [f"<mujoco model={quoteattr(model_name)}>",
+             '  <compiler angle="radian" inertiafromgeom="false" balanceinertia="false" autolimits="false"/>',
+             f'  <option timestep="{_f(timestep)}" integrator="RK4" gravity="{_vec(chain.gravity)}">',
+             '    <flag contact="disable" energy="enable"/>',
+             "  </option>",
+             "  <worldbody>"]
+    indent = "    "
+    for i, link in enumerate(chain.links):
+        P = joint_placement(chain, i)
+        lines.append(f'{indent}<body name="link{i + 1}" pos="{_vec(P[:3, 3])}" quat="{_vec(_quat(P[:3, :3]))}">')
+        kind = "hinge" if link.kind == "revolute" else "slide"
+        lines.append(f'{indent}  <joint name="joint{i + 1}" type="{kind}" pos="0 0 0" axis="{_vec(link.axis)}" '
+                     f'damping="0" armature="{_f(link.armature)}" frictionloss="0" stiffness="0" limited="false"/>')
+        tip = link.tip
+        com = tip[:3, :3] @ link.com + tip[:3, 3]
+        w, V = _principal(link)
+        axes = tip[:3, :3] @ V
+        lines.append(f'{indent}  <inertial pos="{_vec(com)}" quat="{_vec(_quat(axes))}" mass="{_f(link.mass)}" '
+                     f'diaginertia="{_vec(w)}"/>')
+        indent += "  "
+    for i in range(chain.n):
+        indent = indent[:-2]
+        lines.append(f"{indent}</body>")
+    lines += ["  </worldbody>", "</mujoco>", ""]
+    return "\n".join(lines)
+
+
+class MujocoPlant:
+    """M, C q̇, g and forward dynamics of a robot, computed by MuJoCo.
+
+    The plant protocol of :func:`krondyn.simulate` (``n``, ``robot``, ``M``,
+    ``g``, ``Cqd``, ``bias``, ``qdd``, ``potential``; q of shape (n,) or
+    (N, n)), plus :meth:`rollout` for MuJoCo's own RK4 stepping. MuJoCo has
+    no C matrix, only C q̇.
+
+    Parameters
+    ----------
+    robot : Robot
+    timestep : float, keyword-only
+        ``<option timestep>`` for :meth:`rollout` (default 1e-4 s).
+    regularize : bool or float, keyword-only
+        False (default): a link MuJoCo cannot take raises PlantError.
+        True or a float eps: change the offending numbers minimally (see
+        :func:`regularized_chain`) and list the changes in ``regularization``.
+    """
+    name = "mujoco"
+    description = "MuJoCo mj_forward (qacc), integrated by scipy solve_ivp"
+
+    def __init__(self, robot, *, timestep: float = 1e-4, regularize: bool | float = False):
+        self.mujoco = _mujoco()
+        self.robot = robot
+        self.original_chain = chain_numbers(robot)
+        problems = inertia_problems(self.original_chain)
+        self.regularization: tuple[str, ...] = ()
+        chain = self.original_chain
+        if problems:
+            if regularize is False:
+                details = "; ".join(f"link {i + 1} ({chain.links[i].name}): {msg}" for i, msg in problems)
+                raise PlantError(f"{robot.source}: MuJoCo cannot take this robot as it is: {details}. "
+                                 "krondyn does not change a robot's numbers unasked; pass regularize=True "
+                                 "(CLI: --regularize) to raise them minimally, and see the reported effect "
+                                 "on M, C qd, g")
+            eps = 1e-9 if regularize is True else float(regularize)
+            chain, self.regularization = regularized_chain(chain, eps)
+        self.chain = chain
+        self.n = chain.n
+        self.timestep = float(timestep)
+        self.xml = mjcf(chain, timestep=self.timestep)
+        try:
+            self.model = self.mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as exc:
+            raise PlantError(f"{robot.source}: MuJoCo rejected the generated model: "
+                             f"{str(exc).splitlines()[0]}") from None
+        self.data = self.mujoco.MjData(self.model)
+
+    def _set(self, q, qd=None, tau=None):
+        d = self.data
+        d.qpos[:] = q
+        d.qvel[:] = 0.0 if qd is None else qd
+        d.qfrc_applied[:] = 0.0 if tau is None else tau
+        d.ctrl[:] = 0.0
+        self.mujoco.mj_forward(self.model, d)
+        return d
+
+    @batch
+    def M(self, q):
+        """M(q) from MuJoCo's ``mj_fullM`` (armature included), as a dense matrix."""
+        d = self._set(q)
+        M = np.zeros((self.n, self.n))
+        self.mujoco.mj_fullM(self.model, d, M)
+        return M
+
+    @batch
+    def bias(self, q, qd):
+        """``qfrc_bias`` = C(q, q̇) q̇ + g(q)."""
+        return self._set(q, qd).qfrc_bias.copy()
+
+    @batch
+    def g(self, q):
+        """g(q): ``qfrc_bias`` at q̇ = 0."""
+        return self._set(q).qfrc_bias.copy()
+
+    @batch
+    def Cqd(self, q, qd):
+        """C(q, q̇) q̇ = bias(q, q̇) − bias(q, 0)."""
+        b = self._set(q, qd).qfrc_bias.copy()
+        return b - self._set(q).qfrc_bias
+
+    @batch
+    def tau(self, q, qd, qdd):
+        """Inverse dynamics M q̈ + C q̇ + g (``mj_inverse``)."""
+        d = self.data
+        d.qpos[:], d.qvel[:], d.qacc[:] = q, qd, qdd
+        self.mujoco.mj_inverse(self.model, d)
+        return d.qfrc_inverse.copy()
+
+    @batch
+    def qdd(self, q, qd, tau):
+        """Forward dynamics: ``qacc`` of ``mj_forward`` with ``qfrc_applied = tau``."""
+        return self._set(q, qd, tau).qacc.copy()
+
+    @batch
+    def potential(self, q):
+        """Potential energy from MuJoCo's ``energy[0]`` (gravity only: no springs)."""
+        return float(self._set(q).energy[0])
+
+    def friction(self, qd):
+        """The plant has no friction: zeros."""
+        return np.zeros_like(np.asarray(qd, dtype=float))
+
+    def regularization_effect(self, count: int = 20, seed: int = 0) -> dict:
+        """How much the regularisation changed M, C q̇ and g (max abs differences).
+
+        Computed with Pinocchio models of the original and the regularised
+        numbers at *count* seeded random states (q in [−π, π], q̇ in [−2, 2]);
+        all zeros when nothing was changed.
+        """
+        from .pinocchio import PinocchioPlant, build_model
+
+        if not self.regularization:
+            return {"M": 0.0, "Cqd": 0.0, "g": 0.0, "M_scale": 0.0, "Cqd_scale": 0.0, "g_scale": 0.0}
+        a = PinocchioPlant(self.robot)
+        b = PinocchioPlant(self.robot)
+        b.model = build_model(self.chain)
+        b.data = b.model.createData()
+        rng = np.random.default_rng(seed)
+        out = dict.fromkeys(("M", "Cqd", "g", "M_scale", "Cqd_scale", "g_scale"), 0.0)
+        for _ in range(count):
+            q, qd = rng.uniform(-np.pi, np.pi, self.n), rng.uniform(-2, 2, self.n)
+            for key, fa, fb in (("M", a.M(q), b.M(q)), ("Cqd", a.Cqd(q, qd), b.Cqd(q, qd)), ("g", a.g(q), b.g(q))):
+                out[key] = max(out[key], float(np.abs(fa - fb).max()))
+                out[key + "_scale"] = max(out[key + "_scale"], float(np.abs(fa).max()))
+        return out
+
+    def rollout(self, torque, t_span, q0, qd0, *, sample_every: float = 1e-3,
+                stage_torque: bool = True):
+        """Simulate with MuJoCo's own stepping (``mj_step``, RK4, ``timestep``).
+
+        Parameters
+        ----------
+        torque : callable ``torque(t, q, qd) -> tau``
+        t_span : (t0, t1); t1 − t0 should be a multiple of ``timestep``
+        q0, qd0 : array_like, shape (n,)
+        sample_every : float
+            Sample interval (rounded to a multiple of the timestep).
+        stage_torque : bool
+            True: set ``qfrc_applied`` at every RK4 stage from the stage's time
+            and state (``mjcb_control``). False: once per step, held.
+
+        Returns
+        -------
+        krondyn.simulate.SimulationResult
+        """
+        import time
+
+        from ..simulate import _samples
+
+        mujoco = self.mujoco
+        m, d = self.model, mujoco.MjData(self.model)
+        t0, t1 = (float(x) for x in t_span)
+        dt = self.timestep
+        steps = int(round((t1 - t0) / dt))
+        every = max(1, int(round(sample_every / dt)))
+        d.qpos[:], d.qvel[:], d.time = np.asarray(q0, float), np.asarray(qd0, float), t0
+        n = self.n
+        T, Q, QD = [t0], [d.qpos.copy()], [d.qvel.copy()]
+        failure: list = []
+
+        def control(model, data):
+            try:
+                if not failure:
+                    data.qfrc_applied[:] = torque(data.time, data.qpos.copy(), data.qvel.copy())
+            except BaseException as exc:      # raised again after mj_step
+                failure.append(exc)
+
+        start = time.monotonic()
+        previous = mujoco.get_mjcb_control() if hasattr(mujoco, "get_mjcb_control") else None
+        message, success = "reached the end of the run", True
+        try:
+            if stage_torque:
+                mujoco.set_mjcb_control(control)
+            for k in range(1, steps + 1):
+                if not stage_torque:
+                    d.qfrc_applied[:] = torque(d.time, d.qpos.copy(), d.qvel.copy())
+                mujoco.mj_step(m, d)
+                if failure:
+                    raise failure[0]
+                if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+                    success, message = False, f"simulation stopped: the MuJoCo state is not finite at t = {d.time:.6g}"
+                    break
+                if k % every == 0 or k == steps:
+                    T.append(t0 + k * dt)
+                    Q.append(d.qpos.copy())
+                    QD.append(d.qvel.copy())
+        finally:
+            mujoco.set_mjcb_control(previous)
+        how = "torque at every RK4 stage" if stage_torque else "torque held over each step"
+        return _samples(self, torque, np.array(T), np.array(Q).reshape(-1, n), np.array(QD).reshape(-1, n),
+                        success=success, status=0 if success else -1, message=message, nfev=steps * 4,
+                        plant="mujoco-rk4" if stage_torque else "mujoco-rk4-hold",
+                        method=f"MuJoCo mj_step RK4, timestep {dt:g} s, {how}",
+                        wall=time.monotonic() - start)
+

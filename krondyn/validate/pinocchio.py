@@ -1,0 +1,119 @@
+"""The robot as a Pinocchio model (an independent plant).
+
+Built from the generic description (see :mod:`krondyn.validate`): joint i is
+placed at ``tip_{i-1} · origin_i``, moves about / along ``axis_i``
+(``JointModelRX/RY/RZ`` or ``RevoluteUnaligned``, likewise prismatic), and
+carries ``SE3(tip_i).act(Inertia(m_i, r_Ci, I_i))``; ``G² Jm`` goes into
+``model.armature``. Forward dynamics is Pinocchio's ABA.
+
+>>> import krondyn, numpy as np
+>>> from krondyn.validate import pinocchio_plant
+>>> plant = pinocchio_plant(krondyn.load("paper-3link"))   # doctest: +SKIP
+>>> plant.qdd(np.zeros(3), np.zeros(3), plant.g(np.zeros(3)))  # doctest: +SKIP
+array([0., 0., 0.])
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import batch as _batch, chain_numbers, joint_placement, require
+
+__all__ = ["PinocchioPlant", "build_model"]
+
+_AXES = {(1.0, 0.0, 0.0): "X", (0.0, 1.0, 0.0): "Y", (0.0, 0.0, 1.0): "Z"}
+
+
+def build_model(chain):
+    """A ``pinocchio.Model`` of a :class:`~krondyn.validate.ChainNumbers`."""
+    pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
+    model = pin.Model()
+    parent = 0
+    for i, link in enumerate(chain.links):
+        placement = joint_placement(chain, i)
+        key = tuple(float(a) for a in link.axis)
+        letter = _AXES.get(key)
+        if link.kind == "revolute":
+            jm = getattr(pin, f"JointModelR{letter}")() if letter else pin.JointModelRevoluteUnaligned(link.axis.copy())
+        else:
+            jm = getattr(pin, f"JointModelP{letter}")() if letter else pin.JointModelPrismaticUnaligned(link.axis.copy())
+        jid = model.addJoint(parent, jm, pin.SE3(placement[:3, :3].copy(), placement[:3, 3].copy()), f"joint{i + 1}")
+        inertia = pin.Inertia(link.mass, link.com.copy(), link.inertia.copy())
+        tip = pin.SE3(link.tip[:3, :3].copy(), link.tip[:3, 3].copy())
+        model.appendBodyToJoint(jid, tip.act(inertia), pin.SE3.Identity())
+        model.armature[model.joints[jid].idx_v] = link.armature
+        parent = jid
+    model.gravity.linear = chain.gravity.copy()
+    return model
+
+
+class PinocchioPlant:
+    """M, C, g, τ and forward dynamics (ABA) of a robot, computed by Pinocchio.
+
+    The same duck-typed protocol as krondyn's NumericModel (``n``, ``robot``,
+    ``M``, ``C``, ``g``, ``tau``, ``qdd``, ``Mdot``), plus ``Cqd`` and
+    ``potential``; every method takes q of shape (n,) or (N, n). Pass it to
+    :func:`krondyn.simulate` as the plant.
+
+    Parameters
+    ----------
+    robot : Robot
+        Every parameter must have a value.
+    """
+    name = "pinocchio"
+    description = "Pinocchio ABA, integrated by scipy solve_ivp"
+
+    def __init__(self, robot):
+        self.pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
+        self.robot = robot
+        self.chain = chain_numbers(robot)
+        self.n = self.chain.n
+        self.model = build_model(self.chain)
+        self.data = self.model.createData()
+
+    @_batch
+    def M(self, q):
+        """M(q) by CRBA, the full symmetric matrix."""
+        M = self.pin.crba(self.model, self.data, q).copy()
+        return np.triu(M) + np.triu(M, 1).T
+
+    @_batch
+    def C(self, q, qd):
+        """Pinocchio's C(q, q̇) (Christoffel; Ṁ = C + Cᵀ)."""
+        return self.pin.computeCoriolisMatrix(self.model, self.data, q, qd).copy()
+
+    @_batch
+    def g(self, q):
+        """g(q) = ∂P/∂q."""
+        return self.pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    @_batch
+    def Cqd(self, q, qd):
+        """C(q, q̇) q̇ = RNEA(q, q̇, 0) − g(q)."""
+        z = np.zeros(self.n)
+        return self.pin.rnea(self.model, self.data, q, qd, z) - self.pin.computeGeneralizedGravity(
+            self.model, self.data, q)
+
+    @_batch
+    def tau(self, q, qd, qdd):
+        """Inverse dynamics by RNEA."""
+        return self.pin.rnea(self.model, self.data, q, qd, qdd).copy()
+
+    @_batch
+    def qdd(self, q, qd, tau):
+        """Forward dynamics by ABA."""
+        return self.pin.aba(self.model, self.data, q, qd, tau).copy()
+
+    @_batch
+    def Mdot(self, q, qd):
+        """Ṁ = C + Cᵀ (Pinocchio's C)."""
+        C = self.pin.computeCoriolisMatrix(self.model, self.data, q, qd)
+        return C + C.T
+
+    @_batch
+    def potential(self, q):
+        """Potential energy −Σ m gᵀ c (Pinocchio's computePotentialEnergy)."""
+        return float(self.pin.computePotentialEnergy(self.model, self.data, q))
+
+    def friction(self, qd):
+        """The plant has no friction: zeros."""
+        return np.zeros_like(np.asarray(qd, dtype=float))
