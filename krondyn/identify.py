@@ -28,14 +28,13 @@ from __future__ import annotations
 import csv
 import math
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from .errors import KrondynError
+from .io.files import write_atomic
 from .regressor import BaseParameters, Regressor, regressor
 
 __all__ = ["Run", "DataError", "read_run", "write_run", "fourier_trajectory", "Identification",
@@ -137,23 +136,9 @@ def write_run(path, run: Run) -> None:
     n = run.n
     data = np.column_stack([run.t, run.q, run.qd, run.qdd, run.tau])
     lines = [",".join(_columns(n))] + [",".join(repr(float(x)) for x in row) for row in data]
-    write_text_atomic(path, "\n".join(lines) + "\n")
+    write_atomic(path, "\n".join(lines) + "\n")
 
 
-def write_text_atomic(path, text: str) -> None:
-    """Write *text* to *path* through a temporary file in the same folder and a rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def fourier_trajectory(n: int, *, duration: float = 20.0, rate: float = 100.0, period: float = 10.0,

@@ -94,7 +94,7 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
     """
     if method not in ("recursive", "definition"):
         raise ValueError(f"method must be 'recursive' or 'definition', got {method!r}")
-    q, qd, n = robot.q, robot.qd, robot.n
+    q, qd = robot.q, robot.qd
     T = se.eye(4)
     Ts, Rs, ps, pcs, ws, w0s, JTs, JRs, JR0s = ([] for _ in range(9))
     w_prev = column([0, 0, 0])

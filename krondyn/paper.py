@@ -23,18 +23,17 @@ model, the errata table, the error table), ``torques.png`` (Figure 5),
 from __future__ import annotations
 
 import json
-import os
 import platform
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .io.files import write_atomic
 from .errors import KrondynError
 
-__all__ = ["run", "PaperRun", "numeric_model", "atomic_write", "save_figure", "TARGET", "PAPER_BOUND",
+__all__ = ["run", "PaperRun", "numeric_model", "save_figure", "TARGET", "PAPER_BOUND",
            "DURATION", "RTOL", "ATOL", "RK4_TIMESTEP"]
 
 #: the issue's target for the max tracking error, rad
@@ -58,26 +57,6 @@ def numeric_model(robot):
     return compile_(robot, quiet=True)
 
 
-def atomic_write(path, data) -> None:
-    """Write *data* (str or bytes) to *path* through a temporary file and ``os.replace``."""
-    path = Path(path)
-    mode = "wb" if isinstance(data, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.chmod(tmp, 0o666 & ~_umask())
-        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": "\n"})) as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def save_figure(fig, path) -> None:
@@ -85,7 +64,7 @@ def save_figure(fig, path) -> None:
     import io
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=120)
-    atomic_write(path, buf.getvalue())
+    write_atomic(path, buf.getvalue())
 
 
 def pyplot():
@@ -409,7 +388,7 @@ def run(output, *, model=None, quiet: bool = False, **kwargs) -> PaperRun:
         progress.stage("writing the report")
         figure_torques(result, out / "torques.png")
         figure_tracking(result, out / "tracking.png")
-        atomic_write(out / "results.json", json.dumps(results_json(result), indent=1) + "\n")
-        atomic_write(out / "report.md", report_markdown(result, forms, errata_section()))
+        write_atomic(out / "results.json", json.dumps(results_json(result), indent=1) + "\n")
+        write_atomic(out / "report.md", report_markdown(result, forms, errata_section()))
     return result
 

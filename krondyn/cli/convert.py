@@ -42,36 +42,11 @@ def run(args):
 
 
 def write_atomically(path: str, text: str) -> None:
-    """Write *text* to *path* so that readers see the old file or the whole new one."""
-    import os
-    import tempfile
-
+    """Write *text* to *path* atomically; an OS error becomes a one-line KrondynError."""
     from ..errors import KrondynError
+    from ..io.files import write_atomic
 
-    target = os.path.abspath(path)
-    folder = os.path.dirname(target)
     try:
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{os.path.basename(target)}.", suffix=".tmp")
+        write_atomic(path, text)
     except OSError as exc:
         raise KrondynError(f"--output: cannot write {path}: {exc.strerror}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, target)
-    except OSError as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise KrondynError(f"--output: cannot write {path}: {exc.strerror}") from None
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise

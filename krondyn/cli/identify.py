@@ -126,7 +126,8 @@ def text(rep: dict) -> str:
 def run(args):
     import json
 
-    from ..identify import identify, read_run, write_text_atomic
+    from ..identify import identify, read_run
+    from ..io.files import write_atomic
     from ..regressor import regressor
     from . import load_robot
     from .regressor import base_of
@@ -142,5 +143,5 @@ def run(args):
     body = json.dumps(rep, indent=1) if args.format == "json" else text(rep)
     print(body)
     if args.output:
-        write_text_atomic(args.output, body + "\n")
+        write_atomic(args.output, body + "\n")
     return 0

@@ -66,7 +66,8 @@ def run(args):
 
     from ..control import CONTROLLERS, SineReference, read_reference_csv
     from ..errors import KrondynError
-    from ..paper import atomic_write, numeric_model
+    from ..io.files import write_atomic
+    from ..paper import numeric_model
     from ..progress import Progress
     from ..simulate import METHODS, simulate
     from ..state import parse_state
@@ -137,7 +138,7 @@ def run(args):
         table = np.column_stack([res.t, q_r, res.q, e, res.qd, res.tau, res.energy]) if len(res.t) else \
             np.empty((0, len(header)))
         rows = [",".join(header)] + [",".join(repr(float(x)) for x in row) for row in table]
-        atomic_write(out / "run.csv", "\n".join(rows) + "\n")
+        write_atomic(out / "run.csv", "\n".join(rows) + "\n")
         summary = {
             "robot": robot.name, "controller": args.controller, "plant": args.plant,
             "plant_description": getattr(plant, "description", "krondyn's forward dynamics, integrated by solve_ivp"),
@@ -155,7 +156,7 @@ def run(args):
         }
         if getattr(plant, "regularization", ()):
             summary["regularization_effect"] = plant.regularization_effect()
-        atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+        write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
         if len(res.t):
             _plots(res, q_r, e, robot, args, out)
     if not res.success:

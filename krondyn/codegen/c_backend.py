@@ -33,7 +33,6 @@ import shutil
 import subprocess
 import sys
 import sysconfig
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -84,7 +83,7 @@ class Compiler:
 
 
 def _cpu_identity() -> str:
-    text = platform.machine() + " " + platform.processor()
+    text = platform.machine()     # (platform.processor() would start a process)
     try:
         with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
             info = fh.read(65536)
@@ -337,6 +336,8 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
 
     Returns the path of the built file. Raises :class:`CompileError`.
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     import numpy
     out_dir = Path(out_dir)
     for name, text in sources.items():

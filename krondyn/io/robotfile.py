@@ -37,6 +37,7 @@ from ..errors import PhysicalWarning, RobotFileError
 from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Link, Robot
 from ..transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
+from .files import read_limited
 
 __all__ = ["load_robot_file", "robot_from_mapping", "check_inertial"]
 
@@ -68,17 +69,7 @@ def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: s
         With a one-line message naming the file and the field.
     """
     source = display or str(path)
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(_MAX_BYTES + 1)
-    except FileNotFoundError:
-        raise RobotFileError(source, "", "no such file") from None
-    except IsADirectoryError:
-        raise RobotFileError(source, "", "is a directory, not a robot file") from None
-    except OSError as exc:
-        raise RobotFileError(source, "", f"cannot read: {exc.strerror}") from None
-    if len(raw) > _MAX_BYTES:
-        raise RobotFileError(source, "", f"file larger than {_MAX_BYTES} bytes")
+    raw = read_limited(path, source, "robot file", _MAX_BYTES)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:

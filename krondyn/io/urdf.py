@@ -57,6 +57,7 @@ import symengine as se
 from ..errors import PhysicalWarning, RobotFileError
 from ..robot import IDENTITY, Inertial, JointType, Link, Robot
 from ..transforms import matmul4, rpy_transform
+from .files import read_limited
 from .robotfile import check_inertial
 
 __all__ = ["load_urdf", "robot_from_urdf_string", "read_urdf_tree", "URDFTree", "URDFLink", "URDFJoint",
@@ -171,17 +172,7 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
         Naming the file, the link or joint, and what is wrong.
     """
     source = str(path)
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(_MAX_BYTES + 1)
-    except FileNotFoundError:
-        raise RobotFileError(source, "", "no such file") from None
-    except IsADirectoryError:
-        raise RobotFileError(source, "", "is a directory, not a URDF file") from None
-    except OSError as exc:
-        raise RobotFileError(source, "", f"cannot read: {exc.strerror}") from None
-    if len(raw) > _MAX_BYTES:
-        raise RobotFileError(source, "", f"file larger than {_MAX_BYTES} bytes")
+    raw = read_limited(path, source, "URDF file", _MAX_BYTES)
     return robot_from_urdf_string(raw, source=source, strict=strict, base=base, tip=tip,
                                   massless_ok=massless_ok)
 
