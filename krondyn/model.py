@@ -10,13 +10,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-import sympy as sp
-
 from .dynamics import Dynamics, dynamics
 from .kinematics import Kinematics, kinematics
 from .robot import Robot, substitute
 
 __all__ = ["Model", "derive"]
+
+
+class _LazySympy:
+    """SymPy, imported on first use (keeps ``import krondyn`` cheap)."""
+
+    def __getattr__(self, name):
+        import sympy
+        return getattr(sympy, name)
+
+
+sp = _LazySympy()
 
 
 def to_sympy(m) -> sp.ImmutableMatrix:
