@@ -23,7 +23,7 @@ from functools import cached_property
 
 import symengine as se
 
-__all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Link", "Robot", "substitute",
+__all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Link", "Robot", "substitute", "map_expressions",
            "Transform", "IDENTITY"]
 
 Expr = se.Basic
@@ -210,8 +210,6 @@ def substitute(robot: Robot, values: dict[str, float] | None = None, *, keep=())
     Numbers replace names only; exact constants such as ``pi/2`` stay exact, so
     ``cos(-pi/2)`` is 0 and not 6e-17.
     """
-    from dataclasses import replace
-
     values = robot.values if values is None else dict(values)
     keep = set(keep)
     sub = {se.Symbol(k): se.RealDouble(v) for k, v in values.items() if k not in keep}
@@ -221,8 +219,21 @@ def substitute(robot: Robot, values: dict[str, float] | None = None, *, keep=())
     def f(e):
         return e.subs(sub) if e.free_symbols else e
 
+    kept = tuple((k, v) for k, v in robot.parameters if k in keep)
+    return map_expressions(robot, f, parameters=kept)
+
+
+def map_expressions(robot: Robot, f, *, transform=None, parameters=None) -> Robot:
+    """A copy of *robot* with *f* applied to every expression of its description.
+
+    *transform*, if given, post-processes each fixed 4×4 transform (after *f*
+    has been applied to its entries); *parameters* replaces the parameter table.
+    """
+    from dataclasses import replace
+
     def ft(t):
-        return tuple(tuple(f(e) for e in row) for row in t)
+        t = tuple(tuple(f(e) for e in row) for row in t)
+        return transform(t) if transform is not None else t
 
     links = []
     for link in robot.links:
@@ -234,5 +245,5 @@ def substitute(robot: Robot, values: dict[str, float] | None = None, *, keep=())
         dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
         links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
                              inertial=inertial, actuator=act, dh=dh))
-    kept = tuple((k, v) for k, v in robot.parameters if k in keep)
-    return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)), parameters=kept)
+    return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)),
+                   parameters=robot.parameters if parameters is None else parameters)

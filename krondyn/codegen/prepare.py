@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 import symengine as se
 
 from ..errors import KrondynError
-from ..robot import Actuator, DH, Inertial, Robot
+from ..robot import Inertial, Robot, map_expressions
 
 __all__ = ["Prepared", "prepare", "inertial_names", "description_hash"]
 
@@ -206,21 +206,8 @@ def _fold(robot: Robot, keep: tuple[str, ...]) -> Robot:
         e = _exact_trig(e, values)
         return e.subs(values) if values and e.free_symbols else e
 
-    def ft(t):
-        return _snap_rotation(tuple(tuple(f(e) for e in row) for row in t))
-
-    links = []
-    for link in robot.links:
-        inertial = Inertial(f(link.inertial.mass), tuple(map(f, link.inertial.com)),
-                            tuple(map(f, link.inertial.inertia)))
-        act = link.actuator
-        if act is not None:
-            act = Actuator(f(act.gear_ratio), f(act.rotor_inertia), f(act.viscous), tuple(map(f, act.coulomb)))
-        dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
-        links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
-                             inertial=inertial, actuator=act, dh=dh))
     kept = tuple((k, v) for k, v in robot.parameters if k in keep)
-    return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)), parameters=kept)
+    return map_expressions(robot, f, transform=_snap_rotation, parameters=kept)
 
 
 def prepare(robot: Robot, free=None, *, options: str = "") -> Prepared:
