@@ -316,8 +316,8 @@ def _child(n, free, cache_dir):
 
 def derivation_and_compile(max_n, cache_dir):
     from krondyn.codegen.prepare import prepare
-    from krondyn.dynamics import dynamics
-    from krondyn.kinematics import kinematics
+    from krondyn.symbolic.dynamics import dynamics
+    from krondyn.symbolic.kinematics import kinematics
     panda = krondyn.load("panda")
     rows = []
     for n in range(2, max_n + 1):

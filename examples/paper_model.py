@@ -6,8 +6,8 @@ import numpy as np
 import sympy as sp
 
 import krondyn
-from krondyn.checks import check_model
-from krondyn.simplify import simplify_matrix
+from krondyn.symbolic.checks import check_model
+from krondyn.symbolic.simplify import simplify_matrix
 
 robot = krondyn.load("paper-3link")
 model = krondyn.derive(robot)

@@ -15,9 +15,9 @@ __version__ = "0.1.0"
 
 from .errors import KrondynError, PhysicalWarning, RobotFileError, StateError
 from .io.loader import load
-from .kinematics import Kinematics, kinematics
-from .dynamics import Dynamics, dynamics
-from .model import Model, derive
+from .symbolic.kinematics import Kinematics, kinematics
+from .symbolic.dynamics import Dynamics, dynamics
+from .symbolic.model import Model, derive
 from .robot import Robot, substitute
 from .robots import builtin_names
 
@@ -27,12 +27,10 @@ def compile(robot, backend=None, free=None, **options):
     from .codegen import compile as _compile  # imported on first use: keeps `import krondyn` cheap
     return _compile(robot, backend, free, **options)
 
-# The function, not the module: imported eagerly so that ``krondyn.simulate`` stays the
-# function after ``krondyn.simulate`` the module is loaded (it imports only NumPy at
-# import time; SciPy is imported on the first call).
-from .simulate import simulate
-# Likewise the function ``regressor`` (NumPy and SymEngine only at import; SciPy on first use).
-from .regressor import regressor
+# Imported eagerly: NumPy and SymEngine only at import time; SciPy on the first call.
+# No public name here is also the name of a module of the package (tests/test_layout.py).
+from .sim.integrate import simulate
+from .ident.regressor import regressor
 
 __all__ = ["__version__", "load", "derive", "compile", "kinematics", "dynamics", "substitute", "builtin_names", "simulate",
            "regressor",

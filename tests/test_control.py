@@ -1,4 +1,4 @@
-"""Controllers and references (krondyn.control), checked on the independent Pinocchio plant.
+"""Controllers and references (krondyn.sim.control), checked on the independent Pinocchio plant.
 
 The Slotine–Li test is the issue's: krondyn's model with a 20 % error in every
 mass and inertia drives the true arm (Pinocchio, built from the correct
@@ -15,9 +15,9 @@ import pinocchio  # noqa: F401  (a test dependency, pyproject [test]: no skip)
 
 import krondyn
 from engines import symbolic_evaluator
-from krondyn.control import (ComputedTorque, CsvReference, Feedforward, PDGravity, ReferenceFileError, SineReference,
+from krondyn.sim.control import (ComputedTorque, CsvReference, Feedforward, PDGravity, ReferenceFileError, SineReference,
                              SlotineLi, read_reference_csv)
-from krondyn.simulate import simulate
+from krondyn.sim.integrate import simulate
 from numeric_fallback import numeric_model
 from krondyn.validate import pinocchio_plant
 

@@ -21,7 +21,7 @@ import krondyn
 from krondyn.io.convert import robot_to_mapping, robot_to_urdf, robot_to_yaml, rpy_from_rotation
 from krondyn.io.robotfile import robot_from_mapping
 from krondyn.io.urdf import robot_from_urdf_string
-from krondyn.transforms import rpy_transform
+from krondyn.symbolic.transforms import rpy_transform
 from engines import PinocchioRef, assert_close, random_states
 from test_urdf import DATA, evaluator, example_robot_data, pin_config
 

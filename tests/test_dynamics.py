@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import krondyn
-from krondyn.checks import check_model, symbolic_checks
+from krondyn.symbolic.checks import check_model, symbolic_checks
 from krondyn.io.robotfile import robot_from_mapping
 from engines import PinocchioRef, assert_close, dh_numbers, pinocchio_from_dh, random_states, symbolic_evaluator
 

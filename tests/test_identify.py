@@ -17,7 +17,7 @@ import pytest
 
 import krondyn
 from krondyn.cli import main
-from krondyn.identify import Run, fourier_trajectory, identify, prediction_error, read_run, write_run
+from krondyn.ident.identify import Run, fourier_trajectory, identify, prediction_error, read_run, write_run
 
 import roboticstoolbox as rtb  # a test dependency (pyproject [test]): never skipped
 

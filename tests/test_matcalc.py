@@ -3,7 +3,7 @@ and hand-derived values."""
 import numpy as np
 import symengine as se
 
-from krondyn.matcalc import column, identity, kron, matrix_derivative, product_derivative, time_derivative
+from krondyn.symbolic.matcalc import column, identity, kron, matrix_derivative, product_derivative, time_derivative
 
 
 def to_np(m):

@@ -2,7 +2,7 @@
 
 ``paper_printed.PRINTED`` holds every entry as printed (misprints included);
 each is compared with krondyn's result by reducing the difference to its
-canonical Fourier form (``krondyn.simplify``) — zero means equal. The entries
+canonical Fourier form (``krondyn.symbolic.simplify``) — zero means equal. The entries
 that differ must be exactly the misprints listed in docs/errata.md. A second,
 independent plain-SymPy derivation (``paper_reference``) must agree with
 krondyn everywhere.
@@ -15,7 +15,7 @@ import pytest
 import sympy as sp
 
 import krondyn
-from krondyn.simplify import simplify_entry
+from krondyn.symbolic.simplify import simplify_entry
 from paper_printed import EQUATION, MISPRINTS, PRINTED, Q
 from paper_reference import reference
 

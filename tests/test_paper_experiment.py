@@ -16,7 +16,7 @@ import mujoco  # noqa: F401
 import pinocchio  # noqa: F401
 
 import krondyn
-import krondyn.paper as paper
+import krondyn.experiments.paper as paper
 from krondyn.cli import main
 from numeric_fallback import has_compile, numeric_model
 
@@ -57,7 +57,7 @@ def test_paper_run_tracks_within_1e_10_on_both_plants(tmp_path, use_test_model):
     from krondyn.validate import pinocchio_plant
     plant = pinocchio_plant(krondyn.load("paper-3link"))
     res = result.results["pinocchio"]
-    from krondyn.control import SineReference
+    from krondyn.sim.control import SineReference
     q, qd, qdd = SineReference.paper().sample(res.t[::50])
     np.testing.assert_allclose(res.tau[::50], plant.tau(q, qd, qdd), rtol=1e-10, atol=1e-10)
     report = (tmp_path / "report.md").read_text()

@@ -26,7 +26,7 @@ import krondyn
 from krondyn.cli import main
 from krondyn.io.expr import parse_expression
 from krondyn.io.robotfile import robot_from_mapping
-from krondyn.regressor import (inertial_from_standard, linear_dynamics, parameter_names,
+from krondyn.ident.regressor import (inertial_from_standard, linear_dynamics, parameter_names,
                                standard_from_inertial, standard_parameters)
 from engines import assert_close, dh_numbers, pinocchio_from_dh, random_states, rx, rz, symbolic_evaluator, tr
 

@@ -17,8 +17,8 @@ import pinocchio  # noqa: F401  (a test dependency, pyproject [test]: no skip)
 
 import krondyn
 from engines import assert_close
-from krondyn.control import PDGravity, SineReference
-from krondyn.simulate import METHODS, SimulationError, SimulationResult, simulate
+from krondyn.sim.control import PDGravity, SineReference
+from krondyn.sim.integrate import METHODS, SimulationError, SimulationResult, simulate
 from numeric_fallback import numeric_model
 from krondyn.validate import pinocchio_plant
 

@@ -14,9 +14,9 @@ def add_parser(sub, name):
 
 
 def run(args):
-    from ..checks import check_model
+    from ..symbolic.checks import check_model
     from ..errors import KrondynError
-    from ..model import derive
+    from ..symbolic.model import derive
     from . import load_robot
 
     if args.states < 1:

@@ -22,7 +22,7 @@ def collect(model, include, simplify):
     """The quantities to print, as an ordered dict of SymPy objects."""
     import sympy as sp
 
-    from ..simplify import simplify_entry, simplify_matrix
+    from ..symbolic.simplify import simplify_entry, simplify_matrix
     q = model.q
     out = {"M": model.M, "C": model.C, "g": model.g}
     n = model.n
@@ -53,7 +53,7 @@ def run(args):
     import sympy as sp
 
     from ..errors import KrondynError
-    from ..model import derive
+    from ..symbolic.model import derive
     from ..progress import Progress
     from . import load_robot
 

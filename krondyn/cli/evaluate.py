@@ -25,9 +25,9 @@ def run(args):
     import numpy as np
 
     from ..errors import KrondynError
-    from ..state import parse_state
+    from ..io.state import parse_state
     from . import load_robot
-    from ..numeric import evaluate_once
+    from ..codegen.evaluate import evaluate_once
 
     robot = load_robot(args)
     missing = robot.free_symbols

@@ -41,7 +41,7 @@ def report(robot, ident, data, validation) -> dict:
     """The JSON-ready report."""
     import numpy as np
 
-    from ..regressor import inertial_from_standard
+    from ..ident.regressor import inertial_from_standard
 
     reg, base = ident.base.regressor, ident.base
     out = {"robot": robot.name, "data": {"file": data.source, "samples": data.samples},
@@ -74,7 +74,7 @@ def report(robot, ident, data, validation) -> dict:
                                   "normalized": _list(e["normalized"]),
                                   "max_abs_normalized": _num(np.nanmax(np.abs(e["normalized"])))}
     if validation is not None:
-        from ..identify import prediction_error
+        from ..ident.identify import prediction_error
         out["validation"] = {"file": validation.source, "samples": validation.samples}
         for est in estimates:
             pe = prediction_error(ident, validation, estimate=est)
@@ -126,9 +126,9 @@ def text(rep: dict) -> str:
 def run(args):
     import json
 
-    from ..identify import identify, read_run
+    from ..ident.identify import identify, read_run
     from ..io.files import write_atomic
-    from ..regressor import regressor
+    from ..ident.regressor import regressor
     from . import load_robot
     from .regressor import base_of
 

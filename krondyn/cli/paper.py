@@ -15,7 +15,7 @@ def run(args):
     import math
 
     from ..errors import KrondynError
-    from ..paper import TARGET, run as run_paper
+    from ..experiments.paper import TARGET, run as run_paper
 
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise KrondynError(f"--duration: must be positive, got {args.duration}")

@@ -45,8 +45,8 @@ def run(args):
 
     import numpy as np
 
-    from ..regressor import regressor
-    from ..state import parse_state
+    from ..ident.regressor import regressor
+    from ..io.state import parse_state
     from . import load_robot
 
     robot = load_robot(args)

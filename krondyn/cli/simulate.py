@@ -1,7 +1,7 @@
 """``krondyn simulate ROBOT --controller C --reference sin|FILE.csv --duration T --output DIR``.
 
 Simulates the robot (krondyn's forward dynamics, or an independent Pinocchio
-or MuJoCo plant) under one of the controllers of :mod:`krondyn.control`
+or MuJoCo plant) under one of the controllers of :mod:`krondyn.sim.control`
 built on krondyn's model, and writes DIR/q.png, error.png, torque.png,
 run.csv and summary.json.
 """
@@ -13,7 +13,7 @@ PLANTS = ("krondyn", "pinocchio", "mujoco")
 
 
 def add_parser(sub, name):
-    from ..control import CONTROLLERS
+    from ..sim.control import CONTROLLERS
     p = sub.add_parser(name, help="simulate a controller tracking a reference; plots, CSV and a JSON summary")
     robot_arguments(p)
     p.add_argument("--controller", required=True, choices=sorted(CONTROLLERS), help="the control law")
@@ -47,7 +47,7 @@ def add_parser(sub, name):
 
 def _gain(text: str, n: int, option: str):
     from ..errors import KrondynError
-    from ..state import parse_state
+    from ..io.state import parse_state
     items = [t for t in text.split(",")]
     if len(items) == 1:
         return float(parse_state(text, 1, option)[0])
@@ -64,13 +64,13 @@ def run(args):
 
     import numpy as np
 
-    from ..control import CONTROLLERS, SineReference, read_reference_csv
+    from ..sim.control import CONTROLLERS, SineReference, read_reference_csv
     from ..errors import KrondynError
     from ..io.files import write_atomic
-    from ..paper import numeric_model
+    from ..experiments.paper import numeric_model
     from ..progress import Progress
-    from ..simulate import METHODS, simulate
-    from ..state import parse_state
+    from ..sim.integrate import METHODS, simulate
+    from ..io.state import parse_state
     from . import load_robot
 
     for option, value in (("--duration", args.duration), ("--rtol", args.rtol), ("--atol", args.atol),
@@ -176,7 +176,7 @@ def _bar(fraction: float, width: int = 24) -> str:
 
 
 def _plots(res, q_r, e, robot, args, out):
-    from ..paper import pyplot, save_figure
+    from ..experiments.paper import pyplot, save_figure
     plt = pyplot()
     n = robot.n
     title = f"{robot.name}: {args.controller} on {args.plant}"

@@ -26,7 +26,7 @@ from ..progress import Progress
 from ..robot import Robot
 from .numeric_model import NumericModel
 
-__all__ = ["compile", "NumericModel", "export", "CompilerWarning"]
+__all__ = ["compile", "NumericModel", "CompilerWarning"]
 
 Backend = Literal["c", "numpy"]
 Method = Literal["spatial", "closed-form"]
@@ -135,8 +135,8 @@ def generator_hash() -> str:
     import hashlib
     h = hashlib.sha256()
     here = Path(__file__).resolve().parent
-    files = sorted(here.glob("*.py")) + [here.parent / name for name in
-                                         ("robot.py", "kinematics.py", "dynamics.py", "matcalc.py", "transforms.py")]
+    files = (sorted(here.glob("*.py")) + [here.parent / "robot.py"]
+             + sorted((here.parent / "symbolic").glob("*.py")))
     for f in files:
         try:
             h.update(f.name.encode() + b"\0" + f.read_bytes())
@@ -247,9 +247,3 @@ def _load(source_robot, path: Path, manifest: dict, prepared, status: str, secon
             "robot_hash": prepared.robot_hash}
     return NumericModel(kernel, backend=manifest["backend"], robot=source_robot,
                         free=prepared.free, has_friction=has_friction, info=info)
-
-
-def export(*args, **kwargs):
-    """Write standalone source (see :func:`krondyn.codegen.export.export`)."""
-    from .export import export as _export
-    return _export(*args, **kwargs)

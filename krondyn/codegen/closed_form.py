@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import symengine as se
 
-from ..dynamics import dynamics
-from ..kinematics import kinematics
+from ..symbolic.dynamics import dynamics
+from ..symbolic.kinematics import kinematics
 from ..robot import Robot
 from .program import Program, build_program, input_symbols, upper_index
 

@@ -25,7 +25,7 @@ Then eq. (28), :math:`M = \sum_l m_l J_{T_l}^TJ_{T_l} + J_{R_l}^T I_l J_{R_l}
 eq. (45) gives :math:`g_i = -S_i^T I^c_i [0;\ g^0]`.
 
 The Christoffel matrix — which is the Kronecker C of eq. (52) entry by entry
-(see :mod:`krondyn.dynamics`) — is, for a chain,
+(see :mod:`krondyn.symbolic.dynamics`) — is, for a chain,
 :math:`C = \sum_l J_l^T (I_l \dot J_l + B_l J_l)` with
 :math:`\dot S_i = v_i \times S_i`, :math:`v_i = \sum_{k\le i} S_k\dot q_k` and
 :math:`B(v) = \tfrac12[(v\times^*) I - I (v\times) + (I v)\bar\times^*]`
@@ -52,7 +52,7 @@ from __future__ import annotations
 import symengine as se
 
 from ..robot import JointType, Robot
-from ..transforms import matmul4
+from ..symbolic.transforms import matmul4
 from .program import Program, Tape, _is_atom, input_symbols, upper_index
 
 __all__ = ["spatial_programs"]
@@ -383,7 +383,7 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -
 
 
 def friction_exprs(robot: Robot, f):
-    """The joint-side friction constants (as in :mod:`krondyn.dynamics`):
+    """The joint-side friction constants (as in :mod:`krondyn.symbolic.dynamics`):
     viscous G²B, Coulomb |G|Tc+ and |G|Tc− per joint (0 without an actuator)."""
     visc, cpos, cneg = [], [], []
     for link in robot.links:

@@ -35,7 +35,7 @@ import yaml
 
 from ..errors import PhysicalWarning, RobotFileError
 from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Link, Robot
-from ..transforms import dh_modified, dh_standard, rpy_transform
+from ..symbolic.transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
 from .files import read_limited
 

@@ -56,7 +56,7 @@ import symengine as se
 
 from ..errors import PhysicalWarning, RobotFileError
 from ..robot import IDENTITY, Inertial, JointType, Link, Robot
-from ..transforms import matmul4, rpy_transform
+from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
 from .robotfile import check_inertial
 

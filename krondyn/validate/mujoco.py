@@ -300,7 +300,7 @@ class MujocoPlant:
         """
         import time
 
-        from ..simulate import _samples
+        from ..sim.integrate import result_from_samples
 
         mujoco = self.mujoco
         m, d = self.model, mujoco.MjData(self.model)
@@ -342,7 +342,7 @@ class MujocoPlant:
         finally:
             mujoco.set_mjcb_control(previous)
         how = "torque at every RK4 stage" if stage_torque else "torque held over each step"
-        return _samples(self, torque, np.array(T), np.array(Q).reshape(-1, n), np.array(QD).reshape(-1, n),
+        return result_from_samples(self, torque, np.array(T), np.array(Q).reshape(-1, n), np.array(QD).reshape(-1, n),
                         success=success, status=0 if success else -1, message=message, nfev=steps * 4,
                         plant="mujoco-rk4" if stage_torque else "mujoco-rk4-hold",
                         method=f"MuJoCo mj_step RK4, timestep {dt:g} s, {how}",

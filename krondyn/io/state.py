@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 
-from .errors import StateError
-from .io.expr import ExpressionError, parse_expression
+from ..errors import StateError
+from .expr import ExpressionError, parse_expression
 
 __all__ = ["parse_state", "as_state"]
 

@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import KrondynError
-from .io.files import write_atomic
+from ..errors import KrondynError
+from ..io.files import write_atomic
 from .regressor import BaseParameters, Regressor, regressor
 
 __all__ = ["Run", "DataError", "read_run", "write_run", "fourier_trajectory", "Identification",

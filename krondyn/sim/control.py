@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import KrondynError
+from ..errors import KrondynError
 
 __all__ = ["Reference", "SineReference", "CsvReference", "ReferenceFileError", "read_reference_csv",
            "Controller", "Feedforward", "ComputedTorque", "PDGravity", "SlotineLi", "CONTROLLERS"]

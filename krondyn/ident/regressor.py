@@ -1,6 +1,6 @@
 r"""The regressor: τ = Y(q, q̇, q̈) θ, linear in the standard parameters θ, and the base parameters.
 
-Derived from the same Lagrangian as :mod:`krondyn.dynamics`, rewritten so that it is
+Derived from the same Lagrangian as :mod:`krondyn.symbolic.dynamics`, rewritten so that it is
 linear in the parameters (see ``docs/identification.md`` for the conventions).
 
 Standard parameters of link i (frame i, in this order)
@@ -65,10 +65,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import symengine as se
 
-from .errors import KrondynError, StateError
-from .kinematics import kinematics, skew
-from .matcalc import column, matrix_derivative
-from .robot import Robot, substitute
+from ..errors import KrondynError, StateError
+from ..symbolic.kinematics import kinematics, skew
+from ..symbolic.matcalc import column, matrix_derivative
+from ..robot import Robot, substitute
 
 __all__ = ["Regressor", "BaseParameters", "regressor", "linear_dynamics", "parameter_names",
            "standard_parameters", "standard_from_inertial", "inertial_from_standard"]
@@ -404,7 +404,7 @@ class Regressor:
 
 
 def _states(n, q, qd, qdd):
-    from .state import as_state
+    from ..io.state import as_state
     arrs = [as_state(x, n, name) for x, name in ((q, "q"), (qd, "qd"), (qdd, "qdd"))]
     shapes = {a.shape for a in arrs}
     if len(shapes) != 1:

@@ -4,7 +4,7 @@ r"""Simulation: integrate M(q) q̈ + C(q, q̇) q̇ + g(q) = τ with scipy's ``so
 ẏ = (q̇, q̈(q, q̇, τ(t, q, q̇))), where q̈ comes from the *plant*'s forward
 dynamics ``plant.qdd(q, qd, tau)`` — a krondyn NumericModel
 (``krondyn.compile``) or one of the independent plants of
-:mod:`krondyn.validate` — and τ from a controller (:mod:`krondyn.control`)
+:mod:`krondyn.validate` — and τ from a controller (:mod:`krondyn.sim.control`)
 or any function ``tau(t, q, qd)``.
 
 At every sample the result holds q, q̇, q̈, τ and the energies
@@ -18,7 +18,7 @@ ends with ``success=False`` and a message saying what happened and when; the
 arrays then hold the samples up to the last good step, never NaN.
 
 >>> import numpy as np
->>> from krondyn.simulate import simulate
+>>> from krondyn.sim.integrate import simulate
 >>> class Pendulum:                      # any object with n, M, qdd (and g or potential)
 ...     n = 1
 ...     def M(self, q): return np.ones(np.shape(q) + (1,))
@@ -39,7 +39,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import KrondynError, StateError
+from ..errors import KrondynError, StateError
 
 __all__ = ["simulate", "SimulationResult", "METHODS", "energies", "SimulationError"]
 
@@ -100,7 +100,7 @@ def _potential(model, q) -> np.ndarray:
     robot = getattr(model, "robot", None)
     if robot is None:
         raise SimulationError("model: has neither potential(q) nor robot, so P cannot be computed")
-    from .validate import chain_numbers, potential_energy
+    from ..chain import chain_numbers, potential_energy
     chain = getattr(model, "_krondyn_chain", None)
     if chain is None:
         chain = chain_numbers(robot)
@@ -125,7 +125,7 @@ def energies(model, q, qd) -> tuple[np.ndarray, np.ndarray]:
     return K, _potential(model, q)
 
 
-def _samples(model, torque, t, q, qd, *, success, status, message, nfev, plant, method, wall):
+def result_from_samples(model, torque, t, q, qd, *, success, status, message, nfev, plant, method, wall):
     """A :class:`SimulationResult` from sampled states: τ and q̈ recomputed at each sample."""
     n = model.n
     N = len(t)
@@ -189,7 +189,7 @@ def simulate(model, torque: Callable, t_span, q0, qd0, *, method: str = "DOP853"
         :class:`~krondyn.validate.mujoco.MujocoPlant`.
     torque : callable
         ``torque(t, q, qd) -> tau`` of shape (n,): a controller of
-        :mod:`krondyn.control` or any function.
+        :mod:`krondyn.sim.control` or any function.
     t_span : (t0, t1)
     q0, qd0 : array_like, shape (n,)
     method : {"DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA"}, keyword-only
@@ -331,7 +331,7 @@ def simulate(model, torque: Callable, t_span, q0, qd0, *, method: str = "DOP853"
     message = "reached the end of the run" if success else f"simulation stopped: {reason}"
     if progress is not None:
         progress(1.0 if success else min(1.0, ((T[-1] if len(T) else t0) - t0) / span))
-    return _samples(model, torque, T, Y[:, :n], Y[:, n:], success=success, status=status, message=message,
+    return result_from_samples(model, torque, T, Y[:, :n], Y[:, n:], success=success, status=status, message=message,
                     nfev=counter[0], plant=_plant_name(model),
                     method=f"{method} (rtol={rtol:g}, atol={atol:g})", wall=wall)
 

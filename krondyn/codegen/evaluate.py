@@ -26,7 +26,7 @@ def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False) -> dict:
         (+ ``friction`` (n,) = G²B q̇ + |G|Tc±, included in τ, when the robot
         has actuators).
     """
-    from .codegen import compile as compile_model
+    from . import compile as compile_model
 
     model = compile_model(robot, backend, quiet=quiet)
     q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))

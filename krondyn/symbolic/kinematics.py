@@ -29,7 +29,7 @@ from typing import Literal
 import symengine as se
 
 from .matcalc import column
-from .robot import JointType, Robot
+from ..robot import JointType, Robot
 from .transforms import axis_rotation, to_matrix, trans
 
 __all__ = ["Kinematics", "kinematics", "skew", "vee"]

@@ -1,7 +1,7 @@
 """The public symbolic model: the derivation's results as SymPy matrices.
 
-:func:`derive` runs the pipeline robot → :func:`~krondyn.kinematics.kinematics`
-→ :func:`~krondyn.dynamics.dynamics` in SymEngine and returns a frozen
+:func:`derive` runs the pipeline robot → :func:`~krondyn.symbolic.kinematics.kinematics`
+→ :func:`~krondyn.symbolic.dynamics.dynamics` in SymEngine and returns a frozen
 :class:`Model` whose attributes convert lazily to SymPy (so they print as
 LaTeX in Jupyter and can be simplified or printed with SymPy's printers).
 """
@@ -12,7 +12,7 @@ from functools import cached_property
 
 from .dynamics import Dynamics, dynamics
 from .kinematics import Kinematics, kinematics
-from .robot import Robot, substitute
+from ..robot import Robot, substitute
 
 __all__ = ["Model", "derive"]
 

@@ -29,7 +29,7 @@ import symengine as se
 
 from .kinematics import Kinematics
 from .matcalc import column, identity, kron, matrix_derivative
-from .robot import Robot
+from ..robot import Robot
 
 __all__ = ["Dynamics", "dynamics"]
 

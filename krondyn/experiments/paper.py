@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .io.files import write_atomic
-from .errors import KrondynError
+from ..io.files import write_atomic
+from ..errors import KrondynError
 
 __all__ = ["run", "PaperRun", "numeric_model", "save_figure", "TARGET", "PAPER_BOUND",
            "DURATION", "RTOL", "ATOL", "RK4_TIMESTEP"]
@@ -121,10 +121,10 @@ def experiment(*, model=None, duration: float = DURATION, rtol: float = RTOL, at
     plants : sequence of str
         Which runs (default all).
     """
-    from .control import Feedforward, SineReference
-    from .io.loader import load
-    from .simulate import simulate
-    from .validate import mujoco_plant, pinocchio_plant
+    from ..sim.control import Feedforward, SineReference
+    from ..io.loader import load
+    from ..sim.integrate import simulate
+    from ..validate import mujoco_plant, pinocchio_plant
 
     stage = progress or (lambda name: None)
     robot = load("paper-3link")
@@ -179,9 +179,9 @@ def experiment(*, model=None, duration: float = DURATION, rtol: float = RTOL, at
 
 def closed_form(robot=None) -> dict:
     """M, C (eq. 52), g of paper-3link in closed form: krondyn.derive + simplify_matrix."""
-    from .io.loader import load
-    from .model import derive
-    from .simplify import simplify_matrix
+    from ..io.loader import load
+    from ..symbolic.model import derive
+    from ..symbolic.simplify import simplify_matrix
 
     robot = load("paper-3link") if robot is None else robot
     model = derive(robot)
@@ -227,7 +227,7 @@ def _fmt(x: float) -> str:
 
 
 def report_markdown(run: PaperRun, forms: dict, errata: str) -> str:
-    from . import __version__
+    from .. import __version__
     lines = ["# The paper's experiment: feedforward (72) along (73) on independent plants", "",
              "Le, Nguyen & Nguyen (2020), Section 5: the three-link arm of eq. (71) "
              "(`krondyn/robots/paper-3link.yaml`), driven open loop by the feedforward torques (72) "
@@ -374,7 +374,7 @@ def run(output, *, model=None, quiet: bool = False, **kwargs) -> PaperRun:
     kwargs
         Passed to :func:`experiment`.
     """
-    from .progress import Progress
+    from ..progress import Progress
 
     out = Path(output)
     try:

@@ -1,0 +1,137 @@
+r"""A robot's chain as numbers: the description with every parameter value folded
+in (floats), its link transforms T_0_i (paper eq. 15) and potential energy
+(eq. 17), by plain numeric forward kinematics — independent of the symbolic
+stages and the generated code.
+
+Used by the simulation (energy balance) and by the independent plants of
+:mod:`krondyn.validate`, which build Pinocchio and MuJoCo models from it.
+
+>>> import krondyn
+>>> from krondyn.chain import chain_numbers
+>>> chain = chain_numbers(krondyn.load("paper-3link"))
+>>> chain.n, chain.links[0].kind, round(chain.links[0].mass, 3)
+(3, 'revolute', 5.248)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import KrondynError
+
+__all__ = ["LinkNumbers", "ChainNumbers", "chain_numbers", "link_transforms", "potential_energy"]
+
+
+@dataclass(frozen=True, eq=False)
+class LinkNumbers:
+    """One link's description as floats (arrays are read-only)."""
+    name: str
+    kind: str                 # "revolute" | "prismatic"
+    origin: np.ndarray        # (4, 4)
+    axis: np.ndarray          # (3,), unit
+    tip: np.ndarray           # (4, 4)
+    mass: float
+    com: np.ndarray           # (3,), link frame i
+    inertia: np.ndarray       # (3, 3), about the com, axes of link frame i
+    armature: float           # G² Jm (0 without an actuator)
+
+
+@dataclass(frozen=True, eq=False)
+class ChainNumbers:
+    """A robot's chain with every parameter value folded in, as floats."""
+    name: str
+    links: tuple[LinkNumbers, ...]
+    gravity: np.ndarray       # (3,), base frame
+
+    @property
+    def n(self) -> int:
+        return len(self.links)
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def chain_numbers(robot) -> ChainNumbers:
+    """Evaluate *robot*'s description (its parameter values folded in) as floats.
+
+    Raises
+    ------
+    KrondynError
+        If a parameter has no value or a value is not finite.
+    """
+    from .robot import substitute
+
+    work = substitute(robot)
+
+    def num(e, where):
+        if e.free_symbols:
+            names = ", ".join(sorted(str(s) for s in e.free_symbols))
+            raise KrondynError(f"{robot.source}: {where}: no value for {names}")
+        value = float(e)
+        if not math.isfinite(value):
+            raise KrondynError(f"{robot.source}: {where}: non-finite value {value}")
+        return value
+
+    links = []
+    for i, link in enumerate(work.links):
+        where = f"links[{i}]"
+        origin = [[num(e, f"{where}.origin") for e in row] for row in link.origin]
+        tip = [[num(e, f"{where}.tip") for e in row] for row in link.tip]
+        axis = np.array([num(e, f"{where}.axis") for e in link.axis])
+        axis = axis / np.linalg.norm(axis)
+        xx, yy, zz, xy, xz, yz = (num(e, f"{where}.inertia") for e in link.inertial.inertia)
+        arm = 0.0
+        if link.actuator is not None:
+            arm = num(link.actuator.gear_ratio, f"{where}.actuator.gear_ratio") ** 2 * \
+                num(link.actuator.rotor_inertia, f"{where}.actuator.rotor_inertia")
+        links.append(LinkNumbers(
+            name=link.name, kind=link.joint.value, origin=_frozen(origin), axis=_frozen(axis),
+            tip=_frozen(tip), mass=num(link.inertial.mass, f"{where}.mass"),
+            com=_frozen([num(e, f"{where}.com") for e in link.inertial.com]),
+            inertia=_frozen([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]), armature=arm))
+    gravity = _frozen([num(e, "gravity") for e in work.gravity])
+    return ChainNumbers(name=robot.name, links=tuple(links), gravity=gravity)
+
+
+def _motion(link: LinkNumbers, q: float) -> np.ndarray:
+    T = np.eye(4)
+    if link.kind == "revolute":
+        x, y, z = link.axis
+        c, s = math.cos(q), math.sin(q)
+        v = 1.0 - c
+        T[:3, :3] = [[c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+                     [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+                     [z * x * v - y * s, z * y * v + x * s, c + z * z * v]]
+    else:
+        T[:3, 3] = link.axis * q
+    return T
+
+
+def link_transforms(chain: ChainNumbers, q) -> list[np.ndarray]:
+    """T_0_i of every link at one numeric q (paper eq. 15), as 4×4 arrays."""
+    T = np.eye(4)
+    out = []
+    for link, qi in zip(chain.links, np.asarray(q, dtype=float)):
+        T = T @ link.origin @ _motion(link, float(qi)) @ link.tip
+        out.append(T)
+    return out
+
+
+def potential_energy(chain: ChainNumbers, q) -> np.ndarray:
+    r"""P(q) = −Σ m_i (g⁰)ᵀ p⁰_{C_i} (paper eq. 17) by numeric forward kinematics.
+
+    q : array_like, shape (n,) or (N, n). Returns a float or shape (N,).
+    """
+    q = np.asarray(q, dtype=float)
+    if q.ndim == 2:
+        return np.array([potential_energy(chain, row) for row in q])
+    P = 0.0
+    for link, T in zip(chain.links, link_transforms(chain, q)):
+        p = T[:3, :3] @ link.com + T[:3, 3]
+        P -= link.mass * float(chain.gravity @ p)
+    return P

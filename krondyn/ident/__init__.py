@@ -1,0 +1,1 @@
+"""Identification: the regressor τ = Y θ (:mod:`.regressor`), base parameters, and estimation (:mod:`.identify`)."""

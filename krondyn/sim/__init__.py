@@ -1,0 +1,1 @@
+"""Simulation: stepping SciPy's integrators (:mod:`.integrate`) under the controllers and references of :mod:`.control`."""
