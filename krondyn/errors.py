@@ -5,7 +5,8 @@ field it comes from; the command line prints that line and exits non-zero.
 """
 from __future__ import annotations
 
-__all__ = ["KrondynError", "RobotFileError", "StateError", "PhysicalWarning"]
+__all__ = ["KrondynError", "RobotFileError", "StateError", "OptionError", "LimitError", "PhysicalWarning",
+           "printable"]
 
 
 class KrondynError(Exception):
@@ -36,10 +37,30 @@ class StateError(KrondynError, ValueError):
     """A joint state (q, qd, qdd, tau) has the wrong length or is not numeric."""
 
 
+class OptionError(KrondynError, ValueError):
+    """An option (keyword argument or command-line flag) has a value outside its allowed set or range."""
+
+
+class LimitError(KrondynError):
+    """An input would take more work than krondyn's documented bounds allow
+    (expression size, simplification or check budget, generated-code size,
+    compile time); see ``docs/security.md``."""
+
+
 class PhysicalWarning(UserWarning):
     """Inertial data that is physically questionable but loads (zero mass,
     semi-definite inertia, broken triangle inequality). ``strict=True``
     turns it into a :class:`RobotFileError`."""
+
+
+def printable(text, limit: int = 300) -> str:
+    """*text* for a terminal: control characters (escape sequences, newlines,
+    bidirectional overrides) shown as ``\\x1b``-style escapes, length capped.
+
+    >>> printable("arm\\x1b[2Jok\\nfake: line")
+    'arm\\\\x1b[2Jok\\\\nfake: line'
+    """
+    return _one_line(str(text), limit)
 
 
 def _one_line(text: str, limit: int = 300) -> str:

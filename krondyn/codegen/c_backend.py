@@ -322,11 +322,13 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
 
 
 def _c_string(s: str) -> str:
-    return '"' + "".join(ch if ch.isalnum() or ch in " _-.+:/()[]," else f"\\x{ord(ch):02x}\"\"" for ch in s) + '"'
+    from .escape import c_string
+    return c_string(s)
 
 
 def _c_comment(s: str) -> str:
-    return "".join(ch if ch.isprintable() and ch not in "*/" else "_" for ch in s)
+    from .escape import c_text
+    return c_text(s)
 
 
 # --------------------------------------------------------------------------- building

@@ -12,26 +12,21 @@ The kernels are the ones the compiled models use
 from __future__ import annotations
 
 import os
-import re
 from pathlib import Path
 from typing import Literal
 
 from ..errors import KrondynError
 from ..robot import JointType, Robot
+from .escape import c_text, identifier, julia_text, octave_text, python_text
 from .printers import C, JULIA, OCTAVE, PYTHON_SCALAR, to_source
 from .program import Program, upper_index
 
 __all__ = ["export", "LANGUAGES"]
 
 LANGUAGES = ("c", "python", "octave", "julia")
+#: the escaping function of each language (:mod:`krondyn.codegen.escape`)
+_ESCAPE = {"c": c_text, "python": python_text, "octave": octave_text, "julia": julia_text}
 Language = Literal["c", "python", "octave", "julia"]
-
-
-def _ident(name: str) -> str:
-    s = re.sub(r"[^A-Za-z0-9_]", "_", name)
-    if not s or not (s[0].isalpha() or s[0] == "_"):
-        s = "r_" + s
-    return s.lower()
 
 
 def _units(robot: Robot) -> list[str]:
@@ -44,11 +39,14 @@ def _units(robot: Robot) -> list[str]:
 
 
 def _header_lines(robot: Robot, prepared, version: str, lang: str, has_friction: bool) -> list[str]:
+    """The header comment's lines; text from the robot's description (name, source,
+    parameter names) only through the language's escaping function."""
+    esc = _ESCAPE[lang]
     n = robot.n
     lines = [
-        f"krondyn {version}: closed-form dynamics of {robot.name!r} (n = {n}), generated; do not edit.",
+        f"krondyn {esc(version)}: closed-form dynamics of \"{esc(robot.name)}\" (n = {n}), generated; do not edit.",
         f"Robot description sha256: {prepared.robot_hash}",
-        f"Source: {robot.source}",
+        f"Source: {esc(robot.source)}",
         "",
         "tau = M(q) qdd + C(q, qd) qd + g(q)" + (" + friction(qd)" if has_friction else ""),
         "  M: inertia matrix (Le, Nguyen & Nguyen 2020, eq. 28), symmetric, incl. rotor inertia G^2 Jm",
@@ -60,7 +58,7 @@ def _header_lines(robot: Robot, prepared, version: str, lang: str, has_friction:
     lines += ["", "Joint order and units (SI):"] + ["  " + u for u in _units(robot)]
     if prepared.free:
         lines += ["", f"p: runtime parameters, {len(prepared.free)} values in this order:",
-                  "  " + ", ".join(prepared.free)]
+                  "  " + ", ".join(esc(p) for p in prepared.free)]
         lines += ["  (inertial: mass kg, centre of mass m in the link frame, inertia kg m^2 about the"
                   " centre of mass)"] if any(n_.startswith(("m", "c", "I")) for n_ in prepared.free) else []
     lines.append("")
@@ -106,7 +104,7 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
 
     if lang not in LANGUAGES:
         raise KrondynError(f"--lang: expected one of {', '.join(LANGUAGES)}, got {lang!r}")
-    ident = _ident(name or robot.name)
+    ident = identifier(name or robot.name)
     out = Path(output)
     with Progress(quiet=quiet) as progress:
         progress.stage("preparing")
@@ -117,14 +115,36 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
         header = _header_lines(robot, prepared, __version__, lang, has_friction)
         writer = {"c": _c, "python": _python, "octave": _octave, "julia": _julia}[lang]
         files = writer(programs, robot.n, len(prepared.free), ident, header, has_friction)
+        written = _write_files(out, files)
+    return written
+
+
+def _write_files(out: Path, files: dict[str, str]) -> list[Path]:
+    """Write each file atomically (:func:`krondyn.io.files.write_atomic`) into *out*.
+
+    An OS error (a file where the folder should be, no permission, a full
+    disk) becomes a one-line :class:`KrondynError` naming the path.
+    """
+    from ..io.files import write_atomic
+
+    try:
         out.mkdir(parents=True, exist_ok=True)
-        written = []
-        for fname, text in files.items():
-            path = out / fname
-            tmp = out / (fname + ".tmp")
-            tmp.write_text(text, encoding="utf-8")
-            os.replace(tmp, path)
-            written.append(path)
+    except FileExistsError:
+        raise KrondynError(f"--output: {out} exists and is not a directory") from None
+    except OSError as exc:
+        raise KrondynError(f"--output: cannot create the directory {out}: {exc.strerror or exc}") from None
+    if not out.is_dir():
+        raise KrondynError(f"--output: {out} is not a directory")
+    written = []
+    for fname, text in files.items():
+        path = out / fname
+        try:
+            write_atomic(path, text)
+        except IsADirectoryError:
+            raise KrondynError(f"--output: cannot write {path}: a directory is in the way") from None
+        except OSError as exc:
+            raise KrondynError(f"--output: cannot write {path}: {exc.strerror or exc}") from None
+        written.append(path)
     return written
 
 
@@ -248,7 +268,7 @@ def _python(programs, n, m, ident, header, has_friction):
     sigs = [f"M(q{P}) -> {n} lists of {n}", f"C(q, qd{P}) -> {n} lists of {n}", f"g(q{P}) -> list of {n}",
             f"tau(q, qd, qdd{P}) -> list of {n}"]
     doc = header + ["  " + s for s in sigs]
-    lines = ['"""' + doc[0]] + [ln.replace("\\", "\\\\") for ln in doc[1:]] + ['"""',
+    lines = ['"""' + doc[0]] + doc[1:] + ['"""',
              "from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log",
              "", f"N = {n}", f"NP = {m}", "", ""]
     for k, args in (("kin", ("q", "p")), ("g", ("q", "p")), ("M", ("k", "p")), ("C", ("k", "qd", "p")),
@@ -353,7 +373,7 @@ def _julia(programs, n, m, ident, header, has_friction):
     def idx(arr, i):
         return f"{arr}[{i + 1}]"
     modname = "".join(part.capitalize() for part in ident.split("_")) + "Dynamics"
-    lines = ['"""'] + [ln.replace("\\", "\\\\").replace("$", "\\$") for ln in header] + \
+    lines = ['"""'] + header + \
         [f"  {ident}_M(q{P}), {ident}_C(q, qd{P}), {ident}_g(q{P}), {ident}_tau(q, qd, qdd{P})", '"""',
          f"module {modname}", "", f"export {ident}_M, {ident}_C, {ident}_g, {ident}_tau", ""]
 

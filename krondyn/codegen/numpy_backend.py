@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import StateError
 from .c_backend import KERNEL_ARGS
+from .escape import python_string, python_text
 from .printers import NUMPY, PYTHON_SCALAR, to_source
 from .program import Program, upper_index
 
@@ -99,18 +100,23 @@ def _emit(prog: Program, sizes: dict, vector: bool) -> str:
 
 def generate_module(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
                     param_names: tuple[str, ...]) -> str:
-    """The Python source of the NumPy backend's module."""
+    """The Python source of the NumPy backend's module.
+
+    The robot's name and the parameter names reach the source only through
+    :func:`krondyn.codegen.escape.python_text`.
+    """
     nk = dict(programs["kin"].groups)["k"]
     sizes = {"q": n, "qd": n, "qdd": n, "p": m, "k": nk}
     head = [
-        f'"""krondyn {version}: NumPy kernels for {robot_name!r} (n = {n}); generated, do not edit."""',
+        f'"""krondyn {python_text(version)}: NumPy kernels for "{python_text(robot_name)}" (n = {n}); '
+        'generated, do not edit."""',
         "import numpy as _np",
         "from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log",
         "",
         f"N = {n}",
         f"NP = {m}",
         f"NK = {nk}",
-        f"PARAM_NAMES = {tuple(param_names)!r}",
+        f"PARAM_NAMES = ({''.join(python_string(s) + ', ' for s in param_names)})",
         "",
     ]
     body = []

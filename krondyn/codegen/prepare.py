@@ -227,6 +227,10 @@ def prepare(robot: Robot, free=None, *, options: str = "") -> Prepared:
     KrondynError
         A name in *free* is not a parameter of the robot, or a parameter
         outside *free* has no value.
+    RobotFileError
+        Once the values are folded in, an entry is not a finite real number,
+        an axis is not a unit vector, or an actuator or inertia is physically
+        impossible (see :func:`krondyn.io.robotfile.check_description`).
     """
     from .. import __version__
 
@@ -239,6 +243,10 @@ def prepare(robot: Robot, free=None, *, options: str = "") -> Prepared:
     values = work.values
     defaults = tuple(float(values[k]) if k in values else math.nan for k in names)
     folded = _fold(work, names)
+    # the values may differ from the file's (with_parameters): every numeric entry is
+    # checked again (finite, real, unit axes, actuators, inertia); warnings were given at load
+    from ..io.robotfile import check_description
+    check_description(folded, {}, physical_warnings=False)
     text = replace(folded, parameters=(), notes=()).canonical()
     key_src = "\n".join([f"krondyn {__version__}", f"free={list(names)}", f"options={options}", text])
     key = hashlib.sha256(key_src.encode()).hexdigest()

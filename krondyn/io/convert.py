@@ -32,7 +32,7 @@ True
 """
 from __future__ import annotations
 
-import json
+import yaml
 import math
 import re
 from xml.sax.saxutils import quoteattr
@@ -120,6 +120,7 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
     from .. import __version__
 
     source = robot.source
+    _check_xml_names(robot)
     missing = robot.free_symbols
     if missing:
         raise RobotFileError(source, "parameters", f"URDF needs numbers: no value for {', '.join(missing)}")
@@ -184,7 +185,23 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
 
 
 def _comment(text: str) -> str:
-    return "<!-- " + text.replace("--", "- -") + " -->"
+    """An XML comment holding *text*: no control character, no ``--`` (so no ``-->``)."""
+    from ..errors import printable
+    text = printable(text, limit=2000)
+    while "--" in text:
+        text = text.replace("--", "- -")
+    return "<!-- " + text + " -->"
+
+
+_XML_BAD = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def _check_xml_names(robot: Robot) -> None:
+    """Names a URDF can hold: XML 1.0 has no way to write most control characters."""
+    for field, name in [("name", robot.name)] + [(f"links[{i}].name", link.name)
+                                                 for i, link in enumerate(robot.links, 1)]:
+        if _XML_BAD.search(name):
+            raise RobotFileError(robot.source, field, "a control character cannot be written to a URDF (XML)")
 
 
 def _layout_notes(robot: Robot) -> list[str]:
@@ -372,11 +389,14 @@ def robot_to_yaml(robot: Robot) -> str:
     from .. import __version__
 
     data = robot_to_mapping(robot)
-    out = [f"# Written by krondyn {__version__} from {robot.source}."]
+    from ..errors import printable
+
+    # every value goes through the YAML emitter (_y); comments hold no newline or control character
+    out = [f"# Written by krondyn {__version__} from {printable(robot.source)}."]
     if any(link.dh is None for link in robot.links):
         out.append("# General links: link frame i = frame i-1 · origin (xyz, then R = Rz(yaw) Ry(pitch) Rx(roll))"
                    " · motion about/along axis.")
-    out += [f"# {note}" for note in robot.notes]
+    out += [f"# {printable(note, limit=2000)}" for note in robot.notes]
     out.append(f"name: {_y(data['name'])}")
     for key in ("convention", "source"):
         if key in data:
@@ -384,7 +404,7 @@ def robot_to_yaml(robot: Robot) -> str:
     out.append(f"gravity: {_y(data['gravity'])}")
     if "parameters" in data:
         out.append("parameters:")
-        out += [f"  {k}: {_y(v)}" for k, v in data["parameters"].items()]
+        out += [f"  {_y(k)}: {_y(v)}" for k, v in data["parameters"].items()]
     out.append("links:")
     for item in data["links"]:
         first = True
@@ -409,9 +429,13 @@ def _y(value) -> str:
     if isinstance(value, str):
         if _PLAIN.match(value) and value.lower() not in _YAML_WORDS:
             return value
-        return json.dumps(value, ensure_ascii=False)
+        # the YAML emitter, double-quoted: newlines, quotes, control and non-ASCII characters escaped
+        text = yaml.safe_dump(value, default_style='"', width=1 << 30, allow_unicode=False).rstrip("\n")
+        if "\n" in text or not text.startswith('"'):  # pragma: no cover - the emitter's contract
+            raise RobotFileError("<robot>", "", "cannot write a string as one YAML line")
+        return text
     if isinstance(value, list):
         return "[" + ", ".join(_y(v) for v in value) + "]"
     if isinstance(value, dict):
-        return "{" + ", ".join(f"{k}: {_y(v)}" for k, v in value.items()) + "}"
+        return "{" + ", ".join(f"{_y(str(k))}: {_y(v)}" for k, v in value.items()) + "}"
     raise TypeError(type(value))  # pragma: no cover

@@ -32,9 +32,13 @@ def read_limited(path, source: str, kind: str, max_bytes: int) -> bytes:
 def write_atomic(path, data: str | bytes) -> None:
     """Write *data* to *path* so that readers see the old file or the whole new one.
 
-    A temporary file in the same folder is written, flushed to disk and renamed
-    over *path* (``os.replace``); on any failure it is removed and the old file
-    is untouched. The new file gets the usual permissions (0666 less the umask).
+    A temporary file with a fresh unpredictable name in the same folder is
+    created with ``O_CREAT | O_EXCL`` (:func:`tempfile.mkstemp`: a symlink or
+    file planted at any name is never followed nor reused), written, flushed to
+    disk and renamed over *path* (``os.replace``, which replaces a symlink at
+    *path* itself rather than the file it points to); on any failure it is
+    removed and the old file is untouched. The new file gets the usual
+    permissions (0666 less the umask), set on the open descriptor.
     """
     path = Path(path)
     binary = isinstance(data, bytes)
@@ -46,9 +50,10 @@ def write_atomic(path, data: str | bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+            if hasattr(os, "fchmod"):
+                umask = os.umask(0)
+                os.umask(umask)
+                os.fchmod(fh.fileno(), 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         try:

@@ -20,8 +20,11 @@ The schema (see ``docs/robot-file.md``)::
         origin: {xyz: [0, 0, 0.3], rpy: [0, 0, 0]}
         axis: [0, 0, 1]
 
-The file is read with ``yaml.safe_load`` and every expression with the
-whitelist parser of :mod:`krondyn.io.expr`.
+The file is read with a :class:`yaml.SafeLoader` that refuses anchors and
+aliases (``&x`` / ``*x``: "billion laughs" expansion) and stops after
+:data:`MAX_NODES` nodes, and every expression with the whitelist parser of
+:mod:`krondyn.io.expr`. Limits: :data:`MAX_BYTES`, :data:`MAX_NODES`,
+:data:`MAX_LINKS` (``docs/security.md``).
 """
 from __future__ import annotations
 
@@ -39,14 +42,18 @@ from ..symbolic.transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
 from .files import read_limited
 
-__all__ = ["load_robot_file", "robot_from_mapping", "check_inertial"]
+__all__ = ["load_robot_file", "robot_from_mapping", "check_inertial", "check_description", "axis_norm"]
 
 _TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes"}
 _DH_KEYS = {"theta", "d", "a", "alpha"}
 _LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis"} | _DH_KEYS
 _ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb"}
-_MAX_BYTES = 4_000_000
-_MAX_LINKS = 256
+#: largest robot file read (bytes); a 256-link file is about 30 kB
+MAX_BYTES = 1_000_000
+#: most YAML nodes (scalars, lists, mappings) composed; a 256-link file has about 6000
+MAX_NODES = 50_000
+#: at most this many links (URDF chains: the same; see docs/security.md)
+MAX_LINKS = 256
 DEFAULT_GRAVITY = (0, 0, -9.80665)
 
 
@@ -69,13 +76,13 @@ def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: s
         With a one-line message naming the file and the field.
     """
     source = display or str(path)
-    raw = read_limited(path, source, "robot file", _MAX_BYTES)
+    raw = read_limited(path, source, "robot file", MAX_BYTES)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise RobotFileError(source, "", "not UTF-8 text") from None
     try:
-        data = yaml.safe_load(text)
+        data = _load_yaml(text, source)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
@@ -83,6 +90,41 @@ def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: s
     except (yaml.YAMLError, RecursionError) as exc:
         raise RobotFileError(source, "", f"YAML error: {type(exc).__name__}") from None
     return robot_from_mapping(data, source=source, strict=strict)
+
+
+class _RobotFileLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses anchors and aliases and composes at most
+    :data:`MAX_NODES` nodes, before anything is built from them."""
+
+    def __init__(self, stream, source: str):
+        super().__init__(stream)
+        self._source = source
+        self._nodes = 0
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        where = ""
+        if event.start_mark is not None:
+            where = f" at line {event.start_mark.line + 1}, column {event.start_mark.column + 1}"
+        if isinstance(event, yaml.AliasEvent):
+            raise RobotFileError(self._source, "", f"YAML alias *{event.anchor}{where}: anchors and aliases "
+                                 "are not allowed in robot files (they can expand without bound)")
+        if getattr(event, "anchor", None) is not None:
+            raise RobotFileError(self._source, "", f"YAML anchor &{event.anchor}{where}: anchors and aliases "
+                                 "are not allowed in robot files (they can expand without bound)")
+        self._nodes += 1
+        if self._nodes > MAX_NODES:
+            raise RobotFileError(self._source, "", f"more than {MAX_NODES} YAML nodes{where} "
+                                 "(see docs/security.md)")
+        return super().compose_node(parent, index)
+
+
+def _load_yaml(text: str, source: str):
+    loader = _RobotFileLoader(text, source)
+    try:
+        return loader.get_single_data()
+    finally:
+        loader.dispose()
 
 
 def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False) -> Robot:
@@ -105,8 +147,8 @@ def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False) -
     links_data = data.get("links")
     if not isinstance(links_data, list) or not links_data:
         raise RobotFileError(source, "links", "missing, empty or not a list")
-    if len(links_data) > _MAX_LINKS:
-        raise RobotFileError(source, "links", f"more than {_MAX_LINKS} links")
+    if len(links_data) > MAX_LINKS:
+        raise RobotFileError(source, "links", f"more than {MAX_LINKS} links")
     links = tuple(_link(source, i + 1, item, convention) for i, item in enumerate(links_data))
     names = [link.name for link in links]
     if len(set(names)) != len(names):
@@ -115,9 +157,7 @@ def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False) -
     notes = tuple(str(n) for n in notes) if isinstance(notes, list) else ((str(notes),) if notes else ())
     robot = Robot(name=name.strip(), links=links, gravity=gravity, parameters=params,
                   convention=convention, source=source, notes=notes)
-    _check_names(robot)
-    for i, link in enumerate(robot.links):
-        check_inertial(source, _link_field(i + 1, link.name), link.inertial, robot.values, strict=strict)
+    check_description(robot, robot.values, strict=strict)
     return robot
 
 
@@ -223,7 +263,7 @@ def _origin(source, field, value):
 
 def _check_axis(source, field, axis):
     if all(a.is_Number for a in axis):
-        norm = math.sqrt(sum(float(a) ** 2 for a in axis))
+        norm = axis_norm([float(a) for a in axis])
         if norm == 0:
             raise RobotFileError(source, field, "zero axis")
         if abs(norm - 1) > 1e-9:
@@ -263,18 +303,105 @@ def _actuator(source, field, value) -> Actuator:
     return Actuator(gear_ratio=gear, rotor_inertia=jm, viscous=visc, coulomb=tc)
 
 
-def _check_names(robot: Robot) -> None:
-    # every name is valid by construction of the parser; nothing more to check
-    # beyond parameters that no field uses, which we allow (documentation values).
-    return None
+def _numeric(expr: se.Basic, values: dict[str, float], source: str = "<robot>", field: str = "") -> float | None:
+    """The value of *expr* with *values* substituted; None if names without a value remain.
+
+    Raises :class:`RobotFileError` if the value is not a finite real number
+    (an overflow such as ``L*L`` with L = 1e200, the square root of a negative
+    parameter).
+    """
+    if expr.free_symbols:
+        if not all(str(s) in values for s in expr.free_symbols):
+            return None
+        expr = expr.subs({se.Symbol(k): se.RealDouble(float(v)) for k, v in values.items()})
+        if expr.free_symbols:  # pragma: no cover - every name had a value
+            return None
+    try:
+        value = complex(expr)
+    except (TypeError, ValueError, RuntimeError, OverflowError):
+        raise RobotFileError(source, field, f"cannot evaluate {expr}") from None
+    if value.imag != 0:
+        raise RobotFileError(source, field, "not a real number once the parameters are substituted "
+                                            "(square root of a negative value?)")
+    if not math.isfinite(value.real):
+        raise RobotFileError(source, field, "not finite once the parameters are substituted "
+                                            f"({value.real}; an overflow?)")
+    return value.real
 
 
-def _numeric(expr: se.Basic, values: dict[str, float]) -> float | None:
-    if not expr.free_symbols:
-        return float(expr)
-    if all(str(s) in values for s in expr.free_symbols):
-        return float(expr.subs({se.Symbol(k): v for k, v in values.items()}))
-    return None
+def axis_norm(axis) -> float:
+    """The Euclidean norm of a 3-vector of floats, scaled first (no overflow for 1e200, no
+    underflow for 1e-200)."""
+    big = max(abs(a) for a in axis)
+    if big == 0 or not math.isfinite(big):
+        return big
+    return big * math.sqrt(sum((a / big) ** 2 for a in axis))
+
+
+def check_description(robot: Robot, values: dict[str, float], *, strict: bool = False,
+                      physical_warnings: bool = True) -> None:
+    """Check every expression of *robot* that is numeric once *values* are substituted.
+
+    Errors (always, whatever *strict*): a value that is not a finite real
+    number (an overflow, ``sqrt`` of a negative value); a joint axis that is
+    zero or not a unit vector; an actuator with gear ratio 0, negative rotor
+    inertia or viscous friction, or Coulomb friction of the wrong sign
+    (Tc+ < 0 or Tc- > 0); the inertial errors of :func:`check_inertial`.
+    The inertial warnings (errors if *strict*) only if *physical_warnings*.
+
+    Called when a robot file is read and again before code generation, when
+    the parameter values may have been changed (``Robot.with_parameters``).
+    """
+    source = robot.source
+    for k, e in enumerate(robot.gravity):
+        _numeric(e, values, source, f"gravity[{k}]")
+    for i, link in enumerate(robot.links, 1):
+        where = _link_field(i, link.name)
+        if link.dh is not None:
+            for key in ("theta", "d", "a", "alpha"):
+                _numeric(getattr(link.dh, key), values, source, f"{where}.{key}")
+        for label, t in (("origin", link.origin), ("tip", link.tip)):
+            for row in t:
+                for e in row:
+                    _numeric(e, values, source, f"{where}.{label}")
+        axis = [_numeric(a, values, source, f"{where}.axis[{k}]") for k, a in enumerate(link.axis)]
+        if all(a is not None for a in axis):
+            norm = axis_norm(axis)
+            if norm == 0:
+                raise RobotFileError(source, f"{where}.axis", "zero axis")
+            if abs(norm - 1) > 1e-9:
+                raise RobotFileError(source, f"{where}.axis", f"axis is not a unit vector (norm {norm:.6g}"
+                                     + (" once the parameters are substituted)" if any(
+                                         e.free_symbols for e in link.axis) else ")"))
+        if link.actuator is not None:
+            _check_actuator(source, f"{where}.actuator", link.actuator, values)
+        if physical_warnings:
+            check_inertial(source, where, link.inertial, values, strict=strict)
+        else:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PhysicalWarning)
+                check_inertial(source, where, link.inertial, values, strict=False)
+
+
+def _check_actuator(source: str, field: str, act: Actuator, values: dict[str, float]) -> None:
+    gear = _numeric(act.gear_ratio, values, source, f"{field}.gear_ratio")
+    if gear is not None and gear == 0:
+        raise RobotFileError(source, f"{field}.gear_ratio", "gear ratio 0 (no transmission)")
+    jm = _numeric(act.rotor_inertia, values, source, f"{field}.rotor_inertia")
+    if jm is not None and jm < 0:
+        raise RobotFileError(source, f"{field}.rotor_inertia", f"negative rotor inertia {jm:g}")
+    visc = _numeric(act.viscous, values, source, f"{field}.viscous")
+    if visc is not None and visc < 0:
+        raise RobotFileError(source, f"{field}.viscous",
+                             f"negative viscous friction {visc:g} (it would add energy)")
+    tc_pos = _numeric(act.coulomb[0], values, source, f"{field}.coulomb[0]")
+    tc_neg = _numeric(act.coulomb[1], values, source, f"{field}.coulomb[1]")
+    if tc_pos is not None and tc_pos < 0:
+        raise RobotFileError(source, f"{field}.coulomb[0]",
+                             f"Tc+ = {tc_pos:g} < 0: Coulomb friction for qd > 0 must be >= 0 ([Tc+, Tc-], Tc- <= 0)")
+    if tc_neg is not None and tc_neg > 0:
+        raise RobotFileError(source, f"{field}.coulomb[1]",
+                             f"Tc- = {tc_neg:g} > 0: Coulomb friction for qd < 0 must be <= 0 ([Tc+, Tc-])")
 
 
 def check_inertial(source: str, field: str, inertial: Inertial, values: dict[str, float], *,
@@ -290,7 +417,7 @@ def check_inertial(source: str, field: str, inertial: Inertial, values: dict[str
             raise RobotFileError(source, field, msg + " (strict)")
         warnings.warn(PhysicalWarning(f"{source}: {field}: {msg}"), stacklevel=4)
 
-    mass = _numeric(inertial.mass, values)
+    mass = _numeric(inertial.mass, values, source, f"{field}.mass")
     if mass is not None:
         if not math.isfinite(mass):
             raise RobotFileError(source, f"{field}.mass", f"non-finite value {mass}")
@@ -298,7 +425,9 @@ def check_inertial(source: str, field: str, inertial: Inertial, values: dict[str
             raise RobotFileError(source, f"{field}.mass", f"negative mass {mass:g}")
         if mass == 0:
             warn("zero mass")
-    entries = [_numeric(e, values) for e in inertial.inertia]
+    for k, e in enumerate(inertial.com):
+        _numeric(e, values, source, f"{field}.com[{k}]")
+    entries = [_numeric(e, values, source, f"{field}.inertia") for e in inertial.inertia]
     if any(e is None for e in entries):
         return
     if not all(math.isfinite(e) for e in entries):

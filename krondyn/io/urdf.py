@@ -50,6 +50,7 @@ import re
 import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import symengine as se
@@ -58,18 +59,21 @@ from ..errors import PhysicalWarning, RobotFileError
 from ..robot import IDENTITY, Inertial, JointType, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
-from .robotfile import check_inertial
+from .robotfile import MAX_LINKS, axis_norm, check_inertial
 
 __all__ = ["load_urdf", "robot_from_urdf_string", "read_urdf_tree", "URDFTree", "URDFLink", "URDFJoint",
            "URDFInertial", "STANDARD_GRAVITY"]
 
 #: m/s², the value of the gravity parameter ``g`` of a robot read from a URDF.
 STANDARD_GRAVITY = 9.80665
-_MAX_BYTES = 32_000_000
+#: largest URDF read (bytes)
+MAX_BYTES = 8_000_000
 _NUMBER_RE = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
 _MOVING = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC}
 _JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 _MAX_LISTED = 12
+#: at most this many ``<link>`` (and as many ``<joint>``) elements in a file
+MAX_ELEMENTS = 4096
 
 
 # ---------------------------------------------------------------------------
@@ -113,16 +117,24 @@ class URDFTree:
     joints: dict[str, URDFJoint]
     root: str
 
+    @cached_property
+    def _by_parent(self) -> dict[str, list[URDFJoint]]:
+        out: dict[str, list[URDFJoint]] = {}
+        for j in self.joints.values():
+            out.setdefault(j.parent, []).append(j)
+        return out
+
+    @cached_property
+    def _by_child(self) -> dict[str, URDFJoint]:
+        return {j.child: j for j in self.joints.values()}
+
     def children(self, link: str) -> list[URDFJoint]:
         """The joints whose parent is *link*, in file order."""
-        return [j for j in self.joints.values() if j.parent == link]
+        return list(self._by_parent.get(link, ()))
 
     def parent_joint(self, link: str) -> URDFJoint | None:
         """The joint whose child is *link* (None for the root)."""
-        for j in self.joints.values():
-            if j.child == link:
-                return j
-        return None
+        return self._by_child.get(link)
 
     def leaves(self, below: str) -> list[str]:
         """The links without children in the subtree of *below*, in depth-first order."""
@@ -172,7 +184,7 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
         Naming the file, the link or joint, and what is wrong.
     """
     source = str(path)
-    raw = read_limited(path, source, "URDF file", _MAX_BYTES)
+    raw = read_limited(path, source, "URDF file", MAX_BYTES)
     return robot_from_urdf_string(raw, source=source, strict=strict, base=base, tip=tip,
                                   massless_ok=massless_ok)
 
@@ -202,6 +214,11 @@ def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
             raise RobotFileError(source, f"<xacro:{_local(el.tag)}>",
                                  "an unexpanded xacro element; run xacro on the file first")
     links: dict[str, URDFLink] = {}
+    for tag in ("link", "joint"):
+        count = sum(1 for _ in root.iterfind(tag))
+        if count > MAX_ELEMENTS:
+            raise RobotFileError(source, f"<{tag}>", f"{count} elements, more than {MAX_ELEMENTS} "
+                                 "(see docs/security.md)")
     for el in root.findall("link"):
         link = _read_link(source, el)
         if link.name in links:
@@ -243,6 +260,8 @@ def _parse_xml(text, source) -> ET.Element:
         raise RobotFileError(source, "", f"unsafe XML: {type(exc).__name__}") from None
     except ET.ParseError as exc:
         raise RobotFileError(source, "", f"malformed XML: {exc}") from None
+    except LookupError as exc:  # an encoding declaration Python does not know
+        raise RobotFileError(source, "<?xml encoding?>", f"unknown XML encoding ({exc})") from None
     except (ValueError, RecursionError) as exc:  # e.g. a bad encoding declaration
         raise RobotFileError(source, "", f"malformed XML: {exc}") from None
 
@@ -351,18 +370,23 @@ def _check_tree(source, links, joints) -> str:
                                  f"is the child of two joints, '{parent_of[j.child].name}' and '{j.name}' "
                                  "(a closed loop; krondyn handles serial chains only)")
         parent_of[j.child] = j
-    # every link must reach a root by following parents; a repeat is a cycle
+    # every link must reach a root by following parents; a repeat is a cycle.
+    # Linear in the number of links: a link known to reach a root is not walked again.
+    reaches_root: set[str] = set()
     for start in links:
-        seen = [start]
+        path = [start]
+        on_path = {start}
         link = start
-        while link in parent_of:
+        while link in parent_of and link not in reaches_root:
             link = parent_of[link].parent
-            if link in seen:
-                loop = seen[seen.index(link):]
+            if link in on_path:
+                loop = path[path.index(link):]
                 down = [loop[0], *reversed(loop[1:]), loop[0]]
                 raise RobotFileError(source, f"link '{link}'", "the joints form a cycle: "
                                      + " -> ".join(f"'{k}'" for k in down) + " (no link is the root)")
-            seen.append(link)
+            path.append(link)
+            on_path.add(link)
+        reaches_root.update(path)
     roots = [k for k in links if k not in parent_of]
     if len(roots) > 1:
         raise RobotFileError(source, "<robot>", f"more than one root link ({_listing(roots)}): "
@@ -468,6 +492,9 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
             raise RobotFileError(source, f"joint '{j.name}' <mimic>",
                                  f"mimic joints are not supported (it follows joint '{j.mimic}'); "
                                  "end the chain before it with --tip")
+    if len(chain) > MAX_LINKS:
+        raise RobotFileError(source, "<robot>", f"the chain has {len(chain)} moving joints, more than "
+                             f"{MAX_LINKS} (the limit of robot files too; see docs/security.md)")
     if not chain:
         end = f"'{tip}'" if tip is not None else "any link"
         raise RobotFileError(source, "--tip" if tip else "<robot>",
@@ -521,8 +548,8 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
         links.append(Link(name=j.child, joint=kind, origin=origin, axis=axis, tip=IDENTITY, inertial=inertial))
         X = IDENTITY
     if held:
-        order = list(tree.joints)
-        held.sort(key=order.index)
+        order = {k: i for i, k in enumerate(tree.joints)}
+        held.sort(key=order.__getitem__)
         merged = [k for k in held if k not in world_held]
         text = f"held at zero (not on the chain '{base}' -> '{links[-1].name if tip is None else tip}'): " \
                f"joints {_listing(held)}"
@@ -542,7 +569,7 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
 
 def _axis(source, j: URDFJoint, strict: bool):
     field = f"joint '{j.name}' <axis>"
-    norm = math.sqrt(sum(a * a for a in j.axis))
+    norm = axis_norm(j.axis)           # scaled: 1e200 1e200 0 is fine, its square is not
     if norm == 0:
         raise RobotFileError(source, field, f"zero axis xyz=\"{_show(j.axis)}\"")
     axis = j.axis
@@ -551,7 +578,8 @@ def _axis(source, j: URDFJoint, strict: bool):
         if strict:
             raise RobotFileError(source, field, msg.replace("; normalised", "") + " (strict)")
         warnings.warn(PhysicalWarning(f"{source}: {field}: {msg}"), stacklevel=5)
-        axis = tuple(a / norm for a in axis)
+        big = max(abs(a) for a in axis)
+        axis = tuple((a / big) / (norm / big) for a in axis)
     return tuple(_num(a) for a in axis)
 
 
