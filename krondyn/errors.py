@@ -5,7 +5,7 @@ field it comes from; the command line prints that line and exits non-zero.
 """
 from __future__ import annotations
 
-__all__ = ["KrondynError", "RobotFileError", "StateError", "OptionError", "LimitError", "PhysicalWarning",
+__all__ = ["KrondynError", "RobotFileError", "StateError", "OptionError", "LimitError", "NonFiniteError", "PhysicalWarning",
            "printable"]
 
 
@@ -39,6 +39,11 @@ class StateError(KrondynError, ValueError):
 
 class OptionError(KrondynError, ValueError):
     """An option (keyword argument or command-line flag) has a value outside its allowed set or range."""
+
+
+class NonFiniteError(KrondynError, ValueError):
+    """A result that must be a finite number is NaN or infinite (an overflow from
+    huge parameter values or states)."""
 
 
 class LimitError(KrondynError):

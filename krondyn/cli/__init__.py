@@ -2,16 +2,21 @@
 
 Every error a user can cause is reported as one line on stderr
 (``krondyn: error: FILE: FIELD: message``) with exit status 2; physical
-warnings as ``krondyn: warning: ...`` lines.
+warnings as ``krondyn: warning: ...`` lines. The boundary (:func:`main`)
+catches :class:`~krondyn.errors.KrondynError` and :class:`OSError` (with the
+path in the message); any other exception is a bug and keeps its traceback.
+Text from input files (names, notes) is printed through
+:func:`krondyn.errors.printable`: no control characters reach the terminal.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import warnings
 
-from ..errors import KrondynError
+from ..errors import KrondynError, printable
 
 __all__ = ["main"]
 
@@ -52,7 +57,7 @@ def load_robot(args):
 def print_notes(robot) -> None:
     """Say on stderr what loading did that the user should know (e.g. URDF joints held at zero)."""
     for note in robot.notes:
-        print(f"krondyn: note: {note}", file=sys.stderr)
+        print(f"krondyn: note: {printable(note, limit=2000)}", file=sys.stderr)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -74,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     text = str(message).splitlines()[0] if str(message) else category.__name__
-    print(f"krondyn: warning: {text}", file=sys.stderr)
+    print(f"krondyn: warning: {printable(text, limit=2000)}", file=sys.stderr)
 
 
 def main(argv=None) -> int:
@@ -87,13 +92,28 @@ def main(argv=None) -> int:
     try:
         return int(args._run(args) or 0)
     except KrondynError as exc:
-        print(f"krondyn: error: {exc}", file=sys.stderr)
+        print(f"krondyn: error: {printable(exc, limit=2000)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("krondyn: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as exc:
+        print(f"krondyn: error: {os_error_message(exc)}", file=sys.stderr)
+        return 2
+
+
+def os_error_message(exc: OSError) -> str:
+    """One line for an OS error: the path(s) and what the system said.
+
+    >>> os_error_message(FileNotFoundError(2, "No such file or directory", "/proc/nope/x.py"))
+    '/proc/nope/x.py: No such file or directory'
+    """
+    what = exc.strerror or type(exc).__name__
+    paths = [p for p in (exc.filename, exc.filename2) if p is not None]
+    where = " -> ".join(printable(os.fsdecode(p) if isinstance(p, bytes) else str(p)) for p in paths)
+    return printable(f"{where}: {what}" if where else f"{what} ({exc})")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -24,22 +24,33 @@ def run(args):
 
     from ..codegen import cache
 
+    from ..errors import printable
+
     root = cache.open_root(args.cache_dir)
     if args.action == "clear":
-        count = cache.clear(root)
+        res = cache.clear(root)
+        count = res["removed"]
         if args.format == "json":
-            print(json.dumps({"root": str(root), "removed": count}))
+            print(json.dumps({"root": str(root), **res}))
         else:
-            print(f"removed {count} entr{'y' if count == 1 else 'ies'} from {root}")
-        return 0
+            print(f"removed {count} entr{'y' if count == 1 else 'ies'} and {res['leftovers_removed']} "
+                  f"leftover temporary director{'y' if res['leftovers_removed'] == 1 else 'ies'} from {root}")
+            if res["failed"]:
+                print(f"krondyn: error: could not remove {res['failed']} item(s) from {root} "
+                      "(read-only, or not ours)", file=__import__("sys").stderr)
+        return 1 if res["failed"] else 0
     info = cache.info(root)
     if args.format == "json":
         print(json.dumps(info, indent=1))
         return 0
+    left = f", {info['leftovers']} leftover temporary director{'y' if info['leftovers'] == 1 else 'ies'} " \
+           f"({_human(info['leftover_size'])}; 'krondyn cache clear' removes them)" if info["leftovers"] else ""
     print(f"cache: {info['root']} ({len(info['entries'])} entr{'y' if len(info['entries']) == 1 else 'ies'}, "
-          f"{_human(info['size'])})")
+          f"{_human(info['size'])}{left})")
     for e in info["entries"]:
-        free = f", free={len(e['free'])}" if e.get("free") else ""
-        print(f"  {e['key'][:16]}  {e['robot'] or '?':<14} {e['backend'] or '?':<6} {_human(e['size']):>9}  "
-              f"{e['created'] or '?'}  krondyn {e['krondyn'] or '?'}{free}  [{e['status']}]")
+        free = f", free={len(e['free'])}" if isinstance(e.get("free"), list) and e['free'] else ""
+        robot = printable(e["robot"] or "?", limit=40)
+        print(f"  {e['key'][:16]}  {robot:<14} {printable(e['backend'] or '?', limit=10):<6} "
+              f"{_human(e['size']):>9}  {printable(e['created'] or '?', limit=40)}  "
+              f"krondyn {printable(e['krondyn'] or '?', limit=20)}{free}  [{e['status']}]")
     return 0

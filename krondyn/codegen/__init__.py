@@ -26,7 +26,7 @@ from ..progress import Progress
 from ..robot import Robot
 from .numeric_model import NumericModel
 
-__all__ = ["compile", "NumericModel", "CompilerWarning"]
+__all__ = ["compile", "NumericModel", "CompilerWarning", "CacheWarning"]
 
 Backend = Literal["c", "numpy"]
 Method = Literal["spatial", "closed-form"]
@@ -34,6 +34,11 @@ Method = Literal["spatial", "closed-form"]
 
 class CompilerWarning(UserWarning):
     """No usable C compiler: the NumPy backend is used instead."""
+
+
+class CacheWarning(UserWarning):
+    """The cache directory cannot be written (read-only, full, not ours): the model is
+    built in a temporary directory and not cached."""
 
 
 def _programs(prepared, method: str, cse: bool):
@@ -118,13 +123,31 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
                     stacklevel=2)
                 want = "numpy"
         try:
-            return _compile(robot, prepared, want, comp, method, cse, cache, cache_dir, progress, t0, __version__)
+            return _compile_or_uncached(robot, prepared, want, comp, method, cse, cache, cache_dir, progress, t0,
+                                        __version__)
         except KrondynError as exc:
             from .c_backend import CompileError
             if want != "c" or not isinstance(exc, CompileError):
                 raise
             warnings.warn(CompilerWarning(f"the C build failed; using the NumPy backend.\n{exc}"), stacklevel=2)
-            return _compile(robot, prepared, "numpy", None, method, cse, cache, cache_dir, progress, t0, __version__)
+            return _compile_or_uncached(robot, prepared, "numpy", None, method, cse, cache, cache_dir, progress,
+                                        t0, __version__)
+
+
+def _compile_or_uncached(robot, prepared, backend, comp, method, cse, use_cache, cache_dir, progress, t0, version):
+    """:func:`_compile`; if the cache cannot be written (EROFS, ENOSPC, EACCES, not our
+    directory), say so with a :class:`CacheWarning` and build in a temporary directory."""
+    from .cache import CacheError
+    if not use_cache:
+        return _compile(robot, prepared, backend, comp, method, cse, False, cache_dir, progress, t0, version)
+    try:
+        return _compile(robot, prepared, backend, comp, method, cse, True, cache_dir, progress, t0, version)
+    except (OSError, CacheError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        where = getattr(exc, "filename", None) or cache_dir or "the cache directory"
+        warnings.warn(CacheWarning(f"cannot use the cache ({where}: {why}); building in a temporary "
+                                   "directory, not cached"), stacklevel=3)
+        return _compile(robot, prepared, backend, comp, method, cse, False, cache_dir, progress, t0, version)
 
 
 @functools.lru_cache(maxsize=None)

@@ -44,7 +44,14 @@ from .printers import C, C_VECTOR, to_source
 from .program import Program
 
 __all__ = ["Compiler", "find_compiler", "generate_sources", "build_extension", "CompileError",
-           "KERNEL_ARGS"]
+           "KERNEL_ARGS", "COMPILE_TIMEOUT", "MAX_SOURCE_BYTES", "check_source_size"]
+
+#: seconds one compiler process may run (each translation unit, and the link) before it is
+#: stopped and the build fails (the NumPy backend is used instead, with a CompilerWarning)
+COMPILE_TIMEOUT = 600.0
+#: most bytes of generated source (C, or the NumPy backend's Python) for one model: about
+#: 100 links by the spatial method (a 7-joint arm: 0.15 MB; 40 joints: 1.7 MB)
+MAX_SOURCE_BYTES = 8_000_000
 
 
 class CompileError(KrondynError):
@@ -98,7 +105,7 @@ def _cpu_identity() -> str:
 def _accepts_native(path: str) -> bool:
     try:
         res = subprocess.run([path, "-march=native", "-E", "-x", "c", os.devnull], capture_output=True,
-                             timeout=30)
+                             timeout=min(30.0, COMPILE_TIMEOUT), stdin=subprocess.DEVNULL)
     except (OSError, subprocess.SubprocessError):
         return False
     return res.returncode == 0
@@ -333,14 +340,41 @@ def _c_comment(s: str) -> str:
 
 # --------------------------------------------------------------------------- building
 
-def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: Compiler, *, jobs: int | None = None) -> Path:
+def check_source_size(size: int, language: str) -> None:
+    """Raise :class:`~krondyn.errors.LimitError` if *size* bytes of generated *language*
+    source exceed :data:`MAX_SOURCE_BYTES` (a compiler would take many minutes)."""
+    if size > MAX_SOURCE_BYTES:
+        from ..errors import LimitError
+        raise LimitError(f"the generated {language} source is {size / 1e6:.1f} MB, more than the limit of "
+                         f"{MAX_SOURCE_BYTES / 1e6:.0f} MB: use method='spatial' (not 'closed-form'), fewer "
+                         "runtime parameters (free=), or fewer links (a shorter chain, URDF --tip); "
+                         "see docs/security.md")
+
+
+def _run(cmd, timeout: float, what: str):
+    try:
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        raise CompileError(f"{Path(cmd[0]).name} did not finish {what} within {timeout:g} s "
+                           "(stopped)") from None
+    except OSError as exc:
+        raise CompileError(f"cannot run the C compiler {cmd[0]}: {exc.strerror or exc}") from None
+
+
+def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: Compiler, *, jobs: int | None = None,
+                    timeout: float | None = None) -> Path:
     """Compile *sources* (written to *out_dir*) into ``module``'s shared object.
 
-    Returns the path of the built file. Raises :class:`CompileError`.
+    Returns the path of the built file. Raises :class:`CompileError` (also when a
+    compiler process runs longer than *timeout* seconds, default
+    :data:`COMPILE_TIMEOUT`; it is then stopped) and
+    :class:`~krondyn.errors.LimitError` for sources over :data:`MAX_SOURCE_BYTES`.
     """
     from concurrent.futures import ThreadPoolExecutor
 
     import numpy
+    timeout = COMPILE_TIMEOUT if timeout is None else float(timeout)
+    check_source_size(sum(len(t.encode("utf-8")) for t in sources.values()), "C")
     out_dir = Path(out_dir)
     for name, text in sources.items():
         (out_dir / name).write_text(text, encoding="utf-8")
@@ -358,7 +392,7 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
             # the glue (argument checks, copies) needs no -O2, and compiles in half the time
             cmd = [("-O1" if f == "-O2" else f) for f in cmd] + ["-I", py_inc, "-I", np_inc]
         cmd += ["-c", str(out_dir / unit), "-o", str(obj)]
-        res = subprocess.run(cmd, capture_output=True, text=True)
+        res = _run(cmd, timeout, f"compiling {unit}")
         if res.returncode != 0:
             raise CompileError(f"{Path(comp.path).name} failed on {unit}:\n" + _tail(res.stderr))
         return obj
@@ -370,7 +404,7 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
     cmd = [comp.path, "-shared", *[str(o) for o in objs], "-o", str(target), "-lm"]
     if sys.platform == "darwin":
         cmd[1:2] = ["-bundle", "-undefined", "dynamic_lookup"]
-    res = subprocess.run(cmd, capture_output=True, text=True)
+    res = _run(cmd, timeout, f"linking {target.name}")
     if res.returncode != 0:
         raise CompileError(f"{Path(comp.path).name} failed to link {target.name}:\n" + _tail(res.stderr))
     for o in objs:

@@ -49,6 +49,9 @@ __all__ = ["CacheError", "default_root", "open_root", "Entry", "lookup", "publis
 
 FORMAT = 1
 _KEY_RE = re.compile(r"^[0-9a-f]{64}$")
+_MODULE_RE = re.compile(r"^_kd_[0-9a-f]{20}$")
+#: manifest fields a loader reads, and their types: an entry without one is discarded and rebuilt
+_REQUIRED = {"module": str, "file": str, "n": int, "backend": str, "size": int, "sha256": str}
 _TMP_PREFIX = "tmp-"
 
 
@@ -140,6 +143,11 @@ def verify(path: Path, *, key: str | None = None, backend: str | None = None, ve
         return None, "key mismatch"
     if backend is not None and manifest.get("backend") != backend:
         return None, "backend mismatch"
+    for field, kind in _REQUIRED.items():
+        if not isinstance(manifest.get(field), kind) or isinstance(manifest.get(field), bool):
+            return None, f"manifest lacks {field!r}"
+    if not _MODULE_RE.match(manifest["module"]):
+        return None, "bad module name"
     name = manifest.get("file")
     if not isinstance(name, str) or "/" in name or "\\" in name or name.startswith("."):
         return None, "bad file name"
@@ -207,14 +215,18 @@ def publish(root: Path, key: str, build_dir: Path, manifest: dict) -> Entry:
     return Entry(target, manifest)
 
 
-def _discard(root: Path, path: Path) -> None:
-    """Move a bad entry out of the way (atomic), then delete it."""
-    trash = root / f"{_TMP_PREFIX}trash-{uuid.uuid4().hex}"
-    try:
-        os.rename(path, trash)
-    except OSError:
-        return
+def _discard(root: Path, path: Path) -> bool:
+    """Move a bad entry out of the way (atomic), then delete it; True if it is gone."""
+    if path.name.startswith(_TMP_PREFIX):
+        trash = path
+    else:
+        trash = root / f"{_TMP_PREFIX}trash-{uuid.uuid4().hex}"
+        try:
+            os.rename(path, trash)
+        except OSError:
+            return False
     shutil.rmtree(trash, ignore_errors=True)
+    return not os.path.lexists(trash)
 
 
 def entries(root: Path) -> list[tuple[Path, dict | None]]:
@@ -239,8 +251,18 @@ def _size(path: Path) -> int:
     return total
 
 
+def leftovers(root: Path) -> list[Path]:
+    """Temporary directories (``tmp-*``) under *root*: builds that were killed, or trash
+    that could not be deleted."""
+    if not root.is_dir():
+        return []
+    return [p for p in sorted(root.iterdir())
+            if p.name.startswith(_TMP_PREFIX) and p.is_dir() and not p.is_symlink()]
+
+
 def info(root: Path) -> dict:
-    """A summary of the cache: root, entries (key, robot, backend, size, created, ok), total size."""
+    """A summary of the cache: root, entries (key, robot, backend, size, created, ok),
+    leftover temporary directories (count, size) and the total size of both."""
     rows = []
     for path, manifest in entries(root):
         entry, why = verify(path)
@@ -248,19 +270,33 @@ def info(root: Path) -> dict:
         rows.append({"key": path.name, "robot": m.get("robot"), "backend": m.get("backend"),
                      "krondyn": m.get("krondyn"), "free": m.get("free"), "size": _size(path),
                      "created": m.get("created"), "status": why})
-    return {"root": str(root), "entries": rows, "size": sum(r["size"] for r in rows)}
+    tmp = leftovers(root)
+    tmp_size = sum(_size(p) for p in tmp)
+    return {"root": str(root), "entries": rows, "leftovers": len(tmp), "leftover_size": tmp_size,
+            "size": sum(r["size"] for r in rows) + tmp_size}
 
 
-def clear(root: Path) -> int:
-    """Remove every entry (and leftover temporary directories) under *root*;
-    only names this module creates are touched. Returns the number removed."""
-    count = 0
+def clear(root: Path) -> dict:
+    """Remove every entry and leftover temporary directory under *root*; only
+    names this module creates are touched.
+
+    Returns
+    -------
+    dict
+        ``removed`` and ``leftovers_removed``: what is really gone (checked
+        afterwards); ``failed``: how many could not be removed (a read-only
+        cache, files of another user).
+    """
+    out = {"removed": 0, "leftovers_removed": 0, "failed": 0}
     if not root.is_dir():
-        return 0
+        return out
     for p in list(root.iterdir()):
         if p.is_symlink() or not p.is_dir():
             continue
-        if _KEY_RE.match(p.name) or p.name.startswith(_TMP_PREFIX):
-            _discard(root, p)
-            count += _KEY_RE.match(p.name) is not None
-    return count
+        is_entry = _KEY_RE.match(p.name) is not None
+        if is_entry or p.name.startswith(_TMP_PREFIX):
+            if _discard(root, p):
+                out["removed" if is_entry else "leftovers_removed"] += 1
+            else:
+                out["failed"] += 1
+    return out

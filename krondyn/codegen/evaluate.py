@@ -25,7 +25,14 @@ def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False) -> dict:
         ``M`` (n, n), ``C`` (n, n), ``g`` (n,), ``tau`` (n,) = M q̈ + C q̇ + g
         (+ ``friction`` (n,) = G²B q̇ + |G|Tc±, included in τ, when the robot
         has actuators).
+
+    Raises
+    ------
+    NonFiniteError
+        A result has a NaN or infinite entry (the state or the parameter
+        values overflow): never printed as a number.
     """
+    from ..errors import NonFiniteError
     from . import compile as compile_model
 
     model = compile_model(robot, backend, quiet=quiet)
@@ -34,4 +41,8 @@ def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False) -> dict:
     out = {"M": M, "C": C, "g": g, "tau": model.tau(q, qd, qdd)}
     if model.has_friction:
         out["friction"] = model.friction(qd)
+    bad = [k for k, v in out.items() if not np.all(np.isfinite(v))]
+    if bad:
+        raise NonFiniteError(f"{', '.join(bad)}: not finite at this state (an overflow: the state or the "
+                             "parameter values are too large)")
     return out

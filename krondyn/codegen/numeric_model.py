@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import StateError
+
 __all__ = ["NumericModel"]
 
 _METHODS = ("M", "C", "g", "MCg", "tau", "qdd", "Mdot", "dM_dq", "friction")
@@ -90,7 +92,7 @@ class NumericModel:
         """
         values = np.asarray(params, dtype=float).reshape(-1)
         if values.shape != (len(self.free),):
-            raise ValueError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
         kernel = type(self._kernel)(self._kernel_module(), values) if self.backend == "numpy" \
             else type(self._kernel)(values)
         return NumericModel(kernel, backend=self.backend, robot=self.robot, free=self.free,

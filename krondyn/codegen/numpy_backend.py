@@ -20,7 +20,7 @@ import importlib.util
 import numpy as np
 
 from ..errors import StateError
-from .c_backend import KERNEL_ARGS
+from .c_backend import KERNEL_ARGS, check_source_size
 from .escape import python_string, python_text
 from .printers import NUMPY, PYTHON_SCALAR, to_source
 from .program import Program, upper_index
@@ -124,7 +124,9 @@ def generate_module(programs: dict[str, Program], *, n: int, m: int, robot_name:
         body.append(_emit(programs[kernel], sizes, vector=False))
         if kernel != "friction":
             body.append(_emit(programs[kernel], sizes, vector=True))
-    return "\n".join(head) + "\n\n" + "\n\n\n".join(body) + "\n"
+    text = "\n".join(head) + "\n\n" + "\n\n\n".join(body) + "\n"
+    check_source_size(len(text), "Python")
+    return text
 
 
 class _VerifiedSourceLoader(importlib.machinery.SourceFileLoader):
@@ -171,7 +173,7 @@ class NumpyKernel:
         self._names = module.PARAM_NAMES
         p = np.asarray(params, dtype=float).reshape(-1)
         if p.shape != (self._np,):
-            raise ValueError(f"params: expected {self._np} values")
+            raise StateError(f"params: expected {self._np} values")
         self._p = p.copy()
         self._fr = self._friction_constants(self._p)
         up = upper_index(self.n)

@@ -57,7 +57,9 @@ _ATOM, _POW, _UNARY, _MUL, _ADD = 0, 1, 2, 3, 4
 def _literal(x: float) -> str:
     text = repr(float(x))
     if text in ("inf", "-inf", "nan"):
-        raise ValueError(f"cannot print the non-finite constant {text}")
+        from ..errors import NonFiniteError
+        raise NonFiniteError(f"a constant of the model is {text} once the parameter values are folded in "
+                             "(an overflow: are the values too large?)")
     if "e" not in text and "." not in text:
         text += ".0"
     return text

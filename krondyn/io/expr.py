@@ -23,7 +23,10 @@ import re
 
 import symengine as se
 
-__all__ = ["ExpressionError", "parse_expression", "to_expression", "NAME_RE", "RESERVED"]
+from ..errors import KrondynError
+
+__all__ = ["ExpressionError", "parse_expression", "to_expression", "NAME_RE", "RESERVED",
+           "MAX_NODES", "MAX_DEGREE"]
 
 #: A valid parameter name: a letter, then letters, digits or underscores.
 NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -37,10 +40,15 @@ _MAX_LENGTH = 2000
 _MAX_DEPTH = 60
 _MAX_EXPONENT = 64
 _MAX_INT_DIGITS = 60
+#: most nodes in the expression built from one field (after SymEngine's own simplification)
+MAX_NODES = 400
+#: highest polynomial degree of one field's expression, counting powers of
+#: symbolic bases: ``((a+b)**64)**64`` has degree 4096 and is refused; ``m*l**2/12`` has 3
+MAX_DEGREE = 64
 
 
-class ExpressionError(ValueError):
-    """The text is not an expression of the whitelisted form."""
+class ExpressionError(KrondynError, ValueError):
+    """The text is not an expression of the whitelisted form, or is too big (see ``docs/security.md``)."""
 
 
 def valid_name(name: str) -> bool:
@@ -82,9 +90,55 @@ def parse_expression(text: str) -> se.Basic:
         msg = exc.msg if isinstance(exc, SyntaxError) else type(exc).__name__
         raise ExpressionError(f"not a valid expression ({msg}): {_short(text)!r}") from None
     try:
-        return _build(tree.body, 0)
+        expr = _build(tree.body, 0)
     except RecursionError:
         raise ExpressionError(f"expression nested deeper than {_MAX_DEPTH} levels") from None
+    check_size(expr)
+    return expr
+
+
+def check_size(expr: se.Basic) -> None:
+    """Refuse an expression with more than :data:`MAX_NODES` nodes or a polynomial
+    degree above :data:`MAX_DEGREE` (the work of expanding it later grows with both).
+
+    >>> check_size(parse_expression("(a + b)**3"))
+    >>> check_size(se.Symbol("a")**60 * se.Symbol("b")**10)
+    Traceback (most recent call last):
+    ...
+    krondyn.io.expr.ExpressionError: expression of polynomial degree 70, more than 64 (see docs/security.md)
+    """
+    nodes = 0
+    stack = [expr]
+    while stack:
+        e = stack.pop()
+        nodes += 1
+        if nodes > MAX_NODES:
+            raise ExpressionError(f"expression with more than {MAX_NODES} nodes (see docs/security.md)")
+        stack.extend(e.args)
+    deg = _degree(expr)
+    if deg > MAX_DEGREE:
+        shown = f"{deg:.0f}" if deg < 1e15 else "> 1e15"
+        raise ExpressionError(f"expression of polynomial degree {shown}, more than {MAX_DEGREE} "
+                              "(see docs/security.md)")
+
+
+def _degree(e: se.Basic) -> float:
+    """The total degree of *e* as a polynomial in its symbols (a function counts as its argument's
+    degree, at least 1; a constant has degree 0)."""
+    if not e.free_symbols:
+        return 0.0
+    if isinstance(e, se.Symbol):
+        return 1.0
+    if isinstance(e, se.Add):
+        return max(_degree(a) for a in e.args)
+    if isinstance(e, se.Mul):
+        return sum(_degree(a) for a in e.args)
+    if isinstance(e, se.Pow):
+        base, exp = e.args
+        if exp.free_symbols:  # pragma: no cover - the parser wants numeric exponents
+            return math.inf
+        return _degree(base) * abs(float(exp))
+    return max([1.0] + [_degree(a) for a in e.args])
 
 
 def to_expression(value) -> se.Basic:

@@ -19,6 +19,9 @@ from .model import Model
 
 __all__ = ["CheckReport", "check_model"]
 
+#: entries of M or C whose expansion would exceed this many terms skip the symbolic checks
+_MAX_CHECK_TERMS = 20_000
+
 
 @dataclass(frozen=True)
 class CheckReport:
@@ -31,34 +34,46 @@ class CheckReport:
     C_vs_christoffel: float         # max |C − C_christoffel| / max |C|
     factor_skew_error: float        # the same measure for C' (not skew in general)
     symbolic: dict                  # name → True/False/None (None: not attempted)
+    nonfinite_states: int = 0       # states at which M, C or Mdot had a NaN or infinite entry
 
     @property
     def ok(self) -> bool:
+        """Every check passed; a NaN or infinity anywhere fails (never "inf (ok)")."""
         tol = 1e-9
         sym_ok = all(v is not False for v in self.symbolic.values())
-        return (self.symmetric_error <= tol and self.min_eigenvalue > 0 and self.skew_error <= tol
+        values = (self.symmetric_error, self.min_eigenvalue, self.skew_error, self.Cqd_error,
+                  self.C_vs_christoffel)
+        return (self.nonfinite_states == 0 and all(np.isfinite(v) for v in values)
+                and self.symmetric_error <= tol and self.min_eigenvalue > 0 and self.skew_error <= tol
                 and self.Cqd_error <= tol and self.C_vs_christoffel <= tol and sym_ok)
 
     def lines(self) -> list[str]:
         def flag(b):
-            return "ok" if b else "FAILED"
+            return "ok" if b and finite else "FAILED"
         tol = 1e-9
+        finite = self.nonfinite_states == 0
         out = [
             f"states sampled: {self.states}",
+            f"M, C, Mdot finite at every state: {self.states - self.nonfinite_states} of {self.states} "
+            f"({'ok' if finite else 'FAILED: overflow (huge parameter values?)'})",
             f"M symmetric: max |M - M^T| / max|M| = {self.symmetric_error:.2e} ({flag(self.symmetric_error <= tol)})",
-            f"M positive definite: smallest eigenvalue {self.min_eigenvalue:.6g} ({flag(self.min_eigenvalue > 0)})",
+            f"M positive definite: smallest eigenvalue {self.min_eigenvalue:.6g} "
+            f"({flag(self.min_eigenvalue > 0 and np.isfinite(self.min_eigenvalue))})",
             f"Mdot - 2C skew (eq. 55): max |S + S^T| / max|Mdot| = {self.skew_error:.2e} ({flag(self.skew_error <= tol)})",
             f"C qd agrees for (52), Christoffel, U - V^T/2: {self.Cqd_error:.2e} ({flag(self.Cqd_error <= tol)})",
             f"(52) equals the Christoffel C: {self.C_vs_christoffel:.2e} ({flag(self.C_vs_christoffel <= tol)})",
             f"for comparison, Mdot - 2C' with C' = U - V^T/2: {self.factor_skew_error:.2e} (not skew in general)",
         ]
         for name, value in self.symbolic.items():
-            shown = "not attempted (n > 4 or floating-point coefficients)" if value is None else flag(value)
+            shown = ("not attempted (n > 4, floating-point coefficients, or too big to expand)"
+                     if value is None else flag(value))
             out.append(f"symbolic: {name}: {shown}")
         return out
 
 
 def _is_zero(expr) -> bool:
+    from .simplify import _check_terms
+    _check_terms(expr, "symbolic check")
     return se.expand(expr) == 0
 
 
@@ -70,6 +85,10 @@ def symbolic_checks(model: Model, *, max_n: int = 4) -> dict:
     if n > max_n or _has_floats(dyn.M):
         # Floating-point coefficients (URDF numbers, substituted values) leave
         # round-off residues that expansion cannot cancel: numeric checks only.
+        return dict.fromkeys(names, None)
+    from .simplify import expansion_terms
+    if any(expansion_terms(e, _MAX_CHECK_TERMS) > _MAX_CHECK_TERMS for m in (dyn.M, dyn.C) for e in m):
+        # too big to expand within the budget (docs/security.md): numeric checks only
         return dict.fromkeys(names, None)
     qd = se.DenseMatrix(n, 1, list(dyn.robot.qd))
     S = se.DenseMatrix(dyn.U) - 2 * se.DenseMatrix(dyn.C)
@@ -121,26 +140,33 @@ def check_model(model: Model, *, states: int = 20, seed: int = 0, symbolic: bool
     f = se.Lambdify(args, [e for m in mats for e in m], cse=True, backend="lambda")
     pvals = [vals[k] for k in names]
     worst = dict(sym=0.0, eig=np.inf, skew=0.0, cqd=0.0, cc=0.0, fskew=0.0)
-    for _ in range(states):
-        q = rng.uniform(-np.pi, np.pi, n)
-        qd = rng.uniform(-2, 2, n)
-        out = np.asarray(f(np.concatenate([q, qd, pvals]))).reshape(5, n, n)
-        M, C, Cc, Cf, Md = out
-        scale_m = max(np.abs(M).max(), 1e-300)
-        scale_d = max(np.abs(Md).max(), np.abs(C).max(), 1e-300)
-        worst["sym"] = max(worst["sym"], np.abs(M - M.T).max() / scale_m)
-        worst["eig"] = min(worst["eig"], float(np.linalg.eigvalsh((M + M.T) / 2)[0]))
-        S = Md - 2 * C
-        worst["skew"] = max(worst["skew"], np.abs(S + S.T).max() / scale_d)
-        Sf = Md - 2 * Cf
-        worst["fskew"] = max(worst["fskew"], np.abs(Sf + Sf.T).max() / scale_d)
-        v = [C @ qd, Cc @ qd, Cf @ qd]
-        sv = max(max(np.abs(x).max() for x in v), 1e-300)
-        worst["cqd"] = max(worst["cqd"], max(np.abs(v[0] - v[1]).max(), np.abs(v[0] - v[2]).max()) / sv)
-        worst["cc"] = max(worst["cc"], np.abs(C - Cc).max() / scale_d)
+    nonfinite = 0
+    with np.errstate(all="ignore"):   # an overflow is reported (nonfinite_states), not warned
+        for _ in range(states):
+            q = rng.uniform(-np.pi, np.pi, n)
+            qd = rng.uniform(-2, 2, n)
+            out = np.asarray(f(np.concatenate([q, qd, pvals]))).reshape(5, n, n)
+            if not np.all(np.isfinite(out)):
+                nonfinite += 1
+                continue
+            M, C, Cc, Cf, Md = out
+            scale_m = max(np.abs(M).max(), 1e-300)
+            scale_d = max(np.abs(Md).max(), np.abs(C).max(), 1e-300)
+            worst["sym"] = max(worst["sym"], np.abs(M - M.T).max() / scale_m)
+            worst["eig"] = min(worst["eig"], float(np.linalg.eigvalsh((M + M.T) / 2)[0]))
+            S = Md - 2 * C
+            worst["skew"] = max(worst["skew"], np.abs(S + S.T).max() / scale_d)
+            Sf = Md - 2 * Cf
+            worst["fskew"] = max(worst["fskew"], np.abs(Sf + Sf.T).max() / scale_d)
+            v = [C @ qd, Cc @ qd, Cf @ qd]
+            sv = max(max(np.abs(x).max() for x in v), 1e-300)
+            worst["cqd"] = max(worst["cqd"], max(np.abs(v[0] - v[1]).max(), np.abs(v[0] - v[2]).max()) / sv)
+            worst["cc"] = max(worst["cc"], np.abs(C - Cc).max() / scale_d)
     sym = symbolic_checks(model) if symbolic else {}
+    if nonfinite == states:
+        worst = dict.fromkeys(worst, np.nan)
     return CheckReport(states, worst["sym"], worst["eig"], worst["skew"], worst["cqd"], worst["cc"],
-                       worst["fskew"], sym)
+                       worst["fskew"], sym, nonfinite)
 
 
 def _has_floats(m) -> bool:

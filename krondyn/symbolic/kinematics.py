@@ -28,6 +28,7 @@ from typing import Literal
 
 import symengine as se
 
+from ..errors import OptionError
 from .matcalc import column
 from ..robot import JointType, Robot
 from .transforms import axis_rotation, to_matrix, trans
@@ -93,7 +94,7 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
     <BLANKLINE>
     """
     if method not in ("recursive", "definition"):
-        raise ValueError(f"method must be 'recursive' or 'definition', got {method!r}")
+        raise OptionError(f"method: expected 'recursive' or 'definition', got {method!r}")
     q, qd = robot.q, robot.qd
     T = se.eye(4)
     Ts, Rs, ps, pcs, ws, w0s, JTs, JRs, JR0s = ([] for _ in range(9))
