@@ -127,7 +127,6 @@ def run(args):
     import json
 
     from ..ident.identify import identify, read_run
-    from ..io.files import write_atomic
     from ..ident.regressor import regressor
     from . import load_robot
     from .regressor import base_of
@@ -143,5 +142,22 @@ def run(args):
     body = json.dumps(rep, indent=1) if args.format == "json" else text(rep)
     print(body)
     if args.output:
-        write_atomic(args.output, body + "\n")
+        write_output(args.output, body + "\n")
+    if ident.consistent is not None and not ident.fit.get("success", False):
+        import sys
+        print(f"krondyn: error: the physically consistent fit failed: {ident.fit.get('message')}", file=sys.stderr)
+        return 1
     return 0
+
+
+def write_output(path, text: str) -> None:
+    """Write *text* to *path* atomically; an OS error becomes a one-line KrondynError."""
+    from ..errors import KrondynError
+    from ..io.files import write_atomic
+
+    try:
+        write_atomic(path, text)
+    except IsADirectoryError:
+        raise KrondynError(f"--output: {path} is a directory") from None
+    except OSError as exc:
+        raise KrondynError(f"--output: cannot write {path}: {exc.strerror or exc}") from None

@@ -83,7 +83,12 @@ def read_run(path, n: int) -> Run:
     DataError
         With the file, line and column of the first problem.
     """
+    from ..io.files import MAX_CSV_ROWS, csv_too_big
+
     name = os.fspath(path)
+    big = csv_too_big(name)
+    if big:
+        raise DataError(f"{name}: {big}")
     try:
         with open(name, newline="", encoding="utf-8-sig") as fh:
             lines = list(csv.reader(fh))
@@ -122,6 +127,8 @@ def read_run(path, n: int) -> Run:
                 raise DataError(f"{name}: line {lineno}, column {header[k]}: not finite: {text[:40]!r}")
             row.append(x)
         rows.append(row)
+        if len(rows) > MAX_CSV_ROWS:
+            raise DataError(f"{name}: line {lineno}: more than {MAX_CSV_ROWS} samples (see docs/security.md)")
     if header is None:
         raise DataError(f"{name}: no header line (expected {', '.join(wanted[:3])}, ...)")
     if not rows:
@@ -298,9 +305,18 @@ def identify(model, run: Run, *, base: BaseParameters | None = None, weighted: b
     W = base.Y(run.q, run.qd, run.qdd)                      # (N, n, r)
     tau = run.tau
     Wf = W.reshape(-1, r)
+    if not (np.all(np.isfinite(Wf)) and np.all(np.isfinite(tau))):
+        raise DataError(f"{run.source}: the regressor or the torques of the run overflow (values too large?)")
     scale = np.linalg.norm(Wf, axis=0)
     scale[scale == 0] = 1.0
     dof = max(N - r / n, 1.0)
+    # the run must excite every base parameter: a rank-deficient regressor (all zeros, q
+    # constant, a joint that never moves) has no least-squares solution
+    sv_data = np.linalg.svd(Wf / scale, compute_uv=False)
+    rank = int(np.sum(sv_data > 1e-10 * max(float(sv_data[0]), 1e-300))) if sv_data.size else 0
+    if rank < r:
+        raise DataError(f"{run.source}: the run excites only {rank} of the {r} base parameters (is q constant, "
+                        "or does a joint not move?): use a richer excitation")
 
     def solve(w):
         Q, R = np.linalg.qr((W * w[None, :, None]).reshape(-1, r) / scale)
@@ -439,13 +455,15 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
         val, g, H = 0.0, np.zeros(reg.p), np.zeros((reg.p, reg.p))
         for idx, basis in blocks:
             S = np.tensordot(x[idx], basis, 1)
+            if not np.all(np.isfinite(S)):
+                return math.inf, None, None
             try:
                 L = np.linalg.cholesky(S)
+                Sinv = np.linalg.inv(S) if derivatives else None
             except np.linalg.LinAlgError:
                 return math.inf, None, None
             val -= 2 * np.sum(np.log(np.diag(L)))
             if derivatives:
-                Sinv = np.linalg.inv(S)
                 P = np.einsum("ab,kbc->kac", Sinv, basis)        # S⁻¹ S_k
                 g[idx] -= np.einsum("kaa->k", P)
                 H[np.ix_(idx, idx)] += np.einsum("kab,lba->kl", P, P)
@@ -465,6 +483,9 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
     while True:
         for _ in range(200):                          # Newton on t f + barrier
             phi, gb, Hb = barrier(x)
+            if gb is None:                              # x left the feasible set (round-off)
+                stalled = True
+                break
             gf = AtA @ x - Atb + Dw * (x - theta0)
             grad = t * gf + gb
             H = t * Hf + Hb
@@ -473,6 +494,9 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
                 step = -d * np.linalg.solve(H * np.outer(d, d), d * grad)
             except np.linalg.LinAlgError:
                 step = -d * np.linalg.lstsq(H * np.outer(d, d), d * grad, rcond=None)[0]
+            if not np.all(np.isfinite(step)):
+                stalled = True
+                break
             dec = -grad @ step                          # Newton decrement²
             newton += 1
             if dec / 2 <= 1e-10:
@@ -494,14 +518,43 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
                 stalled = True
                 break
             x = trial
-        if degree / t < 1e-7:
+        if degree / t < 1e-7 or stalled:
             break
         t *= 10.0
     misfit = float(np.sum((A @ x - b) ** 2))
-    return x, {"success": not stalled,
+    violated = _violations(reg, blocks, bounds, x)
+    problems = (["a line search stalled"] if stalled else []) + violated
+    return x, {"success": not problems and math.isfinite(misfit),
                "message": f"interior point ({constraint}): gap bound {degree / t:.1e}"
-                          + (" (a line search stalled)" if stalled else ""),
+                          + (f" (FAILED: {'; '.join(problems)})" if problems else ""),
                "newton_steps": newton, "misfit": misfit, "seconds": time.monotonic() - t_start}
+
+
+def _violations(reg: Regressor, blocks, bounds, x) -> list[str]:
+    """The constraints the consistent estimate *x* does not satisfy (its own check of the result):
+    each link's LMI positive definite, its mass positive and I_C positive semi-definite beyond
+    round-off, the motor parameters of the right sign, everything finite."""
+    from .regressor import inertial_from_standard
+
+    if not np.all(np.isfinite(x)):
+        return ["the estimate is not finite"]
+    out = []
+    for i, (idx, basis) in enumerate(blocks, start=1):
+        if not _is_pd(np.tensordot(x[idx], basis, 1)):
+            out.append(f"link {i}: the consistency matrix is not positive definite")
+            continue
+        try:
+            m, _, IC = inertial_from_standard(x[idx[:10]])
+        except (ValueError, ZeroDivisionError):
+            out.append(f"link {i}: no positive mass")
+            continue
+        eig = np.linalg.eigvalsh(IC)
+        if not m > 0 or eig[0] < -1e-9 * max(float(np.abs(eig).max()), 1e-300):
+            out.append(f"link {i}: I_C has the negative eigenvalue {eig[0]:.3g}")
+    for k, sign in bounds:
+        if not sign * x[k] > 0:
+            out.append(f"{reg.names[k]} has the wrong sign")
+    return out
 
 
 def _is_pd(S) -> bool:

@@ -7,7 +7,23 @@ from pathlib import Path
 
 from ..errors import RobotFileError
 
-__all__ = ["read_limited", "write_atomic"]
+__all__ = ["read_limited", "write_atomic", "MAX_CSV_BYTES", "MAX_CSV_ROWS", "csv_too_big"]
+
+#: largest CSV run or reference read (bytes), and most sample rows (docs/security.md)
+MAX_CSV_BYTES = 32_000_000
+MAX_CSV_ROWS = 200_000
+
+
+def csv_too_big(path) -> str | None:
+    """Why the CSV file at *path* is over :data:`MAX_CSV_BYTES`, or None (also None if it
+    cannot be stat'ed: the reader reports that)."""
+    try:
+        size = os.stat(path).st_size
+    except OSError:
+        return None
+    if size > MAX_CSV_BYTES:
+        return f"file of {size / 1e6:.0f} MB, more than {MAX_CSV_BYTES / 1e6:.0f} MB (see docs/security.md)"
+    return None
 
 
 def read_limited(path, source: str, kind: str, max_bytes: int) -> bytes:

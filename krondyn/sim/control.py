@@ -127,6 +127,9 @@ class SineReference(Reference):
 
 
 _NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
+#: largest |t|, |q|, |qd|, |qdd| in a reference CSV (rad, m, s): beyond it the spline's
+#: derivatives and the controller's torques overflow
+MAX_REFERENCE_VALUE = 1e6
 
 
 @dataclass(frozen=True)
@@ -204,7 +207,12 @@ def read_reference_csv(path, n: int | None = None) -> CsvReference:
     ReferenceFileError
         Naming the file, line and column of the first problem.
     """
+    from ..io.files import MAX_CSV_ROWS, csv_too_big
+
     path = os.fspath(path)
+    big = csv_too_big(path)
+    if big:
+        raise ReferenceFileError(f"{path}: {big}")
     try:
         with open(path, encoding="utf-8") as fh:
             lines = fh.read().splitlines()
@@ -231,14 +239,17 @@ def read_reference_csv(path, n: int | None = None) -> CsvReference:
                 raise ReferenceFileError(f"{path}: line {lineno}, column {col} ({header[col - 1]}): "
                                          f"{cell!r} is not a number")
             value = float(cell)
-            if not math.isfinite(value):
+            if not (math.isfinite(value) and abs(value) <= MAX_REFERENCE_VALUE):
                 raise ReferenceFileError(f"{path}: line {lineno}, column {col} ({header[col - 1]}): "
-                                         f"{cell!r} is out of range")
+                                         f"{cell!r} is out of range (|value| <= {MAX_REFERENCE_VALUE:g})")
             row.append(value)
         if rows and row[0] <= rows[-1][0][0]:
             raise ReferenceFileError(f"{path}: line {lineno}, column 1 (t): time {row[0]:g} does not "
                                      f"increase (previous {rows[-1][0][0]:g})")
         rows.append((row, lineno))
+        if len(rows) > MAX_CSV_ROWS:
+            raise ReferenceFileError(f"{path}: line {lineno}: more than {MAX_CSV_ROWS} samples "
+                                     "(see docs/security.md)")
     if header is None:
         raise ReferenceFileError(f"{path}: empty file (expected a header t,q1,...,qn)")
     if len(rows) < 2:

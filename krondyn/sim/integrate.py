@@ -284,19 +284,35 @@ def simulate(model, torque: Callable, t_span, q0, qd0, *, method: str = "DOP853"
     # cannot go on keeps every sample up to its last good step (solve_ivp would lose
     # them when the right-hand side raises, as the implicit methods need it to).
     y0 = np.concatenate([q0, qd0])
-    solver = getattr(integrate, method)(rhs, t0, y0, t1, rtol=rtol, atol=atol, max_step=max_step)
     T, Y = [], []
     k = 0
-    if t_eval[0] == t0:
+    status, reason = 0, None
+    try:
+        # the constructor evaluates the right-hand side (and the implicit methods its Jacobian)
+        with np.errstate(all="ignore"):
+            solver = getattr(integrate, method)(rhs, t0, y0, t1, rtol=rtol, atol=atol, max_step=max_step)
+    except _Halt:
+        solver, status, reason = None, -1, stop.reason
+    except KrondynError:
+        raise
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        solver, status, reason = None, -1, f"the integrator could not start: {_numeric_failure(exc)}"
+    if solver is not None and t_eval[0] == t0:
         T.append(t0)
         Y.append(y0)
         k = 1
-    status, reason = 0, None
-    while k < len(t_eval):
+    while solver is not None and k < len(t_eval):
         try:
-            msg = solver.step()
+            with np.errstate(all="ignore"):
+                msg = solver.step()
         except _Halt:
             status, reason = -1, stop.reason
+            break
+        except KrondynError:
+            raise
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            # e.g. Radau/BDF factorising a Jacobian with inf or NaN entries
+            status, reason = -1, f"the integrator failed after t = {solver.t:.6g}: {_numeric_failure(exc)}"
             break
         if solver.status == "failed":
             status = -1
@@ -334,6 +350,11 @@ def simulate(model, torque: Callable, t_span, q0, qd0, *, method: str = "DOP853"
     return result_from_samples(model, torque, T, Y[:, :n], Y[:, n:], success=success, status=status, message=message,
                     nfev=counter[0], plant=_plant_name(model),
                     method=f"{method} (rtol={rtol:g}, atol={atol:g})", wall=wall)
+
+
+def _numeric_failure(exc: Exception) -> str:
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return f"{text} (a non-finite or overflowing state?)"
 
 
 def _state(x, n, name):
