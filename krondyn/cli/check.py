@@ -2,13 +2,15 @@
 from __future__ import annotations
 
 from . import robot_arguments
+from .bounds import SEED, int_in
 
 
 def add_parser(sub, name):
     p = sub.add_parser(name, help="check M SPD, Mdot - 2C skew and C qd agreement")
     robot_arguments(p)
-    p.add_argument("--states", type=int, default=20, help="random states to sample (default 20)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--states", type=int_in(1, 100_000), default=20,
+                   help="random states to sample (default 20, at most 100000)")
+    p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--no-symbolic", action="store_true", help="skip the symbolic identities")
     return p
 

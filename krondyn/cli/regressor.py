@@ -17,10 +17,12 @@ def add_parser(sub, name):
 
 def base_arguments(p) -> None:
     """The options of the base-parameter computation (shared with ``identify``)."""
-    p.add_argument("--samples", type=int, default=300,
-                   help="random states the regressor is stacked over to find the base parameters (default 300)")
-    p.add_argument("--seed", type=int, default=0, help="seed of those states (default 0)")
-    p.add_argument("--rank-tol", type=float, default=1e-8, metavar="RTOL",
+    from .bounds import SEED, float_in, int_in
+    p.add_argument("--samples", type=int_in(1, 20_000), default=300,
+                   help="random states the regressor is stacked over to find the base parameters "
+                        "(default 300, at most 20000)")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of those states (default 0)")
+    p.add_argument("--rank-tol", type=float_in(0, 0.5, open_lo=True), default=1e-8, metavar="RTOL",
                    help="relative rank tolerance on unit-norm columns (default 1e-8)")
 
 

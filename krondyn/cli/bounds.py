@@ -1,0 +1,53 @@
+"""Argument types with bounds for the command line: a value outside its range is a
+one-line usage error naming the option (exit 2), before any work starts.
+
+>>> int_in(1, 10)("3")
+3
+>>> int_in(1, 10)("1e9")
+Traceback (most recent call last):
+...
+argparse.ArgumentTypeError: expected an integer from 1 to 10, got '1e9'
+"""
+from __future__ import annotations
+
+import argparse
+import math
+
+__all__ = ["int_in", "float_in", "SEED", "MAX_SAMPLES"]
+
+#: most samples a simulation writes (duration / sample interval)
+MAX_SAMPLES = 1_000_000
+
+
+def int_in(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi]."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text, 10)
+        except (TypeError, ValueError):
+            value = None
+        if value is None or not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"expected an integer from {lo} to {hi}, got {text!r}")
+        return value
+    parse.__name__ = "integer"
+    return parse
+
+
+def float_in(lo: float, hi: float, *, open_lo: bool = False):
+    """An argparse type: a finite number in [lo, hi] (or (lo, hi] with *open_lo*)."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except (TypeError, ValueError):
+            value = math.nan
+        ok = math.isfinite(value) and (value > lo if open_lo else value >= lo) and value <= hi
+        if not ok:
+            raise argparse.ArgumentTypeError(
+                f"expected a number {'>' if open_lo else '>='} {lo:g} and <= {hi:g}, got {text!r}")
+        return value
+    parse.__name__ = "number"
+    return parse
+
+
+#: a random seed: what numpy's generators take
+SEED = int_in(0, 2**32 - 1)
