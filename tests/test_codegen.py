@@ -466,3 +466,29 @@ def test_general_joints_match_symbolic_model(cache_dir, name, backend):
         assert_close(model.g(q), ref["g"], rtol=1e-12, what="g", floor=1.0)
         assert_close(model.tau(q, qd, qdd), ref["M"] @ qdd + ref["C"] @ qd + ref["g"], rtol=1e-12,
                      what="tau", floor=1.0)
+
+
+def test_compile_request_is_validated_once_and_frozen(cache_dir):
+    """One frozen request carries every option; a bad backend or method names the
+    argument and lists the choices; the backend table drives the build."""
+    import dataclasses
+
+    from krondyn.codegen import BACKENDS, METHODS, CompileRequest, compile_request
+    robot = _load("planar2r")
+    req = CompileRequest(robot, "numpy", "closed-form", ["g"], cache_dir=cache_dir, quiet=True)
+    assert req.free == ("g",) and isinstance(req.cache_dir, str)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        req.backend = "c"
+    with pytest.raises(krondyn.KrondynError, match=r"backend: expected one of 'c', 'numpy'"):
+        CompileRequest(robot, "fortran")
+    with pytest.raises(krondyn.KrondynError, match=r"method: expected one of 'spatial', 'closed-form'"):
+        CompileRequest(robot, "numpy", "lagrange")
+    with pytest.raises(krondyn.KrondynError, match="robot: expected a krondyn Robot"):
+        CompileRequest("planar2r")
+    assert set(BACKENDS) >= {"c", "numpy"} and set(METHODS) == {"spatial", "closed-form"}
+    model = compile_request(req)
+    assert model.backend == "numpy" and model.free == ("g",) and model.info["method"] == "closed-form"
+    # against Pinocchio's generalized gravity for the same DH numbers, at the runtime g
+    ref = PinocchioRef(pinocchio_from_dh(*dh_numbers(robot)))
+    q = np.array([0.3, -0.7])
+    assert_close(model.g(q, params=[robot.values["g"]]), ref.g(q), rtol=1e-12, what="g")

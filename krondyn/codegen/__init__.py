@@ -18,15 +18,16 @@ import shutil
 import tempfile
 import time
 import warnings
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Literal
+from typing import Callable, Literal
 
 from ..errors import KrondynError
 from ..progress import Progress
 from ..robot import Robot
 from .numeric_model import NumericModel
 
-__all__ = ["compile", "NumericModel", "CompilerWarning"]
+__all__ = ["compile", "CompileRequest", "NumericModel", "CompilerWarning", "BACKENDS", "METHODS"]
 
 Backend = Literal["c", "numpy"]
 Method = Literal["spatial", "closed-form"]
@@ -36,12 +37,167 @@ class CompilerWarning(UserWarning):
     """No usable C compiler: the NumPy backend is used instead."""
 
 
-def _programs(prepared, method: str, cse: bool):
-    if method == "spatial":
-        from .spatial import spatial_programs
-        return spatial_programs(prepared.robot, prepared.free, cse=cse)
+@dataclass(frozen=True)
+class CompileRequest:
+    """Everything :func:`compile` was asked for, validated once at the edge.
+
+    Attributes
+    ----------
+    robot : Robot
+        The description as the caller gave it (the model's ``robot``).
+    backend : str
+        A key of :data:`BACKENDS` (``"c"`` or ``"numpy"``).
+    method : str
+        A key of :data:`METHODS` (``"spatial"`` or ``"closed-form"``).
+    free : None, str or tuple of str
+        The runtime parameters, as given (see :func:`krondyn.codegen.prepare.prepare`).
+    cse : bool
+        Eliminate common subexpressions.
+    cache : bool
+        Use the on-disk cache.
+    cache_dir : str or None
+        The cache root (None: ``$KRONDYN_CACHE_DIR`` or the user's cache directory).
+    quiet : bool
+        No progress display.
+    """
+    robot: Robot
+    backend: str = "c"
+    method: str = "spatial"
+    free: object = None
+    cse: bool = True
+    cache: bool = True
+    cache_dir: str | None = None
+    quiet: bool = False
+
+    def __post_init__(self):
+        if not isinstance(self.robot, Robot):
+            raise KrondynError(f"robot: expected a krondyn Robot (from krondyn.load), got {type(self.robot).__name__}")
+        if self.backend not in BACKENDS:
+            raise KrondynError(f"backend: expected one of {', '.join(map(repr, BACKENDS))}, got {self.backend!r}")
+        if self.method not in METHODS:
+            raise KrondynError(f"method: expected one of {', '.join(map(repr, METHODS))}, got {self.method!r}")
+        if isinstance(self.free, list):
+            object.__setattr__(self, "free", tuple(self.free))
+        if self.cache_dir is not None:
+            object.__setattr__(self, "cache_dir", os.fspath(self.cache_dir))
+
+    @property
+    def options(self) -> str:
+        """The code-generation options that enter the cache key."""
+        return f"method={self.method};cse={self.cse}"
+
+
+# --- methods: name -> function(robot, free, *, cse) -> {kernel name: Program} -----------------
+
+def _spatial(robot, free, *, cse):
+    from .spatial import spatial_programs
+    return spatial_programs(robot, free, cse=cse)
+
+
+def _closed_form(robot, free, *, cse):
     from .closed_form import closed_form_programs
-    return closed_form_programs(prepared.robot, prepared.free, cse=cse)
+    return closed_form_programs(robot, free, cse=cse)
+
+
+METHODS: dict[str, Callable] = {"spatial": _spatial, "closed-form": _closed_form}
+
+
+# --- backends: name -> Builder ----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Builder:
+    """How one backend finds its tool chain, writes and builds a module, and loads it.
+
+    Attributes
+    ----------
+    toolchain : callable () -> object or None
+        The tool chain (a C compiler), or None where the backend needs none; a
+        backend with a tool chain that returns None is unavailable.
+    abi : callable (toolchain) -> str
+        What, besides the generated code, decides whether a built module can be reused.
+    build : callable (programs, prepared, module, build_dir, toolchain, version) -> dict
+        Writes (and builds) the module into *build_dir*; returns the manifest entries
+        it adds (at least ``file``).
+    load : callable (file, manifest, defaults) -> (kernel, width)
+        Loads a built module.
+    needs_toolchain : bool
+        Whether :attr:`toolchain` returning None makes the backend unavailable.
+    """
+    toolchain: Callable
+    abi: Callable
+    build: Callable
+    load: Callable
+    needs_toolchain: bool = False
+
+
+def _c_toolchain():
+    from .c_backend import find_compiler
+    return find_compiler()
+
+
+def _c_abi(comp):
+    from .c_backend import compiler_key
+    return compiler_key(comp)
+
+
+def _c_build(programs, prepared, module, build_dir, comp, version):
+    from .c_backend import build_extension, generate_sources
+    robot = prepared.robot
+    sources = generate_sources(programs, n=robot.n, m=len(prepared.free), module=module, robot_name=robot.name,
+                               param_names=prepared.free, version=version)
+    t_cc = time.perf_counter()
+    target = build_extension(sources, module, build_dir, comp)
+    return {"file": target.name, "compiler": comp.path, "flags": comp.flags(),
+            "compile_seconds": round(time.perf_counter() - t_cc, 3)}
+
+
+def _c_load(file, manifest, defaults):
+    import importlib.machinery
+    import importlib.util
+    import sys
+    name = manifest["module"]
+    module = sys.modules.get(name)
+    if module is None:
+        loader = importlib.machinery.ExtensionFileLoader(name, str(file))
+        spec = importlib.util.spec_from_file_location(name, str(file), loader=loader)
+        module = importlib.util.module_from_spec(spec)
+        loader.exec_module(module)
+        sys.modules[name] = module
+    kernel = module.Kernel(defaults) if len(defaults) else module.Kernel()
+    return kernel, module.width
+
+
+def _py_abi(_):
+    import sys
+    return sys.implementation.cache_tag
+
+
+def _numpy_build(programs, prepared, module, build_dir, _, version):
+    from .numpy_backend import generate_module
+    robot = prepared.robot
+    text = generate_module(programs, n=robot.n, m=len(prepared.free), robot_name=robot.name, version=version,
+                           param_names=prepared.free)
+    target = build_dir / f"{module}.py"
+    target.write_text(text, encoding="utf-8")
+    return {"file": target.name}
+
+
+def _numpy_load(file, manifest, defaults):
+    import hashlib
+
+    from .numpy_backend import NumpyKernel, load_module
+    data = Path(file).read_bytes()
+    if manifest.get("sha256") and hashlib.sha256(data).hexdigest() != manifest["sha256"]:
+        raise KrondynError(f"{file}: changed while being loaded; run again")
+    module = load_module(manifest["module"], str(file), data)
+    return NumpyKernel(module, defaults), None
+
+
+BACKENDS: dict[str, Builder] = {
+    "c": Builder(_c_toolchain, _c_abi, _c_build, _c_load, needs_toolchain=True),
+    "numpy": Builder(lambda: None, _py_abi, _numpy_build, _numpy_load),
+}
+_FALLBACK = "numpy"   # where the C backend cannot be used
 
 
 def _ops(programs) -> dict:
@@ -92,39 +248,46 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     ------
     KrondynError
         Bad *free* names, parameters without values, a bad option.
+
+    Examples
+    --------
+    >>> import numpy as np, krondyn
+    >>> model = krondyn.compile(krondyn.load("planar2r"), backend="numpy", cache=False)
+    >>> model.M(np.zeros(2)).shape
+    (2, 2)
     """
-    from .. import __version__
+    request = CompileRequest(robot, backend or "c", method, free, cse, cache, cache_dir, quiet)
+    return compile_request(request)
+
+
+def compile_request(request: CompileRequest) -> NumericModel:
+    """Run one :class:`CompileRequest`: prepare, look up the cache, generate, build, load.
+
+    Where the C backend has no compiler, or its build fails, a
+    :class:`CompilerWarning` says so and the NumPy backend is used.
+    """
     from .prepare import prepare
 
-    if backend not in (None, "c", "numpy"):
-        raise KrondynError(f"backend: expected 'c' or 'numpy', got {backend!r}")
-    if method not in ("spatial", "closed-form"):
-        raise KrondynError(f"method: expected 'spatial' or 'closed-form', got {method!r}")
-    if not isinstance(robot, Robot):
-        raise KrondynError(f"robot: expected a krondyn Robot (from krondyn.load), got {type(robot).__name__}")
     t0 = time.perf_counter()
-    with Progress(quiet=quiet) as progress:
+    with Progress(quiet=request.quiet) as progress:
         progress.stage("preparing")
-        prepared = prepare(robot, free, options=f"method={method};cse={cse}")
-        comp = None
-        want = backend or "c"
-        if want == "c":
-            from .c_backend import find_compiler
-            comp = find_compiler()
-            if comp is None:
-                warnings.warn(CompilerWarning(
-                    "no C compiler found (looked for $CC, the compiler Python was built with, cc, gcc, "
-                    "clang); using the NumPy backend. Install gcc or clang for the compiled backend."),
-                    stacklevel=2)
-                want = "numpy"
+        prepared = prepare(request.robot, request.free, options=request.options)
+        builder = BACKENDS[request.backend]
+        toolchain = builder.toolchain()
+        if builder.needs_toolchain and toolchain is None:
+            warnings.warn(CompilerWarning(
+                "no C compiler found (looked for $CC, the compiler Python was built with, cc, gcc, "
+                "clang); using the NumPy backend. Install gcc or clang for the compiled backend."),
+                stacklevel=3)
+            request = replace(request, backend=_FALLBACK)
         try:
-            return _compile(robot, prepared, want, comp, method, cse, cache, cache_dir, progress, t0, __version__)
+            return _build(request, prepared, toolchain, progress, t0)
         except KrondynError as exc:
             from .c_backend import CompileError
-            if want != "c" or not isinstance(exc, CompileError):
+            if request.backend == _FALLBACK or not isinstance(exc, CompileError):
                 raise
-            warnings.warn(CompilerWarning(f"the C build failed; using the NumPy backend.\n{exc}"), stacklevel=2)
-            return _compile(robot, prepared, "numpy", None, method, cse, cache, cache_dir, progress, t0, __version__)
+            warnings.warn(CompilerWarning(f"the C build failed; using the NumPy backend.\n{exc}"), stacklevel=3)
+            return _build(replace(request, backend=_FALLBACK), prepared, None, progress, t0)
 
 
 @functools.lru_cache(maxsize=None)
@@ -145,30 +308,30 @@ def generator_hash() -> str:
     return h.hexdigest()
 
 
-def _key(prepared, backend, comp) -> str:
+def _key(prepared, backend: str, toolchain) -> str:
     import hashlib
-    import sys
 
     from . import cache as cache_mod
-    from .c_backend import compiler_key
-    extra = compiler_key(comp) if backend == "c" else f"{sys.implementation.cache_tag}"
+    extra = BACKENDS[backend].abi(toolchain)
     text = (f"{prepared.key}\nbackend={backend}\nabi={extra}\ncache-format={cache_mod.FORMAT}"
             f"\ngenerator={generator_hash()}")
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _compile(source_robot, prepared, backend, comp, method, cse, use_cache, cache_dir, progress, t0, version):
+def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> NumericModel:
+    from .. import __version__ as version
     from . import cache as cache_mod
 
-    key = _key(prepared, backend, comp)
+    backend = request.backend
+    key = _key(prepared, backend, toolchain)
     robot = prepared.robot
-    if use_cache:
-        root = cache_mod.open_root(cache_dir)
+    if request.cache:
+        root = cache_mod.open_root(request.cache_dir)
         progress.stage("looking up the cache")
         entry, why = cache_mod.lookup(root, key, backend=backend, version=version)
         if entry is not None:
             progress.stage("loading")
-            return _load(source_robot, entry.path, entry.manifest, prepared, "hit", time.perf_counter() - t0)
+            return _load(request, entry.path, entry.manifest, prepared, "hit", time.perf_counter() - t0)
     else:
         root = Path(tempfile.mkdtemp(prefix="krondyn-"))
         os.chmod(root, 0o700)
@@ -176,74 +339,37 @@ def _compile(source_robot, prepared, backend, comp, method, cse, use_cache, cach
     try:
         progress.stage("generating code")
         t_gen = time.perf_counter()
-        programs = _programs(prepared, method, cse)
-        n, m = robot.n, len(prepared.free)
+        programs = METHODS[request.method](robot, prepared.free, cse=request.cse)
         module = f"_kd_{key[:20]}"
         gen_seconds = time.perf_counter() - t_gen
         manifest = {"krondyn": version, "backend": backend, "module": module, "robot": robot.name,
-                    "robot_hash": prepared.robot_hash, "n": n, "free": list(prepared.free),
-                    "method": method, "cse": cse, "ops": _ops(programs), "generate_seconds": round(gen_seconds, 3)}
-        if backend == "c":
-            from .c_backend import build_extension, generate_sources
-            sources = generate_sources(programs, n=n, m=m, module=module, robot_name=robot.name,
-                                       param_names=prepared.free, version=version)
-            progress.stage(f"compiling ({Path(comp.path).name})")
-            t_cc = time.perf_counter()
-            target = build_extension(sources, module, build_dir, comp)
-            manifest.update(file=target.name, compiler=comp.path, flags=comp.flags(),
-                            compile_seconds=round(time.perf_counter() - t_cc, 3))
-        else:
-            from .numpy_backend import generate_module
-            text = generate_module(programs, n=n, m=m, robot_name=robot.name, version=version,
-                                   param_names=prepared.free)
-            target = build_dir / f"{module}.py"
-            target.write_text(text, encoding="utf-8")
-            manifest.update(file=target.name)
-        if use_cache:
+                    "robot_hash": prepared.robot_hash, "n": robot.n, "free": list(prepared.free),
+                    "method": request.method, "cse": request.cse, "ops": _ops(programs),
+                    "generate_seconds": round(gen_seconds, 3)}
+        progress.stage(f"compiling ({Path(toolchain.path).name})" if toolchain is not None else "writing")
+        manifest.update(BACKENDS[backend].build(programs, prepared, module, build_dir, toolchain, version))
+        if request.cache:
             entry = cache_mod.publish(root, key, build_dir, manifest)
             progress.stage("loading")
-            return _load(source_robot, entry.path, entry.manifest, prepared, "built", time.perf_counter() - t0)
+            return _load(request, entry.path, entry.manifest, prepared, "built", time.perf_counter() - t0)
         progress.stage("loading")
-        return _load(source_robot, build_dir, dict(manifest, key=key), prepared, "off", time.perf_counter() - t0)
+        return _load(request, build_dir, dict(manifest, key=key), prepared, "off", time.perf_counter() - t0)
     finally:
-        if build_dir.exists() and (not use_cache or build_dir.name.startswith("tmp-")):
+        if build_dir.exists() and (not request.cache or build_dir.name.startswith("tmp-")):
             shutil.rmtree(build_dir, ignore_errors=True)
-        if not use_cache:
+        if not request.cache:
             shutil.rmtree(root, ignore_errors=True)
 
 
-def _load(source_robot, path: Path, manifest: dict, prepared, status: str, seconds: float) -> NumericModel:
+def _load(request: CompileRequest, path: Path, manifest: dict, prepared, status: str, seconds: float) -> NumericModel:
     import numpy as np
 
-    file = path / manifest["file"]
-    name = manifest["module"]
     defaults = np.array(prepared.defaults, dtype=float)
-    if manifest["backend"] == "c":
-        import importlib.machinery
-        import importlib.util
-        import sys
-        module = sys.modules.get(name)
-        if module is None:
-            loader = importlib.machinery.ExtensionFileLoader(name, str(file))
-            spec = importlib.util.spec_from_file_location(name, str(file), loader=loader)
-            module = importlib.util.module_from_spec(spec)
-            loader.exec_module(module)
-            sys.modules[name] = module
-        kernel = module.Kernel(defaults) if len(defaults) else module.Kernel()
-        width = module.width
-    else:
-        from .numpy_backend import NumpyKernel, load_module
-        import hashlib
-        data = file.read_bytes()
-        if manifest.get("sha256") and hashlib.sha256(data).hexdigest() != manifest["sha256"]:
-            raise KrondynError(f"{file}: changed while being loaded; run again")
-        module = load_module(name, str(file), data)
-        kernel = NumpyKernel(module, defaults)
-        width = None
+    kernel, width = BACKENDS[manifest["backend"]].load(path / manifest["file"], manifest, defaults)
     has_friction = any(link.actuator is not None for link in prepared.robot.links)
     info = {"key": manifest.get("key"), "cache": status, "path": str(path), "seconds": seconds,
             "method": manifest.get("method"), "width": width, "ops": manifest.get("ops"),
             "compiler": manifest.get("compiler"), "n": manifest["n"], "build_id": manifest.get("build_id"),
             "robot_hash": prepared.robot_hash}
-    return NumericModel(kernel, backend=manifest["backend"], robot=source_robot,
+    return NumericModel(kernel, backend=manifest["backend"], robot=request.robot,
                         free=prepared.free, has_friction=has_friction, info=info)
