@@ -30,19 +30,19 @@ def derived():
     S = model.Mdot - 2 * model.C
     for i in range(3):
         k = i + 1
-        out[f"T_0_{k}"] = model.T_0_i[i]
-        out[f"R_0_{k}"] = model.R_0_i[i]
-        out[f"omega_{k}"] = model.omega_i[i]
-        out[f"J_R_{k}"] = model.J_R_i[i]
+        out[f"T_0_{k}"] = model.T_0_i[i].as_sympy()
+        out[f"R_0_{k}"] = model.R_0_i[i].as_sympy()
+        out[f"omega_{k}"] = model.omega_i[i].as_sympy()
+        out[f"J_R_{k}"] = model.J_R_i[i].as_sympy()
         out[f"r_C_{k}"] = sp.ImmutableMatrix([e._sympy_() for e in robot.links[i].inertial.com])
-        out[f"p_C0_{k}"] = model.p_C0_i[i]
-        out[f"J_T0_{k}"] = model.J_T0_i[i]
+        out[f"p_C0_{k}"] = model.p_C0_i[i].as_sympy()
+        out[f"J_T0_{k}"] = model.J_T0_i[i].as_sympy()
         for j in range(3):
             out[f"M{k}{j + 1}"] = model.M[i, j]
             out[f"C{k}{j + 1}"] = model.C[i, j]
             out[f"Mdot_minus_2C_{k}{j + 1}"] = S[i, j]
     out["P"] = model.P
-    out["g"] = model.g
+    out["g"] = model.g.as_sympy()
     return out
 
 

@@ -41,10 +41,16 @@ def collect(model, include, simplify):
         out["C_christoffel"] = model.C_christoffel
     if "P" in include:
         out["P"] = model.P
+    out = {k: _full(v) for k, v in out.items()}
     if simplify:
         out = {k: (simplify_matrix(v, q) if isinstance(v, sp.MatrixBase) else simplify_entry(v, q))
                for k, v in out.items()}
     return out
+
+
+def _full(v):
+    from ..symbolic.model import SymbolicMatrix
+    return v.as_sympy() if isinstance(v, SymbolicMatrix) else v
 
 
 def run(args):

@@ -14,7 +14,7 @@ from .dynamics import Dynamics, dynamics
 from .kinematics import Kinematics, kinematics
 from ..robot import Robot, substitute
 
-__all__ = ["Model", "derive"]
+__all__ = ["Model", "SymbolicMatrix", "derive"]
 
 
 class _LazySympy:
@@ -33,14 +33,152 @@ def to_sympy(m) -> sp.ImmutableMatrix:
     return sp.ImmutableMatrix(m.rows, m.cols, [e._sympy_() for e in m])
 
 
+class SymbolicMatrix:
+    """A SymEngine matrix seen as a SymPy matrix, converted entry by entry on first use.
+
+    Converting a large SymEngine matrix to SymPy costs far more than deriving it
+    (the Panda's C with 70 symbolic inertial parameters: about 5 s against 0.1 s),
+    so the model's matrices convert only the entries that are read:
+    ``A[i, j]``, iteration and ``len`` work entry by entry; every other SymPy
+    matrix attribute or operation (``A.T``, ``A.subs(...)``, ``A * B``,
+    ``sympy.simplify(A)``, ``sympy.latex(A)``) converts the whole matrix once
+    (:meth:`as_sympy`). :attr:`se` is the SymEngine matrix itself.
+
+    Examples
+    --------
+    >>> import krondyn
+    >>> M = krondyn.derive(krondyn.load("planar2r")).M
+    >>> M.shape, type(M[0, 1]).__module__.split(".")[0]
+    ((2, 2), 'sympy')
+    >>> M.as_sympy() == M.T
+    True
+    """
+    __slots__ = ("se", "_entries", "_full")
+    _op_priority = 10.02          # above SymPy's matrices: ``sympy_matrix + A`` comes here
+
+
+    def __init__(self, m):
+        self.se = m
+        self._entries = {}
+        self._full = None
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.se.rows, self.se.cols)
+
+    @property
+    def rows(self) -> int:
+        return self.se.rows
+
+    @property
+    def cols(self) -> int:
+        return self.se.cols
+
+    @property
+    def free_symbols(self) -> set:
+        """The SymPy symbols the entries use (read from SymEngine, no conversion)."""
+        return {sp.Symbol(str(s)) for e in self.se for s in e.free_symbols}
+
+    def _entry(self, i: int, j: int):
+        rows, cols = self.shape
+        if not (-rows <= i < rows and -cols <= j < cols):
+            raise IndexError(f"index ({i}, {j}) out of range for a {rows}×{cols} matrix")
+        key = (i % rows, j % cols)
+        out = self._entries.get(key)
+        if out is None:
+            out = self._entries[key] = self.se[key]._sympy_()
+        return out
+
+    def __getitem__(self, key):
+        import operator
+        try:
+            if isinstance(key, tuple) and len(key) == 2:
+                return self._entry(operator.index(key[0]), operator.index(key[1]))
+            k = operator.index(key)
+        except TypeError:                       # slices and other keys: the SymPy matrix decides
+            return self.as_sympy()[key]
+        size = self.rows * self.cols
+        if not -size <= k < size:
+            raise IndexError(f"index {k} out of range for a matrix of {size} entries")
+        return self._entry(*divmod(k % size, self.cols))
+
+    def __iter__(self):
+        return (self._entry(i, j) for i in range(self.rows) for j in range(self.cols))
+
+    def __len__(self) -> int:
+        return self.rows * self.cols
+
+    def as_sympy(self) -> SymbolicMatrix:
+        """The whole matrix as a SymPy ImmutableMatrix (converted once)."""
+        if self._full is None:
+            self._full = sp.ImmutableMatrix(self.rows, self.cols, list(self))
+        return self._full
+
+    def _sympy_(self):                           # sympy.sympify(A), so sympy.simplify(A) etc. work
+        return self.as_sympy()
+
+    def _latex(self, printer):
+        return printer._print(self.as_sympy())
+
+    def __array__(self, dtype=None, copy=None):
+        import numpy as np
+        return np.array(self.as_sympy().tolist(), dtype=object if dtype is None else dtype)
+
+    def __getattr__(self, name):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self.as_sympy(), name)
+
+    def __repr__(self) -> str:
+        return repr(self.as_sympy())
+
+    def __str__(self) -> str:
+        return str(self.as_sympy())
+
+    def __eq__(self, other):
+        return self.as_sympy() == _full(other)
+
+    def __hash__(self):
+        return hash(self.as_sympy())
+
+    def __neg__(self):
+        return -self.as_sympy()
+
+
+def _full(x):
+    return x.as_sympy() if isinstance(x, SymbolicMatrix) else x
+
+
+def _binary(op):
+    def f(self, other):
+        return op(self.as_sympy(), _full(other))
+
+    def r(self, other):
+        return op(_full(other), self.as_sympy())
+    return f, r
+
+
+import operator as _op  # noqa: E402
+
+for _name, _fn in (("add", _op.add), ("sub", _op.sub), ("mul", _op.mul), ("matmul", _op.matmul),
+                   ("truediv", _op.truediv), ("pow", _op.pow)):
+    _f, _r = _binary(_fn)
+    setattr(SymbolicMatrix, f"__{_name}__", _f)
+    setattr(SymbolicMatrix, f"__r{_name}__", _r)
+del _name, _fn, _f, _r
+
+
 @dataclass(frozen=True)
 class Model:
     """M(q), C(q, q̇), g(q) of a robot, and the stages' results.
 
-    The attributes ``M, C, g, dM_dq, U, V, Mdot, C_christoffel, C_factor, P, K``
-    and the per-link tuples ``T_0_i, R_0_i, p_C0_i, omega_i, omega0_i, J_T0_i,
-    J_R_i, J_R0_i`` are SymPy objects built on first use. ``dynamics`` holds
-    the same quantities in SymEngine, for the numeric stages.
+    The matrices ``M, C, g, dM_dq, U, V, Mdot, C_christoffel, C_factor`` and the
+    per-link tuples ``T_0_i, R_0_i, p_C0_i, omega_i, omega0_i, J_T0_i, J_R_i,
+    J_R0_i`` are :class:`SymbolicMatrix` views: SymPy entries converted one by one
+    on first use (``model.M[0, 1]``), the whole SymPy matrix with
+    ``model.M.as_sympy()``, the SymEngine matrix with ``model.M.se``. ``P`` and
+    ``K`` are SymPy expressions built on first use. ``dynamics`` holds every
+    quantity in SymEngine, for the numeric stages.
     """
     robot: Robot
     dynamics: Dynamics
@@ -63,49 +201,49 @@ class Model:
         return sp.symbols(f"qd1:{self.n + 1}")
 
     @cached_property
-    def M(self) -> sp.ImmutableMatrix:
+    def M(self) -> SymbolicMatrix:
         """Generalized inertia matrix, eq. (28)."""
-        return to_sympy(self.dynamics.M)
+        return SymbolicMatrix(self.dynamics.M)
 
     @cached_property
-    def C(self) -> sp.ImmutableMatrix:
+    def C(self) -> SymbolicMatrix:
         """Coriolis/centrifugal matrix by the Kronecker formula, eq. (52)."""
-        return to_sympy(self.dynamics.C)
+        return SymbolicMatrix(self.dynamics.C)
 
     @cached_property
-    def g(self) -> sp.ImmutableMatrix:
+    def g(self) -> SymbolicMatrix:
         """Gravity vector, eq. (45)."""
-        return to_sympy(self.dynamics.g)
+        return SymbolicMatrix(self.dynamics.g)
 
     @cached_property
-    def dM_dq(self) -> sp.ImmutableMatrix:
+    def dM_dq(self) -> SymbolicMatrix:
         """∂M/∂q in the layout of Definition 2 (n × n²)."""
-        return to_sympy(self.dynamics.dM_dq)
+        return SymbolicMatrix(self.dynamics.dM_dq)
 
     @cached_property
-    def U(self) -> sp.ImmutableMatrix:
+    def U(self) -> SymbolicMatrix:
         """U of eq. (53), equal to Ṁ (eq. 40)."""
-        return to_sympy(self.dynamics.U)
+        return SymbolicMatrix(self.dynamics.U)
 
     @property
-    def Mdot(self) -> sp.ImmutableMatrix:
+    def Mdot(self) -> SymbolicMatrix:
         """Ṁ = ∂M/∂q (1_n ⊗ q̇), eq. (40)."""
         return self.U
 
     @cached_property
-    def V(self) -> sp.ImmutableMatrix:
+    def V(self) -> SymbolicMatrix:
         """V of eq. (53)."""
-        return to_sympy(self.dynamics.V)
+        return SymbolicMatrix(self.dynamics.V)
 
     @cached_property
-    def C_christoffel(self) -> sp.ImmutableMatrix:
+    def C_christoffel(self) -> SymbolicMatrix:
         """C from Christoffel symbols of the first kind."""
-        return to_sympy(self.dynamics.C_christoffel)
+        return SymbolicMatrix(self.dynamics.C_christoffel)
 
     @cached_property
-    def C_factor(self) -> sp.ImmutableMatrix:
+    def C_factor(self) -> SymbolicMatrix:
         """C' = U − Vᵀ/2 of refs [11, 12] (same C q̇ as eq. 52, Ṁ − 2C' not skew)."""
-        return to_sympy(self.dynamics.C_factor)
+        return SymbolicMatrix(self.dynamics.C_factor)
 
     @cached_property
     def P(self) -> sp.Expr:
@@ -118,7 +256,7 @@ class Model:
         return self.dynamics.K._sympy_()
 
     def _links(self, name):
-        return tuple(to_sympy(m) for m in getattr(self.kinematics, name))
+        return tuple(SymbolicMatrix(m) for m in getattr(self.kinematics, name))
 
     T_0_i = cached_property(lambda self: self._links("T_0_i"))
     R_0_i = cached_property(lambda self: self._links("R_0_i"))
