@@ -13,7 +13,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from .errors import KrondynError, PhysicalWarning, RobotFileError, StateError
+from .errors import KrondynError, ParameterWarning, PhysicalWarning, RobotFileError, StateError
 from .io.loader import load
 from .symbolic.kinematics import Kinematics, kinematics
 from .symbolic.dynamics import Dynamics, dynamics
@@ -35,4 +35,4 @@ from .ident.regressor import regressor
 __all__ = ["__version__", "load", "derive", "compile", "kinematics", "dynamics", "substitute", "builtin_names", "simulate",
            "regressor",
            "Robot", "Kinematics", "Dynamics", "Model",
-           "KrondynError", "RobotFileError", "StateError", "PhysicalWarning"]
+           "KrondynError", "RobotFileError", "StateError", "PhysicalWarning", "ParameterWarning"]

@@ -5,7 +5,7 @@ field it comes from; the command line prints that line and exits non-zero.
 """
 from __future__ import annotations
 
-__all__ = ["KrondynError", "RobotFileError", "StateError", "PhysicalWarning"]
+__all__ = ["KrondynError", "RobotFileError", "StateError", "PhysicalWarning", "ParameterWarning", "warn_user"]
 
 
 class KrondynError(Exception):
@@ -40,6 +40,28 @@ class PhysicalWarning(UserWarning):
     """Inertial data that is physically questionable but loads (zero mass,
     semi-definite inertia, broken triangle inequality). ``strict=True``
     turns it into a :class:`RobotFileError`."""
+
+
+class ParameterWarning(UserWarning):
+    """A robot file's parameter that no field uses (often a misspelt name).
+
+    Filter it like any warning: ``warnings.simplefilter("ignore", krondyn.ParameterWarning)``.
+    """
+
+
+def warn_user(warning: Warning) -> None:
+    """Issue *warning* through :mod:`warnings`, attributed to the first caller outside
+    the krondyn package (so filters by module and the "once per location" default
+    apply to the user's line, e.g. the ``krondyn.load`` call)."""
+    import os
+    import sys
+    import warnings
+
+    package = os.path.dirname(os.path.abspath(__file__)) + os.sep
+    frame, level = sys._getframe(0), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(package):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(warning, stacklevel=level)
 
 
 def _one_line(text: str, limit: int = 300) -> str:

@@ -54,7 +54,8 @@ def test_dh_robot_to_urdf_and_back_and_pinocchio(name):
     g = gravity_magnitude(robot)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", krondyn.PhysicalWarning)   # the built-ins' own warnings, again
-        back = robot_from_urdf_string(text, source=f"{name}.urdf").with_parameters(g=g)
+        back = robot_from_urdf_string(text, source=f"{name}.urdf")
+    assert back.values["g"] == g                       # from <krondyn:gravity>, exactly
     assert back.n == robot.n
     assert [link.joint for link in back.links] == [link.joint for link in robot.links]
     assert [link.name for link in back.links] == [link.name for link in robot.links]
@@ -90,10 +91,11 @@ def test_gravity_not_along_minus_z_turns_the_base():
     robot = quiet_load("planar2r")                     # gravity (0, -g, 0)
     text = robot_to_urdf(robot)
     assert '<link name="world"/>' in text and 'rpy="1.5707963267948966 0 0"' in text
-    assert "with_parameters(g=9.81)" in text
-    # an arbitrary direction too: gravity (1, 2, -3)/|.| * 9.81
+    assert '<krondyn:gravity g="9.81"/>' in text
+    # an arbitrary direction too: gravity (1, 2, -3)
     tilted = dataclasses.replace(robot, gravity=(se.Integer(1), se.Integer(2), se.Integer(-3)))
-    back = robot_from_urdf_string(robot_to_urdf(tilted)).with_parameters(g=float(np.sqrt(14)))
+    back = robot_from_urdf_string(robot_to_urdf(tilted))
+    assert back.values["g"] == float(np.sqrt(14))
     ours, theirs = evaluator(tilted), evaluator(back)
     for q, qd, _ in random_states(2, 5, seed=3):
         assert_close(theirs(q, qd)[2], ours(q, qd)[2], what="g, tilted gravity")
@@ -206,3 +208,45 @@ def test_panda_urdf_round_trip_through_krondyn_is_exact():
     for q, qd, qdd in random_states(7, 20, seed=2):
         assert_close(a.tau(pin_config(mine, q), qd, qdd), b.tau(q, qd, qdd), what="Panda tau")
         assert_close(a.M(pin_config(mine, q)), b.M(q), what="Panda M")
+
+
+@pytest.mark.parametrize("name", ["planar2r", "paper-3link", "panda"])
+def test_gravity_survives_urdf_and_other_readers_ignore_the_extension(name):
+    """g = 9.81 (planar2r, panda) and 9.807 (paper-3link) come back from the URDF exactly;
+    Pinocchio and MuJoCo load the same text (the <krondyn:gravity> element is ignored by
+    both) and Pinocchio's g(q) at krondyn's g agrees with krondyn's."""
+    import mujoco
+    robot = quiet_load(name)
+    g = gravity_magnitude(robot)
+    text = robot_to_urdf(robot)
+    back = robot_from_urdf_string(text)
+    assert back.values["g"] == g
+    model = pin.buildModelFromXML(text)
+    assert model.nv == robot.n
+    assert mujoco.MjModel.from_xml_string(text).nv == robot.n
+    model.gravity.linear = np.array([0.0, 0.0, -g])
+    ref, theirs = PinocchioRef(model), evaluator(back)
+    for q, qd, _ in random_states(robot.n, 5, seed=11):
+        assert_close(ref.g(pin_config(model, q)), theirs(q, qd)[2], what=f"{name} g")
+    # the robot file written from the URDF keeps g too
+    assert robot_from_mapping(yaml.safe_load(robot_to_yaml(back))).values["g"] == g
+
+
+def test_urdf_without_the_extension_uses_standard_gravity_and_bad_values_are_errors():
+    from krondyn.io.urdf import STANDARD_GRAVITY
+    text = robot_to_urdf(quiet_load("planar2r"))
+    plain = text.replace('  <krondyn:gravity g="9.81"/>\n', "")
+    assert "krondyn:gravity" not in plain.replace("<krondyn:gravity>", "")
+    assert robot_from_urdf_string(plain).values["g"] == STANDARD_GRAVITY == 9.80665
+    for bad, msg in (('g="abc"', "not a number"), ('g="-1"', "must not be negative"), ('', "missing attribute g")):
+        with pytest.raises(krondyn.RobotFileError, match=msg):
+            robot_from_urdf_string(text.replace('g="9.81"', bad))
+
+
+def test_cli_convert_keeps_a_gravity_set_on_the_command_line(tmp_path):
+    from krondyn.cli import main
+    urdf, back = tmp_path / "arm.urdf", tmp_path / "arm.yaml"
+    assert main(["convert", "paper-3link", "--set", "g=9.81", "--to", "urdf", "-o", str(urdf), "--quiet"]) == 0
+    assert krondyn.load(str(urdf)).values["g"] == 9.81
+    assert main(["convert", str(urdf), "--to", "yaml", "-o", str(back), "--quiet"]) == 0
+    assert krondyn.load(str(back)).values["g"] == 9.81

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 import warnings
 
@@ -32,21 +33,86 @@ COMMANDS = {
 
 
 def robot_arguments(parser: argparse.ArgumentParser) -> None:
-    """The arguments of every command that loads a robot."""
+    """The common options of every command that loads a robot.
+
+    ROBOT, ``--quiet`` (no progress display, no physical warnings), ``--set NAME=VALUE``
+    (repeatable), ``--gravity X,Y,Z``, ``--strict``, and for URDF ``--base``, ``--tip``,
+    ``--massless-ok``. :func:`load_robot` applies them.
+    """
     parser.add_argument("robot", metavar="ROBOT", help="a robot file (YAML or URDF) or a built-in's name")
-    parser.add_argument("--strict", action="store_true",
-                        help="make physical warnings (zero mass, semi-definite inertia, triangle inequality) errors")
-    parser.add_argument("--base", metavar="LINK", help="URDF: the chain's base link")
-    parser.add_argument("--tip", metavar="LINK", help="URDF: the chain's tip link")
-    parser.add_argument("--massless-ok", action="store_true", help="URDF: allow moving links without <inertial>")
+    group = parser.add_argument_group("robot options (every command that loads a robot)")
+    group.add_argument("--quiet", action="store_true",
+                       help="no progress display and no physical warnings (notes on what loading did still print)")
+    group.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="set_values",
+                       help="give parameter NAME the value VALUE (a number or a constant expression "
+                            "such as pi/2); repeatable. A URDF robot has the parameter g")
+    group.add_argument("--gravity", metavar="X,Y,Z",
+                       help="the gravity vector in the base frame, m/s^2 (entries may use the robot's "
+                            "parameters, e.g. 0,0,-g); default: the robot file's, or (0, 0, -g) with "
+                            "g = 9.80665 for a URDF")
+    group.add_argument("--strict", action="store_true",
+                       help="make physical warnings (zero mass, semi-definite inertia, triangle inequality) errors")
+    group.add_argument("--base", metavar="LINK", help="URDF: the chain's base link")
+    group.add_argument("--tip", metavar="LINK", help="URDF: the chain's tip link")
+    group.add_argument("--massless-ok", action="store_true", help="URDF: allow moving links without <inertial>")
+
+
+def parse_set(items) -> dict[str, str]:
+    """``["m1=2", "l1=0.5"]`` → ``{"m1": "2", "l1": "0.5"}`` (values are read later by the
+    whitelist parser); a malformed item is a one-line error naming ``--set``."""
+    from ..io.expr import valid_name
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name, value = name.strip(), value.strip()
+        if not sep or not value:
+            raise KrondynError(f"--set: expected NAME=VALUE, got {item!r}")
+        if not valid_name(name):
+            raise KrondynError(f"--set: {name!r} is not a valid parameter name")
+        out[name] = value
+    return out
+
+
+def parse_gravity(text: str | None):
+    """``"0,0,-9.81"`` → three strings for :func:`krondyn.io.loader.with_overrides`."""
+    if text is None:
+        return None
+    items = [t.strip() for t in text.split(",")]
+    if len(items) != 3 or not all(items):
+        raise KrondynError(f"--gravity: expected three comma-separated values X,Y,Z, got {text!r}")
+    return items
 
 
 def load_robot(args):
-    """Load the robot named on the command line."""
-    from ..io.loader import load
-    robot = load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok)
+    """Load the robot named on the command line, with the common options applied.
+
+    Physical warnings are printed once each (``--quiet``: not at all)."""
+    from ..errors import ParameterWarning, PhysicalWarning
+    from ..io.loader import OverrideError, load
+    parameters, gravity = parse_set(args.set_values), parse_gravity(args.gravity)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore" if args.quiet else "once", PhysicalWarning)
+        warnings.simplefilter("ignore" if args.quiet else "once", ParameterWarning)
+        try:
+            robot = load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok,
+                         parameters=parameters, gravity=gravity)
+        except OverrideError as exc:
+            option = {"parameters": "--set", "gravity": "--gravity"}.get(exc.option, exc.option)
+            raise OverrideError(option, exc.detail) from None
     print_notes(robot)
     return robot
+
+
+def gravity_line(robot) -> str:
+    """One line saying which gravity the model uses and how to change it."""
+    values = robot.values
+    parts = []
+    for e in robot.gravity:
+        parts.append(str(e))
+    used = sorted({str(s) for e in robot.gravity for s in e.free_symbols})
+    given = ", ".join(f"{k} = {values[k]:g}" for k in used if k in values)
+    return (f"# gravity = ({', '.join(parts)}) m/s^2 in the base frame" + (f", {given}" if given else "")
+            + "; change it with --gravity X,Y,Z" + (f" or --set {used[0]}=VALUE" if used else ""))
 
 
 def print_notes(robot) -> None:
@@ -55,9 +121,33 @@ def print_notes(robot) -> None:
         print(f"krondyn: note: {note}", file=sys.stderr)
 
 
+#: a value that starts with a minus but is not an option: -0.3, -.5, -pi/2, -(1)
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|pi\b|\()")
+
+
 class _Parser(argparse.ArgumentParser):
+    """One-line errors; an option's value may start with a minus (``--q -0.3,0.2``)."""
+
     def error(self, message):  # one line, exit 2
         self.exit(2, f"krondyn: error: {message}\n")
+
+    def parse_known_args(self, args=None, namespace=None):
+        args = list(sys.argv[1:] if args is None else args)
+        out, k = [], 0
+        while k < len(args):
+            a = args[k]
+            if a == "--":
+                out.extend(args[k:])
+                break
+            action = self._option_string_actions.get(a)
+            if (action is not None and action.nargs is None and k + 1 < len(args)
+                    and _NEGATIVE_VALUE.match(args[k + 1])):
+                out.append(f"{a}={args[k + 1]}")
+                k += 2
+                continue
+            out.append(a)
+            k += 1
+        return super().parse_known_args(out, namespace)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -14,7 +14,6 @@ def add_parser(sub, name):
     p.add_argument("--numeric", action="store_true", help="substitute the file's parameter values")
     p.add_argument("--include", default="", metavar="LIST",
                    help=f"comma-separated extras: {', '.join(EXTRAS)}")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
     return p
 
 
@@ -61,7 +60,7 @@ def run(args):
     from ..errors import KrondynError
     from ..symbolic.model import derive
     from ..progress import Progress
-    from . import load_robot
+    from . import gravity_line, load_robot
 
     include = {s.strip() for s in args.include.split(",") if s.strip()}
     unknown = include - set(EXTRAS)
@@ -89,6 +88,7 @@ def run(args):
             print()
     else:
         print(f"# {robot.name}: tau = M(q) qdd + C(q, qd) qd + g(q), C by eq. (52)")
+        print(gravity_line(robot))
         for k, v in items.items():
             if isinstance(v, sp.MatrixBase):
                 rows, cols = v.shape

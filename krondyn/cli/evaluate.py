@@ -15,7 +15,6 @@ def add_parser(sub, name):
     p.add_argument("--format", choices=["text", "json"], default="text")
     p.add_argument("--backend", choices=["c", "numpy"], default=None,
                    help="numeric backend (default: compiled C where a compiler is found)")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
     return p
 
 
@@ -26,7 +25,7 @@ def run(args):
 
     from ..errors import KrondynError
     from ..io.state import parse_state
-    from . import load_robot
+    from . import gravity_line, load_robot
     from ..codegen.evaluate import evaluate_once
 
     robot = load_robot(args)
@@ -41,6 +40,7 @@ def run(args):
     if args.format == "json":
         print(json.dumps({k: np.asarray(v).tolist() for k, v in res.items()}, indent=1))
     else:
+        print(gravity_line(robot))
         np.set_printoptions(precision=10, suppress=False, linewidth=120)
         for k, v in res.items():
             print(f"{k} =\n{np.asarray(v)}")

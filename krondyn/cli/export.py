@@ -13,7 +13,6 @@ def add_parser(sub, name):
                    help="comma-separated parameters kept as a runtime argument p, or 'inertial' "
                         "(the 10 inertial parameters of every link)")
     p.add_argument("--name", metavar="IDENT", help="prefix of the functions and files (default: the robot's name)")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
     return p
 
 

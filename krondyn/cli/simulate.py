@@ -41,7 +41,6 @@ def add_parser(sub, name):
                         "actuators; Pinocchio and MuJoCo have none")
     p.add_argument("--regularize", action="store_true",
                    help="MuJoCo plant: raise inertial numbers MuJoCo rejects minimally (reported), instead of failing")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
     return p
 
 

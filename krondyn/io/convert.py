@@ -16,7 +16,8 @@ frame (massless) and the tip becomes a fixed joint ``joint{i}_tip`` to a link
 ``<limit>`` urdfdom requires, with placeholder values. URDF has no gravity: if
 the robot's gravity is not along −z of its base, a root link ``world`` is
 added with a fixed joint that turns the base so that gravity points along −z;
-the magnitude is in a comment (the URDF reader uses g = 9.80665; change it with
+the magnitude is in a ``<krondyn:gravity g="..."/>`` element, which krondyn's
+reader takes and other URDF readers ignore (without it krondyn uses g = 9.80665; change it with
 ``robot.with_parameters(g=...)``). Actuator data (rotor inertia, friction) has
 no exact URDF equivalent: it is an error unless ``drop_actuators=True``.
 
@@ -147,14 +148,13 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
                     + (f", {robot.convention.value} DH" if robot.convention else "") + ").")]
     for note in _layout_notes(robot):
         out.append(_comment(note))
-    out.append(f"<robot name={quoteattr(robot.name)}>")
+    from .urdf import KRONDYN_NS
+    out.append(f"<robot name={quoteattr(robot.name)} xmlns:krondyn={quoteattr(KRONDYN_NS)}>")
     base = unique("base")
-    if g_norm == 0:
-        out.append("  " + _comment("the robot has no gravity; a URDF cannot say so "
-                                   "(krondyn reads g = 9.80665 m/s^2 along -z)"))
-    else:
-        out.append("  " + _comment(f"gravity {_fmt(g_norm)} m/s^2 along -z of the root link; URDF has no gravity "
-                                   f"element: krondyn reads g = 9.80665, set robot.with_parameters(g={_fmt(g_norm)})"))
+    out.append("  " + _comment(f"gravity {_fmt(g_norm)} m/s^2 along -z of the root link. URDF has no gravity "
+                               "element: krondyn reads it from <krondyn:gravity>, which other readers ignore "
+                               "(they use their own default, often 9.81)"))
+    out.append(f'  <krondyn:gravity g="{_fmt(g_norm)}"/>')
     R_world = _gravity_rotation(gravity) if g_norm else None
     if R_world is not None:
         world = unique("world")

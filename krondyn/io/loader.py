@@ -1,19 +1,42 @@
-"""Load a robot from a file path or a built-in's name."""
+"""Load a robot from a file path or a built-in's name, with parameter and gravity
+overrides (``krondyn.load(..., parameters={...}, gravity=...)``, the CLI's ``--set``
+and ``--gravity``)."""
 from __future__ import annotations
 
+import difflib
+import math
 import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..errors import RobotFileError
+from ..errors import KrondynError, RobotFileError
 from ..robot import Robot
 from ..robots import builtin_names, builtin_path
-from .robotfile import load_robot_file
+from .expr import ExpressionError, to_expression
+from .robotfile import check_physical, load_robot_file
 
-__all__ = ["load"]
+__all__ = ["load", "with_overrides", "OverrideError"]
+
+
+class OverrideError(KrondynError, ValueError):
+    """A parameter or gravity override names no parameter of the robot or is not a number.
+
+    Attributes
+    ----------
+    option : str
+        The argument it comes from (``"parameters"`` or ``"gravity"``, or as the caller named it).
+    detail : str
+        The message without the argument's name.
+    """
+
+    def __init__(self, option: str, detail: str):
+        self.option, self.detail = option, detail
+        super().__init__(f"{option}: {detail}")
 
 
 def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | None = None,
-         tip: str | None = None, massless_ok: bool = False) -> Robot:
+         tip: str | None = None, massless_ok: bool = False, parameters: Mapping | None = None,
+         gravity: Sequence | None = None) -> Robot:
     """Load a robot description.
 
     Parameters
@@ -28,27 +51,119 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         URDF only: the chain's first and last link.
     massless_ok : bool, keyword-only
         URDF only: allow moving links without ``<inertial>``.
+    parameters : mapping of str to float or str, optional, keyword-only
+        New values for the robot's parameters (a number, or a constant
+        expression such as ``"pi/2"`` read by the whitelist parser), applied
+        before the physical checks. A name the robot does not have is an
+        :class:`OverrideError` listing the ones it has. A URDF robot has one
+        parameter, ``g`` (9.80665 unless the file says otherwise).
+    gravity : sequence of 3 float or str, optional, keyword-only
+        The gravity vector in the base frame (m/s²), replacing the robot's;
+        entries may use the robot's parameters (``(0, 0, "-g")``).
 
     Returns
     -------
     Robot
         A frozen description.
 
+    Warns
+    -----
+    PhysicalWarning
+        Once per load for each questionable link (zero mass, semi-definite
+        inertia, broken triangle inequality), attributed to the caller's line.
+    ParameterWarning
+        A parameter of the file that no field uses.
+
     Examples
     --------
     >>> import krondyn
     >>> krondyn.load("paper-3link").n
     3
+    >>> krondyn.load("planar2r", parameters={"g": 9.80665, "m2": "2*0.4"}).values["m2"]
+    0.8
     """
     text = os.fspath(path_or_name)
     path = Path(text)
     if path.suffix.lower() == ".urdf":
         from .urdf import load_urdf
-        return load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
+        robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
+        return with_overrides(robot, parameters, gravity)
     if base is not None or tip is not None:
         raise RobotFileError(text, "--base/--tip", "only URDF files take a base or tip link")
     if not path.exists() and builtin_path(text) is not None and os.sep not in text:
-        return load_robot_file(builtin_path(text), strict=strict, display=text)
-    if not path.exists() and path.suffix == "" and os.sep not in text:
-        raise RobotFileError(text, "", f"no such file or built-in robot (built-ins: {', '.join(builtin_names())})")
-    return load_robot_file(path, strict=strict)
+        robot = load_robot_file(builtin_path(text), strict=strict, display=text, check=False)
+    elif not path.exists() and path.suffix == "" and os.sep not in text:
+        close = difflib.get_close_matches(text, builtin_names(), n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]}? " if close else ""
+        raise RobotFileError(text, "", f"no such file or built-in robot ({hint}built-ins: {', '.join(builtin_names())})")
+    else:
+        robot = load_robot_file(path, strict=strict, check=False)
+    robot = with_overrides(robot, parameters, gravity)
+    check_physical(robot, strict=strict)
+    return robot
+
+
+def with_overrides(robot: Robot, parameters: Mapping | None = None, gravity: Sequence | None = None, *,
+                   parameters_option: str = "parameters", gravity_option: str = "gravity") -> Robot:
+    """A copy of *robot* with parameter values and the gravity vector replaced.
+
+    Parameters
+    ----------
+    robot : Robot
+    parameters : mapping of str to float or str, optional
+        Name → number or constant expression (whitelist parser).
+    gravity : sequence of 3 float or str, optional
+        The new gravity vector; entries may use the robot's parameters.
+    parameters_option, gravity_option : str, keyword-only
+        How the arguments are named in messages (the CLI passes ``--set``, ``--gravity``).
+
+    Raises
+    ------
+    OverrideError
+        An unknown name (the message lists the robot's parameters), a value that is
+        not a finite number, a gravity vector that is not three entries.
+    """
+    from dataclasses import replace
+
+    if parameters:
+        known = sorted(set(robot.symbols) | set(robot.values))
+        values = {}
+        for name, value in parameters.items():
+            if name not in known:
+                close = difflib.get_close_matches(str(name), known, n=1)
+                hint = f" (did you mean {close[0]}?)" if close else ""
+                raise OverrideError(parameters_option, f"{name!r} is not a parameter of {robot.name}{hint}; "
+                                    f"its parameters: {', '.join(known) or 'none'}")
+            values[name] = _number(value, parameters_option, name)
+        robot = robot.with_parameters(**values)
+    if gravity is not None:
+        if isinstance(gravity, (str, bytes)) or not isinstance(gravity, Sequence) or len(gravity) != 3:
+            raise OverrideError(gravity_option, f"expected three values X, Y, Z, got {gravity!r}")
+        exprs = []
+        known = set(robot.symbols) | set(robot.values)
+        for k, item in enumerate(gravity):
+            try:
+                e = to_expression(item)
+            except ExpressionError as exc:
+                raise OverrideError(gravity_option, f"value {k + 1} ({item!r}): {exc}") from None
+            unknown = sorted(str(s) for s in e.free_symbols if str(s) not in known)
+            if unknown:
+                raise OverrideError(gravity_option, f"value {k + 1} uses {', '.join(unknown)}, "
+                                    f"not a parameter of {robot.name}")
+            exprs.append(e)
+        robot = replace(robot, gravity=tuple(exprs))
+    return robot
+
+
+def _number(value, option: str, name: str) -> float:
+    try:
+        e = to_expression(value)
+    except ExpressionError as exc:
+        raise OverrideError(option, f"{name}: {exc}") from None
+    if e.free_symbols:
+        raise OverrideError(option, f"{name}: {value!r} is not a number "
+                                    f"(it uses {', '.join(map(str, e.free_symbols))})")
+    x = float(e)
+    if not math.isfinite(x):
+        raise OverrideError(option, f"{name}: {value!r} is not finite")
+    return x

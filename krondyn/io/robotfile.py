@@ -27,19 +27,18 @@ from __future__ import annotations
 
 import math
 import os
-import warnings
 
 import numpy as np
 import symengine as se
 import yaml
 
-from ..errors import PhysicalWarning, RobotFileError
+from ..errors import ParameterWarning, PhysicalWarning, RobotFileError, warn_user
 from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Link, Robot
 from ..symbolic.transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
 from .files import read_limited
 
-__all__ = ["load_robot_file", "robot_from_mapping", "check_inertial"]
+__all__ = ["load_robot_file", "robot_from_mapping", "check_inertial", "check_physical"]
 
 _TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes"}
 _DH_KEYS = {"theta", "d", "a", "alpha"}
@@ -50,7 +49,8 @@ _MAX_LINKS = 256
 DEFAULT_GRAVITY = (0, 0, -9.80665)
 
 
-def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: str | None = None) -> Robot:
+def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: str | None = None,
+                    check: bool = True) -> Robot:
     """Read a YAML robot file.
 
     Parameters
@@ -62,6 +62,9 @@ def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: s
         triangle inequality) into errors.
     display : str, optional
         The name used for the file in messages (default: *path*).
+    check : bool, keyword-only
+        Run the physical checks (:func:`check_physical`) now (default); the
+        loader defers them until parameter overrides are applied.
 
     Raises
     ------
@@ -82,10 +85,10 @@ def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: s
         raise RobotFileError(source, "", f"YAML syntax error at {where}: {exc.problem}") from None
     except (yaml.YAMLError, RecursionError) as exc:
         raise RobotFileError(source, "", f"YAML error: {type(exc).__name__}") from None
-    return robot_from_mapping(data, source=source, strict=strict)
+    return robot_from_mapping(data, source=source, strict=strict, check=check)
 
 
-def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False) -> Robot:
+def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False, check: bool = True) -> Robot:
     """Build a robot from the mapping a robot file holds (see module docs)."""
     if not isinstance(data, dict):
         raise RobotFileError(source, "", "a robot file must be a mapping with keys name, links, ...")
@@ -115,10 +118,28 @@ def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False) -
     notes = tuple(str(n) for n in notes) if isinstance(notes, list) else ((str(notes),) if notes else ())
     robot = Robot(name=name.strip(), links=links, gravity=gravity, parameters=params,
                   convention=convention, source=source, notes=notes)
-    _check_names(robot)
+    if check:
+        check_physical(robot, strict=strict)
+    return robot
+
+
+def check_physical(robot: Robot, *, strict: bool = False) -> None:
+    """The physical checks of a robot file's description, with its parameter values.
+
+    Every link's inertial data (:func:`check_inertial`), and the parameters of the
+    table that no expression uses (a :class:`~krondyn.errors.ParameterWarning`:
+    a typo in a name leaves the intended parameter unused). Warnings go through
+    :mod:`warnings`, attributed to the caller's line outside krondyn; errors (and,
+    with *strict*, the physical warnings) raise :class:`RobotFileError`.
+    """
+    source = robot.source
+    used = set(robot.symbols)
+    unused = [k for k, _ in robot.parameters if k not in used]
+    if unused:
+        warn_user(ParameterWarning(f"{source}: parameters: {', '.join(unused)} "
+                                   f"{'is' if len(unused) == 1 else 'are'} not used by any field"))
     for i, link in enumerate(robot.links):
         check_inertial(source, _link_field(i + 1, link.name), link.inertial, robot.values, strict=strict)
-    return robot
 
 
 def _link_field(i: int, name: str) -> str:
@@ -263,12 +284,6 @@ def _actuator(source, field, value) -> Actuator:
     return Actuator(gear_ratio=gear, rotor_inertia=jm, viscous=visc, coulomb=tc)
 
 
-def _check_names(robot: Robot) -> None:
-    # every name is valid by construction of the parser; nothing more to check
-    # beyond parameters that no field uses, which we allow (documentation values).
-    return None
-
-
 def _numeric(expr: se.Basic, values: dict[str, float]) -> float | None:
     if not expr.free_symbols:
         return float(expr)
@@ -288,7 +303,7 @@ def check_inertial(source: str, field: str, inertial: Inertial, values: dict[str
     def warn(msg):
         if strict:
             raise RobotFileError(source, field, msg + " (strict)")
-        warnings.warn(PhysicalWarning(f"{source}: {field}: {msg}"), stacklevel=4)
+        warn_user(PhysicalWarning(f"{source}: {field}: {msg}"))
 
     mass = _numeric(inertial.mass, values)
     if mass is not None:

@@ -54,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 import symengine as se
 
-from ..errors import PhysicalWarning, RobotFileError
+from ..errors import PhysicalWarning, RobotFileError, warn_user
 from ..robot import IDENTITY, Inertial, JointType, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
@@ -63,8 +63,13 @@ from .robotfile import check_inertial
 __all__ = ["load_urdf", "robot_from_urdf_string", "read_urdf_tree", "URDFTree", "URDFLink", "URDFJoint",
            "URDFInertial", "STANDARD_GRAVITY"]
 
-#: m/s², the value of the gravity parameter ``g`` of a robot read from a URDF.
+#: m/s², the value of the gravity parameter ``g`` of a robot read from a URDF without
+#: a ``<krondyn:gravity>`` element (standard gravity, ISO 80000-3; Pinocchio, MuJoCo and
+#: Drake use 9.81).
 STANDARD_GRAVITY = 9.80665
+#: The XML namespace of krondyn's URDF extension element ``<krondyn:gravity g="9.81"/>``
+#: (other URDF readers ignore elements they do not know).
+KRONDYN_NS = "urn:krondyn:urdf"
 _MAX_BYTES = 32_000_000
 _NUMBER_RE = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
 _MOVING = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC}
@@ -112,6 +117,7 @@ class URDFTree:
     links: dict[str, URDFLink]
     joints: dict[str, URDFJoint]
     root: str
+    gravity: float | None = None     # from <krondyn:gravity g="..."/>, if the file has one
 
     def children(self, link: str) -> list[URDFJoint]:
         """The joints whose parent is *link*, in file order."""
@@ -220,7 +226,18 @@ def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
     root_link = _check_tree(source, links, joints)
     # urdfdom requires a name; it is harmless to lack one, so use the file's
     name = (root.get("name") or "").strip() or (os.path.splitext(os.path.basename(source))[0] or "robot")
-    return URDFTree(name=name, source=source, links=links, joints=joints, root=root_link)
+    gravity = None
+    found = root.findall(f"{{{KRONDYN_NS}}}gravity")
+    if len(found) > 1:
+        raise RobotFileError(source, "<krondyn:gravity>", "given more than once")
+    if found:
+        text = found[0].get("g")
+        if text is None:
+            raise RobotFileError(source, "<krondyn:gravity>", "missing attribute g (the magnitude in m/s^2)")
+        gravity = _number(source, "<krondyn:gravity>", "g", text)
+        if gravity < 0:
+            raise RobotFileError(source, "<krondyn:gravity>", f"g: must not be negative, got {text!r}")
+    return URDFTree(name=name, source=source, links=links, joints=joints, root=root_link, gravity=gravity)
 
 
 # ---------------------------------------------------------------------------
@@ -537,7 +554,7 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
                                  f"follows joint '{jt.mimic}' on the chain, so it cannot be held at zero; "
                                  "mimic joints are not supported")
     return Robot(name=tree.name, links=tuple(links), gravity=gravity,
-                 parameters=(("g", STANDARD_GRAVITY),), convention=None, source=source, notes=tuple(notes))
+                 parameters=(("g", STANDARD_GRAVITY if tree.gravity is None else tree.gravity),), convention=None, source=source, notes=tuple(notes))
 
 
 def _axis(source, j: URDFJoint, strict: bool):
@@ -550,7 +567,7 @@ def _axis(source, j: URDFJoint, strict: bool):
         msg = f"axis xyz=\"{_show(j.axis)}\" is not a unit vector (norm {norm:.9g}); normalised"
         if strict:
             raise RobotFileError(source, field, msg.replace("; normalised", "") + " (strict)")
-        warnings.warn(PhysicalWarning(f"{source}: {field}: {msg}"), stacklevel=5)
+        warn_user(PhysicalWarning(f"{source}: {field}: {msg}"))
         axis = tuple(a / norm for a in axis)
     return tuple(_num(a) for a in axis)
 
