@@ -129,13 +129,13 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
 
 @functools.lru_cache(maxsize=None)
 def generator_hash() -> str:
-    """sha256 of the code generator's own sources (``krondyn/codegen/*.py`` and the
+    """sha256 of the code generator's own sources (``krondyn/codegen/*.py``, its C templates and the
     stages it reads): a changed generator — an edited development install — never
     reuses entries built by another one of the same version number."""
     import hashlib
     h = hashlib.sha256()
     here = Path(__file__).resolve().parent
-    files = (sorted(here.glob("*.py")) + [here.parent / "robot.py"]
+    files = (sorted(here.glob("*.py")) + sorted((here / "templates").glob("*.c")) + [here.parent / "robot.py"]
              + sorted((here.parent / "symbolic").glob("*.py")))
     for f in files:
         try:
