@@ -49,6 +49,8 @@ which equals M q̈ + C q̇ + g exactly (plus G²Jm q̈ for the rotors).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import symengine as se
 
 from ..robot import JointType, Robot
@@ -138,27 +140,22 @@ def _crf(omega, nu, n, f):
     return _add(_cross(omega, n), _cross(nu, f)), _cross(omega, f)
 
 
-def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:
-    """The kernels of *robot*: ``g`` (q → g), ``kin`` (q → k, the kinematic
-    stage), ``M`` (k → unique M entries), ``gk`` (k → g), ``C`` (k, q̇ → C),
-    ``tau`` (k, q̇, q̈ → τ without friction) and ``friction`` (constants).
+@dataclass(frozen=True)
+class _Chain:
+    """The kinematic stage's values (expressions over q and p, or the ``_k_``
+    symbols of the ``kin`` program's outputs): motion axes S_i = [S_w; S_u],
+    link and composite spatial inertias, I^c_j S_j, gravity in E_1 coordinates."""
+    S_w: list
+    S_u: list
+    links: list
+    comp: list
+    FM: list
+    g0: list
 
-    Parameters
-    ----------
-    robot : Robot
-        With every value folded in (:func:`krondyn.codegen.prepare.prepare`),
-        so that its expressions use only q and the names in *free*.
-    free : tuple of str
-        Runtime parameter names, in the order of the ``p`` input.
-    cse : bool
-        Run ``cse`` over the recorded steps.
 
-    Returns
-    -------
-    dict of str → Program
-    """
-    n, m = robot.n, len(free)
-    syms = input_symbols(n, m)
+def _symbols(robot: Robot, free):
+    """The internal input symbols and the renaming of the robot's q and parameter names."""
+    n = robot.n
     q = [se.Symbol(f"_q_{k}") for k in range(n)]
     qd = [se.Symbol(f"_qd_{k}") for k in range(n)]
     qdd = [se.Symbol(f"_qdd_{k}") for k in range(n)]
@@ -168,16 +165,22 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -
     def f(e):
         e = se.sympify(e)
         return e.xreplace(ren) if e.free_symbols else e
+    return q, qd, qdd, ren, f
 
-    tape = Tape("s")
+
+def _kinematics(robot: Robot, f, q, tape: Tape) -> _Chain:
+    """Stage 1 (q → world-frame axes and inertias, in E_1 coordinates).
+
+    W_i = E_{i-1} K_{i-1} is the frame the joint moves in, E_i = W_i motion_i
+    the frame after the motion, link frame i = E_i tip_i.
+    """
+    n = robot.n
     let, vec = tape.let, tape.vec
-
-    # ---- kinematics: W_i = E_{i-1} K_{i-1} is the frame the joint moves in,
-    # E_i = W_i motion_i the frame after the motion, link frame i = E_i tip_i.
-    z, o, S_w, S_u, links = [], [], [], [], []
+    S_w, S_u, links = [], [], []
     R_E = [[se.Integer(int(r == c)) for c in range(3)] for r in range(3)]
     p_E = [se.Integer(0)] * 3
     K = robot.links[0].origin
+    g_F = None
     for i, link in enumerate(robot.links):
         R_K, p_K = _mat(K, f)
         R_W, p_W = _compose(R_E, p_E, R_K, p_K)
@@ -209,8 +212,6 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -
         else:
             S_w.append([se.Integer(0)] * 3)
             S_u.append(zi)
-        z.append(zi)
-        o.append(p_W)
         # inertial data moved from link frame i into E_i (constants), then to the world
         R_t, p_t = _mat(link.tip, f)
         inert = link.inertial
@@ -230,27 +231,30 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -
         links.append(_Inertia(mass, h, JO))
         if i + 1 < n:
             K = matmul4(link.tip, robot.links[i + 1].origin)
-
-    # composite inertias, from the tip
-    comp = [None] * n
-    acc = None
-    for i in reversed(range(n)):
-        L = links[i]
-        acc = L if acc is None else _Inertia(let(acc.m + L.m), vec(_add(acc.h, L.h)), vec(_add(acc.J, L.J)))
-        comp[i] = acc
+    comp = _composite(links, tape)
     # I^c_j S_j, used by M and C
     FM = []
     for j in range(n):
         nn, ff = comp[j].apply(S_w[j], S_u[j])
         FM.append(vec(nn) + vec(ff))
-    def gravity(S_w, S_u, comp, g0):
-        """g (45): g_i = -S_i · I^c_i [0; g0]."""
-        return [let(-(_dot(S_w[i], _cross(comp[i].h, g0)) + _dot(S_u[i], _scale(g0, comp[i].m))))
-                for i in range(n)]
+    return _Chain(S_w, S_u, links, comp, FM, g_F)
 
-    g_direct = gravity(S_w, S_u, comp, g_F)
 
-    # ---- the kinematic stage's outputs: every value the later stages read
+def _composite(links, tape: Tape) -> list:
+    """Composite inertias I^c_k = Σ_{l ≥ k} I_l, from the tip."""
+    comp = [None] * len(links)
+    acc = None
+    for i in reversed(range(len(links))):
+        L = links[i]
+        acc = L if acc is None else _Inertia(tape.let(acc.m + L.m), tape.vec(_add(acc.h, L.h)),
+                                             tape.vec(_add(acc.J, L.J)))
+        comp[i] = acc
+    return comp
+
+
+def _kin_stage(ch: _Chain, params_set) -> tuple[_Chain, list]:
+    """The chain with every non-trivial value replaced by an output ``_k_j`` of
+    the ``kin`` program (returned with the list of those values)."""
     kin_values, index = [], {}
 
     def keep(x):
@@ -261,54 +265,62 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -
             kin_values.append(x)
         return se.Symbol(f"_k_{index[x]}")
 
-    params_set = set(ren[se.Symbol(name)] for name in free)
-    S_w = [[keep(x) for x in v] for v in S_w]
-    S_u = [[keep(x) for x in v] for v in S_u]
-    links = [_Inertia(keep(L.m), [keep(x) for x in L.h], [keep(x) for x in L.J]) for L in links]
-    comp = [_Inertia(keep(L.m), [keep(x) for x in L.h], [keep(x) for x in L.J]) for L in comp]
-    FM = [[keep(x) for x in v] for v in FM]
-    g0 = [keep(x) for x in g_F]
-    kin = tape.program("kin", [("k", kin_values)], syms, cse=cse)
-    g_prog = tape.program("g", [("g", g_direct)], syms, cse=cse)
+    def inertia(L):
+        return _Inertia(keep(L.m), [keep(x) for x in L.h], [keep(x) for x in L.J])
+    out = _Chain([[keep(x) for x in v] for v in ch.S_w], [[keep(x) for x in v] for v in ch.S_u],
+                 [inertia(L) for L in ch.links], [inertia(L) for L in ch.comp],
+                 [[keep(x) for x in v] for v in ch.FM], [keep(x) for x in ch.g0])
+    return out, kin_values
 
-    # ---- the later stages read k (their own tape: its temporaries are _u_…)
-    tape = Tape("u")
-    let, vec = tape.let, tape.vec
-    ksyms = dict(syms)
-    for j in range(len(kin_values)):
-        ksyms[se.Symbol(f"_k_{j}")] = ("k", j)
 
-    rotor = []
-    for link in robot.links:
-        a = link.actuator
-        rotor.append(se.Integer(0) if a is None else f(a.gear_ratio ** 2 * a.rotor_inertia))
+def gravity_vector(ch: _Chain, g0, let) -> list:
+    """g (45): g_i = -S_i · I^c_i [0; g0]."""
+    return [let(-(_dot(ch.S_w[i], _cross(ch.comp[i].h, g0)) + _dot(ch.S_u[i], _scale(g0, ch.comp[i].m))))
+            for i in range(len(ch.S_w))]
 
-    # ---- M (28): M_ij = S_i · (I^c_j S_j)
-    M_out = []
-    for i, j in upper_index(n):
-        e = _dot(S_w[i] + S_u[i], FM[j])
-        M_out.append(let(e + rotor[i] if i == j else e))
 
-    g_out = gravity(S_w, S_u, comp, g0)
+def mass_matrix(ch: _Chain, rotor, let) -> list:
+    """The unique entries of M (28), row by row: M_ij = S_i · (I^c_j S_j) (+ G²Jm on the diagonal)."""
+    out = []
+    for i, j in upper_index(len(ch.S_w)):
+        e = _dot(ch.S_w[i] + ch.S_u[i], ch.FM[j])
+        out.append(let(e + rotor[i] if i == j else e))
+    return out
 
-    # ---- velocities and axis rates: v_i = v_{i-1} + S_i qd_i, Sdot_i = v_i × S_i
+
+@dataclass(frozen=True)
+class _Velocities:
+    """Link velocities v_i = [ω_i; ν_i] and axis rates Ṡ_i = v_i × S_i."""
+    om: list
+    nu: list
+    Sd_w: list
+    Sd_u: list
+
+
+def velocities(ch: _Chain, qd, vec) -> _Velocities:
+    """v_i = v_{i-1} + S_i q̇_i, Ṡ_i = v_i × S_i."""
     om, nu, Sd_w, Sd_u = [], [], [], []
     w_prev, u_prev = [se.Integer(0)] * 3, [se.Integer(0)] * 3
-    for i in range(n):
-        w_i = vec(_add(w_prev, _scale(S_w[i], qd[i])))
-        u_i = vec(_add(u_prev, _scale(S_u[i], qd[i])))
+    for i in range(len(ch.S_w)):
+        w_i = vec(_add(w_prev, _scale(ch.S_w[i], qd[i])))
+        u_i = vec(_add(u_prev, _scale(ch.S_u[i], qd[i])))
         om.append(w_i)
         nu.append(u_i)
-        a, b = _crm(w_i, u_i, S_w[i], S_u[i])
+        a, b = _crm(w_i, u_i, ch.S_w[i], ch.S_u[i])
         Sd_w.append(vec(a))
         Sd_u.append(vec(b))
         w_prev, u_prev = w_i, u_i
+    return _Velocities(om, nu, Sd_w, Sd_u)
 
-    # ---- C (52) as the Christoffel matrix: B_l, composite B^c
+
+def coriolis_matrix(ch: _Chain, v: _Velocities, let, vec) -> list:
+    """C (52) as the Christoffel matrix, row-major: B_l, composite B^c (see the module text)."""
+    n = len(ch.S_w)
+    S_w, S_u = ch.S_w, ch.S_u
     B11, fl = [], []
     for l in range(n):
-        L = links[l]
-        w, u = om[l], nu[l]
+        L = ch.links[l]
+        w, u = v.om[l], v.nu[l]
         nl, f_l = L.apply(w, u)
         nl, f_l = vec(nl), vec(f_l)
         Jf = _sym_full(L.J)
@@ -334,34 +346,38 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -
         Bc[l], fc[l] = accB, accf
     FC, H = [], []
     for j in range(n):
-        a, b = comp[j].apply(Sd_w[j], Sd_u[j])
+        a, b = ch.comp[j].apply(v.Sd_w[j], v.Sd_u[j])
         top = _add(a, _mul_Rv(Bc[j], S_w[j]))
         bot = _add(b, _scale(_cross(fc[j], S_w[j]), -1))
         FC.append(vec(top) + vec(bot))
         BcT = [list(r) for r in zip(*Bc[j])]
         H.append(vec(_add(_mul_Rv(BcT, S_w[j]), _cross(fc[j], S_u[j]))))
-    C_out = []
+    out = []
     for i in range(n):
         for j in range(n):
             if i <= j:
                 e = _dot(S_w[i] + S_u[i], FC[j])
             else:
-                e = _dot(FM[i], Sd_w[j] + Sd_u[j]) + _dot(H[i], S_w[j])
-            C_out.append(let(e))
+                e = _dot(ch.FM[i], v.Sd_w[j] + v.Sd_u[j]) + _dot(H[i], S_w[j])
+            out.append(let(e))
+    return out
 
-    # ---- tau: recursive Newton–Euler in the world frame
-    acc_w, acc_u = [se.Integer(0)] * 3, [-x for x in g0]
+
+def inverse_dynamics(ch: _Chain, v: _Velocities, qd, qdd, rotor, let, vec) -> list:
+    """τ by recursive Newton–Euler in the world frame (without friction)."""
+    n = len(ch.S_w)
+    acc_w, acc_u = [se.Integer(0)] * 3, [-x for x in ch.g0]
     forces = []
     for i in range(n):
-        acc_w = vec(_add(_add(acc_w, _scale(Sd_w[i], qd[i])), _scale(S_w[i], qdd[i])))
-        acc_u = vec(_add(_add(acc_u, _scale(Sd_u[i], qd[i])), _scale(S_u[i], qdd[i])))
-        L = links[i]
+        acc_w = vec(_add(_add(acc_w, _scale(v.Sd_w[i], qd[i])), _scale(ch.S_w[i], qdd[i])))
+        acc_u = vec(_add(_add(acc_u, _scale(v.Sd_u[i], qd[i])), _scale(ch.S_u[i], qdd[i])))
+        L = ch.links[i]
         n1, f1 = L.apply(acc_w, acc_u)
-        n2, f2 = L.apply(om[i], nu[i])
+        n2, f2 = L.apply(v.om[i], v.nu[i])
         n2, f2 = vec(n2), vec(f2)
-        n3, f3 = _crf(om[i], nu[i], n2, f2)
+        n3, f3 = _crf(v.om[i], v.nu[i], n2, f2)
         forces.append((vec(_add(n1, n3)), vec(_add(f1, f3))))
-    tau_out = [None] * n
+    out = [None] * n
     accn = accf = None
     for i in reversed(range(n)):
         if accn is None:
@@ -369,8 +385,60 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -
         else:
             accn = vec(_add(accn, forces[i][0]))
             accf = vec(_add(accf, forces[i][1]))
-        tau_out[i] = let(_dot(S_w[i], accn) + _dot(S_u[i], accf) + rotor[i] * qdd[i])
+        out[i] = let(_dot(ch.S_w[i], accn) + _dot(ch.S_u[i], accf) + rotor[i] * qdd[i])
+    return out
 
+
+def rotor_inertias(robot: Robot, f) -> list:
+    """G² Jm per joint (0 without an actuator)."""
+    return [se.Integer(0) if link.actuator is None else f(link.actuator.gear_ratio ** 2 * link.actuator.rotor_inertia)
+            for link in robot.links]
+
+
+def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:
+    """The kernels of *robot*: ``g`` (q → g), ``kin`` (q → k, the kinematic
+    stage), ``M`` (k → unique M entries), ``gk`` (k → g), ``C`` (k, q̇ → C),
+    ``tau`` (k, q̇, q̈ → τ without friction) and ``friction`` (constants).
+
+    Parameters
+    ----------
+    robot : Robot
+        With every value folded in (:func:`krondyn.codegen.prepare.prepare`),
+        so that its expressions use only q and the names in *free*.
+    free : tuple of str
+        Runtime parameter names, in the order of the ``p`` input.
+    cse : bool
+        Run ``cse`` over the recorded steps.
+
+    Returns
+    -------
+    dict of str → Program
+        Layouts in :mod:`krondyn.codegen.program`.
+    """
+    n, m = robot.n, len(free)
+    syms = input_symbols(n, m)
+    q, qd, qdd, ren, f = _symbols(robot, free)
+
+    tape = Tape("s")
+    ch = _kinematics(robot, f, q, tape)
+    g_direct = gravity_vector(ch, ch.g0, tape.let)
+    params_set = set(ren[se.Symbol(name)] for name in free)
+    ck, kin_values = _kin_stage(ch, params_set)
+    kin = tape.program("kin", [("k", kin_values)], syms, cse=cse)
+    g_prog = tape.program("g", [("g", g_direct)], syms, cse=cse)
+
+    # ---- the later stages read k (their own tape: its temporaries are _u_…)
+    tape = Tape("u")
+    let, vec = tape.let, tape.vec
+    ksyms = dict(syms)
+    for j in range(len(kin_values)):
+        ksyms[se.Symbol(f"_k_{j}")] = ("k", j)
+    rotor = rotor_inertias(robot, f)
+    M_out = mass_matrix(ck, rotor, let)
+    g_out = gravity_vector(ck, ck.g0, let)
+    v = velocities(ck, qd, vec)
+    C_out = coriolis_matrix(ck, v, let, vec)
+    tau_out = inverse_dynamics(ck, v, qd, qdd, rotor, let, vec)
     return {
         "g": g_prog,
         "kin": kin,
