@@ -109,6 +109,8 @@ class Robot:
     parameters: tuple[tuple[str, float], ...] = ()
     convention: Convention | None = None
     source: str = "<robot>"
+    #: T_n_tool, the tool frame: a fixed transform from link frame n (default identity)
+    tool: Transform = IDENTITY
     notes: tuple[str, ...] = field(default=(), compare=False)
 
     @property
@@ -162,6 +164,8 @@ class Robot:
             if link.actuator is not None:
                 a = link.actuator
                 yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb)
+        for row in self.tool:
+            yield from row
 
     def canonical(self) -> str:
         """A text that identifies the description exactly (for hashing)."""
@@ -177,6 +181,8 @@ class Robot:
                                None if link.actuator is None else
                                [str(link.actuator.gear_ratio), str(link.actuator.rotor_inertia),
                                 str(link.actuator.viscous), [str(c) for c in link.actuator.coulomb]])))
+        if self.tool != IDENTITY:
+            parts.append(f"tool={[[str(e) for e in row] for row in self.tool]}")
         return "\n".join(parts)
 
     def with_parameters(self, **values: float) -> "Robot":
@@ -245,5 +251,5 @@ def map_expressions(robot: Robot, f, *, transform=None, parameters=None) -> Robo
         dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
         links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
                              inertial=inertial, actuator=act, dh=dh))
-    return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)),
+    return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)), tool=ft(robot.tool),
                    parameters=robot.parameters if parameters is None else parameters)

@@ -179,6 +179,11 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
         out += inertial
         out.append("  </link>")
         parent = frame
+    if not _is_identity(num.tool):
+        txyz, trpy = xyz_rpy(num.tool, source=source, field="tool")
+        tool = unique("tool")
+        out += _joint("tool_joint", "fixed", parent, tool, _origin_attrs((txyz, trpy)), None)
+        out.append(f"  <link name={quoteattr(tool)}/>")
     out.append("</robot>")
     return "\n".join(out) + "\n"
 
@@ -356,6 +361,10 @@ def robot_to_mapping(robot: Robot) -> dict:
                                 "viscous": _text(a.viscous), "coulomb": [_text(c) for c in a.coulomb]}
         links.append(item)
     data["links"] = links
+    if not _is_identity(robot.tool):
+        num = num or substitute(robot)
+        xyz, rpy = xyz_rpy(num.tool, source=source, field="tool")
+        data["tool"] = {"xyz": [_plain(x) for x in xyz], "rpy": [_plain(x) for x in rpy]}
     return data
 
 
@@ -382,6 +391,8 @@ def robot_to_yaml(robot: Robot) -> str:
         if key in data:
             out.append(f"{key}: {_y(data[key])}")
     out.append(f"gravity: {_y(data['gravity'])}")
+    if "tool" in data:
+        out.append(f"tool: {_y(data['tool'])}")
     if "parameters" in data:
         out.append("parameters:")
         out += [f"  {k}: {_y(v)}" for k, v in data["parameters"].items()]

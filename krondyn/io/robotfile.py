@@ -7,6 +7,7 @@ The schema (see ``docs/robot-file.md``)::
     gravity: [0, 0, -g]             # base frame; default [0, 0, -9.80665]
     parameters: {g: 9.807, l0: 0.294}
     source: "where the numbers come from"
+    tool: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}   # tool frame from link frame n (default identity)
     links:
       - joint: revolute             # revolute | prismatic
         theta: 0                    # DH row: theta, d, a, alpha (default 0)
@@ -41,7 +42,7 @@ from .files import read_limited
 
 __all__ = ["load_robot_file", "robot_from_mapping", "check_inertial"]
 
-_TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes"}
+_TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes", "tool"}
 _DH_KEYS = {"theta", "d", "a", "alpha"}
 _LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis"} | _DH_KEYS
 _ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb"}
@@ -113,8 +114,9 @@ def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False) -
         raise RobotFileError(source, "links", "link names are not unique")
     notes = data.get("notes", ())
     notes = tuple(str(n) for n in notes) if isinstance(notes, list) else ((str(notes),) if notes else ())
+    tool = _origin(source, "tool", data["tool"]) if "tool" in data else IDENTITY
     robot = Robot(name=name.strip(), links=links, gravity=gravity, parameters=params,
-                  convention=convention, source=source, notes=notes)
+                  convention=convention, source=source, tool=tool, notes=notes)
     _check_names(robot)
     for i, link in enumerate(robot.links):
         check_inertial(source, _link_field(i + 1, link.name), link.inertial, robot.values, strict=strict)

@@ -19,6 +19,9 @@ What the reader does to the URDF tree:
   about the combined centre of mass). Moving joints off the base→tip chain
   are held at zero and merged the same way (as Pinocchio's
   ``buildReducedModel`` does); the robot's ``notes`` say which.
+* the tool frame (:attr:`Robot.tool`) is the *tip* link's frame, which may
+  sit behind fixed joints (the Panda's ``panda_hand``); without *tip*, the
+  end of an unbranched run of fixed joints below the last moving joint;
 * links before the first moving joint are fixed to the world: their
   inertia plays no part and is dropped; their transforms are composed into
   the first moving joint's origin. Gravity is :math:`(0, 0, -g)` in the
@@ -520,6 +523,15 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
         inertial = _body_inertial(source, tree, j, parts, strict=strict, massless_ok=massless_ok, notes=notes)
         links.append(Link(name=j.child, joint=kind, origin=origin, axis=axis, tip=IDENTITY, inertial=inertial))
         X = IDENTITY
+    # the tool frame: the --tip link behind fixed joints (X holds them), or without
+    # --tip the end of an unbranched run of fixed joints below the last moving joint
+    tool_link = tip if tip is not None else links[-1].name
+    if tip is None:
+        kids = tree.children(tool_link)
+        while len(kids) == 1 and kids[0].type == "fixed":
+            X = _compose(X, _transform(kids[0]))
+            tool_link = kids[0].child
+            kids = tree.children(tool_link)
     if held:
         order = list(tree.joints)
         held.sort(key=order.index)
@@ -536,8 +548,8 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
             raise RobotFileError(source, f"joint '{k}' <mimic>",
                                  f"follows joint '{jt.mimic}' on the chain, so it cannot be held at zero; "
                                  "mimic joints are not supported")
-    return Robot(name=tree.name, links=tuple(links), gravity=gravity,
-                 parameters=(("g", STANDARD_GRAVITY),), convention=None, source=source, notes=tuple(notes))
+    return Robot(name=tree.name, links=tuple(links), gravity=gravity, parameters=(("g", STANDARD_GRAVITY),),
+                 convention=None, source=source, tool=X, notes=tuple(notes))
 
 
 def _axis(source, j: URDFJoint, strict: bool):
