@@ -27,7 +27,7 @@ from ..progress import Progress
 from ..robot import Robot
 from .numeric_model import NumericModel
 
-__all__ = ["compile", "CompileRequest", "NumericModel", "CompilerWarning", "BACKENDS", "METHODS"]
+__all__ = ["compile", "CompileRequest", "NumericModel", "CompilerWarning", "CacheWarning", "BACKENDS", "METHODS"]
 
 Backend = Literal["c", "numpy"]
 Method = Literal["spatial", "closed-form"]
@@ -35,6 +35,11 @@ Method = Literal["spatial", "closed-form"]
 
 class CompilerWarning(UserWarning):
     """No usable C compiler: the NumPy backend is used instead."""
+
+
+class CacheWarning(UserWarning):
+    """The cache directory cannot be written (read-only, full, not ours): the model is
+    built in a temporary directory and not cached."""
 
 
 @dataclass(frozen=True)
@@ -281,13 +286,29 @@ def compile_request(request: CompileRequest) -> NumericModel:
                 stacklevel=3)
             request = replace(request, backend=_FALLBACK)
         try:
-            return _build(request, prepared, toolchain, progress, t0)
+            return _build_or_uncached(request, prepared, toolchain, progress, t0)
         except KrondynError as exc:
             from .c_backend import CompileError
             if request.backend == _FALLBACK or not isinstance(exc, CompileError):
                 raise
             warnings.warn(CompilerWarning(f"the C build failed; using the NumPy backend.\n{exc}"), stacklevel=3)
-            return _build(replace(request, backend=_FALLBACK), prepared, None, progress, t0)
+            return _build_or_uncached(replace(request, backend=_FALLBACK), prepared, None, progress, t0)
+
+
+def _build_or_uncached(request: CompileRequest, prepared, toolchain, progress, t0) -> NumericModel:
+    """:func:`_build`; if the cache cannot be written (EROFS, ENOSPC, EACCES, not our
+    directory), say so with a :class:`CacheWarning` and build in a temporary directory."""
+    from .cache import CacheError
+    if not request.cache:
+        return _build(request, prepared, toolchain, progress, t0)
+    try:
+        return _build(request, prepared, toolchain, progress, t0)
+    except (OSError, CacheError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        where = getattr(exc, "filename", None) or request.cache_dir or "the cache directory"
+        warnings.warn(CacheWarning(f"cannot use the cache ({where}: {why}); building in a temporary "
+                                   "directory, not cached"), stacklevel=4)
+        return _build(replace(request, cache=False), prepared, toolchain, progress, t0)
 
 
 @functools.lru_cache(maxsize=None)
