@@ -95,12 +95,15 @@ def test_csv_reference_interpolates(tmp_path, blocks, tol, tol_d):
     ("t,q1,q2\n0,0,0\n0.1,2*pi,0\n", "line 3, column 2 (q1): '2*pi' is not a number"),
     ("t,q1,q2\n0,0,0\n0.1,0\n", "line 3: expected 3 values"),
     ("t,q1,q2\n0,0,0\n0,1,1\n", "line 3, column 1 (t): time 0 does not increase"),
-    ("time,q1,q2\n0,0,0\n", "line 1, column 1: the header must start with 't'"),
+    ("time,q1,q2\n0,0,0\n", "line 1, column 1: unknown column 'time'"),
+    ("q1,q2\n0,0\n", "line 1: the header has no column t"),
     ("t,q1,x2\n0,0,0\n1,1,1\n", "line 1, column 3: unknown column 'x2'"),
-    ("t,q2,q1\n0,0,0\n1,1,1\n", "line 1, column 2: expected 'q1', got 'q2'"),
+    ("t,q1,q3\n0,0,0\n1,1,1\n", "the q columns do not match q1..q2: the header lacks q2"),
+    ("t,q1,q2,qd1\n0,0,0,0\n1,1,1,1\n", "the qd columns do not match q1..q2: the header lacks qd2"),
+    ("t,q1,q2,q1\n0,0,0,0\n1,1,1,1\n", "line 1, column 4: column 'q1' appears twice"),
     ("t,q1,q2\n0,0,0\n", "need at least two samples"),
-    ("# nothing\n", "empty file"),
-    ("t,q1\n0,0\n1,1\n", "1 q columns for a robot with 2 joints"),
+    ("# nothing\n", "no header line"),
+    ("t,q1\n0,0\n1,1\n", "line 1: 1 joints in the run (q1..q1), the robot has 2"),
 ])
 def test_csv_errors_name_file_line_column(tmp_path, text, where):
     path = _write(tmp_path / "bad.csv", text)

@@ -35,7 +35,8 @@ import numpy as np
 
 from ..errors import KrondynError
 from ..io.files import write_atomic
-from .regressor import BaseParameters, Regressor, regressor
+from .base import BaseParameters
+from .regressor import Regressor, regressor
 
 __all__ = ["Run", "DataError", "read_run", "write_run", "fourier_trajectory", "Identification",
            "identify", "prediction_error", "link_lmi", "PRIOR_WEIGHT"]

@@ -5,7 +5,7 @@ A *reference* gives the desired joint trajectory: ``ref(t) -> (q_r, qd_r, qdd_r)
 * :class:`SineReference` — :math:`q_{r,i} = a_i (1 - \cos 2\pi f t)`; with the
   paper's amplitudes (1, 0.75, 0.5) rad and f = 1 Hz it is eq. (73)
   (:meth:`SineReference.paper`). It starts at rest, q_r(0) = q̇_r(0) = 0.
-* :class:`CsvReference` — samples read from a CSV file, interpolated (cubic
+* :class:`CsvReference` — samples read from a run file (:mod:`krondyn.io.runs`), interpolated (cubic
   spline of q; cubic Hermite if q̇ is given; quintic Hermite if q̈ is too).
 
 A *controller* is a small frozen object with ``__call__(t, q, qd) -> tau``,
@@ -39,20 +39,15 @@ paper's laws have none, and the independent plants have no friction.
 from __future__ import annotations
 
 import math
-import os
-import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import KrondynError
+from ..io.runs import RunFileError as ReferenceFileError  # one error class for every run file
 
 __all__ = ["Reference", "SineReference", "CsvReference", "ReferenceFileError", "read_reference_csv",
            "Controller", "Feedforward", "ComputedTorque", "PDGravity", "SlotineLi", "CONTROLLERS"]
-
-
-class ReferenceFileError(KrondynError, ValueError):
-    """A reference CSV file is malformed (the message names file, line and column)."""
 
 
 class Reference:
@@ -126,9 +121,6 @@ class SineReference(Reference):
         return a * (1 - c), a * w * s, a * w * w * c
 
 
-_NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
-
-
 @dataclass(frozen=True)
 class CsvReference(Reference):
     """A reference from samples: times t (strictly increasing) and q (and
@@ -191,86 +183,25 @@ class _Stack:
         return _Stack([p.derivative(k) for p in self.polys])
 
 
-def read_reference_csv(path, n: int | None = None) -> CsvReference:
-    """Read a reference trajectory from a CSV file.
+def read_reference_csv(path, n: int | None = None, *, robot=None) -> CsvReference:
+    """Read a reference trajectory from a run file (:mod:`krondyn.io.runs`).
 
-    Format: a header line ``t,q1,...,qn`` optionally followed by
-    ``qd1,...,qdn`` and then ``qdd1,...,qddn``; then one line of numbers per
-    sample (plain decimal numbers only: no expressions, no nan or inf), times
-    strictly increasing. Blank lines and lines starting with ``#`` are skipped.
+    The columns ``t, q1..qn`` and, if present, ``qd1..qdn`` and ``qdd1..qddn`` are used
+    (other run columns, e.g. ``tau``, are read and ignored); ``qdd`` needs ``qd``. With
+    *robot* the run's ``# robot:`` and ``# joints:`` lines must name it.
 
     Raises
     ------
     ReferenceFileError
         Naming the file, line and column of the first problem.
     """
-    path = os.fspath(path)
-    try:
-        with open(path, encoding="utf-8") as fh:
-            lines = fh.read().splitlines()
-    except OSError as exc:
-        raise ReferenceFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise ReferenceFileError(f"{path}: not a UTF-8 text file") from None
-    header, rows, header_line, nq, blocks = None, [], 0, 0, 0
-    for lineno, line in enumerate(lines, 1):
-        text = line.strip()
-        if not text or text.startswith("#"):
-            continue
-        cells = [c.strip() for c in text.split(",")]
-        if header is None:
-            header, header_line = cells, lineno
-            nq, blocks = _check_header(path, lineno, header, n)
-            continue
-        if len(cells) != len(header):
-            raise ReferenceFileError(f"{path}: line {lineno}: expected {len(header)} values "
-                                     f"({', '.join(header)}), got {len(cells)}")
-        row = []
-        for col, cell in enumerate(cells, 1):
-            if not _NUMBER.match(cell):
-                raise ReferenceFileError(f"{path}: line {lineno}, column {col} ({header[col - 1]}): "
-                                         f"{cell!r} is not a number")
-            value = float(cell)
-            if not math.isfinite(value):
-                raise ReferenceFileError(f"{path}: line {lineno}, column {col} ({header[col - 1]}): "
-                                         f"{cell!r} is out of range")
-            row.append(value)
-        if rows and row[0] <= rows[-1][0][0]:
-            raise ReferenceFileError(f"{path}: line {lineno}, column 1 (t): time {row[0]:g} does not "
-                                     f"increase (previous {rows[-1][0][0]:g})")
-        rows.append((row, lineno))
-    if header is None:
-        raise ReferenceFileError(f"{path}: empty file (expected a header t,q1,...,qn)")
-    if len(rows) < 2:
-        raise ReferenceFileError(f"{path}: line {header_line}: need at least two samples after the header")
-    data = np.array([r for r, _ in rows])
-    cols = [tuple(map(tuple, data[:, 1 + b * nq: 1 + (b + 1) * nq])) for b in range(blocks)]
-    return CsvReference(t=tuple(data[:, 0]), q=cols[0], qd=cols[1] if len(cols) > 1 else None,
-                        qdd=cols[2] if len(cols) > 2 else None, source=path)
-
-
-def _check_header(path, lineno, header, n):
-    if header[0] != "t":
-        raise ReferenceFileError(f"{path}: line {lineno}, column 1: the header must start with 't', got {header[0]!r}")
-    names = header[1:]
-    for col, name in enumerate(names, 2):
-        if not re.fullmatch(r"q(d|dd)?[1-9]\d*", name):
-            raise ReferenceFileError(f"{path}: line {lineno}, column {col}: unknown column {name!r} "
-                                     f"(header: t,q1..qn[,qd1..qdn[,qdd1..qddn]])")
-    nq = sum(1 for h in names if re.fullmatch(r"q\d+", h))
-    if nq == 0:
-        raise ReferenceFileError(f"{path}: line {lineno}: the header names no q1..qn columns")
-    if n is not None and nq != n:
-        raise ReferenceFileError(f"{path}: line {lineno}: {nq} q columns for a robot with {n} joints")
-    for blocks in (1, 2, 3):
-        expected = [f"{p}{i}" for p in ("q", "qd", "qdd")[:blocks] for i in range(1, nq + 1)]
-        if names == expected:
-            return nq, blocks
-    for col, (got, want) in enumerate(zip(names, [f"{p}{i}" for p in ("q", "qd", "qdd") for i in range(1, nq + 1)]), 2):
-        if got != want:
-            raise ReferenceFileError(f"{path}: line {lineno}, column {col}: expected {want!r}, got {got!r} "
-                                     f"(header: t,q1..qn[,qd1..qdn[,qdd1..qddn]])")
-    raise ReferenceFileError(f"{path}: line {lineno}: too many columns (header: t,q1..qn[,qd1..qdn[,qdd1..qddn]])")
+    from ..io.runs import read_run
+    run = read_run(path, robot, n=n)
+    if run.qdd is not None and run.qd is None:
+        raise ReferenceFileError(f"{run.source}: qdd columns need qd columns")
+    def tuples(a):
+        return None if a is None else tuple(map(tuple, a))
+    return CsvReference(t=tuple(run.t), q=tuples(run.q), qd=tuples(run.qd), qdd=tuples(run.qdd), source=run.source)
 
 
 # ---------------------------------------------------------------- controllers
