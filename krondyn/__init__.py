@@ -31,8 +31,10 @@ def compile(robot, backend=None, free=None, **options):
 # No public name here is also the name of a module of the package (tests/test_layout.py).
 from .sim.integrate import simulate
 from .ident.regressor import regressor
+from .ident.identify import identify
+from .ident.excitation import excite
 
 __all__ = ["__version__", "load", "derive", "compile", "kinematics", "dynamics", "substitute", "builtin_names", "simulate",
-           "regressor",
+           "regressor", "identify", "excite",
            "Robot", "Kinematics", "Dynamics", "Model",
            "KrondynError", "RobotFileError", "StateError", "PhysicalWarning"]

@@ -23,7 +23,7 @@ from functools import cached_property
 
 import symengine as se
 
-__all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Link", "Robot", "substitute", "map_expressions",
+__all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
            "Transform", "IDENTITY"]
 
 Expr = se.Basic
@@ -85,8 +85,17 @@ class Actuator:
 
 
 @dataclass(frozen=True)
+class Limits:
+    """Joint limits, numbers (None where not given): position (lower, upper) in rad or m,
+    velocity and acceleration bounds on |q̇|, |q̈|. Used by :func:`krondyn.excite`."""
+    position: tuple[float, float] | None = None
+    velocity: float | None = None
+    acceleration: float | None = None
+
+
+@dataclass(frozen=True)
 class Link:
-    """One link and the joint that moves it."""
+    """One link and the joint that moves it (*limits*: the joint's, where known)."""
     name: str
     joint: JointType
     origin: Transform
@@ -95,6 +104,7 @@ class Link:
     inertial: Inertial
     dh: DH | None = None
     actuator: Actuator | None = None
+    limits: Limits | None = None
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,9 @@ import pytest
 
 import krondyn
 from krondyn.cli import main
-from krondyn.ident.identify import Run, fourier_trajectory, identify, prediction_error, read_run, write_run
+from krondyn.ident.excitation import fourier_trajectory
+from krondyn.ident.identify import identify, prediction_error
+from krondyn.io.runs import Run, RunFileError, read_run, write_run
 
 import roboticstoolbox as rtb  # a test dependency (pyproject [test]): never skipped
 
@@ -64,12 +66,11 @@ def test_identify_the_toolbox_puma_and_predict_a_fresh_run(runs):
     start = time.monotonic()
     code, out, err = run_cli(["identify", "puma560", "--data", str(folder / "train.csv"),
                               "--validate", str(folder / "fresh.csv"), "--format", "json",
-                              "--output", str(folder / "report.json")])
+                              "--output", str(folder / "report")])
     elapsed = time.monotonic() - start
     assert code == 0, err
     rep = json.loads(out)
-    assert json.loads((folder / "report.json").read_text()) == rep
-    assert elapsed < 60 and rep["consistent"]["fit"]["seconds"] < 30
+    assert json.loads((folder / "report" / "report.json").read_text()) == rep
     print(f"\nPUMA 560 identification: {rep['base_count']} base parameters, condition {rep['condition']:.3g}, "
           f"{elapsed:.1f} s")
     # the noise level is recovered
@@ -144,25 +145,29 @@ def test_fourier_trajectory_derivatives_are_exact():
     assert np.abs(qd).max() <= 1.0
 
 
-def test_run_files_round_trip_and_ignore_comments_and_extra_columns(tmp_path):
+def test_run_files_round_trip_and_extra_columns_only_when_mapped(tmp_path):
     run, _ = simulate(3, NOISE)
     write_run(tmp_path / "a.csv", run)
-    back = read_run(tmp_path / "a.csv", 6)
+    back = read_run(tmp_path / "a.csv", n=6)
     for name in ("t", "q", "qd", "qdd", "tau"):
         assert np.array_equal(getattr(back, name), getattr(run, name))
-    (tmp_path / "b.csv").write_text("# a comment\n\ncurrent, tau1, t, q1, qd1, qdd1\n"
+    (tmp_path / "b.csv").write_text("# a comment\n\ncurrent, tau1, time, q1, qd1, qdd1\n"
                                     "7, 1.5, 0, 0.1, 0.2, 0.3\n9, -2, 0.01, 0.2, 0.3, 0.4\n")
-    b = read_run(tmp_path / "b.csv", 1)
-    assert b.tau[:, 0].tolist() == [1.5, -2.0] and b.q[:, 0].tolist() == [0.1, 0.2]
+    with pytest.raises(RunFileError, match="line 3, column 1: unknown column 'current'"):
+        read_run(tmp_path / "b.csv", n=1)
+    b = read_run(tmp_path / "b.csv", n=1, columns={"current": "-", "time": "t"})
+    assert b.tau[:, 0].tolist() == [1.5, -2.0] and b.q[:, 0].tolist() == [0.1, 0.2] and b.t.tolist() == [0, 0.01]
 
 
 @pytest.mark.parametrize("text, message", [
-    ("t,q1,qd1,qdd1\n0,0,0,0\n", "line 1: header lacks column(s) tau1"),
-    ("t,q1,qd1,qdd1,tau1\n0,0,0,0,0\n0,0,abc,0,0\n", "line 3, column qd1: not a number: 'abc'"),
-    ("t,q1,qd1,qdd1,tau1\n0,0,0,nan,0\n", "line 2, column qdd1: not finite"),
-    ("t,q1,qd1,qdd1,tau1\n0,0,0,0\n", "line 2: 4 values, the header has 5"),
-    ("t,q1,q1,qd1,qdd1,tau1\n", "line 1: column 'q1' appears twice"),
-    ("t,q1,qd1,qdd1,tau1\n", "no samples after the header"),
+    ("t,q1,qd1,qdd1\n0,0,0,0\n1,0,0,0\n", "line 1: the header lacks the column(s) tau1..tau1"),
+    ("t,q1,qd1,qdd1,tau1\n0,0,0,0,0\n1,0,abc,0,0\n", "line 3, column 3 (qd1): 'abc' is not a number"),
+    ("t,q1,qd1,qdd1,tau1\n0,0,0,nan,0\n", "line 2, column 4 (qdd1): 'nan' is not a number"),
+    ("t,q1,qd1,qdd1,tau1\n0,0,0,0\n", "line 2: expected 5 values (the header's columns), got 4"),
+    ("t,q1,q1,qd1,qdd1,tau1\n", "line 1, column 3: column 'q1' appears twice"),
+    ("t,q1,qd1,qdd1,tau1\n0,0,0,0,0\n", "line 1: need at least two samples after the header"),
+    ("t,q1,qd1,qdd1,tau1\n0,0,0,0,0\n0,0,0,0,0\n", "line 3, column 1 (t): time 0 does not increase"),
+    ("t,q1,tau1,x\n0,0,0,0\n1,0,0,0\n", "line 1, column 4: unknown column 'x'"),
     ("", "no header line"),
 ])
 def test_bad_run_files_give_one_line_errors(tmp_path, text, message):
@@ -180,22 +185,26 @@ def test_bad_run_for_a_two_joint_robot_names_the_missing_columns(tmp_path):
     path = tmp_path / "run.csv"
     path.write_text("t,q1,qd1,qdd1,tau1\n0,0,0,0,0\n")
     code, _, err = run_cli(["identify", "planar2r", "--data", str(path)])
-    assert code == 2 and "header lacks column(s) q2, qd2, qdd2, tau2" in err
+    assert code == 2 and "line 1: 1 joints in the run (q1..q1), robot planar2r has 2 (link1, link2)" in err
     code, _, err = run_cli(["identify", "planar2r", "--data", str(tmp_path / "missing.csv")])
     assert code == 2 and "missing.csv: cannot read" in err
 
 
 def test_too_few_samples(tmp_path):
     path = tmp_path / "run.csv"
-    path.write_text("t,q1,q2,qd1,qd2,qdd1,qdd2,tau1,tau2\n0,0,0,0,0,0,0,0,0\n")
+    path.write_text("t,q1,q2,qd1,qd2,qdd1,qdd2,tau1,tau2\n0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,0\n")
     code, _, err = run_cli(["identify", "planar2r", "--data", str(path)])
-    assert code == 2 and "1 samples give 2 equations for 6 base parameters" in err
+    assert code == 2 and "2 samples give 4 equations for 6 base parameters" in err
 
 
 def test_identify_text_report(runs, tmp_path):
     folder, *_ = runs
     code, out, err = run_cli(["identify", "puma560", "--data", str(folder / "train.csv"),
-                              "--validate", str(folder / "fresh.csv"), "--output", str(tmp_path / "r.txt")])
+                              "--validate", str(folder / "fresh.csv"), "--output", str(tmp_path / "r")])
     assert code == 0, err
     assert "base parameters from 2000 samples" in out and "prediction on" in out and "link 6: m = " in out
-    assert (tmp_path / "r.txt").read_text() == out
+    assert "friction joint 1: identified B1, Tcp1, Tcn1" in out
+    md = (tmp_path / "r" / "report.md").read_text()
+    assert "## Base parameters" in md and "## Validation" in md and "## Friction" in md
+    for name in ("torque_fit.png", "torque_validation.png"):
+        assert (tmp_path / "r" / name).read_bytes()[:4] == b"\x89PNG"

@@ -102,12 +102,16 @@ def test_cli_simulate_slotine_li_on_pinocchio(tmp_path, use_test_model, capsys):
     assert {p.name for p in out.iterdir()} == {"q.png", "error.png", "torque.png", "run.csv", "summary.json"}
     summary = json.loads((out / "summary.json").read_text())
     assert summary["success"] and summary["plant"] == "pinocchio" and summary["controller"] == "slotine-li"
-    rows = np.loadtxt(out / "run.csv", delimiter=",", skiprows=1)
-    header = (out / "run.csv").read_text().splitlines()[0].split(",")
-    assert rows.shape == (501, len(header)) and header[:4] == ["t", "q_r1", "q_r2", "q_r3"]
+    lines = (out / "run.csv").read_text().splitlines()
+    assert lines[:3] == ["# krondyn run", "# robot: paper-3link", "# joints: link1, link2, link3"]
+    rows = np.loadtxt(out / "run.csv", delimiter=",", comments="#", skiprows=4)
+    header = lines[3].split(",")
+    assert rows.shape == (501, len(header)) and header[:4] == ["t", "q1", "q2", "q3"]
+    assert {"qd1", "qdd1", "tau1", "q_r1", "e1", "energy"} <= set(header)
     e1 = rows[:, header.index("e1")]
     assert abs(e1[0] + 0.1) < 1e-12 and abs(e1[-1]) < 0.01
-    assert max(summary["max_abs_error"]) == pytest.approx(np.abs(rows[:, 7:10]).max(), rel=1e-12)
+    e = rows[:, [header.index(f"e{j}") for j in (1, 2, 3)]]
+    assert max(summary["max_abs_error"]) == pytest.approx(np.abs(e).max(), rel=1e-12)
     for name in ("q.png", "error.png", "torque.png"):
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
     assert "max |e|" in capsys.readouterr().out

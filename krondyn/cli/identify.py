@@ -1,4 +1,8 @@
-"""``krondyn identify ROBOT --data run.csv [--validate run2.csv]``: base parameters from measured torques."""
+"""``krondyn identify ROBOT --data run.csv [--validate run2.csv] [--output DIR]``: base parameters from measured torques.
+
+``--output DIR`` writes DIR/report.md (with the torque plots DIR/torque_fit.png and
+DIR/torque_validation.png) and DIR/report.json.
+"""
 from __future__ import annotations
 
 from . import robot_arguments
@@ -6,14 +10,26 @@ from . import robot_arguments
 
 def add_parser(sub, name):
     from .regressor import base_arguments
-    p = sub.add_parser(name, help="estimate the base parameters from a run (CSV of t, q, qd, qdd, tau) "
-                                  "by least squares and a physically consistent fit")
+    p = sub.add_parser(name, help="estimate the base parameters (and friction) from a run file (t, q, tau and, "
+                                  "if measured, qd, qdd) by least squares and a physically consistent fit")
     robot_arguments(p)
     p.add_argument("--data", required=True, metavar="RUN.csv",
-                   help="the identification run: header t,q1..qn,qd1..qdn,qdd1..qddn,tau1..taun, numbers only")
+                   help="the identification run: a run file with columns t,q1..qn,tau1..taun and optionally "
+                        "qd1..qdn,qdd1..qddn (as krondyn simulate writes it); without qd or qdd they are "
+                        "estimated by zero-phase filtering")
     p.add_argument("--validate", metavar="RUN2.csv", help="a second run to report the torque prediction error on")
+    p.add_argument("--columns", metavar="COL=NAME,...",
+                   help="map the file's other column names to t, q<i>, qd<i>, qdd<i>, tau<i>, or '-' to ignore "
+                        "a column (e.g. time=t,pos1=q1,current1=-)")
+    p.add_argument("--cutoff", type=float, metavar="HZ",
+                   help="cut-off of the zero-phase Butterworth low-pass (default: 5 x the trajectory's bandwidth; "
+                        "runs with qd and qdd are filtered only when this is given)")
+    p.add_argument("--decimate", type=int, metavar="K",
+                   help="keep every K-th filtered sample (default: down to 20 x the cut-off)")
     p.add_argument("--format", choices=["text", "json"], default="text")
-    p.add_argument("--output", "-o", metavar="FILE", help="also write the report to FILE (atomically)")
+    p.add_argument("--output", "-o", metavar="DIR",
+                   help="write DIR/report.md (estimates, standard deviations, torque plots, residuals, the base "
+                        "parameters' expressions) and DIR/report.json")
     p.add_argument("--unweighted", action="store_true",
                    help="ordinary least squares (default: weighted by each joint's estimated noise level)")
     p.add_argument("--no-consistent", action="store_true", help="skip the physically consistent estimate")
@@ -37,17 +53,29 @@ def _list(a):
     return [_num(x) for x in a]
 
 
-def report(robot, ident, data, validation) -> dict:
+def report(robot, ident, data=None, validation=None) -> dict:
     """The JSON-ready report."""
     import numpy as np
 
     from ..ident.regressor import inertial_from_standard
 
     reg, base = ident.base.regressor, ident.base
+    data = ident.run if data is None else data
     out = {"robot": robot.name, "data": {"file": data.source, "samples": data.samples},
            "base_count": base.count, "base_names": list(base.expressions),
            "weighted": ident.weighted, "noise_std": _list(ident.noise_std), "condition": _num(ident.condition),
-           "ls": _list(ident.ls), "ls_std": _list(ident.ls_std),
+           "ls": _list(ident.ls), "ls_std": _list(ident.ls_std), "relative_std": _list(ident.relative_std),
+           "residual_rms": _list(ident.residual_rms),
+           "filtering": None if ident.filtering is None else {
+               "cutoff_hz": ident.filtering.cutoff, "cutoff_from": ident.filtering.cutoff_from,
+               "bandwidth_hz": ident.filtering.bandwidth, "rate_hz": ident.filtering.rate,
+               "order": ident.filtering.order, "decimation": ident.filtering.decimation,
+               "trimmed": ident.filtering.trimmed, "estimated": list(ident.filtering.estimated),
+               "samples_in": ident.filtering.samples_in},
+           "friction": [{"joint": f.joint, "identified": list(f.identified), "viscous": _num(f.viscous),
+                         "viscous_std": _num(f.viscous_std), "coulomb": _num(f.coulomb),
+                         "coulomb_std": _num(f.coulomb_std), "offset": _num(f.offset),
+                         "offset_std": _num(f.offset_std)} for f in ident.friction],
            "truth": None if np.isnan(ident.truth).all() else _list(ident.truth)}
     estimates = ["ls"]
     if ident.consistent is not None:
@@ -73,11 +101,10 @@ def report(robot, ident, data, validation) -> dict:
             out["errors"][est] = {"error": _list(e["error"]), "relative": _list(e["relative"]),
                                   "normalized": _list(e["normalized"]),
                                   "max_abs_normalized": _num(np.nanmax(np.abs(e["normalized"])))}
-    if validation is not None:
-        from ..ident.identify import prediction_error
-        out["validation"] = {"file": validation.source, "samples": validation.samples}
-        for est in estimates:
-            pe = prediction_error(ident, validation, estimate=est)
+    val = ident.validation
+    if val is not None:
+        out["validation"] = {"file": val.source, "samples": val.run.samples}
+        for est, pe in val.errors.items():
             out["validation"][est] = {"rms": _list(pe["rms"]), "relative_rms": _list(pe["relative"]),
                                       "overall": pe["overall"]}
     return out
@@ -87,7 +114,17 @@ def text(rep: dict) -> str:
     lines = [f"{rep['robot']}: {rep['base_count']} base parameters from {rep['data']['samples']} samples of "
              f"{rep['data']['file']} ({'weighted' if rep['weighted'] else 'ordinary'} least squares; "
              f"condition number {rep['condition']:.3g})",
-             "noise std per joint: " + ", ".join(f"{s:.3g}" for s in rep["noise_std"])]
+             "noise std per joint: " + ", ".join(f"{s:.3g}" for s in rep["noise_std"]),
+             "residual RMS per joint: " + ", ".join(f"{s:.3g}" for s in rep["residual_rms"])]
+    if rep["filtering"] is not None:
+        f = rep["filtering"]
+        lines.append(f"filtered: zero-phase Butterworth at {f['cutoff_hz']:.4g} Hz ({f['cutoff_from']}); estimated "
+                     f"{', '.join(f['estimated']) or 'nothing'}; every {f['decimation']}. sample of "
+                     f"{f['samples_in']} at {f['rate_hz']:.6g} Hz")
+    for fr in rep["friction"]:
+        lines.append(f"friction joint {fr['joint']}: identified {', '.join(fr['identified']) or 'none'}"
+                     + "".join(f"; {k} {fr[k]:.4g} ± {fr[k + '_std']:.2g}" for k in ("viscous", "coulomb", "offset")
+                               if fr[k] is not None))
     cons = rep.get("consistent")
     head = f"{'base parameter':<44} {'LS':>12} {'std':>9}"
     if cons:
@@ -126,22 +163,33 @@ def text(rep: dict) -> str:
 def run(args):
     import json
 
-    from ..ident.identify import identify, read_run
-    from ..io.files import write_atomic
+    from pathlib import Path
+
+    from ..errors import KrondynError
+    from ..ident.identify import identify
     from ..ident.regressor import regressor
+    from ..ident.report import write_report
+    from ..io.files import write_atomic
+    from ..io.runs import parse_column_map
     from . import load_robot
     from .regressor import base_of
 
+    columns = parse_column_map(args.columns)
     robot = load_robot(args)
-    data = read_run(args.data, robot.n)
-    validation = read_run(args.validate, robot.n) if args.validate else None
     reg = regressor(robot)
     base = base_of(reg, args)
-    ident = identify(reg, data, base=base, weighted=not args.unweighted, consistent=not args.no_consistent,
-                     constraint=args.constraint, prior=args.prior)
-    rep = report(robot, ident, data, validation)
+    ident = identify(reg, args.data, validate=args.validate, base=base, weighted=not args.unweighted,
+                     consistent=not args.no_consistent, constraint=args.constraint, prior=args.prior,
+                     cutoff=args.cutoff, decimate=args.decimate, columns=columns)
+    rep = report(robot, ident)
     body = json.dumps(rep, indent=1) if args.format == "json" else text(rep)
     print(body)
     if args.output:
-        write_atomic(args.output, body + "\n")
+        out = Path(args.output)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise KrondynError(f"--output: cannot create {out}: {exc.strerror or exc}") from None
+        write_report(ident, out, robot=robot)
+        write_atomic(out / "report.json", json.dumps(rep, indent=1) + "\n")
     return 0

@@ -19,7 +19,7 @@ def add_parser(sub, name):
     p.add_argument("--controller", required=True, choices=sorted(CONTROLLERS), help="the control law")
     p.add_argument("--reference", default="sin", metavar="sin|FILE.csv",
                    help="'sin': a_i (1 - cos 2 pi t) as the paper's eq. (73) (a = 1, 0.75, 0.5, 0.5, ... rad); "
-                        "or a CSV file with header t,q1..qn[,qd1..qdn[,qdd1..qddn]]")
+                        "or a run file with columns t,q1..qn[,qd1..qdn[,qdd1..qddn]] (e.g. from krondyn excite)")
     p.add_argument("--duration", type=float, default=2.0, metavar="T", help="simulated time in s (default 2)")
     p.add_argument("--output", "-o", required=True, metavar="DIR", help="directory for the plots, CSV and JSON")
     p.add_argument("--plant", choices=PLANTS, default="krondyn",
@@ -86,7 +86,7 @@ def run(args):
     if args.reference == "sin":
         reference = SineReference.default(robot)
     else:
-        reference = read_reference_csv(args.reference, n)
+        reference = read_reference_csv(args.reference, robot=robot)
         if args.duration > reference.t_end - reference.t[0] + 1e-9 or reference.t[0] > 0:
             raise KrondynError(f"--duration: the reference {args.reference} covers t = {reference.t[0]:g} … "
                                f"{reference.t_end:g} s, not 0 … {args.duration:g} s")
@@ -132,13 +132,7 @@ def run(args):
         progress.stage("writing")
         q_r, qd_r, _ = reference.sample(res.t) if len(res.t) else (np.empty((0, n)),) * 3
         e = q_r - res.q
-        header = (["t"] + [f"q_r{j}" for j in range(1, n + 1)] + [f"q{j}" for j in range(1, n + 1)]
-                  + [f"e{j}" for j in range(1, n + 1)] + [f"qd{j}" for j in range(1, n + 1)]
-                  + [f"tau{j}" for j in range(1, n + 1)] + ["energy"])
-        table = np.column_stack([res.t, q_r, res.q, e, res.qd, res.tau, res.energy]) if len(res.t) else \
-            np.empty((0, len(header)))
-        rows = [",".join(header)] + [",".join(repr(float(x)) for x in row) for row in table]
-        write_atomic(out / "run.csv", "\n".join(rows) + "\n")
+        _write_run(out / "run.csv", robot, res, q_r, e)
         summary = {
             "robot": robot.name, "controller": args.controller, "plant": args.plant,
             "plant_description": getattr(plant, "description", "krondyn's forward dynamics, integrated by solve_ivp"),
@@ -167,6 +161,16 @@ def run(args):
               f"final |e| = {float(np.abs(e[-1]).max()):.3e}; wrote {out}/q.png, error.png, torque.png, "
               "run.csv, summary.json")
     return 0
+
+
+def _write_run(path, robot, res, q_r, e) -> None:
+    """run.csv in the run format (krondyn.io.runs): t, q, qd, qdd, tau, then q_r, e and energy."""
+    from ..io.runs import run_for, write_run
+    n = robot.n
+    extra = {f"q_r{j + 1}": q_r[:, j] for j in range(n)}
+    extra.update({f"e{j + 1}": e[:, j] for j in range(n)})
+    extra["energy"] = res.energy
+    write_run(path, run_for(robot, res.t, res.q, res.qd, res.qdd, res.tau), extra=extra)
 
 
 def _bar(fraction: float, width: int = 24) -> str:

@@ -1,7 +1,8 @@
 r"""Identification of the base parameters from measured runs.
 
-A *run* is a CSV file with a header naming the columns ``t, q1..qn, qd1..qdn, qdd1..qddn,
-tau1..taun`` (any order; other columns are ignored) and one sample per line, numbers only.
+A *run* is a run file (:mod:`krondyn.io.runs`): t, q, τ and, where measured, q̇ and q̈. Where q̇
+or q̈ is missing, :func:`krondyn.ident.filtering.prepare_run` estimates them by zero-phase
+filtering and filters τ the same way (parallel filtering).
 
 Two estimates (see ``docs/identification.md``):
 
@@ -25,149 +26,27 @@ Two estimates (see ``docs/identification.md``):
 """
 from __future__ import annotations
 
-import csv
 import math
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import KrondynError
-from ..io.files import write_atomic
+from ..io.runs import Run, RunFileError, check_run, read_run, write_run
 from .base import BaseParameters
+from .filtering import Filtering, prepare_run
 from .regressor import Regressor, regressor
 
-__all__ = ["Run", "DataError", "read_run", "write_run", "fourier_trajectory", "Identification",
+__all__ = ["Run", "DataError", "read_run", "write_run", "Identification", "Validation", "FrictionEstimate",
            "identify", "prediction_error", "link_lmi", "PRIOR_WEIGHT"]
 
 #: Weight of the pull towards the prior in the consistent fit (relative to χ² units).
 PRIOR_WEIGHT = 1e-6
 
-
-class DataError(KrondynError, ValueError):
-    """A run file is malformed (the message names the file, line and column)."""
-
-
-@dataclass(frozen=True)
-class Run:
-    """Samples of a run: t (N,), q, qd, qdd, tau (N, n)."""
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    tau: np.ndarray
-    source: str = "<run>"
-
-    @property
-    def n(self) -> int:
-        return self.q.shape[1]
-
-    @property
-    def samples(self) -> int:
-        return self.q.shape[0]
-
-
-def _columns(n: int) -> list[str]:
-    return (["t"] + [f"q{i}" for i in range(1, n + 1)] + [f"qd{i}" for i in range(1, n + 1)]
-            + [f"qdd{i}" for i in range(1, n + 1)] + [f"tau{i}" for i in range(1, n + 1)])
-
-
-def read_run(path, n: int) -> Run:
-    """Read a run CSV for a robot with *n* joints.
-
-    Lines that are blank or start with ``#`` are skipped; the first other line is the
-    header. Every value must be a finite number (parsed with ``float``).
-
-    Raises
-    ------
-    DataError
-        With the file, line and column of the first problem.
-    """
-    name = os.fspath(path)
-    try:
-        with open(name, newline="", encoding="utf-8-sig") as fh:
-            lines = list(csv.reader(fh))
-    except OSError as exc:
-        raise DataError(f"{name}: cannot read: {exc.strerror or exc}") from None
-    except (UnicodeDecodeError, csv.Error) as exc:
-        raise DataError(f"{name}: not a CSV text file: {exc}") from None
-    wanted = _columns(n)
-    header, rows = None, []
-    for lineno, cells in enumerate(lines, start=1):
-        if not cells or all(not c.strip() for c in cells) or cells[0].lstrip().startswith("#"):
-            continue
-        if header is None:
-            header = [c.strip() for c in cells]
-            seen = set()
-            for c in header:
-                if c in seen:
-                    raise DataError(f"{name}: line {lineno}: column {c!r} appears twice")
-                seen.add(c)
-            missing = [c for c in wanted if c not in seen]
-            if missing:
-                raise DataError(f"{name}: line {lineno}: header lacks column(s) {', '.join(missing)} "
-                                f"(expected {', '.join(wanted[:2])}, ... for a robot with {n} joints)")
-            index = [header.index(c) for c in wanted]
-            continue
-        if len(cells) != len(header):
-            raise DataError(f"{name}: line {lineno}: {len(cells)} values, the header has {len(header)}")
-        row = []
-        for k in index:
-            text = cells[k].strip()
-            try:
-                x = float(text)
-            except ValueError:
-                raise DataError(f"{name}: line {lineno}, column {header[k]}: not a number: {text[:40]!r}") from None
-            if not math.isfinite(x):
-                raise DataError(f"{name}: line {lineno}, column {header[k]}: not finite: {text[:40]!r}")
-            row.append(x)
-        rows.append(row)
-    if header is None:
-        raise DataError(f"{name}: no header line (expected {', '.join(wanted[:3])}, ...)")
-    if not rows:
-        raise DataError(f"{name}: no samples after the header")
-    a = np.array(rows)
-    return Run(t=a[:, 0], q=a[:, 1:1 + n], qd=a[:, 1 + n:1 + 2 * n], qdd=a[:, 1 + 2 * n:1 + 3 * n],
-               tau=a[:, 1 + 3 * n:], source=name)
-
-
-def write_run(path, run: Run) -> None:
-    """Write *run* as CSV (full double precision), atomically (a temporary file then rename)."""
-    n = run.n
-    data = np.column_stack([run.t, run.q, run.qd, run.qdd, run.tau])
-    lines = [",".join(_columns(n))] + [",".join(repr(float(x)) for x in row) for row in data]
-    write_atomic(path, "\n".join(lines) + "\n")
-
-
-
-
-def fourier_trajectory(n: int, *, duration: float = 20.0, rate: float = 100.0, period: float = 10.0,
-                       harmonics: int = 5, speed: float = 1.0, q0=None, seed: int = 0):
-    r"""A band-limited periodic trajectory for excitation (finite Fourier series, Swevers et al. 1997).
-
-    .. math:: q_j(t) = q_{0j} + \sum_{l=1}^{L} \frac{a_{jl}}{\omega_f l}\sin(\omega_f l t)
-              - \frac{b_{jl}}{\omega_f l}\cos(\omega_f l t),\qquad \omega_f = 2\pi/T
-
-    with a, b drawn uniformly so that |q̇_j| ≤ *speed*. q̇ and q̈ are exact derivatives.
-
-    Returns
-    -------
-    t : ndarray, shape (N,)
-    q, qd, qdd : ndarray, shape (N, n)
-    """
-    rng = np.random.default_rng(seed)
-    wf = 2 * np.pi / period
-    t = np.arange(0.0, duration, 1.0 / rate)
-    a = rng.uniform(-1, 1, (n, harmonics)) * speed / (2 * harmonics)
-    b = rng.uniform(-1, 1, (n, harmonics)) * speed / (2 * harmonics)
-    q0 = np.zeros(n) if q0 is None else np.asarray(q0, dtype=float)
-    l = np.arange(1, harmonics + 1)
-    s, c = np.sin(wf * np.outer(t, l)), np.cos(wf * np.outer(t, l))        # (N, L)
-    q = q0 + s @ (a / (wf * l)).T - c @ (b / (wf * l)).T
-    qd = c @ a.T + s @ b.T
-    qdd = -s @ (a * wf * l).T + c @ (b * wf * l).T
-    return t, q, qd, qdd
+#: A run file is malformed or does not fit the robot (the one error class of :mod:`krondyn.io.runs`).
+DataError = RunFileError
 
 
 # ---- the estimates ------------------------------------------------------------------------
@@ -196,6 +75,22 @@ class Identification:
     fit : dict
         The consistent fit's ``success``, ``message``, ``newton_steps``, ``misfit``
         (χ² − χ²_min, the price of consistency) and ``seconds``.
+    ls_cov : ndarray, shape (count, count)
+        Covariance of the least-squares estimate, (W_bᵀ Σ⁻¹ W_b)⁻¹ with Σ from the residuals.
+    relative_std : ndarray, shape (count,)
+        ls_std / |ls| (inf where the estimate is 0): above ~0.1 a base parameter is poorly excited.
+    residual_rms : ndarray, shape (n,)
+        RMS of τ − Y_b θ̂_b per joint on the identification run (N m or N).
+    run : Run
+        The samples the fit used (after filtering and decimation).
+    fitted : ndarray, shape (N, n)
+        Y_b θ̂_b on *run*.
+    filtering : Filtering or None
+        What was done to the run (None: used as given).
+    friction : tuple of FrictionEstimate
+        One per joint with an actuator.
+    validation : Validation or None
+        The prediction on the ``validate`` run.
     """
     base: BaseParameters
     ls: np.ndarray
@@ -209,6 +104,14 @@ class Identification:
     weighted: bool
     constraint: str = "pd"
     fit: dict = field(default_factory=dict)
+    ls_cov: np.ndarray | None = field(default=None, repr=False)
+    relative_std: np.ndarray | None = None
+    residual_rms: np.ndarray | None = None
+    run: Run | None = field(default=None, repr=False)
+    fitted: np.ndarray | None = field(default=None, repr=False)
+    filtering: Filtering | None = None
+    friction: tuple = ()
+    validation: "Validation | None" = field(default=None, repr=False)
 
     def predict(self, q, qd, qdd, *, estimate: str = "ls") -> np.ndarray:
         """Torques Y_b θ̂_b at states of shape (N, n) (or (n,)); *estimate* ``"ls"`` or ``"consistent"``."""
@@ -236,14 +139,52 @@ class Identification:
         return {"error": err, "relative": rel, "normalized": nrm}
 
 
+@dataclass(frozen=True)
+class Validation:
+    """Torques predicted on a validation run.
+
+    Attributes
+    ----------
+    source : str
+    run : Run
+        Its samples (filtered like the identification run where q̇ or q̈ was missing).
+    predicted : dict
+        Estimate (``"ls"``, ``"consistent"``) → predicted τ, shape (N, n).
+    errors : dict
+        Estimate → :func:`prediction_error`'s ``rms``, ``relative``, ``overall``.
+    """
+    source: str
+    run: Run = field(repr=False)
+    predicted: dict = field(repr=False)
+    errors: dict
+
+
+@dataclass(frozen=True)
+class FrictionEstimate:
+    """Joint-side friction of one joint with an actuator, from the base parameters B, Tc⁺, Tc⁻.
+
+    τ_f = viscous q̇ + coulomb sign(q̇) + offset (q̇ ≠ 0), i.e. viscous = G² B,
+    coulomb = |G| (Tc⁺ − Tc⁻)/2, offset = |G| (Tc⁺ + Tc⁻)/2; NaN where a term is not a base
+    parameter of its own (regrouped or without effect). *identified* names those that are.
+    """
+    joint: int
+    identified: tuple[str, ...]
+    viscous: float
+    viscous_std: float
+    coulomb: float
+    coulomb_std: float
+    offset: float
+    offset_std: float
+
+
 def prediction_error(ident: Identification, run: Run, *, estimate: str = "ls") -> dict:
     """RMS torque prediction error on *run*.
 
     Returns
     -------
     dict
-        ``rms`` (n,) in N m, ``relative`` (n,) = RMS error / RMS torque per joint, and
-        ``overall`` = ‖τ̂ − τ‖ / ‖τ‖ over all joints and samples.
+        ``rms`` (n,) in N m, ``relative`` (n,) = RMS error / RMS torque per joint,
+        ``overall`` = ‖τ̂ − τ‖ / ‖τ‖ over all joints and samples, and ``predicted`` (N, n).
     """
     _check_run(ident.base.regressor, run)
     pred = ident.predict(run.q, run.qd, run.qdd, estimate=estimate)
@@ -252,23 +193,32 @@ def prediction_error(ident: Identification, run: Run, *, estimate: str = "ls") -
     ref = np.sqrt(np.mean(run.tau ** 2, axis=0))
     with np.errstate(divide="ignore", invalid="ignore"):
         rel = np.where(ref > 0, rms / ref, np.nan)
-    return {"rms": rms, "relative": rel, "overall": float(np.linalg.norm(diff) / np.linalg.norm(run.tau))}
+    return {"rms": rms, "relative": rel, "overall": float(np.linalg.norm(diff) / np.linalg.norm(run.tau)),
+            "predicted": pred}
 
 
 def _check_run(reg: Regressor, run: Run) -> None:
-    if run.n != reg.n:
-        raise DataError(f"{run.source}: {run.n} joints in the run, the robot has {reg.n}")
+    check_run(run, reg.robot)
+    missing = [b for b in ("qd", "qdd", "tau") if getattr(run, b) is None]
+    if missing:
+        raise DataError(f"{run.source}: no {', '.join(missing)} columns (filter it first: "
+                        "krondyn.ident.filtering.prepare_run)")
 
 
-def identify(model, run: Run, *, base: BaseParameters | None = None, weighted: bool = True,
-             consistent: bool = True, constraint: str = "pd", prior: str = "generic") -> Identification:
-    """Estimate the base parameters from *run*.
+def identify(model, data, *, validate=None, base: BaseParameters | None = None, weighted: bool = True,
+             consistent: bool = True, constraint: str = "pd", prior: str = "generic",
+             cutoff: float | None = None, decimate: int | None = None, columns=None) -> Identification:
+    """Estimate the base parameters (and the friction terms, for joints with actuators) from a run.
 
     Parameters
     ----------
     model : Robot or Regressor
-    run : Run
-        From :func:`read_run` (or built in code).
+    data : Run or path-like
+        The identification run: a run file (:func:`krondyn.io.runs.read_run`) or a :class:`Run`
+        with t, q, tau and, where measured, qd and qdd. It must be of this robot (joint
+        count, and the ``# robot:``/``# joints:`` lines where given).
+    validate : Run or path-like, optional, keyword-only
+        A second run to report the torque prediction on (:attr:`Identification.validation`).
     base : BaseParameters, optional, keyword-only
         Default: ``regressor.base_parameters()``.
     weighted : bool, keyword-only
@@ -281,17 +231,41 @@ def identify(model, run: Run, *, base: BaseParameters | None = None, weighted: b
     prior : {"generic", "robot"}, keyword-only
         What the consistent fit is pulled towards in the directions the data cannot see:
         generic values, or the robot file's values (where they are consistent).
+    cutoff : float, optional, keyword-only
+        Cut-off of the zero-phase low-pass in Hz (:mod:`krondyn.ident.filtering`). Runs without
+        qd or qdd are always filtered (default cut-off: 5 × the trajectory's bandwidth); runs
+        with both only when *cutoff* is given.
+    decimate : int, optional, keyword-only
+        Keep every k-th filtered sample (default ⌊f_s / (20 f_c)⌋).
+    columns : mapping, optional, keyword-only
+        Run-file column → run column or ``"-"``, for files with other column names.
 
     Returns
     -------
     Identification
+
+    Examples
+    --------
+    >>> import krondyn, numpy as np
+    >>> from krondyn.io.runs import run_for
+    >>> robot = krondyn.load("planar2r")
+    >>> t = np.linspace(0, 4, 400)
+    >>> q = np.column_stack([np.sin(t), np.cos(2 * t)])
+    >>> qd = np.column_stack([np.cos(t), -2 * np.sin(2 * t)])
+    >>> qdd = np.column_stack([-np.sin(t), -4 * np.cos(2 * t)])
+    >>> reg = krondyn.regressor(robot)
+    >>> run = run_for(robot, t, q, qd, qdd, reg.tau(q, qd, qdd))
+    >>> result = krondyn.identify(robot, run, consistent=False)
+    >>> bool(np.allclose(result.ls, result.truth))
+    True
     """
     reg = model if isinstance(model, Regressor) else regressor(model)
     if prior not in ("generic", "robot"):
         raise KrondynError(f"prior: expected 'generic' or 'robot', got {prior!r}")
     if constraint not in ("pd", "density"):
         raise KrondynError(f"constraint: expected 'pd' or 'density', got {constraint!r}")
-    _check_run(reg, run)
+    raw = _load(reg, data, columns)
+    run, filtering = prepare_run(raw, cutoff=cutoff, decimate=decimate)
     base = reg.base_parameters() if base is None else base
     n, r, N = reg.n, base.count, run.samples
     if N * n <= r:
@@ -338,12 +312,79 @@ def identify(model, run: Run, *, base: BaseParameters | None = None, weighted: b
         Lw = Rw * scale[None, :]                             # ‖Lw (θ_b − θ̂)‖² = χ² − χ²_min
         cons_std, fit = _consistent(reg, base, Lw, theta_ls, prior, constraint)
         cons_b = base.K @ cons_std
-    for a in (theta_ls, std, sigma, cons_b, cons_std, truth):
+    fitted = W @ theta_ls
+    residual_rms = np.sqrt(np.mean((tau - fitted) ** 2, axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel_std = np.where(theta_ls != 0, std / np.abs(theta_ls), np.inf)
+    friction = _friction(reg, base, theta_ls, cov)
+    for a in (theta_ls, std, sigma, cons_b, cons_std, truth, cov, fitted, residual_rms, rel_std):
         if a is not None:
             a.flags.writeable = False                         # the result is frozen
-    return Identification(base=base, ls=theta_ls, ls_std=std, noise_std=sigma, consistent=cons_b,
-                          consistent_standard=cons_std, truth=truth, samples=N, condition=condition,
-                          weighted=weighted, constraint=constraint, fit=fit)
+    ident = Identification(base=base, ls=theta_ls, ls_std=std, noise_std=sigma, consistent=cons_b,
+                           consistent_standard=cons_std, truth=truth, samples=N, condition=condition,
+                           weighted=weighted, constraint=constraint, fit=fit, ls_cov=cov, relative_std=rel_std,
+                           residual_rms=residual_rms, run=run, fitted=fitted, filtering=filtering,
+                           friction=friction)
+    if validate is not None:
+        vrun, _ = prepare_run(_load(reg, validate, columns),
+                              cutoff=filtering.cutoff if filtering is not None else cutoff, decimate=decimate)
+        ident = replace(ident, validation=_validation(ident, vrun))
+    return ident
+
+
+def _load(reg: Regressor, data, columns) -> Run:
+    if isinstance(data, Run):
+        check_run(data, reg.robot)
+        if data.tau is None:
+            raise DataError(f"{data.source}: no tau columns")
+        return data
+    if isinstance(data, (str, os.PathLike)):
+        return read_run(data, reg.robot, require=("tau",), columns=columns)
+    raise KrondynError(f"data: expected a Run or the path of a run file, got {type(data).__name__}")
+
+
+def _validation(ident: "Identification", run: Run) -> "Validation":
+    estimates = ("ls", "consistent") if ident.consistent is not None else ("ls",)
+    predicted, errors = {}, {}
+    for est in estimates:
+        pe = prediction_error(ident, run, estimate=est)
+        predicted[est] = pe.pop("predicted")
+        errors[est] = pe
+    for a in (*predicted.values(),):
+        a.flags.writeable = False
+    return Validation(source=run.source, run=run, predicted=predicted, errors=errors)
+
+
+def _friction(reg: Regressor, base: BaseParameters, theta, cov) -> tuple["FrictionEstimate", ...]:
+    """Joint-side friction of each joint with an actuator, where its B, Tc⁺, Tc⁻ are base parameters of their own."""
+    out = []
+    col = {}
+    for k, idx in enumerate(base.independent):
+        row = base.K[k]
+        if np.count_nonzero(row) == 1:
+            col[idx] = k
+    for i, G in enumerate(reg.gear_ratios):
+        if G is None:
+            continue
+        names = [f"B{i + 1}", f"Tcp{i + 1}", f"Tcn{i + 1}"]
+        ks = [col.get(reg.names.index(nm)) for nm in names]
+        identified = tuple(nm for nm, k in zip(names, ks) if k is not None)
+        vals = {}
+        # joint side: viscous G² B, Coulomb |G| (Tc⁺ − Tc⁻)/2, offset |G| (Tc⁺ + Tc⁻)/2
+        for what, weights in (("viscous", {0: G * G}), ("coulomb", {1: abs(G) / 2, 2: -abs(G) / 2}),
+                              ("offset", {1: abs(G) / 2, 2: abs(G) / 2})):
+            if all(ks[j] is not None for j in weights):
+                a = np.zeros(len(theta))
+                for j, c in weights.items():
+                    a[ks[j]] = c
+                vals[what] = (float(a @ theta), float(math.sqrt(max(a @ cov @ a, 0.0))))
+            else:
+                vals[what] = (math.nan, math.nan)
+        out.append(FrictionEstimate(joint=i + 1, identified=identified, viscous=vals["viscous"][0],
+                                    viscous_std=vals["viscous"][1], coulomb=vals["coulomb"][0],
+                                    coulomb_std=vals["coulomb"][1], offset=vals["offset"][0],
+                                    offset_std=vals["offset"][1]))
+    return tuple(out)
 
 
 def _truth(base: BaseParameters) -> np.ndarray:

@@ -16,6 +16,7 @@ The schema (see ``docs/robot-file.md``)::
         com: [0, l0 - r0, 0]
         inertia: [I1xx, I1yy, I1zz] # or [xx, yy, zz, xy, xz, yz] or a 3×3 list
         actuator: {gear_ratio: G, rotor_inertia: Jm, viscous: B, coulomb: [Tc+, Tc-]}
+        limits: {position: [-pi, pi], velocity: 2, acceleration: 10}   # optional, numbers
       - joint: revolute             # or a general joint, as URDF has it:
         origin: {xyz: [0, 0, 0.3], rpy: [0, 0, 0]}
         axis: [0, 0, 1]
@@ -34,7 +35,7 @@ import symengine as se
 import yaml
 
 from ..errors import PhysicalWarning, RobotFileError
-from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Link, Robot
+from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
 from .files import read_limited
@@ -43,7 +44,8 @@ __all__ = ["load_robot_file", "robot_from_mapping", "check_inertial"]
 
 _TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes"}
 _DH_KEYS = {"theta", "d", "a", "alpha"}
-_LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis"} | _DH_KEYS
+_LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis", "limits"} | _DH_KEYS
+_LIMIT_KEYS = {"position", "velocity", "acceleration"}
 _ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb"}
 _MAX_BYTES = 4_000_000
 _MAX_LINKS = 256
@@ -190,6 +192,7 @@ def _link(source, i, item, convention) -> Link:
     inertia = _inertia(source, f"{where}.inertia", item.get("inertia", [0, 0, 0]))
     inertial = Inertial(mass=mass, com=com, inertia=inertia)
     actuator = _actuator(source, f"{where}.actuator", item["actuator"]) if "actuator" in item else None
+    limits = _limits(source, f"{where}.limits", item["limits"]) if "limits" in item else None
     has_dh = bool(_DH_KEYS & item.keys())
     has_general = bool({"origin", "axis"} & item.keys())
     if has_dh and has_general:
@@ -199,7 +202,7 @@ def _link(source, i, item, convention) -> Link:
         axis = _vector(source, f"{where}.axis", item.get("axis", [0, 0, 1]), 3)
         _check_axis(source, f"{where}.axis", axis)
         return Link(name=name, joint=joint, origin=origin, axis=axis, tip=IDENTITY,
-                    inertial=inertial, actuator=actuator)
+                    inertial=inertial, actuator=actuator, limits=limits)
     if convention is None:
         raise RobotFileError(source, "convention", "missing (standard or modified), needed by the DH links")
     dh = DH(*(_expr(source, f"{where}.{k}", item.get(k, 0)) for k in ("theta", "d", "a", "alpha")))
@@ -209,7 +212,7 @@ def _link(source, i, item, convention) -> Link:
     else:
         origin, tip = dh_modified(dh.alpha, dh.a, dh.theta, dh.d), IDENTITY
     return Link(name=name, joint=joint, origin=origin, axis=z, tip=tip, inertial=inertial,
-                dh=dh, actuator=actuator)
+                dh=dh, actuator=actuator, limits=limits)
 
 
 def _origin(source, field, value):
@@ -247,6 +250,39 @@ def _inertia(source, field, value):
     if len(value) == 6:
         return _vector(source, field, value, 6)
     raise RobotFileError(source, field, f"expected 3 or 6 values or a 3×3 list, got {len(value)} values")
+
+
+def _limits(source, field, value) -> Limits:
+    """``limits: {position: [lower, upper], velocity: v, acceleration: a}``: constant numbers."""
+    if not isinstance(value, dict):
+        raise RobotFileError(source, field, "expected a mapping with position, velocity, acceleration")
+    _no_unknown(source, field, value, _LIMIT_KEYS)
+
+    def number(f, v):
+        e = _expr(source, f, v)
+        if e.free_symbols:
+            raise RobotFileError(source, f, "a limit must be a number (or a constant such as pi/2)")
+        x = float(e)
+        if not math.isfinite(x):
+            raise RobotFileError(source, f, f"non-finite value {x}")
+        return x
+
+    position = None
+    if "position" in value:
+        pos = value["position"]
+        if not isinstance(pos, list) or len(pos) != 2:
+            raise RobotFileError(source, f"{field}.position", "expected [lower, upper]")
+        position = (number(f"{field}.position[0]", pos[0]), number(f"{field}.position[1]", pos[1]))
+        if not position[0] < position[1]:
+            raise RobotFileError(source, f"{field}.position", f"lower {position[0]:g} is not below upper {position[1]:g}")
+    out = {}
+    for key in ("velocity", "acceleration"):
+        if key in value:
+            x = number(f"{field}.{key}", value[key])
+            if x <= 0:
+                raise RobotFileError(source, f"{field}.{key}", f"must be positive, got {x:g}")
+            out[key] = x
+    return Limits(position=position, **out)
 
 
 def _actuator(source, field, value) -> Actuator:

@@ -185,7 +185,7 @@ def read_run(path, robot=None, *, n: int | None = None, require=(), columns=None
                 cells = [c.strip() for c in text.split(",")]
                 if header is None:
                     header, header_line = cells, lineno
-                    take = _check_header(name, lineno, header, columns, n)
+                    take = _check_header(name, lineno, header, columns, n, robot)
                     continue
                 if len(cells) != len(header):
                     raise RunFileError(f"{name}: line {lineno}: expected {len(header)} values "
@@ -249,7 +249,7 @@ def read_run(path, robot=None, *, n: int | None = None, require=(), columns=None
     return run
 
 
-def _check_header(name, lineno, header, columns, n):
+def _check_header(name, lineno, header, columns, n, robot=None):
     """Validate the column line; return the indices of the columns to read (t first)."""
     if len(header) > MAX_COLUMNS:
         raise RunFileError(f"{name}: line {lineno}: more than {MAX_COLUMNS} columns")
@@ -279,7 +279,9 @@ def _check_header(name, lineno, header, columns, n):
     if nq == 0:
         raise RunFileError(f"{name}: line {lineno}: the header names no q1..qn columns")
     if n is not None and nq != n:
-        raise RunFileError(f"{name}: line {lineno}: {nq} joints in the run (q1..q{nq}), the robot has {n}")
+        who = (f"robot {robot.name} has {n} ({', '.join(link.name for link in robot.links)})" if robot is not None
+               else f"the robot has {n}")
+        raise RunFileError(f"{name}: line {lineno}: {nq} joints in the run (q1..q{nq}), {who}")
     for prefix in ("q",) + BLOCKS:
         have = {int(h[len(prefix):]) for h in seen if re.fullmatch(rf"{prefix}\d+", h)}
         if have and have != set(range(1, nq + 1)):

@@ -9,7 +9,7 @@ knows the robot came from a URDF.
 What the reader does to the URDF tree:
 
 * ``revolute`` and ``continuous`` joints become revolute links, ``prismatic``
-  joints prismatic links; limits, ``<dynamics>``, visuals, collisions,
+  joints prismatic links; ``<limit>`` lower, upper and velocity become the link's ``limits``; ``<dynamics>``, visuals, collisions,
   meshes, ``<gazebo>`` and ``<transmission>`` elements are ignored.
 * the chain runs from *base* (default: the root link) to *tip*; without
   *tip* the tree must be a single chain once fixed joints are merged.
@@ -55,7 +55,7 @@ import numpy as np
 import symengine as se
 
 from ..errors import PhysicalWarning, RobotFileError
-from ..robot import IDENTITY, Inertial, JointType, Link, Robot
+from ..robot import IDENTITY, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
 from .robotfile import check_inertial
@@ -102,6 +102,7 @@ class URDFJoint:
     rpy: tuple[float, float, float]
     axis: tuple[float, float, float]
     mimic: str | None = None
+    limits: Limits | None = None
 
 
 @dataclass(frozen=True)
@@ -335,7 +336,24 @@ def _read_joint(source, el) -> URDFJoint:
     mimic = None
     if mimic_el is not None:
         mimic = (mimic_el.get("joint") or "").strip() or "?"
-    return URDFJoint(name, kind, ends["parent"], ends["child"], xyz, rpy, axis, mimic)
+    return URDFJoint(name, kind, ends["parent"], ends["child"], xyz, rpy, axis, mimic,
+                     _limits(source, field, _single(source, field, el, "limit"), kind))
+
+
+def _limits(source, field, el, kind) -> Limits | None:
+    """``<limit lower upper velocity>`` (URDF has no acceleration limit; continuous joints no position limit)."""
+    if el is None:
+        return None
+    where = f"{field} <limit>"
+    lower, upper, velocity = (el.get(a) for a in ("lower", "upper", "velocity"))
+    position = None
+    if kind in ("revolute", "prismatic") and lower is not None and upper is not None:
+        lo, hi = _number(source, where, "lower", lower), _number(source, where, "upper", upper)
+        if lo < hi:
+            position = (lo, hi)
+    vel = _number(source, where, "velocity", velocity) if velocity is not None else None
+    vel = vel if vel is not None and vel > 0 else None
+    return Limits(position=position, velocity=vel) if position or vel else None
 
 
 def _check_tree(source, links, joints) -> str:
@@ -518,7 +536,8 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
         for name, _ in parts:
             body_of[name] = j.child
         inertial = _body_inertial(source, tree, j, parts, strict=strict, massless_ok=massless_ok, notes=notes)
-        links.append(Link(name=j.child, joint=kind, origin=origin, axis=axis, tip=IDENTITY, inertial=inertial))
+        links.append(Link(name=j.child, joint=kind, origin=origin, axis=axis, tip=IDENTITY, inertial=inertial,
+                          limits=j.limits))
         X = IDENTITY
     if held:
         order = list(tree.joints)

@@ -33,6 +33,10 @@
 #   inequality (link 2 only just: margin 1.7e-6 kg m^2).
 # * The authors' model uses g0 = 9.80665 m/s^2; this file keeps krondyn's
 #   built-in value g = 9.81 m/s^2 (set g to change it).
+# * limits: joint position, velocity and acceleration limits of the Franka Control
+#   Interface's "Robot and interface specifications" (libfranka: q_min, q_max,
+#   kMaxJointVelocity, kMaxJointAcceleration); the positions are also those of
+#   franka_description's panda.urdf <limit> elements. Used by krondyn excite.
 name: panda
 convention: modified
 source: "Gaz et al. (2019), IEEE RA-L 4(4), feasible parameters (Suppl. Tables VIII, IX) as in marcocognetti/FrankaEmikaPandaDynModel matlab/ConvertDynPars2VREP/DynPars2VREP.m"
@@ -41,6 +45,7 @@ parameters:
   g: 9.81
 links:
   - name: link1
+    limits: {position: [-2.8973, 2.8973], velocity: 2.175, acceleration: 15}
     joint: revolute
     alpha: 0
     a: 0
@@ -49,6 +54,7 @@ links:
     com: [3.875e-03, 2.081e-03, 0]
     inertia: [7.0337e-01, 7.0661e-01, 9.1170e-03, -1.3900e-04, 6.7720e-03, 1.9169e-02]
   - name: link2
+    limits: {position: [-1.7628, 1.7628], velocity: 2.175, acceleration: 7.5}
     joint: revolute
     alpha: -pi/2
     a: 0
@@ -57,6 +63,7 @@ links:
     com: [-3.141e-03, -2.872e-02, 3.495e-03]
     inertia: [7.9620e-03, 2.8110e-02, 2.5995e-02, -3.9250e-03, 1.0254e-02, 7.0400e-04]
   - name: link3
+    limits: {position: [-2.8973, 2.8973], velocity: 2.175, acceleration: 10}
     joint: revolute
     alpha: pi/2
     a: 0
@@ -65,6 +72,7 @@ links:
     com: [2.7518e-02, 3.9252e-02, -6.6502e-02]
     inertia: [3.7242e-02, 3.6155e-02, 1.0830e-02, -4.7610e-03, -1.1396e-02, -1.2805e-02]
   - name: link4
+    limits: {position: [-3.0718, -0.0698], velocity: 2.175, acceleration: 12.5}
     joint: revolute
     alpha: pi/2
     a: 0.0825
@@ -73,6 +81,7 @@ links:
     com: [-5.317e-02, 1.04419e-01, 2.7454e-02]
     inertia: [2.5853e-02, 1.9552e-02, 2.8323e-02, 7.7960e-03, -1.3320e-03, 8.6410e-03]
   - name: link5
+    limits: {position: [-2.8973, 2.8973], velocity: 2.61, acceleration: 15}
     joint: revolute
     alpha: -pi/2
     a: -0.0825
@@ -81,6 +90,7 @@ links:
     com: [-1.1953e-02, 4.1065e-02, -3.8437e-02]
     inertia: [3.5549e-02, 2.9474e-02, 8.6270e-03, -2.1170e-03, -4.0370e-03, 2.2900e-04]
   - name: link6
+    limits: {position: [-0.0175, 3.7525], velocity: 2.61, acceleration: 20}
     joint: revolute
     alpha: pi/2
     a: 0
@@ -89,6 +99,7 @@ links:
     com: [6.0149e-02, -1.4117e-02, -1.0517e-02]
     inertia: [1.9640e-03, 4.3540e-03, 5.4330e-03, 1.0900e-04, -1.1580e-03, 3.4100e-04]
   - name: link7
+    limits: {position: [-2.8973, 2.8973], velocity: 2.61, acceleration: 20}
     joint: revolute
     alpha: pi/2
     a: 0.088

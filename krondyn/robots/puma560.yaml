@@ -32,6 +32,10 @@
 #   property documents [Tc+, Tc-] and the positive value comes first:
 #   coulomb below is [Tc+, Tc-].
 # * The toolbox's default gravity is [0, 0, -9.81] m/s^2, hence g = 9.81.
+# * limits: joint position limits of the toolbox (Puma560.py qlim, in degrees:
+#   +-160, -45..225, -225..45, -110..170, +-100, +-266). The toolbox gives no
+#   velocity or acceleration limits; krondyn excite uses its defaults there
+#   (2 rad/s, 10 rad/s^2, see docs/identification.md).
 name: puma560
 convention: standard
 source: "Corke & Armstrong-Helouvry (1994), ICRA, pp. 1608-1613; values of roboticstoolbox 1.5.0 models/DH/Puma560.py"
@@ -40,6 +44,7 @@ parameters:
   g: 9.81
 links:
   - joint: revolute
+    limits: {position: [-160*pi/180, 160*pi/180]}
     d: 26.45*0.0254          # 0.67183 m, the pedestal (see the notes)
     a: 0
     alpha: pi/2
@@ -48,6 +53,7 @@ links:
     inertia: [0, 0.35, 0]
     actuator: {gear_ratio: -62.6111, rotor_inertia: 200.0e-6, viscous: 1.48e-3, coulomb: [0.395, -0.435]}
   - joint: revolute
+    limits: {position: [-45*pi/180, 225*pi/180]}
     d: 0
     a: 0.4318
     alpha: 0
@@ -56,6 +62,7 @@ links:
     inertia: [0.13, 0.524, 0.539]
     actuator: {gear_ratio: 107.815, rotor_inertia: 200.0e-6, viscous: 0.817e-3, coulomb: [0.126, -0.071]}
   - joint: revolute
+    limits: {position: [-225*pi/180, 45*pi/180]}
     d: 0.15005
     a: 0.0203
     alpha: -pi/2
@@ -64,6 +71,7 @@ links:
     inertia: [0.066, 0.086, 0.0125]
     actuator: {gear_ratio: -53.7063, rotor_inertia: 200.0e-6, viscous: 1.38e-3, coulomb: [0.132, -0.105]}
   - joint: revolute
+    limits: {position: [-110*pi/180, 170*pi/180]}
     d: 0.4318
     a: 0
     alpha: pi/2
@@ -72,6 +80,7 @@ links:
     inertia: [1.8e-3, 1.3e-3, 1.8e-3]
     actuator: {gear_ratio: 76.0364, rotor_inertia: 33.0e-6, viscous: 71.2e-6, coulomb: [11.2e-3, -16.9e-3]}
   - joint: revolute
+    limits: {position: [-100*pi/180, 100*pi/180]}
     d: 0
     a: 0
     alpha: -pi/2
@@ -80,6 +89,7 @@ links:
     inertia: [0.3e-3, 0.4e-3, 0.3e-3]
     actuator: {gear_ratio: 71.923, rotor_inertia: 33.0e-6, viscous: 82.6e-6, coulomb: [9.26e-3, -14.5e-3]}
   - joint: revolute
+    limits: {position: [-266*pi/180, 266*pi/180]}
     d: 0
     a: 0
     alpha: 0
