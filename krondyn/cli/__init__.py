@@ -34,6 +34,7 @@ COMMANDS = {
     "export": "export",
     "regressor": "regressor",
     "identify": "identify",
+    "excite": "excite",
 }
 
 
