@@ -28,7 +28,7 @@ from .numeric_model import NumericModel
 
 __all__ = ["compile", "NumericModel", "CompilerWarning"]
 
-Backend = Literal["c", "numpy"]
+Backend = Literal["c", "numpy", "jax", "casadi"]
 Method = Literal["spatial", "closed-form"]
 
 
@@ -61,11 +61,16 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     ----------
     robot : Robot
         From :func:`krondyn.load`.
-    backend : {"c", "numpy"}, optional
+    backend : {"c", "numpy", "jax", "casadi"}, optional
         ``"c"`` (default): C built with the machine's compiler into an
         extension module loaded in-process; where no compiler is found (or the
         build fails) a :class:`CompilerWarning` says so and the NumPy backend
         is used. ``"numpy"``: generated Python, vectorised over batches.
+        ``"jax"``: pure ``jax.numpy`` functions (a
+        :class:`~krondyn.codegen.jax_backend.JaxModel`; ``pip install
+        'krondyn[jax]'``). ``"casadi"``: ``casadi.Function`` objects (a
+        :class:`~krondyn.codegen.casadi_backend.CasadiModel`; ``pip install
+        'krondyn[casadi]'``).
     free : None, "inertial" or sequence of str
         Runtime parameters: names of the robot's parameters, or
         ``"inertial"`` for all ten inertial parameters of every link
@@ -96,8 +101,11 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     from .. import __version__
     from .prepare import prepare
 
-    if backend not in (None, "c", "numpy"):
-        raise KrondynError(f"backend: expected 'c' or 'numpy', got {backend!r}")
+    if backend not in (None, "c", "numpy", "jax", "casadi"):
+        raise KrondynError(f"backend: expected 'c', 'numpy', 'jax' or 'casadi', got {backend!r}")
+    if backend in ("jax", "casadi"):
+        from .jax_backend import require
+        require(backend, backend)
     if method not in ("spatial", "closed-form"):
         raise KrondynError(f"method: expected 'spatial' or 'closed-form', got {method!r}")
     if not isinstance(robot, Robot):
@@ -193,7 +201,10 @@ def _compile(source_robot, prepared, backend, comp, method, cse, use_cache, cach
             manifest.update(file=target.name, compiler=comp.path, flags=comp.flags(),
                             compile_seconds=round(time.perf_counter() - t_cc, 3))
         else:
-            from .numpy_backend import generate_module
+            if backend in ("jax", "casadi"):
+                generate_module = _source_writer(backend, robot)
+            else:
+                from .numpy_backend import generate_module
             text = generate_module(programs, n=n, m=m, robot_name=robot.name, version=version,
                                    param_names=prepared.free)
             target = build_dir / f"{module}.py"
@@ -210,6 +221,15 @@ def _compile(source_robot, prepared, backend, comp, method, cse, use_cache, cach
             shutil.rmtree(build_dir, ignore_errors=True)
         if not use_cache:
             shutil.rmtree(root, ignore_errors=True)
+
+
+def _source_writer(backend, robot):
+    """The module writer of the JAX or CasADi backend."""
+    from .casadi_backend import casadi_source
+    from .jax_backend import jax_source
+    write = {"jax": jax_source, "casadi": casadi_source}[backend]
+    has_friction = any(link.actuator is not None for link in robot.links)
+    return functools.partial(write, has_friction=has_friction)
 
 
 def _load(source_robot, path: Path, manifest: dict, prepared, status: str, seconds: float) -> NumericModel:
@@ -238,6 +258,15 @@ def _load(source_robot, path: Path, manifest: dict, prepared, status: str, secon
         if manifest.get("sha256") and hashlib.sha256(data).hexdigest() != manifest["sha256"]:
             raise KrondynError(f"{file}: changed while being loaded; run again")
         module = load_module(name, str(file), data)
+        if manifest["backend"] in ("jax", "casadi"):
+            from .casadi_backend import CasadiModel
+            from .jax_backend import JaxModel
+            cls = {"jax": JaxModel, "casadi": CasadiModel}[manifest["backend"]]
+            info = {"key": manifest.get("key"), "cache": status, "path": str(path), "seconds": seconds,
+                    "method": manifest.get("method"), "ops": manifest.get("ops"), "n": manifest["n"],
+                    "build_id": manifest.get("build_id"), "robot_hash": prepared.robot_hash}
+            return cls(module, robot=source_robot, free=prepared.free, params=defaults,
+                       has_friction=any(link.actuator is not None for link in prepared.robot.links), info=info)
         kernel = NumpyKernel(module, defaults)
         width = None
     has_friction = any(link.actuator is not None for link in prepared.robot.links)

@@ -1,0 +1,335 @@
+r"""The CasADi backend: the kernels as ``casadi.Function`` objects.
+
+:func:`casadi_source` prints every :class:`~krondyn.codegen.program.Program`
+(CSE kept) as a Python function over CasADi symbols, and a ``functions()``
+that builds, from SX expressions of those kernels, the functions
+
+==============  =====================  =====================================
+name            inputs                 outputs
+==============  =====================  =====================================
+``M``           q, p                   M (n×n), eq. (28)
+``C``           q, qd, p               C (n×n), eq. (52)
+``g``           q, p                   g (n), eq. (45)
+``MCg``         q, qd, p               M, C, g
+``bias``        q, qd, p               C q̇ + g (n)
+``tau``         q, qd, qdd, p          τ (n), with friction
+``qdd``         q, qd, tau, p          q̈ (n): M q̈ = τ − C q̇ − g − τ_f by Cholesky
+``Mdot``        q, qd, p               Ṁ = C + Cᵀ (eq. 55)
+``dM_dq``       q, p                   ∂M/∂q (n×n², Definition 2)
+``friction``    qd, p                  τ_f (n)
+==============  =====================  =====================================
+
+``p`` is the vector of runtime parameters (``free=``; size 0 without), so a
+``casadi.Opti`` or ``nlpsol`` problem can take inertial parameters as
+decision variables. The functions are SX functions: they can be called on
+numbers, SX or MX, mapped over batches (``f.map(N)``), differentiated
+(``casadi.jacobian``), and turned into C by CasADi's own generator
+(``f.generate()``).
+
+The module is a real ``.py`` file (the cache, or ``krondyn export --lang
+casadi``) imported with importlib, and needs only CasADi.
+
+>>> from krondyn.codegen.jax_backend import _doc_programs
+>>> "def functions():" in casadi_source(_doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
+True
+"""
+from __future__ import annotations
+
+from ..errors import StateError
+from .jax_backend import _programs_used, floats_literal, kernel_args, kernel_source, names_literal, safe_text
+from .printers import Language
+from .program import Program, upper_index
+
+__all__ = ["casadi_source", "CasadiModel"]
+
+CASADI = Language("casadi", {"sin": "_ca.sin", "cos": "_ca.cos", "tan": "_ca.tan", "exp": "_ca.exp",
+                             "log": "_ca.log", "Abs": "_ca.fabs", "sqrt": "_ca.sqrt"}, power="**")
+
+
+def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
+                  param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
+                  header: list[str] | None = None) -> str:
+    """The source of the CasADi module of a model (arguments as
+    :func:`krondyn.codegen.jax_backend.jax_source`)."""
+    nk = dict(programs["kin"].groups)["k"]
+    title = (f"krondyn {safe_text(version)}: CasADi dynamics of {safe_text(robot_name)!r} (n = {n}); "
+             "generated, do not edit.")
+    doc = [title, ""] + [safe_text(ln) if ln else "" for ln in (header or [])] + [
+        "functions() returns a dict of casadi.Function (SX), each with inputs named q, qd, qdd, tau, p:",
+        "  M(q, p); C(q, qd, p); g(q, p); MCg(q, qd, p); bias(q, qd, p) = C qd + g;",
+        "  tau(q, qd, qdd, p); qdd(q, qd, tau, p) (Cholesky); Mdot(q, qd, p); dM_dq(q, p) (n x n*n);",
+        "  friction(qd, p). p holds the runtime parameters (PARAM_NAMES), size NP.",
+    ]
+    up = upper_index(n)
+    lines = ['"""' + "\n".join(doc) + '\n"""',
+             "import casadi as _ca",
+             "",
+             f"N = {n}",
+             f"NP = {m}",
+             f"NK = {nk}",
+             f"PARAM_NAMES = {names_literal(param_names)}",
+             f"PARAMS = {floats_literal(params) if params is not None else None}",
+             f"HAS_FRICTION = {bool(has_friction)}",
+             f"_UPPER = {tuple(up)!r}",
+             "",
+             "",
+             "def _stack(xs):",
+             "    return _ca.vertcat(*xs)",
+             "", ""]
+    names = _programs_used(programs)
+    for name in names:
+        lines.append(kernel_source(programs[name], CASADI, f"_{name}", "_stack", zero_out="_ca.SX(0, 1)"))
+        lines += ["", ""]
+    lines.append("KERNELS = {" + ", ".join(f"'{k}': _{k}" for k in names) + "}")
+    lines.append("KERNEL_ARGS = {" + ", ".join(f"'{k}': {kernel_args(programs[k])!r}" for k in names) + "}")
+    lines += ["", "", _FUNCTIONS]
+    return "\n".join(lines) + "\n"
+
+
+_FUNCTIONS = '''def _sym(mu):
+    out = _ca.SX(N, N)
+    for u, (i, j) in enumerate(_UPPER):
+        out[i, j] = mu[u]
+        out[j, i] = mu[u]
+    return out
+
+
+def _mat(c):
+    """Row-major N*N entries as an N x N matrix."""
+    return _ca.reshape(c, N, N).T
+
+
+def _friction_of(qd, p):
+    fr = _friction(p)
+    if not HAS_FRICTION or fr.numel() == 0:
+        return _ca.SX.zeros(N, 1)
+    visc, cpos, cneg = fr[0:N], fr[N:2 * N], fr[2 * N:3 * N]
+    return visc * qd + cpos * (qd > 0) + cneg * (qd < 0)
+
+
+def _cho_solve(A, b):
+    """Solve A x = b, A symmetric positive definite, by A = L L^T."""
+    L = [[None] * N for _ in range(N)]
+    for j in range(N):
+        s = A[j, j]
+        for k in range(j):
+            s = s - L[j][k] * L[j][k]
+        L[j][j] = _ca.sqrt(s)
+        for i in range(j + 1, N):
+            s = A[i, j]
+            for k in range(j):
+                s = s - L[i][k] * L[j][k]
+            L[i][j] = s / L[j][j]
+    y = [None] * N
+    for i in range(N):
+        s = b[i]
+        for k in range(i):
+            s = s - L[i][k] * y[k]
+        y[i] = s / L[i][i]
+    x = [None] * N
+    for i in reversed(range(N)):
+        s = y[i]
+        for k in range(i + 1, N):
+            s = s - L[k][i] * x[k]
+        x[i] = s / L[i][i]
+    return _ca.vertcat(*x)
+
+
+def expressions(q, qd, qdd, tau, p):
+    """SX expressions of every output, from SX symbols (column vectors)."""
+    k = _kin(q, p)
+    M = _sym(_M(k, p))
+    C = _mat(_C(k, qd, p))
+    g = _gk(k, p)
+    fr = _friction_of(qd, p)
+    bias = _tau(k, qd, _ca.SX.zeros(N, 1), p)
+    cols = []
+    for c in range(N):
+        e = _ca.DM.zeros(N, 1)
+        e[c] = 1.0
+        Cc = _mat(_C(k, e, p))
+        cols.append(Cc + Cc.T)
+    dM = _ca.SX(N, N * N)
+    for j in range(N):
+        for c in range(N):
+            dM[:, j * N + c] = cols[c][:, j]
+    return {"M": M, "C": C, "g": g, "bias": bias, "tau": _tau(k, qd, qdd, p) + fr,
+            "qdd": _cho_solve(M, tau - bias - fr), "Mdot": C + C.T, "dM_dq": dM, "friction": fr}
+
+
+def functions():
+    """A dict of casadi.Function: M, C, g, MCg, bias, tau, qdd, Mdot, dM_dq, friction."""
+    q, qd, qdd, tau = (_ca.SX.sym(s, N) for s in ("q", "qd", "qdd", "tau"))
+    p = _ca.SX.sym("p", NP)
+    e = expressions(q, qd, qdd, tau, p)
+    F = _ca.Function
+    return {
+        "M": F("M", [q, p], [e["M"]], ["q", "p"], ["M"]),
+        "C": F("C", [q, qd, p], [e["C"]], ["q", "qd", "p"], ["C"]),
+        "g": F("g", [q, p], [e["g"]], ["q", "p"], ["g"]),
+        "MCg": F("MCg", [q, qd, p], [e["M"], e["C"], e["g"]], ["q", "qd", "p"], ["M", "C", "g"]),
+        "bias": F("bias", [q, qd, p], [e["bias"]], ["q", "qd", "p"], ["bias"]),
+        "tau": F("tau", [q, qd, qdd, p], [e["tau"]], ["q", "qd", "qdd", "p"], ["tau"]),
+        "qdd": F("qdd", [q, qd, tau, p], [e["qdd"]], ["q", "qd", "tau", "p"], ["qdd"]),
+        "Mdot": F("Mdot", [q, qd, p], [e["Mdot"]], ["q", "qd", "p"], ["Mdot"]),
+        "dM_dq": F("dM_dq", [q, p], [e["dM_dq"]], ["q", "p"], ["dM_dq"]),
+        "friction": F("friction", [qd, p], [e["friction"]], ["qd", "p"], ["friction"]),
+    }
+'''
+
+#: method → (state argument names, number of outputs)
+_SIGNATURES = {"M": ("q",), "C": ("q", "qd"), "g": ("q",), "MCg": ("q", "qd"), "tau": ("q", "qd", "qdd"),
+               "qdd": ("q", "qd", "tau"), "Mdot": ("q", "qd"), "dM_dq": ("q",), "friction": ("qd",),
+               "bias": ("q", "qd")}
+_VECTORS = {"g", "tau", "qdd", "friction", "bias"}
+
+
+class CasadiModel:
+    r"""M, C, g, τ, q̈, Ṁ, ∂M/∂q as CasADi functions (from ``krondyn.compile(robot, backend="casadi")``).
+
+    :attr:`functions` maps a name (``M, C, g, MCg, bias, tau, qdd, Mdot,
+    dM_dq, friction``) to its ``casadi.Function``. The methods call them:
+    on CasADi symbols (SX or MX, column vectors of n entries) they return
+    symbols, for ``casadi.Opti`` / ``nlpsol``; on numbers — one state (n,)
+    or a batch (N, n), evaluated with ``Function.map`` — NumPy arrays shaped
+    like the C backend's. ``params=`` may be a symbol too.
+
+    Attributes
+    ----------
+    n : int
+    functions : dict of str → casadi.Function
+    module : module
+        The generated module.
+    free : tuple of str
+    params : ndarray, shape (m,)
+    """
+
+    backend = "casadi"
+
+    def __init__(self, module, *, robot, free, params, has_friction: bool, info: dict, functions=None):
+        import numpy as np
+        self.module = module
+        self.robot = robot
+        self.robot_name = robot.name
+        self.free = tuple(free)
+        self.n = module.N
+        self._defaults = np.array(params, dtype=float).reshape(-1)
+        self.has_friction = bool(has_friction)
+        self.info = dict(info)
+        self.functions = functions if functions is not None else module.functions()
+        self._maps: dict = {}
+
+    @property
+    def params(self):
+        import numpy as np
+        return np.array(self._defaults)
+
+    def with_params(self, params) -> "CasadiModel":
+        """The same functions with other default parameter values."""
+        import numpy as np
+        values = np.asarray(params, dtype=float).reshape(-1)
+        if values.shape != (len(self.free),):
+            raise ValueError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+        return CasadiModel(self.module, robot=self.robot, free=self.free, params=values,
+                           has_friction=self.has_friction, info=self.info, functions=self.functions)
+
+    def __repr__(self):
+        free = f", free={len(self.free)}" if self.free else ""
+        return f"<CasadiModel {self.robot_name!r} n={self.n}{free}>"
+
+    def _p(self, fn, params):
+        import casadi as ca
+        import numpy as np
+        if params is None:
+            if np.isnan(self._defaults).any():
+                missing = [nm for nm, v in zip(self.free, self._defaults) if np.isnan(v)]
+                raise StateError(f"{fn}: params: no value for {missing[0]}: pass params=")
+            return self._defaults
+        if isinstance(params, (ca.SX, ca.MX)):
+            return params
+        p = np.asarray(params, dtype=float)
+        if p.shape != (len(self.free),):
+            raise StateError(f"{fn}: params: expected {len(self.free)} values (the names in free)")
+        return p
+
+    def _call(self, fn, values, params):
+        import casadi as ca
+        import numpy as np
+        f = self.functions[fn]
+        p = self._p(fn, params)
+        if any(isinstance(v, (ca.SX, ca.MX)) for v in values) or isinstance(p, (ca.SX, ca.MX)):
+            out = f(*values, p)
+            return out
+        n = self.n
+        arrays = []
+        for name, v in zip(_SIGNATURES[fn], values):
+            a = np.asarray(v, dtype=float)
+            if a.ndim not in (1, 2) or a.shape[-1] != n:
+                raise StateError(f"{fn}: {name}: expected shape ({n},) or (N, {n}), got {a.shape}")
+            if arrays and a.shape != arrays[0].shape:
+                raise StateError(f"{fn}: {name}: expected shape {arrays[0].shape} like the first argument")
+            arrays.append(a)
+        if arrays[0].ndim == 1:
+            out = f(*arrays, p)
+            outs = out if isinstance(out, tuple) else (out,)
+            res = tuple(self._shape(fn, np.array(o), None, k) for k, o in enumerate(outs))
+        else:
+            N = arrays[0].shape[0]
+            key = (fn, N)
+            if key not in self._maps:
+                self._maps[key] = f.map(N)
+            out = self._maps[key](*[a.T for a in arrays], p)
+            outs = out if isinstance(out, tuple) else (out,)
+            res = tuple(self._shape(fn, np.array(o), N, k) for k, o in enumerate(outs))
+        return res if fn == "MCg" else res[0]
+
+    @staticmethod
+    def _shape(fn, a, N, k):
+        vector = fn in _VECTORS or (fn == "MCg" and k == 2)
+        if N is None:
+            return a.reshape(-1) if vector else a
+        if vector:                          # (n, N)
+            return a.T.copy()
+        rows, cols = a.shape                # (rows, N * cols per state)
+        return a.reshape(rows, N, cols // N).transpose(1, 0, 2).copy()
+
+    # ---- the methods
+    def M(self, q, *, params=None):
+        """Inertia matrix M(q), eq. (28); (n, n), (N, n, n), or a CasADi symbol."""
+        return self._call("M", (q,), params)
+
+    def C(self, q, qd, *, params=None):
+        """Coriolis matrix C(q, q̇), eq. (52)."""
+        return self._call("C", (q, qd), params)
+
+    def g(self, q, *, params=None):
+        """Gravity vector g(q), eq. (45)."""
+        return self._call("g", (q,), params)
+
+    def MCg(self, q, qd, *, params=None):
+        """(M, C, g) from one call."""
+        return self._call("MCg", (q, qd), params)
+
+    def bias(self, q, qd, *, params=None):
+        """C(q, q̇) q̇ + g(q) (no friction)."""
+        return self._call("bias", (q, qd), params)
+
+    def tau(self, q, qd, qdd, *, params=None):
+        """Inverse dynamics τ = M q̈ + C q̇ + g (+ friction)."""
+        return self._call("tau", (q, qd, qdd), params)
+
+    def qdd(self, q, qd, tau, *, params=None):
+        """Forward dynamics by a Cholesky factorisation written out in SX."""
+        return self._call("qdd", (q, qd, tau), params)
+
+    def Mdot(self, q, qd, *, params=None):
+        """Ṁ = C + Cᵀ (eq. 55)."""
+        return self._call("Mdot", (q, qd), params)
+
+    def dM_dq(self, q, *, params=None):
+        """∂M/∂q in the layout of Definition 2; (n, n²)."""
+        return self._call("dM_dq", (q,), params)
+
+    def friction(self, qd, *, params=None):
+        """Joint friction G²B q̇ + |G|Tc±."""
+        return self._call("friction", (qd,), params)

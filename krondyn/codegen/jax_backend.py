@@ -1,0 +1,423 @@
+r"""The JAX backend: the kernels as pure ``jax.numpy`` functions.
+
+:func:`generate_module` prints every :class:`~krondyn.codegen.program.Program`
+of the model (CSE kept: one Python assignment per temporary) as a function of
+one state on 0-d arrays, plus the methods M, C, g, MCg, τ, q̈, Ṁ, ∂M/∂q and
+friction built on them. The module is a real ``.py`` file (in the cache, or
+written by ``krondyn export --lang jax``), imported with importlib — never
+``exec`` of strings — and needs nothing but JAX: it can be vendored.
+
+Because the functions are pure ``jax.numpy``, they trace: ``jax.jit``,
+``jax.vmap``, ``jax.grad`` / ``jax.jacfwd`` and ``jax.lax.scan`` all work on
+them, on any device JAX has (there is no device-specific code). The runtime
+parameters (``free=``) are an ordinary input ``p``, so gradients with respect
+to inertial parameters come for free.
+
+Precision: with ``jax.config.update("jax_enable_x64", True)`` everything is
+float64 and agrees with the C backend to ~1e-13 relative. Without it JAX
+computes in float32: expect ~1e-6 relative on M, C, g and τ (a few 1e-5 on
+q̈, which solves with M), like any float32 code.
+
+:class:`JaxModel` wraps a loaded module with the interface of
+:class:`~krondyn.codegen.numeric_model.NumericModel`: one state (n,) or a
+batch (N, n) (through ``jax.vmap``), the keyword ``params=``.
+
+>>> from krondyn.codegen.jax_backend import jax_source
+>>> "def M(q, p=PARAMS):" in jax_source(_doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
+True
+"""
+from __future__ import annotations
+
+import math
+import re
+
+from ..errors import KrondynError, StateError
+from .printers import Language, to_source
+from .program import Program, upper_index
+
+__all__ = ["jax_source", "JaxModel", "kernel_args", "kernel_source", "require"]
+
+JAX = Language("jax", {"sin": "_jnp.sin", "cos": "_jnp.cos", "tan": "_jnp.tan", "exp": "_jnp.exp",
+                       "log": "_jnp.log", "Abs": "_jnp.abs", "sqrt": "_jnp.sqrt"}, power="**")
+
+#: kernels whose arguments are known (the C backend's table); others are inferred
+_ORDER = ("k", "q", "qd", "qdd", "p")
+
+
+def require(module: str, extra: str):
+    """Import *module* or raise a one-line KrondynError naming the extra to install."""
+    import importlib
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise KrondynError(f"backend={extra!r} needs the {module} package: pip install 'krondyn[{extra}]'") from None
+
+
+def kernel_args(prog: Program) -> tuple[str, ...]:
+    """The input arrays of kernel *prog*, in order: the C backend's table where
+    it has the kernel, else the arrays the program's symbols name (k, q, q̇, q̈, p)."""
+    from .c_backend import KERNEL_ARGS
+    if prog.name in KERNEL_ARGS:
+        return tuple(KERNEL_ARGS[prog.name])
+    arrays = {a for a, _ in prog.symbols.values()}
+    return tuple(a for a in _ORDER if a in arrays and (a == "p" or prog.uses(a)))
+
+
+def _used(prog: Program) -> set:
+    used = set()
+    for _, e in prog.temps:
+        used |= e.free_symbols
+    for e in prog.outputs:
+        used |= e.free_symbols
+    return used
+
+
+def kernel_source(prog: Program, lang: Language, fname: str, stack: str, *, zero_out: str | None = None) -> str:
+    """One kernel as a Python function of arrays indexed per entry.
+
+    Parameters
+    ----------
+    prog : Program
+    lang : Language
+        How functions are spelled (``_jnp.sin``, ``_ca.sin``).
+    fname : str
+        The function's name.
+    stack : str
+        The function that turns the list of outputs into one vector.
+    zero_out : str, optional
+        What to return for a program without outputs.
+    """
+    syms = prog.symbols
+
+    def sym(s):
+        arr, i = syms[s]
+        return f"t{i}" if arr == "t" else f"{arr}{i}"
+    args = kernel_args(prog)
+    used = _used(prog)
+    lines = [f"def {fname}({', '.join(args)}):"]
+    for a in args:
+        for i in sorted({i for s, (arr, i) in syms.items() if arr == a and s in used}):
+            lines.append(f"    {a}{i} = {a}[{i}]")
+    for s, e in prog.temps:
+        lines.append(f"    {sym(s)} = {to_source(e, lang, sym)}")
+    if prog.outputs:
+        outs = ", ".join(to_source(e, lang, sym) for e in prog.outputs)
+        lines.append(f"    return {stack}([{outs}])")
+    else:
+        lines.append(f"    return {zero_out}")
+    return "\n".join(lines)
+
+
+def safe_text(text: str) -> str:
+    """*text* reduced to characters that cannot end a docstring or a comment."""
+    return re.sub(r"[^A-Za-z0-9_.+\- ]", "_", str(text))[:200]
+
+
+def names_literal(names) -> str:
+    """A tuple literal of parameter names (identifiers only, checked)."""
+    for name in names:
+        if not str(name).isidentifier():
+            raise KrondynError(f"free: {safe_text(name)!r} is not an identifier")
+    return "(" + "".join(f"'{name}', " for name in names) + ")"
+
+
+def floats_literal(values) -> str:
+    out = []
+    for v in values:
+        v = float(v)
+        out.append("float('nan')" if math.isnan(v) else repr(v))
+    return "(" + "".join(f"{v}, " for v in out) + ")"
+
+
+def _programs_used(programs: dict) -> list[str]:
+    """Kernel names in a stable order: the known ones first."""
+    known = [k for k in ("kin", "g", "M", "gk", "C", "tau", "friction") if k in programs]
+    return known + sorted(k for k in programs if k not in known)
+
+
+def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
+               param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
+               header: list[str] | None = None) -> str:
+    """The source of the JAX module of a model.
+
+    Parameters
+    ----------
+    programs : dict of str → Program
+        From :func:`krondyn.codegen.spatial.spatial_programs` (every program
+        of the dict becomes a kernel ``_<name>``, listed in ``KERNELS``).
+    n, m : int
+        Joints and runtime parameters.
+    params : sequence of float, optional
+        Default values of the runtime parameters written into the module as
+        ``PARAMS`` (standalone export); None leaves ``PARAMS = None`` and
+        every call passes ``p``.
+    header : list of str, optional
+        Extra docstring lines (already sanitised).
+    """
+    nk = dict(programs["kin"].groups)["k"]
+    title = f"krondyn {safe_text(version)}: JAX dynamics of {safe_text(robot_name)!r} (n = {n}); generated, do not edit."
+    doc = [title, ""] + [safe_text(ln) if ln else "" for ln in (header or [])] + [
+        "Pure jax.numpy: jit, vmap, grad, jacfwd and lax.scan work on every function.",
+        "Enable float64 with jax.config.update('jax_enable_x64', True) (float32 otherwise).",
+        "Functions take one state (arrays of shape (n,)) and p, the runtime parameters:",
+        "  M(q, p) (n, n); C(q, qd, p) (n, n); g(q, p) (n,); MCg(q, qd, p); tau(q, qd, qdd, p) (n,);",
+        "  qdd(q, qd, tau, p) (n,) by Cholesky; Mdot(q, qd, p) (n, n); dM_dq(q, p) (n, n*n); friction(qd, p) (n,).",
+        "Batches: jax.vmap(M, in_axes=(0, None)).",
+    ]
+    up = upper_index(n)
+    sym_idx = [0] * (n * n)
+    for u, (i, j) in enumerate(up):
+        sym_idx[i * n + j] = u
+        sym_idx[j * n + i] = u
+    lines = ['"""' + "\n".join(doc) + '\n"""',
+             "import jax as _jax",
+             "import jax.numpy as _jnp",
+             "import jax.scipy.linalg as _jsl",
+             "",
+             f"N = {n}",
+             f"NP = {m}",
+             f"NK = {nk}",
+             f"PARAM_NAMES = {names_literal(param_names)}",
+             f"PARAMS = {floats_literal(params) if params is not None else None}",
+             f"HAS_FRICTION = {bool(has_friction)}",
+             f"_SYM = {tuple(sym_idx)!r}",
+             "",
+             "",
+             "def _stack(xs):",
+             "    return _jnp.stack([_jnp.asarray(x) for x in xs])",
+             "", ""]
+    names = _programs_used(programs)
+    for name in names:
+        lines.append(kernel_source(programs[name], JAX, f"_{name}", "_stack", zero_out="_jnp.zeros(0)"))
+        lines += ["", ""]
+    lines.append("KERNELS = {" + ", ".join(f"'{k}': _{k}" for k in names) + "}")
+    lines.append("KERNEL_ARGS = {" + ", ".join(f"'{k}': {kernel_args(programs[k])!r}" for k in names) + "}")
+    lines += ["", "", _METHODS]
+    return "\n".join(lines) + "\n"
+
+
+_METHODS = '''def _p(p):
+    if p is None:
+        if NP:
+            raise ValueError("p: this model has runtime parameters " + ", ".join(PARAM_NAMES) + ": pass p")
+        return _jnp.zeros(0)
+    return _jnp.asarray(p)
+
+
+def _sym(mu):
+    return mu[_jnp.asarray(_SYM)].reshape(N, N)
+
+
+def M(q, p=PARAMS):
+    """Inertia matrix M(q) (eq. 28), shape (N, N)."""
+    p = _p(p)
+    return _sym(_M(_kin(q, p), p))
+
+
+def C(q, qd, p=PARAMS):
+    """Coriolis matrix C(q, qd) (eq. 52), shape (N, N)."""
+    p = _p(p)
+    return _C(_kin(q, p), qd, p).reshape(N, N)
+
+
+def g(q, p=PARAMS):
+    """Gravity vector g(q) (eq. 45), shape (N,)."""
+    return _g(q, _p(p))
+
+
+def MCg(q, qd, p=PARAMS):
+    """(M, C, g) sharing the kinematic stage."""
+    p = _p(p)
+    k = _kin(q, p)
+    return _sym(_M(k, p)), _C(k, qd, p).reshape(N, N), _gk(k, p)
+
+
+def friction(qd, p=PARAMS):
+    """Joint friction G^2 B qd + |G| Tc+- (0 at rest), shape (N,)."""
+    fr = _friction(_p(p)).reshape(3, N)
+    return fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
+
+
+def tau(q, qd, qdd, p=PARAMS):
+    """Inverse dynamics M qdd + C qd + g (+ friction), shape (N,)."""
+    p = _p(p)
+    t = _tau(_kin(q, p), qd, qdd, p)
+    if HAS_FRICTION:
+        t = t + friction(qd, p)
+    return t
+
+
+def qdd(q, qd, tau_, p=PARAMS):
+    """Forward dynamics: M qdd = tau - C qd - g - friction, by a Cholesky solve."""
+    p = _p(p)
+    k = _kin(q, p)
+    b = tau_ - _tau(k, qd, _jnp.zeros_like(qd), p)
+    if HAS_FRICTION:
+        b = b - friction(qd, p)
+    return _jsl.cho_solve(_jsl.cho_factor(_sym(_M(k, p)), lower=True), b)
+
+
+def Mdot(q, qd, p=PARAMS):
+    """Mdot = C + C^T (eq. 55), shape (N, N)."""
+    c = C(q, qd, p)
+    return c + c.T
+
+
+def dM_dq(q, p=PARAMS):
+    """dM/dq in the layout of Definition 2: column j N + k holds dM[:, j]/dq_k; shape (N, N*N)."""
+    p = _p(p)
+    k = _kin(q, p)
+    cs = _jax.vmap(lambda e: _C(k, e, p).reshape(N, N))(_jnp.eye(N, dtype=_jnp.result_type(q, float)))
+    d = cs + _jnp.swapaxes(cs, 1, 2)
+    return _jnp.transpose(d, (1, 2, 0)).reshape(N, N * N)
+'''
+
+
+class JaxModel:
+    r"""M, C, g, τ, q̈, Ṁ, ∂M/∂q as JAX functions (from ``krondyn.compile(robot, backend="jax")``).
+
+    Every method takes one state, shape (n,), or a batch, shape (N, n)
+    (mapped with ``jax.vmap``), and the keyword ``params`` (the runtime
+    parameters named in :attr:`free`, shape (m,), default :attr:`params`),
+    and returns JAX arrays. The methods are traceable: wrap them in
+    ``jax.jit``, ``jax.grad`` (also with respect to ``params``),
+    ``jax.jacfwd``, ``jax.lax.scan``. Results are float64 when
+    ``jax_enable_x64`` is on, else float32.
+
+    ``kernels`` holds every generated kernel of the module (raw flat
+    outputs), including programs that have no method here.
+
+    Attributes
+    ----------
+    n : int
+    robot : Robot
+    backend : str
+        ``"jax"``.
+    free : tuple of str
+    params : ndarray, shape (m,)
+    has_friction : bool
+    module : module
+        The generated module (also usable on its own).
+    info : dict
+    """
+
+    backend = "jax"
+
+    def __init__(self, module, *, robot, free, params, has_friction: bool, info: dict):
+        import numpy as np
+        self.module = module
+        self.robot = robot
+        self.robot_name = robot.name
+        self.free = tuple(free)
+        self.n = module.N
+        self._defaults = np.array(params, dtype=float).reshape(-1)
+        self.has_friction = bool(has_friction)
+        self.info = dict(info)
+        self.kernels = dict(module.KERNELS)
+
+    @property
+    def params(self):
+        import numpy as np
+        return np.array(self._defaults)
+
+    def with_params(self, params) -> "JaxModel":
+        """The same functions with other default parameter values."""
+        import numpy as np
+        values = np.asarray(params, dtype=float).reshape(-1)
+        if values.shape != (len(self.free),):
+            raise ValueError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+        return JaxModel(self.module, robot=self.robot, free=self.free, params=values,
+                        has_friction=self.has_friction, info=self.info)
+
+    def __repr__(self):
+        free = f", free={len(self.free)}" if self.free else ""
+        return f"<JaxModel {self.robot_name!r} n={self.n}{free}>"
+
+    # ---- argument handling
+    def _p(self, fn, params):
+        import jax.numpy as jnp
+        import numpy as np
+        m = len(self.free)
+        if params is None:
+            if np.isnan(self._defaults).any():
+                missing = [nm for nm, v in zip(self.free, self._defaults) if np.isnan(v)]
+                raise StateError(f"{fn}: params: no value for {missing[0]}: pass params=")
+            return jnp.asarray(self._defaults)
+        p = jnp.asarray(params)
+        if p.shape != (m,):
+            raise StateError(f"{fn}: params: expected {m} values (the names in free), got shape {p.shape}")
+        return p
+
+    def _states(self, fn, names, values):
+        import jax.numpy as jnp
+        out, shape = [], None
+        for name, x in zip(names, values):
+            try:
+                a = jnp.asarray(x)
+            except TypeError:
+                raise StateError(f"{fn}: {name}: not an array of numbers") from None
+            if a.ndim not in (1, 2) or a.shape[-1] != self.n:
+                raise StateError(f"{fn}: {name}: expected shape ({self.n},) or (N, {self.n}), got {a.shape}")
+            if shape is None:
+                shape = a.shape
+            elif a.shape != shape:
+                raise StateError(f"{fn}: {name}: expected shape {shape} like the first argument")
+            if not jnp.issubdtype(a.dtype, jnp.floating):
+                a = a.astype(jnp.result_type(float))
+            out.append(a)
+        return out
+
+    def _call(self, fn, names, values, params):
+        import jax
+        states = self._states(fn, names, values)
+        p = self._p(fn, params)
+        f = getattr(self.module, fn)
+        if states[0].ndim == 1:
+            return f(*states, p)
+        return jax.vmap(f, in_axes=(0,) * len(states) + (None,))(*states, p)
+
+    # ---- the methods
+    def M(self, q, *, params=None):
+        """Inertia matrix M(q), eq. (28); shape (n, n) or (N, n, n)."""
+        return self._call("M", ("q",), (q,), params)
+
+    def C(self, q, qd, *, params=None):
+        """Coriolis/centrifugal matrix C(q, q̇), eq. (52); shape (n, n) or (N, n, n)."""
+        return self._call("C", ("q", "qd"), (q, qd), params)
+
+    def g(self, q, *, params=None):
+        """Gravity vector g(q), eq. (45); shape (n,) or (N, n)."""
+        return self._call("g", ("q",), (q,), params)
+
+    def MCg(self, q, qd, *, params=None):
+        """(M, C, g) from one call."""
+        return self._call("MCg", ("q", "qd"), (q, qd), params)
+
+    def tau(self, q, qd, qdd, *, params=None):
+        """Inverse dynamics τ = M q̈ + C q̇ + g (+ friction); shape (n,) or (N, n)."""
+        return self._call("tau", ("q", "qd", "qdd"), (q, qd, qdd), params)
+
+    def qdd(self, q, qd, tau, *, params=None):
+        """Forward dynamics by a Cholesky solve (``jax.scipy.linalg.cho_solve``); shape (n,) or (N, n)."""
+        return self._call("qdd", ("q", "qd", "tau"), (q, qd, tau), params)
+
+    def Mdot(self, q, qd, *, params=None):
+        """Ṁ = C + Cᵀ (eq. 55); shape (n, n) or (N, n, n)."""
+        return self._call("Mdot", ("q", "qd"), (q, qd), params)
+
+    def dM_dq(self, q, *, params=None):
+        """∂M/∂q in the layout of Definition 2; shape (n, n²) or (N, n, n²)."""
+        return self._call("dM_dq", ("q",), (q,), params)
+
+    def friction(self, qd, *, params=None):
+        """Joint friction G²B q̇ + |G|Tc±; shape (n,) or (N, n)."""
+        return self._call("friction", ("qd",), (qd,), params)
+
+
+def _doc_programs():
+    """Programs of the planar 2R arm (for the doctests)."""
+    import krondyn
+    from .prepare import prepare
+    from .spatial import spatial_programs
+    prepared = prepare(krondyn.load("planar2r"), None, options="doc")
+    return spatial_programs(prepared.robot, prepared.free)
