@@ -1,4 +1,4 @@
-"""``krondyn export ROBOT --lang c|python|octave|julia --output DIR``: standalone source for M, C, g, tau."""
+"""``krondyn export ROBOT --lang c|python|octave|julia|jax|casadi --output DIR``: standalone source for M, C, g, tau."""
 from __future__ import annotations
 
 from . import robot_arguments
@@ -7,7 +7,7 @@ from . import robot_arguments
 def add_parser(sub, name):
     p = sub.add_parser(name, help="write standalone source code for M, C, g and tau")
     robot_arguments(p)
-    p.add_argument("--lang", required=True, choices=["c", "python", "octave", "julia"], help="target language")
+    p.add_argument("--lang", required=True, choices=["c", "python", "octave", "julia", "jax", "casadi"], help="target language")
     p.add_argument("--output", required=True, metavar="DIR", help="directory to write to (created if needed)")
     p.add_argument("--free", metavar="NAMES",
                    help="comma-separated parameters kept as a runtime argument p, or 'inertial' "

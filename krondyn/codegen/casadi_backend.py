@@ -333,3 +333,11 @@ class CasadiModel:
     def friction(self, qd, *, params=None):
         """Joint friction G²B q̇ + |G|Tc±."""
         return self._call("friction", (qd,), params)
+
+
+def export_files(programs, n, m, ident, header, has_friction, *, prepared, version) -> dict:
+    """``krondyn export --lang casadi``: ``<ident>_casadi.py``, the module
+    (``functions()``) with the robot's parameter values as ``PARAMS``."""
+    text = casadi_source(programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
+                         params=prepared.defaults, has_friction=has_friction, header=header)
+    return {f"{ident}_casadi.py": text}

@@ -23,8 +23,8 @@ from .program import Program, upper_index
 
 __all__ = ["export", "LANGUAGES"]
 
-LANGUAGES = ("c", "python", "octave", "julia")
-Language = Literal["c", "python", "octave", "julia"]
+LANGUAGES = ("c", "python", "octave", "julia", "jax", "casadi")
+Language = Literal["c", "python", "octave", "julia", "jax", "casadi"]
 
 
 def _ident(name: str) -> str:
@@ -66,6 +66,8 @@ def _header_lines(robot: Robot, prepared, version: str, lang: str, has_friction:
     lines.append("")
     if lang == "c":
         lines += [f"Arrays are row-major: M[i*{n} + j] = M_ij (0-based).", "Functions:"]
+    elif lang in ("jax", "casadi"):
+        lines += ["0-based indices; M[i, j] = M_ij.", "Functions:"]
     elif lang == "python":
         lines += ["Functions take sequences of floats and return lists (M as a list of rows).", "Functions:"]
     else:
@@ -115,7 +117,8 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
         programs = spatial_programs(prepared.robot, prepared.free)
         has_friction = any(link.actuator is not None for link in robot.links)
         header = _header_lines(robot, prepared, __version__, lang, has_friction)
-        writer = {"c": _c, "python": _python, "octave": _octave, "julia": _julia}[lang]
+        writer = {"c": _c, "python": _python, "octave": _octave, "julia": _julia}.get(lang) \
+            or _module_writer(lang, prepared, __version__)
         files = writer(programs, robot.n, len(prepared.free), ident, header, has_friction)
         out.mkdir(parents=True, exist_ok=True)
         written = []
@@ -126,6 +129,15 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
             os.replace(tmp, path)
             written.append(path)
     return written
+
+
+def _module_writer(lang, prepared, version):
+    """The JAX / CasADi writers (a Python module each, in their backend modules)."""
+    from .casadi_backend import export_files as casadi_files
+    from .jax_backend import export_files as jax_files
+    write = {"jax": jax_files, "casadi": casadi_files}[lang]
+    return lambda programs, n, m, ident, header, fr: write(programs, n, m, ident, header, fr,
+                                                           prepared=prepared, version=version)
 
 
 # --------------------------------------------------------------------------- C

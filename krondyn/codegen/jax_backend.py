@@ -109,8 +109,10 @@ def kernel_source(prog: Program, lang: Language, fname: str, stack: str, *, zero
 
 
 def safe_text(text: str) -> str:
-    """*text* reduced to characters that cannot end a docstring or a comment."""
-    return re.sub(r"[^A-Za-z0-9_.+\- ]", "_", str(text))[:200]
+    """*text* as docstring text: printable ASCII without quotes or backslashes
+    (quotes become backquotes, anything else ``_``), at most 200 characters."""
+    text = str(text).replace("'", "`").replace('"', "`")
+    return re.sub(r"[^A-Za-z0-9 .,:;()\[\]{}=+\-*/<>^_#|!?%&@~`]", "_", text)[:200]
 
 
 def names_literal(names) -> str:
@@ -421,3 +423,11 @@ def _doc_programs():
     from .spatial import spatial_programs
     prepared = prepare(krondyn.load("planar2r"), None, options="doc")
     return spatial_programs(prepared.robot, prepared.free)
+
+
+def export_files(programs, n, m, ident, header, has_friction, *, prepared, version) -> dict:
+    """``krondyn export --lang jax``: ``<ident>_jax.py``, the module with the
+    robot's parameter values as the default ``p`` (``PARAMS``)."""
+    text = jax_source(programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
+                      params=prepared.defaults, has_friction=has_friction, header=header)
+    return {f"{ident}_jax.py": text}

@@ -1,0 +1,259 @@
+"""The JAX backend (``compile(robot, backend="jax")``): every method against
+the C backend to 1e-12 on the built-ins and on random chains, vmap batches
+against single states, ``jax.jacfwd(tau)`` against central differences and
+Pinocchio's ``computeRNEADerivatives``, ``jax.grad`` with respect to free
+inertial parameters against central differences, a ``lax.scan`` RK4 rollout
+against the same rollout on the C backend, float32 precision, the exported
+standalone module, and the error without JAX."""
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+import krondyn
+from engines import assert_close, dh_numbers, pinocchio_from_dh, random_states
+
+import jax  # a test dependency (pyproject [test]): never skipped
+import jax.numpy as jnp
+import pinocchio as pin
+
+jax.config.update("jax_enable_x64", True)
+
+ROBOTS = list(krondyn.builtin_names())
+
+
+def _load(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.PhysicalWarning)
+        return krondyn.load(name)
+
+
+def random_chain(seed: int, n: int):
+    """A seeded random DH chain (standard or modified; revolute and prismatic joints)."""
+    from krondyn.io.robotfile import robot_from_mapping
+    rng = np.random.default_rng(seed)
+    links = []
+    for _ in range(n):
+        a, b = rng.uniform(0.01, 1.0, 2)
+        c = rng.uniform(abs(a - b) + 0.005, a + b - 0.001)
+        Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        I = Q @ np.diag([a, b, c]) @ Q.T
+        links.append(dict(joint=str(rng.choice(["revolute", "revolute", "prismatic"])),
+                          theta=float(rng.uniform(-1, 1)), d=float(rng.uniform(-1, 1)),
+                          a=float(rng.uniform(-1, 1)),
+                          alpha=str(rng.choice(["pi/2", "-pi/2", "0"])) if rng.random() < 0.5 else float(rng.uniform(-3, 3)),
+                          mass=float(rng.uniform(0.1, 10)), com=rng.uniform(-1, 1, 3).tolist(),
+                          inertia=[I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]))
+    return robot_from_mapping(dict(name=f"random{seed}", convention=str(rng.choice(["standard", "modified"])),
+                                   gravity=rng.uniform(-10, 10, 3).tolist(), links=links))
+
+
+CHAINS = [(1, 2), (2, 4), (3, 6)]
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("jax-cache")
+
+
+@pytest.fixture(scope="module")
+def models(cache_dir):
+    out = {}
+
+    def get(key, free=None):
+        if (key, free) not in out:
+            robot = random_chain(*key) if isinstance(key, tuple) else _load(key)
+            out[key, free] = (krondyn.compile(robot, "c", free=free, cache_dir=cache_dir, quiet=True),
+                              krondyn.compile(robot, "jax", free=free, cache_dir=cache_dir, quiet=True))
+        return out[key, free]
+    return get
+
+
+METHODS = [("M", 1), ("C", 2), ("g", 1), ("tau", 3), ("qdd", 3), ("Mdot", 2), ("dM_dq", 1)]
+
+
+def _jitted(model):
+    return {name: jax.jit(getattr(model, name)) for name, _ in METHODS + [("MCg", 2)]}
+
+
+@pytest.mark.parametrize("key", ROBOTS + CHAINS, ids=str)
+def test_every_method_equals_the_c_backend(models, key):
+    c, j = models(key)
+    f = _jitted(j)
+    for q, qd, qdd in random_states(c.n, 4, seed=7):
+        args = (q, qd, qdd)
+        for name, k in METHODS:
+            assert_close(f[name](*args[:k]), getattr(c, name)(*args[:k]), rtol=1e-12, what=f"{key} {name}")
+        for a, b, what in zip(f["MCg"](q, qd), c.MCg(q, qd), "MCg"):
+            assert_close(a, b, rtol=1e-12, what=f"{key} MCg {what}")
+        assert_close(j.friction(qd), c.friction(qd), rtol=1e-12, what=f"{key} friction")
+    assert f["M"](q).dtype == jnp.float64
+
+
+def test_friction_puma(models):
+    c, j = models("puma560")
+    assert j.has_friction
+    qd = np.array([1.5, -0.5, 0.0, 2.0, -1.0, 0.3])
+    assert np.any(c.friction(qd) != 0)
+    assert_close(j.friction(qd), c.friction(qd), rtol=1e-14)
+    q, qdd = np.full(6, 0.3), np.full(6, -0.2)
+    assert_close(j.qdd(q, qd, c.tau(q, qd, qdd)), qdd, rtol=1e-12)
+
+
+@pytest.mark.parametrize("key", ["panda", "puma560", (2, 4)], ids=str)
+def test_vmap_batch_equals_single(models, key):
+    c, j = models(key)
+    rng = np.random.default_rng(3)
+    Q, QD, QDD = (rng.uniform(-2, 2, (6, c.n)) for _ in range(3))
+    for name, k in METHODS:
+        args = (Q, QD, QDD)[:k]
+        batch = getattr(j, name)(*args)                         # the model maps with vmap
+        explicit = jax.vmap(getattr(j.module, name), in_axes=(0,) * k + (None,))(*args, jnp.asarray(j.params))
+        singles = np.stack([np.asarray(getattr(j, name)(*(a[i] for a in args))) for i in range(6)])
+        np.testing.assert_array_equal(np.asarray(batch), np.asarray(explicit))
+        assert_close(batch, singles, rtol=1e-14, what=name)
+        assert_close(batch, getattr(c, name)(*args), rtol=1e-12, what=f"{name} vs C batch")
+
+
+@pytest.mark.parametrize("name", ["panda", "paper-3link"])
+def test_jacfwd_tau_equals_pinocchio_rnea_derivatives_and_differences(models, name):
+    c, j = models(name)
+    robot = _load(name)
+    pm = pinocchio_from_dh(*dh_numbers(robot))
+    pd = pm.createData()
+    jac = jax.jit(jax.jacfwd(j.tau, argnums=(0, 1, 2)))
+    for q, qd, qdd in random_states(c.n, 3, seed=11):
+        dq, dv, da = (np.asarray(x) for x in jac(q, qd, qdd))
+        r_dq, r_dv, r_da = (np.array(x) for x in pin.computeRNEADerivatives(pm, pd, q, qd, qdd))
+        r_da = np.triu(r_da) + np.triu(r_da, 1).T
+        assert_close(dq, r_dq, rtol=1e-11, what="dtau/dq vs Pinocchio")
+        assert_close(dv, r_dv, rtol=1e-11, what="dtau/dqd vs Pinocchio")
+        assert_close(da, r_da, rtol=1e-11, what="dtau/dqdd = M vs Pinocchio")
+        # central differences on the C backend
+        h = 1e-6
+        for k in range(c.n):
+            e = np.zeros(c.n)
+            e[k] = h
+            fd = (c.tau(q + e, qd, qdd) - c.tau(q - e, qd, qdd)) / (2 * h)
+            assert_close(dq[:, k], fd, rtol=1e-7, floor=np.abs(dq).max(), what=f"dtau/dq{k} vs differences")
+
+
+def test_grad_wrt_free_inertial_parameters_equals_finite_differences(models):
+    c, j = models("paper-3link", "inertial")
+    p0 = j.params
+    assert len(p0) == 30
+    rng = np.random.default_rng(5)
+    q, qd, qdd = (np.stack(s) for s in zip(*[rng.uniform(-1.5, 1.5, (3, 3)) for _ in range(4)]))
+
+    def loss(p):
+        tau = j.tau(q, qd, qdd, params=p)                   # a batch of 4 (vmap)
+        acc = j.qdd(q, qd, tau * 0.9, params=p)
+        return jnp.sum(tau ** 2) + jnp.sum(jnp.sin(acc))
+
+    grad = np.asarray(jax.jit(jax.grad(loss))(jnp.asarray(p0)))
+
+    def loss_c(p):
+        tau = c.tau(q, qd, qdd, params=p)
+        return float(np.sum(tau ** 2) + np.sum(np.sin(c.qdd(q, qd, tau * 0.9, params=p))))
+    assert abs(float(loss(jnp.asarray(p0))) - loss_c(p0)) <= 1e-12 * abs(loss_c(p0))
+    fd = np.empty_like(p0)
+    for k in range(len(p0)):
+        h = 1e-6 * max(abs(p0[k]), 1e-2)
+        e = np.zeros_like(p0)
+        e[k] = h
+        fd[k] = (loss_c(p0 + e) - loss_c(p0 - e)) / (2 * h)
+    assert_close(grad, fd, rtol=1e-6, what="dloss/dp vs central differences")
+
+
+def test_lax_scan_rk4_rollout_equals_the_c_backend(models):
+    c, j = models("paper-3link")
+    dt, steps = 1e-3, 300
+    tau = np.array([1.0, -0.5, 0.2])
+
+    def f(x):
+        return jnp.concatenate([x[3:], j.qdd(x[:3], x[3:], tau)])
+
+    def step(x, _):
+        k1 = f(x)
+        k2 = f(x + dt / 2 * k1)
+        k3 = f(x + dt / 2 * k2)
+        k4 = f(x + dt * k3)
+        return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), None
+    x0 = np.array([0.1, 0.2, 0.3, 0.0, 0.0, 0.0])
+    xT, _ = jax.jit(lambda x: jax.lax.scan(step, x, None, length=steps))(x0)
+
+    def fc(x):
+        return np.concatenate([x[3:], c.qdd(x[:3], x[3:], tau)])
+    x = x0.copy()
+    for _ in range(steps):
+        k1 = fc(x)
+        k2 = fc(x + dt / 2 * k1)
+        k3 = fc(x + dt / 2 * k2)
+        k4 = fc(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    assert_close(xT, x, rtol=1e-11)
+    assert np.abs(x - x0).max() > 0.01
+
+
+def test_params_errors_and_repr(cache_dir):
+    robot = _load("planar2r")
+    j = krondyn.compile(robot, "jax", free=["m2"], cache_dir=cache_dir, quiet=True)
+    assert j.free == ("m2",) and "JaxModel" in repr(j)
+    with pytest.raises(krondyn.StateError, match="params: expected 1 values"):
+        j.M(np.zeros(2), params=[1.0, 2.0])
+    with pytest.raises(krondyn.StateError, match=r"q: expected shape \(2,\) or \(N, 2\)"):
+        j.M(np.zeros(3))
+    c = krondyn.compile(robot, "c", free=["m2"], cache_dir=cache_dir, quiet=True)
+    for p in ([0.5], [2.0]):
+        assert_close(j.M(np.array([0.3, 0.4]), params=p), c.M(np.array([0.3, 0.4]), params=p), rtol=1e-14)
+    assert_close(j.with_params([2.0]).M(np.array([0.3, 0.4])), c.M(np.array([0.3, 0.4]), params=[2.0]),
+                 rtol=1e-14)
+
+
+def test_float32_precision_without_x64():
+    """Without jax_enable_x64 the results are float32, within the documented 1e-5."""
+    code = ("import numpy as np, krondyn, jax.numpy as jnp\n"
+            "r = krondyn.load('panda')\n"
+            "j = krondyn.compile(r, 'jax', quiet=True); c = krondyn.compile(r, 'c', quiet=True)\n"
+            "q, qd, qdd = np.random.default_rng(0).uniform(-2, 2, (3, 7))\n"
+            "M = j.M(q); t = j.tau(q, qd, qdd); a = j.qdd(q, qd, c.tau(q, qd, qdd))\n"
+            "err = lambda x, y: float(np.abs(np.asarray(x, float) - y).max() / np.abs(y).max())\n"
+            "print(M.dtype, err(M, c.M(q)), err(t, c.tau(q, qd, qdd)), err(a, qdd))\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    dtype, eM, et, ea = proc.stdout.split()
+    assert dtype == "float32"
+    assert float(eM) < 1e-6 and float(et) < 1e-5 and float(ea) < 1e-4
+    assert max(float(eM), float(et)) > 1e-12       # really float32
+
+
+def test_without_jax_a_one_line_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "jax", None)
+    with pytest.raises(krondyn.KrondynError, match=r"pip install 'krondyn\[jax\]'") as err:
+        krondyn.compile(_load("planar2r"), "jax", cache=False, quiet=True)
+    assert "\n" not in str(err.value)
+
+
+def test_exported_module_runs_without_krondyn(tmp_path, models):
+    c, _ = models("puma560")
+    from krondyn.codegen.export import export
+    files = export(_load("puma560"), "jax", tmp_path, quiet=True)
+    assert [f.name for f in files] == ["puma560_jax.py"]
+    q, qd, qdd = (np.round(x, 6) for x in next(random_states(6, 1, seed=2)))
+    code = ("import sys\nsys.modules['krondyn'] = None\n"
+            f"sys.path.insert(0, {str(tmp_path)!r})\n"
+            "import jax; jax.config.update('jax_enable_x64', True)\n"
+            "import numpy as np, puma560_jax as m\n"
+            f"q, qd, qdd = np.array({q.tolist()}), np.array({qd.tolist()}), np.array({qdd.tolist()})\n"
+            "t = jax.jit(m.tau)(q, qd, qdd)\n"
+            "M = m.M(q); a = m.qdd(q, qd, t)\n"
+            "print(' '.join(repr(float(x)) for x in list(np.ravel(t)) + list(np.ravel(M)) + list(np.ravel(a))))\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                          cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    vals = np.array([float(x) for x in proc.stdout.split()])
+    assert_close(vals[:6], c.tau(q, qd, qdd), rtol=1e-12, what="tau")
+    assert_close(vals[6:42], c.M(q).ravel(), rtol=1e-12, what="M")
+    assert_close(vals[42:], qdd, rtol=1e-10, what="qdd")
