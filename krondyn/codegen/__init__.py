@@ -29,7 +29,7 @@ from .numeric_model import NumericModel
 
 __all__ = ["compile", "CompileRequest", "NumericModel", "CompilerWarning", "CacheWarning", "BACKENDS", "METHODS"]
 
-Backend = Literal["c", "numpy"]
+Backend = Literal["c", "numpy", "jax", "casadi"]
 Method = Literal["spatial", "closed-form"]
 
 
@@ -51,7 +51,7 @@ class CompileRequest:
     robot : Robot
         The description as the caller gave it (the model's ``robot``).
     backend : str
-        A key of :data:`BACKENDS` (``"c"`` or ``"numpy"``).
+        A key of :data:`BACKENDS` (``"c"``, ``"numpy"``, ``"jax"`` or ``"casadi"``).
     method : str
         A key of :data:`METHODS` (``"spatial"`` or ``"closed-form"``).
     free : None, str or tuple of str
@@ -127,12 +127,16 @@ class Builder:
         Loads a built module.
     needs_toolchain : bool
         Whether :attr:`toolchain` returning None makes the backend unavailable.
+    model : callable or None
+        Makes the model from the loaded module (``model(module, robot=, free=, params=,
+        has_friction=, info=)``); None: a :class:`NumericModel` over the kernel.
     """
     toolchain: Callable
     abi: Callable
     build: Callable
     load: Callable
     needs_toolchain: bool = False
+    model: Callable | None = None
 
 
 def _c_toolchain():
@@ -198,9 +202,52 @@ def _numpy_load(file, manifest, defaults):
     return NumpyKernel(module, defaults), None
 
 
+def _require(backend: str):
+    """The JAX / CasADi package, or a one-line error naming the extra to install."""
+    from .jax_backend import require
+    require(backend, backend)
+    return None
+
+
+def _module_build(backend, programs, prepared, module, build_dir, _, version):
+    """Write the JAX or CasADi module (plain Python source, loaded like the NumPy one)."""
+    from .casadi_backend import casadi_source
+    from .jax_backend import jax_source
+    write = {"jax": jax_source, "casadi": casadi_source}[backend]
+    robot = prepared.robot
+    has_friction = any(link.actuator is not None for link in robot.links)
+    text = write(programs, n=robot.n, m=len(prepared.free), robot_name=robot.name, version=version,
+                 param_names=prepared.free, has_friction=has_friction)
+    target = build_dir / f"{module}.py"
+    target.write_text(text, encoding="utf-8")
+    return {"file": target.name}
+
+
+def _module_load(file, manifest, defaults):
+    import hashlib
+
+    from .numpy_backend import load_module
+    data = Path(file).read_bytes()
+    if manifest.get("sha256") and hashlib.sha256(data).hexdigest() != manifest["sha256"]:
+        raise KrondynError(f"{file}: changed while being loaded; run again")
+    return load_module(manifest["module"], str(file), data), None
+
+
+def _module_model(backend, module, **kwargs):
+    if backend == "jax":
+        from .jax_backend import JaxModel as cls
+    else:
+        from .casadi_backend import CasadiModel as cls
+    return cls(module, **kwargs)
+
+
 BACKENDS: dict[str, Builder] = {
     "c": Builder(_c_toolchain, _c_abi, _c_build, _c_load, needs_toolchain=True),
     "numpy": Builder(lambda: None, _py_abi, _numpy_build, _numpy_load),
+    "jax": Builder(lambda: _require("jax"), _py_abi, lambda *a: _module_build("jax", *a), _module_load,
+                   model=lambda *a, **k: _module_model("jax", *a, **k)),
+    "casadi": Builder(lambda: _require("casadi"), _py_abi, lambda *a: _module_build("casadi", *a), _module_load,
+                      model=lambda *a, **k: _module_model("casadi", *a, **k)),
 }
 _FALLBACK = "numpy"   # where the C backend cannot be used
 
@@ -222,11 +269,16 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     ----------
     robot : Robot
         From :func:`krondyn.load`.
-    backend : {"c", "numpy"}, optional
+    backend : {"c", "numpy", "jax", "casadi"}, optional
         ``"c"`` (default): C built with the machine's compiler into an
         extension module loaded in-process; where no compiler is found (or the
         build fails) a :class:`CompilerWarning` says so and the NumPy backend
         is used. ``"numpy"``: generated Python, vectorised over batches.
+        ``"jax"``: pure ``jax.numpy`` functions (a
+        :class:`~krondyn.codegen.jax_backend.JaxModel`; ``pip install
+        'krondyn[jax]'``). ``"casadi"``: ``casadi.Function`` objects (a
+        :class:`~krondyn.codegen.casadi_backend.CasadiModel`; ``pip install
+        'krondyn[casadi]'``).
     free : None, "inertial" or sequence of str
         Runtime parameters: names of the robot's parameters, or
         ``"inertial"`` for all ten inertial parameters of every link
@@ -392,5 +444,9 @@ def _load(request: CompileRequest, path: Path, manifest: dict, prepared, status:
             "method": manifest.get("method"), "width": width, "ops": manifest.get("ops"),
             "compiler": manifest.get("compiler"), "n": manifest["n"], "build_id": manifest.get("build_id"),
             "robot_hash": prepared.robot_hash}
+    wrap = BACKENDS[manifest["backend"]].model
+    if wrap is not None:
+        return wrap(kernel, robot=request.robot, free=prepared.free, params=defaults,
+                    has_friction=has_friction, info=info)
     return NumericModel(kernel, backend=manifest["backend"], robot=request.robot,
                         free=prepared.free, has_friction=has_friction, info=info)
