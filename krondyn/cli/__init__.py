@@ -28,6 +28,7 @@ COMMANDS = {
     "export": "export",
     "regressor": "regressor",
     "identify": "identify",
+    "show": "show",
 }
 
 

@@ -3,7 +3,7 @@
 Simulates the robot (krondyn's forward dynamics, or an independent Pinocchio
 or MuJoCo plant) under one of the controllers of :mod:`krondyn.sim.control`
 built on krondyn's model, and writes DIR/q.png, error.png, torque.png,
-run.csv and summary.json.
+run.csv and summary.json (and with ``--animate`` DIR/animation.gif or .html).
 """
 from __future__ import annotations
 
@@ -42,6 +42,9 @@ def add_parser(sub, name):
     p.add_argument("--regularize", action="store_true",
                    help="MuJoCo plant: raise inertial numbers MuJoCo rejects minimally (reported), instead of failing")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--animate", nargs="?", const="gif", default=None, choices=["gif", "html"],
+                   help="also write DIR/animation.gif (default) or DIR/animation.html (a self-contained page): "
+                        "the arm drawn along the run, at most 120 frames")
     return p
 
 
@@ -159,13 +162,17 @@ def run(args):
         write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
         if len(res.t):
             _plots(res, q_r, e, robot, args, out)
+        if args.animate and len(res.t):
+            progress.stage("animating")
+            from ..viz.animate import animate_result
+            animate_result(robot, res, out / f"animation.{args.animate}", model=model, option="--animate")
     if not res.success:
         print(f"krondyn: error: {res.message} (wrote what was done to {out})", file=sys.stderr)
         return 1
     if len(e):
         print(f"{args.controller} on {args.plant}: max |e| = {float(np.abs(e).max()):.3e}, "
               f"final |e| = {float(np.abs(e[-1]).max()):.3e}; wrote {out}/q.png, error.png, torque.png, "
-              "run.csv, summary.json")
+              "run.csv, summary.json" + (f", animation.{args.animate}" if args.animate else ""))
     return 0
 
 

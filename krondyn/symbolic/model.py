@@ -130,9 +130,52 @@ class Model:
     J_R_i = cached_property(lambda self: self._links("J_R_i"))
     J_R0_i = cached_property(lambda self: self._links("J_R0_i"))
 
-    def _repr_latex_(self):
-        return (r"$\mathbf M = " + sp.latex(self.M) + r",\quad \mathbf C = " + sp.latex(self.C)
-                + r",\quad \mathbf g = " + sp.latex(self.g) + "$")
+    def _repr_latex_(self) -> str:
+        r"""M, C, g as LaTeX for Jupyter, bounded.
+
+        Arms of up to :data:`LATEX_MAX_JOINTS` joints show M (28), C (52) and
+        g (45) with each entry in its Fourier form
+        (:func:`~krondyn.symbolic.simplify.simplify_matrix`, about a second for
+        three joints), provided the LaTeX stays under :data:`LATEX_MAX_CHARS`
+        characters; larger models show a one-line summary instead of megabytes
+        of LaTeX (print single entries, e.g. ``model.M[0, 0]``, or use
+        ``krondyn derive ROBOT --format latex``). Computed once per model.
+
+        >>> import krondyn
+        >>> text = krondyn.derive(krondyn.load("planar2r"))._repr_latex_()
+        >>> text.startswith(r"$\mathbf{M} =") and r"\mathbf{g} =" in text
+        True
+        >>> print(krondyn.derive(krondyn.load("panda"))._repr_latex_())
+        $\text{panda: } n = 7,\ \mathbf{M}, \mathbf{C} \in \mathbb{R}^{7 \times 7},\ \mathbf{g} \in \mathbb{R}^{7}\ \text{(too large to display: print single entries, e.g. model.M[0, 0])}$
+        """
+        return self._latex_view
+
+    @cached_property
+    def _latex_view(self) -> str:
+        n = self.n
+        summary = (r"$\text{" + _latex_text(self.robot.name) + r": } n = " + str(n)
+                   + r",\ \mathbf{M}, \mathbf{C} \in \mathbb{R}^{" + f"{n} \\times {n}" + r"},\ \mathbf{g} \in "
+                   r"\mathbb{R}^{" + str(n) + r"}\ \text{(too large to display: print single entries, "
+                   r"e.g. model.M[0, 0])}$")
+        if n > LATEX_MAX_JOINTS:
+            return summary
+        from .simplify import simplify_matrix
+        parts = [sp.latex(simplify_matrix(m, self.q)) for m in (self.M, self.C, self.g)]
+        text = (r"$\mathbf{M} = " + parts[0] + r",\quad \mathbf{C} = " + parts[1]
+                + r",\quad \mathbf{g} = " + parts[2] + "$")
+        return text if len(text) <= LATEX_MAX_CHARS else summary
+
+
+#: :meth:`Model._repr_latex_` shows M, C, g in full up to this many joints ...
+LATEX_MAX_JOINTS = 3
+#: ... and this many characters of LaTeX; otherwise a summary
+LATEX_MAX_CHARS = 40_000
+
+
+def _latex_text(name: str) -> str:
+    """A robot's name for LaTeX's \\text{...}: letters, digits and ``-_. `` kept, ``_`` escaped."""
+    kept = "".join(ch for ch in name if ch.isalnum() or ch in "-_. ")
+    return kept.replace("_", r"\_") or "robot"
 
 
 def derive(robot: Robot, *, numeric: bool = False, keep=()) -> Model:

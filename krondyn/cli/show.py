@@ -1,0 +1,51 @@
+"""``krondyn show ROBOT --q ... --output arm.png``: a 3D drawing of the chain.
+
+Link frames as triads, joint axes, centres of mass and the tool frame, drawn
+by :func:`krondyn.viz.draw_robot` with matplotlib (``pip install 'krondyn[plot]'``);
+PNG, SVG or PDF by the output's suffix.
+"""
+from __future__ import annotations
+
+from . import robot_arguments
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help="draw the chain in 3D at a joint state (link frames, joint axes, "
+                                  "centres of mass, tool frame) to a PNG/SVG/PDF file")
+    robot_arguments(p)
+    p.add_argument("--q", metavar="Q1,...,QN", help="joint positions (rad or m; default zeros)")
+    p.add_argument("--output", "-o", required=True, metavar="FILE",
+                   help="the picture: .png, .svg or .pdf")
+    p.add_argument("--elev", type=float, default=25.0, help="view elevation in degrees (default 25)")
+    p.add_argument("--azim", type=float, default=-60.0, help="view azimuth in degrees (default -60)")
+    p.add_argument("--title", help="title (default: the robot's name and q)")
+    return p
+
+
+def run(args):
+    import math
+    from pathlib import Path
+
+    from ..errors import KrondynError
+    from ..io.state import parse_state
+    from ..viz.draw import FORMATS, draw_robot, save_figure_file
+    from . import load_robot
+
+    out = Path(args.output)
+    if out.suffix.lower() not in FORMATS:
+        raise KrondynError(f"--output: {out.name}: unknown picture format {out.suffix or '(none)'!r} "
+                           f"(expected {', '.join(FORMATS)})")
+    for option, value in (("--elev", args.elev), ("--azim", args.azim)):
+        if not math.isfinite(value):
+            raise KrondynError(f"{option}: must be finite, got {value}")
+    robot = load_robot(args)
+    if robot.free_symbols:
+        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(robot.free_symbols)}")
+    q = parse_state(args.q, robot.n, "--q")
+    fig = draw_robot(robot, q, title=args.title, elev=args.elev, azim=args.azim)
+    try:
+        save_figure_file(fig, out, option="--output")
+    except OSError as exc:
+        raise KrondynError(f"--output: cannot write {out}: {exc.strerror or exc}") from None
+    print(f"wrote {out}")
+    return 0
