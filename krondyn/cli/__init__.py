@@ -35,6 +35,7 @@ COMMANDS = {
     "regressor": "regressor",
     "identify": "identify",
     "excite": "excite",
+    "show": "show",
 }
 
 
