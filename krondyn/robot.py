@@ -23,7 +23,7 @@ from functools import cached_property
 
 import symengine as se
 
-__all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Link", "Robot", "substitute", "map_expressions",
+__all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
            "Transform", "IDENTITY"]
 
 Expr = se.Basic
@@ -85,8 +85,17 @@ class Actuator:
 
 
 @dataclass(frozen=True)
+class Limits:
+    """Joint limits, numbers (None where not given): position (lower, upper) in rad or m,
+    velocity and acceleration bounds on |q̇|, |q̈|. Used by :func:`krondyn.excite`."""
+    position: tuple[float, float] | None = None
+    velocity: float | None = None
+    acceleration: float | None = None
+
+
+@dataclass(frozen=True)
 class Link:
-    """One link and the joint that moves it."""
+    """One link and the joint that moves it (*limits*: the joint's, where known)."""
     name: str
     joint: JointType
     origin: Transform
@@ -95,6 +104,7 @@ class Link:
     inertial: Inertial
     dh: DH | None = None
     actuator: Actuator | None = None
+    limits: Limits | None = None
 
 
 @dataclass(frozen=True)
@@ -109,6 +119,8 @@ class Robot:
     parameters: tuple[tuple[str, float], ...] = ()
     convention: Convention | None = None
     source: str = "<robot>"
+    #: T_n_tool, the tool frame: a fixed transform from link frame n (default identity)
+    tool: Transform = IDENTITY
     notes: tuple[str, ...] = field(default=(), compare=False)
 
     @property
@@ -162,6 +174,8 @@ class Robot:
             if link.actuator is not None:
                 a = link.actuator
                 yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb)
+        for row in self.tool:
+            yield from row
 
     def canonical(self) -> str:
         """A text that identifies the description exactly (for hashing)."""
@@ -177,7 +191,24 @@ class Robot:
                                None if link.actuator is None else
                                [str(link.actuator.gear_ratio), str(link.actuator.rotor_inertia),
                                 str(link.actuator.viscous), [str(c) for c in link.actuator.coulomb]])))
+        if self.tool != IDENTITY:
+            parts.append(f"tool={[[str(e) for e in row] for row in self.tool]}")
         return "\n".join(parts)
+
+    def _repr_png_(self) -> bytes | None:
+        """The chain drawn at q = 0, as PNG, for Jupyter (:func:`krondyn.viz.draw_robot`).
+
+        None (Jupyter then shows the text repr) when a parameter has no value
+        or matplotlib is not installed. matplotlib is imported only here.
+        """
+        if self.free_symbols:
+            return None
+        from .errors import KrondynError
+        try:
+            from .viz.draw import draw_robot, figure_bytes
+            return figure_bytes(draw_robot(self), "png", dpi=80)
+        except KrondynError:
+            return None
 
     def with_parameters(self, **values: float) -> "Robot":
         """A copy with some parameter values replaced or added."""
@@ -245,5 +276,5 @@ def map_expressions(robot: Robot, f, *, transform=None, parameters=None) -> Robo
         dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
         links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
                              inertial=inertial, actuator=act, dh=dh))
-    return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)),
+    return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)), tool=ft(robot.tool),
                    parameters=robot.parameters if parameters is None else parameters)

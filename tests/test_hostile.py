@@ -336,17 +336,12 @@ def test_csv_bounds(tmp_path, monkeypatch, capsys):
     assert main(["simulate", "planar2r", "--controller", "computed-torque", "--reference", str(ref),
                  "--duration", "1", "--output", str(tmp_path / "o"), "--quiet"]) == 2
     assert "out of range" in capsys.readouterr().err
-    from krondyn.io import files
-    monkeypatch.setattr(files, "MAX_CSV_ROWS", 5)
-    ref.write_text("t,q1,q2\n" + "".join(f"{k},0,0\n" for k in range(10)))
-    from krondyn.sim.control import ReferenceFileError, read_reference_csv
-    with pytest.raises(ReferenceFileError, match="more than 5 samples"):
-        read_reference_csv(ref, 2)
-    from krondyn.ident.identify import DataError, read_run
-    with pytest.raises(DataError, match="more than 5 samples"):
-        run = tmp_path / "run.csv"
-        run.write_text("t,q1,q2,qd1,qd2,qdd1,qdd2,tau1,tau2\n" + "".join(f"{k},0,0,0,0,0,0,0,0\n" for k in range(10)))
-        read_run(run, 2)
+    from krondyn.io.runs import MAX_ROWS, RunFileError, read_run
+    assert MAX_ROWS <= 1_000_000
+    run = tmp_path / "run.csv"
+    run.write_text("t,q1,q2,qd1,qd2,qdd1,qdd2,tau1,tau2\n" + "".join(f"{k},0,0,0,0,0,0,0,0\n" for k in range(10)))
+    with pytest.raises(RunFileError, match="5"):
+        read_run(run, n=2, max_rows=5)
 
 
 # --------------------------------------------------------------------------- silent wrong answers
@@ -502,9 +497,10 @@ def test_output_to_bad_places_is_one_line(tmp_path, planar_runs, capsys):
         ["export", "planar2r", "--lang", "python", "--output", "/proc/nope", "--quiet"],
         ["export", "planar2r", "--lang", "c", "--output", str(blocker), "--quiet"],
         ["export", "planar2r", "--lang", "c", "--output", str(blocker / "sub"), "--quiet"],
-        ["identify", "planar2r", "--data", str(planar_runs / "clean.csv"), "--no-consistent", "--output", str(adir)],
         ["identify", "planar2r", "--data", str(planar_runs / "clean.csv"), "--no-consistent",
-         "--output", "/proc/nope/x.txt"],
+         "--output", str(blocker)],
+        ["identify", "planar2r", "--data", str(planar_runs / "clean.csv"), "--no-consistent",
+         "--output", "/proc/nope/x"],
         ["simulate", "planar2r", "--controller", "pd-gravity", "--duration", "0.01", "--output", str(blocker),
          "--quiet"],
         ["simulate", "planar2r", "--controller", "pd-gravity", "--duration", "0.01", "--output", "/proc/nope",
@@ -514,12 +510,12 @@ def test_output_to_bad_places_is_one_line(tmp_path, planar_runs, capsys):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert err.startswith("krondyn: error: --output") and len(err.strip().splitlines()) == 1, (argv, err)
-    # an existing file is replaced (atomically)
-    target = tmp_path / "report.txt"
-    target.write_text("old")
+    # an existing directory and an existing report in it are fine: the report is replaced (atomically)
+    (adir / "report.json").write_text("old")
     assert main(["identify", "planar2r", "--data", str(planar_runs / "clean.csv"), "--no-consistent",
-                 "--output", str(target)]) == 0
-    assert target.read_text().startswith("planar2r")
+                 "--output", str(adir)]) == 0
+    capsys.readouterr()
+    assert _strict_json((adir / "report.json").read_text())["robot"] == "planar2r"
 
 
 def test_the_cli_boundary_catches_os_errors(monkeypatch, capsys):

@@ -7,6 +7,7 @@ The schema (see ``docs/robot-file.md``)::
     gravity: [0, 0, -g]             # base frame; default [0, 0, -9.80665]
     parameters: {g: 9.807, l0: 0.294}
     source: "where the numbers come from"
+    tool: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}   # tool frame from link frame n (default identity)
     links:
       - joint: revolute             # revolute | prismatic
         theta: 0                    # DH row: theta, d, a, alpha (default 0)
@@ -16,6 +17,7 @@ The schema (see ``docs/robot-file.md``)::
         com: [0, l0 - r0, 0]
         inertia: [I1xx, I1yy, I1zz] # or [xx, yy, zz, xy, xz, yz] or a 3×3 list
         actuator: {gear_ratio: G, rotor_inertia: Jm, viscous: B, coulomb: [Tc+, Tc-]}
+        limits: {position: [-pi, pi], velocity: 2, acceleration: 10}   # optional, numbers
       - joint: revolute             # or a general joint, as URDF has it:
         origin: {xyz: [0, 0, 0.3], rpy: [0, 0, 0]}
         axis: [0, 0, 1]
@@ -36,17 +38,19 @@ import numpy as np
 import symengine as se
 import yaml
 
-from ..errors import PhysicalWarning, RobotFileError
-from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Link, Robot
+from ..errors import ParameterWarning, PhysicalWarning, RobotFileError, warn_user
+from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
 from .files import read_limited
 
-__all__ = ["load_robot_file", "robot_from_mapping", "check_inertial", "check_description", "axis_norm"]
+__all__ = ["load_robot_file", "robot_from_mapping", "check_inertial", "check_physical", "check_description",
+           "axis_norm"]
 
-_TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes"}
+_TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes", "tool"}
 _DH_KEYS = {"theta", "d", "a", "alpha"}
-_LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis"} | _DH_KEYS
+_LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis", "limits"} | _DH_KEYS
+_LIMIT_KEYS = {"position", "velocity", "acceleration"}
 _ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb"}
 #: largest robot file read (bytes); a 256-link file is about 30 kB
 MAX_BYTES = 1_000_000
@@ -57,7 +61,8 @@ MAX_LINKS = 256
 DEFAULT_GRAVITY = (0, 0, -9.80665)
 
 
-def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: str | None = None) -> Robot:
+def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: str | None = None,
+                    check: bool = True) -> Robot:
     """Read a YAML robot file.
 
     Parameters
@@ -69,6 +74,9 @@ def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: s
         triangle inequality) into errors.
     display : str, optional
         The name used for the file in messages (default: *path*).
+    check : bool, keyword-only
+        Run the physical checks (:func:`check_physical`) now (default); the
+        loader defers them until parameter overrides are applied.
 
     Raises
     ------
@@ -89,7 +97,7 @@ def load_robot_file(path: str | os.PathLike, *, strict: bool = False, display: s
         raise RobotFileError(source, "", f"YAML syntax error at {where}: {exc.problem}") from None
     except (yaml.YAMLError, RecursionError) as exc:
         raise RobotFileError(source, "", f"YAML error: {type(exc).__name__}") from None
-    return robot_from_mapping(data, source=source, strict=strict)
+    return robot_from_mapping(data, source=source, strict=strict, check=check)
 
 
 class _RobotFileLoader(yaml.SafeLoader):
@@ -127,7 +135,7 @@ def _load_yaml(text: str, source: str):
         loader.dispose()
 
 
-def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False) -> Robot:
+def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False, check: bool = True) -> Robot:
     """Build a robot from the mapping a robot file holds (see module docs)."""
     if not isinstance(data, dict):
         raise RobotFileError(source, "", "a robot file must be a mapping with keys name, links, ...")
@@ -155,10 +163,30 @@ def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False) -
         raise RobotFileError(source, "links", "link names are not unique")
     notes = data.get("notes", ())
     notes = tuple(str(n) for n in notes) if isinstance(notes, list) else ((str(notes),) if notes else ())
+    tool = _origin(source, "tool", data["tool"]) if "tool" in data else IDENTITY
     robot = Robot(name=name.strip(), links=links, gravity=gravity, parameters=params,
-                  convention=convention, source=source, notes=notes)
-    check_description(robot, robot.values, strict=strict)
+                  convention=convention, source=source, tool=tool, notes=notes)
+    if check:
+        check_physical(robot, strict=strict)
     return robot
+
+
+def check_physical(robot: Robot, *, strict: bool = False) -> None:
+    """The physical checks of a robot file's description, with its parameter values.
+
+    Every link's inertial data (:func:`check_inertial`), and the parameters of the
+    table that no expression uses (a :class:`~krondyn.errors.ParameterWarning`:
+    a typo in a name leaves the intended parameter unused). Warnings go through
+    :mod:`warnings`, attributed to the caller's line outside krondyn; errors (and,
+    with *strict*, the physical warnings) raise :class:`RobotFileError`.
+    """
+    source = robot.source
+    used = set(robot.symbols)
+    unused = [k for k, _ in robot.parameters if k not in used]
+    if unused:
+        warn_user(ParameterWarning(f"{source}: parameters: {', '.join(unused)} "
+                                   f"{'is' if len(unused) == 1 else 'are'} not used by any field"))
+    check_description(robot, robot.values, strict=strict)
 
 
 def _link_field(i: int, name: str) -> str:
@@ -230,6 +258,7 @@ def _link(source, i, item, convention) -> Link:
     inertia = _inertia(source, f"{where}.inertia", item.get("inertia", [0, 0, 0]))
     inertial = Inertial(mass=mass, com=com, inertia=inertia)
     actuator = _actuator(source, f"{where}.actuator", item["actuator"]) if "actuator" in item else None
+    limits = _limits(source, f"{where}.limits", item["limits"]) if "limits" in item else None
     has_dh = bool(_DH_KEYS & item.keys())
     has_general = bool({"origin", "axis"} & item.keys())
     if has_dh and has_general:
@@ -239,7 +268,7 @@ def _link(source, i, item, convention) -> Link:
         axis = _vector(source, f"{where}.axis", item.get("axis", [0, 0, 1]), 3)
         _check_axis(source, f"{where}.axis", axis)
         return Link(name=name, joint=joint, origin=origin, axis=axis, tip=IDENTITY,
-                    inertial=inertial, actuator=actuator)
+                    inertial=inertial, actuator=actuator, limits=limits)
     if convention is None:
         raise RobotFileError(source, "convention", "missing (standard or modified), needed by the DH links")
     dh = DH(*(_expr(source, f"{where}.{k}", item.get(k, 0)) for k in ("theta", "d", "a", "alpha")))
@@ -249,7 +278,7 @@ def _link(source, i, item, convention) -> Link:
     else:
         origin, tip = dh_modified(dh.alpha, dh.a, dh.theta, dh.d), IDENTITY
     return Link(name=name, joint=joint, origin=origin, axis=z, tip=tip, inertial=inertial,
-                dh=dh, actuator=actuator)
+                dh=dh, actuator=actuator, limits=limits)
 
 
 def _origin(source, field, value):
@@ -287,6 +316,39 @@ def _inertia(source, field, value):
     if len(value) == 6:
         return _vector(source, field, value, 6)
     raise RobotFileError(source, field, f"expected 3 or 6 values or a 3×3 list, got {len(value)} values")
+
+
+def _limits(source, field, value) -> Limits:
+    """``limits: {position: [lower, upper], velocity: v, acceleration: a}``: constant numbers."""
+    if not isinstance(value, dict):
+        raise RobotFileError(source, field, "expected a mapping with position, velocity, acceleration")
+    _no_unknown(source, field, value, _LIMIT_KEYS)
+
+    def number(f, v):
+        e = _expr(source, f, v)
+        if e.free_symbols:
+            raise RobotFileError(source, f, "a limit must be a number (or a constant such as pi/2)")
+        x = float(e)
+        if not math.isfinite(x):
+            raise RobotFileError(source, f, f"non-finite value {x}")
+        return x
+
+    position = None
+    if "position" in value:
+        pos = value["position"]
+        if not isinstance(pos, list) or len(pos) != 2:
+            raise RobotFileError(source, f"{field}.position", "expected [lower, upper]")
+        position = (number(f"{field}.position[0]", pos[0]), number(f"{field}.position[1]", pos[1]))
+        if not position[0] < position[1]:
+            raise RobotFileError(source, f"{field}.position", f"lower {position[0]:g} is not below upper {position[1]:g}")
+    out = {}
+    for key in ("velocity", "acceleration"):
+        if key in value:
+            x = number(f"{field}.{key}", value[key])
+            if x <= 0:
+                raise RobotFileError(source, f"{field}.{key}", f"must be positive, got {x:g}")
+            out[key] = x
+    return Limits(position=position, **out)
 
 
 def _actuator(source, field, value) -> Actuator:
@@ -415,7 +477,7 @@ def check_inertial(source: str, field: str, inertial: Inertial, values: dict[str
     def warn(msg):
         if strict:
             raise RobotFileError(source, field, msg + " (strict)")
-        warnings.warn(PhysicalWarning(f"{source}: {field}: {msg}"), stacklevel=4)
+        warn_user(PhysicalWarning(f"{source}: {field}: {msg}"))
 
     mass = _numeric(inertial.mass, values, source, f"{field}.mass")
     if mass is not None:

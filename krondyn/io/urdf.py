@@ -9,7 +9,7 @@ knows the robot came from a URDF.
 What the reader does to the URDF tree:
 
 * ``revolute`` and ``continuous`` joints become revolute links, ``prismatic``
-  joints prismatic links; limits, ``<dynamics>``, visuals, collisions,
+  joints prismatic links; ``<limit>`` lower, upper and velocity become the link's ``limits``; ``<dynamics>``, visuals, collisions,
   meshes, ``<gazebo>`` and ``<transmission>`` elements are ignored.
 * the chain runs from *base* (default: the root link) to *tip*; without
   *tip* the tree must be a single chain once fixed joints are merged.
@@ -19,6 +19,9 @@ What the reader does to the URDF tree:
   about the combined centre of mass). Moving joints off the base→tip chain
   are held at zero and merged the same way (as Pinocchio's
   ``buildReducedModel`` does); the robot's ``notes`` say which.
+* the tool frame (:attr:`Robot.tool`) is the *tip* link's frame, which may
+  sit behind fixed joints (the Panda's ``panda_hand``); without *tip*, the
+  end of an unbranched run of fixed joints below the last moving joint;
 * links before the first moving joint are fixed to the world: their
   inertia plays no part and is dropped; their transforms are composed into
   the first moving joint's origin. Gravity is :math:`(0, 0, -g)` in the
@@ -55,8 +58,8 @@ from functools import cached_property
 import numpy as np
 import symengine as se
 
-from ..errors import PhysicalWarning, RobotFileError
-from ..robot import IDENTITY, Inertial, JointType, Link, Robot
+from ..errors import PhysicalWarning, RobotFileError, warn_user
+from ..robot import IDENTITY, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
 from .robotfile import MAX_LINKS, axis_norm, check_inertial
@@ -64,8 +67,13 @@ from .robotfile import MAX_LINKS, axis_norm, check_inertial
 __all__ = ["load_urdf", "robot_from_urdf_string", "read_urdf_tree", "URDFTree", "URDFLink", "URDFJoint",
            "URDFInertial", "STANDARD_GRAVITY"]
 
-#: m/s², the value of the gravity parameter ``g`` of a robot read from a URDF.
+#: m/s², the value of the gravity parameter ``g`` of a robot read from a URDF without
+#: a ``<krondyn:gravity>`` element (standard gravity, ISO 80000-3; Pinocchio, MuJoCo and
+#: Drake use 9.81).
 STANDARD_GRAVITY = 9.80665
+#: The XML namespace of krondyn's URDF extension element ``<krondyn:gravity g="9.81"/>``
+#: (other URDF readers ignore elements they do not know).
+KRONDYN_NS = "urn:krondyn:urdf"
 #: largest URDF read (bytes)
 MAX_BYTES = 8_000_000
 _NUMBER_RE = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
@@ -106,6 +114,7 @@ class URDFJoint:
     rpy: tuple[float, float, float]
     axis: tuple[float, float, float]
     mimic: str | None = None
+    limits: Limits | None = None
 
 
 @dataclass(frozen=True)
@@ -116,6 +125,7 @@ class URDFTree:
     links: dict[str, URDFLink]
     joints: dict[str, URDFJoint]
     root: str
+    gravity: float | None = None     # from <krondyn:gravity g="..."/>, if the file has one
 
     @cached_property
     def _by_parent(self) -> dict[str, list[URDFJoint]]:
@@ -237,7 +247,18 @@ def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
     root_link = _check_tree(source, links, joints)
     # urdfdom requires a name; it is harmless to lack one, so use the file's
     name = (root.get("name") or "").strip() or (os.path.splitext(os.path.basename(source))[0] or "robot")
-    return URDFTree(name=name, source=source, links=links, joints=joints, root=root_link)
+    gravity = None
+    found = root.findall(f"{{{KRONDYN_NS}}}gravity")
+    if len(found) > 1:
+        raise RobotFileError(source, "<krondyn:gravity>", "given more than once")
+    if found:
+        text = found[0].get("g")
+        if text is None:
+            raise RobotFileError(source, "<krondyn:gravity>", "missing attribute g (the magnitude in m/s^2)")
+        gravity = _number(source, "<krondyn:gravity>", "g", text)
+        if gravity < 0:
+            raise RobotFileError(source, "<krondyn:gravity>", f"g: must not be negative, got {text!r}")
+    return URDFTree(name=name, source=source, links=links, joints=joints, root=root_link, gravity=gravity)
 
 
 # ---------------------------------------------------------------------------
@@ -354,7 +375,24 @@ def _read_joint(source, el) -> URDFJoint:
     mimic = None
     if mimic_el is not None:
         mimic = (mimic_el.get("joint") or "").strip() or "?"
-    return URDFJoint(name, kind, ends["parent"], ends["child"], xyz, rpy, axis, mimic)
+    return URDFJoint(name, kind, ends["parent"], ends["child"], xyz, rpy, axis, mimic,
+                     _limits(source, field, _single(source, field, el, "limit"), kind))
+
+
+def _limits(source, field, el, kind) -> Limits | None:
+    """``<limit lower upper velocity>`` (URDF has no acceleration limit; continuous joints no position limit)."""
+    if el is None:
+        return None
+    where = f"{field} <limit>"
+    lower, upper, velocity = (el.get(a) for a in ("lower", "upper", "velocity"))
+    position = None
+    if kind in ("revolute", "prismatic") and lower is not None and upper is not None:
+        lo, hi = _number(source, where, "lower", lower), _number(source, where, "upper", upper)
+        if lo < hi:
+            position = (lo, hi)
+    vel = _number(source, where, "velocity", velocity) if velocity is not None else None
+    vel = vel if vel is not None and vel > 0 else None
+    return Limits(position=position, velocity=vel) if position or vel else None
 
 
 def _check_tree(source, links, joints) -> str:
@@ -545,8 +583,18 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
         for name, _ in parts:
             body_of[name] = j.child
         inertial = _body_inertial(source, tree, j, parts, strict=strict, massless_ok=massless_ok, notes=notes)
-        links.append(Link(name=j.child, joint=kind, origin=origin, axis=axis, tip=IDENTITY, inertial=inertial))
+        links.append(Link(name=j.child, joint=kind, origin=origin, axis=axis, tip=IDENTITY, inertial=inertial,
+                          limits=j.limits))
         X = IDENTITY
+    # the tool frame: the --tip link behind fixed joints (X holds them), or without
+    # --tip the end of an unbranched run of fixed joints below the last moving joint
+    tool_link = tip if tip is not None else links[-1].name
+    if tip is None:
+        kids = tree.children(tool_link)
+        while len(kids) == 1 and kids[0].type == "fixed":
+            X = _compose(X, _transform(kids[0]))
+            tool_link = kids[0].child
+            kids = tree.children(tool_link)
     if held:
         order = {k: i for i, k in enumerate(tree.joints)}
         held.sort(key=order.__getitem__)
@@ -564,7 +612,8 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
                                  f"follows joint '{jt.mimic}' on the chain, so it cannot be held at zero; "
                                  "mimic joints are not supported")
     return Robot(name=tree.name, links=tuple(links), gravity=gravity,
-                 parameters=(("g", STANDARD_GRAVITY),), convention=None, source=source, notes=tuple(notes))
+                 parameters=(("g", STANDARD_GRAVITY if tree.gravity is None else tree.gravity),), convention=None, source=source, tool=X,
+                 notes=tuple(notes))
 
 
 def _axis(source, j: URDFJoint, strict: bool):
@@ -577,7 +626,7 @@ def _axis(source, j: URDFJoint, strict: bool):
         msg = f"axis xyz=\"{_show(j.axis)}\" is not a unit vector (norm {norm:.9g}); normalised"
         if strict:
             raise RobotFileError(source, field, msg.replace("; normalised", "") + " (strict)")
-        warnings.warn(PhysicalWarning(f"{source}: {field}: {msg}"), stacklevel=5)
+        warn_user(PhysicalWarning(f"{source}: {field}: {msg}"))
         big = max(abs(a) for a in axis)
         axis = tuple((a / big) / (norm / big) for a in axis)
     return tuple(_num(a) for a in axis)
