@@ -27,19 +27,7 @@ from krondyn.cli import main
 from krondyn.codegen.escape import c_string, c_text, identifier, julia_text, octave_text, python_text
 from krondyn.errors import KrondynError, LimitError, RobotFileError
 
-#: strings that end comments or strings, or confuse terminals, in one language or another
-HOSTILE = [
-    '"""', "'''", '"', "'", "`", "*/", "/*", "%}", "%{", "#=", "=#", "$(run(`id`))", "${x}",
-    "\\", "\\\n", "a\nb", "\r\n", "\x00", "\x1b[2J\x1b[31mfake", "\u202e\u2066", "\u2028", "\x85",
-    "ä€😀", "??/", "-->", "\ud800", "x" * 300,
-]
-
-
-def _payload(marker: Path) -> str:
-    """A name that, spliced into code unescaped, creates *marker* in Python, C and Julia."""
-    m = str(marker)
-    return (f'x"""; open({m!r}, "w"); """ */ __attribute__((constructor)) static void k(void)'
-            f'{{ fopen("{m}", "w"); }} /* $(touch("{m}")) %}}\n%{{ fopen("{m}", "w"); %}} #= ' + "'''")
+from hostile import HOSTILE, payload as _payload
 
 
 def _robot_file(tmp_path, name, **extra) -> Path:
@@ -551,17 +539,22 @@ def test_simulate_massless_tip_on_pinocchio_and_radau_overflow_report_failure(tm
 
 @pytest.mark.parametrize("argv", [
     ["simulate", "planar2r", "--controller", "pd-gravity", "--sample", "1e-9", "--output", "x"],
+    ["simulate", "planar2r", "--controller", "pd-gravity", "--duration", "1e300", "--output", "x"],
     ["regressor", "planar2r", "--q", "0,0", "--seed", "-1"],
     ["regressor", "planar2r", "--q", "0,0", "--samples", "1e9"],
     ["check", "planar2r", "--states", "1000000000"],
     ["identify", "planar2r", "--data", "x.csv", "--samples", "1000000000"],
 ])
-def test_out_of_range_options_are_usage_errors(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    assert exc.value.code == 2
+def test_out_of_range_options_are_one_line_errors(argv, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        rc = main(argv)
+    except SystemExit as exc:           # argparse's usage error
+        rc = exc.code
+    assert rc == 2
     err = capsys.readouterr().err
-    assert err.startswith("krondyn: error: argument") and len(err.strip().splitlines()) == 1
+    assert err.startswith("krondyn: error:")
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "x").exists()
 
 
 def test_a_manifest_without_a_key_is_rebuilt(tmp_path):
