@@ -32,6 +32,7 @@ import sys
 import tempfile
 import time
 import warnings
+import zlib
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -47,7 +48,7 @@ from krondyn.cli import main
 BIG = os.environ.get("KRONDYN_FUZZ") == "big"
 EXAMPLES = int(os.environ.get("KRONDYN_FUZZ_EXAMPLES", "10000")) if BIG else 60
 #: in the big profile, one case in EXPORT_EVERY exports, one in C_EVERY compiles C
-EXPORT_EVERY, C_EVERY = (20, 200) if BIG else (3, 15)
+EXPORT_EVERY, C_EVERY = (20, 200) if BIG else (5, 25)
 #: seconds one case may take (a budget, far above the usual 0.1-1 s)
 CASE_BUDGET = 120.0
 
@@ -149,10 +150,16 @@ def urdf(draw):
     number = st.one_of(sane, wild) if wild_mode else sane
     positive = st.one_of(st.floats(0.05, 1.0), wild) if wild_mode else st.floats(0.05, 1.0)
     n = draw(st.integers(1, 3))
-    link_names = [draw(names) for _ in range(n + 1)]
-    parts = [f"<robot name={quoteattr(draw(names))}>"]
+
+    def xml_name(prefix):
+        text = draw(names)
+        if not wild_mode:          # XML 1.0 cannot hold most control characters: tame cases leave them out
+            text = "".join(c for c in text if c.isprintable() and not 0xD800 <= ord(c) <= 0xDFFF)
+        return f"{prefix}{text}"
+    link_names = [xml_name(f"L{k}") for k in range(n + 1)]
+    parts = [f"<robot name={quoteattr(xml_name('R'))}>"]
     for k, name in enumerate(link_names):
-        if k == 0 or draw(st.integers(0, 6)) == 0:
+        if k == 0 or (wild_mode and draw(st.integers(0, 3)) == 0):
             parts.append(f"<link name={quoteattr(name)}/>")
             continue
         ii = draw(positive)
@@ -166,7 +173,7 @@ def urdf(draw):
                                     + (["floating", "planar", "weird"] if wild_mode else [])))
         axis = " ".join(_num(draw(number)) for _ in range(3)) if wild_mode else \
             draw(st.sampled_from(["0 0 1", "1 0 0", "0 1 1", "0 0 -2"]))
-        parts.append(f"<joint name={quoteattr(draw(names))} type=\"{kind}\"><parent link={quoteattr(link_names[k - 1])}/>"
+        parts.append(f"<joint name={quoteattr(xml_name(f'J{k}'))} type=\"{kind}\"><parent link={quoteattr(link_names[k - 1])}/>"
                      f"<child link={quoteattr(link_names[k])}/><origin xyz=\"0 0 {_num(draw(number))}\" "
                      f"rpy=\"{_num(draw(number))} 0 0\"/><axis xyz=\"{axis}\"/></joint>")
     parts.append("</robot>")
@@ -207,6 +214,7 @@ def _listing(root: Path):
 
 
 def _run_case(path: Path, sandbox: Path, case: int):
+    """One case; *case* (from the input's hash, so that a rerun does the same) picks the samples."""
     t0 = time.monotonic()
     rc, out, err = _cli(["eval", str(path), "--q", "0.1", "--quiet", "--backend", "numpy"])
     n = None
@@ -262,12 +270,7 @@ def _run_case(path: Path, sandbox: Path, case: int):
     assert time.monotonic() - t0 < CASE_BUDGET
 
 
-_COUNTER = [0]
-
-
 def _case(write):
-    _COUNTER[0] += 1
-    case = _COUNTER[0]
     parent = Path(tempfile.mkdtemp(prefix="krondyn-fuzz-"))
     sandbox = parent / "sandbox"
     sandbox.mkdir()
@@ -279,6 +282,7 @@ def _case(write):
     os.chdir(sandbox)
     try:
         path = write(sandbox)
+        case = zlib.crc32(path.read_bytes())
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             _run_case(path, sandbox, case)

@@ -15,14 +15,17 @@ def add_parser(sub, name):
     return p
 
 
+#: most random states for the base parameters (samples x n rows of the stacked regressor)
+MAX_BASE_SAMPLES = 20_000
+
+
 def base_arguments(p) -> None:
     """The options of the base-parameter computation (shared with ``identify``)."""
-    from .bounds import SEED, float_in, int_in
-    p.add_argument("--samples", type=int_in(1, 20_000), default=300,
+    p.add_argument("--samples", type=int, default=300,
                    help="random states the regressor is stacked over to find the base parameters "
-                        "(default 300, at most 20000)")
-    p.add_argument("--seed", type=SEED, default=0, help="seed of those states (default 0)")
-    p.add_argument("--rank-tol", type=float_in(0, 0.5, open_lo=True), default=1e-8, metavar="RTOL",
+                        f"(default 300, at most {MAX_BASE_SAMPLES})")
+    p.add_argument("--seed", type=int, default=0, help="seed of those states (default 0)")
+    p.add_argument("--rank-tol", type=float, default=1e-8, metavar="RTOL",
                    help="relative rank tolerance on unit-norm columns (default 1e-8)")
 
 
@@ -30,8 +33,10 @@ def base_of(reg, args):
     import math
 
     from ..errors import KrondynError
-    if args.samples < 1:
-        raise KrondynError(f"--samples: must be at least 1, got {args.samples}")
+    if not 1 <= args.samples <= MAX_BASE_SAMPLES:
+        raise KrondynError(f"--samples: must be from 1 to {MAX_BASE_SAMPLES}, got {args.samples}")
+    if not 0 <= args.seed < 2**32:
+        raise KrondynError(f"--seed: must be from 0 to {2**32 - 1}, got {args.seed}")
     if not (math.isfinite(args.rank_tol) and 0 < args.rank_tol < 1):
         raise KrondynError(f"--rank-tol: must be in (0, 1), got {args.rank_tol}")
     return reg.base_parameters(samples=args.samples, seed=args.seed, rtol=args.rank_tol)

@@ -179,6 +179,8 @@ def _c_kernel(prog: Program, fname: str, args) -> str:
     for a in args:
         if not any(syms.get(s, ("", 0))[0] == a for s in used):
             lines.append(f"    (void){a};")
+    if not prog.outputs:                 # e.g. no kinematic quantities for one prismatic joint
+        lines.append("    (void)out;")
     for s, e in prog.temps:
         lines.append(f"    const double {sym(s)} = {to_source(e, C, sym)};")
     for j, e in enumerate(prog.outputs):

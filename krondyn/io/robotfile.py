@@ -120,6 +120,9 @@ class _RobotFileLoader(yaml.SafeLoader):
         if getattr(event, "anchor", None) is not None:
             raise RobotFileError(self._source, "", f"YAML anchor &{event.anchor}{where}: anchors and aliases "
                                  "are not allowed in robot files (they can expand without bound)")
+        if isinstance(event, yaml.ScalarEvent) and any(0xD800 <= ord(c) <= 0xDFFF for c in event.value):
+            raise RobotFileError(self._source, "", f"a lone surrogate escape (\\uD800-\\uDFFF){where} is not "
+                                 "a character (text must be valid Unicode)")
         self._nodes += 1
         if self._nodes > MAX_NODES:
             raise RobotFileError(self._source, "", f"more than {MAX_NODES} YAML nodes{where} "
