@@ -17,9 +17,10 @@ every case:
   would create a marker file outside the sandbox if it ran) never runs;
 * each case finishes within a time budget.
 
-Profiles: the default runs ``FUZZ_EXAMPLES`` cases (about 20 s); with
-``KRONDYN_FUZZ=big`` it runs ``KRONDYN_FUZZ_EXAMPLES`` (default 10 000) cases, exports
-and compiles C only on a sample — the separate CI step of ``.ci/run``.
+Profiles: in the suite, 90 cases, the same every run (about 20 s); with
+``KRONDYN_FUZZ=big``, ``KRONDYN_FUZZ_EXAMPLES`` cases (default 10 500), new ones each run,
+exporting on one case in 20 and compiling C on one in 200 — the separate CI step of
+``.ci/run`` (figures in docs/security.md).
 """
 import contextlib
 import io
@@ -46,14 +47,17 @@ from hostile import HOSTILE, payload
 from krondyn.cli import main
 
 BIG = os.environ.get("KRONDYN_FUZZ") == "big"
-EXAMPLES = int(os.environ.get("KRONDYN_FUZZ_EXAMPLES", "10000")) if BIG else 60
+#: cases in all: two thirds robot files, one third URDFs
+EXAMPLES = int(os.environ.get("KRONDYN_FUZZ_EXAMPLES", "10500")) if BIG else 90
 #: in the big profile, one case in EXPORT_EVERY exports, one in C_EVERY compiles C
 EXPORT_EVERY, C_EVERY = (20, 200) if BIG else (5, 25)
 #: seconds one case may take (a budget, far above the usual 0.1-1 s)
 CASE_BUDGET = 120.0
 
-settings.register_profile("krondyn-fuzz", max_examples=EXAMPLES, deadline=None, derandomize=True,
-                          suppress_health_check=list(HealthCheck), database=None)
+# in the suite the same cases every run (derandomized); the big fuzz explores new ones each run
+settings.register_profile("krondyn-fuzz", max_examples=max(2 * EXAMPLES // 3, 1), deadline=None,
+                          derandomize=not BIG, suppress_health_check=list(HealthCheck), database=None,
+                          print_blob=True)
 
 CC = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc") or shutil.which("clang")
 OCTAVE = shutil.which("octave")
@@ -246,7 +250,7 @@ def _run_case(path: Path, sandbox: Path, case: int):
         np.testing.assert_allclose(_strict_json(out2)["tau"], data["tau"], rtol=1e-9, atol=1e-9)
     if case % EXPORT_EVERY == 0:
         event("exported")
-        for lang in ("python", "c", "octave", "julia"):
+        for lang in ("python", "c", "octave", "julia", "jax", "casadi"):
             dest = sandbox / f"export-{lang}"
             rc, out, err = _cli(["export", str(path), "--lang", lang, "--output", str(dest), "--quiet"])
             assert rc == 0, (lang, err)
@@ -259,6 +263,11 @@ def _run_case(path: Path, sandbox: Path, case: int):
                 spec.loader.exec_module(mod)
                 M = np.array(mod.M([0.3] * n))
                 np.testing.assert_allclose(M, data["M"], rtol=1e-9, atol=1e-12)
+            if lang in ("jax", "casadi"):
+                import ast
+                for f in files:
+                    tree = ast.parse(f.read_text())
+                    assert [nd for nd in tree.body if isinstance(nd, ast.Expr)] == tree.body[:1]
             if lang == "c" and CC and case % C_EVERY == 0:
                 src = [f for f in files if f.suffix == ".c"][0]
                 subprocess.run([CC, "-std=c99", "-Wall", "-Wextra", "-Werror", "-c", str(src), "-o",
@@ -310,7 +319,7 @@ def test_fuzz_robot_files(doc):
     _case(write)
 
 
-@settings(settings.get_profile("krondyn-fuzz"), max_examples=max(EXAMPLES // 2, 20))
+@settings(settings.get_profile("krondyn-fuzz"), max_examples=max(EXAMPLES // 3, 1))
 @given(urdf())
 def test_fuzz_urdf(text):
     def write(sandbox):

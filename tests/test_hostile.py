@@ -168,6 +168,15 @@ def test_export_with_hostile_name_and_source_compiles_and_imports_without_runnin
     jl = files["julia"][0].read_text()
     first, rest = jl[3:].split('"""', 1)
     assert rest.lstrip("\n").startswith("module ") and "$(" not in first.replace("\\$(", "")
+    # JAX and CasADi modules: parsed (importing needs the packages); the module's only
+    # expression statement is its docstring, which holds the escaped text
+    for lang in ("jax", "casadi"):
+        for f in export(robot, lang, out, quiet=True):
+            tree = ast.parse(f.read_text())
+            exprs = [node for node in tree.body if isinstance(node, ast.Expr)]
+            assert exprs == [tree.body[0]] and isinstance(exprs[0].value, ast.Constant)
+            assert {type(node).__name__ for node in tree.body} <= {"Expr", "Import", "ImportFrom", "Assign",
+                                                                   "FunctionDef", "ClassDef"}
     if shutil.which("octave"):
         subprocess.run(["octave", "--no-gui", "--quiet", "--eval", f"addpath('{out}'); {ident}_M([0.1; 0.2]);"],
                        check=True, capture_output=True, timeout=120)

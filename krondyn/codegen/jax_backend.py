@@ -109,10 +109,11 @@ def kernel_source(prog: Program, lang: Language, fname: str, stack: str, *, zero
 
 
 def safe_text(text: str) -> str:
-    """*text* as docstring text: printable ASCII without quotes or backslashes
-    (quotes become backquotes, anything else ``_``), at most 200 characters."""
-    text = str(text).replace("'", "`").replace('"', "`")
-    return re.sub(r"[^A-Za-z0-9 .,:;()\[\]{}=+\-*/<>^_#|!?%&@~`]", "_", text)[:200]
+    """*text* (at most 200 characters of it) for a docstring or string literal of the
+    generated module: :func:`krondyn.codegen.escape.python_text`, the one escaping
+    function for Python source."""
+    from .escape import python_text
+    return python_text(str(text)[:200])
 
 
 def names_literal(names) -> str:
