@@ -635,3 +635,27 @@ def test_cache_counts_and_clears_leftovers_and_reports_failures(tmp_path, monkey
     res = json.loads(capsys.readouterr().out)
     assert res["leftovers_removed"] >= 1 and res["failed"] == 0
     assert not any(tmp_path.iterdir())
+
+
+def test_every_krondyn_exception_is_a_krondyn_error():
+    import importlib
+    import inspect
+    import pkgutil
+    found = []
+    for info in pkgutil.walk_packages(krondyn.__path__, "krondyn."):
+        if info.name.endswith("__main__"):
+            continue
+        module = importlib.import_module(info.name)
+        for name, obj in vars(module).items():
+            if (inspect.isclass(obj) and issubclass(obj, Exception) and not issubclass(obj, Warning)
+                    and obj.__module__ == module.__name__
+                    and not name.startswith("_")):
+                found.append(obj)
+                assert issubclass(obj, KrondynError), obj
+    assert len(found) >= 10
+    from krondyn.errors import OptionError
+    with pytest.raises(OptionError, match="method"):
+        krondyn.kinematics(krondyn.load("planar2r"), method="magic")
+    model = krondyn.compile(krondyn.load("paper-3link"), "numpy", free=["g"], cache=False, quiet=True)
+    with pytest.raises(KrondynError, match="params"):
+        model.with_params([1.0, 2.0])

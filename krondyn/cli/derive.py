@@ -1,6 +1,8 @@
 """``krondyn derive ROBOT``: print M, C, g (and on request ∂M/∂q, Jacobians, ω_i)."""
 from __future__ import annotations
 
+from ..errors import printable
+
 from . import robot_arguments
 
 EXTRAS = ("dM_dq", "J_T", "J_R", "omega", "Christoffel", "P")
@@ -87,7 +89,7 @@ def run(args):
             print(f"{_latex_name(k)} = {sp.latex(v)}")
             print()
     else:
-        print(f"# {robot.name}: tau = M(q) qdd + C(q, qd) qd + g(q), C by eq. (52)")
+        print(f"# {printable(robot.name)}: tau = M(q) qdd + C(q, qd) qd + g(q), C by eq. (52)")
         print(gravity_line(robot))
         for k, v in items.items():
             if isinstance(v, sp.MatrixBase):

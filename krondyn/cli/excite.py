@@ -1,6 +1,8 @@
 """``krondyn excite ROBOT --duration T --harmonics K --output traj.csv``: an optimised excitation trajectory."""
 from __future__ import annotations
 
+from ..errors import printable
+
 from . import robot_arguments
 
 
@@ -54,7 +56,7 @@ def run(args):
     if ex.limits.defaulted:
         print(f"krondyn: note: default limits used for {', '.join(ex.limits.defaulted)} (the robot gives none)",
               file=__import__("sys").stderr)
-    print(f"{robot.name}: {ex.base_count} base parameters; condition number {ex.condition:.4g} "
+    print(f"{printable(robot.name)}: {ex.base_count} base parameters; condition number {ex.condition:.4g} "
           f"(best of {len(ex.random_conditions)} random feasible trajectories of {args.duration:g} s: "
           f"{ex.random_condition:.4g}); {ex.message}, {ex.iterations} iterations, {ex.seconds:.1f} s; "
           f"wrote {args.output}")

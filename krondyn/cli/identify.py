@@ -5,6 +5,8 @@ DIR/torque_validation.png) and DIR/report.json.
 """
 from __future__ import annotations
 
+from ..errors import printable
+
 from . import robot_arguments
 
 
@@ -111,7 +113,7 @@ def report(robot, ident, data=None, validation=None) -> dict:
 
 
 def text(rep: dict) -> str:
-    lines = [f"{rep['robot']}: {rep['base_count']} base parameters from {rep['data']['samples']} samples of "
+    lines = [f"{printable(rep['robot'])}: {rep['base_count']} base parameters from {rep['data']['samples']} samples of "
              f"{rep['data']['file']} ({'weighted' if rep['weighted'] else 'ordinary'} least squares; "
              f"condition number {rep['condition']:.3g})",
              "noise std per joint: " + ", ".join(f"{s:.3g}" for s in rep["noise_std"]),

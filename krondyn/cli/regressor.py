@@ -1,6 +1,8 @@
 """``krondyn regressor ROBOT --q .. --qd .. --qdd ..``: Y(q, q̇, q̈), θ and the base parameters."""
 from __future__ import annotations
 
+from ..errors import printable
+
 from . import robot_arguments
 
 
@@ -76,7 +78,7 @@ def run(args):
         print(json.dumps(out, indent=1))
         return 0
     width = max(len(s) for s in reg.names)
-    print(f"{robot.name}: {reg.p} standard parameters, {base.count} base parameters "
+    print(f"{printable(robot.name)}: {reg.p} standard parameters, {base.count} base parameters "
           f"(rank of Y stacked over {base.samples} random states, rank tolerance {base.rtol:g}; "
           f"unit-norm QR diagonal {base.gap[0]:.2e} kept / {base.gap[1]:.2e} dropped)")
     print(f"tau = Y theta at q = {q.tolist()}, qd = {qd.tolist()}, qdd = {qdd.tolist()}")

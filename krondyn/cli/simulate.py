@@ -7,6 +7,8 @@ run.csv and summary.json (and with ``--animate`` DIR/animation.gif or .html).
 """
 from __future__ import annotations
 
+from ..errors import printable
+
 from . import robot_arguments
 from .bounds import MAX_SAMPLES
 
@@ -200,7 +202,7 @@ def _plots(res, q_r, e, robot, args, out):
     from ..experiments.paper import pyplot, save_figure
     plt = pyplot()
     n = robot.n
-    title = f"{robot.name}: {args.controller} on {args.plant}"
+    title = f"{printable(robot.name)}: {args.controller} on {args.plant}"
     fig, axes = plt.subplots(n, 1, figsize=(7, 1.6 * n + 1), sharex=True, squeeze=False)
     for j in range(n):
         ax = axes[j, 0]
