@@ -160,15 +160,20 @@ def _key(prepared, backend, comp) -> str:
 def _compile(source_robot, prepared, backend, comp, method, cse, use_cache, cache_dir, progress, t0, version):
     from . import cache as cache_mod
 
+    from .extras import ExtraRequest
+
     key = _key(prepared, backend, comp)
     robot = prepared.robot
+    extra = ExtraRequest(prepared=prepared, backend=backend, compiler=comp, cse=cse, cache=use_cache,
+                         cache_dir=cache_dir, key=key, version=version)
     if use_cache:
         root = cache_mod.open_root(cache_dir)
         progress.stage("looking up the cache")
         entry, why = cache_mod.lookup(root, key, backend=backend, version=version)
         if entry is not None:
             progress.stage("loading")
-            return _load(source_robot, entry.path, entry.manifest, prepared, "hit", time.perf_counter() - t0)
+            return _load(source_robot, entry.path, entry.manifest, prepared, "hit", time.perf_counter() - t0,
+                         extra=extra)
     else:
         root = Path(tempfile.mkdtemp(prefix="krondyn-"))
         os.chmod(root, 0o700)
@@ -185,8 +190,9 @@ def _compile(source_robot, prepared, backend, comp, method, cse, use_cache, cach
                     "method": method, "cse": cse, "ops": _ops(programs), "generate_seconds": round(gen_seconds, 3)}
         if backend == "c":
             from .c_backend import build_extension, generate_sources
+            from .numeric_model import method_docs
             sources = generate_sources(programs, n=n, m=m, module=module, robot_name=robot.name,
-                                       param_names=prepared.free, version=version)
+                                       param_names=prepared.free, version=version, docs=method_docs())
             progress.stage(f"compiling ({Path(comp.path).name})")
             t_cc = time.perf_counter()
             target = build_extension(sources, module, build_dir, comp)
@@ -202,9 +208,11 @@ def _compile(source_robot, prepared, backend, comp, method, cse, use_cache, cach
         if use_cache:
             entry = cache_mod.publish(root, key, build_dir, manifest)
             progress.stage("loading")
-            return _load(source_robot, entry.path, entry.manifest, prepared, "built", time.perf_counter() - t0)
+            return _load(source_robot, entry.path, entry.manifest, prepared, "built", time.perf_counter() - t0,
+                         extra=extra)
         progress.stage("loading")
-        return _load(source_robot, build_dir, dict(manifest, key=key), prepared, "off", time.perf_counter() - t0)
+        return _load(source_robot, build_dir, dict(manifest, key=key), prepared, "off", time.perf_counter() - t0,
+                     extra=extra)
     finally:
         if build_dir.exists() and (not use_cache or build_dir.name.startswith("tmp-")):
             shutil.rmtree(build_dir, ignore_errors=True)
@@ -212,7 +220,8 @@ def _compile(source_robot, prepared, backend, comp, method, cse, use_cache, cach
             shutil.rmtree(root, ignore_errors=True)
 
 
-def _load(source_robot, path: Path, manifest: dict, prepared, status: str, seconds: float) -> NumericModel:
+def _load(source_robot, path: Path, manifest: dict, prepared, status: str, seconds: float, *,
+          extra=None) -> NumericModel:
     import numpy as np
 
     file = path / manifest["file"]
@@ -246,4 +255,4 @@ def _load(source_robot, path: Path, manifest: dict, prepared, status: str, secon
             "compiler": manifest.get("compiler"), "n": manifest["n"], "build_id": manifest.get("build_id"),
             "robot_hash": prepared.robot_hash}
     return NumericModel(kernel, backend=manifest["backend"], robot=source_robot,
-                        free=prepared.free, has_friction=has_friction, info=info)
+                        free=prepared.free, has_friction=has_friction, info=info, extra=extra)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import hashlib
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -53,6 +54,9 @@ class CompileError(KrondynError):
 
 #: arguments of each kernel (besides its output), in order
 KERNEL_ARGS = {
+    "fk": ("q", "p"),
+    "fkd": ("q", "qd", "p"),
+    "dtau": ("k", "qd", "qdd", "p"),
     "g": ("q", "p"),
     "kin": ("q", "p"),
     "M": ("k", "p"),
@@ -165,9 +169,14 @@ def _vector_symbols(prog: Program) -> set:
     return vec
 
 
+def kernel_args(name: str) -> tuple[str, ...]:
+    """The input arrays of kernel *name*, in order (its output ``out`` follows)."""
+    return KERNEL_ARGS[name]
+
+
 def emit_kernel(prog: Program, name: str, *, vector: bool, static: bool = False) -> str:
     """The C function of one kernel: scalar ``double`` or vector ``kd_v``."""
-    args = KERNEL_ARGS[prog.name]
+    args = kernel_args(prog.name)
     T = "kd_v" if vector else "double"
     sym = _spell(prog, vector)
     params = []
@@ -277,30 +286,51 @@ static inline kd_v kv_pow(kd_v x, double y) { kd_v r; for (int l = 0; l < KD_W; 
 
 
 def _prototype(name: str, kernel: str, vector: bool) -> str:
-    args = KERNEL_ARGS[kernel]
+    args = kernel_args(kernel)
     T = "kd_v" if vector else "double"
     params = [f"const double *restrict {a}" if a == "p" or not vector else f"const kd_v *restrict {a}" for a in args]
     params.append(f"{T} *restrict out")
     return f"KD_HIDDEN void {name}({', '.join(params)});"
 
 
+#: the kernels of the main module (M, C, g, tau, qdd, …) and of the task-space and
+#: derivative module built on first use (:func:`generate_sources` ``part``)
+PART_KERNELS = {
+    "main": ("g", "kin", "M", "gk", "C", "tau", "friction"),
+    "extra": ("kin", "M", "tau", "friction", "fk", "fkd", "dtau"),
+}
+#: kernels that also get a vector version (batches), per part
+PART_VECTOR = {
+    "main": ("g", "kin", "M", "gk", "C", "tau"),
+    "extra": ("kin", "dtau"),
+}
+_TEMPLATES = {"main": "module.c", "extra": "extra.c"}
+
+
 def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: str, robot_name: str,
-                     param_names: tuple[str, ...], version: str) -> dict[str, str]:
-    """The C sources of the extension module ``module`` (file name → text)."""
+                     param_names: tuple[str, ...], version: str, part: str = "main",
+                     docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = ()) -> dict[str, str]:
+    """The C sources of the extension module ``module`` (file name → text).
+
+    *part* is ``"main"`` (M, C, g, τ, q̈, Ṁ, ∂M/∂q, friction) or ``"extra"``
+    (fk, Jacobians, derivatives; needs *revolute*, one flag per joint); *docs*
+    gives the docstring of each method (``help()`` shows it).
+    """
+    kernels, vector = PART_KERNELS[part], PART_VECTOR[part]
     nk = dict(programs["kin"].groups)["k"]
     nu = n * (n + 1) // 2
-    protos = [_prototype(f"kd_{k}", k, False) for k in KERNEL_ARGS]
+    protos = [_prototype(f"kd_{k}", k, False) for k in kernels]
     protos.append("#if KD_W > 1")
-    protos += [_prototype(f"kv_{k}", k, True) for k in KERNEL_ARGS if k != "friction"]
+    protos += [_prototype(f"kv_{k}", k, True) for k in vector]
     protos.append("#endif")
     header = _HEADER.format(version=version, robot=_c_comment(robot_name), n=n, m=m, m_alloc=max(m, 1),
                             nk=nk, nk_alloc=max(nk, 1), nu=nu, prototypes="\n".join(protos))
     out = {"kd.h": header}
     # Kernels packed into translation units of about equal size, so that the
     # compiler runs in parallel on a big robot and starts few processes on a small one.
-    texts = [(f"kd_{k}", emit_kernel(programs[k], f"kd_{k}", vector=False)) for k in KERNEL_ARGS]
+    texts = [(f"kd_{k}", emit_kernel(programs[k], f"kd_{k}", vector=False)) for k in kernels]
     texts += [(f"kv_{k}", "#if KD_W > 1\n" + emit_kernel(programs[k], f"kv_{k}", vector=True) + "\n#endif")
-              for k in KERNEL_ARGS if k != "friction"]
+              for k in vector]
     total = sum(len(t) for _, t in texts)
     limit = max(40000, total // 6)
     units: list[list] = []
@@ -316,13 +346,21 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
         body = ['#include "kd.h"', "#if KD_W > 1", _VECTOR_HELPERS, "#endif"] + parts
         out[f"kd_kernels_{i}.c"] = "\n\n".join(body) + "\n"
     names = ", ".join(_c_string(s) for s in param_names) or "0"
-    out["kd_module.c"] = _module_template().replace("@MODULE@", module).replace("@PARAM_NAMES@", names) \
-        .replace("@ROBOT@", _c_string(robot_name)).replace("@VERSION@", version)
+    docs = docs or {}
+    text = (_template("common.c") + "\n" + _template(_TEMPLATES[part]) + "\n" + _template("tail.c"))
+    text = re.sub(r"@DOC:(\w+)@", lambda mo: _c_string(docs.get(mo.group(1), mo.group(1))), text)
+    out["kd_module.c"] = text.replace("@MODULE@", module).replace("@PARAM_NAMES@", names) \
+        .replace("@ROBOT@", _c_string(robot_name)).replace("@VERSION@", version) \
+        .replace("@REVOLUTE@", ", ".join("1" if r else "0" for r in revolute) or "0")
     return out
 
 
 def _c_string(s: str) -> str:
-    return '"' + "".join(ch if ch.isalnum() or ch in " _-.+:/()[]," else f"\\x{ord(ch):02x}\"\"" for ch in s) + '"'
+    """*s* as a C string literal: its UTF-8 bytes, every byte that is not a
+    letter, digit or one of `` _-.+:/()[],`` written as ``\\xNN`` (closed by
+    ``""`` so that a following hex digit is not read into the escape)."""
+    safe = set(b"abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789 _-.+:/()[],")
+    return '"' + "".join(chr(b) if b in safe else f"\\x{b:02x}\"\"" for b in s.encode("utf-8")) + '"'
 
 
 def _c_comment(s: str) -> str:
@@ -382,9 +420,12 @@ def _tail(text: str, lines: int = 12) -> str:
 
 # --------------------------------------------------------------------------- the module glue
 
-def _module_template() -> str:
-    """The C source of the module glue (``templates/module.c``, packaged with krondyn);
-    ``@MODULE@``, ``@PARAM_NAMES@``, ``@ROBOT@`` and ``@VERSION@`` are filled in."""
+def _template(name: str) -> str:
+    """A C source of the module glue (``templates/<name>``, packaged with krondyn):
+    ``common.c`` (types, argument checks, friction, Cholesky), then ``module.c``
+    (M, C, g, …) or ``extra.c`` (fk, Jacobians, derivatives), then ``tail.c``
+    (the Python type and module); ``@MODULE@``, ``@PARAM_NAMES@``, ``@ROBOT@``,
+    ``@VERSION@``, ``@REVOLUTE@`` and ``@DOC:name@`` are filled in."""
     from importlib.resources import files
-    return files(__package__).joinpath("templates", "module.c").read_text(encoding="utf-8")
+    return files(__package__).joinpath("templates", name).read_text(encoding="utf-8")
 

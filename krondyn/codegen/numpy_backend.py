@@ -20,7 +20,7 @@ import importlib.util
 import numpy as np
 
 from ..errors import StateError
-from .c_backend import KERNEL_ARGS
+from .c_backend import PART_KERNELS, kernel_args
 from .printers import NUMPY, PYTHON_SCALAR, to_source
 from .program import Program, upper_index
 
@@ -68,7 +68,7 @@ def _unpack(prog: Program, arr: str, size: int, used: set) -> str | None:
 
 
 def _emit(prog: Program, sizes: dict, vector: bool) -> str:
-    args = KERNEL_ARGS[prog.name]
+    args = kernel_args(prog.name)
     name = f"{prog.name}_{'N' if vector else '1'}"
     sym = _spell_scalar(prog)
     lines = [f"def {name}({', '.join(args)}):"]
@@ -98,8 +98,9 @@ def _emit(prog: Program, sizes: dict, vector: bool) -> str:
 
 
 def generate_module(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
-                    param_names: tuple[str, ...]) -> str:
-    """The Python source of the NumPy backend's module."""
+                    param_names: tuple[str, ...], part: str = "main", revolute: tuple[bool, ...] = ()) -> str:
+    """The Python source of the NumPy backend's module (*part* as for
+    :func:`krondyn.codegen.c_backend.generate_sources`)."""
     nk = dict(programs["kin"].groups)["k"]
     sizes = {"q": n, "qd": n, "qdd": n, "p": m, "k": nk}
     head = [
@@ -111,10 +112,13 @@ def generate_module(programs: dict[str, Program], *, n: int, m: int, robot_name:
         f"NP = {m}",
         f"NK = {nk}",
         f"PARAM_NAMES = {tuple(param_names)!r}",
+        f"REVOLUTE = {tuple(bool(r) for r in revolute)!r}",
         "",
     ]
     body = []
-    for kernel in KERNEL_ARGS:
+    # the NumPy extra module uses the one-program form of dtau
+    kernels = PART_KERNELS[part] if part == "main" else ("kin", "M", "tau", "friction", "fk", "fkd", "dtau")
+    for kernel in kernels:
         body.append(_emit(programs[kernel], sizes, vector=False))
         if kernel != "friction":
             body.append(_emit(programs[kernel], sizes, vector=True))
@@ -362,3 +366,142 @@ def _cho_solve(L, b):
     for i in reversed(range(n)):
         x[:, i] = (y[:, i] - np.einsum("ij,ij->i", L[:, i + 1:, i], x[:, i + 1:])) / L[:, i, i]
     return x[0] if single else x
+
+
+class NumpyExtraKernel(NumpyKernel):
+    """The task-space and derivative methods of the NumPy backend (the module
+    of :func:`generate_module` with ``part="extra"``), with the interface of
+    the compiled extra module. One state is evaluated as a batch of one, so
+    that a batch gives exactly the single-state results."""
+
+    def __init__(self, module, params=()):
+        super().__init__(module, params)
+        self._rev = np.array(module.REVOLUTE, dtype=bool)
+
+    def _link(self, fn, link, default):
+        n = self.n
+        if link is None:
+            return default
+        if isinstance(link, str):
+            if link == "tool":
+                return n + 1
+            raise StateError(f"{fn}: link: no frame {link[:60]!r}: expected an integer 1..{n} or 'tool'")
+        if isinstance(link, (bool, float, np.floating, np.bool_)) or not hasattr(link, "__index__"):
+            raise StateError(f"{fn}: link: expected an integer 1..{n} or 'tool'")
+        v = link.__index__()
+        if not 1 <= v <= n:
+            raise StateError(f"{fn}: link: {v} is out of range: expected 1..{n} or 'tool'")
+        return v
+
+    def _run(self, kernel, pl, *states):
+        """The kernel over a batch: states (N, n) each → (N, size)."""
+        f = getattr(self._m, f"{kernel}_N")
+        return self._batched(lambda *S: self._T(f(*[self._T(x) for x in S], pl)), *states)
+
+    @staticmethod
+    def _batch(x):
+        return x[None, :] if x.ndim == 1 else x
+
+    def _jac(self, buf, link):
+        """(N, 6, n) Jacobians of frame *link* from fk buffers (N, size)."""
+        n, N = self.n, buf.shape[0]
+        base = 12 * (n + 1)
+        z = buf[:, base:base + 3 * n].reshape(N, n, 3)
+        o = buf[:, base + 3 * n:base + 6 * n].reshape(N, n, 3)
+        p = buf[:, 12 * (link - 1) + 9:12 * (link - 1) + 12]
+        last = min(link, n)
+        J = np.zeros((N, 6, n))
+        for j in range(last):
+            if self._rev[j]:
+                J[:, :3, j] = np.cross(z[:, j], p - o[:, j])
+                J[:, 3:, j] = z[:, j]
+            else:
+                J[:, :3, j] = z[:, j]
+        return J, p, z, o, last
+
+    def fk(self, q, link=None, *, params=None):
+        (q,) = self._states("fk", ("q",), (q,))
+        which = self._link("fk", link, 0)
+        p, _ = self._params("fk", params)
+        buf = self._run("fk", list(p), self._batch(q))
+        N, n = buf.shape[0], self.n
+        frames = range(n) if which == 0 else (which - 1,)
+        T = np.zeros((N, len(frames), 4, 4))
+        for k, i in enumerate(frames):
+            T[:, k, :3, :3] = buf[:, 12 * i:12 * i + 9].reshape(N, 3, 3)
+            T[:, k, :3, 3] = buf[:, 12 * i + 9:12 * i + 12]
+        T[:, :, 3, 3] = 1.0
+        if which != 0:
+            T = T[:, 0]
+        return T[0] if q.ndim == 1 else T
+
+    def jacobian(self, q, link="tool", *, params=None):
+        (q,) = self._states("jacobian", ("q",), (q,))
+        which = self._link("jacobian", link, self.n + 1)
+        p, _ = self._params("jacobian", params)
+        J = self._jac(self._run("fk", list(p), self._batch(q)), which)[0]
+        return J[0] if q.ndim == 1 else J
+
+    def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
+        q, qd = self._states("jacobian_dot_qd", ("q", "qd"), (q, qd))
+        which = self._link("jacobian_dot_qd", link, self.n + 1)
+        p, _ = self._params("jacobian_dot_qd", params)
+        Q, QD = self._batch(q), self._batch(qd)
+        buf = self._run("fkd", list(p), Q, QD)
+        n, N = self.n, buf.shape[0]
+        J, pos, z, o, last = self._jac(buf, which)
+        base = 12 * (n + 1) + 6 * n
+        zd = buf[:, base:base + 3 * n].reshape(N, n, 3)
+        od = buf[:, base + 3 * n:base + 6 * n].reshape(N, n, 3)
+        pd = np.einsum("Nak,Nk->Na", J[:, :3], QD)
+        out = np.zeros((N, 6))
+        for k in range(last):
+            w = QD[:, k:k + 1]
+            if self._rev[k]:
+                out[:, :3] += (np.cross(zd[:, k], pos - o[:, k]) + np.cross(z[:, k], pd - od[:, k])) * w
+                out[:, 3:] += zd[:, k] * w
+            else:
+                out[:, :3] += zd[:, k] * w
+        return out[0] if q.ndim == 1 else out
+
+    def _dtau(self, Q, QD, QDD, p, fr):
+        n = self.n
+        pl = list(p)
+        f = self._m.dtau_N
+        d = self._batched(lambda A, B, C: self._T(f(self._kinN(A, pl), self._T(B), self._T(C), pl)), Q, QD, QDD)
+        dq = d[:, :n * n].reshape(-1, n, n)
+        dqd = d[:, n * n:].reshape(-1, n, n).copy()
+        if fr.any():
+            dqd[:, np.arange(n), np.arange(n)] += fr[0]
+        return dq, dqd
+
+    def tau_derivatives(self, q, qd, qdd, *, params=None):
+        q, qd, qdd = self._states("tau_derivatives", ("q", "qd", "qdd"), (q, qd, qdd))
+        p, fr = self._params("tau_derivatives", params)
+        dq, dqd = self._dtau(self._batch(q), self._batch(qd), self._batch(qdd), p, fr)
+        return (dq[0], dqd[0]) if q.ndim == 1 else (dq, dqd)
+
+    def qdd_derivatives(self, q, qd, tau, *, params=None):
+        q, qd, tau = self._states("qdd_derivatives", ("q", "qd", "tau"), (q, qd, tau))
+        p, fr = self._params("qdd_derivatives", params)
+        Q, QD, TAU = self._batch(q), self._batch(qd), self._batch(tau)
+        n, pl = self.n, list(p)
+        k = self._run("kin", pl, Q)
+        M = self._full(self._m.M_N(self._T(k), pl))
+        bias = self._T(self._m.tau_N(self._T(k), self._T(QD), np.zeros((n, QD.shape[0])), pl))
+        if fr.any():
+            bias = bias + self._friction(fr, QD)
+        try:
+            L = np.linalg.cholesky(M)
+        except np.linalg.LinAlgError:
+            raise StateError("qdd_derivatives: q: M(q) is not positive definite") from None
+        qdd = _cho_solve(L, TAU - bias)
+        dq, dqd = self._dtau(Q, QD, qdd, p, fr)
+        out = [np.empty_like(dq) for _ in range(3)]
+        eye = np.eye(n)
+        for c in range(n):
+            out[0][:, :, c] = _cho_solve(L, -dq[:, :, c])
+            out[1][:, :, c] = _cho_solve(L, -dqd[:, :, c])
+            out[2][:, :, c] = _cho_solve(L, np.broadcast_to(eye[c], TAU.shape).copy())
+        return tuple(o[0] for o in out) if q.ndim == 1 else tuple(out)
+

@@ -395,10 +395,13 @@ def rotor_inertias(robot: Robot, f) -> list:
             for link in robot.links]
 
 
-def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:
+def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True,
+                     derivatives: bool = False) -> dict[str, Program]:
     """The kernels of *robot*: ``g`` (q → g), ``kin`` (q → k, the kinematic
     stage), ``M`` (k → unique M entries), ``gk`` (k → g), ``C`` (k, q̇ → C),
-    ``tau`` (k, q̇, q̈ → τ without friction) and ``friction`` (constants).
+    ``tau`` (k, q̇, q̈ → τ without friction) and ``friction`` (constants);
+    with *derivatives*, also ``dtau`` (k, q̇, q̈ → ∂τ/∂q then ∂τ/∂q̇, each n × n
+    row-major, without friction; :func:`krondyn.codegen.derivatives.rnea_derivatives`).
 
     Parameters
     ----------
@@ -439,7 +442,12 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -
     v = velocities(ck, qd, vec)
     C_out = coriolis_matrix(ck, v, let, vec)
     tau_out = inverse_dynamics(ck, v, qd, qdd, rotor, let, vec)
-    return {
+    extra = {}
+    if derivatives:
+        from .derivatives import rnea_derivatives
+        dq, dqd = rnea_derivatives(ck, v, qd, qdd, let, vec)
+        extra["dtau"] = tape.program("dtau", [("dtau_dq", dq), ("dtau_dqd", dqd)], ksyms, cse=cse)
+    return extra | {
         "g": g_prog,
         "kin": kin,
         "M": tape.program("M", [("M", M_out)], ksyms, cse=cse),

@@ -1,74 +1,3 @@
-/* krondyn @VERSION@: Python extension module for @ROBOT@; generated, do not edit. */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
-#include <numpy/arrayobject.h>
-#include <string.h>
-#include "kd.h"
-
-static PyObject *StateError = NULL;
-static const char *const param_names[KD_NPA] = {@PARAM_NAMES@};
-
-typedef struct {
-    PyObject_HEAD
-    double p[KD_NPA];
-    double fr[3 * KD_N];
-    int complete;            /* every default parameter value is a number */
-} Kernel;
-
-/* ---- friction: viscous*qd + (Tc+ if qd > 0, Tc- if qd < 0, 0 at rest) */
-static void friction_one(const double *fr, const double *qd, double *out)
-{
-    for (int i = 0; i < KD_N; i++) {
-        double c = qd[i] > 0 ? fr[KD_N + i] : (qd[i] < 0 ? fr[2 * KD_N + i] : 0.0);
-        out[i] = fr[i] * qd[i] + c;
-    }
-}
-
-static int has_friction(const double *fr)
-{
-    for (int i = 0; i < 3 * KD_N; i++)
-        if (fr[i] != 0.0) return 1;
-    return 0;
-}
-
-static void sym_full(const double *mu, double *M)
-{
-    int u = 0;
-    for (int i = 0; i < KD_N; i++)
-        for (int j = i; j < KD_N; j++, u++) { M[i * KD_N + j] = mu[u]; M[j * KD_N + i] = mu[u]; }
-}
-
-/* Cholesky solve M x = b in place (M overwritten by L). 0 on success. */
-static int chol_solve(double *M, double *b)
-{
-    for (int j = 0; j < KD_N; j++) {
-        double d = M[j * KD_N + j];
-        for (int k = 0; k < j; k++) d -= M[j * KD_N + k] * M[j * KD_N + k];
-        if (!(d > 0.0)) return -1;
-        d = sqrt(d);
-        M[j * KD_N + j] = d;
-        for (int i = j + 1; i < KD_N; i++) {
-            double s = M[i * KD_N + j];
-            for (int k = 0; k < j; k++) s -= M[i * KD_N + k] * M[j * KD_N + k];
-            M[i * KD_N + j] = s / d;
-        }
-    }
-    for (int i = 0; i < KD_N; i++) {            /* L y = b */
-        double s = b[i];
-        for (int k = 0; k < i; k++) s -= M[i * KD_N + k] * b[k];
-        b[i] = s / M[i * KD_N + i];
-    }
-    for (int i = KD_N - 1; i >= 0; i--) {       /* L^T x = y */
-        double s = b[i];
-        for (int k = i + 1; k < KD_N; k++) s -= M[k * KD_N + i] * b[k];
-        b[i] = s / M[i * KD_N + i];
-    }
-    return 0;
-}
-
-/* ---- one state (scalar kernels) and blocks of KD_W states (vector kernels) */
-typedef struct { const double *in[3]; double *out[3]; const double *p; const double *fr; int fric; npy_intp bad; } Job;
 
 static void one_M(const double *const *in, double *const *out, const Job *j)
 {
@@ -139,10 +68,6 @@ static void one_qdd(const double *const *in, double *const *out, Job *j, npy_int
 static void one_friction(const double *const *in, double *const *out, const Job *j) { friction_one(j->fr, in[0], out[0]); }
 
 #if KD_W > 1
-static void gather(const double *x, kd_v *v)
-{
-    for (int i = 0; i < KD_N; i++) for (int l = 0; l < KD_W; l++) v[i][l] = x[l * KD_N + i];
-}
 static void scatter(const kd_v *v, int size, double *x)
 {
     for (int l = 0; l < KD_W; l++) for (int i = 0; i < size; i++) x[l * size + i] = v[i][l];
@@ -210,132 +135,6 @@ static void blk_qdd(const double *const *in, double *const *out, Job *j, npy_int
 }
 #endif
 
-/* ---- argument handling */
-typedef struct { PyArrayObject *arr; const double *data; } In;
-
-static int fail(const char *fn, const char *arg, const char *fmt, ...)
-{
-    char msg[400];
-    va_list ap;
-    va_start(ap, fmt);
-    PyOS_vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    PyErr_Format(StateError ? StateError : PyExc_ValueError, "%s: %s: %s", fn, arg, msg);
-    return -1;
-}
-
-/* A float64 C-contiguous array of shape (n,) or (N, n); all states of one call alike. */
-static int get_state(const char *fn, const char *arg, PyObject *obj, int *ndim, npy_intp *N, In *in)
-{
-    PyArrayObject *a;
-    if (obj == NULL || obj == Py_None) return fail(fn, arg, "missing");
-    if (PyArray_Check(obj) && PyArray_TYPE((PyArrayObject *)obj) == NPY_DOUBLE
-        && PyArray_ISCARRAY_RO((PyArrayObject *)obj) && PyArray_ISNOTSWAPPED((PyArrayObject *)obj)) {
-        Py_INCREF(obj);
-        a = (PyArrayObject *)obj;
-    } else {
-        a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 0, 0, NPY_ARRAY_IN_ARRAY);
-        if (a == NULL) {
-            PyErr_Clear();
-            return fail(fn, arg, "not an array of numbers");
-        }
-    }
-    int nd = PyArray_NDIM(a);
-    npy_intp *dims = PyArray_DIMS(a);
-    if ((nd != 1 && nd != 2) || dims[nd - 1] != KD_N) {
-        char shape[120] = "";
-        for (int d = 0; d < nd && d < 6; d++) {
-            size_t len = strlen(shape);
-            PyOS_snprintf(shape + len, sizeof shape - len, d ? ", %" NPY_INTP_FMT : "%" NPY_INTP_FMT, dims[d]);
-        }
-        Py_DECREF(a);
-        return fail(fn, arg, "expected shape (%d,) or (N, %d), got (%s%s)", KD_N, KD_N, shape, nd == 1 ? "," : "");
-    }
-    npy_intp count = nd == 2 ? dims[0] : 1;
-    if (*ndim == 0) { *ndim = nd; *N = count; }
-    else if (*ndim != nd || *N != count) {
-        Py_DECREF(a);
-        if (*ndim == 1) return fail(fn, arg, "expected shape (%d,) like the first argument", KD_N);
-        return fail(fn, arg, "expected shape (%" NPY_INTP_FMT ", %d) like the first argument", *N, KD_N);
-    }
-    const double *x = (const double *)PyArray_DATA(a);
-    npy_intp total = count * KD_N;
-    for (npy_intp i = 0; i < total; i++)
-        if (!isfinite(x[i])) {
-            Py_DECREF(a);
-            if (nd == 1) return fail(fn, arg, "entry %" NPY_INTP_FMT " is not finite", i);
-            return fail(fn, arg, "entry [%" NPY_INTP_FMT ", %" NPY_INTP_FMT "] is not finite", i / KD_N, i % KD_N);
-        }
-    in->arr = a; in->data = x;
-    return 0;
-}
-
-/* params=None: the kernel's values; else an array of KD_NP finite numbers. */
-static int get_params(Kernel *self, const char *fn, PyObject *obj, double *pbuf, double *frbuf, Job *job)
-{
-    if (obj == NULL || obj == Py_None) {
-        if (!self->complete) {
-            for (int i = 0; i < KD_NP; i++)
-                if (isnan(self->p[i])) return fail(fn, "params", "no value for %s: pass params=", param_names[i]);
-        }
-        job->p = self->p; job->fr = self->fr;
-    } else {
-        PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 0, 0, NPY_ARRAY_IN_ARRAY);
-        if (a == NULL) { PyErr_Clear(); return fail(fn, "params", "not an array of numbers"); }
-        if (PyArray_NDIM(a) != 1 || PyArray_DIM(a, 0) != KD_NP) {
-            Py_DECREF(a);
-            return fail(fn, "params", "expected %d values (the names in free)", KD_NP);
-        }
-        const double *x = (const double *)PyArray_DATA(a);
-        for (int i = 0; i < KD_NP; i++) {
-            if (!isfinite(x[i])) { Py_DECREF(a); return fail(fn, "params", "%s is not finite", param_names[i]); }
-            pbuf[i] = x[i];
-        }
-        Py_DECREF(a);
-        kd_friction(pbuf, frbuf);
-        job->p = pbuf; job->fr = frbuf;
-    }
-    job->fric = has_friction(job->fr);
-    return 0;
-}
-
-/* Match positional and keyword arguments to names[0..nreq-1] and "params". */
-static int parse(const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
-                 int nreq, const char *const *names, PyObject **slots)
-{
-    for (int i = 0; i <= nreq; i++) slots[i] = NULL;
-    if (nargs > nreq) {
-        PyErr_Format(PyExc_TypeError, "%s() takes %d positional arguments but %zd were given", fn, nreq, nargs);
-        return -1;
-    }
-    for (Py_ssize_t i = 0; i < nargs; i++) slots[i] = args[i];
-    if (kwnames) {
-        Py_ssize_t nk = PyTuple_GET_SIZE(kwnames);
-        for (Py_ssize_t i = 0; i < nk; i++) {
-            const char *key = PyUnicode_AsUTF8(PyTuple_GET_ITEM(kwnames, i));
-            if (key == NULL) return -1;
-            int found = -1;
-            if (strcmp(key, "params") == 0) found = nreq;
-            for (int r = 0; r < nreq && found < 0; r++) if (strcmp(key, names[r]) == 0) found = r;
-            if (found < 0) {
-                PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%s'", fn, key);
-                return -1;
-            }
-            if (slots[found] != NULL) {
-                PyErr_Format(PyExc_TypeError, "%s() got multiple values for argument '%s'", fn, key);
-                return -1;
-            }
-            slots[found] = args[nargs + i];
-        }
-    }
-    for (int r = 0; r < nreq; r++)
-        if (slots[r] == NULL) {
-            PyErr_Format(PyExc_TypeError, "%s() missing required argument '%s'", fn, names[r]);
-            return -1;
-        }
-    return 0;
-}
-
 typedef void (*one_fn)(const double *const *, double *const *, const Job *);
 typedef void (*qdd_fn)(const double *const *, double *const *, Job *, npy_intp);
 
@@ -352,7 +151,7 @@ static PyObject *run(Kernel *self, const char *fn, PyObject *const *args, Py_ssi
     int ndim = 0;
     npy_intp N = 0;
     PyObject *result = NULL;
-    if (parse(fn, args, nargs, kwnames, nin, names, slots) < 0) return NULL;
+    if (parse(fn, args, nargs, kwnames, nin, nin, names, slots) < 0) return NULL;
     for (int i = 0; i < nin; i++)
         if (get_state(fn, names[i], slots[i], &ndim, &N, &in[i]) < 0) goto done;
     if (get_params(self, fn, slots[nin], pbuf, frbuf, &job) < 0) goto done;
@@ -436,84 +235,15 @@ static PyObject *m_friction(PyObject *s, PyObject *const *a, Py_ssize_t n, PyObj
 { int sz[1] = {N1}, nd[1] = {1}; return run((Kernel *)s, "friction", a, n, k, 1, A_qd, 1, sz, nd, S_n, one_friction, NULL, NULL, NULL); }
 
 static PyMethodDef kernel_methods[] = {
-    {"M", (PyCFunction)(void (*)(void))m_M, METH_FASTCALL | METH_KEYWORDS, "M(q, *, params=None): inertia matrix, (n, n) or (N, n, n)."},
-    {"C", (PyCFunction)(void (*)(void))m_C, METH_FASTCALL | METH_KEYWORDS, "C(q, qd, *, params=None): Coriolis matrix (52), (n, n) or (N, n, n)."},
-    {"g", (PyCFunction)(void (*)(void))m_g, METH_FASTCALL | METH_KEYWORDS, "g(q, *, params=None): gravity vector (45), (n,) or (N, n)."},
-    {"MCg", (PyCFunction)(void (*)(void))m_MCg, METH_FASTCALL | METH_KEYWORDS, "MCg(q, qd, *, params=None): (M, C, g) in one call."},
-    {"tau", (PyCFunction)(void (*)(void))m_tau, METH_FASTCALL | METH_KEYWORDS, "tau(q, qd, qdd, *, params=None): M qdd + C qd + g + friction."},
-    {"qdd", (PyCFunction)(void (*)(void))m_qdd, METH_FASTCALL | METH_KEYWORDS, "qdd(q, qd, tau, *, params=None): forward dynamics (Cholesky solve)."},
-    {"Mdot", (PyCFunction)(void (*)(void))m_Mdot, METH_FASTCALL | METH_KEYWORDS, "Mdot(q, qd, *, params=None): dM/dt = C + C^T."},
-    {"dM_dq", (PyCFunction)(void (*)(void))m_dM, METH_FASTCALL | METH_KEYWORDS, "dM_dq(q, *, params=None): dM/dq in the layout of Definition 2, (n, n^2)."},
-    {"friction", (PyCFunction)(void (*)(void))m_friction, METH_FASTCALL | METH_KEYWORDS, "friction(qd, *, params=None): viscous qd + Coulomb."},
+    {"M", (PyCFunction)(void (*)(void))m_M, METH_FASTCALL | METH_KEYWORDS, @DOC:M@},
+    {"C", (PyCFunction)(void (*)(void))m_C, METH_FASTCALL | METH_KEYWORDS, @DOC:C@},
+    {"g", (PyCFunction)(void (*)(void))m_g, METH_FASTCALL | METH_KEYWORDS, @DOC:g@},
+    {"MCg", (PyCFunction)(void (*)(void))m_MCg, METH_FASTCALL | METH_KEYWORDS, @DOC:MCg@},
+    {"tau", (PyCFunction)(void (*)(void))m_tau, METH_FASTCALL | METH_KEYWORDS, @DOC:tau@},
+    {"qdd", (PyCFunction)(void (*)(void))m_qdd, METH_FASTCALL | METH_KEYWORDS, @DOC:qdd@},
+    {"Mdot", (PyCFunction)(void (*)(void))m_Mdot, METH_FASTCALL | METH_KEYWORDS, @DOC:Mdot@},
+    {"dM_dq", (PyCFunction)(void (*)(void))m_dM, METH_FASTCALL | METH_KEYWORDS, @DOC:dM_dq@},
+    {"friction", (PyCFunction)(void (*)(void))m_friction, METH_FASTCALL | METH_KEYWORDS, @DOC:friction@},
     {NULL, NULL, 0, NULL}
 };
 
-static int kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
-{
-    PyObject *obj = NULL;
-    static char *kw[] = {"params", NULL};
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "|O", kw, &obj)) return -1;
-    for (int i = 0; i < KD_NPA; i++) self->p[i] = NAN;
-    if (KD_NP > 0) {
-        if (obj == NULL) { PyErr_SetString(PyExc_TypeError, "Kernel() needs params"); return -1; }
-        PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 1, 1, NPY_ARRAY_IN_ARRAY);
-        if (a == NULL) return -1;
-        if (PyArray_DIM(a, 0) != KD_NP) {
-            Py_DECREF(a);
-            PyErr_Format(PyExc_ValueError, "params: expected %d values", KD_NP);
-            return -1;
-        }
-        memcpy(self->p, PyArray_DATA(a), KD_NP * sizeof(double));
-        Py_DECREF(a);
-    }
-    self->complete = 1;
-    for (int i = 0; i < KD_NP; i++) if (isnan(self->p[i])) self->complete = 0;
-    kd_friction(self->p, self->fr);
-    return 0;
-}
-
-static PyObject *kernel_params(Kernel *self, void *closure)
-{
-    npy_intp d[1] = {KD_NP};
-    (void)closure;
-    PyObject *a = PyArray_SimpleNew(1, d, NPY_DOUBLE);
-    if (a && KD_NP) memcpy(PyArray_DATA((PyArrayObject *)a), self->p, KD_NP * sizeof(double));
-    return a;
-}
-
-static PyGetSetDef kernel_getset[] = {
-    {"params", (getter)kernel_params, NULL, "the default parameter values", NULL},
-    {NULL, NULL, NULL, NULL, NULL}
-};
-
-static PyTypeObject KernelType = {
-    PyVarObject_HEAD_INIT(NULL, 0)
-    .tp_name = "@MODULE@.Kernel",
-    .tp_basicsize = sizeof(Kernel),
-    .tp_flags = Py_TPFLAGS_DEFAULT,
-    .tp_doc = "Compiled kernels of one robot (krondyn); see krondyn.codegen.NumericModel.",
-    .tp_methods = kernel_methods,
-    .tp_getset = kernel_getset,
-    .tp_init = (initproc)kernel_init,
-    .tp_new = PyType_GenericNew,
-};
-
-static struct PyModuleDef moduledef = {PyModuleDef_HEAD_INIT, "@MODULE@", "krondyn generated kernels", -1,
-                                       NULL, NULL, NULL, NULL, NULL};
-
-PyMODINIT_FUNC PyInit_@MODULE@(void)
-{
-    import_array();
-    if (PyType_Ready(&KernelType) < 0) return NULL;
-    PyObject *m = PyModule_Create(&moduledef);
-    if (m == NULL) return NULL;
-    PyObject *errors = PyImport_ImportModule("krondyn.errors");
-    if (errors) { StateError = PyObject_GetAttrString(errors, "StateError"); Py_DECREF(errors); }
-    if (StateError == NULL) PyErr_Clear();
-    Py_INCREF(&KernelType);
-    if (PyModule_AddObject(m, "Kernel", (PyObject *)&KernelType) < 0) { Py_DECREF(&KernelType); Py_DECREF(m); return NULL; }
-    PyModule_AddIntConstant(m, "n", KD_N);
-    PyModule_AddIntConstant(m, "nparams", KD_NP);
-    PyModule_AddIntConstant(m, "width", KD_W);
-    return m;
-}

@@ -1,0 +1,308 @@
+r"""Exact derivatives of straight-line programs by forward-mode differentiation.
+
+A recorded algorithm (a :class:`~krondyn.codegen.program.Tape`: temporaries
+``t_k = e_k(inputs, t_0 … t_{k-1})``, each a small expression) is differentiated
+step by step: for every direction d (a seed ``ẋ`` on the inputs),
+
+.. math:: \dot t_k = \sum_{s \in \mathrm{vars}(e_k)} \frac{\partial e_k}{\partial s}\,\dot s,
+
+with each partial ∂e_k/∂s taken by SymEngine on the small expression e_k and
+written to the tape once (shared by all directions), each ṫ_k a new step of
+the tape. Directions in which a step does not depend on the inputs give an
+exact zero, which SymEngine drops as the tape is written, so the sparsity of
+the chain (link i does not depend on q_j for j > i) is kept for free. The new
+steps go through the same CSE and dead-code removal as every program
+(:func:`krondyn.codegen.program.Tape.program`).
+
+This gives ``dtau`` — ∂τ/∂q and ∂τ/∂q̇ of the recursive Newton–Euler program of
+:mod:`krondyn.codegen.spatial` (2n directions) — and the axis rates ż_j, ȯ_j of
+the task-space program (:mod:`krondyn.codegen.taskspace`, one direction, the
+seed q̇). The operation counts are in ``docs/codegen.md``.
+"""
+from __future__ import annotations
+
+import symengine as se
+
+from ..robot import Robot
+from .program import Program, Tape, input_symbols
+
+__all__ = ["forward_derivatives", "derivative_programs", "rnea_derivatives"]
+
+_ZERO = se.Integer(0)
+
+
+def forward_derivatives(tape: Tape, outputs, seeds: dict, ndir: int, *, dtapes=None) -> list[list]:
+    """Directional derivatives of *outputs* (expressions over *tape*'s steps and inputs).
+
+    Parameters
+    ----------
+    tape : Tape
+        The recorded algorithm; the derivative steps are appended to it.
+    outputs : sequence of Expr
+    seeds : dict
+        Input symbol → list of *ndir* derivative expressions (its value in each
+        direction); inputs not in *seeds* have derivative 0.
+    ndir : int
+        Number of directions.
+    dtapes : list of Tape, optional, keyword-only
+        One tape per direction for its derivative steps (the partials, which
+        all directions share, go to *tape*): then direction d's steps read
+        only *tape*'s steps, the inputs and its own steps.
+
+    Returns
+    -------
+    list of list of Expr
+        ``out[k][d]`` = derivative of ``outputs[k]`` in direction d.
+
+    Examples
+    --------
+    >>> import symengine as se
+    >>> from krondyn.codegen.program import Tape
+    >>> x, y = se.symbols("x y")
+    >>> tape = Tape("s")
+    >>> t = tape.let(se.sin(x) * y)
+    >>> d = forward_derivatives(tape, [t * t], {x: [se.Integer(1), se.Integer(0)], y: [se.Integer(0), se.Integer(1)]}, 2)
+    >>> defs = dict(tape.temps)
+    >>> def expand(e):
+    ...     while e.free_symbols & set(defs):
+    ...         e = e.xreplace(defs)
+    ...     return e
+    >>> bool(se.expand(expand(d[0][0]) - 2 * se.sin(x) * se.cos(x) * y**2) == 0)
+    True
+    """
+    let = tape.let
+    dlet = [tape.let] * ndir if dtapes is None else [t.let for t in dtapes]
+    defs = dict(tape.temps)
+    # the steps the outputs need, in tape order
+    needed, stack = set(), [s for e in outputs for s in se.sympify(e).free_symbols if s in defs]
+    while stack:
+        s = stack.pop()
+        if s in needed:
+            continue
+        needed.add(s)
+        stack.extend(x for x in defs[s].free_symbols if x in defs and x not in needed)
+    D: dict = {s: [se.sympify(v) for v in vals] for s, vals in seeds.items()}
+
+    def derive(e):
+        e = se.sympify(e)
+        if e in D:
+            return D[e]
+        active = [x for x in e.free_symbols if x in D]
+        if not active:
+            return None
+        partials = [(x, let(e.diff(x))) for x in active]
+        out = []
+        for d in range(ndir):
+            terms = [pe * D[x][d] for x, pe in partials if not (D[x][d] == 0 or pe == 0)]
+            out.append(dlet[d](se.Add(*terms)) if terms else _ZERO)
+        return out
+
+    for s, e in [(s, e) for s, e in tape.temps if s in needed]:
+        if s in needed:
+            r = derive(e)
+            if r is not None:
+                D[s] = r
+    result = []
+    for e in outputs:
+        r = derive(e)
+        result.append([_ZERO] * ndir if r is None else r)
+    return result
+
+
+def derivative_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True,
+                        split: bool = False) -> dict[str, Program]:
+    """The forward-mode form of ``dtau`` (the cross-check of
+    :func:`rnea_derivatives`, which the compiled models use).
+    """
+    return _forward_programs(robot, free, cse=cse, split=split)
+
+
+def _forward_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True,
+                      split: bool = False) -> dict[str, Program]:
+    r"""The derivatives of τ (without friction; the backends add ∂τ_f/∂q̇ = G²B
+    on the diagonal). τ is the recursive Newton–Euler program of
+    :func:`krondyn.codegen.spatial.spatial_programs` (with the rotor term
+    G²Jm q̈, which depends on neither q nor q̇), recorded on one tape and
+    differentiated in 2n directions (q_1 … q_n, q̇_1 … q̇_n) by
+    :func:`forward_derivatives`.
+
+    Parameters
+    ----------
+    robot : Robot
+        Folded (:func:`krondyn.codegen.prepare.prepare`).
+    free : tuple of str
+        Runtime parameter names.
+    cse : bool
+    split : bool, keyword-only
+        False: one program ``dtau`` (q, q̇, q̈, p) → ∂τ/∂q (n × n, row-major,
+        entry [i, j] = ∂τ_i/∂q_j), then ∂τ/∂q̇ (n × n). True (for C, where one
+        function of ~10⁴ operations compiles slowly and spills registers):
+        ``dkin`` (q, q̇, q̈, p) → k, the values of τ's program (and of the
+        partials) that the derivative steps read, and one program ``dtau_d``
+        per direction d = 0 … 2n−1, (k, p) → the n entries ∂τ/∂x_d.
+
+    Returns
+    -------
+    dict of str → Program
+    """
+    from .spatial import _kinematics, _symbols, inverse_dynamics, rotor_inertias, velocities
+
+    n, m = robot.n, len(free)
+    syms = input_symbols(n, m)
+    q, qd, qdd, _, f = _symbols(robot, free)
+    tape = Tape("s")
+    ch = _kinematics(robot, f, q, tape)
+    v = velocities(ch, qd, tape.vec)
+    tau = inverse_dynamics(ch, v, qd, qdd, rotor_inertias(robot, f), tape.let, tape.vec)
+    one, zero = se.Integer(1), _ZERO
+    seeds = {}
+    for k in range(n):
+        seeds[q[k]] = [one if d == k else zero for d in range(2 * n)]
+        seeds[qd[k]] = [one if d == n + k else zero for d in range(2 * n)]
+    if not split:
+        d = forward_derivatives(tape, tau, seeds, 2 * n)
+        dq = [d[i][j] for i in range(n) for j in range(n)]
+        dqd = [d[i][n + j] for i in range(n) for j in range(n)]
+        return {"dtau": tape.program("dtau", [("dtau_dq", dq), ("dtau_dqd", dqd)], syms, cse=cse)}
+    dtapes = [Tape(f"d{d}") for d in range(2 * n)]
+    d = forward_derivatives(tape, tau, seeds, 2 * n, dtapes=dtapes)
+    # what each direction reads of the primal tape and the inputs: the stage k
+    primal = set(s for s, _ in tape.temps) | set(syms)
+    params = {s for s, (arr, _) in syms.items() if arr == "p"}
+    kin_values, index = [], {}
+    progs = {}
+    for dd in range(2 * n):
+        outs = [d[i][dd] for i in range(n)]
+        reads = set()
+        for _, e in dtapes[dd].temps:
+            reads |= e.free_symbols
+        for e in outs:
+            reads |= se.sympify(e).free_symbols
+        for s in sorted((reads & primal) - params, key=str):
+            if s not in index:
+                index[s] = len(kin_values)
+                kin_values.append(s)
+    ren = {s: se.Symbol(f"_k_{j}") for s, j in index.items()}
+    ksyms = dict(syms)
+    for j in range(len(kin_values)):
+        ksyms[se.Symbol(f"_k_{j}")] = ("k", j)
+    progs["dkin"] = tape.program("dkin", [("k", kin_values)], syms, cse=cse)
+    for dd in range(2 * n):
+        dt = Tape(f"d{dd}")
+        dt.temps = [(s, e.xreplace(ren)) for s, e in dtapes[dd].temps]
+        outs = [se.sympify(d[i][dd]).xreplace(ren) for i in range(n)]
+        progs[f"dtau_{dd}"] = dt.program(f"dtau_{dd}", [("dtau", outs)], ksyms, cse=cse)
+    return progs
+
+
+def rnea_derivatives(ch, v, qd, qdd, let, vec) -> tuple[list, list]:
+    r"""∂τ/∂q and ∂τ/∂q̇ (row-major n × n lists, without friction) written on the tape
+    from the chain *ch* and velocities *v* of :mod:`krondyn.codegen.spatial`.
+
+    In the coordinates of frame E_1 the motion of joint j moves links j … n
+    rigidly with the twist S_j, so that ∂X/∂q_j = S_j ⋆ X for their axes,
+    inertias and composite forces, except where velocities and accelerations
+    of the parent link λ = j − 1 enter. Writing
+
+    * :math:`w_j = S_j 	imes v_{\lambda}`,
+      :math:`lpha_j = -S_j 	imes a_{\lambda} + w_j 	imes v_{\lambda}`
+      (a_0 = [0; −g], so q_1 acts only through gravity),
+    * :math:`\dot I_l = v_l	imes^* I_l - I_l\, v_l	imes` (the rate of the
+      inertia: ḣ = ω × h + m ν, :math:`\dot{ar J} = \omega	imesar J - ar J\,\omega	imes + 2(h\cdot
+u)1 - 
+u h^T - h
+u^T`),
+      and composites :math:`\dot I^c_i`, :math:`h^c_i = \sum_{l\ge i} I_l v_l`, the
+      Newton–Euler forces :math:`F_i = \sum_{l\ge i} f_l`,
+
+    the derivative of τ_i = S_i · F_i is, the rigid parts cancelling
+    (:math:`(S_j	imes S_i)\cdot F + S_i\cdot(S_j	imes^* F) = 0`),
+
+    .. math::
+        rac{\partial	au_i}{\partial q_j} = (I^c_i S_i)\cdotlpha_j + Y_i\cdot w_j \ (i \ge j),
+        \qquad S_i\cdot G_j \ (i < j),
+
+    with :math:`Y_i = -\dot I^c_i S_i + S_i	imes^* h^c_i` and
+    :math:`G_j = S_j	imes^* F_j + I^c_jlpha_j - \dot I^c_j w_j - w_j	imes^* h^c_j`;
+    and, the Christoffel symbols being symmetric,
+    :math:`\partial	au/\partial\dot q = 2\,C(q,\dot q)` (C of eq. 52). The
+    tests check both against Pinocchio's ``computeRNEADerivatives`` and
+    against the forward-mode program (``method="forward"``).
+    """
+    from .spatial import _Inertia, _add, _cross, _crf, _crm, _dot, _scale, _sym_full, coriolis_matrix
+
+    n = len(ch.S_w)
+    zero3 = [_ZERO] * 3
+    S = [(ch.S_w[i], ch.S_u[i]) for i in range(n)]
+    # Newton–Euler: accelerations, link forces, momenta I_l v_l
+    a_par, forces, mom = [], [], []
+    aw, au = zero3, [-x for x in ch.g0]
+    for i in range(n):
+        a_par.append((aw, au))
+        aw = vec(_add(_add(aw, _scale(v.Sd_w[i], qd[i])), _scale(ch.S_w[i], qdd[i])))
+        au = vec(_add(_add(au, _scale(v.Sd_u[i], qd[i])), _scale(ch.S_u[i], qdd[i])))
+        L = ch.links[i]
+        n1, f1 = L.apply(aw, au)
+        n2, f2 = L.apply(v.om[i], v.nu[i])
+        n2, f2 = vec(n2), vec(f2)
+        n3, f3 = _crf(v.om[i], v.nu[i], n2, f2)
+        forces.append((vec(_add(n1, n3)), vec(_add(f1, f3))))
+        mom.append((n2, f2))
+    # inertia rates
+    rates = []
+    for i in range(n):
+        L, w, u = ch.links[i], v.om[i], v.nu[i]
+        hd = vec(_add(_cross(w, L.h), _scale(u, L.m)))
+        Jf = _sym_full(L.J)
+        X = [[None] * 3 for _ in range(3)]          # X = ω× J
+        for c in range(3):
+            col = _cross(w, [Jf[0][c], Jf[1][c], Jf[2][c]])
+            for r in range(3):
+                X[r][c] = col[r]
+        uh = let(_dot(u, L.h))
+        Jd = vec([X[r][c] + X[c][r] + 2 * uh * int(r == c) - L.h[r] * u[c] - u[r] * L.h[c]
+                  for r, c in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))])
+        rates.append(_Inertia(_ZERO, hd, Jd))
+    # composites from the tip: F_i, h^c_i, İ^c_i
+    Fc, hc, Ic_dot = [None] * n, [None] * n, [None] * n
+    accF = acch = accI = None
+    for i in reversed(range(n)):
+        if accF is None:
+            accF, acch, accI = forces[i], mom[i], rates[i]
+        else:
+            accF = (vec(_add(accF[0], forces[i][0])), vec(_add(accF[1], forces[i][1])))
+            acch = (vec(_add(acch[0], mom[i][0])), vec(_add(acch[1], mom[i][1])))
+            accI = _Inertia(_ZERO, vec(_add(accI.h, rates[i].h)), vec(_add(accI.J, rates[i].J)))
+        Fc[i], hc[i], Ic_dot[i] = accF, acch, accI
+    # per joint j: w_j, α_j, G_j; per i: Y_i
+    W, A, G, Y = [], [], [], []
+    for j in range(n):
+        vw, vu = (v.om[j - 1], v.nu[j - 1]) if j else (zero3, zero3)
+        pw, pu = a_par[j]
+        ww, wu = _crm(S[j][0], S[j][1], vw, vu)
+        ww, wu = vec(ww), vec(wu)
+        sa = _crm(S[j][0], S[j][1], pw, pu)
+        wv = _crm(ww, wu, vw, vu)
+        al_w, al_u = vec(_add(_scale(sa[0], -1), wv[0])), vec(_add(_scale(sa[1], -1), wv[1]))
+        W.append((ww, wu))
+        A.append((al_w, al_u))
+        t1 = _crf(S[j][0], S[j][1], Fc[j][0], Fc[j][1])
+        t2 = ch.comp[j].apply(al_w, al_u)
+        t3 = Ic_dot[j].apply(ww, wu)
+        t4 = _crf(ww, wu, hc[j][0], hc[j][1])
+        G.append((vec([t1[0][r] + t2[0][r] - t3[0][r] - t4[0][r] for r in range(3)]),
+                  vec([t1[1][r] + t2[1][r] - t3[1][r] - t4[1][r] for r in range(3)])))
+        y1 = Ic_dot[j].apply(S[j][0], S[j][1])
+        y2 = _crf(S[j][0], S[j][1], hc[j][0], hc[j][1])
+        Y.append((vec([y2[0][r] - y1[0][r] for r in range(3)]), vec([y2[1][r] - y1[1][r] for r in range(3)])))
+    dq = []
+    for i in range(n):
+        FM = ch.FM[i]
+        for j in range(n):
+            if i >= j:
+                e = _dot(FM, A[j][0] + A[j][1]) + _dot(Y[i][0] + Y[i][1], W[j][0] + W[j][1])
+            else:
+                e = _dot(G[j][0] + G[j][1], S[i][0] + S[i][1])
+            dq.append(let(e))
+    dqd = [let(2 * c) for c in coriolis_matrix(ch, v, let, vec)]
+    return dq, dqd

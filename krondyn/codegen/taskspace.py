@@ -1,0 +1,98 @@
+r"""Task-space programs: forward kinematics, joint axes and their rates, in the base frame.
+
+``fk`` (q, p → …) writes, in this order:
+
+* the link frames T_0_i, i = 1 … n (paper eq. 15), then the tool frame
+  T_0_tool = T_0_n · T_n_tool (:attr:`krondyn.robot.Robot.tool`): 12 numbers
+  each, the rotation row-major then the origin;
+* the joint axes z_j (unit vectors, 3 each) and a point o_j on each axis (3
+  each), j = 1 … n, in the base frame.
+
+``fkd`` (q, q̇, p → …) writes the same, then the rates ż_j and ȯ_j (3 each),
+the derivatives along q̇ by :func:`krondyn.codegen.derivatives.forward_derivatives`.
+
+The backends assemble from these the geometric Jacobian of the origin of a
+frame at p on link i (eq. 23–24 in the base frame, Pinocchio's
+LOCAL_WORLD_ALIGNED, rows [linear; angular]), columns j ≤ i:
+
+.. math:: J_j = \begin{bmatrix} z_j \times (p - o_j) \\ z_j \end{bmatrix}
+   \text{ (revolute)}, \qquad \begin{bmatrix} z_j \\ 0 \end{bmatrix} \text{ (prismatic)},
+
+and :math:`\dot J \dot q = \sum_{j \le i} \dot q_j \begin{bmatrix} \dot z_j \times (p - o_j) + z_j \times (\dot p - \dot o_j) \\ \dot z_j\end{bmatrix}`
+(revolute; prismatic: :math:`[\dot z_j; 0]`) with :math:`\dot p = J_{1:3}\,\dot q`.
+"""
+from __future__ import annotations
+
+import symengine as se
+
+from ..robot import JointType, Robot
+from ..symbolic.transforms import matmul4
+from .program import Program, Tape, input_symbols
+
+__all__ = ["taskspace_programs", "FRAME_SIZE"]
+
+#: numbers per frame in the output of ``fk``: rotation (row-major) then origin
+FRAME_SIZE = 12
+
+
+def taskspace_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:
+    """The programs ``fk`` and ``fkd`` of *robot* (layouts in the module text).
+
+    Parameters
+    ----------
+    robot : Robot
+        Folded (:func:`krondyn.codegen.prepare.prepare`).
+    free : tuple of str
+    cse : bool
+
+    Returns
+    -------
+    dict of str → Program
+    """
+    from .derivatives import forward_derivatives
+    from .spatial import _add, _compose, _mat, _mul_R, _mul_Rv, _rodrigues, _scale, _symbols
+
+    n, m = robot.n, len(free)
+    syms = input_symbols(n, m)
+    q, qd, _, _, f = _symbols(robot, free)
+    tape = Tape("s")
+    vec = tape.vec
+    R_E = [[se.Integer(int(r == c)) for c in range(3)] for r in range(3)]
+    p_E = [se.Integer(0)] * 3
+    frames, z, o = [], [], []
+    K = robot.links[0].origin
+    for i, link in enumerate(robot.links):
+        R_K, p_K = _mat(K, f)
+        R_W, p_W = _compose(R_E, p_E, R_K, p_K)
+        R_W = [vec(row) for row in R_W]
+        p_W = vec(p_W)
+        axis = [f(a) for a in link.axis]
+        zi = vec(_mul_Rv(R_W, axis))
+        if link.joint is JointType.REVOLUTE:
+            c, s = tape.let(se.cos(q[i])), tape.let(se.sin(q[i]))
+            R_E = [vec(row) for row in _mul_R(R_W, _rodrigues(axis, c, s))]
+            p_E = p_W
+        else:
+            R_E = R_W
+            p_E = vec(_add(p_W, _scale(zi, q[i])))
+        z.append(zi)
+        o.append(p_W)
+        R_t, p_t = _mat(link.tip, f)
+        R_i, p_i = _compose(R_E, p_E, R_t, p_t)
+        frames.append(([vec(row) for row in R_i], vec(p_i)))
+        K = matmul4(link.tip, robot.links[i + 1].origin) if i + 1 < n else matmul4(link.tip, robot.tool)
+    # the tool frame: E_n · (tip_n · tool)
+    R_K, p_K = _mat(K, f)
+    R_T, p_T = _compose(R_E, p_E, R_K, p_K)
+    frames.append(([vec(row) for row in R_T], vec(p_T)))
+    out_T = [e for R, p in frames for e in [x for row in R for x in row] + list(p)]
+    out_z = [e for v in z for e in v]
+    out_o = [e for v in o for e in v]
+    fk = tape.program("fk", [("T", out_T), ("z", out_z), ("o", out_o)], syms, cse=cse)
+    seeds = {q[k]: [qd[k]] for k in range(n)}
+    rates = forward_derivatives(tape, out_z + out_o, seeds, 1)
+    out_zd = [r[0] for r in rates[:3 * n]]
+    out_od = [r[0] for r in rates[3 * n:]]
+    fkd = tape.program("fkd", [("T", out_T), ("z", out_z), ("o", out_o), ("zd", out_zd), ("od", out_od)],
+                       syms, cse=cse)
+    return {"fk": fk, "fkd": fkd}
