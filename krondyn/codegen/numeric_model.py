@@ -5,7 +5,7 @@ import inspect
 
 import numpy as np
 
-from ..errors import KrondynError
+from ..errors import KrondynError, StateError
 
 __all__ = ["NumericModel", "method_docs"]
 
@@ -13,10 +13,6 @@ __all__ = ["NumericModel", "method_docs"]
 _METHODS = ("M", "C", "g", "MCg", "tau", "qdd", "Mdot", "dM_dq", "friction")
 #: methods of the module built on first use (codegen/extras.py)
 _EXTRA = ("fk", "jacobian", "jacobian_dot_qd", "tau_derivatives", "qdd_derivatives")
-
-_STATE = "array_like, shape (n,) or (N, n)"
-_PARAMS = """params : array_like, shape (m,), optional, keyword-only
-        Runtime parameters named in :attr:`free` (default :attr:`params`)."""
 
 
 class NumericModel:
@@ -115,7 +111,7 @@ class NumericModel:
         """
         values = np.asarray(params, dtype=float).reshape(-1)
         if values.shape != (len(self.free),):
-            raise KrondynError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
         kernel = type(self._kernel)(self._kernel._m, values) if self.backend == "numpy" \
             else type(self._kernel)(values)
         return NumericModel(kernel, backend=self.backend, robot=self.robot, free=self.free,
