@@ -168,3 +168,44 @@ def test_bad_arguments_are_one_line_errors_naming_the_argument(backend):
         with pytest.raises(krondyn.StateError, match=pattern) as err:
             call()
         assert "\n" not in str(err.value)
+
+
+def test_cli_eval_and_derive_include_task_space_and_derivatives():
+    """`krondyn eval --include fk,jacobian,derivatives --tau` and `krondyn derive --include
+    fk,jacobian`: the printed numbers against Pinocchio at the same state."""
+    import json
+    import subprocess
+    import sys
+
+    import sympy as sp
+    q, qd, tau = [0.3, -0.7, 0.4], [0.5, 0.2, -0.1], [1.0, -2.0, 0.5]
+    args = [sys.executable, "-m", "krondyn", "eval", "paper-3link", "--q=" + ",".join(map(str, q)),
+            "--qd=" + ",".join(map(str, qd)), "--tau=" + ",".join(map(str, tau)),
+            "--include", "fk,jacobian,derivatives", "--format", "json", "--quiet"]
+    out = json.loads(subprocess.run(args, capture_output=True, text=True, check=True).stdout)
+    assert {"fk", "jacobian", "dtau_dq", "dtau_dqd", "dqdd_dq", "dqdd_dqd"} <= set(out)
+    robot = load("paper-3link")
+    model, frames = pinocchio_with_frames(robot)
+    data = model.createData()
+    qa, qda = np.array(q), np.array(qd)
+    pin.framesForwardKinematics(model, data, qa)
+    for i in range(3):
+        assert_close(np.array(out["fk"][i]), data.oMf[frames[i]].homogeneous, rtol=1e-12, floor=1.0)
+    assert_close(np.array(out["jacobian"]), pin.computeFrameJacobian(model, data, qa, frames[-1], LWA),
+                 rtol=1e-12, floor=1.0)
+    pin.computeRNEADerivatives(model, data, qa, qda, np.zeros(3))
+    assert_close(np.array(out["dtau_dq"]), data.dtau_dq, rtol=1e-10, floor=1.0)
+    assert_close(np.array(out["dtau_dqd"]), data.dtau_dv, rtol=1e-10, floor=1.0)
+    pin.computeABADerivatives(model, data, qa, qda, np.array(tau))
+    assert_close(np.array(out["dqdd_dq"]), data.ddq_dq, rtol=1e-10, floor=1.0)
+    # the symbolic forms
+    args = [sys.executable, "-m", "krondyn", "derive", "paper-3link", "--numeric", "--include", "fk,jacobian",
+            "--format", "json", "--quiet"]
+    sym = json.loads(subprocess.run(args, capture_output=True, text=True, check=True).stdout)
+    values = {sp.Symbol(f"q{i + 1}"): q[i] for i in range(3)}
+
+    def num(rows):
+        return np.array([[float(sp.sympify(e, locals={}).subs(values)) for e in row] for row in rows])
+    assert_close(num(sym["T_0_3"]), data.oMf[frames[2]].homogeneous, rtol=1e-12, floor=1.0)
+    assert_close(num(sym["J_tool"]), pin.computeFrameJacobian(model, data, qa, frames[-1], LWA), rtol=1e-12,
+                 floor=1.0)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from . import robot_arguments
 
-EXTRAS = ("dM_dq", "J_T", "J_R", "omega", "Christoffel", "P")
+EXTRAS = ("dM_dq", "J_T", "J_R", "omega", "Christoffel", "P", "fk", "jacobian")
 
 
 def add_parser(sub, name):
@@ -40,6 +40,12 @@ def collect(model, include, simplify):
         out["C_christoffel"] = model.C_christoffel
     if "P" in include:
         out["P"] = model.P
+    if "fk" in include:
+        for i in range(n):
+            out[f"T_0_{i + 1}"] = model.fk[i]
+        out["T_0_tool"] = model.T_0_tool
+    if "jacobian" in include:
+        out["J_tool"] = model.jacobian("tool")
     out = {k: _full(v) for k, v in out.items()}
     if simplify:
         out = {k: (simplify_matrix(v, q) if isinstance(v, sp.MatrixBase) else simplify_entry(v, q))
@@ -111,5 +117,6 @@ def _latex_name(key: str) -> str:
     if key in names:
         return names[key]
     base, _, idx = key.rpartition("_")
-    sym = {"J_T0": r"\mathbf{J}_{T_{%s}}^{0}", "J_R": r"\mathbf{J}_{R_{%s}}", "omega": r"\boldsymbol{\omega}_{%s}"}
+    sym = {"J_T0": r"\mathbf{J}_{T_{%s}}^{0}", "J_R": r"\mathbf{J}_{R_{%s}}", "omega": r"\boldsymbol{\omega}_{%s}",
+           "T_0": r"\mathbf{T}^{0}_{%s}", "J": r"\mathbf{J}_{\mathrm{%s}}"}
     return sym.get(base, key + "%s") % idx

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from . import robot_arguments
 
+EXTRAS = ("fk", "jacobian", "derivatives")
+
 
 def add_parser(sub, name):
     p = sub.add_parser(name, help="evaluate M, C, g and tau = M qdd + C qd + g (+ friction with actuators) "
@@ -12,6 +14,12 @@ def add_parser(sub, name):
     p.add_argument("--q", required=True, metavar="Q1,...,QN", help="joint positions (rad or m)")
     p.add_argument("--qd", metavar="QD1,...", help="joint rates (default zeros)")
     p.add_argument("--qdd", metavar="QDD1,...", help="joint accelerations (default zeros)")
+    p.add_argument("--tau", metavar="TAU1,...",
+                   help="joint torques: with --include derivatives, also dqdd_dq, dqdd_dqd at (q, qd, tau)")
+    p.add_argument("--include", default="", metavar="LIST",
+                   help=f"comma-separated extras: {', '.join(EXTRAS)} (fk: n x 4 x 4 link frames; "
+                        "jacobian: 6 x n of the tool frame, [linear; angular] in the base frame; "
+                        "derivatives: dtau_dq, dtau_dqd)")
     p.add_argument("--format", choices=["text", "json"], default="text")
     p.add_argument("--backend", choices=["c", "numpy"], default=None,
                    help="numeric backend (default: compiled C where a compiler is found)")
@@ -28,6 +36,10 @@ def run(args):
     from . import gravity_line, load_robot
     from ..codegen.evaluate import evaluate_once
 
+    include = {x.strip() for x in args.include.split(",") if x.strip()}
+    unknown = include - set(EXTRAS)
+    if unknown:
+        raise KrondynError(f"--include: unknown item {sorted(unknown)[0]!r} (allowed: {', '.join(EXTRAS)})")
     robot = load_robot(args)
     missing = robot.free_symbols
     if missing:
@@ -36,7 +48,8 @@ def run(args):
     q = parse_state(args.q, n, "--q")
     qd = parse_state(args.qd, n, "--qd")
     qdd = parse_state(args.qdd, n, "--qdd")
-    res = evaluate_once(robot, q, qd, qdd, backend=args.backend, quiet=args.quiet)
+    tau = parse_state(args.tau, n, "--tau") if args.tau is not None else None
+    res = evaluate_once(robot, q, qd, qdd, backend=args.backend, quiet=args.quiet, include=include, tau=tau)
     if args.format == "json":
         print(json.dumps({k: np.asarray(v).tolist() for k, v in res.items()}, indent=1))
     else:

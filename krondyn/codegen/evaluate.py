@@ -7,7 +7,7 @@ import numpy as np
 __all__ = ["evaluate_once"]
 
 
-def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False) -> dict:
+def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False, include=(), tau=None) -> dict:
     """M, C, g and τ at one state, and the friction where the robot has actuators.
 
     Parameters
@@ -18,6 +18,11 @@ def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False) -> dict:
         As in :func:`krondyn.compile` (default: compiled C, NumPy where no compiler is found).
     quiet : bool
         No progress display.
+    include : collection of str
+        Extras: ``"fk"`` (``fk``, n × 4 × 4, the link frames T_0_i), ``"jacobian"``
+        (``jacobian``, 6 × n, the tool frame's), ``"derivatives"`` (``dtau_dq``,
+        ``dtau_dqd``, n × n; with *tau* also ``dqdd_dq``, ``dqdd_dqd`` at (q, q̇, τ)).
+    tau : array_like, shape (n,), optional
 
     Returns
     -------
@@ -41,6 +46,14 @@ def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False) -> dict:
     out = {"M": M, "C": C, "g": g, "tau": model.tau(q, qd, qdd)}
     if model.has_friction:
         out["friction"] = model.friction(qd)
+    if "fk" in include:
+        out["fk"] = model.fk(q)
+    if "jacobian" in include:
+        out["jacobian"] = model.jacobian(q, "tool")
+    if "derivatives" in include:
+        out["dtau_dq"], out["dtau_dqd"] = model.tau_derivatives(q, qd, qdd)
+        if tau is not None:
+            out["dqdd_dq"], out["dqdd_dqd"], _ = model.qdd_derivatives(q, qd, np.asarray(tau, dtype=float))
     bad = [k for k, v in out.items() if not np.all(np.isfinite(v))]
     if bad:
         raise NonFiniteError(f"{', '.join(bad)}: not finite at this state (an overflow: the state or the "

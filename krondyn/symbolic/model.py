@@ -268,6 +268,53 @@ class Model:
     J_R_i = cached_property(lambda self: self._links("J_R_i"))
     J_R0_i = cached_property(lambda self: self._links("J_R0_i"))
 
+    @cached_property
+    def fk(self) -> tuple:
+        """The link frames T_0_i, i = 1 … n (eq. 15), as 4 × 4 :class:`SymbolicMatrix` views
+        (the same as :attr:`T_0_i`); the tool frame is :attr:`T_0_tool`."""
+        return self.T_0_i
+
+    @cached_property
+    def T_0_tool(self) -> SymbolicMatrix:
+        """The tool frame T_0_n · T_n_tool (the robot's ``tool`` transform)."""
+        return SymbolicMatrix(_tool_frame(self.kinematics, self.work_robot))
+
+    @cached_property
+    def work_robot(self) -> Robot:
+        """The description the matrices were derived from (values folded in when ``numeric``)."""
+        return self.kinematics.robot
+
+    def jacobian(self, link="tool") -> SymbolicMatrix:
+        r"""The geometric Jacobian (6 × n) of a frame's origin, in the base frame.
+
+        Rows [linear; angular] (Pinocchio's LOCAL_WORLD_ALIGNED), column j:
+        :math:`[z_j \times (p - o_j);\ z_j]` for a revolute joint, :math:`[z_j;\ 0]`
+        for a prismatic one, 0 for j after the frame's link; z_j is joint j's
+        axis and o_j a point on it, both in the base frame (eq. 23–24 for a
+        frame origin instead of a centre of mass).
+
+        Parameters
+        ----------
+        link : int or "tool"
+            The frame: 1 … n (link frame i) or ``"tool"``.
+
+        Examples
+        --------
+        >>> import krondyn, sympy as sp
+        >>> J = krondyn.derive(krondyn.load("planar2r")).jacobian(2)
+        >>> J.shape, sp.simplify(J[5, 0]), sp.simplify(J[5, 1])
+        ((6, 2), 1, 1)
+        """
+        from ..errors import KrondynError
+        n = self.n
+        if link == "tool":
+            index, T = n, _tool_frame(self.kinematics, self.work_robot)
+        elif isinstance(link, int) and not isinstance(link, bool) and 1 <= link <= n:
+            index, T = link, self.kinematics.T_0_i[link - 1]
+        else:
+            raise KrondynError(f"link: expected an integer 1..{n} or 'tool', got {link!r}")
+        return SymbolicMatrix(_frame_jacobian(self.kinematics, self.work_robot, T, index))
+
     def _repr_latex_(self) -> str:
         r"""M, C, g as LaTeX for Jupyter, bounded.
 
@@ -302,6 +349,35 @@ class Model:
         text = (r"$\mathbf{M} = " + parts[0] + r",\quad \mathbf{C} = " + parts[1]
                 + r",\quad \mathbf{g} = " + parts[2] + "$")
         return text if len(text) <= LATEX_MAX_CHARS else summary
+
+
+def _tool_frame(kin, robot):
+    import symengine as se
+    return se.ImmutableMatrix(se.DenseMatrix(kin.T_0_i[-1]) * se.DenseMatrix(4, 4, [e for row in robot.tool for e in row]))
+
+
+def _frame_jacobian(kin, robot, T, index):
+    """6 × n Jacobian of the origin of the frame T (on link *index*), from the joint frames."""
+    import symengine as se
+    from ..robot import JointType
+    n = robot.n
+    p = [T[r, 3] for r in range(3)]
+    J = se.zeros(6, n)
+    prev = se.eye(4)
+    for j, link in enumerate(robot.links):
+        W = prev * se.DenseMatrix(4, 4, [e for row in link.origin for e in row])   # the frame joint j moves in
+        z = [sum((W[r, c] * link.axis[c] for c in range(3)), se.Integer(0)) for r in range(3)]
+        if j < index:
+            if link.joint is JointType.REVOLUTE:
+                d = [p[r] - W[r, 3] for r in range(3)]
+                lin = [z[1] * d[2] - z[2] * d[1], z[2] * d[0] - z[0] * d[2], z[0] * d[1] - z[1] * d[0]]
+                for r in range(3):
+                    J[r, j], J[3 + r, j] = lin[r], z[r]
+            else:
+                for r in range(3):
+                    J[r, j] = z[r]
+        prev = se.DenseMatrix(kin.T_0_i[j])
+    return se.ImmutableMatrix(J)
 
 
 #: :meth:`Model._repr_latex_` shows M, C, g in full up to this many joints ...
