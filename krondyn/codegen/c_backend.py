@@ -182,15 +182,16 @@ def kernel_args(name: str) -> tuple[str, ...]:
 
 
 def emit_kernel(prog: Program, name: str, *, vector: bool, static: bool = False) -> str:
-    """The C function of one kernel: scalar ``double`` or vector ``kd_v``."""
+    """The C function of one kernel: scalar ``double`` (:func:`krondyn.codegen.emit.scalar_kernel`,
+    shared with ``export``) or vector ``kd_v``."""
     args = kernel_args(prog.name)
-    T = "kd_v" if vector else "double"
-    sym = _spell(prog, vector)
-    params = []
-    for a in args:
-        params.append(f"const double *restrict {a}" if a == "p" or not vector else f"const kd_v *restrict {a}")
-    params.append(f"{T} *restrict out")
     head = "static " if static else "KD_HIDDEN "
+    if not vector:
+        from .emit import scalar_kernel
+        return scalar_kernel(prog, name, args, "c", head=head)
+    sym = _spell(prog, vector)
+    params = [f"const double *restrict {a}" if a == "p" else f"const kd_v *restrict {a}" for a in args]
+    params.append("kd_v *restrict out")
     lines = [f"{head}void {name}({', '.join(params)})", "{"]
     used = set()
     for _, e in prog.temps:
@@ -232,11 +233,6 @@ def emit_kernel(prog: Program, name: str, *, vector: bool, static: bool = False)
             else:
                 src = f"kv_splat({to_source(e, C, sym)})"
             lines.append(f"    out[{j}] = {src};")
-    else:
-        for s, e in prog.temps:
-            lines.append(f"    const double {sym(s)} = {to_source(e, C, sym)};")
-        for j, e in enumerate(prog.outputs):
-            lines.append(f"    out[{j}] = {to_source(e, C, sym)};")
     lines.append("}")
     return "\n".join(lines)
 

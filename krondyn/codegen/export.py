@@ -164,27 +164,8 @@ def _module_writer(lang, prepared, version):
 # --------------------------------------------------------------------------- C
 
 def _c_kernel(prog: Program, fname: str, args) -> str:
-    syms = prog.symbols
-
-    def sym(s):
-        arr, i = syms[s]
-        return f"t{i}" if arr == "t" else f"{arr}[{i}]"
-    used = set()
-    for _, e in prog.temps:
-        used |= e.free_symbols
-    for e in prog.outputs:
-        used |= e.free_symbols
-    sig = ", ".join([f"const double *{a}" for a in args] + ["double *out"])
-    lines = [f"static void {fname}({sig})", "{"]
-    for a in args:
-        if not any(syms.get(s, ("", 0))[0] == a for s in used):
-            lines.append(f"    (void){a};")
-    for s, e in prog.temps:
-        lines.append(f"    const double {sym(s)} = {to_source(e, C, sym)};")
-    for j, e in enumerate(prog.outputs):
-        lines.append(f"    out[{j}] = {to_source(e, C, sym)};")
-    lines.append("}")
-    return "\n".join(lines)
+    from .emit import scalar_kernel
+    return scalar_kernel(prog, fname, tuple(args), "c", head="static ")
 
 
 def _c(programs, n, m, ident, header, has_friction):
@@ -253,26 +234,8 @@ def _c(programs, n, m, ident, header, has_friction):
 # --------------------------------------------------------------------------- Python
 
 def _py_kernel(prog: Program, fname: str, args) -> str:
-    syms = prog.symbols
-
-    def sym(s):
-        arr, i = syms[s]
-        return f"t{i}" if arr == "t" else f"{arr}{i}"
-    used = set()
-    for _, e in prog.temps:
-        used |= e.free_symbols
-    for e in prog.outputs:
-        used |= e.free_symbols
-    lines = [f"def {fname}({', '.join(args)}):"]
-    for a in args:
-        idx = sorted({i for s, (arr, i) in syms.items() if arr == a and s in used})
-        for i in idx:
-            lines.append(f"    {a}{i} = {a}[{i}]")
-    for s, e in prog.temps:
-        lines.append(f"    {sym(s)} = {to_source(e, PYTHON_SCALAR, sym)}")
-    outs = ", ".join(to_source(e, PYTHON_SCALAR, sym) for e in prog.outputs)
-    lines.append(f"    return [{outs}]")
-    return "\n".join(lines)
+    from .emit import scalar_kernel
+    return scalar_kernel(prog, fname, tuple(args), "python")
 
 
 def _python(programs, n, m, ident, header, has_friction):

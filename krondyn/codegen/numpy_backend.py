@@ -71,6 +71,9 @@ def _unpack(prog: Program, arr: str, size: int, used: set) -> str | None:
 def _emit(prog: Program, sizes: dict, vector: bool) -> str:
     args = kernel_args(prog.name)
     name = f"{prog.name}_{'N' if vector else '1'}"
+    if not vector:
+        from .emit import scalar_kernel
+        return scalar_kernel(prog, name, args, "python", sizes=sizes)
     sym = _spell_scalar(prog)
     lines = [f"def {name}({', '.join(args)}):"]
     used = _used_symbols(prog)
@@ -78,23 +81,17 @@ def _emit(prog: Program, sizes: dict, vector: bool) -> str:
         u = _unpack(prog, a, sizes[a], used)
         if u:
             lines.append(u)
-    if vector:
-        vsyms = _vector_symbols(prog)
-        first = next((a for a in args if a != "p"), None)
-        lines.append(f"    _out = _np.empty(({len(prog.outputs)}, {first}.shape[1]))" if first else
-                     f"    _out = _np.empty(({len(prog.outputs)}, 1))")
-        for s, e in prog.temps:
-            lang = NUMPY if e.free_symbols & vsyms else PYTHON_SCALAR
-            lines.append(f"    {sym(s)} = {to_source(e, lang, sym)}")
-        for j, e in enumerate(prog.outputs):
-            lang = NUMPY if e.free_symbols & vsyms else PYTHON_SCALAR
-            lines.append(f"    _out[{j}] = {to_source(e, lang, sym)}")
-        lines.append("    return _out")
-    else:
-        for s, e in prog.temps:
-            lines.append(f"    {sym(s)} = {to_source(e, PYTHON_SCALAR, sym)}")
-        outs = ", ".join(to_source(e, PYTHON_SCALAR, sym) for e in prog.outputs)
-        lines.append(f"    return [{outs}]")
+    vsyms = _vector_symbols(prog)
+    first = next((a for a in args if a != "p"), None)
+    lines.append(f"    _out = _np.empty(({len(prog.outputs)}, {first}.shape[1]))" if first else
+                 f"    _out = _np.empty(({len(prog.outputs)}, 1))")
+    for s, e in prog.temps:
+        lang = NUMPY if e.free_symbols & vsyms else PYTHON_SCALAR
+        lines.append(f"    {sym(s)} = {to_source(e, lang, sym)}")
+    for j, e in enumerate(prog.outputs):
+        lang = NUMPY if e.free_symbols & vsyms else PYTHON_SCALAR
+        lines.append(f"    _out[{j}] = {to_source(e, lang, sym)}")
+    lines.append("    return _out")
     return "\n".join(lines)
 
 
