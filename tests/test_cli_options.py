@@ -83,7 +83,7 @@ def test_simulate_negative_initial_state_and_gains(tmp_path):
                         "--q0", "-0.1,0.05", "--qd0", "-0.2,-0.3", "--kp", "50", "--kd", "10",
                         "--output", str(tmp_path), "--quiet", "--sample", "0.005"])
     assert code == 0, err
-    lines = (tmp_path / "run.csv").read_text().splitlines()
+    lines = [l for l in (tmp_path / "run.csv").read_text().splitlines() if not l.startswith("#")]
     header, first = lines[0].split(","), [float(x) for x in lines[1].split(",")]
     row = dict(zip(header, first))
     assert (row["t"], row["q1"], row["q2"], row["qd1"], row["qd2"]) == (0.0, -0.1, 0.05, -0.2, -0.3)

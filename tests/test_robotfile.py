@@ -213,6 +213,7 @@ def mutated_robot(draw):
     return data
 
 
+@pytest.mark.filterwarnings("ignore::krondyn.ParameterWarning")   # mutated files drop fields
 @settings(max_examples=2000, deadline=None, suppress_health_check=list(HealthCheck))
 @given(data=mutated_robot())
 def test_fuzz_malformed_files_give_clear_error_or_valid_robot(data):

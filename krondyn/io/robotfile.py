@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 
 import numpy as np
 import symengine as se
