@@ -177,6 +177,59 @@ class Robot:
         for row in self.tool:
             yield from row
 
+    def fields(self):
+        """Yield ``(field, expression)`` for every expression of the description, with the
+        field named as in a robot file (``links[2].mass``, ``links[1].d``, ``gravity[2]``)."""
+        for k, e in enumerate(self.gravity):
+            yield f"gravity[{k}]", e
+        for i, link in enumerate(self.links, 1):
+            where = f"links[{i}]"
+            if link.dh is not None:
+                for key in ("theta", "d", "a", "alpha"):
+                    yield f"{where}.{key}", getattr(link.dh, key)
+            else:
+                for row in link.origin:
+                    for e in row:
+                        yield f"{where}.origin", e
+                for e in link.axis:
+                    yield f"{where}.axis", e
+            yield f"{where}.mass", link.inertial.mass
+            for e in link.inertial.com:
+                yield f"{where}.com", e
+            for e in link.inertial.inertia:
+                yield f"{where}.inertia", e
+            if link.actuator is not None:
+                a = link.actuator
+                for key, e in (("gear_ratio", a.gear_ratio), ("rotor_inertia", a.rotor_inertia),
+                               ("viscous", a.viscous), ("coulomb", a.coulomb[0]), ("coulomb", a.coulomb[1])):
+                    yield f"{where}.actuator.{key}", e
+        for row in self.tool:
+            for e in row:
+                yield "tool", e
+
+    def where_used(self, name: str) -> tuple[str, ...]:
+        """The fields whose expressions use the parameter *name*, in file order, each once.
+
+        >>> import krondyn
+        >>> krondyn.load("planar2r").where_used("l2")
+        ('links[2].a', 'links[2].com', 'links[2].inertia')
+        """
+        out: list[str] = []
+        for field, e in self.fields():
+            if field not in out and any(str(s) == name for s in e.free_symbols):
+                out.append(field)
+        return tuple(out)
+
+    def describe_missing(self, names=None) -> str:
+        """``"no value for m3 (used in links[3].mass, links[3].inertia)"`` for the parameters
+        in *names* (default :attr:`free_symbols`) — the text of a missing-value error."""
+        names = self.free_symbols if names is None else names
+        parts = []
+        for name in names:
+            used = self.where_used(str(name))
+            parts.append(f"{name} (used in {', '.join(used)})" if used else str(name))
+        return "no value for " + "; ".join(parts)
+
     def canonical(self) -> str:
         """A text that identifies the description exactly (for hashing)."""
         parts = [f"name={self.name}", f"gravity={list(map(str, self.gravity))}",

@@ -18,7 +18,7 @@ from engines import symbolic_evaluator
 from krondyn.sim.control import (ComputedTorque, CsvReference, Feedforward, PDGravity, ReferenceFileError, SineReference,
                              SlotineLi, read_reference_csv)
 from krondyn.sim.integrate import simulate
-from numeric_fallback import numeric_model
+from compiled import numeric_model
 from krondyn.validate import pinocchio_plant
 
 

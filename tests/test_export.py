@@ -70,6 +70,8 @@ def test_c_export_compiles_strictly_and_matches(tmp_path, cache_dir, name, free)
     assert {f.name for f in files} == {f"{ident}.h", f"{ident}.c"}
     header = (tmp_path / f"{ident}.h").read_text()
     assert description_hash(robot) in header and "row-major" in header
+    # the math library: both files say how to link, and the driver below links the same way
+    assert "link the program with -lm" in header and "-lm" in (tmp_path / f"{ident}.c").read_text()
     for i in range(1, robot.n + 1):
         assert f"q{i}: " in header
     subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c", f"{ident}.c", "-o", "x.o"],

@@ -7,6 +7,7 @@ must stay within 1e-10 rad on both. The errors are measured here again from
 the written results against the reference (73) written out in the test.
 """
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,15 +19,7 @@ import pinocchio  # noqa: F401
 import krondyn
 import krondyn.experiments.paper as paper
 from krondyn.cli import main
-from numeric_fallback import has_compile, numeric_model
 
-
-
-@pytest.fixture
-def use_test_model(monkeypatch):
-    """krondyn.compile where it exists; the tests' stand-in otherwise."""
-    if not has_compile():
-        monkeypatch.setattr(paper, "numeric_model", numeric_model)
 
 
 def _png(path):
@@ -38,7 +31,7 @@ def _png(path):
     assert img[..., :3].std() > 0.05            # not a blank canvas
 
 
-def test_paper_run_tracks_within_1e_10_on_both_plants(tmp_path, use_test_model):
+def test_paper_run_tracks_within_1e_10_on_both_plants(tmp_path):
     result = paper.run(tmp_path, quiet=True)
     data = json.loads((tmp_path / "results.json").read_text())
     err = data["max_tracking_error"]
@@ -73,13 +66,30 @@ def test_paper_run_tracks_within_1e_10_on_both_plants(tmp_path, use_test_model):
 
 
 def test_errata_section_is_verbatim_or_says_missing(tmp_path):
-    assert "errata" in paper.errata_section(tmp_path).lower() and "missing" in paper.errata_section(tmp_path)
-    (tmp_path / "docs").mkdir()
-    (tmp_path / "docs" / "errata.md").write_text("| eq | printed | correct |\n|---|---|---|\n| (67) | 2 | 1 |\n")
-    assert paper.errata_section(tmp_path) == "| eq | printed | correct |\n|---|---|---|\n| (67) | 2 | 1 |\n"
+    """The report's errata come from package data (an installed wheel has no docs/), which
+    must be docs/errata.md verbatim."""
+    docs = (Path(__file__).parents[1] / "docs" / "errata.md").read_text(encoding="utf-8")
+    assert paper.errata_section() == docs.rstrip() + "\n"
+    assert "missing" in paper.errata_section(tmp_path / "nope.md")
+    (tmp_path / "e.md").write_text("| eq | printed | correct |\n|---|---|---|\n| (67) | 2 | 1 |\n")
+    assert paper.errata_section(tmp_path / "e.md") == "| eq | printed | correct |\n|---|---|---|\n| (67) | 2 | 1 |\n"
 
 
-def test_cli_paper_short_run(tmp_path, use_test_model, capsys):
+def test_paper_experiment_uses_the_closed_form_model(monkeypatch):
+    """The feedforward torques come from method="closed-form" (the paper's (52) path)."""
+    seen = []
+    real = paper.numeric_model
+
+    def spy(robot, **kw):
+        seen.append(kw.get("method"))
+        return real(robot, **kw)
+    monkeypatch.setattr(paper, "numeric_model", spy)
+    run = paper.experiment(duration=0.01, plants=("pinocchio",))
+    assert seen == ["closed-form"]
+    assert run.errors["pinocchio"] < paper.TARGET
+
+
+def test_cli_paper_short_run(tmp_path, capsys):
     out = tmp_path / "paper"
     assert main(["paper", "--output", str(out), "--duration", "0.25", "--quiet"]) == 0
     data = json.loads((out / "results.json").read_text())
@@ -95,7 +105,7 @@ def _sim(tmp_path, *extra):
     return code, out
 
 
-def test_cli_simulate_slotine_li_on_pinocchio(tmp_path, use_test_model, capsys):
+def test_cli_simulate_slotine_li_on_pinocchio(tmp_path, capsys):
     code, out = _sim(tmp_path, "paper-3link", "--controller", "slotine-li", "--duration", "0.5",
                      "--plant", "pinocchio", "--q0", "0.1,0,0", "--rtol", "1e-8", "--atol", "1e-8")
     assert code == 0
@@ -117,7 +127,7 @@ def test_cli_simulate_slotine_li_on_pinocchio(tmp_path, use_test_model, capsys):
     assert "max |e|" in capsys.readouterr().out
 
 
-def test_cli_simulate_csv_reference_on_mujoco(tmp_path, use_test_model):
+def test_cli_simulate_csv_reference_on_mujoco(tmp_path):
     t = np.linspace(0, 0.4, 41)
     q = np.column_stack([0.3 * t ** 2, -0.2 * t ** 2, 0.1 * t])
     ref = tmp_path / "ref.csv"
@@ -130,7 +140,7 @@ def test_cli_simulate_csv_reference_on_mujoco(tmp_path, use_test_model):
     assert summary["success"] and max(summary["max_abs_error"]) < 1e-3
 
 
-def test_cli_simulate_errors(tmp_path, use_test_model, capsys):
+def test_cli_simulate_errors(tmp_path, capsys):
     bad = tmp_path / "bad.csv"
     bad.write_text("t,q1,q2,q3\n0,0,0,0\n0.1,0,x,0\n")
     code, _ = _sim(tmp_path, "paper-3link", "--controller", "feedforward", "--reference", str(bad))
@@ -141,8 +151,7 @@ def test_cli_simulate_errors(tmp_path, use_test_model, capsys):
         _sim(tmp_path, "paper-3link", "--controller", "bang-bang")
 
 
-@pytest.mark.skipif("puma560" not in krondyn.builtin_names(), reason="puma560 robot file not present")
-def test_cli_simulate_mujoco_puma_says_what_it_cannot_take(tmp_path, use_test_model, capsys):
+def test_cli_simulate_mujoco_puma_says_what_it_cannot_take(tmp_path, capsys):
     code, _ = _sim(tmp_path, "puma560", "--controller", "pd-gravity", "--duration", "0.05", "--plant", "mujoco")
     err = capsys.readouterr().err
     assert code == 2 and "MuJoCo cannot take this robot as it is" in err and "link 1" in err

@@ -18,7 +18,7 @@ import pinocchio  # noqa: F401
 
 import krondyn
 from engines import PinocchioRef, assert_close, dh_numbers, pinocchio_from_dh, random_states
-from numeric_fallback import numeric_model
+from compiled import numeric_model
 from krondyn.validate import PlantError, chain_numbers, mujoco_plant, pinocchio_plant
 from krondyn.validate.mujoco import inertia_problems, mjcf
 
@@ -106,7 +106,6 @@ def test_potential_energy_of_the_plants_agree_and_match_g():
         assert_close(grad, model.g(q), rtol=1e-7, what="dP/dq")
 
 
-@pytest.mark.skipif("puma560" not in krondyn.builtin_names(), reason="puma560 robot file not present")
 def test_mujoco_refuses_puma_links_it_cannot_take():
     robot = _load("puma560")
     with pytest.raises(PlantError) as info:
@@ -117,7 +116,6 @@ def test_mujoco_refuses_puma_links_it_cannot_take():
     assert [i for i, _ in inertia_problems(chain_numbers(robot))] == [0, 2]
 
 
-@pytest.mark.skipif("puma560" not in krondyn.builtin_names(), reason="puma560 robot file not present")
 def test_mujoco_regularised_puma_reports_its_effect():
     """regularize=True changes only links 1 and 3, says so, and the reported effect is
     exactly the difference MuJoCo's M shows against krondyn's; C qd and g are unaffected."""
@@ -162,7 +160,6 @@ def test_mjcf_has_no_damping_limits_contact_and_uses_rk4():
     assert np.allclose(plant.model.body_mass[1:], [5.248, 2.412, 1.577], rtol=0, atol=1e-15)
 
 
-@pytest.mark.skipif("puma560" not in krondyn.builtin_names(), reason="puma560 robot file not present")
 def test_armature_is_G2_Jm():
     robot = _load("puma560")
     chain = chain_numbers(robot)

@@ -19,7 +19,7 @@ import krondyn
 from engines import assert_close
 from krondyn.sim.control import PDGravity, SineReference
 from krondyn.sim.integrate import METHODS, SimulationError, SimulationResult, simulate
-from numeric_fallback import numeric_model
+from compiled import numeric_model
 from krondyn.validate import pinocchio_plant
 
 

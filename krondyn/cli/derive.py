@@ -10,14 +10,16 @@ def add_parser(sub, name):
     p = sub.add_parser(name, help="derive M, C (eq. 52), g in closed form")
     robot_arguments(p)
     p.add_argument("--format", choices=["text", "latex", "json"], default="text")
-    p.add_argument("--simplify", action="store_true", help="targeted simplification (Fourier form)")
+    p.add_argument("--simplify", action="store_true",
+                   help="targeted simplification (Fourier form); slow for n >= 6 (PUMA 560: about 2 min), "
+                        "progress shows on a terminal")
     p.add_argument("--numeric", action="store_true", help="substitute the file's parameter values")
     p.add_argument("--include", default="", metavar="LIST",
                    help=f"comma-separated extras: {', '.join(EXTRAS)}")
     return p
 
 
-def collect(model, include, simplify):
+def collect(model, include, simplify, progress=None):
     """The quantities to print, as an ordered dict of SymPy objects."""
     import sympy as sp
 
@@ -42,7 +44,13 @@ def collect(model, include, simplify):
         out["P"] = model.P
     out = {k: _full(v) for k, v in out.items()}
     if simplify:
-        out = {k: (simplify_matrix(v, q) if isinstance(v, sp.MatrixBase) else simplify_entry(v, q))
+        def step(name):
+            if progress is None:
+                return None
+            return lambda done, total: progress.stage(f"simplifying {name} ({done}/{total} entries)",
+                                                      done / total)
+        out = {k: (simplify_matrix(v, q, progress=step(k)) if isinstance(v, sp.MatrixBase)
+                   else simplify_entry(v, q))
                for k, v in out.items()}
     return out
 
@@ -71,7 +79,7 @@ def run(args):
         progress.stage("deriving")
         model = derive(robot, numeric=args.numeric)
         progress.stage("simplifying" if args.simplify else "printing")
-        items = collect(model, include, args.simplify)
+        items = collect(model, include, args.simplify, progress)
     if args.format == "json":
         def js(v):
             if isinstance(v, sp.MatrixBase):

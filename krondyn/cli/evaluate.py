@@ -31,7 +31,7 @@ def run(args):
     robot = load_robot(args)
     missing = robot.free_symbols
     if missing:
-        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(missing)}")
+        raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing(missing)}")
     n = robot.n
     q = parse_state(args.q, n, "--q")
     qd = parse_state(args.qd, n, "--qd")

@@ -40,7 +40,7 @@ def run(args):
             raise KrondynError(f"{option}: must be finite, got {value}")
     robot = load_robot(args)
     if robot.free_symbols:
-        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(robot.free_symbols)}")
+        raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
     q = parse_state(args.q, robot.n, "--q")
     fig = draw_robot(robot, q, title=args.title, elev=args.elev, azim=args.azim)
     try:

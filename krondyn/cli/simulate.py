@@ -83,7 +83,7 @@ def run(args):
         raise KrondynError(f"--method: {args.method!r} is not one of {', '.join(METHODS)}")
     robot = load_robot(args)
     if robot.free_symbols:
-        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(robot.free_symbols)}")
+        raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
     n = robot.n
     if args.reference == "sin":
         reference = SineReference.default(robot)
@@ -185,17 +185,28 @@ def _bar(fraction: float, width: int = 24) -> str:
     return f"simulating [{'#' * done}{'.' * (width - done)}]"
 
 
+def units(robot) -> tuple[list[str], str]:
+    """Per-joint position units ("rad" or "m") and the unit of a torque axis
+    ("N m", "N", or "N m or N" for a robot with both joint types)."""
+    q_units = ["rad" if link.joint.value == "revolute" else "m" for link in robot.links]
+    kinds = set(q_units)
+    tau_unit = "N m" if kinds == {"rad"} else "N" if kinds == {"m"} else "N m or N"
+    return q_units, tau_unit
+
+
 def _plots(res, q_r, e, robot, args, out):
     from ..experiments.paper import pyplot, save_figure
     plt = pyplot()
     n = robot.n
+    q_units, tau_unit = units(robot)
+    e_unit = "rad" if set(q_units) == {"rad"} else "m" if set(q_units) == {"m"} else "rad or m"
     title = f"{robot.name}: {args.controller} on {args.plant}"
     fig, axes = plt.subplots(n, 1, figsize=(7, 1.6 * n + 1), sharex=True, squeeze=False)
     for j in range(n):
         ax = axes[j, 0]
         ax.plot(res.t, q_r[:, j], color="k", lw=2.5, alpha=0.3, label="reference")
         ax.plot(res.t, res.q[:, j], color=f"C{j % 10}", lw=1.2, label=f"q{j + 1}")
-        ax.set_ylabel(f"q{j + 1}")
+        ax.set_ylabel(f"q{j + 1} ({q_units[j]})")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
     axes[0, 0].set_title(title + ": q and reference")
@@ -203,7 +214,8 @@ def _plots(res, q_r, e, robot, args, out):
     fig.tight_layout()
     save_figure(fig, out / "q.png")
     plt.close(fig)
-    for name, data, ylabel, label in (("error.png", e, "e = q_r − q", "e"), ("torque.png", res.tau, "τ", "τ")):
+    for name, data, ylabel, label in (("error.png", e, f"$e = q_r - q$ ({e_unit})", "e"),
+                                      ("torque.png", res.tau, f"τ ({tau_unit})", "τ")):
         fig, ax = plt.subplots(figsize=(7, 4))
         for j in range(n):
             ax.plot(res.t, data[:, j], lw=1.2, label=f"{label}{j + 1}")

@@ -200,13 +200,15 @@ def _c(programs, n, m, ident, header, has_friction):
          f"tau: {n}" + (" (includes friction)" if has_friction else "")),
     ]
     guard = f"KRONDYN_{ident.upper()}_H"
-    doc = header + [f"  {p};  -- {d}" for p, d in protos]
+    build = [f"Build: cc -std=c99 -O2 -c {ident}.c; link the program with -lm (the kernels call sin, cos",
+             "and sqrt from the C math library), e.g. cc main.c " + f"{ident}.o -lm."]
+    doc = header + build + [f"  {p};  -- {d}" for p, d in protos]
     h = ["/*"] + [(" * " + ln).rstrip() for ln in doc] + [" */", f"#ifndef {guard}", f"#define {guard}", "",
                                                           f"#define {ident.upper()}_N {n}",
                                                           f"#define {ident.upper()}_NP {m}", ""]
     h += [f"{p};" for p, _ in protos]
     h += ["", f"#endif /* {guard} */", ""]
-    c = ["/*"] + [(" * " + ln).rstrip() for ln in header[:3]] + [" */", f'#include "{ident}.h"',
+    c = ["/*"] + [(" * " + ln).rstrip() for ln in header[:3] + build] + [" */", f'#include "{ident}.h"',
                                                                   "#include <math.h>", ""]
     for k in ("kin", "g", "M", "C", "tau") + (("friction",) if has_friction else ()):
         args = {"kin": ("q", "p"), "g": ("q", "p"), "M": ("k", "p"), "C": ("k", "qd", "p"),

@@ -238,8 +238,8 @@ def prepare(robot: Robot, free=None, *, options: str = "") -> Prepared:
     work, names = _resolve_free(robot, free)
     missing = [s for s in work.free_symbols if s not in names]
     if missing:
-        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(missing)} "
-                           "(give a value in the file or list the names in free=)")
+        raise KrondynError(f"{robot.source}: parameters: {work.describe_missing(missing)} "
+                           "(give a value in the file, --set NAME=VALUE, or list the names in free=)")
     values = work.values
     defaults = tuple(float(values[k]) if k in values else math.nan for k in names)
     folded = _fold(work, names)

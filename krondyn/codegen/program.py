@@ -68,14 +68,6 @@ class Program:
         names = {s for s, (a, _) in self.symbols.items() if a == array}
         return any(names & e.free_symbols for e in [e for _, e in self.temps] + list(self.outputs))
 
-    def group_slices(self) -> dict:
-        """Output group name → slice of the output slots."""
-        out, k = {}, 0
-        for name, size in self.groups:
-            out[name] = slice(k, k + size)
-            k += size
-        return out
-
 
 def upper_index(n: int) -> list[tuple[int, int]]:
     """The (i, j), i ≤ j, of an n×n symmetric matrix, row by row."""

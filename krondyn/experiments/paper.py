@@ -15,8 +15,10 @@ q(0) = q̇(0) = 0, and report tracking errors below 1e-12 rad (Figures 4–6).
   over each step (1st order in the step: what per-step torques give);
 * **krondyn**: krondyn's own forward dynamics (a consistency check only).
 
-The torques always come from krondyn's model; each plant is built from the
-robot description only. :func:`run` writes ``report.md`` (the closed-form
+The torques always come from krondyn's closed-form model: the kernels are
+written from the expanded M, ∂M/∂q and the Kronecker formula (52)
+(``method="closed-form"``; the default spatial kernels give the same matrices
+entry by entry); each plant is built from the robot description only. :func:`run` writes ``report.md`` (the closed-form
 model, the errata table, the error table), ``torques.png`` (Figure 5),
 ``tracking.png`` (Figure 6a and 6b) and ``results.json``.
 """
@@ -48,13 +50,11 @@ RK4_TIMESTEP = 2.5e-4
 SAMPLE = 1e-3
 
 
-def numeric_model(robot):
-    """krondyn's NumericModel of *robot*: ``krondyn.compile`` (C where a compiler is found, else NumPy)."""
-    import krondyn
-    compile_ = getattr(krondyn, "compile", None)
-    if compile_ is None:
-        raise KrondynError("krondyn.compile (krondyn/codegen) is not available in this installation")
-    return compile_(robot, quiet=True)
+def numeric_model(robot, *, method: str = "spatial"):
+    """krondyn's NumericModel of *robot*: ``krondyn.compile`` (C where a compiler is found,
+    else NumPy), the kernels written by *method* (see :func:`krondyn.codegen.compile`)."""
+    from ..codegen import compile as compile_model
+    return compile_model(robot, method=method, quiet=True)
 
 
 
@@ -111,7 +111,9 @@ def experiment(*, model=None, duration: float = DURATION, rtol: float = RTOL, at
     Parameters
     ----------
     model : NumericModel, optional
-        krondyn's model of ``paper-3link`` (default: :func:`numeric_model`).
+        krondyn's model of ``paper-3link`` (default: ``numeric_model(robot,
+        method="closed-form")``, the kernels written from the closed-form M, ∂M/∂q
+        and the Kronecker formula (52) — the paper's model itself).
     duration : float
         Length of the run, s (the paper: 2 s).
     rtol, atol : float
@@ -129,7 +131,7 @@ def experiment(*, model=None, duration: float = DURATION, rtol: float = RTOL, at
     stage = progress or (lambda name: None)
     robot = load("paper-3link")
     stage("compiling the model")
-    model = numeric_model(robot) if model is None else model
+    model = numeric_model(robot, method="closed-form") if model is None else model
     reference = SineReference.paper()
     torque = Feedforward(model, reference)
     q0 = qd0 = np.zeros(3)
@@ -212,13 +214,20 @@ def _latex_entries(name, mat) -> list[str]:
     return out
 
 
-def errata_section(root=None) -> str:
-    """docs/errata.md verbatim, or a line saying it is missing."""
-    root = Path(__file__).resolve().parent.parent if root is None else Path(root)
-    path = root / "docs" / "errata.md"
-    if path.is_file():
-        return path.read_text(encoding="utf-8").rstrip() + "\n"
-    return ("_The errata table (docs/errata.md) is missing from this installation, "
+def errata_section(path=None) -> str:
+    """The errata table of the printed paper verbatim (the packaged copy of
+    ``docs/errata.md``, ``krondyn/experiments/errata.md``; or the file *path*), or a
+    line saying it is missing. Read as package data, so it works from an installed wheel."""
+    if path is None:
+        from importlib.resources import files
+        resource = files("krondyn.experiments") / "errata.md"
+        text = resource.read_text(encoding="utf-8") if resource.is_file() else None
+    else:
+        path = Path(path)
+        text = path.read_text(encoding="utf-8") if path.is_file() else None
+    if text is not None:
+        return text.rstrip() + "\n"
+    return ("_The errata table (errata.md) is missing from this installation, "
             "so it is not reproduced here._\n")
 
 
@@ -231,7 +240,8 @@ def report_markdown(run: PaperRun, forms: dict, errata: str) -> str:
     lines = ["# The paper's experiment: feedforward (72) along (73) on independent plants", "",
              "Le, Nguyen & Nguyen (2020), Section 5: the three-link arm of eq. (71) "
              "(`krondyn/robots/paper-3link.yaml`), driven open loop by the feedforward torques (72) "
-             "computed from krondyn's closed-form model along the reference (73), from "
+             "computed from krondyn's closed-form model (compiled with `method=\"closed-form\"`: "
+             "M, ∂M/∂q and C by the Kronecker formula (52)) along the reference (73), from "
              "q(0) = q̇(0) = 0, over 0 … "
              f"{run.results[next(iter(run.results))].t[-1]:g} s. The paper drove a Simscape Multibody "
              f"model and reports tracking errors not greater than {PAPER_BOUND:g} rad. Here every plant is "
@@ -286,6 +296,16 @@ def _versions() -> str:
     return ", ".join(out)
 
 
+#: how the runs are named in the figures (the keys of ``PaperRun.results`` are identifiers)
+RUN_LABELS = {"pinocchio": "Pinocchio (DOP853)", "mujoco": "MuJoCo (DOP853)", "krondyn": "krondyn (DOP853)",
+              "mujoco_rk4": "MuJoCo RK4", "mujoco_rk4_hold": "MuJoCo RK4, torque held per step"}
+
+
+def run_label(key: str) -> str:
+    """A run's name for a figure: ``"mujoco_rk4_hold"`` → ``"MuJoCo RK4, torque held per step"``."""
+    return RUN_LABELS.get(key, key.replace("_", " "))
+
+
 def figure_torques(run: PaperRun, path) -> None:
     """Figure 5: the feedforward torques (72) along (73)."""
     plt = pyplot()
@@ -294,7 +314,7 @@ def figure_torques(run: PaperRun, path) -> None:
     for j in range(res.n):
         ax.plot(res.t, res.tau[:, j], label=f"τ{j + 1}")
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("torque (N m)")
+    ax.set_ylabel("τ (N m)")
     ax.set_title("Input torques: feedforward (72) along (73)")
     ax.grid(True, alpha=0.3)
     ax.legend()
@@ -317,7 +337,7 @@ def figure_tracking(run: PaperRun, path) -> None:
             if key in run.results:
                 r = run.results[key]
                 ax_a.plot(r.t, r.q[:, j], color=colors[j], ls=styles[key], lw=1.2,
-                          label=f"q{j + 1} {key}")
+                          label=f"q{j + 1} {run_label(key)}")
     top = float(np.max(q_r)) if q_r.size else 1.0
     ax_a.set_ylim(top=top * 1.4 if top > 0 else None)
     ax_a.set_xlabel("t (s)")
@@ -328,13 +348,13 @@ def figure_tracking(run: PaperRun, path) -> None:
     for k, (key, r) in enumerate(run.results.items()):
         e = np.abs(r.q - run.reference.sample(r.t)[0]).max(axis=1)
         ax_b.semilogy(r.t, np.maximum(e, 1e-17), color=colors[k % 6], ls=styles.get(key, "-"), lw=1.2,
-                      label=f"{key} (max {_fmt(run.errors[key])})")
+                      label=f"{run_label(key)} (max {_fmt(run.errors[key])})")
     ax_b.axhline(TARGET, color="k", lw=0.8, ls="--")
     ax_b.text(0.01, TARGET * 1.5, "target 1e-10", fontsize=7, transform=ax_b.get_yaxis_transform())
     ax_b.axhline(PAPER_BOUND, color="grey", lw=0.8, ls=":")
     ax_b.text(0.01, PAPER_BOUND * 1.5, "paper 1e-12", fontsize=7, color="grey", transform=ax_b.get_yaxis_transform())
     ax_b.set_xlabel("t (s)")
-    ax_b.set_ylabel("max_j |q_j − q_jr| (rad)")
+    ax_b.set_ylabel(r"$\max_j\,|q_j - q_{j,r}|$ (rad)")
     ax_b.set_title("(b) tracking errors")
     ax_b.grid(True, which="both", alpha=0.3)
     ax_b.legend(fontsize=7)
@@ -356,6 +376,7 @@ def results_json(run: PaperRun) -> dict:
         "paper_bound": PAPER_BOUND,
         "within_target": {k: bool(v <= TARGET) for k, v in run.errors.items()},
         "runs": dict(run.descriptions),
+        "feedforward_model": "default: krondyn.compile(paper-3link, method='closed-form'), M, dM/dq and C by eq. (52)",
         "model_agreement_relative": run.agreement,
         "wall_time_s": {k: round(v, 3) for k, v in run.wall.items()},
         "settings": {"rtol": RTOL, "atol": ATOL, "rk4_timestep": RK4_TIMESTEP, "sample_interval": SAMPLE},

@@ -442,7 +442,7 @@ def regressor(robot: Robot) -> Regressor:
     needed = _geometry_symbols(robot)
     missing = sorted(s for s in needed if s not in values)
     if missing:
-        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(missing)} "
+        raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing(missing)} "
                            "(the regressor needs numeric geometry, gravity and gear ratios)")
     folded = substitute(robot)
     kin = kinematics(folded)

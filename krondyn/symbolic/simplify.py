@@ -85,8 +85,12 @@ def simplify_entry(expr: sp.Expr, q) -> sp.Expr:
     return sp.Add(*terms)
 
 
-def simplify_matrix(m: sp.MatrixBase, q, *, budget: float | None = MAX_SECONDS) -> sp.ImmutableMatrix:
+def simplify_matrix(m: sp.MatrixBase, q, *, budget: float | None = MAX_SECONDS,
+                    progress=None) -> sp.ImmutableMatrix:
     """:func:`simplify_entry` applied to every entry (symmetric M: each pair once).
+
+    *progress*, if given, is called as ``progress(done, total)`` before each entry
+    (the CLI shows it as ``simplifying M 40%`` on a terminal).
 
     Raises :class:`~krondyn.errors.LimitError` if an entry is too big to
     expand (:data:`MAX_TERMS`) or the entries take longer than *budget*
@@ -100,8 +104,12 @@ def simplify_matrix(m: sp.MatrixBase, q, *, budget: float | None = MAX_SECONDS) 
     t0 = time.monotonic()
     out = [[None] * cols for _ in range(rows)]
     symmetric = rows == cols and rows > 1 and m.is_symmetric(simplify=False)
+    total, done = (rows * (rows + 1) // 2 if symmetric else rows * cols), 0
     for i in range(rows):
         for j in range(cols):
+            if progress is not None and not (symmetric and j < i):
+                progress(done, total)
+                done += 1
             if budget is not None and time.monotonic() - t0 > budget:
                 raise LimitError(f"simplification: over its time budget of {budget:g} s at entry "
                                  f"[{i + 1},{j + 1}] of {rows}x{cols} (see docs/security.md)")
