@@ -89,7 +89,7 @@ def test_robots_lists_every_builtin():
 
 def test_check_command():
     code, out, _ = run(["check", "paper-3link", "--states", "5"])
-    assert code == 0 and "Mdot - 2C skew (eq. 55)" in out and "FAILED" not in out
+    assert code == 0 and "Mdot - 2C skew (eq. 55;" in out and "FAILED" not in out
 
 
 def test_console_script_and_module_entry_point():

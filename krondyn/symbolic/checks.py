@@ -1,12 +1,23 @@
-r"""Checks of the model's structural properties (paper eqs 28, 52–55).
+r"""Checks of the model's structural properties (paper eqs 28, 40, 52–55).
 
-* M symmetric positive definite (eq. 28);
-* Ṁ − 2C skew-symmetric (eq. 55): Ṁ − 2C = Vᵀ − V;
-* C q̇ the same for the Kronecker C (52), the Christoffel C and C' = U − Vᵀ/2 (eq. 46);
-* (52) and the Christoffel matrix are the same matrix.
+Checks that could fail if the derivation were wrong:
 
-Each holds symbolically (after expansion, where that is affordable) and at
-numeric states.
+* M positive definite (eq. 28), for the file's values;
+* M symmetric *before* mirroring: the sum of eq. (28), both triangles as computed;
+* U = Ṁ (eq. 40), against central finite differences of M along q̇;
+* (in ``krondyn check``) agreement with Pinocchio, when it is installed.
+
+Checks that are true by construction (identities of the formulas; they test the
+arithmetic, not the model):
+
+* M symmetric — the upper triangle is mirrored;
+* Ṁ − 2C skew (eq. 55) — with Ṁ := U and C = ½(U + V − Vᵀ), Ṁ − 2C = Vᵀ − V;
+* (52) equals the Christoffel C, and C q̇ is the same for (52), Christoffel and
+  C' = U − Vᵀ/2 (eq. 46) — the same ∂M/∂q with indices relabelled.
+
+The identities are also checked symbolically (by expansion) where that is
+affordable: n ≤ 4 and exact coefficients; otherwise :func:`symbolic_skip_reason`
+says why not.
 """
 from __future__ import annotations
 
@@ -17,7 +28,7 @@ import symengine as se
 
 from .model import Model
 
-__all__ = ["CheckReport", "check_model"]
+__all__ = ["CheckReport", "check_model", "symbolic_checks", "symbolic_skip_reason"]
 
 #: entries of M or C whose expansion would exceed this many terms skip the symbolic checks
 _MAX_CHECK_TERMS = 20_000
@@ -35,6 +46,9 @@ class CheckReport:
     factor_skew_error: float        # the same measure for C' (not skew in general)
     symbolic: dict                  # name → True/False/None (None: not attempted)
     nonfinite_states: int = 0       # states at which M, C or Mdot had a NaN or infinite entry
+    raw_symmetric_error: float = 0.0   # max |M_raw − M_rawᵀ| / max |M|, eq. (28) before mirroring
+    Mdot_fd_error: float = 0.0      # max |U − (M(q + h q̇) − M(q − h q̇)) / 2h| / max |U|
+    symbolic_skipped: str | None = None   # why the symbolic identities were not checked
 
     @property
     def ok(self) -> bool:
@@ -42,33 +56,65 @@ class CheckReport:
         tol = 1e-9
         sym_ok = all(v is not False for v in self.symbolic.values())
         values = (self.symmetric_error, self.min_eigenvalue, self.skew_error, self.Cqd_error,
-                  self.C_vs_christoffel)
+                  self.C_vs_christoffel, self.raw_symmetric_error, self.Mdot_fd_error)
         return (self.nonfinite_states == 0 and all(np.isfinite(v) for v in values)
                 and self.symmetric_error <= tol and self.min_eigenvalue > 0 and self.skew_error <= tol
-                and self.Cqd_error <= tol and self.C_vs_christoffel <= tol and sym_ok)
+                and self.Cqd_error <= tol and self.C_vs_christoffel <= tol and sym_ok
+                and self.raw_symmetric_error <= tol and self.Mdot_fd_error <= FD_TOL)
 
-    def lines(self) -> list[str]:
-        def flag(b):
-            return "ok" if b and finite else "FAILED"
+    def lines(self, extra=()) -> list[str]:
+        """The report as text: the checks that could fail first (*extra*: more such
+        lines, e.g. agreement with Pinocchio), then the identities true by construction."""
         tol = 1e-9
         finite = self.nonfinite_states == 0
+
+        def flag(b):
+            return "ok" if b and finite else "FAILED"
         out = [
-            f"states sampled: {self.states}",
-            f"M, C, Mdot finite at every state: {self.states - self.nonfinite_states} of {self.states} "
+            f"{self.states} seeded random states; M, C, Mdot finite at {self.states - self.nonfinite_states} "
             f"({'ok' if finite else 'FAILED: overflow (huge parameter values?)'})",
-            f"M symmetric: max |M - M^T| / max|M| = {self.symmetric_error:.2e} ({flag(self.symmetric_error <= tol)})",
-            f"M positive definite: smallest eigenvalue {self.min_eigenvalue:.6g} "
+            "",
+            "Checks that could fail if the model were wrong:",
+            f"  M positive definite (eq. 28): smallest eigenvalue {self.min_eigenvalue:.6g} "
             f"({flag(self.min_eigenvalue > 0 and np.isfinite(self.min_eigenvalue))})",
-            f"Mdot - 2C skew (eq. 55): max |S + S^T| / max|Mdot| = {self.skew_error:.2e} ({flag(self.skew_error <= tol)})",
-            f"C qd agrees for (52), Christoffel, U - V^T/2: {self.Cqd_error:.2e} ({flag(self.Cqd_error <= tol)})",
-            f"(52) equals the Christoffel C: {self.C_vs_christoffel:.2e} ({flag(self.C_vs_christoffel <= tol)})",
-            f"for comparison, Mdot - 2C' with C' = U - V^T/2: {self.factor_skew_error:.2e} (not skew in general)",
+            f"  M symmetric before mirroring (the sum of eq. 28 as computed): "
+            f"{self.raw_symmetric_error:.2e} ({flag(self.raw_symmetric_error <= tol)})",
+            f"  U = Mdot (eq. 40) against central finite differences of M along qd: "
+            f"{self.Mdot_fd_error:.2e} ({flag(self.Mdot_fd_error <= FD_TOL)})",
+            *(f"  {line}" for line in extra),
+            "",
+            "True by construction (identities of the formulas; they check the arithmetic only):",
+            f"  M symmetric (upper triangle mirrored): {self.symmetric_error:.2e} ({flag(self.symmetric_error <= tol)})",
+            f"  Mdot - 2C skew (eq. 55; Mdot := U, C = (U + V - V^T)/2 gives V^T - V): "
+            f"{self.skew_error:.2e} ({flag(self.skew_error <= tol)})",
+            f"  (52) equals the Christoffel C (same dM/dq, indices relabelled): "
+            f"{self.C_vs_christoffel:.2e} ({flag(self.C_vs_christoffel <= tol)})",
+            f"  C qd the same for (52), Christoffel, U - V^T/2: {self.Cqd_error:.2e} ({flag(self.Cqd_error <= tol)})",
+            f"  for comparison, Mdot - 2C' with C' = U - V^T/2: {self.factor_skew_error:.2e} (not skew in general)",
         ]
+        if self.symbolic_skipped is not None:
+            out.append(f"  symbolically: not checked: {self.symbolic_skipped}; numeric checks only")
         for name, value in self.symbolic.items():
-            shown = ("not attempted (n > 4, floating-point coefficients, or too big to expand)"
-                     if value is None else flag(value))
-            out.append(f"symbolic: {name}: {shown}")
+            if value is not None:
+                out.append(f"  symbolically (by expansion): {name}: {flag(value)}")
         return out
+
+
+#: relative tolerance of U against central differences of M (h = 1e-5 · max(1, |q|)/|q̇|)
+FD_TOL = 1e-6
+
+
+def symbolic_skip_reason(model: Model, *, max_n: int = 4) -> str | None:
+    """Why :func:`symbolic_checks` would not expand the identities (None: it would)."""
+    dyn = model.dynamics
+    if model.n > max_n:
+        return f"n = {model.n} > {max_n} (the expansion grows too fast)"
+    if _has_floats(dyn.M):
+        return "floating-point coefficients (their round-off residues cannot cancel in an expansion)"
+    from .simplify import expansion_terms
+    if any(expansion_terms(e, _MAX_CHECK_TERMS) > _MAX_CHECK_TERMS for m in (dyn.M, dyn.C) for e in m):
+        return f"entries too big to expand (over {_MAX_CHECK_TERMS} terms)"
+    return None
 
 
 def _is_zero(expr) -> bool:
@@ -82,13 +128,9 @@ def symbolic_checks(model: Model, *, max_n: int = 4) -> dict:
     dyn = model.dynamics
     n = model.n
     names = ["M symmetric", "Mdot - 2C skew", "C equals Christoffel C", "C' qd equals C qd"]
-    if n > max_n or _has_floats(dyn.M):
-        # Floating-point coefficients (URDF numbers, substituted values) leave
-        # round-off residues that expansion cannot cancel: numeric checks only.
-        return dict.fromkeys(names, None)
-    from .simplify import expansion_terms
-    if any(expansion_terms(e, _MAX_CHECK_TERMS) > _MAX_CHECK_TERMS for m in (dyn.M, dyn.C) for e in m):
-        # too big to expand within the budget (docs/security.md): numeric checks only
+    if symbolic_skip_reason(model, max_n=max_n) is not None:
+        # n too large, floating-point coefficients (URDF numbers, substituted values: round-off
+        # residues that expansion cannot cancel), or too big to expand: numeric checks only
         return dict.fromkeys(names, None)
     qd = se.DenseMatrix(n, 1, list(dyn.robot.qd))
     S = se.DenseMatrix(dyn.U) - 2 * se.DenseMatrix(dyn.C)
@@ -136,23 +178,32 @@ def check_model(model: Model, *, states: int = 20, seed: int = 0, symbolic: bool
         vals.setdefault(name, float(rng.uniform(0.5, 1.5)))
     sub_syms = [se.Symbol(k) for k in names]
     args = list(robot.q) + list(robot.qd) + sub_syms
-    mats = [dyn.M, dyn.C, dyn.C_christoffel, dyn.C_factor, dyn.U]
+    from .dynamics import inertia_matrix
+    M_raw = inertia_matrix(dyn.kinematics, mirror=False)
+    mats = [dyn.M, dyn.C, dyn.C_christoffel, dyn.C_factor, dyn.U, M_raw]
     f = se.Lambdify(args, [e for m in mats for e in m], cse=True, backend="lambda")
+    f_M = se.Lambdify(args, list(dyn.M), cse=True, backend="lambda")
     pvals = [vals[k] for k in names]
-    worst = dict(sym=0.0, eig=np.inf, skew=0.0, cqd=0.0, cc=0.0, fskew=0.0)
+    worst = dict(sym=0.0, eig=np.inf, skew=0.0, cqd=0.0, cc=0.0, fskew=0.0, raw=0.0, fd=0.0)
     nonfinite = 0
     with np.errstate(all="ignore"):   # an overflow is reported (nonfinite_states), not warned
         for _ in range(states):
             q = rng.uniform(-np.pi, np.pi, n)
             qd = rng.uniform(-2, 2, n)
-            out = np.asarray(f(np.concatenate([q, qd, pvals]))).reshape(5, n, n)
+            out = np.asarray(f(np.concatenate([q, qd, pvals]))).reshape(6, n, n)
             if not np.all(np.isfinite(out)):
                 nonfinite += 1
                 continue
-            M, C, Cc, Cf, Md = out
+            M, C, Cc, Cf, Md, Mr = out
+            h = 1e-5 * max(1.0, float(np.abs(q).max())) / max(float(np.abs(qd).max()), 1e-300)
+            Mp = np.asarray(f_M(np.concatenate([q + h * qd, qd, pvals]))).reshape(n, n)
+            Mm = np.asarray(f_M(np.concatenate([q - h * qd, qd, pvals]))).reshape(n, n)
             scale_m = max(np.abs(M).max(), 1e-300)
             scale_d = max(np.abs(Md).max(), np.abs(C).max(), 1e-300)
             worst["sym"] = max(worst["sym"], np.abs(M - M.T).max() / scale_m)
+            worst["raw"] = max(worst["raw"], np.abs(Mr - Mr.T).max() / scale_m)
+            worst["fd"] = max(worst["fd"], np.abs(Md - (Mp - Mm) / (2 * h)).max()
+                              / max(np.abs(Md).max(), 1e-12 * scale_m * float(np.abs(qd).max())))
             worst["eig"] = min(worst["eig"], float(np.linalg.eigvalsh((M + M.T) / 2)[0]))
             S = Md - 2 * C
             worst["skew"] = max(worst["skew"], np.abs(S + S.T).max() / scale_d)
@@ -163,10 +214,11 @@ def check_model(model: Model, *, states: int = 20, seed: int = 0, symbolic: bool
             worst["cqd"] = max(worst["cqd"], max(np.abs(v[0] - v[1]).max(), np.abs(v[0] - v[2]).max()) / sv)
             worst["cc"] = max(worst["cc"], np.abs(C - Cc).max() / scale_d)
     sym = symbolic_checks(model) if symbolic else {}
+    skipped = (symbolic_skip_reason(model) if symbolic else "not asked for (--no-symbolic)")
     if nonfinite == states:
         worst = dict.fromkeys(worst, np.nan)
     return CheckReport(states, worst["sym"], worst["eig"], worst["skew"], worst["cqd"], worst["cc"],
-                       worst["fskew"], sym, nonfinite)
+                       worst["fskew"], sym, nonfinite, worst["raw"], worst["fd"], skipped)
 
 
 def _has_floats(m) -> bool:

@@ -55,8 +55,9 @@ class Dynamics:
     coulomb: Matrix        # n×2, |G| Tc+, |G| Tc- per joint
 
 
-def inertia_matrix(kin: Kinematics) -> se.DenseMatrix:
-    """M of eq. (28), built symmetric (upper triangle mirrored)."""
+def inertia_matrix(kin: Kinematics, *, mirror: bool = True) -> se.DenseMatrix:
+    """M of eq. (28), built symmetric (upper triangle mirrored); ``mirror=False``: the
+    sum of eq. (28) as computed, both triangles (for checking its symmetry)."""
     robot = kin.robot
     n = robot.n
     M = se.zeros(n, n)
@@ -67,9 +68,10 @@ def inertia_matrix(kin: Kinematics) -> se.DenseMatrix:
         M = M + (JT.T * JT) * m + JR.T * I * JR
         if link.actuator is not None:
             M[i, i] = M[i, i] + link.actuator.gear_ratio**2 * link.actuator.rotor_inertia
-    for r in range(n):
-        for c in range(r + 1, n):
-            M[c, r] = M[r, c]
+    if mirror:
+        for r in range(n):
+            for c in range(r + 1, n):
+                M[c, r] = M[r, c]
     return M
 
 
