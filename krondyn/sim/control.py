@@ -229,8 +229,30 @@ def _mv(A, x):
 
 
 class Controller:
-    """Base of the controllers: ``tau = controller(t, q, qd)``."""
+    """Base of the controllers: ``tau = controller(t, q, qd)``.
+
+    What the controllers share lives here, once: the check that the reference has the
+    model's joints, the gains (the fields named in :attr:`GAINS`: a number, n numbers
+    or an n×n matrix, stored as an n×n tuple), the model torque M a + C v + g, and the
+    optional friction compensation (``friction=True`` adds the model's τ_f(q̇)).
+    """
     name = "controller"
+    #: the fields that are gains
+    GAINS: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        _check(self.model, self.reference)
+        for gain in self.GAINS:
+            object.__setattr__(self, gain, _gain(getattr(self, gain), self.model.n, gain))
+
+    def _model_torque(self, q, qd, a, v) -> np.ndarray:
+        """M(q) a + C(q, q̇) v + g(q)."""
+        m = self.model
+        return _mv(m.M(q), a) + _mv(m.C(q, qd), v) + np.asarray(m.g(q), float)
+
+    def _with_friction(self, tau, qd) -> np.ndarray:
+        """τ, plus the model's joint friction τ_f(q̇) when the controller compensates it."""
+        return tau + np.asarray(self.model.friction(qd), float) if self.friction else tau
 
 
 @dataclass(frozen=True, eq=False)
@@ -241,14 +263,9 @@ class Feedforward(Controller):
     friction: bool = False
     name = "feedforward"
 
-    def __post_init__(self):
-        _check(self.model, self.reference)
-
     def __call__(self, t, q=None, qd=None):
-        m = self.model
         q_r, qd_r, qdd_r = self.reference(t)
-        tau = _mv(m.M(q_r), qdd_r) + _mv(m.C(q_r, qd_r), qd_r) + np.asarray(m.g(q_r), float)
-        return tau + np.asarray(m.friction(qd_r), float) if self.friction else tau
+        return self._with_friction(self._model_torque(q_r, qd_r, qdd_r, qd_r), qd_r)
 
 
 @dataclass(frozen=True, eq=False)
@@ -260,19 +277,12 @@ class ComputedTorque(Controller):
     kd: object = 20.0
     friction: bool = False
     name = "computed-torque"
-
-    def __post_init__(self):
-        _check(self.model, self.reference)
-        object.__setattr__(self, "kp", _gain(self.kp, self.model.n, "kp"))
-        object.__setattr__(self, "kd", _gain(self.kd, self.model.n, "kd"))
+    GAINS = ("kp", "kd")
 
     def __call__(self, t, q, qd):
-        m = self.model
         q_r, qd_r, qdd_r = self.reference(t)
-        e, ed = q_r - q, qd_r - qd
-        a = qdd_r + _mv(self.kd, ed) + _mv(self.kp, e)
-        tau = _mv(m.M(q), a) + _mv(m.C(q, qd), qd) + np.asarray(m.g(q), float)
-        return tau + np.asarray(m.friction(qd), float) if self.friction else tau
+        a = qdd_r + _mv(self.kd, qd_r - qd) + _mv(self.kp, q_r - q)
+        return self._with_friction(self._model_torque(q, qd, a, qd), qd)
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,16 +294,12 @@ class PDGravity(Controller):
     kd: object = 20.0
     friction: bool = False
     name = "pd-gravity"
-
-    def __post_init__(self):
-        _check(self.model, self.reference)
-        object.__setattr__(self, "kp", _gain(self.kp, self.model.n, "kp"))
-        object.__setattr__(self, "kd", _gain(self.kd, self.model.n, "kd"))
+    GAINS = ("kp", "kd")
 
     def __call__(self, t, q, qd):
         q_r, qd_r, _ = self.reference(t)
         tau = _mv(self.kp, q_r - q) + _mv(self.kd, qd_r - qd) + np.asarray(self.model.g(q), float)
-        return tau + np.asarray(self.model.friction(qd), float) if self.friction else tau
+        return self._with_friction(tau, qd)
 
 
 @dataclass(frozen=True, eq=False)
@@ -305,11 +311,7 @@ class SlotineLi(Controller):
     k: object = 20.0
     friction: bool = False
     name = "slotine-li"
-
-    def __post_init__(self):
-        _check(self.model, self.reference)
-        object.__setattr__(self, "lam", _gain(self.lam, self.model.n, "lam"))
-        object.__setattr__(self, "k", _gain(self.k, self.model.n, "k"))
+    GAINS = ("lam", "k")
 
     def sliding(self, t, q, qd):
         """(q̇_v, q̈_v, s) at one state."""
@@ -320,10 +322,8 @@ class SlotineLi(Controller):
         return v, a, v - qd
 
     def __call__(self, t, q, qd):
-        m = self.model
         v, a, s = self.sliding(t, q, qd)
-        tau = _mv(m.M(q), a) + _mv(m.C(q, qd), v) + np.asarray(m.g(q), float) + _mv(self.k, s)
-        return tau + np.asarray(m.friction(qd), float) if self.friction else tau
+        return self._with_friction(self._model_torque(q, qd, a, v) + _mv(self.k, s), qd)
 
 
 #: CLI name → controller class
