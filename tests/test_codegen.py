@@ -401,8 +401,10 @@ def test_progress_is_silent_off_a_terminal(capsys, cache_dir):
 
 
 def test_batches_release_the_gil(compiled):
-    """While a batch runs in C in another thread, this thread keeps running Python:
-    no gap between its loop iterations spans most of the call."""
+    """While a batch runs in C in another thread, this thread keeps running Python: it
+    completes many loop iterations in the middle half of the call (with the GIL held it could run none
+    until the call returned). A count, not a duration; benchmarks/timings.py measures
+    the share of the call this thread ran."""
     import threading
     import time
     model = compiled("panda")["c"]
@@ -420,9 +422,9 @@ def test_batches_release_the_gil(compiled):
         stamps.append(time.perf_counter())
     t.join()
     t0, t1 = span["t0"], span["t1"]
-    inside = [t0] + [s for s in stamps if t0 < s < t1] + [t1]
-    gap = max(b - a for a, b in zip(inside, inside[1:]))
-    assert gap < 0.5 * (t1 - t0), (gap, t1 - t0)
+    lo, hi = t0 + 0.25 * (t1 - t0), t1 - 0.25 * (t1 - t0)      # the middle half of the call
+    inside = sum(1 for s in stamps if lo < s < hi)
+    assert inside > 1000, (inside, t1 - t0)
 
 
 GENERAL = {

@@ -8,7 +8,6 @@ and predicts the torques of a fresh trajectory, which the toolbox computes witho
 """
 import io
 import json
-import time
 import warnings
 from contextlib import redirect_stderr, redirect_stdout
 
@@ -63,16 +62,14 @@ def own_inertia(theta10):
 
 def test_identify_the_toolbox_puma_and_predict_a_fresh_run(runs):
     folder, train, fresh, sigma = runs
-    start = time.monotonic()
     code, out, err = run_cli(["identify", "puma560", "--data", str(folder / "train.csv"),
                               "--validate", str(folder / "fresh.csv"), "--format", "json",
                               "--output", str(folder / "report")])
-    elapsed = time.monotonic() - start
     assert code == 0, err
     rep = json.loads(out)
     assert json.loads((folder / "report" / "report.json").read_text()) == rep
-    print(f"\nPUMA 560 identification: {rep['base_count']} base parameters, condition {rep['condition']:.3g}, "
-          f"{elapsed:.1f} s")
+    print(f"\nPUMA 560 identification: {rep['base_count']} base parameters, condition {rep['condition']:.3g} "
+          "(its run time: benchmarks/timings.py)")
     # the noise level is recovered
     assert np.allclose(rep["noise_std"], sigma, rtol=0.1)
     # the estimates are within their statistical error of the toolbox's true values

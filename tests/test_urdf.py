@@ -14,7 +14,6 @@ with held joints, and bad files, each with its error.
 from __future__ import annotations
 
 import importlib.metadata
-import time
 import zlib
 import warnings
 from pathlib import Path
@@ -319,10 +318,10 @@ BAD = [
 
 @pytest.mark.parametrize("name, field, message", BAD, ids=[b[0] for b in BAD])
 def test_bad_files(name, field, message):
-    start = time.perf_counter()
+    """Each refused with its one-line message (entity files before any expansion: the
+    message says so; how long a refusal takes is in benchmarks/timings.py)."""
     with pytest.raises(krondyn.RobotFileError) as err:
         krondyn.load(DATA / name)
-    assert time.perf_counter() - start < 2.0            # e.g. no entity expansion
     assert err.value.source == str(DATA / name)
     assert err.value.field == field
     assert message in err.value.message, err.value.message
