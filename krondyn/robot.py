@@ -24,7 +24,45 @@ from functools import cached_property
 import symengine as se
 
 __all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
-           "Transform", "IDENTITY"]
+           "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "parameter_name", "split_name"]
+
+# --- One naming scheme for per-link parameters (docs/conventions.md) ------------------------
+# The quantity, the link number, then the axes: m1, c1x, I1xx, h2y, IO3xz, Jm4. The same names
+# are used by free="inertial" (krondyn.compile, export), the regressor's standard parameters and
+# the built-in robot files.
+
+#: The ten inertial parameters of link i about its centre of mass, as a robot file gives them:
+#: mass, centre of mass r_C in link frame i, inertia tensor I_C (axes of frame i).
+COM_FIELDS = (("m", ""), ("c", "x"), ("c", "y"), ("c", "z"), ("I", "xx"), ("I", "yy"), ("I", "zz"),
+              ("I", "xy"), ("I", "xz"), ("I", "yz"))
+#: The ten standard parameters of link i, linear in the dynamics (the regressor's θ): mass, first
+#: moment h = m r_C, inertia tensor I_O about the origin of frame i (I_O = I_C + m S(r_C)ᵀS(r_C)).
+STANDARD_FIELDS = (("m", ""), ("h", "x"), ("h", "y"), ("h", "z"), ("IO", "xx"), ("IO", "yy"), ("IO", "zz"),
+                   ("IO", "xy"), ("IO", "xz"), ("IO", "yz"))
+#: The motor-side actuator parameters of link i: rotor inertia, viscous, Coulomb Tc⁺ and Tc⁻.
+ACTUATOR_FIELDS = (("Jm", ""), ("B", ""), ("Tcp", ""), ("Tcn", ""))
+
+
+def parameter_name(quantity: str, i: int, axes: str = "") -> str:
+    """The name of a per-link parameter: ``parameter_name("I", 2, "xy") == "I2xy"``.
+
+    >>> [parameter_name(q, 1, a) for q, a in COM_FIELDS[:5]]
+    ['m1', 'c1x', 'c1y', 'c1z', 'I1xx']
+    """
+    return f"{quantity}{i}{axes}"
+
+
+def split_name(name: str) -> tuple[str, int, str] | None:
+    """The inverse of :func:`parameter_name`: ``"IO3xz"`` → ``("IO", 3, "xz")``; None for a
+    name not of that form.
+
+    >>> split_name("IO3xz"), split_name("Tcp2"), split_name("l1x2")
+    (('IO', 3, 'xz'), ('Tcp', 2, ''), None)
+    """
+    import re
+    m = re.match(r"^([A-Za-z]+?)([1-9][0-9]*)(x|y|z|xx|yy|zz|xy|xz|yz|)$", name)
+    return None if m is None else (m.group(1), int(m.group(2)), m.group(3))
+
 
 Expr = se.Basic
 #: A homogeneous transform as a 4×4 tuple of tuples of expressions.

@@ -273,10 +273,10 @@ def test_free_inertial_parameters(cache_dir):
     them equals recompiling a robot with those inertial values."""
     robot = _load("paper-3link")
     model = krondyn.compile(robot, "numpy", free="inertial", cache_dir=cache_dir, quiet=True)
-    assert len(model.free) == 30 and model.free[:4] == ("m1", "cx1", "cy1", "cz1")
+    assert len(model.free) == 30 and model.free[:4] == ("m1", "c1x", "c1y", "c1z")
     v = robot.values
-    assert model.params[model.free.index("cy1")] == pytest.approx(v["l0"] - v["r0"])
-    assert model.params[model.free.index("Izz3")] == v["I3zz"]
+    assert model.params[model.free.index("c1y")] == pytest.approx(v["l0"] - v["r0"])
+    assert model.params[model.free.index("I3zz")] == v["I3zz"]     # the paper's own name, same quantity
     nominal = krondyn.compile(robot, "numpy", cache_dir=cache_dir, quiet=True)
     q, qd = np.array([0.2, -0.4, 0.9]), np.array([0.5, 1.0, -2.0])
     assert_close(model.M(q), nominal.M(q), rtol=1e-12, what="defaults")

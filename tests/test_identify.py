@@ -90,8 +90,8 @@ def test_identify_the_toolbox_puma_and_predict_a_fresh_run(runs):
     # the consistent estimate is physically consistent, checked here from its standard parameters
     std_params = rep["consistent"]["standard"]
     for i in range(1, 7):
-        th = [std_params[k] for k in (f"m{i}", f"mx{i}", f"my{i}", f"mz{i}", f"I{i}xx", f"I{i}yy", f"I{i}zz",
-                                       f"I{i}xy", f"I{i}xz", f"I{i}yz")]
+        th = [std_params[k] for k in (f"m{i}", f"h{i}x", f"h{i}y", f"h{i}z", f"IO{i}xx", f"IO{i}yy", f"IO{i}zz",
+                                       f"IO{i}xy", f"IO{i}xz", f"IO{i}yz")]
         m, IC = own_inertia(th)
         assert m > 0 and np.all(np.linalg.eigvalsh(IC) > 0), (i, m, np.linalg.eigvalsh(IC))
         assert std_params[f"Jm{i}"] >= 0 and std_params[f"B{i}"] >= 0

@@ -125,8 +125,8 @@ def test_standard_parameters_are_pinocchio_s_dynamic_parameters():
         assert_close(c, inertia.lever, what="inverse com")
     robot = load("puma560")
     names = parameter_names(robot)
-    assert len(names) == 6 * 14 and names[:14] == ("m1", "mx1", "my1", "mz1", "I1xx", "I1yy", "I1zz", "I1xy",
-                                                   "I1xz", "I1yz", "Jm1", "B1", "Tcp1", "Tcn1")
+    assert len(names) == 6 * 14 and names[:14] == ("m1", "h1x", "h1y", "h1z", "IO1xx", "IO1yy", "IO1zz", "IO1xy",
+                                                   "IO1xz", "IO1yz", "Jm1", "B1", "Tcp1", "Tcn1")
     theta = standard_parameters(robot)
     link2 = robot.links[1]
     ref = pin.Inertia(17.4, np.array([-0.3638, 0.006, 0.2275]), np.diag([0.13, 0.524, 0.539]))
@@ -251,12 +251,12 @@ def test_base_parameters_rank_regrouping_and_expressions(builtin):
 
 
 def test_base_parameters_of_the_puma_regroup_the_rotor_of_joint_1():
-    """With standard DH, link 1 turns about y1 alone: Jm1 can only be seen as I1yy + G1² Jm1 + …"""
+    """With standard DH, link 1 turns about y1 alone: Jm1 can only be seen as IO1yy + G1² Jm1 + …"""
     robot = load("puma560")
     base = krondyn.regressor(robot).base_parameters()
     first = base.expressions[0]
     G1 = float(robot.links[0].actuator.gear_ratio)
-    assert first.startswith("I1yy + ") and f"{G1 ** 2:.12g}*Jm1" in first
+    assert first.startswith("IO1yy + ") and f"{G1 ** 2:.12g}*Jm1" in first
     assert {"Jm3", "Jm4", "Jm5", "Jm6", "B1", "Tcp1", "Tcn1"} <= set(base.names)
 
 
@@ -284,7 +284,7 @@ def test_linear_dynamics_is_the_dynamics_of_the_standard_parameters():
             ine = link.inertial
             th += list(standard_from_inertial(float(ine.mass.subs(values)), [float(c.subs(values)) for c in ine.com],
                                               [float(e.subs(values)) for e in ine.inertia]))
-        # the robot names its centre-of-mass inertias I1xx, ... too: keep the two sets of values apart
+        # the robot's own I1xx, ... are inertias about the centre of mass; θ's IO1xx, ... about the origin
         lin = {**values, **dict(zip(theta_syms, th))}
         ours = np.array([[float(M[i, j].subs(lin)) for j in range(3)] for i in range(3)])
         ref = np.array([[float(dyn.M[i, j].subs(values)) for j in range(3)] for i in range(3)])
@@ -310,7 +310,9 @@ def test_compile_with_free_inertial_agrees_with_the_regressor():
         entries = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
         params += [m, *c, *entries]
         theta[14 * i:14 * i + 10] = standard_from_inertial(m, c, entries)
-    assert model.free[:10] == ("m1", "cx1", "cy1", "cz1", "Ixx1", "Iyy1", "Izz1", "Ixy1", "Ixz1", "Iyz1")
+    # one naming scheme (krondyn.robot.COM_FIELDS / STANDARD_FIELDS): quantity, link, axes
+    assert model.free[:10] == ("m1", "c1x", "c1y", "c1z", "I1xx", "I1yy", "I1zz", "I1xy", "I1xz", "I1yz")
+    assert reg.names[:10] == ("m1", "h1x", "h1y", "h1z", "IO1xx", "IO1yy", "IO1zz", "IO1xy", "IO1xz", "IO1yz")
     for q, qd, qdd in random_states(6, 10, seed=9):
         assert_close(model.tau(q, qd, qdd, params=np.array(params)), reg.tau(q, qd, qdd, theta),
                      what="compile(free='inertial') vs Y theta")

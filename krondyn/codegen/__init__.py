@@ -282,7 +282,8 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     free : None, "inertial" or sequence of str
         Runtime parameters: names of the robot's parameters, or
         ``"inertial"`` for all ten inertial parameters of every link
-        (``m1, cx1, cy1, cz1, Ixx1, Iyy1, Izz1, Ixy1, Ixz1, Iyz1, m2, …``).
+        (``m1, c1x, c1y, c1z, I1xx, I1yy, I1zz, I1xy, I1xz, I1yz, m2, …``; the naming scheme of
+        ``docs/conventions.md``).
     method : {"spatial", "closed-form"}, keyword-only
         How the kernels are written: along the chain in 6-D form (default,
         compact and fast), or from the expanded closed-form M and ∂M/∂q with

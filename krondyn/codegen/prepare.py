@@ -6,7 +6,7 @@ value into the description, and hash the result.
 * ``free=("m2", "g")`` — those names stay runtime inputs (``params=``).
 * ``free="inertial"`` — each link's ten inertial entries (mass, centre of
   mass, inertia about the centre of mass) become fresh runtime parameters
-  ``m{i}, cx{i}, cy{i}, cz{i}, Ixx{i}, Iyy{i}, Izz{i}, Ixy{i}, Ixz{i}, Iyz{i}``
+  ``m{i}, c{i}x, c{i}y, c{i}z, I{i}xx, I{i}yy, I{i}zz, I{i}xy, I{i}xz, I{i}yz``
   (i = 1..n), with the robot's numbers as their default values.
 
 Exact trigonometry: a sine or cosine whose argument is, once values are
@@ -25,11 +25,10 @@ from dataclasses import dataclass, replace
 import symengine as se
 
 from ..errors import KrondynError
-from ..robot import Inertial, Robot, map_expressions
+from ..robot import COM_FIELDS, Inertial, Robot, map_expressions, parameter_name
 
 __all__ = ["Prepared", "prepare", "inertial_names", "description_hash"]
 
-INERTIAL_FIELDS = ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
 
 
 @dataclass(frozen=True)
@@ -66,8 +65,8 @@ def inertial_names(robot: Robot) -> tuple[str, ...]:
     taken = _outside_inertial_symbols(robot)
     out = []
     for i in range(1, robot.n + 1):
-        for field in INERTIAL_FIELDS:
-            name = f"{field}{i}"
+        for quantity, axes in COM_FIELDS:
+            name = parameter_name(quantity, i, axes)
             while name in taken:
                 name += "_"
             out.append(name)

@@ -8,7 +8,7 @@ Y_dep = Y_indep β, so that τ = Y_b θ_b at every state (see ``docs/identificat
 >>> import krondyn
 >>> base = krondyn.regressor(krondyn.load("planar2r")).base_parameters()
 >>> base.count, base.expressions[0]
-(6, 'mx1 + m1 + m2')
+(6, 'h1x + m1 + m2')
 """
 from __future__ import annotations
 
@@ -44,7 +44,7 @@ class BaseParameters:
         θ_b = K θ; K[:, independent] = 1, K[:, dependent] = β.
     expressions : tuple of str
         Base parameter k as a linear combination of the standard parameters, e.g.
-        ``"I1yy + 3920.15*Jm1 + I2xx + ..."``.
+        ``"IO1yy + 3920.15*Jm1 + IO2xx + ..."``.
     rtol, samples, seed
         The settings used; ``gap`` = (smallest |R_ii| counted, largest not counted) of the
         pivoted QR, both relative to |R_00| (a clear gap means a clear rank).
@@ -150,7 +150,7 @@ def preference_order(reg: Regressor) -> list[int]:
     the inertia entries (xx yy zz xy xz yz), the first moments (x y z), the mass, then the
     motor parameters (Jm B Tc⁺ Tc⁻). Earlier parameters absorb later ones they are combined
     with, as in the classical regrouping (e.g. ZZ1R = ZZ1 + Ia1 + …)."""
-    rank = {"I": 0, "mx": 1, "my": 1, "mz": 1, "m": 2, "Jm": 3, "B": 3, "Tcp": 3, "Tcn": 3}
+    rank = {"IO": 0, "h": 1, "m": 2, "Jm": 3, "B": 3, "Tcp": 3, "Tcn": 3}
     order = []
     for i in range(reg.n):
         idx = [k for k in range(reg.p) if reg.link_of[k] == i]
@@ -159,9 +159,8 @@ def preference_order(reg: Regressor) -> list[int]:
 
 
 def _kind(name: str) -> str:
-    if name[0] == "I" and name[1].isdigit():
-        return "I"
-    return name.rstrip("0123456789")
+    from ..robot import split_name
+    return split_name(name)[0]
 
 
 def _snap(beta: np.ndarray) -> np.ndarray:
@@ -178,7 +177,7 @@ def _coefficient(x: float) -> str:
 
 
 def _expression(row: np.ndarray, lead: int, names) -> str:
-    """``"I1yy + 3920.15*Jm1 - 0.5*m2"``: the leading parameter first, the rest in θ order."""
+    """``"IO1yy + 3920.15*Jm1 - 0.5*m2"``: the leading parameter first, the rest in θ order."""
     text = names[lead]
     for k in np.flatnonzero(row):
         if k == lead:

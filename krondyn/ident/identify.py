@@ -428,14 +428,15 @@ def link_lmi(theta10, constraint: str = "pd") -> np.ndarray:
 
 def _generic_prior(reg: Regressor):
     """θ0 and the typical magnitudes of each parameter (m 1 kg, h 0.1 kg m, I 0.01 kg m², motors)."""
-    typical = {"m": 1.0, "mx": 0.1, "my": 0.1, "mz": 0.1, "Jm": 1e-4, "B": 1e-3, "Tcp": 0.1, "Tcn": 0.1}
+    from ..robot import split_name
+    typical = {"m": 1.0, "h": 0.1, "Jm": 1e-4, "B": 1e-3, "Tcp": 0.1, "Tcn": 0.1}
     theta0 = np.zeros(reg.p)
     scale = np.empty(reg.p)
     for k, name in enumerate(reg.names):
-        key = name.rstrip("0123456789")
-        if name.startswith("I") and name[1].isdigit():
+        key, _, axes = split_name(name)
+        if key == "IO":
             scale[k] = 0.01
-            theta0[k] = 0.01 if name[-2] == name[-1] else 0.0
+            theta0[k] = 0.01 if axes in ("xx", "yy", "zz") else 0.0
         else:
             scale[k] = typical[key]
             theta0[k] = 1.0 if key == "m" else 0.0

@@ -4,10 +4,10 @@ Derived from the same Lagrangian as :mod:`krondyn.symbolic.dynamics`, rewritten 
 linear in the parameters (see ``docs/identification.md`` for the conventions).
 
 Standard parameters of link i (frame i, in this order)
-    ``m{i}``; the first moments h = m r_C: ``mx{i} my{i} mz{i}``; the inertia tensor about
+    ``m{i}``; the first moments h = m r_C: ``h{i}x h{i}y h{i}z``; the inertia tensor about
     the **origin of link frame i** (axes of frame i), entries
-    ``I{i}xx I{i}yy I{i}zz I{i}xy I{i}xz I{i}yz`` (I_O = I_C + m S(r_C)ᵀS(r_C), parallel
-    axes); then, where the link has an actuator, the motor-side ``Jm{i} B{i} Tcp{i} Tcn{i}``
+    ``IO{i}xx IO{i}yy IO{i}zz IO{i}xy IO{i}xz IO{i}yz`` (I_O = I_C + m S(r_C)ᵀS(r_C), parallel
+    axes; the names follow :data:`krondyn.robot.STANDARD_FIELDS`); then, where the link has an actuator, the motor-side ``Jm{i} B{i} Tcp{i} Tcn{i}``
     (rotor inertia, viscous friction, Coulomb friction Tc⁺ and Tc⁻).
 
 Kinetic and potential energy, linear in θ
@@ -47,12 +47,12 @@ Base parameters
 >>> import krondyn
 >>> reg = krondyn.regressor(krondyn.load("planar2r"))
 >>> reg.names[:5]
-('m1', 'mx1', 'my1', 'mz1', 'I1xx')
+('m1', 'h1x', 'h1y', 'h1z', 'IO1xx')
 >>> base = reg.base_parameters()
 >>> base.count
 6
 >>> base.expressions[0]
-'mx1 + m1 + m2'
+'h1x + m1 + m2'
 """
 from __future__ import annotations
 
@@ -65,23 +65,13 @@ import symengine as se
 from ..errors import KrondynError, StateError
 from ..symbolic.kinematics import kinematics, skew
 from ..symbolic.matcalc import column, matrix_derivative
-from ..robot import Robot, substitute
+from ..robot import ACTUATOR_FIELDS, STANDARD_FIELDS, Robot, parameter_name, substitute
 
 __all__ = ["Regressor", "regressor", "linear_dynamics", "parameter_names",
            "standard_parameters", "standard_from_inertial", "inertial_from_standard"]
 
-#: The ten inertial parameters of a link, in θ order (the index i is inserted by ``parameter_names``).
-INERTIAL_FIELDS = ("m", "mx", "my", "mz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
-#: The actuator parameters of a link with an actuator (motor side), in θ order.
-ACTUATOR_FIELDS = ("Jm", "B", "Tcp", "Tcn")
 
 _CHUNK = 128  # states per NumPy batch (bounds the memory of ∂M_k/∂q)
-
-
-def _name(field_: str, i: int) -> str:
-    if field_.startswith("I"):
-        return f"I{i}{field_[1:]}"        # I1xx
-    return f"{field_}{i}"                 # m1, mx1, Jm1, Tcp1
 
 
 def parameter_names(robot: Robot) -> tuple[str, ...]:
@@ -92,13 +82,13 @@ def parameter_names(robot: Robot) -> tuple[str, ...]:
     ...     warnings.simplefilter("ignore", krondyn.PhysicalWarning)   # the PUMA's m1 = 0
     ...     puma = krondyn.load("puma560")
     >>> parameter_names(puma)[10:16]
-    ('Jm1', 'B1', 'Tcp1', 'Tcn1', 'm2', 'mx2')
+    ('Jm1', 'B1', 'Tcp1', 'Tcn1', 'm2', 'h2x')
     """
     names = []
     for i, link in enumerate(robot.links, start=1):
-        names += [_name(f, i) for f in INERTIAL_FIELDS]
+        names += [parameter_name(q, i, a) for q, a in STANDARD_FIELDS]
         if link.actuator is not None:
-            names += [_name(f, i) for f in ACTUATOR_FIELDS]
+            names += [parameter_name(q, i, a) for q, a in ACTUATOR_FIELDS]
     return tuple(names)
 
 
