@@ -4,6 +4,8 @@
 #                    the closed-form M, C, g (simplified) and the feedforward experiment
 #                    on Pinocchio and MuJoCo, written to out/paper/
 #   ./run.sh test    install into .venv (with test dependencies), then run the whole test suite
+#   ./run.sh docs    install the docs extra too, then build the documentation site into site/
+#                    (MkDocs + mkdocstrings, --strict: a warning or a broken reference fails)
 set -euo pipefail
 cd "$(dirname "$0")"
 PY=${PYTHON:-python3}
@@ -27,8 +29,18 @@ case "${1:-}" in
     shift
     .venv/bin/python -m pytest -q "$@"
     ;;
+  docs)
+    shift
+    docs_stamp=.venv/.krondyn-docs-installed
+    if [ ! -f "$docs_stamp" ] || [ pyproject.toml -nt "$docs_stamp" ]; then
+      .venv/bin/python -m pip install -q -e '.[docs]'
+      touch "$docs_stamp"
+    fi
+    .venv/bin/python -m mkdocs build --strict --site-dir site "$@"
+    echo "site: site/index.html"
+    ;;
   *)
-    echo "usage: ./run.sh paper|test [args]" >&2
+    echo "usage: ./run.sh paper|test|docs [args]" >&2
     exit 2
     ;;
 esac

@@ -46,6 +46,8 @@ ACTUATOR_FIELDS = (("Jm", ""), ("B", ""), ("Tcp", ""), ("Tcn", ""))
 def parameter_name(quantity: str, i: int, axes: str = "") -> str:
     """The name of a per-link parameter: ``parameter_name("I", 2, "xy") == "I2xy"``.
 
+    Examples
+    --------
     >>> [parameter_name(q, 1, a) for q, a in COM_FIELDS[:5]]
     ['m1', 'c1x', 'c1y', 'c1z', 'I1xx']
     """
@@ -56,6 +58,8 @@ def split_name(name: str) -> tuple[str, int, str] | None:
     """The inverse of :func:`parameter_name`: ``"IO3xz"`` → ``("IO", 3, "xz")``; None for a
     name not of that form.
 
+    Examples
+    --------
     >>> split_name("IO3xz"), split_name("Tcp2"), split_name("l1x2")
     (('IO', 3, 'xz'), ('Tcp', 2, ''), None)
     """
@@ -329,6 +333,12 @@ def substitute(robot: Robot, values: dict[str, float] | None = None, *, keep=())
     keep : iterable of str, keyword-only
         Names that stay symbolic (runtime inputs, e.g. for identification).
 
+    Returns
+    -------
+    Robot
+
+    Notes
+    -----
     Numbers replace names only; exact constants such as ``pi/2`` stay exact, so
     ``cos(-pi/2)`` is 0 and not 6e-17.
     """
