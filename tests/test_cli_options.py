@@ -238,3 +238,44 @@ def test_unused_parameter_warns(tmp_path):
         krondyn.load(f)
     code, _, err = run(["derive", str(f)])
     assert code == 0 and err.count("lenght2 is not used") == 1
+
+
+def _list_options():
+    """(command, option, dest) for every option whose value is a comma-separated list."""
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, p in sorted(sub.choices.items()):
+        for a in p._actions:
+            if a.option_strings and a.nargs is None and a.metavar and "," in a.metavar:
+                yield name, a.option_strings[-1], a.dest
+
+
+LIST_OPTIONS = list(_list_options())
+
+
+def test_the_list_options_are_found():
+    found = {(c, o) for c, o, _ in LIST_OPTIONS}
+    assert {("eval", "--q"), ("eval", "--qd"), ("eval", "--qdd"), ("regressor", "--q"), ("simulate", "--q0"),
+            ("simulate", "--qd0"), ("simulate", "--kp"), ("simulate", "--gravity"), ("show", "--q"),
+            ("derive", "--gravity")} <= found
+
+
+@pytest.mark.parametrize("command,option,dest", LIST_OPTIONS, ids=[f"{c} {o}" for c, o, _ in LIST_OPTIONS])
+def test_every_list_option_takes_a_leading_minus_space_separated(command, option, dest):
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command").choices[command]
+    required = []
+    for a in sub._actions:                       # the command's other required options, any value
+        if a.required and a.option_strings and a.dest != dest:
+            required += [a.option_strings[-1], (a.choices and sorted(a.choices)[0]) or "1"]
+    args = parser.parse_args([command, "planar2r", *required, option, "-0.3,0.2,-1"])
+    assert getattr(args, dest) == "-0.3,0.2,-1"
+    args = parser.parse_args([command, "planar2r", *required, f"{option}=-pi/2,0,-1"])
+    assert getattr(args, dest) == "-pi/2,0,-1"
+
+
+def test_show_with_negative_joint_angles(tmp_path):
+    out = tmp_path / "arm.png"
+    code, _, err = run(["show", "planar2r", "--q", "-0.5,1.0", "--output", str(out), "--quiet"])
+    assert code == 0, err
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
