@@ -273,10 +273,10 @@ def test_free_inertial_parameters(cache_dir):
     them equals recompiling a robot with those inertial values."""
     robot = _load("paper-3link")
     model = krondyn.compile(robot, "numpy", free="inertial", cache_dir=cache_dir, quiet=True)
-    assert len(model.free) == 30 and model.free[:4] == ("m1", "cx1", "cy1", "cz1")
+    assert len(model.free) == 30 and model.free[:4] == ("m1", "c1x", "c1y", "c1z")
     v = robot.values
-    assert model.params[model.free.index("cy1")] == pytest.approx(v["l0"] - v["r0"])
-    assert model.params[model.free.index("Izz3")] == v["I3zz"]
+    assert model.params[model.free.index("c1y")] == pytest.approx(v["l0"] - v["r0"])
+    assert model.params[model.free.index("I3zz")] == v["I3zz"]     # the paper's own name, same quantity
     nominal = krondyn.compile(robot, "numpy", cache_dir=cache_dir, quiet=True)
     q, qd = np.array([0.2, -0.4, 0.9]), np.array([0.5, 1.0, -2.0])
     assert_close(model.M(q), nominal.M(q), rtol=1e-12, what="defaults")
@@ -401,8 +401,10 @@ def test_progress_is_silent_off_a_terminal(capsys, cache_dir):
 
 
 def test_batches_release_the_gil(compiled):
-    """While a batch runs in C in another thread, this thread keeps running Python:
-    no gap between its loop iterations spans most of the call."""
+    """While a batch runs in C in another thread, this thread keeps running Python: it
+    completes many loop iterations in the middle half of the call (with the GIL held it could run none
+    until the call returned). A count, not a duration; benchmarks/timings.py measures
+    the share of the call this thread ran."""
     import threading
     import time
     model = compiled("panda")["c"]
@@ -420,9 +422,9 @@ def test_batches_release_the_gil(compiled):
         stamps.append(time.perf_counter())
     t.join()
     t0, t1 = span["t0"], span["t1"]
-    inside = [t0] + [s for s in stamps if t0 < s < t1] + [t1]
-    gap = max(b - a for a, b in zip(inside, inside[1:]))
-    assert gap < 0.5 * (t1 - t0), (gap, t1 - t0)
+    lo, hi = t0 + 0.25 * (t1 - t0), t1 - 0.25 * (t1 - t0)      # the middle half of the call
+    inside = sum(1 for s in stamps if lo < s < hi)
+    assert inside > 1000, (inside, t1 - t0)
 
 
 GENERAL = {
