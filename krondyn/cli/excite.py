@@ -79,7 +79,7 @@ def plot(ex, path) -> None:
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7, ncol=min(y.shape[1], 7), loc="upper right")
     axes[0].set_title(f"{ex.robot.name}: excitation, {ex.trajectory.harmonics} harmonics, condition number "
-                      f"{ex.condition:.3g} (best random {ex.random_condition:.3g})")
+                      f"{ex.condition:.3g} (best random {ex.random_condition:.3g})", fontsize=9)
     axes[-1].set_xlabel("t (s)")
     fig.tight_layout()
     save_figure(fig, path)

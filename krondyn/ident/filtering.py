@@ -11,8 +11,11 @@ torque noise must be kept out of the regression. :func:`prepare_run`
    and backwards (``scipy.signal.sosfiltfilt``: zero phase, magnitude |H|², no delay);
 4. differentiates the filtered signals by central differences where q̇ or q̈ is absent
    (q̇ = d(H q)/dt, q̈ = d(H q̇)/dt);
-5. filters τ with the **same** filter (*parallel filtering*, Gautier 1997): the regression
-   τ_f = Y(q_f, q̇_f, q̈_f) θ then sees the same distortion on both sides;
+5. filters τ with the **same** filter (*parallel filtering*, Gautier 1997), and with it the
+   regressor's Coulomb columns [q̇_i > 0], [q̇_i < 0] (computed at the full rate from q̇_f):
+   they jump at every velocity reversal, so that filtering τ alone would bias the fit there.
+   The other columns are smooth functions of band-limited signals, which the filter passes
+   unchanged; the regression H τ = H(Y θ) then sees the same filter on both sides;
 6. drops f_s / f_c samples at each end (the filter's edge transient) and keeps every k-th
    sample, k = ⌊f_s / (20 f_c)⌋ unless ``decimate`` is given (the filter has removed what
    would alias: the new Nyquist frequency is 10 f_c).
@@ -161,8 +164,10 @@ def prepare_run(run: Run, *, cutoff: float | None = None, decimate: int | None =
     qd = lp(run.qd) if run.qd is not None else np.gradient(q, step, axis=0)
     qdd = lp(run.qdd) if run.qdd is not None else np.gradient(qd, step, axis=0)
     tau = lp(run.tau)
+    coulomb = lp(np.stack([(qd > 0).astype(float), (qd < 0).astype(float)], axis=2))    # (N, n, 2)
     keep = slice(trim, N - trim, k)
-    out = run.with_(t=run.t[keep], q=q[keep], qd=qd[keep], qdd=qdd[keep], tau=tau[keep])
+    out = run.with_(t=run.t[keep], q=q[keep], qd=qd[keep], qdd=qdd[keep], tau=tau[keep],
+                    extra={**run.extra, "coulomb": coulomb[keep]})
     info = Filtering(cutoff=fc, cutoff_from=source, bandwidth=bw, rate=fs, order=order, decimation=k,
                      trimmed=trim, estimated=missing, samples_in=N, samples_out=out.samples)
     return out, info

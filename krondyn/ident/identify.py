@@ -40,7 +40,7 @@ from .filtering import Filtering, prepare_run
 from .regressor import Regressor, regressor
 
 __all__ = ["Run", "DataError", "read_run", "write_run", "Identification", "Validation", "FrictionEstimate",
-           "identify", "prediction_error", "link_lmi", "PRIOR_WEIGHT"]
+           "identify", "prediction_error", "observation", "link_lmi", "PRIOR_WEIGHT"]
 
 #: Weight of the pull towards the prior in the consistent fit (relative to χ² units).
 PRIOR_WEIGHT = 1e-6
@@ -187,7 +187,7 @@ def prediction_error(ident: Identification, run: Run, *, estimate: str = "ls") -
         ``overall`` = ‖τ̂ − τ‖ / ‖τ‖ over all joints and samples, and ``predicted`` (N, n).
     """
     _check_run(ident.base.regressor, run)
-    pred = ident.predict(run.q, run.qd, run.qdd, estimate=estimate)
+    pred = observation(ident.base, run) @ ident._estimate(estimate)
     diff = pred - run.tau
     rms = np.sqrt(np.mean(diff ** 2, axis=0))
     ref = np.sqrt(np.mean(run.tau ** 2, axis=0))
@@ -270,7 +270,7 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     n, r, N = reg.n, base.count, run.samples
     if N * n <= r:
         raise DataError(f"{run.source}: {N} samples give {N * n} equations for {r} base parameters")
-    W = base.Y(run.q, run.qd, run.qdd)                      # (N, n, r)
+    W = observation(base, run)                               # (N, n, r)
     tau = run.tau
     Wf = W.reshape(-1, r)
     scale = np.linalg.norm(Wf, axis=0)
@@ -330,6 +330,27 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
                               cutoff=filtering.cutoff if filtering is not None else cutoff, decimate=decimate)
         ident = replace(ident, validation=_validation(ident, vrun))
     return ident
+
+
+def observation(base: BaseParameters, run: Run) -> np.ndarray:
+    """The base regressor over the samples of *run*, shape (N, n, count).
+
+    For a filtered run (``run.extra["coulomb"]``, :func:`krondyn.ident.filtering.prepare_run`)
+    the Coulomb columns |G| [q̇_i > 0], |G| [q̇_i < 0] are the filtered ones.
+    """
+    W = base.Y(run.q, run.qd, run.qdd)
+    signs = run.extra.get("coulomb")
+    if signs is not None:
+        reg = base.regressor
+        position = {idx: k for k, idx in enumerate(base.independent)}
+        for i, G in enumerate(reg.gear_ratios):
+            if G is None:
+                continue
+            for s, name in enumerate((f"Tcp{i + 1}", f"Tcn{i + 1}")):
+                k = position.get(reg.names.index(name))
+                if k is not None and np.count_nonzero(base.K[k]) == 1:
+                    W[:, i, k] = abs(G) * signs[:, i, s]
+    return W
 
 
 def _load(reg: Regressor, data, columns) -> Run:

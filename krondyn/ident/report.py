@@ -138,7 +138,8 @@ def write_report(ident, directory, *, robot=None) -> Path:
     run = ident.run
     preds = {"ls": ident.fitted}
     if ident.consistent is not None:
-        preds["consistent"] = ident.predict(run.q, run.qd, run.qdd, estimate="consistent")
+        from .identify import observation
+        preds["consistent"] = observation(ident.base, run) @ ident.consistent
     _torque_plot(out / "torque_fit.png", run.t, run.tau, preds, f"{name}: identification run {Path(run.source).name}")
     if ident.validation is not None:
         v = ident.validation

@@ -335,7 +335,7 @@ def write_run(path, run: Run, *, extra=None, comments=()) -> None:
         lines.append(f"# joints: {', '.join(_one(j) for j in run.joints)}")
     if run.bandwidth is not None:
         lines.append(f"# bandwidth: {run.bandwidth!r} Hz")
-    lines += [f"# {_one(c)}" for c in comments]
+    lines += ["# " + "".join(ch if ch.isprintable() else " " for ch in str(c)) for c in comments]
     lines.append(",".join(names))
     lines += [",".join(repr(float(x)) for x in row) for row in data]
     write_atomic(path, "\n".join(lines) + "\n")
