@@ -13,8 +13,9 @@ leaves the ends free.
 
 :func:`excite` chooses (a, b, q0) to minimise the condition number of the base regressor
 stacked over the trajectory (columns scaled to unit norm, so that the units of the
-parameters do not matter), subject to the joint limits on a grid of times:
-q_min ≤ q ≤ q_max, |q̇| ≤ q̇_max, |q̈| ≤ q̈_max — linear in (a, b, q0). It uses
+parameters do not matter), subject to the joint limits on a grid of times (50 per period of the highest harmonic, each
+limit tightened by the most a signal can exceed its grid values between two grid points,
+max|ẍ| Δ²/8): q_min ≤ q ≤ q_max, |q̇| ≤ q̇_max, |q̈| ≤ q̈_max — linear in (a, b, q0). It uses
 ``scipy.optimize.minimize(method="SLSQP")`` from the best of *random* feasible trajectories
 (random directions scaled to the largest feasible amplitude), within a time limit, and
 reports both condition numbers.
@@ -287,13 +288,19 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
 
     samples = max(40, 3 * math.ceil(base.count / n)) if samples is None else int(samples)
     t_opt, t_chk = grid(samples), grid(check_samples)
-    t_con = np.linspace(0.0, duration, max(200, int(40 * K * periods)) + 1)
+    intervals = max(200, int(50 * K * periods))              # 50 points per period of the highest harmonic
+    t_con = np.linspace(0.0, duration, intervals + 1)
     Pq, Pd, Pa = (B @ Nj for B in _basis(t_con, K, f))       # (M, d)
+    # between grid points a signal x exceeds its grid values by at most max|x''| Δ²/8: tighten by that
+    delta2 = (duration / intervals) ** 2 / 8
+    wK2 = (2 * math.pi * K * f) ** 2
     # G z <= h over all joints: z = (z_1, ..., z_n), joint j's q = Pq z_j, ...
     blocks_G, blocks_h = [], []
     for j in range(n):
-        for P, lo, hi in ((Pq, limits.lower[j], limits.upper[j]), (Pd, -limits.velocity[j], limits.velocity[j]),
-                          (Pa, -limits.acceleration[j], limits.acceleration[j])):
+        amax = limits.acceleration[j]
+        mq, mv, ma = amax * delta2, amax * delta2, wK2 * amax * delta2
+        for P, lo, hi in ((Pq, limits.lower[j] + mq, limits.upper[j] - mq), (Pd, -limits.velocity[j] + mv,
+                          limits.velocity[j] - mv), (Pa, -amax + ma, amax - ma)):
             for sign, bound in ((1.0, hi), (-1.0, -lo)):
                 Gj = np.zeros((P.shape[0], n * d))
                 Gj[:, j * d:(j + 1) * d] = sign * P
