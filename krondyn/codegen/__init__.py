@@ -27,14 +27,19 @@ from ..progress import Progress
 from ..robot import Robot
 from .numeric_model import NumericModel
 
-__all__ = ["compile", "CompileRequest", "NumericModel", "CompilerWarning", "BACKENDS", "METHODS"]
+__all__ = ["compile", "CompileRequest", "NumericModel", "CompilerWarning", "CacheWarning", "BACKENDS", "METHODS"]
 
-Backend = Literal["c", "numpy"]
+Backend = Literal["c", "numpy", "jax", "casadi"]
 Method = Literal["spatial", "closed-form"]
 
 
 class CompilerWarning(UserWarning):
     """No usable C compiler: the NumPy backend is used instead."""
+
+
+class CacheWarning(UserWarning):
+    """The cache directory cannot be written (read-only, full, not ours): the model is
+    built in a temporary directory and not cached."""
 
 
 @dataclass(frozen=True)
@@ -46,7 +51,7 @@ class CompileRequest:
     robot : Robot
         The description as the caller gave it (the model's ``robot``).
     backend : str
-        A key of :data:`BACKENDS` (``"c"`` or ``"numpy"``).
+        A key of :data:`BACKENDS` (``"c"``, ``"numpy"``, ``"jax"`` or ``"casadi"``).
     method : str
         A key of :data:`METHODS` (``"spatial"`` or ``"closed-form"``).
     free : None, str or tuple of str
@@ -122,12 +127,16 @@ class Builder:
         Loads a built module.
     needs_toolchain : bool
         Whether :attr:`toolchain` returning None makes the backend unavailable.
+    model : callable or None
+        Makes the model from the loaded module (``model(module, robot=, free=, params=,
+        has_friction=, info=)``); None: a :class:`NumericModel` over the kernel.
     """
     toolchain: Callable
     abi: Callable
     build: Callable
     load: Callable
     needs_toolchain: bool = False
+    model: Callable | None = None
 
 
 def _c_toolchain():
@@ -193,9 +202,52 @@ def _numpy_load(file, manifest, defaults):
     return NumpyKernel(module, defaults), None
 
 
+def _require(backend: str):
+    """The JAX / CasADi package, or a one-line error naming the extra to install."""
+    from .jax_backend import require
+    require(backend, backend)
+    return None
+
+
+def _module_build(backend, programs, prepared, module, build_dir, _, version):
+    """Write the JAX or CasADi module (plain Python source, loaded like the NumPy one)."""
+    from .casadi_backend import casadi_source
+    from .jax_backend import jax_source
+    write = {"jax": jax_source, "casadi": casadi_source}[backend]
+    robot = prepared.robot
+    has_friction = any(link.actuator is not None for link in robot.links)
+    text = write(programs, n=robot.n, m=len(prepared.free), robot_name=robot.name, version=version,
+                 param_names=prepared.free, has_friction=has_friction)
+    target = build_dir / f"{module}.py"
+    target.write_text(text, encoding="utf-8")
+    return {"file": target.name}
+
+
+def _module_load(file, manifest, defaults):
+    import hashlib
+
+    from .numpy_backend import load_module
+    data = Path(file).read_bytes()
+    if manifest.get("sha256") and hashlib.sha256(data).hexdigest() != manifest["sha256"]:
+        raise KrondynError(f"{file}: changed while being loaded; run again")
+    return load_module(manifest["module"], str(file), data), None
+
+
+def _module_model(backend, module, **kwargs):
+    if backend == "jax":
+        from .jax_backend import JaxModel as cls
+    else:
+        from .casadi_backend import CasadiModel as cls
+    return cls(module, **kwargs)
+
+
 BACKENDS: dict[str, Builder] = {
     "c": Builder(_c_toolchain, _c_abi, _c_build, _c_load, needs_toolchain=True),
     "numpy": Builder(lambda: None, _py_abi, _numpy_build, _numpy_load),
+    "jax": Builder(lambda: _require("jax"), _py_abi, lambda *a: _module_build("jax", *a), _module_load,
+                   model=lambda *a, **k: _module_model("jax", *a, **k)),
+    "casadi": Builder(lambda: _require("casadi"), _py_abi, lambda *a: _module_build("casadi", *a), _module_load,
+                      model=lambda *a, **k: _module_model("casadi", *a, **k)),
 }
 _FALLBACK = "numpy"   # where the C backend cannot be used
 
@@ -217,11 +269,16 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     ----------
     robot : Robot
         From :func:`krondyn.load`.
-    backend : {"c", "numpy"}, optional
+    backend : {"c", "numpy", "jax", "casadi"}, optional
         ``"c"`` (default): C built with the machine's compiler into an
         extension module loaded in-process; where no compiler is found (or the
         build fails) a :class:`CompilerWarning` says so and the NumPy backend
         is used. ``"numpy"``: generated Python, vectorised over batches.
+        ``"jax"``: pure ``jax.numpy`` functions (a
+        :class:`~krondyn.codegen.jax_backend.JaxModel`; ``pip install
+        'krondyn[jax]'``). ``"casadi"``: ``casadi.Function`` objects (a
+        :class:`~krondyn.codegen.casadi_backend.CasadiModel`; ``pip install
+        'krondyn[casadi]'``).
     free : None, "inertial" or sequence of str
         Runtime parameters: names of the robot's parameters, or
         ``"inertial"`` for all ten inertial parameters of every link
@@ -281,24 +338,40 @@ def compile_request(request: CompileRequest) -> NumericModel:
                 stacklevel=3)
             request = replace(request, backend=_FALLBACK)
         try:
-            return _build(request, prepared, toolchain, progress, t0)
+            return _build_or_uncached(request, prepared, toolchain, progress, t0)
         except KrondynError as exc:
             from .c_backend import CompileError
             if request.backend == _FALLBACK or not isinstance(exc, CompileError):
                 raise
             warnings.warn(CompilerWarning(f"the C build failed; using the NumPy backend.\n{exc}"), stacklevel=3)
-            return _build(replace(request, backend=_FALLBACK), prepared, None, progress, t0)
+            return _build_or_uncached(replace(request, backend=_FALLBACK), prepared, None, progress, t0)
+
+
+def _build_or_uncached(request: CompileRequest, prepared, toolchain, progress, t0) -> NumericModel:
+    """:func:`_build`; if the cache cannot be written (EROFS, ENOSPC, EACCES, not our
+    directory), say so with a :class:`CacheWarning` and build in a temporary directory."""
+    from .cache import CacheError
+    if not request.cache:
+        return _build(request, prepared, toolchain, progress, t0)
+    try:
+        return _build(request, prepared, toolchain, progress, t0)
+    except (OSError, CacheError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        where = getattr(exc, "filename", None) or request.cache_dir or "the cache directory"
+        warnings.warn(CacheWarning(f"cannot use the cache ({where}: {why}); building in a temporary "
+                                   "directory, not cached"), stacklevel=4)
+        return _build(replace(request, cache=False), prepared, toolchain, progress, t0)
 
 
 @functools.lru_cache(maxsize=None)
 def generator_hash() -> str:
-    """sha256 of the code generator's own sources (``krondyn/codegen/*.py`` and the
+    """sha256 of the code generator's own sources (``krondyn/codegen/*.py``, its C templates and the
     stages it reads): a changed generator — an edited development install — never
     reuses entries built by another one of the same version number."""
     import hashlib
     h = hashlib.sha256()
     here = Path(__file__).resolve().parent
-    files = (sorted(here.glob("*.py")) + [here.parent / "robot.py"]
+    files = (sorted(here.glob("*.py")) + sorted((here / "templates").glob("*.c")) + [here.parent / "robot.py"]
              + sorted((here.parent / "symbolic").glob("*.py")))
     for f in files:
         try:
@@ -371,5 +444,9 @@ def _load(request: CompileRequest, path: Path, manifest: dict, prepared, status:
             "method": manifest.get("method"), "width": width, "ops": manifest.get("ops"),
             "compiler": manifest.get("compiler"), "n": manifest["n"], "build_id": manifest.get("build_id"),
             "robot_hash": prepared.robot_hash}
+    wrap = BACKENDS[manifest["backend"]].model
+    if wrap is not None:
+        return wrap(kernel, robot=request.robot, free=prepared.free, params=defaults,
+                    has_friction=has_friction, info=info)
     return NumericModel(kernel, backend=manifest["backend"], robot=request.robot,
                         free=prepared.free, has_friction=has_friction, info=info)
