@@ -115,6 +115,7 @@ def own_condition(robot, q, qd, qdd):
     return s[0] / s[-1]
 
 
+@pytest.mark.slow
 def test_optimised_excitation_beats_random_and_keeps_the_limits(tmp_path):
     robot = krondyn.load("paper-3link")
     code, out, err = run_cli(["excite", "paper-3link", "--duration", "6", "--harmonics", "3", "--time-limit", "8",
@@ -239,6 +240,7 @@ def puma_logs():
     return robot, reg, reg.base_parameters(), (t, q_counts, qd, qdd, tau_noisy), fresh
 
 
+@pytest.mark.slow
 def test_log_of_t_q_tau_only_predicts_a_fresh_run_within_3_percent(puma_logs, tmp_path):
     robot, reg, base, (t, q, qd, qdd, tau), fresh = puma_logs
     log = tmp_path / "log.csv"
@@ -261,6 +263,7 @@ def test_log_of_t_q_tau_only_predicts_a_fresh_run_within_3_percent(puma_logs, tm
         assert fr.offset == pytest.approx(abs(G) * (tcp + tcn) / 2, abs=max(5 * fr.offset_std, 0.05))
 
 
+@pytest.mark.slow
 def test_same_log_with_qdd_given_predicts_within_1_percent(puma_logs):
     robot, reg, base, (t, q, qd, qdd, tau), fresh = puma_logs
     k = slice(None, None, 10)                                         # every 10th sample, as logged at 100 Hz

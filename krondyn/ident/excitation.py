@@ -141,8 +141,9 @@ def condition_number(base, q, qd, qdd) -> float:
     norms = np.linalg.norm(W, axis=0)
     if np.any(norms == 0):
         return math.inf
-    s = np.linalg.svd(W / norms, compute_uv=False)
-    return float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+    Wn = W / norms
+    lam = np.linalg.eigvalsh(Wn.T @ Wn)       # σ² of Wn (unit-norm columns: well scaled; fast for tall W)
+    return float(math.sqrt(lam[-1] / lam[0])) if lam[0] > 0 else math.inf
 
 
 @dataclass(frozen=True)
@@ -354,7 +355,8 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
         iterations += 1
 
     try:
-        res = minimize(objective, z0, method="SLSQP", callback=count,
+        # from inside the feasible set: at the largest amplitude many constraints are active at once
+        res = minimize(objective, centre + 0.8 * (z0 - centre), method="SLSQP", callback=count,
                        constraints=[{"type": "ineq", "fun": lambda z: h - G @ z, "jac": lambda z: -G}],
                        options={"maxiter": int(max_iterations), "ftol": 1e-6})
         success, message = bool(res.success), str(res.message)
