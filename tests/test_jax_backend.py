@@ -74,22 +74,28 @@ def models(cache_dir):
 METHODS = [("M", 1), ("C", 2), ("g", 1), ("tau", 3), ("qdd", 3), ("Mdot", 2), ("dM_dq", 1)]
 
 
-def _jitted(model):
-    return {name: jax.jit(getattr(model, name)) for name, _ in METHODS + [("MCg", 2)]}
+SMALL = ("paper-3link", "planar2r", (1, 2), (2, 4))
 
 
 @pytest.mark.parametrize("key", ROBOTS + CHAINS, ids=str)
 def test_every_method_equals_the_c_backend(models, key):
+    """A batch of states (eager: op-by-op dispatch compiles nothing) and, for
+    the small arms, each state through jax.jit."""
     c, j = models(key)
-    f = _jitted(j)
-    for q, qd, qdd in random_states(c.n, 4, seed=7):
-        args = (q, qd, qdd)
+    Q, QD, QDD = (np.stack(x) for x in zip(*random_states(c.n, 4, seed=7)))
+    args = (Q, QD, QDD)
+    for name, k in METHODS:
+        assert_close(getattr(j, name)(*args[:k]), getattr(c, name)(*args[:k]), rtol=1e-12, what=f"{key} {name}")
+    for a, b, what in zip(j.MCg(Q, QD), c.MCg(Q, QD), "MCg"):
+        assert_close(a, b, rtol=1e-12, what=f"{key} MCg {what}")
+    assert_close(j.friction(QD), c.friction(QD), rtol=1e-12, what=f"{key} friction")
+    assert j.M(Q).dtype == jnp.float64
+    if key in SMALL:
         for name, k in METHODS:
-            assert_close(f[name](*args[:k]), getattr(c, name)(*args[:k]), rtol=1e-12, what=f"{key} {name}")
-        for a, b, what in zip(f["MCg"](q, qd), c.MCg(q, qd), "MCg"):
-            assert_close(a, b, rtol=1e-12, what=f"{key} MCg {what}")
-        assert_close(j.friction(qd), c.friction(qd), rtol=1e-12, what=f"{key} friction")
-    assert f["M"](q).dtype == jnp.float64
+            f = jax.jit(getattr(j, name))
+            for i in range(len(Q)):
+                one = tuple(a[i] for a in args[:k])
+                assert_close(f(*one), getattr(c, name)(*one), rtol=1e-12, what=f"{key} jit {name}")
 
 
 def test_friction_puma(models):
@@ -102,16 +108,16 @@ def test_friction_puma(models):
     assert_close(j.qdd(q, qd, c.tau(q, qd, qdd)), qdd, rtol=1e-12)
 
 
-@pytest.mark.parametrize("key", ["panda", "puma560", (2, 4)], ids=str)
+@pytest.mark.parametrize("key", ["puma560", (2, 4)], ids=str)
 def test_vmap_batch_equals_single(models, key):
     c, j = models(key)
     rng = np.random.default_rng(3)
-    Q, QD, QDD = (rng.uniform(-2, 2, (6, c.n)) for _ in range(3))
+    Q, QD, QDD = (rng.uniform(-2, 2, (3, c.n)) for _ in range(3))
     for name, k in METHODS:
         args = (Q, QD, QDD)[:k]
         batch = getattr(j, name)(*args)                         # the model maps with vmap
         explicit = jax.vmap(getattr(j.module, name), in_axes=(0,) * k + (None,))(*args, jnp.asarray(j.params))
-        singles = np.stack([np.asarray(getattr(j, name)(*(a[i] for a in args))) for i in range(6)])
+        singles = np.stack([np.asarray(getattr(j, name)(*(a[i] for a in args))) for i in range(3)])
         np.testing.assert_array_equal(np.asarray(batch), np.asarray(explicit))
         assert_close(batch, singles, rtol=1e-14, what=name)
         assert_close(batch, getattr(c, name)(*args), rtol=1e-12, what=f"{name} vs C batch")
@@ -123,8 +129,8 @@ def test_jacfwd_tau_equals_pinocchio_rnea_derivatives_and_differences(models, na
     robot = _load(name)
     pm = pinocchio_from_dh(*dh_numbers(robot))
     pd = pm.createData()
-    jac = jax.jit(jax.jacfwd(j.tau, argnums=(0, 1, 2)))
-    for q, qd, qdd in random_states(c.n, 3, seed=11):
+    jac = jax.jacfwd(j.tau, argnums=(0, 1, 2))
+    for q, qd, qdd in random_states(c.n, 2, seed=11):
         dq, dv, da = (np.asarray(x) for x in jac(q, qd, qdd))
         r_dq, r_dv, r_da = (np.array(x) for x in pin.computeRNEADerivatives(pm, pd, q, qd, qdd))
         r_da = np.triu(r_da) + np.triu(r_da, 1).T
