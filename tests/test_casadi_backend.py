@@ -1,0 +1,186 @@
+"""The CasADi backend (``compile(robot, backend="casadi")``): every function
+against the C backend to 1e-12 on the built-ins and on random chains,
+``Function.map`` batches against single calls, SX/MX symbols through the
+methods (a small ``casadi.Opti`` problem solved by IPOPT, checked by the C
+backend), ``casadi.jacobian`` of τ against Pinocchio's
+``computeRNEADerivatives``, CasADi's own C code generation compiled with gcc
+and loaded with ``casadi.external``, free parameters as inputs, the exported
+standalone module, and the error without CasADi."""
+import shutil
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+import krondyn
+from engines import assert_close, dh_numbers, pinocchio_from_dh, random_states
+from test_jax_backend import CHAINS, random_chain
+
+import casadi as ca  # a test dependency (pyproject [test]): never skipped
+import pinocchio as pin
+
+ROBOTS = list(krondyn.builtin_names())
+METHODS = [("M", 1), ("C", 2), ("g", 1), ("tau", 3), ("qdd", 3), ("Mdot", 2), ("dM_dq", 1)]
+
+
+def _load(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.PhysicalWarning)
+        return krondyn.load(name)
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("casadi-cache")
+
+
+@pytest.fixture(scope="module")
+def models(cache_dir):
+    out = {}
+
+    def get(key, free=None):
+        if (key, free) not in out:
+            robot = random_chain(*key) if isinstance(key, tuple) else _load(key)
+            out[key, free] = (krondyn.compile(robot, "c", free=free, cache_dir=cache_dir, quiet=True),
+                              krondyn.compile(robot, "casadi", free=free, cache_dir=cache_dir, quiet=True))
+        return out[key, free]
+    return get
+
+
+@pytest.mark.parametrize("key", ROBOTS + CHAINS, ids=str)
+def test_every_method_equals_the_c_backend(models, key):
+    c, k = models(key)
+    for q, qd, qdd in random_states(c.n, 4, seed=9):
+        args = (q, qd, qdd)
+        for name, m in METHODS:
+            assert_close(getattr(k, name)(*args[:m]), getattr(c, name)(*args[:m]), rtol=1e-12, what=f"{key} {name}")
+        for a, b, what in zip(k.MCg(q, qd), c.MCg(q, qd), "MCg"):
+            assert_close(a, b, rtol=1e-12, what=f"{key} MCg {what}")
+        M, C, g = c.MCg(q, qd)
+        assert_close(k.bias(q, qd), C @ qd + g, rtol=1e-12, what="bias")
+        assert_close(k.friction(qd), c.friction(qd), rtol=1e-12, what="friction")
+
+
+@pytest.mark.parametrize("key", ["puma560", (3, 6)], ids=str)
+def test_map_batch_equals_single(models, key):
+    c, k = models(key)
+    rng = np.random.default_rng(4)
+    Q, QD, QDD = (rng.uniform(-2, 2, (5, c.n)) for _ in range(3))
+    for name, m in METHODS + [("friction", 1)]:
+        args = (Q, QD, QDD)[:m] if name != "friction" else (QD,)
+        batch = getattr(k, name)(*args)
+        singles = np.stack([getattr(k, name)(*(a[i] for a in args)) for i in range(5)])
+        np.testing.assert_array_equal(batch, singles)
+        assert_close(batch, getattr(c, name)(*args), rtol=1e-12, what=f"{name} vs C batch")
+
+
+def test_symbols_jacobian_equals_pinocchio_rnea_derivatives(models):
+    c, k = models("panda")
+    pm = pinocchio_from_dh(*dh_numbers(_load("panda")))
+    pd = pm.createData()
+    q, qd, qdd = (ca.SX.sym(s, 7) for s in ("q", "qd", "qdd"))
+    tau = k.tau(q, qd, qdd)                          # SX in, SX out
+    assert isinstance(tau, ca.SX)
+    jac = ca.Function("J", [q, qd, qdd], [ca.jacobian(tau, q), ca.jacobian(tau, qd), ca.jacobian(tau, qdd)])
+    mx = ca.MX.sym("q", 7)
+    assert isinstance(k.M(mx), ca.MX)
+    for x, xd, xdd in random_states(7, 3, seed=1):
+        dq, dv, da = (np.array(a) for a in jac(x, xd, xdd))
+        r = [np.array(a) for a in pin.computeRNEADerivatives(pm, pd, x, xd, xdd)]
+        r[2] = np.triu(r[2]) + np.triu(r[2], 1).T
+        assert_close(dq, r[0], rtol=1e-11, what="dtau/dq")
+        assert_close(dv, r[1], rtol=1e-11, what="dtau/dqd")
+        assert_close(da, r[2], rtol=1e-11, what="dtau/dqdd")
+
+
+def test_opti_problem_with_the_methods(models):
+    """Find qdd with tau(q, qd, qdd) = tau* (a root-finding NLP); compare with C qdd."""
+    c, k = models("paper-3link")
+    q, qd = np.array([0.3, -0.4, 0.5]), np.array([0.2, 0.1, -0.3])
+    target = np.array([1.0, -2.0, 0.5])
+    opti = ca.Opti()
+    a = opti.variable(3)
+    r = k.tau(q, qd, a) - target
+    opti.minimize(ca.sumsqr(r))
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": 1e-14})
+    sol = opti.solve()
+    assert_close(sol.value(a), c.qdd(q, qd, target), rtol=1e-8)
+
+
+def test_free_inertial_parameters_stay_inputs(models):
+    c, k = models("paper-3link", "inertial")
+    f = k.functions["tau"]
+    assert f.size1_in(3) == 30 and f.name_in(3) == "p"
+    rng = np.random.default_rng(2)
+    p = c.params * rng.uniform(0.8, 1.2, 30)
+    q, qd, qdd = rng.uniform(-1, 1, (3, 3))
+    assert_close(k.tau(q, qd, qdd, params=p), c.tau(q, qd, qdd, params=p), rtol=1e-12)
+    # dtau/dp symbolically vs central differences on the C backend
+    P = ca.SX.sym("p", 30)
+    J = ca.Function("J", [P], [ca.jacobian(k.tau(q, qd, qdd, params=P), P)])
+    jac = np.array(J(p))
+    for i in range(0, 30, 3):
+        h = 1e-6 * max(abs(p[i]), 1e-2)
+        e = np.zeros(30)
+        e[i] = h
+        fd = (c.tau(q, qd, qdd, params=p + e) - c.tau(q, qd, qdd, params=p - e)) / (2 * h)
+        assert_close(jac[:, i], fd, rtol=1e-6, floor=np.abs(jac).max(), what=f"dtau/dp{i}")
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None, reason="no C compiler")
+def test_casadi_c_codegen_compiles_and_agrees(models, tmp_path):
+    c, k = models("puma560")
+    gen = ca.CodeGenerator("kd_puma", {"with_header": True})
+    for name in ("M", "bias", "tau", "qdd"):
+        gen.add(k.functions[name])
+    gen.generate(str(tmp_path) + "/")
+    cc = shutil.which("gcc") or shutil.which("cc")
+    so = tmp_path / "kd_puma.so"
+    subprocess.run([cc, "-O2", "-fPIC", "-shared", str(tmp_path / "kd_puma.c"), "-o", str(so), "-lm"],
+                   check=True, capture_output=True)
+    q, qd, qdd = next(random_states(6, 1, seed=8))
+    tau = np.array(ca.external("tau", str(so))(q, qd, qdd, [])).ravel()
+    assert_close(tau, c.tau(q, qd, qdd), rtol=1e-12)
+    M = np.array(ca.external("M", str(so))(q, []))
+    assert_close(M, c.M(q), rtol=1e-12)
+    acc = np.array(ca.external("qdd", str(so))(q, qd, c.tau(q, qd, qdd), [])).ravel()
+    assert_close(acc, qdd, rtol=1e-10)
+
+
+def test_exported_module_runs_without_krondyn(tmp_path, models):
+    from krondyn.codegen.export import export
+    c, _ = models("paper-3link", "inertial")
+    files = export(_load("paper-3link"), "casadi", tmp_path, free="inertial", quiet=True)
+    assert [f.name for f in files] == ["paper_3link_casadi.py"]
+    q, qd, qdd = (np.round(x, 6) for x in next(random_states(3, 1, seed=3)))
+    code = ("import sys\nsys.modules['krondyn'] = None\n"
+            f"sys.path.insert(0, {str(tmp_path)!r})\n"
+            "import numpy as np, paper_3link_casadi as m\n"
+            "F = m.functions()\n"
+            f"q, qd, qdd = {q.tolist()}, {qd.tolist()}, {qdd.tolist()}\n"
+            "t = np.array(F['tau'](q, qd, qdd, m.PARAMS)).ravel()\n"
+            "M = np.array(F['M'](q, m.PARAMS)).ravel()\n"
+            "print(' '.join(repr(float(x)) for x in list(t) + list(M)))\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    vals = np.array([float(x) for x in proc.stdout.split()])
+    assert_close(vals[:3], c.tau(q, qd, qdd), rtol=1e-12, what="tau")
+    assert_close(vals[3:], c.M(q).ravel(), rtol=1e-12, what="M")
+
+
+def test_without_casadi_a_one_line_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "casadi", None)
+    with pytest.raises(krondyn.KrondynError, match=r"pip install 'krondyn\[casadi\]'") as err:
+        krondyn.compile(_load("planar2r"), "casadi", cache=False, quiet=True)
+    assert "\n" not in str(err.value)
+
+
+def test_argument_errors(models):
+    c, k = models("planar2r")
+    with pytest.raises(krondyn.StateError, match=r"q: expected shape \(2,\) or \(N, 2\)"):
+        k.M(np.zeros(3))
+    with pytest.raises(krondyn.StateError, match="qd: expected shape"):
+        k.C(np.zeros((3, 2)), np.zeros((4, 2)))
+    assert "CasadiModel" in repr(k)
