@@ -16,7 +16,8 @@ frame (massless) and the tip becomes a fixed joint ``joint{i}_tip`` to a link
 ``<limit>`` urdfdom requires, with placeholder values. URDF has no gravity: if
 the robot's gravity is not along −z of its base, a root link ``world`` is
 added with a fixed joint that turns the base so that gravity points along −z;
-the magnitude is in a comment (the URDF reader uses g = 9.80665; change it with
+the magnitude is in a ``<krondyn:gravity g="..."/>`` element, which krondyn's
+reader takes and other URDF readers ignore (without it krondyn uses g = 9.80665; change it with
 ``robot.with_parameters(g=...)``). Actuator data (rotor inertia, friction) has
 no exact URDF equivalent: it is an error unless ``drop_actuators=True``.
 
@@ -32,7 +33,7 @@ True
 """
 from __future__ import annotations
 
-import json
+import yaml
 import math
 import re
 from xml.sax.saxutils import quoteattr
@@ -120,6 +121,7 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
     from .. import __version__
 
     source = robot.source
+    _check_xml_names(robot)
     missing = robot.free_symbols
     if missing:
         raise RobotFileError(source, "parameters", f"URDF needs numbers: no value for {', '.join(missing)}")
@@ -147,14 +149,13 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
                     + (f", {robot.convention.value} DH" if robot.convention else "") + ").")]
     for note in _layout_notes(robot):
         out.append(_comment(note))
-    out.append(f"<robot name={quoteattr(robot.name)}>")
+    from .urdf import KRONDYN_NS
+    out.append(f"<robot name={quoteattr(robot.name)} xmlns:krondyn={quoteattr(KRONDYN_NS)}>")
     base = unique("base")
-    if g_norm == 0:
-        out.append("  " + _comment("the robot has no gravity; a URDF cannot say so "
-                                   "(krondyn reads g = 9.80665 m/s^2 along -z)"))
-    else:
-        out.append("  " + _comment(f"gravity {_fmt(g_norm)} m/s^2 along -z of the root link; URDF has no gravity "
-                                   f"element: krondyn reads g = 9.80665, set robot.with_parameters(g={_fmt(g_norm)})"))
+    out.append("  " + _comment(f"gravity {_fmt(g_norm)} m/s^2 along -z of the root link. URDF has no gravity "
+                               "element: krondyn reads it from <krondyn:gravity>, which other readers ignore "
+                               "(they use their own default, often 9.81)"))
+    out.append(f'  <krondyn:gravity g="{_fmt(g_norm)}"/>')
     R_world = _gravity_rotation(gravity) if g_norm else None
     if R_world is not None:
         world = unique("world")
@@ -179,12 +180,33 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
         out += inertial
         out.append("  </link>")
         parent = frame
+    if not _is_identity(num.tool):
+        txyz, trpy = xyz_rpy(num.tool, source=source, field="tool")
+        tool = unique("tool")
+        out += _joint("tool_joint", "fixed", parent, tool, _origin_attrs((txyz, trpy)), None)
+        out.append(f"  <link name={quoteattr(tool)}/>")
     out.append("</robot>")
     return "\n".join(out) + "\n"
 
 
 def _comment(text: str) -> str:
-    return "<!-- " + text.replace("--", "- -") + " -->"
+    """An XML comment holding *text*: no control character, no ``--`` (so no ``-->``)."""
+    from ..errors import printable
+    text = printable(text, limit=2000)
+    while "--" in text:
+        text = text.replace("--", "- -")
+    return "<!-- " + text + " -->"
+
+
+_XML_BAD = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def _check_xml_names(robot: Robot) -> None:
+    """Names a URDF can hold: XML 1.0 has no way to write most control characters."""
+    for field, name in [("name", robot.name)] + [(f"links[{i}].name", link.name)
+                                                 for i, link in enumerate(robot.links, 1)]:
+        if _XML_BAD.search(name):
+            raise RobotFileError(robot.source, field, "a control character cannot be written to a URDF (XML)")
 
 
 def _layout_notes(robot: Robot) -> list[str]:
@@ -356,6 +378,10 @@ def robot_to_mapping(robot: Robot) -> dict:
                                 "viscous": _text(a.viscous), "coulomb": [_text(c) for c in a.coulomb]}
         links.append(item)
     data["links"] = links
+    if not _is_identity(robot.tool):
+        num = num or substitute(robot)
+        xyz, rpy = xyz_rpy(num.tool, source=source, field="tool")
+        data["tool"] = {"xyz": [_plain(x) for x in xyz], "rpy": [_plain(x) for x in rpy]}
     return data
 
 
@@ -372,19 +398,24 @@ def robot_to_yaml(robot: Robot) -> str:
     from .. import __version__
 
     data = robot_to_mapping(robot)
-    out = [f"# Written by krondyn {__version__} from {robot.source}."]
+    from ..errors import printable
+
+    # every value goes through the YAML emitter (_y); comments hold no newline or control character
+    out = [f"# Written by krondyn {__version__} from {printable(robot.source)}."]
     if any(link.dh is None for link in robot.links):
         out.append("# General links: link frame i = frame i-1 · origin (xyz, then R = Rz(yaw) Ry(pitch) Rx(roll))"
                    " · motion about/along axis.")
-    out += [f"# {note}" for note in robot.notes]
+    out += [f"# {printable(note, limit=2000)}" for note in robot.notes]
     out.append(f"name: {_y(data['name'])}")
     for key in ("convention", "source"):
         if key in data:
             out.append(f"{key}: {_y(data[key])}")
     out.append(f"gravity: {_y(data['gravity'])}")
+    if "tool" in data:
+        out.append(f"tool: {_y(data['tool'])}")
     if "parameters" in data:
         out.append("parameters:")
-        out += [f"  {k}: {_y(v)}" for k, v in data["parameters"].items()]
+        out += [f"  {_y(k)}: {_y(v)}" for k, v in data["parameters"].items()]
     out.append("links:")
     for item in data["links"]:
         first = True
@@ -409,9 +440,13 @@ def _y(value) -> str:
     if isinstance(value, str):
         if _PLAIN.match(value) and value.lower() not in _YAML_WORDS:
             return value
-        return json.dumps(value, ensure_ascii=False)
+        # the YAML emitter, double-quoted: newlines, quotes, control and non-ASCII characters escaped
+        text = yaml.safe_dump(value, default_style='"', width=1 << 30, allow_unicode=False).rstrip("\n")
+        if "\n" in text or not text.startswith('"'):  # pragma: no cover - the emitter's contract
+            raise RobotFileError("<robot>", "", "cannot write a string as one YAML line")
+        return text
     if isinstance(value, list):
         return "[" + ", ".join(_y(v) for v in value) + "]"
     if isinstance(value, dict):
-        return "{" + ", ".join(f"{k}: {_y(v)}" for k, v in value.items()) + "}"
+        return "{" + ", ".join(f"{_y(str(k))}: {_y(v)}" for k, v in value.items()) + "}"
     raise TypeError(type(value))  # pragma: no cover

@@ -9,7 +9,7 @@ knows the robot came from a URDF.
 What the reader does to the URDF tree:
 
 * ``revolute`` and ``continuous`` joints become revolute links, ``prismatic``
-  joints prismatic links; limits, ``<dynamics>``, visuals, collisions,
+  joints prismatic links; ``<limit>`` lower, upper and velocity become the link's ``limits``; ``<dynamics>``, visuals, collisions,
   meshes, ``<gazebo>`` and ``<transmission>`` elements are ignored.
 * the chain runs from *base* (default: the root link) to *tip*; without
   *tip* the tree must be a single chain once fixed joints are merged.
@@ -19,6 +19,9 @@ What the reader does to the URDF tree:
   about the combined centre of mass). Moving joints off the base→tip chain
   are held at zero and merged the same way (as Pinocchio's
   ``buildReducedModel`` does); the robot's ``notes`` say which.
+* the tool frame (:attr:`Robot.tool`) is the *tip* link's frame, which may
+  sit behind fixed joints (the Panda's ``panda_hand``); without *tip*, the
+  end of an unbranched run of fixed joints below the last moving joint;
 * links before the first moving joint are fixed to the world: their
   inertia plays no part and is dropped; their transforms are composed into
   the first moving joint's origin. Gravity is :math:`(0, 0, -g)` in the
@@ -50,26 +53,35 @@ import re
 import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import symengine as se
 
-from ..errors import PhysicalWarning, RobotFileError
-from ..robot import IDENTITY, Inertial, JointType, Link, Robot
+from ..errors import PhysicalWarning, RobotFileError, warn_user
+from ..robot import IDENTITY, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
-from .robotfile import check_inertial
+from .robotfile import MAX_LINKS, axis_norm, check_inertial
 
 __all__ = ["load_urdf", "robot_from_urdf_string", "read_urdf_tree", "URDFTree", "URDFLink", "URDFJoint",
            "URDFInertial", "STANDARD_GRAVITY"]
 
-#: m/s², the value of the gravity parameter ``g`` of a robot read from a URDF.
+#: m/s², the value of the gravity parameter ``g`` of a robot read from a URDF without
+#: a ``<krondyn:gravity>`` element (standard gravity, ISO 80000-3; Pinocchio, MuJoCo and
+#: Drake use 9.81).
 STANDARD_GRAVITY = 9.80665
-_MAX_BYTES = 32_000_000
+#: The XML namespace of krondyn's URDF extension element ``<krondyn:gravity g="9.81"/>``
+#: (other URDF readers ignore elements they do not know).
+KRONDYN_NS = "urn:krondyn:urdf"
+#: largest URDF read (bytes)
+MAX_BYTES = 8_000_000
 _NUMBER_RE = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
 _MOVING = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC}
 _JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 _MAX_LISTED = 12
+#: at most this many ``<link>`` (and as many ``<joint>``) elements in a file
+MAX_ELEMENTS = 4096
 
 
 # ---------------------------------------------------------------------------
@@ -102,6 +114,7 @@ class URDFJoint:
     rpy: tuple[float, float, float]
     axis: tuple[float, float, float]
     mimic: str | None = None
+    limits: Limits | None = None
 
 
 @dataclass(frozen=True)
@@ -112,17 +125,26 @@ class URDFTree:
     links: dict[str, URDFLink]
     joints: dict[str, URDFJoint]
     root: str
+    gravity: float | None = None     # from <krondyn:gravity g="..."/>, if the file has one
+
+    @cached_property
+    def _by_parent(self) -> dict[str, list[URDFJoint]]:
+        out: dict[str, list[URDFJoint]] = {}
+        for j in self.joints.values():
+            out.setdefault(j.parent, []).append(j)
+        return out
+
+    @cached_property
+    def _by_child(self) -> dict[str, URDFJoint]:
+        return {j.child: j for j in self.joints.values()}
 
     def children(self, link: str) -> list[URDFJoint]:
         """The joints whose parent is *link*, in file order."""
-        return [j for j in self.joints.values() if j.parent == link]
+        return list(self._by_parent.get(link, ()))
 
     def parent_joint(self, link: str) -> URDFJoint | None:
         """The joint whose child is *link* (None for the root)."""
-        for j in self.joints.values():
-            if j.child == link:
-                return j
-        return None
+        return self._by_child.get(link)
 
     def leaves(self, below: str) -> list[str]:
         """The links without children in the subtree of *below*, in depth-first order."""
@@ -172,7 +194,7 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
         Naming the file, the link or joint, and what is wrong.
     """
     source = str(path)
-    raw = read_limited(path, source, "URDF file", _MAX_BYTES)
+    raw = read_limited(path, source, "URDF file", MAX_BYTES)
     return robot_from_urdf_string(raw, source=source, strict=strict, base=base, tip=tip,
                                   massless_ok=massless_ok)
 
@@ -202,6 +224,11 @@ def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
             raise RobotFileError(source, f"<xacro:{_local(el.tag)}>",
                                  "an unexpanded xacro element; run xacro on the file first")
     links: dict[str, URDFLink] = {}
+    for tag in ("link", "joint"):
+        count = sum(1 for _ in root.iterfind(tag))
+        if count > MAX_ELEMENTS:
+            raise RobotFileError(source, f"<{tag}>", f"{count} elements, more than {MAX_ELEMENTS} "
+                                 "(see docs/security.md)")
     for el in root.findall("link"):
         link = _read_link(source, el)
         if link.name in links:
@@ -220,7 +247,18 @@ def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
     root_link = _check_tree(source, links, joints)
     # urdfdom requires a name; it is harmless to lack one, so use the file's
     name = (root.get("name") or "").strip() or (os.path.splitext(os.path.basename(source))[0] or "robot")
-    return URDFTree(name=name, source=source, links=links, joints=joints, root=root_link)
+    gravity = None
+    found = root.findall(f"{{{KRONDYN_NS}}}gravity")
+    if len(found) > 1:
+        raise RobotFileError(source, "<krondyn:gravity>", "given more than once")
+    if found:
+        text = found[0].get("g")
+        if text is None:
+            raise RobotFileError(source, "<krondyn:gravity>", "missing attribute g (the magnitude in m/s^2)")
+        gravity = _number(source, "<krondyn:gravity>", "g", text)
+        if gravity < 0:
+            raise RobotFileError(source, "<krondyn:gravity>", f"g: must not be negative, got {text!r}")
+    return URDFTree(name=name, source=source, links=links, joints=joints, root=root_link, gravity=gravity)
 
 
 # ---------------------------------------------------------------------------
@@ -243,6 +281,8 @@ def _parse_xml(text, source) -> ET.Element:
         raise RobotFileError(source, "", f"unsafe XML: {type(exc).__name__}") from None
     except ET.ParseError as exc:
         raise RobotFileError(source, "", f"malformed XML: {exc}") from None
+    except LookupError as exc:  # an encoding declaration Python does not know
+        raise RobotFileError(source, "<?xml encoding?>", f"unknown XML encoding ({exc})") from None
     except (ValueError, RecursionError) as exc:  # e.g. a bad encoding declaration
         raise RobotFileError(source, "", f"malformed XML: {exc}") from None
 
@@ -335,7 +375,24 @@ def _read_joint(source, el) -> URDFJoint:
     mimic = None
     if mimic_el is not None:
         mimic = (mimic_el.get("joint") or "").strip() or "?"
-    return URDFJoint(name, kind, ends["parent"], ends["child"], xyz, rpy, axis, mimic)
+    return URDFJoint(name, kind, ends["parent"], ends["child"], xyz, rpy, axis, mimic,
+                     _limits(source, field, _single(source, field, el, "limit"), kind))
+
+
+def _limits(source, field, el, kind) -> Limits | None:
+    """``<limit lower upper velocity>`` (URDF has no acceleration limit; continuous joints no position limit)."""
+    if el is None:
+        return None
+    where = f"{field} <limit>"
+    lower, upper, velocity = (el.get(a) for a in ("lower", "upper", "velocity"))
+    position = None
+    if kind in ("revolute", "prismatic") and lower is not None and upper is not None:
+        lo, hi = _number(source, where, "lower", lower), _number(source, where, "upper", upper)
+        if lo < hi:
+            position = (lo, hi)
+    vel = _number(source, where, "velocity", velocity) if velocity is not None else None
+    vel = vel if vel is not None and vel > 0 else None
+    return Limits(position=position, velocity=vel) if position or vel else None
 
 
 def _check_tree(source, links, joints) -> str:
@@ -351,18 +408,23 @@ def _check_tree(source, links, joints) -> str:
                                  f"is the child of two joints, '{parent_of[j.child].name}' and '{j.name}' "
                                  "(a closed loop; krondyn handles serial chains only)")
         parent_of[j.child] = j
-    # every link must reach a root by following parents; a repeat is a cycle
+    # every link must reach a root by following parents; a repeat is a cycle.
+    # Linear in the number of links: a link known to reach a root is not walked again.
+    reaches_root: set[str] = set()
     for start in links:
-        seen = [start]
+        path = [start]
+        on_path = {start}
         link = start
-        while link in parent_of:
+        while link in parent_of and link not in reaches_root:
             link = parent_of[link].parent
-            if link in seen:
-                loop = seen[seen.index(link):]
+            if link in on_path:
+                loop = path[path.index(link):]
                 down = [loop[0], *reversed(loop[1:]), loop[0]]
                 raise RobotFileError(source, f"link '{link}'", "the joints form a cycle: "
                                      + " -> ".join(f"'{k}'" for k in down) + " (no link is the root)")
-            seen.append(link)
+            path.append(link)
+            on_path.add(link)
+        reaches_root.update(path)
     roots = [k for k in links if k not in parent_of]
     if len(roots) > 1:
         raise RobotFileError(source, "<robot>", f"more than one root link ({_listing(roots)}): "
@@ -468,6 +530,9 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
             raise RobotFileError(source, f"joint '{j.name}' <mimic>",
                                  f"mimic joints are not supported (it follows joint '{j.mimic}'); "
                                  "end the chain before it with --tip")
+    if len(chain) > MAX_LINKS:
+        raise RobotFileError(source, "<robot>", f"the chain has {len(chain)} moving joints, more than "
+                             f"{MAX_LINKS} (the limit of robot files too; see docs/security.md)")
     if not chain:
         end = f"'{tip}'" if tip is not None else "any link"
         raise RobotFileError(source, "--tip" if tip else "<robot>",
@@ -518,11 +583,21 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
         for name, _ in parts:
             body_of[name] = j.child
         inertial = _body_inertial(source, tree, j, parts, strict=strict, massless_ok=massless_ok, notes=notes)
-        links.append(Link(name=j.child, joint=kind, origin=origin, axis=axis, tip=IDENTITY, inertial=inertial))
+        links.append(Link(name=j.child, joint=kind, origin=origin, axis=axis, tip=IDENTITY, inertial=inertial,
+                          limits=j.limits))
         X = IDENTITY
+    # the tool frame: the --tip link behind fixed joints (X holds them), or without
+    # --tip the end of an unbranched run of fixed joints below the last moving joint
+    tool_link = tip if tip is not None else links[-1].name
+    if tip is None:
+        kids = tree.children(tool_link)
+        while len(kids) == 1 and kids[0].type == "fixed":
+            X = _compose(X, _transform(kids[0]))
+            tool_link = kids[0].child
+            kids = tree.children(tool_link)
     if held:
-        order = list(tree.joints)
-        held.sort(key=order.index)
+        order = {k: i for i, k in enumerate(tree.joints)}
+        held.sort(key=order.__getitem__)
         merged = [k for k in held if k not in world_held]
         text = f"held at zero (not on the chain '{base}' -> '{links[-1].name if tip is None else tip}'): " \
                f"joints {_listing(held)}"
@@ -537,12 +612,13 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
                                  f"follows joint '{jt.mimic}' on the chain, so it cannot be held at zero; "
                                  "mimic joints are not supported")
     return Robot(name=tree.name, links=tuple(links), gravity=gravity,
-                 parameters=(("g", STANDARD_GRAVITY),), convention=None, source=source, notes=tuple(notes))
+                 parameters=(("g", STANDARD_GRAVITY if tree.gravity is None else tree.gravity),), convention=None, source=source, tool=X,
+                 notes=tuple(notes))
 
 
 def _axis(source, j: URDFJoint, strict: bool):
     field = f"joint '{j.name}' <axis>"
-    norm = math.sqrt(sum(a * a for a in j.axis))
+    norm = axis_norm(j.axis)           # scaled: 1e200 1e200 0 is fine, its square is not
     if norm == 0:
         raise RobotFileError(source, field, f"zero axis xyz=\"{_show(j.axis)}\"")
     axis = j.axis
@@ -550,8 +626,9 @@ def _axis(source, j: URDFJoint, strict: bool):
         msg = f"axis xyz=\"{_show(j.axis)}\" is not a unit vector (norm {norm:.9g}); normalised"
         if strict:
             raise RobotFileError(source, field, msg.replace("; normalised", "") + " (strict)")
-        warnings.warn(PhysicalWarning(f"{source}: {field}: {msg}"), stacklevel=5)
-        axis = tuple(a / norm for a in axis)
+        warn_user(PhysicalWarning(f"{source}: {field}: {msg}"))
+        big = max(abs(a) for a in axis)
+        axis = tuple((a / big) / (norm / big) for a in axis)
     return tuple(_num(a) for a in axis)
 
 
