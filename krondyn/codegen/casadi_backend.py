@@ -36,11 +36,12 @@ True
 from __future__ import annotations
 
 from ..errors import StateError
-from .jax_backend import _programs_used, floats_literal, kernel_args, kernel_source, names_literal, safe_text
+from .escape import python_text
+from .jax_backend import _programs_used, floats_literal, kernel_args, kernel_source, names_literal
 from .printers import Language
 from .program import Program, upper_index
 
-__all__ = ["casadi_source", "CasadiModel"]
+__all__ = ["casadi_source", "CasadiModel", "export_files"]
 
 CASADI = Language("casadi", {"sin": "_ca.sin", "cos": "_ca.cos", "tan": "_ca.tan", "exp": "_ca.exp",
                              "log": "_ca.log", "Abs": "_ca.fabs", "sqrt": "_ca.sqrt"}, power="**")
@@ -52,9 +53,9 @@ def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: s
     """The source of the CasADi module of a model (arguments as
     :func:`krondyn.codegen.jax_backend.jax_source`)."""
     nk = dict(programs["kin"].groups)["k"]
-    title = (f"krondyn {safe_text(version)}: CasADi dynamics of {safe_text(robot_name)!r} (n = {n}); "
+    title = (f"krondyn {python_text(version)}: CasADi dynamics of \"{python_text(robot_name)}\" (n = {n}); "
              "generated, do not edit.")
-    doc = [title, ""] + [safe_text(ln) if ln else "" for ln in (header or [])] + [
+    doc = [title, ""] + list(header or []) + [
         "functions() returns a dict of casadi.Function (SX), each with inputs named q, qd, qdd, tau, p:",
         "  M(q, p); C(q, qd, p); g(q, p); MCg(q, qd, p); bias(q, qd, p) = C qd + g;",
         "  tau(q, qd, qdd, p); qdd(q, qd, tau, p) (Cholesky); Mdot(q, qd, p); dM_dq(q, p) (n x n*n);",

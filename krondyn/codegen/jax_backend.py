@@ -29,13 +29,13 @@ True
 from __future__ import annotations
 
 import math
-import re
 
 from ..errors import KrondynError, StateError
+from .escape import python_text
 from .printers import Language, to_source
 from .program import Program, upper_index
 
-__all__ = ["jax_source", "JaxModel", "kernel_args", "kernel_source", "require"]
+__all__ = ["jax_source", "JaxModel", "kernel_args", "kernel_source", "require", "export_files"]
 
 JAX = Language("jax", {"sin": "_jnp.sin", "cos": "_jnp.cos", "tan": "_jnp.tan", "exp": "_jnp.exp",
                        "log": "_jnp.log", "Abs": "_jnp.abs", "sqrt": "_jnp.sqrt"}, power="**")
@@ -108,18 +108,11 @@ def kernel_source(prog: Program, lang: Language, fname: str, stack: str, *, zero
     return "\n".join(lines)
 
 
-def safe_text(text: str) -> str:
-    """*text* as docstring text: printable ASCII without quotes or backslashes
-    (quotes become backquotes, anything else ``_``), at most 200 characters."""
-    text = str(text).replace("'", "`").replace('"', "`")
-    return re.sub(r"[^A-Za-z0-9 .,:;()\[\]{}=+\-*/<>^_#|!?%&@~`]", "_", text)[:200]
-
-
 def names_literal(names) -> str:
     """A tuple literal of parameter names (identifiers only, checked)."""
     for name in names:
         if not str(name).isidentifier():
-            raise KrondynError(f"free: {safe_text(name)!r} is not an identifier")
+            raise KrondynError(f"free: \"{python_text(name)}\" is not an identifier")
     return "(" + "".join(f"'{name}', " for name in names) + ")"
 
 
@@ -154,11 +147,11 @@ def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str,
         ``PARAMS`` (standalone export); None leaves ``PARAMS = None`` and
         every call passes ``p``.
     header : list of str, optional
-        Extra docstring lines (already sanitised).
+        Extra docstring lines, already escaped (:func:`krondyn.codegen.escape.python_text`).
     """
     nk = dict(programs["kin"].groups)["k"]
-    title = f"krondyn {safe_text(version)}: JAX dynamics of {safe_text(robot_name)!r} (n = {n}); generated, do not edit."
-    doc = [title, ""] + [safe_text(ln) if ln else "" for ln in (header or [])] + [
+    title = f"krondyn {python_text(version)}: JAX dynamics of \"{python_text(robot_name)}\" (n = {n}); generated, do not edit."
+    doc = [title, ""] + list(header or []) + [
         "Pure jax.numpy: jit, vmap, grad, jacfwd and lax.scan work on every function.",
         "Enable float64 with jax.config.update('jax_enable_x64', True) (float32 otherwise).",
         "Functions take one state (arrays of shape (n,)) and p, the runtime parameters:",
