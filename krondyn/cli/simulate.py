@@ -16,7 +16,8 @@ def add_parser(sub, name):
     from ..sim.control import CONTROLLERS
     p = sub.add_parser(name, help="simulate a controller tracking a reference; plots, CSV and a JSON summary")
     robot_arguments(p)
-    p.add_argument("--controller", required=True, choices=sorted(CONTROLLERS), help="the control law")
+    p.add_argument("--controller", required=True, choices=sorted([*CONTROLLERS, "task-space"]),
+                   help="the control law (task-space: the tool tracks a Cartesian circle, --radius, --period)")
     p.add_argument("--reference", default="sin", metavar="sin|FILE.csv",
                    help="'sin': a_i (1 - cos 2 pi t) as the paper's eq. (73) (a = 1, 0.75, 0.5, 0.5, ... rad); "
                         "or a CSV file with header t,q1..qn[,qd1..qdn[,qdd1..qddn]]")
@@ -42,6 +43,10 @@ def add_parser(sub, name):
     p.add_argument("--regularize", action="store_true",
                    help="MuJoCo plant: raise inertial numbers MuJoCo rejects minimally (reported), instead of failing")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--radius", type=float, default=0.1, help="task-space: the circle's radius in m (default 0.1)")
+    p.add_argument("--period", type=float, default=2.0, help="task-space: the circle's period in s (default 2)")
+    p.add_argument("--null-kd", default="10", metavar="D[,D...]",
+                   help="task-space: joint damping in the task's null space (default 10)")
     p.add_argument("--animate", nargs="?", const="gif", default=None, choices=["gif", "html"],
                    help="also write DIR/animation.gif (default) or DIR/animation.html (a self-contained page): "
                         "the arm drawn along the run, at most 120 frames")
@@ -114,6 +119,8 @@ def run(args):
                 print(f"krondyn: warning: MuJoCo plant regularised: {change}", file=sys.stderr)
         plant_friction = bool(args.plant == "krondyn" and getattr(model, "has_friction", False))
         friction = plant_friction if args.friction == "auto" else args.friction == "on"
+        if args.controller == "task-space":
+            return _task_space(args, robot, model, plant, friction, out, progress)
         cls = CONTROLLERS[args.controller]
         if args.controller in ("computed-torque", "pd-gravity"):
             controller = cls(model, reference, kp=_gain(args.kp, n, "--kp"), kd=_gain(args.kd, n, "--kd"),
@@ -212,3 +219,128 @@ def _plots(res, q_r, e, robot, args, out):
         fig.tight_layout()
         save_figure(fig, out / name)
         plt.close(fig)
+
+
+def _task_space(args, robot, model, plant, friction, out, progress):
+    """``--controller task-space``: the tool tracks a horizontal circle through its start position
+    (:mod:`krondyn.sim.taskspace`); writes tool.png, error.png, torque.png, run.csv, summary.json."""
+    import json
+    import math
+    import sys
+
+    import numpy as np
+
+    from ..errors import KrondynError
+    from ..io.files import write_atomic
+    from ..io.state import parse_state
+    from ..sim.control import SineReference
+    from ..sim.integrate import simulate
+    from ..sim.taskspace import CartesianCircle, TaskSpaceInverseDynamics, tool_positions
+
+    n = robot.n
+    if args.reference != "sin":
+        raise KrondynError("--reference: the task-space controller follows a Cartesian circle "
+                           "(--radius, --period); a joint reference does not apply")
+    for option, value in (("--radius", args.radius), ("--period", args.period)):
+        if not (math.isfinite(value) and value > 0):
+            raise KrondynError(f"{option}: must be positive, got {value}")
+    q0 = (np.array(SineReference.default(robot).amplitude) if args.q0 is None
+          else parse_state(args.q0, n, "--q0"))
+    qd0 = parse_state(args.qd0, n, "--qd0")
+    x0 = tool_positions(model, q0)[0]
+    ramp = min(0.5, args.period / 4)
+    reference = CartesianCircle.through(x0, radius=args.radius, period=args.period, ramp=ramp)
+    controller = TaskSpaceInverseDynamics(model, reference, kp=_gain(args.kp, 3, "--kp"),
+                                          kd=_gain(args.kd, 3, "--kd"), null_kd=_gain(args.null_kd, n, "--null-kd"),
+                                          friction=friction)
+    steps = int(math.floor(args.duration / args.sample + 1e-9))
+    t_eval = np.append(args.sample * np.arange(steps + 1), [] if steps * args.sample >= args.duration - 1e-12
+                       else [args.duration])
+    progress.stage("simulating", 0.0)
+    res = simulate(plant, controller, (0.0, args.duration), q0, qd0, method=args.method, rtol=args.rtol,
+                   atol=args.atol, t_eval=t_eval, progress=lambda f: progress.stage(_bar(f), f))
+    progress.stage("writing")
+    x_d = reference.sample(res.t)[0] if len(res.t) else np.empty((0, 3))
+    x = tool_positions(model, res.q) if len(res.t) else np.empty((0, 3))
+    e = x_d - x
+    norm = np.linalg.norm(e, axis=1)
+    header = (["t"] + [f"x_d{j}" for j in "xyz"] + [f"x{j}" for j in "xyz"] + [f"e{j}" for j in "xyz"]
+              + [f"q{j}" for j in range(1, n + 1)] + [f"qd{j}" for j in range(1, n + 1)]
+              + [f"tau{j}" for j in range(1, n + 1)] + ["energy"])
+    table = np.column_stack([res.t, x_d, x, e, res.q, res.qd, res.tau, res.energy]) if len(res.t) else \
+        np.empty((0, len(header)))
+    rows = [",".join(header)] + [",".join(repr(float(v)) for v in row) for row in table]
+    write_atomic(out / "run.csv", "\n".join(rows) + "\n")
+    settled = res.t >= 2 * ramp
+    summary = {
+        "robot": robot.name, "controller": "task-space", "plant": args.plant,
+        "plant_description": getattr(plant, "description", "krondyn's forward dynamics, integrated by solve_ivp"),
+        "reference": {"circle": {"centre": list(reference.centre), "radius": reference.radius,
+                                 "u": list(reference.u), "v": list(reference.v), "period": reference.period,
+                                 "ramp": reference.ramp}},
+        "q0": [float(v) for v in q0], "duration": args.duration, "method": res.method,
+        "success": res.success, "status": res.status, "message": res.message,
+        "samples": int(len(res.t)), "nfev": res.nfev, "wall_time_s": round(res.wall_time, 3),
+        "max_error_m": float(norm.max()) if len(norm) else None,
+        "max_error_after_ramp_m": float(norm[settled].max()) if settled.any() else None,
+        "rms_error_m": float(np.sqrt((norm ** 2).mean())) if len(norm) else None,
+        "final_error_m": float(norm[-1]) if len(norm) else None,
+        "max_abs_torque": [float(v) for v in np.abs(res.tau).max(axis=0)] if len(norm) else None,
+        "units": "m; N m or N",
+        "controller_friction_compensation": friction,
+    }
+    write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    if len(res.t):
+        _task_plots(res, x_d, x, norm, robot, args, out)
+    if args.animate and len(res.t):
+        progress.stage("animating")
+        from ..viz.animate import animate_result
+        animate_result(robot, res, out / f"animation.{args.animate}", model=model, option="--animate")
+    if not res.success:
+        print(f"krondyn: error: {res.message} (wrote what was done to {out})", file=sys.stderr)
+        return 1
+    if len(norm):
+        print(f"task-space on {args.plant}: max |e| = {norm.max():.3e} m, final |e| = {norm[-1]:.3e} m; "
+              f"wrote {out}/tool.png, error.png, torque.png, run.csv, summary.json"
+              + (f", animation.{args.animate}" if args.animate else ""))
+    return 0
+
+
+def _task_plots(res, x_d, x, norm, robot, args, out):
+    import numpy as np
+
+    from ..experiments.paper import pyplot, save_figure
+    plt = pyplot()
+    title = f"{robot.name}: task-space on {args.plant}"
+    fig, axes = plt.subplots(3, 1, figsize=(7, 5.8), sharex=True)
+    for j, (ax, letter) in enumerate(zip(axes, "xyz")):
+        ax.plot(res.t, x_d[:, j], color="k", lw=2.5, alpha=0.3, label="reference")
+        ax.plot(res.t, x[:, j], color=f"C{j}", lw=1.2, label=letter)
+        ax.set_ylabel(f"{letter} (m)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    axes[0].set_title(title + ": tool position and reference")
+    axes[-1].set_xlabel("t (s)")
+    fig.tight_layout()
+    save_figure(fig, out / "tool.png")
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.semilogy(res.t, np.maximum(norm, 1e-16), lw=1.2)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("|x_d − x| (m)")
+    ax.set_title(f"{title}: tool-position error")
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    save_figure(fig, out / "error.png")
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for j in range(robot.n):
+        ax.plot(res.t, res.tau[:, j], lw=1.2, label=f"τ{j + 1}")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("τ")
+    ax.set_title(f"{title}: torque")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=min(robot.n, 6))
+    fig.tight_layout()
+    save_figure(fig, out / "torque.png")
+    plt.close(fig)

@@ -81,7 +81,7 @@ def animate_result(robot, result, path, *, model=None, max_frames: int = 120, fp
     KrondynError
         If the suffix is neither .gif nor .html, or the result has no samples.
     """
-    from .draw import _extent_points, _figure, _scale, draw_pose, robot_pose
+    from .draw import _extent_points, _figure, _scale, draw_pose, robot_pose, tool_transform
 
     path = Path(path)
     kind = ANIMATION_FORMATS.get(path.suffix.lower())
@@ -97,7 +97,8 @@ def animate_result(robot, result, path, *, model=None, max_frames: int = 120, fp
         raise KrondynError(f"{option}: the run has no samples to animate")
     chain = chain_numbers(robot)
     idx = frame_indices(t, max_frames)
-    poses = [robot_pose(chain, q[k], model=model, chain=chain) for k in idx]
+    tool = tool_transform(robot)
+    poses = [robot_pose(chain, q[k], model=model, chain=chain, tool=tool) for k in idx]
     duration = float(t[idx[-1]] - t[idx[0]])
     rate = float(min(fps, (len(idx) - 1) / duration)) if duration > 0 and len(idx) > 1 else float(fps)
     length = _scale(chain)

@@ -42,7 +42,7 @@ import numpy as np
 from ..chain import ChainNumbers, chain_numbers, link_transforms
 from ..errors import KrondynError, StateError
 
-__all__ = ["Pose", "robot_pose", "draw_pose", "draw_robot", "figure_bytes", "save_figure_file", "FORMATS"]
+__all__ = ["Pose", "robot_pose", "tool_transform", "draw_pose", "draw_robot", "figure_bytes", "save_figure_file", "FORMATS"]
 
 #: file suffix → matplotlib format accepted by :func:`save_figure_file`
 FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
@@ -101,7 +101,34 @@ def _chain(robot) -> ChainNumbers:
     return robot if isinstance(robot, ChainNumbers) else chain_numbers(robot)
 
 
-def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None) -> Pose:
+def tool_transform(robot) -> np.ndarray | None:
+    """The robot's tool frame T_n_tool (a fixed transform from link frame n) as floats,
+    or None if the description has none.
+
+    Raises
+    ------
+    KrondynError
+        If an entry has a parameter without a value.
+    """
+    tool = getattr(robot, "tool", None)
+    if tool is None:
+        return None
+    if isinstance(tool, np.ndarray):
+        return tool
+    import symengine as se
+    values = {se.Symbol(k): se.RealDouble(v) for k, v in getattr(robot, "parameters", ())}
+    out = np.empty((4, 4))
+    for r, row in enumerate(tool):
+        for c, e in enumerate(row):
+            e = e.subs(values) if e.free_symbols else e
+            if e.free_symbols:
+                names = ", ".join(sorted(str(x) for x in e.free_symbols))
+                raise KrondynError(f"{getattr(robot, 'source', '<robot>')}: tool: no value for {names}")
+            out[r, c] = float(e)
+    return out
+
+
+def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None, tool=None) -> Pose:
     """The drawn quantities of *robot* at one joint state *q* (module docstring).
 
     Parameters
@@ -115,6 +142,9 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None) -> Po
     chain : ChainNumbers, optional, keyword-only
         ``chain_numbers(robot)``, if already at hand (saves re-evaluating the
         description, e.g. for every frame of an animation).
+    tool : (4, 4), optional, keyword-only
+        T_n_tool, if already at hand (default: :func:`tool_transform` of
+        *robot*); not used with a *model*, whose ``fk(q, link="tool")`` is.
 
     Returns
     -------
@@ -135,7 +165,6 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None) -> Po
         raise StateError(f"q: expected shape ({n},), got {q.shape}")
     if not np.all(np.isfinite(q)):
         raise StateError("q: contains non-finite values")
-    tool = None
     fk = getattr(model, "fk", None)
     if fk is not None:
         T = np.asarray(fk(q), dtype=float).reshape(n, 4, 4)
@@ -147,6 +176,9 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None) -> Po
     else:
         T = np.array(link_transforms(chain, q)).reshape(n, 4, 4)
         source = "krondyn.chain"
+        if tool is None and not isinstance(robot, ChainNumbers):
+            tool = tool_transform(robot)
+        tool = None if tool is None else T[-1] @ np.asarray(tool, dtype=float).reshape(4, 4)
     joints = np.array([Ti @ np.linalg.inv(link.tip) for Ti, link in zip(T, chain.links)]).reshape(n, 4, 4)
     axes = np.array([J[:3, :3] @ link.axis for J, link in zip(joints, chain.links)]).reshape(n, 3)
     coms = np.array([Ti[:3, :3] @ link.com + Ti[:3, 3] for Ti, link in zip(T, chain.links)]).reshape(n, 3)
@@ -330,7 +362,8 @@ def draw_robot(robot, q=None, *, model=None, ax=None, title: str | None = None, 
     """
     chain = _chain(robot)
     q = np.zeros(chain.n) if q is None else q
-    pose = robot_pose(chain, q, model=model, chain=chain)
+    tool = None if isinstance(robot, ChainNumbers) else tool_transform(robot)
+    pose = robot_pose(chain, q, model=model, chain=chain, tool=tool)
     if title is None:
         title = f"{chain.name}: q = [" + ", ".join(f"{x:.3g}" for x in pose.q) + "]"
     fig, _ = draw_pose(pose, ax=ax, length=_scale(chain), title=title, elev=elev, azim=azim)
