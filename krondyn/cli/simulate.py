@@ -20,7 +20,7 @@ def add_parser(sub, name):
                    help="the control law (task-space: the tool tracks a Cartesian circle, --radius, --period)")
     p.add_argument("--reference", default="sin", metavar="sin|FILE.csv",
                    help="'sin': a_i (1 - cos 2 pi t) as the paper's eq. (73) (a = 1, 0.75, 0.5, 0.5, ... rad); "
-                        "or a CSV file with header t,q1..qn[,qd1..qdn[,qdd1..qddn]]")
+                        "or a run file with columns t,q1..qn[,qd1..qdn[,qdd1..qddn]] (e.g. from krondyn excite)")
     p.add_argument("--duration", type=float, default=2.0, metavar="T", help="simulated time in s (default 2)")
     p.add_argument("--output", "-o", required=True, metavar="DIR", help="directory for the plots, CSV and JSON")
     p.add_argument("--plant", choices=PLANTS, default="krondyn",
@@ -42,7 +42,6 @@ def add_parser(sub, name):
                         "actuators; Pinocchio and MuJoCo have none")
     p.add_argument("--regularize", action="store_true",
                    help="MuJoCo plant: raise inertial numbers MuJoCo rejects minimally (reported), instead of failing")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
     p.add_argument("--radius", type=float, default=0.1, help="task-space: the circle's radius in m (default 0.1)")
     p.add_argument("--period", type=float, default=2.0, help="task-space: the circle's period in s (default 2)")
     p.add_argument("--null-kd", default="10", metavar="D[,D...]",
@@ -94,7 +93,7 @@ def run(args):
     if args.reference == "sin":
         reference = SineReference.default(robot)
     else:
-        reference = read_reference_csv(args.reference, n)
+        reference = read_reference_csv(args.reference, robot=robot)
         if args.duration > reference.t_end - reference.t[0] + 1e-9 or reference.t[0] > 0:
             raise KrondynError(f"--duration: the reference {args.reference} covers t = {reference.t[0]:g} … "
                                f"{reference.t_end:g} s, not 0 … {args.duration:g} s")
@@ -142,13 +141,7 @@ def run(args):
         progress.stage("writing")
         q_r, qd_r, _ = reference.sample(res.t) if len(res.t) else (np.empty((0, n)),) * 3
         e = q_r - res.q
-        header = (["t"] + [f"q_r{j}" for j in range(1, n + 1)] + [f"q{j}" for j in range(1, n + 1)]
-                  + [f"e{j}" for j in range(1, n + 1)] + [f"qd{j}" for j in range(1, n + 1)]
-                  + [f"tau{j}" for j in range(1, n + 1)] + ["energy"])
-        table = np.column_stack([res.t, q_r, res.q, e, res.qd, res.tau, res.energy]) if len(res.t) else \
-            np.empty((0, len(header)))
-        rows = [",".join(header)] + [",".join(repr(float(x)) for x in row) for row in table]
-        write_atomic(out / "run.csv", "\n".join(rows) + "\n")
+        _write_run(out / "run.csv", robot, res, q_r, e)
         summary = {
             "robot": robot.name, "controller": args.controller, "plant": args.plant,
             "plant_description": getattr(plant, "description", "krondyn's forward dynamics, integrated by solve_ivp"),
@@ -181,6 +174,16 @@ def run(args):
               f"final |e| = {float(np.abs(e[-1]).max()):.3e}; wrote {out}/q.png, error.png, torque.png, "
               "run.csv, summary.json" + (f", animation.{args.animate}" if args.animate else ""))
     return 0
+
+
+def _write_run(path, robot, res, q_r, e) -> None:
+    """run.csv in the run format (krondyn.io.runs): t, q, qd, qdd, tau, then q_r, e and energy."""
+    from ..io.runs import run_for, write_run
+    n = robot.n
+    extra = {f"q_r{j + 1}": q_r[:, j] for j in range(n)}
+    extra.update({f"e{j + 1}": e[:, j] for j in range(n)})
+    extra["energy"] = res.energy
+    write_run(path, run_for(robot, res.t, res.q, res.qd, res.qdd, res.tau), extra=extra)
 
 
 def _bar(fraction: float, width: int = 24) -> str:
@@ -264,13 +267,13 @@ def _task_space(args, robot, model, plant, friction, out, progress):
     x = tool_positions(model, res.q) if len(res.t) else np.empty((0, 3))
     e = x_d - x
     norm = np.linalg.norm(e, axis=1)
-    header = (["t"] + [f"x_d{j}" for j in "xyz"] + [f"x{j}" for j in "xyz"] + [f"e{j}" for j in "xyz"]
-              + [f"q{j}" for j in range(1, n + 1)] + [f"qd{j}" for j in range(1, n + 1)]
-              + [f"tau{j}" for j in range(1, n + 1)] + ["energy"])
-    table = np.column_stack([res.t, x_d, x, e, res.q, res.qd, res.tau, res.energy]) if len(res.t) else \
-        np.empty((0, len(header)))
-    rows = [",".join(header)] + [",".join(repr(float(v)) for v in row) for row in table]
-    write_atomic(out / "run.csv", "\n".join(rows) + "\n")
+    from ..io.runs import run_for, write_run
+    extra = {f"x_d{j}": x_d[:, k] for k, j in enumerate("xyz")}
+    extra.update({f"x{j}": x[:, k] for k, j in enumerate("xyz")})
+    extra.update({f"e{j}": e[:, k] for k, j in enumerate("xyz")})
+    extra["energy"] = res.energy
+    write_run(out / "run.csv", run_for(robot, res.t, res.q, res.qd, res.qdd, res.tau), extra=extra,
+              comments=["task-space run: x_d, x, e = x_d - x are the tool position, reference and error (m)"])
     settled = res.t >= 2 * ramp
     summary = {
         "robot": robot.name, "controller": "task-space", "plant": args.plant,
