@@ -124,6 +124,37 @@ def test_drawn_chain_equals_pinocchio_forward_kinematics(name):
         check_drawing(fig, robot, pinocchio_pose(model, frame_ids, kinds, q), scale)
 
 
+def check_tool(fig, T_tool, scale):
+    """The tool triad starts at the tool frame's origin along its axes."""
+    got = drawn(fig)
+    for k, letter in enumerate("xyz"):
+        seg = got[f"tool {letter}"].reshape(2, 3)
+        assert_close(seg[0], T_tool[:3, 3], rtol=1e-12, what=f"tool origin ({letter})", floor=scale)
+        d = (seg[1] - seg[0]) / np.linalg.norm(seg[1] - seg[0])
+        assert_close(d, T_tool[:3, k], rtol=1e-12, what=f"tool axis {letter}")
+
+
+def test_drawn_tool_frame_of_a_robot_file_equals_pinocchio(tmp_path):
+    """A robot file's tool key (xyz, rpy from link frame n): Pinocchio's frame at tip_n · tool,
+    the rotation from Pinocchio's own rpyToMatrix."""
+    from importlib.resources import files
+    text = (files("krondyn.robots") / "paper-3link.yaml").read_text()
+    path = tmp_path / "arm.yaml"
+    path.write_text(text + "\ntool: {xyz: [0.05, -0.02, 0.03], rpy: [0.1, 0.2, 0.3]}\n")
+    robot = load(str(path))
+    model, frame_ids = pinocchio_of_description(robot)
+    tip = chain_numbers(robot).links[-1].tip
+    tool = pin.SE3(tip[:3, :3].copy(), tip[:3, 3].copy()) * pin.SE3(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3),
+                                                                     np.array([0.05, -0.02, 0.03]))
+    fid = model.addFrame(pin.Frame("tool", robot.n, tool, pin.FrameType.OP_FRAME))
+    data = model.createData()
+    q = np.array([0.4, -1.1, 2.0])
+    pin.framesForwardKinematics(model, data, q)
+    fig = draw_robot(robot, q)
+    check_tool(fig, data.oMf[fid].homogeneous, 1.0)
+    check_drawing(fig, robot, pinocchio_pose(model, frame_ids, ["revolute"] * 3, q), 1.0)
+
+
 @pytest.mark.parametrize("which", ["panda", "ur5"])
 def test_drawn_urdf_chain_equals_pinocchio_urdf_parser(which):
     if which == "panda":
@@ -138,7 +169,12 @@ def test_drawn_urdf_chain_equals_pinocchio_urdf_parser(which):
     for _ in range(3):
         q = rng.uniform(-np.pi, np.pi, robot.n)
         fig = draw_robot(robot, q)
-        check_drawing(fig, robot, pinocchio_pose(model, frame_ids, kinds, pin_config(model, q)), 1.0)
+        qp = pin_config(model, q)
+        check_drawing(fig, robot, pinocchio_pose(model, frame_ids, kinds, qp), 1.0)
+        if tip is not None:     # the tool frame: the --tip link behind fixed joints
+            data = model.createData()
+            pin.framesForwardKinematics(model, data, qp)
+            check_tool(fig, data.oMf[model.getFrameId(tip)].homogeneous, 1.0)
 
 
 def test_pose_checks_the_state():

@@ -11,7 +11,9 @@ r"""The chain drawn in 3D: link frames, joint axes, centres of mass, the tool fr
   along ``axis_i`` through this frame's origin (Pinocchio's ``oMi``);
 * the joint axes :math:`R_{0,i}\,P_i^{-1} a_i` (unit vectors);
 * the centres of mass :math:`p^0_{C_i} = T_{0,i}\,r_{C_i}` (eq. 17; drawn for links with mass);
-* the tool frame, where the model has one (``fk(q, link="tool")``).
+* the tool frame :math:`T_{0,n}\,T_{n,\mathrm{tool}}` (the robot's ``tool``:
+  a robot file's ``tool:`` key, a URDF's ``--tip`` link behind fixed joints;
+  ``fk(q, link="tool")`` with a compiled model).
 
 :func:`draw_robot` draws it with matplotlib: the links as segments through
 the frame origins in chain order (base, joint 1, frame 1, joint 2, …, frame n,
