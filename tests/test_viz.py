@@ -223,17 +223,17 @@ def test_show_bad_input_is_one_line(argv, message, tmp_path, monkeypatch):
 
 
 def test_simulate_animate_writes_gif_and_html(tmp_path):
-    argv = ["simulate", "paper-3link", "--controller", "computed-torque", "--duration", "0.3", "--sample", "0.01",
+    argv = ["simulate", "paper-3link", "--controller", "computed-torque", "--duration", "0.2", "--sample", "0.02",
             "--quiet", "--output", str(tmp_path)]
     code, _, err = run(argv + ["--animate"])
     assert code == 0, err
     im = _image(tmp_path / "animation.gif")
-    assert im.format == "GIF" and im.n_frames == 31          # every sample (31 ≤ the 120-frame bound)
+    assert im.format == "GIF" and im.n_frames == 11          # every sample (11 ≤ the 120-frame bound)
     assert _ink(im) > 0.01
     code, _, err = run(argv + ["--animate", "html"])
     assert code == 0, err
     page = (tmp_path / "animation.html").read_text()
-    assert page.startswith("<!DOCTYPE html>") and page.count("data:image/jpeg;base64") == 31
+    assert page.startswith("<!DOCTYPE html>") and page.count("data:image/jpeg;base64") == 11
     assert json.loads((tmp_path / "summary.json").read_text())["success"]
 
 
