@@ -247,8 +247,12 @@ def _task_space(args, robot, model, plant, friction, out, progress):
     for option, value in (("--radius", args.radius), ("--period", args.period)):
         if not (math.isfinite(value) and value > 0):
             raise KrondynError(f"{option}: must be positive, got {value}")
-    q0 = (np.array(SineReference.default(robot).amplitude) if args.q0 is None
-          else parse_state(args.q0, n, "--q0"))
+    if args.q0 is None:     # the middle of each joint's range where the robot file gives one, else a_i of --reference sin
+        amp = SineReference.default(robot).amplitude
+        q0 = np.array([sum(link.limits.position) / 2 if link.limits is not None and link.limits.position
+                       else a for link, a in zip(robot.links, amp)])
+    else:
+        q0 = parse_state(args.q0, n, "--q0")
     qd0 = parse_state(args.qd0, n, "--qd0")
     x0 = tool_positions(model, q0)[0]
     ramp = min(0.5, args.period / 4)
