@@ -272,12 +272,13 @@ def _task_space(args, robot, model, plant, friction, out, progress):
     e = x_d - x
     norm = np.linalg.norm(e, axis=1)
     from ..io.runs import run_for, write_run
-    extra = {f"x_d{j}": x_d[:, k] for k, j in enumerate("xyz")}
-    extra.update({f"x{j}": x[:, k] for k, j in enumerate("xyz")})
-    extra.update({f"e{j}": e[:, k] for k, j in enumerate("xyz")})
+    extra = {f"tool_ref_{j}": x_d[:, k] for k, j in enumerate("xyz")}
+    extra.update({f"tool_{j}": x[:, k] for k, j in enumerate("xyz")})
+    extra.update({f"tool_e_{j}": e[:, k] for k, j in enumerate("xyz")})
     extra["energy"] = res.energy
     write_run(out / "run.csv", run_for(robot, res.t, res.q, res.qd, res.qdd, res.tau), extra=extra,
-              comments=["task-space run: x_d, x, e = x_d - x are the tool position, reference and error (m)"])
+              comments=["task-space run: tool_ref, tool, tool_e = tool_ref - tool: the tool position's "
+                        "reference, value and error in the base frame (m)"])
     settled = res.t >= 2 * ramp
     summary = {
         "robot": robot.name, "controller": "task-space", "plant": args.plant,
