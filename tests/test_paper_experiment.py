@@ -145,8 +145,9 @@ def test_cli_simulate_errors(tmp_path, capsys):
     bad.write_text("t,q1,q2,q3\n0,0,0,0\n0.1,0,x,0\n")
     code, _ = _sim(tmp_path, "paper-3link", "--controller", "feedforward", "--reference", str(bad))
     assert code == 2 and f"{bad}: line 3, column 3 (q2): 'x' is not a number" in capsys.readouterr().err
-    code, _ = _sim(tmp_path, "paper-3link", "--controller", "feedforward", "--duration", "-1")
-    assert code == 2 and "--duration" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:       # refused while parsing the options
+        _sim(tmp_path, "paper-3link", "--controller", "feedforward", "--duration", "-1")
+    assert exit_.value.code == 2 and "--duration" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         _sim(tmp_path, "paper-3link", "--controller", "bang-bang")
 

@@ -326,7 +326,10 @@ def test_compile_with_free_inertial_agrees_with_the_regressor():
 def run(argv):
     out, err = io.StringIO(), io.StringIO()
     with redirect_stdout(out), redirect_stderr(err):
-        code = main(argv)
+        try:
+            code = main(argv)
+        except SystemExit as exc:      # an option refused while parsing (exit status 2)
+            code = exc.code
     return code, out.getvalue(), err.getvalue()
 
 
