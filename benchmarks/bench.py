@@ -11,6 +11,10 @@
    (warm: a new process), and peak memory of the 7-DOF compile.
 4. Operation counts of the generated PUMA 560 code, beside Armstrong, Khatib
    & Burdick (1986).
+5. Task space and derivatives, Panda: tau_derivatives, qdd_derivatives,
+   jacobian, fk, jacobian_dot_qd against Pinocchio (one state), a batch of
+   tau_derivatives against a Python loop over computeRNEADerivatives, and the
+   cold compile with derivatives (``--section derivatives`` runs only this).
 
 Candidates are timed in rounds; in each round every candidate runs once
 (a block of calls of about --block seconds), so that load on the machine
@@ -339,6 +343,134 @@ def derivation_and_compile(max_n, cache_dir):
     return rows
 
 
+# --------------------------------------------------------------------------- 5. task space and derivatives
+
+_DERIV_CHILD = r"""
+import json, sys, time, warnings
+warnings.simplefilter("ignore")
+import numpy as np
+t0 = time.perf_counter()
+import krondyn
+robot = krondyn.load("panda")
+m = krondyn.compile(robot, "c", cache_dir=sys.argv[1], quiet=True)
+t1 = time.perf_counter()
+m.tau_derivatives(np.zeros(7), np.zeros(7), np.zeros(7))
+t2 = time.perf_counter()
+print(json.dumps({"compile": t1 - t0, "derivatives": t2 - t1, "total": t2 - t0}))
+"""
+
+
+def derivatives_bench(rounds, block, N, batch_rounds, cache_dir):
+    """Panda, one state: krondyn's tau_derivatives, qdd_derivatives, jacobian, fk,
+    jacobian_dot_qd against Pinocchio's computeRNEADerivatives, computeABADerivatives,
+    computeFrameJacobian (LOCAL_WORLD_ALIGNED), framesForwardKinematics and
+    forwardKinematics + getFrameClassicalAcceleration; a batch of N tau_derivatives
+    against a Python loop over computeRNEADerivatives; cold compile with derivatives."""
+    import pinocchio as pin
+    from krondyn.chain import chain_numbers
+    from krondyn.robot import substitute
+    from krondyn.validate.pinocchio import build_model
+
+    robot = krondyn.load("panda")
+    n = robot.n
+    chain = chain_numbers(robot)
+    pm = build_model(chain)
+    T = chain.links[-1].tip @ np.array([[float(x) for x in row] for row in substitute(robot).tool])
+    fid = pm.addFrame(pin.Frame("tool", n, 0, pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()), pin.FrameType.OP_FRAME))
+    pdata = pm.createData()
+    kc = krondyn.compile(robot, "c", cache_dir=cache_dir, quiet=True)
+    kc.fk(np.zeros(n))                           # build the task-space and derivative module
+    rng = np.random.default_rng(5)
+    q, qd, qdd = (rng.uniform(-1, 1, n) for _ in range(3))
+    tau = kc.tau(q, qd, qdd)
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    zero = np.zeros(n)
+
+    def pin_jdot():
+        pin.forwardKinematics(pm, pdata, q, qd, zero)
+        pin.updateFramePlacement(pm, pdata, fid)
+        return pin.getFrameClassicalAcceleration(pm, pdata, fid, LWA)
+    cands = {
+        "krondyn-c tau_derivatives": lambda: kc.tau_derivatives(q, qd, qdd),
+        "pinocchio computeRNEADerivatives": lambda: pin.computeRNEADerivatives(pm, pdata, q, qd, qdd),
+        "krondyn-c qdd_derivatives": lambda: kc.qdd_derivatives(q, qd, tau),
+        "pinocchio computeABADerivatives": lambda: pin.computeABADerivatives(pm, pdata, q, qd, tau),
+        "krondyn-c jacobian": lambda: kc.jacobian(q),
+        "pinocchio computeFrameJacobian": lambda: pin.computeFrameJacobian(pm, pdata, q, fid, LWA),
+        "krondyn-c fk": lambda: kc.fk(q),
+        "pinocchio framesForwardKinematics": lambda: pin.framesForwardKinematics(pm, pdata, q),
+        "krondyn-c jacobian_dot_qd": lambda: kc.jacobian_dot_qd(q, qd),
+        "pinocchio classical acceleration": pin_jdot,
+        "krondyn-c tau": lambda: kc.tau(q, qd, qdd),
+        "krondyn-c linearize": lambda: kc.linearize(q, qd, tau),
+    }
+    print(f"  derivatives: panda ({len(cands)} candidates, {rounds} rounds) ...", flush=True)
+    single = interleaved(cands, rounds, block)
+    Q, QD, QDD = (rng.uniform(-1, 1, (N, n)) for _ in range(3))
+
+    def loop():
+        for k in range(N):
+            pin.computeRNEADerivatives(pm, pdata, Q[k], QD[k], QDD[k])
+    times = {"krondyn-c batch": [], "pinocchio loop": []}
+    for _ in range(batch_rounds):
+        t0 = time.perf_counter()
+        kc.tau_derivatives(Q, QD, QDD)
+        times["krondyn-c batch"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        loop()
+        times["pinocchio loop"].append(time.perf_counter() - t0)
+    batch = {k: statistics.median(v) for k, v in times.items()}
+    print("  derivatives: cold compile with derivatives (new process, empty cache) ...", flush=True)
+    root = Path(cache_dir).parent / "deriv-cold"
+    res = subprocess.run([sys.executable, "-c", _DERIV_CHILD, str(root)], capture_output=True, text=True,
+                         cwd=str(ROOT))
+    if res.returncode != 0:
+        raise RuntimeError(res.stderr)
+    cold = json.loads(res.stdout.strip().splitlines()[-1])
+    from krondyn.codegen.extras import extra_programs
+    from krondyn.codegen.prepare import prepare
+    ops = {}
+    for name in ("puma560", "panda"):
+        r = krondyn.load(name)
+        progs = extra_programs(prepare(r, None))
+        ops[name] = {k: progs[k].ops()["total"] for k in ("kin", "dtau", "fk", "fkd")}
+    return {"single": single, "batch": batch, "N": N, "cold": cold, "ops": ops}
+
+
+def derivatives_report(res) -> str:
+    s, b = res["single"], res["batch"]
+    rows = [("tau_derivatives", "krondyn-c tau_derivatives", "pinocchio computeRNEADerivatives"),
+            ("qdd_derivatives", "krondyn-c qdd_derivatives", "pinocchio computeABADerivatives"),
+            ("jacobian (tool)", "krondyn-c jacobian", "pinocchio computeFrameJacobian"),
+            ("fk (all links)", "krondyn-c fk", "pinocchio framesForwardKinematics"),
+            ("jacobian_dot_qd", "krondyn-c jacobian_dot_qd", "pinocchio classical acceleration")]
+    L = ["<!-- derivatives -->", "## Task space and derivatives (Panda)", "",
+         "One state from Python, interleaved rounds in one process, median µs per call (Pinocchio: the "
+         "model built by `krondyn.validate.pinocchio` from the same numbers, with a tool frame; "
+         "`pinocchio classical acceleration` = forwardKinematics(q, qd, 0) + updateFramePlacement + "
+         "getFrameClassicalAcceleration).", "",
+         "| quantity | krondyn C | Pinocchio | ratio | target |", "|---|---|---|---|---|"]
+    for label, k, p in rows:
+        target = "≤ 1.0× (aim 0.5×)" if label.startswith(("tau_", "qdd_", "jacobian (")) else "—"
+        L.append(f"| {label} | {fmt(s[k])} | {fmt(s[p])} | {s[k] / s[p]:.2f}× | {target} |")
+    L += ["", f"For scale: krondyn `tau` {fmt(s['krondyn-c tau'])} µs, `linearize` (A, B from "
+          f"qdd_derivatives) {fmt(s['krondyn-c linearize'])} µs.", "",
+          f"Batch of {res['N']:,} states: `tau_derivatives` {b['krondyn-c batch'] * 1e3:.1f} ms "
+          f"({b['krondyn-c batch'] / res['N'] * 1e6:.3f} µs per state) against a Python loop over "
+          f"`computeRNEADerivatives` {b['pinocchio loop'] * 1e3:.0f} ms: "
+          f"**{b['pinocchio loop'] / b['krondyn-c batch']:.1f}×** (target ≥ 5×).", "",
+          f"Cold compile of the Panda with derivatives (new process, empty cache): `compile` "
+          f"{res['cold']['compile']:.1f} s (M, C, g, τ, q̈ only), then the first `tau_derivatives` call "
+          f"builds the task-space and derivative module in {res['cold']['derivatives']:.1f} s; "
+          f"{res['cold']['total']:.1f} s in all (target < 30 s).", "",
+          "Operation counts of the generated programs (after CSE, values folded in):", "",
+          "| robot | kin (shared) | dtau (∂τ/∂q, ∂τ/∂q̇) | fk | fkd (fk + ż, ȯ) |", "|---|---|---|---|---|"]
+    for name, o in res["ops"].items():
+        L.append(f"| {name} | {o['kin']} | {o['dtau']} | {o['fk']} | {o['fkd']} |")
+    L += ["<!-- /derivatives -->", ""]
+    return "\n".join(L)
+
+
 # --------------------------------------------------------------------------- 4. operation counts
 
 def op_counts(robot):
@@ -517,6 +649,8 @@ def main(argv=None):
     ap.add_argument("--batch-rounds", type=int, default=None, help="rounds for batches (default 3)")
     ap.add_argument("--max-n", type=int, default=7, help="largest n for derivation/compile times (2..7)")
     ap.add_argument("--output", default=str(ROOT / "docs" / "benchmarks.md"), help="markdown report to write")
+    ap.add_argument("--section", choices=["all", "derivatives"], default="all",
+                    help="derivatives: run only section 5 and replace it in --output")
     ap.add_argument("--notes", default=str(HERE / "notes.md"),
                     help="markdown appended to the report (analysis of the figures), if the file exists")
     args = ap.parse_args(argv)
@@ -528,6 +662,21 @@ def main(argv=None):
     load0 = load_average()
     mach = machine()
     print(f"krondyn benchmarks on {mach.get('cpu')} ({mach['cores']} cores); load {load0}", flush=True)
+    if args.section == "derivatives":
+        with tempfile.TemporaryDirectory(prefix="krondyn-bench-") as tmp:
+            res = derivatives_bench(args.rounds, args.block, args.batch, args.batch_rounds, Path(tmp) / "cache")
+        section = derivatives_report(res) + f"\nLoad average {load0} before, {load_average()} after.\n"
+        out = Path(args.output)
+        text = out.read_text() if out.exists() else ""
+        a, b = text.find("<!-- derivatives -->"), text.find("<!-- /derivatives -->")
+        if a >= 0 and b >= 0:
+            end = text.find("\n", text.find("\n", b) + 1)
+            text = text[:a] + section + text[end + 1 if end >= 0 else len(text):]
+        else:
+            text = text.rstrip("\n") + "\n\n" + section
+        out.write_text(text)
+        print(section)
+        return 0
     rob = robots()
     with tempfile.TemporaryDirectory(prefix="krondyn-bench-") as tmp:
         cache_dir = Path(tmp) / "cache"
@@ -537,10 +686,13 @@ def main(argv=None):
         batch = batches(rob, args.batch, args.batch_rounds, cache_dir)
         print("3. derivation and compile", flush=True)
         comp = derivation_and_compile(args.max_n, Path(tmp) / "compile")
+        print("5. task space and derivatives", flush=True)
+        deriv = derivatives_bench(args.rounds, args.block, args.batch, args.batch_rounds, cache_dir)
     print("4. operation counts", flush=True)
     ops = op_counts(rob["puma560"])
     load1 = load_average()
     text, targets = report(mach, load0, load1, single, batch, comp, ops, args, time.perf_counter() - t_start)
+    text += "\n" + derivatives_report(deriv)
     notes = Path(args.notes)
     if notes.exists():
         text += "\n" + notes.read_text()
