@@ -188,8 +188,20 @@ def run(args):
         out = Path(args.output)
         try:
             out.mkdir(parents=True, exist_ok=True)
+        except FileExistsError:
+            raise KrondynError(f"--output: {out} exists and is not a directory") from None
         except OSError as exc:
             raise KrondynError(f"--output: cannot create {out}: {exc.strerror or exc}") from None
-        write_report(ident, out, robot=robot)
-        write_atomic(out / "report.json", json.dumps(rep, indent=1) + "\n")
+        if not out.is_dir():
+            raise KrondynError(f"--output: {out} is not a directory")
+        try:
+            write_report(ident, out, robot=robot)
+            write_atomic(out / "report.json", json.dumps(rep, indent=1) + "\n")
+        except OSError as exc:
+            raise KrondynError(f"--output: cannot write into {out}: {exc.strerror or exc}") from None
+    if ident.consistent is not None and not ident.fit.get("success", False):
+        import sys
+        print(f"krondyn: error: the physically consistent fit failed: {ident.fit.get('message')}", file=sys.stderr)
+        return 1
     return 0
+
