@@ -197,3 +197,12 @@ def test_help_shows_signatures_and_docstrings():
     assert str(inspect.signature(fast.jacobian)) == "(q, link='tool', *, params=None)"
     assert "LOCAL_WORLD_ALIGNED" in fast.jacobian.__doc__
     assert "Coulomb" in fast.tau_derivatives.__doc__
+
+
+def test_help_of_krondyn_compile_shows_its_signature_and_parameters():
+    import inspect
+    sig = inspect.signature(krondyn.compile)
+    assert list(sig.parameters)[:3] == ["robot", "backend", "free"]
+    assert sig.parameters["method"].kind is inspect.Parameter.KEYWORD_ONLY
+    doc = inspect.getdoc(krondyn.compile)
+    assert "Parameters" in doc and "Returns" in doc and "NumericModel" in doc
