@@ -209,3 +209,33 @@ def test_cli_eval_and_derive_include_task_space_and_derivatives():
     assert_close(num(sym["T_0_3"]), data.oMf[frames[2]].homogeneous, rtol=1e-12, floor=1.0)
     assert_close(num(sym["J_tool"]), pin.computeFrameJacobian(model, data, qa, frames[-1], LWA), rtol=1e-12,
                  floor=1.0)
+
+
+def test_convert_keeps_the_tool_frame_both_ways():
+    """Robot file → YAML → robot keeps `tool`; → URDF (a fixed joint to a link
+    `tool`) → robot gives the same tool frame (checked numerically with fk and, for the
+    URDF, with Pinocchio's own parser)."""
+    import yaml
+    from krondyn.chain import chain_numbers, link_transforms
+    from krondyn.io.convert import robot_to_urdf, robot_to_yaml
+    from krondyn.io.urdf import robot_from_urdf_string
+    data = dict(name="tooled", convention="standard", gravity=[0, 0, -9.81],
+                tool={"xyz": [0.05, -0.02, 0.12], "rpy": [0.3, -0.2, 0.9]},
+                links=[dict(joint="revolute", a=0.5, alpha="pi/2", mass=2.0, com=[-0.2, 0, 0], inertia=[0.1, 0.2, 0.2]),
+                       dict(joint="revolute", d=0.2, a=0.3, alpha=-0.4, mass=1.5, com=[-0.1, 0.02, 0],
+                            inertia=[0.02, 0.03, 0.04, 0.001, -0.002, 0.003])])
+    robot = robot_from_mapping(data)
+    back = robot_from_mapping(yaml.safe_load(robot_to_yaml(robot)))
+    # (convert writes xyz, rpy recovered from the rotation: exact to round-off)
+    assert_close(numbers(back.tool), numbers(robot.tool), rtol=1e-15, floor=1.0)
+    text = robot_to_urdf(robot)
+    assert 'name="tool_joint" type="fixed"' in text
+    urdf = robot_from_urdf_string(text)
+    model = pin.buildModelFromXML(text)
+    data_ = model.createData()
+    for q, _, _ in random_states(2, 4, seed=9):
+        T_ours = link_transforms(chain_numbers(robot), q)[-1] @ numbers(robot.tool)
+        T_back = link_transforms(chain_numbers(urdf), q)[-1] @ numbers(urdf.tool)
+        assert_close(T_back, T_ours, rtol=1e-12, floor=1.0)
+        pin.framesForwardKinematics(model, data_, pin_config(model, q))
+        assert_close(data_.oMf[model.getFrameId("tool")].homogeneous, T_ours, rtol=1e-12, floor=1.0)
