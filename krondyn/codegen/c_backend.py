@@ -14,11 +14,14 @@ per translation unit, linked into one shared object):
     (``KD_W`` states per call, one per lane: 8 with AVX-512, 4 with AVX,
     else 2), used for batches;
 ``kd_module.c``
-    the Python type ``Kernel`` (its runtime parameters, friction constants)
-    with METH_FASTCALL methods ``M, C, g, MCg, tau, qdd, Mdot, dM_dq,
-    friction``; each takes one state, shape (n,), or a batch, shape (N, n)
-    (any array-like; float64 C-contiguous arrays are read in place), checks
-    shapes and finiteness, and runs the batch loop in C with the GIL released.
+    the packaged glue ``templates/common.c`` + ``module.c`` (or ``extra.c``)
+    + ``tail.c``: the Python type ``Kernel`` (its runtime parameters, friction
+    constants) with METH_FASTCALL methods ``M, C, g, MCg, tau, qdd, Mdot,
+    dM_dq, friction`` (the extra module, built on first use: ``fk, jacobian,
+    jacobian_dot_qd, tau_derivatives, qdd_derivatives``); each takes one
+    state, shape (n,), or a batch, shape (N, n) (any array-like; float64
+    C-contiguous arrays are read in place), checks shapes and finiteness, and
+    runs the batch loop in C with the GIL released.
 
 Flags: ``-O2 -ffp-contract=off`` (no fused multiply-adds, so a batch gives
 the same bits as a loop over single states) and ``-march=native`` where the
@@ -41,6 +44,7 @@ from pathlib import Path
 import symengine as se
 
 from ..errors import KrondynError
+from .emit import scalar_kernel, used_symbols
 from .printers import C, C_VECTOR, to_source
 from .program import Program
 
@@ -187,52 +191,46 @@ def emit_kernel(prog: Program, name: str, *, vector: bool, static: bool = False)
     args = kernel_args(prog.name)
     head = "static " if static else "KD_HIDDEN "
     if not vector:
-        from .emit import scalar_kernel
         return scalar_kernel(prog, name, args, "c", head=head)
     sym = _spell(prog, vector)
     params = [f"const double *restrict {a}" if a == "p" else f"const kd_v *restrict {a}" for a in args]
     params.append("kd_v *restrict out")
     lines = [f"{head}void {name}({', '.join(params)})", "{"]
-    used = set()
-    for _, e in prog.temps:
-        used |= e.free_symbols
-    for e in prog.outputs:
-        used |= e.free_symbols
+    used = used_symbols(prog)
     for a in args:
         if not any(prog.symbols.get(s, ("", 0))[0] == a for s in used):
             lines.append(f"    (void){a};")
-    if vector:
-        vsyms = _vector_symbols(prog)
+    vsyms = _vector_symbols(prog)
 
-        def is_vec(e):
-            return bool(e.free_symbols & vsyms)
-        # sin/cos pairs of one argument: one kv_sincos call
-        trig = {}
-        for s, e in prog.temps:
-            if isinstance(e, (se.sin, se.cos)) and is_vec(e):
-                trig.setdefault(e.args[0], {})[type(e).__name__] = s
-        done = set()
-        for s, e in prog.temps:
-            if s in done:
+    def is_vec(e):
+        return bool(e.free_symbols & vsyms)
+    # sin/cos pairs of one argument: one kv_sincos call
+    trig = {}
+    for s, e in prog.temps:
+        if isinstance(e, (se.sin, se.cos)) and is_vec(e):
+            trig.setdefault(e.args[0], {})[type(e).__name__] = s
+    done = set()
+    for s, e in prog.temps:
+        if s in done:
+            continue
+        if isinstance(e, (se.sin, se.cos)) and is_vec(e):
+            pair = trig[e.args[0]]
+            if "sin" in pair and "cos" in pair:
+                ts, tc = sym(pair["sin"]), sym(pair["cos"])
+                lines.append(f"    kd_v {ts}, {tc}; kv_sincos({to_source(e.args[0], C, sym)}, &{ts}, &{tc});")
+                done.update(pair.values())
                 continue
-            if isinstance(e, (se.sin, se.cos)) and is_vec(e):
-                pair = trig[e.args[0]]
-                if "sin" in pair and "cos" in pair:
-                    ts, tc = sym(pair["sin"]), sym(pair["cos"])
-                    lines.append(f"    kd_v {ts}, {tc}; kv_sincos({to_source(e.args[0], C, sym)}, &{ts}, &{tc});")
-                    done.update(pair.values())
-                    continue
-            if is_vec(e):
-                src = to_source(e, C_VECTOR, sym, scalar_lang=C, is_vector=is_vec)
-                lines.append(f"    const kd_v {sym(s)} = {src};")
-            else:
-                lines.append(f"    const double {sym(s)} = {to_source(e, C, sym)};")
-        for j, e in enumerate(prog.outputs):
-            if is_vec(e):
-                src = to_source(e, C_VECTOR, sym, scalar_lang=C, is_vector=is_vec)
-            else:
-                src = f"kv_splat({to_source(e, C, sym)})"
-            lines.append(f"    out[{j}] = {src};")
+        if is_vec(e):
+            src = to_source(e, C_VECTOR, sym, scalar_lang=C, is_vector=is_vec)
+            lines.append(f"    const kd_v {sym(s)} = {src};")
+        else:
+            lines.append(f"    const double {sym(s)} = {to_source(e, C, sym)};")
+    for j, e in enumerate(prog.outputs):
+        if is_vec(e):
+            src = to_source(e, C_VECTOR, sym, scalar_lang=C, is_vector=is_vec)
+        else:
+            src = f"kv_splat({to_source(e, C, sym)})"
+        lines.append(f"    out[{j}] = {src};")
     lines.append("}")
     return "\n".join(lines)
 
