@@ -90,6 +90,7 @@ class NumericModel:
         self.n = int(kernel.n if hasattr(kernel, "n") else info["n"])
         self._extra_request = extra
         self._extra = None
+        self._A0 = None               # linearize's constant part
         # Fast path: the compiled kernel's methods (which carry these methods'
         # signatures and docstrings) become instance attributes, so that a call
         # costs one C call with no Python frame in between.
@@ -401,8 +402,11 @@ class NumericModel:
         dq, dqd, minv = self.qdd_derivatives(q, qd, tau, params=params)
         n = self.n
         lead = dq.shape[:-2]
-        A = np.zeros(lead + (2 * n, 2 * n))
-        A[..., :n, n:] = np.eye(n)
+        if self._A0 is None:
+            A0 = np.zeros((2 * n, 2 * n))
+            A0[:n, n:] = np.eye(n)
+            self._A0 = A0
+        A = np.broadcast_to(self._A0, lead + (2 * n, 2 * n)).copy()
         A[..., n:, :n] = dq
         A[..., n:, n:] = dqd
         B = np.zeros(lead + (2 * n, n))
