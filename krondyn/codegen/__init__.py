@@ -306,7 +306,16 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     Raises
     ------
     KrondynError
-        Bad *free* names, parameters without values, a bad option.
+        Bad *free* names, parameters without values, a bad option;
+        :class:`~krondyn.errors.LimitError` for generated source over the size
+        limit (``docs/security.md``).
+
+    Warns
+    -----
+    CompilerWarning
+        No C compiler, or the build failed or ran past its time limit: NumPy is used.
+    CacheWarning
+        The cache cannot be written: the model is built in a temporary directory.
 
     Examples
     --------
