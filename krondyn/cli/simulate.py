@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..errors import printable
 
 from . import robot_arguments
-from .bounds import MAX_SAMPLES
+from .bounds import MAX_SAMPLES, float_in
 
 PLANTS = ("krondyn", "pinocchio", "mujoco")
 
@@ -24,7 +24,8 @@ def add_parser(sub, name):
     p.add_argument("--reference", default="sin", metavar="sin|FILE.csv",
                    help="'sin': a_i (1 - cos 2 pi t) as the paper's eq. (73) (a = 1, 0.75, 0.5, 0.5, ... rad); "
                         "or a run file with columns t,q1..qn[,qd1..qdn[,qdd1..qddn]] (e.g. from krondyn excite)")
-    p.add_argument("--duration", type=float, default=2.0, metavar="T", help="simulated time in s (default 2)")
+    p.add_argument("--duration", type=float_in(0, 1e6, open_lo=True), default=2.0, metavar="T",
+                   help="simulated time in s (default 2)")
     p.add_argument("--output", "-o", required=True, metavar="DIR", help="directory for the plots, CSV and JSON")
     p.add_argument("--plant", choices=PLANTS, default="krondyn",
                    help="what the controller drives: krondyn's forward dynamics (default), Pinocchio ABA, "
@@ -36,9 +37,10 @@ def add_parser(sub, name):
     p.add_argument("--q0", metavar="Q1,...,QN", help="initial q (default: the reference at t = 0)")
     p.add_argument("--qd0", metavar="QD1,...", help="initial qd (default: the reference's at t = 0)")
     p.add_argument("--method", default="DOP853", help="solve_ivp method (default DOP853)")
-    p.add_argument("--rtol", type=float, default=1e-10, help="solve_ivp rtol (default 1e-10)")
-    p.add_argument("--atol", type=float, default=1e-10, help="solve_ivp atol (default 1e-10)")
-    p.add_argument("--sample", type=float, default=1e-3, metavar="DT",
+    p.add_argument("--rtol", type=float_in(0, 1, open_lo=True), default=1e-10, help="solve_ivp rtol (default 1e-10)")
+    p.add_argument("--atol", type=float_in(0, 1e6, open_lo=True), default=1e-10,
+                   help="solve_ivp atol (default 1e-10)")
+    p.add_argument("--sample", type=float_in(1e-6, 1e6), default=1e-3, metavar="DT",
                    help=f"sample interval in s (default 1e-3; at most {MAX_SAMPLES} samples in all)")
     p.add_argument("--friction", choices=["auto", "on", "off"], default="auto",
                    help="whether the controller adds the model's joint friction (robots with actuators). "
