@@ -22,10 +22,9 @@ from .robot import Robot, substitute
 from .robots import builtin_names
 
 
-def compile(robot, backend=None, free=None, **options):
-    """A fast numeric model (C or NumPy) of *robot*; see :func:`krondyn.codegen.compile`."""
-    from .codegen import compile as _compile  # imported on first use: keeps `import krondyn` cheap
-    return _compile(robot, backend, free, **options)
+# krondyn.compile is the code generator's own function (its signature and docstring for
+# help()); importing krondyn.codegen costs ~3 ms: the backends themselves load on first use.
+from .codegen import compile
 
 # Imported eagerly: NumPy and SymEngine only at import time; SciPy on the first call.
 # No public name here is also the name of a module of the package (tests/test_layout.py).

@@ -142,3 +142,14 @@ def test_paper_figures_name_runs_without_underscores(tmp_path, monkeypatch):
             assert "_" not in _outside_math(t), t
     assert "τ (N m)" in figures["torques.png"]
     assert any(t.startswith("MuJoCo RK4, torque held per step") for t in figures["tracking.png"])
+
+
+def test_help_of_compile_shows_its_signature_and_docstring():
+    import inspect
+    import pydoc
+    sig = inspect.signature(krondyn.compile)
+    assert {"robot", "backend", "free", "method", "cse", "cache", "cache_dir", "quiet"} <= set(sig.parameters)
+    assert sig.parameters["method"].kind is inspect.Parameter.KEYWORD_ONLY
+    text = pydoc.render_doc(krondyn.compile, renderer=pydoc.plaintext)
+    for part in ("Parameters", "backend : {", "method : {\"spatial\", \"closed-form\"}", "Returns", "NumericModel"):
+        assert part in text, part
