@@ -92,5 +92,5 @@ def test_derive_of_70_symbolic_parameters_does_not_convert():
     assert M._full is None and C._full is None and not M._entries and not C._entries
     e = M[6, 6]
     assert set(M._entries) == {(6, 6)} and M._full is None
-    # M77 of the Panda: the last link's own Izz term plus its rotor-free terms; Izz7 enters linearly
-    assert sp.diff(e, sp.Symbol("Izz7")) == 1
+    # M77 of the Panda: the last link's own Izz term plus its rotor-free terms; I7zz enters linearly
+    assert sp.diff(e, sp.Symbol("I7zz")) == 1
