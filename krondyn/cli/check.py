@@ -5,6 +5,7 @@ construction (labelled so), symbolically where affordable (n ≤ 4, exact coeffi
 from __future__ import annotations
 
 from . import robot_arguments
+from .bounds import SEED, int_in
 
 #: relative tolerance of the agreement with Pinocchio
 PIN_TOL = 1e-9
@@ -16,8 +17,9 @@ def add_parser(sub, name):
                                   "(Mdot - 2C skew, (52) = Christoffel), symbolically for n <= 4 with exact "
                                   "coefficients")
     robot_arguments(p)
-    p.add_argument("--states", type=int, default=20, help="random states to sample (default 20)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--states", type=int_in(1, 100_000), default=20,
+                   help="random states to sample (default 20, at most 100000)")
+    p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--no-symbolic", action="store_true", help="skip the symbolic identities")
     return p
 

@@ -121,6 +121,11 @@ class SineReference(Reference):
         return a * (1 - c), a * w * s, a * w * w * c
 
 
+#: largest |t|, |q|, |qd|, |qdd| in a reference (rad, m, s): beyond it the spline's
+#: derivatives and the controller's torques overflow (docs/security.md)
+MAX_REFERENCE_VALUE = 1e6
+
+
 @dataclass(frozen=True)
 class CsvReference(Reference):
     """A reference from samples: times t (strictly increasing) and q (and
@@ -199,6 +204,12 @@ def read_reference_csv(path, n: int | None = None, *, robot=None) -> CsvReferenc
     run = read_run(path, robot, n=n)
     if run.qdd is not None and run.qd is None:
         raise ReferenceFileError(f"{run.source}: qdd columns need qd columns")
+    for name in ("t", "q", "qd", "qdd"):
+        a = getattr(run, name)
+        if a is not None and a.size and float(np.max(np.abs(a))) > MAX_REFERENCE_VALUE:
+            raise ReferenceFileError(f"{run.source}: {name}: a value is out of range (|value| <= "
+                                     f"{MAX_REFERENCE_VALUE:g}; the spline's derivatives and the torques "
+                                     "would overflow)")
     def tuples(a):
         return None if a is None else tuple(map(tuple, a))
     return CsvReference(t=tuple(run.t), q=tuples(run.q), qd=tuples(run.qd), qdd=tuples(run.qdd), source=run.source)
