@@ -44,6 +44,8 @@ __all__ = ["Run", "DataError", "read_run", "write_run", "Identification", "Valid
 
 #: Weight of the pull towards the prior in the consistent fit (relative to χ² units).
 PRIOR_WEIGHT = 1e-6
+#: The consistent fit counts the torque noise as at least this fraction of each joint's RMS torque.
+NOISE_FLOOR = 1e-6
 
 #: A run file is malformed or does not fit the robot (the one error class of :mod:`krondyn.io.runs`).
 DataError = RunFileError
@@ -310,6 +312,11 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     fit = {}
     if consistent:
         Lw = Rw * scale[None, :]                             # ‖Lw (θ_b − θ̂)‖² = χ² − χ²_min
+        # near noise-free data (simulations) the χ² units are so large that the interior point's
+        # Newton steps lose all precision: count the noise as at least 1e-6 of each joint's RMS torque
+        rel = sigma / np.maximum(np.sqrt(np.mean(tau ** 2, axis=0)), 1e-300)
+        if rel.max() < NOISE_FLOOR:
+            Lw = Lw * (rel.max() / NOISE_FLOOR)
         cons_std, fit = _consistent(reg, base, Lw, theta_ls, prior, constraint)
         cons_b = base.K @ cons_std
     fitted = W @ theta_ls
