@@ -176,11 +176,18 @@ def test_simulate_tracks_an_excitation_and_identify_takes_its_run(tmp_path):
     traj = read_run(tmp_path / "traj.csv", n=3)
     assert np.abs(run.q[-1] - traj.q[-1]).max() < 1e-6                   # tracked
     code, out, err = run_cli(["identify", "paper-3link", "--data", str(tmp_path / "sim" / "run.csv"),
-                              "--no-consistent", "--format", "json"])
+                              "--format", "json", "--output", str(tmp_path / "rep")])
     assert code == 0, err
     rep = json.loads(out)
     truth, ls = np.array(rep["truth"], float), np.array(rep["ls"], float)
     assert np.abs(ls - truth).max() <= 1e-6 * np.abs(truth).max()       # noise-free: exact
+    # the consistent fit converges on noise-free data too, to the (consistent) truth
+    cons = rep["consistent"]
+    assert cons["fit"]["success"], cons["fit"]
+    assert np.abs(np.array(cons["base"]) - truth).max() <= 1e-4 * np.abs(truth).max()
+    md = (tmp_path / "rep" / "report.md").read_text()
+    assert "The robot has no actuators: no friction terms were identified." in md and rep["friction"] == []
+    assert "`I1yy - 0.0361*m2 + I2yy - 0.065*m3 + I3yy`" in md            # the symbolic base parameters
     # a run of another robot is refused, naming both
     code, _, err = run_cli(["identify", "planar2r", "--data", str(tmp_path / "sim" / "run.csv")])
     assert code == 2 and err.count("\n") == 1
