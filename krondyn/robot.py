@@ -24,7 +24,49 @@ from functools import cached_property
 import symengine as se
 
 __all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
-           "Transform", "IDENTITY"]
+           "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "parameter_name", "split_name"]
+
+# --- One naming scheme for per-link parameters (docs/conventions.md) ------------------------
+# The quantity, the link number, then the axes: m1, c1x, I1xx, h2y, IO3xz, Jm4. The same names
+# are used by free="inertial" (krondyn.compile, export), the regressor's standard parameters and
+# the built-in robot files.
+
+#: The ten inertial parameters of link i about its centre of mass, as a robot file gives them:
+#: mass, centre of mass r_C in link frame i, inertia tensor I_C (axes of frame i).
+COM_FIELDS = (("m", ""), ("c", "x"), ("c", "y"), ("c", "z"), ("I", "xx"), ("I", "yy"), ("I", "zz"),
+              ("I", "xy"), ("I", "xz"), ("I", "yz"))
+#: The ten standard parameters of link i, linear in the dynamics (the regressor's θ): mass, first
+#: moment h = m r_C, inertia tensor I_O about the origin of frame i (I_O = I_C + m S(r_C)ᵀS(r_C)).
+STANDARD_FIELDS = (("m", ""), ("h", "x"), ("h", "y"), ("h", "z"), ("IO", "xx"), ("IO", "yy"), ("IO", "zz"),
+                   ("IO", "xy"), ("IO", "xz"), ("IO", "yz"))
+#: The motor-side actuator parameters of link i: rotor inertia, viscous, Coulomb Tc⁺ and Tc⁻.
+ACTUATOR_FIELDS = (("Jm", ""), ("B", ""), ("Tcp", ""), ("Tcn", ""))
+
+
+def parameter_name(quantity: str, i: int, axes: str = "") -> str:
+    """The name of a per-link parameter: ``parameter_name("I", 2, "xy") == "I2xy"``.
+
+    Examples
+    --------
+    >>> [parameter_name(q, 1, a) for q, a in COM_FIELDS[:5]]
+    ['m1', 'c1x', 'c1y', 'c1z', 'I1xx']
+    """
+    return f"{quantity}{i}{axes}"
+
+
+def split_name(name: str) -> tuple[str, int, str] | None:
+    """The inverse of :func:`parameter_name`: ``"IO3xz"`` → ``("IO", 3, "xz")``; None for a
+    name not of that form.
+
+    Examples
+    --------
+    >>> split_name("IO3xz"), split_name("Tcp2"), split_name("l1x2")
+    (('IO', 3, 'xz'), ('Tcp', 2, ''), None)
+    """
+    import re
+    m = re.match(r"^([A-Za-z]+?)([1-9][0-9]*)(x|y|z|xx|yy|zz|xy|xz|yz|)$", name)
+    return None if m is None else (m.group(1), int(m.group(2)), m.group(3))
+
 
 Expr = se.Basic
 #: A homogeneous transform as a 4×4 tuple of tuples of expressions.
@@ -177,6 +219,59 @@ class Robot:
         for row in self.tool:
             yield from row
 
+    def fields(self):
+        """Yield ``(field, expression)`` for every expression of the description, with the
+        field named as in a robot file (``links[2].mass``, ``links[1].d``, ``gravity[2]``)."""
+        for k, e in enumerate(self.gravity):
+            yield f"gravity[{k}]", e
+        for i, link in enumerate(self.links, 1):
+            where = f"links[{i}]"
+            if link.dh is not None:
+                for key in ("theta", "d", "a", "alpha"):
+                    yield f"{where}.{key}", getattr(link.dh, key)
+            else:
+                for row in link.origin:
+                    for e in row:
+                        yield f"{where}.origin", e
+                for e in link.axis:
+                    yield f"{where}.axis", e
+            yield f"{where}.mass", link.inertial.mass
+            for e in link.inertial.com:
+                yield f"{where}.com", e
+            for e in link.inertial.inertia:
+                yield f"{where}.inertia", e
+            if link.actuator is not None:
+                a = link.actuator
+                for key, e in (("gear_ratio", a.gear_ratio), ("rotor_inertia", a.rotor_inertia),
+                               ("viscous", a.viscous), ("coulomb", a.coulomb[0]), ("coulomb", a.coulomb[1])):
+                    yield f"{where}.actuator.{key}", e
+        for row in self.tool:
+            for e in row:
+                yield "tool", e
+
+    def where_used(self, name: str) -> tuple[str, ...]:
+        """The fields whose expressions use the parameter *name*, in file order, each once.
+
+        >>> import krondyn
+        >>> krondyn.load("planar2r").where_used("l2")
+        ('links[2].a', 'links[2].com', 'links[2].inertia')
+        """
+        out: list[str] = []
+        for field, e in self.fields():
+            if field not in out and any(str(s) == name for s in e.free_symbols):
+                out.append(field)
+        return tuple(out)
+
+    def describe_missing(self, names=None) -> str:
+        """``"no value for m3 (used in links[3].mass, links[3].inertia)"`` for the parameters
+        in *names* (default :attr:`free_symbols`) — the text of a missing-value error."""
+        names = self.free_symbols if names is None else names
+        parts = []
+        for name in names:
+            used = self.where_used(str(name))
+            parts.append(f"{name} (used in {', '.join(used)})" if used else str(name))
+        return "no value for " + "; ".join(parts)
+
     def canonical(self) -> str:
         """A text that identifies the description exactly (for hashing)."""
         parts = [f"name={self.name}", f"gravity={list(map(str, self.gravity))}",
@@ -238,6 +333,12 @@ def substitute(robot: Robot, values: dict[str, float] | None = None, *, keep=())
     keep : iterable of str, keyword-only
         Names that stay symbolic (runtime inputs, e.g. for identification).
 
+    Returns
+    -------
+    Robot
+
+    Notes
+    -----
     Numbers replace names only; exact constants such as ``pi/2`` stay exact, so
     ``cos(-pi/2)`` is 0 and not 6e-17.
     """
