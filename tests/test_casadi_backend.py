@@ -184,3 +184,32 @@ def test_argument_errors(models):
     with pytest.raises(krondyn.StateError, match="qd: expected shape"):
         k.C(np.zeros((3, 2)), np.zeros((4, 2)))
     assert "CasadiModel" in repr(k)
+
+
+def _example(name):
+    import runpy
+    from pathlib import Path
+    return runpy.run_path(str(Path(__file__).resolve().parents[1] / "examples" / name), run_name="example")
+
+
+def test_panda_point_to_point_example_shortened_reaches_the_goal_on_pinocchio():
+    """examples/casadi_panda_p2p.py with 20 intervals: IPOPT converges within the
+    URDF's limits, and its torques, open loop on Pinocchio, end within 1e-4 rad."""
+    ex = _example("casadi_panda_p2p.py")
+    out = ex["solve"](intervals=20)
+    assert out["status"] == "Solve_Succeeded"
+    lim_q, lim_qd, lim_tau = out["limits"]
+    n = out["U"].shape[0]
+    assert np.all(np.abs(out["U"]) <= lim_tau[:, None] * (1 + 1e-9))
+    assert np.all(np.abs(out["X"][n:]) <= lim_qd[:, None] * (1 + 1e-9))
+    assert np.all((out["X"][:n] >= lim_q[:, :1] - 1e-9) & (out["X"][:n] <= lim_q[:, 1:] + 1e-9))
+    res = out["sim"]
+    assert res.success and res.plant == "pinocchio"
+    assert out["goal_error"] < 1e-4
+    assert np.abs(res.q[0] - ex["Q_START"]).max() == 0 and np.abs(res.q[-1] - ex["Q_GOAL"]).max() < 1e-4
+    assert np.abs(res.qd[-1]).max() < 1e-3                  # at rest at the goal
+
+
+@pytest.mark.slow
+def test_panda_point_to_point_example_runs():
+    assert _example("casadi_panda_p2p.py")["main"]([]) == 0

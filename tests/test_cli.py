@@ -98,12 +98,16 @@ def test_console_script_and_module_entry_point():
 
 
 def test_examples_run(capsys):
+    # the optimal-control examples (casadi_*, jax_*) run in tests/test_casadi_backend.py
+    # and tests/test_jax_backend.py (shortened, and in full as slow tests)
     for path in sorted((ROOT / "examples").glob("*.py")):
+        if path.name.startswith(("casadi_", "jax_")):
+            continue
         runpy.run_path(str(path), run_name="__main__")
     assert "M22 =" in capsys.readouterr().out
 
 
 def test_import_is_cheap():
-    code = "import sys, krondyn; bad = [m for m in ('scipy', 'matplotlib', 'pinocchio', 'mujoco') if m in sys.modules]; print(bad)"
+    code = "import sys, krondyn; bad = [m for m in ('scipy', 'matplotlib', 'pinocchio', 'mujoco', 'jax', 'casadi') if m in sys.modules]; print(bad)"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.stdout.strip() == "[]", proc.stdout + proc.stderr
