@@ -263,3 +263,32 @@ def test_exported_module_runs_without_krondyn(tmp_path, models):
     assert_close(vals[:6], c.tau(q, qd, qdd), rtol=1e-12, what="tau")
     assert_close(vals[6:42], c.M(q).ravel(), rtol=1e-12, what="M")
     assert_close(vals[42:], qdd, rtol=1e-10, what="qdd")
+
+
+def _example(name):
+    import runpy
+    from pathlib import Path
+    return runpy.run_path(str(Path(__file__).resolve().parents[1] / "examples" / name), run_name="example")
+
+
+def test_paper_arm_shooting_example_shortened():
+    """examples/jax_paper_arm.py with 30 RK4 steps: the gradient through the
+    lax.scan rollout equals central differences of the loss, L-BFGS reaches the
+    goal, and the torques replayed open loop on the C model (DOP853) follow."""
+    ex = _example("jax_paper_arm.py")
+    out = ex["solve"](steps=30, maxiter=300)
+    assert out["goal_error"] < 1e-3 and out["final_speed"] < 1e-2
+    assert out["sim"].success and out["sim_vs_rollout"] < 1e-4
+    z = out["z"] + 0.01 * np.random.default_rng(0).normal(size=out["z"].shape)
+    _, grad = out["value_and_grad"](z)
+    loss = out["loss_fn"]
+    for k in (0, 17, 50, 89):
+        e = np.zeros_like(z)
+        e[k] = 1e-6
+        fd = (float(loss(z + e)) - float(loss(z - e))) / 2e-6
+        assert abs(float(grad[k]) - fd) <= 1e-6 * max(abs(fd), 1.0), (k, float(grad[k]), fd)
+
+
+@pytest.mark.slow
+def test_paper_arm_shooting_example_runs():
+    assert _example("jax_paper_arm.py")["main"]([]) == 0
