@@ -280,8 +280,11 @@ def test_paper_arm_shooting_example_shortened():
     assert out["goal_error"] < 1e-3 and out["final_speed"] < 1e-2
     assert out["sim"].success and out["sim_vs_rollout"] < 1e-4
     z = out["z"] + 0.01 * np.random.default_rng(0).normal(size=out["z"].shape)
-    _, grad = out["value_and_grad"](z)
-    loss = out["loss_fn"]
+    vg = out["value_and_grad"]                  # jitted once by the example
+    _, grad = vg(z)
+
+    def loss(x):
+        return vg(x)[0]
     for k in (0, 17, 50, 89):
         e = np.zeros_like(z)
         e[k] = 1e-6
