@@ -217,8 +217,11 @@ def _module_build(backend, programs, prepared, module, build_dir, _, version):
     write = {"jax": jax_source, "casadi": casadi_source}[backend]
     robot = prepared.robot
     has_friction = any(link.actuator is not None for link in robot.links)
+    from .extras import extra_programs
+    from .jax_backend import revolute_flags
     text = write(programs, n=robot.n, m=len(prepared.free), robot_name=robot.name, version=version,
-                 param_names=prepared.free, has_friction=has_friction)
+                 param_names=prepared.free, has_friction=has_friction,
+                 extra=extra_programs(prepared), revolute=revolute_flags(robot))
     target = build_dir / f"{module}.py"
     target.write_text(text, encoding="utf-8")
     return {"file": target.name}

@@ -35,7 +35,7 @@ True
 """
 from __future__ import annotations
 
-from ..errors import StateError
+from ..errors import KrondynError, StateError
 from .escape import python_text
 from .jax_backend import _programs_used, floats_literal, kernel_args, kernel_source, names_literal
 from .printers import Language
@@ -49,7 +49,7 @@ CASADI = Language("casadi", {"sin": "_ca.sin", "cos": "_ca.cos", "tan": "_ca.tan
 
 def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
                   param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
-                  header: list[str] | None = None) -> str:
+                  header: list[str] | None = None, extra: dict | None = None, revolute=()) -> str:
     """The source of the CasADi module of a model (arguments as
     :func:`krondyn.codegen.jax_backend.jax_source`)."""
     nk = dict(programs["kin"].groups)["k"]
@@ -81,9 +81,17 @@ def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: s
     for name in names:
         lines.append(kernel_source(programs[name], CASADI, f"_{name}", "_stack", zero_out="_ca.SX(0, 1)"))
         lines += ["", ""]
-    lines.append("KERNELS = {" + ", ".join(f"'{k}': _{k}" for k in names) + "}")
-    lines.append("KERNEL_ARGS = {" + ", ".join(f"'{k}': {kernel_args(programs[k])!r}" for k in names) + "}")
-    lines += ["", "", _FUNCTIONS]
+    extra = extra or {}
+    xnames = _programs_used(extra)
+    for name in xnames:
+        lines.append(kernel_source(extra[name], CASADI, f"_x_{name}", "_stack", zero_out="_ca.SX(0, 1)"))
+        lines += ["", ""]
+    lines.append("KERNELS = {" + ", ".join([f"'{k}': _{k}" for k in names] + [f"'x_{k}': _x_{k}" for k in xnames]) + "}")
+    lines.append("KERNEL_ARGS = {" + ", ".join([f"'{k}': {kernel_args(programs[k])!r}" for k in names]
+                                               + [f"'x_{k}': {kernel_args(extra[k])!r}" for k in xnames]) + "}")
+    lines.append(f"REVOLUTE = ({''.join(('True' if r else 'False') + ', ' for r in revolute)})")
+    lines.append(f"HAS_TASK = {({'fk', 'fkd', 'dtau', 'kin', 'M', 'tau'} <= set(xnames))}")
+    lines += ["", "", _FUNCTIONS, "", _TASK]
     return "\n".join(lines) + "\n"
 
 
@@ -164,7 +172,7 @@ def functions():
     p = _ca.SX.sym("p", NP)
     e = expressions(q, qd, qdd, tau, p)
     F = _ca.Function
-    return {
+    out = {
         "M": F("M", [q, p], [e["M"]], ["q", "p"], ["M"]),
         "C": F("C", [q, qd, p], [e["C"]], ["q", "qd", "p"], ["C"]),
         "g": F("g", [q, p], [e["g"]], ["q", "p"], ["g"]),
@@ -176,13 +184,87 @@ def functions():
         "dM_dq": F("dM_dq", [q, p], [e["dM_dq"]], ["q", "p"], ["dM_dq"]),
         "friction": F("friction", [qd, p], [e["friction"]], ["qd", "p"], ["friction"]),
     }
+    if HAS_TASK:
+        out.update(task_functions(N + 1))
+        out.update(derivative_functions())
+    return out
+'''
+
+_TASK = '''def _jac(buf, link):
+    base = 12 * (N + 1)
+    pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
+    z = [buf[base + 3 * j:base + 3 * j + 3] for j in range(N)]
+    o = [buf[base + 3 * N + 3 * j:base + 3 * N + 3 * j + 3] for j in range(N)]
+    last = min(link, N)
+    cols = []
+    for j in range(N):
+        if j >= last:
+            cols.append(_ca.SX.zeros(6, 1))
+        elif REVOLUTE[j]:
+            cols.append(_ca.vertcat(_ca.cross(z[j], pos - o[j]), z[j]))
+        else:
+            cols.append(_ca.vertcat(z[j], _ca.SX.zeros(3, 1)))
+    return _ca.horzcat(*cols), pos, z, o, last
+
+
+def task_functions(link):
+    """fk (the 4 x 4 T_0_link), jacobian (6 x N) and jacobian_dot_qd (6) of frame *link* (1..N, N + 1 the tool)."""
+    q, qd = _ca.SX.sym("q", N), _ca.SX.sym("qd", N)
+    p = _ca.SX.sym("p", NP)
+    buf = _x_fk(q, p)
+    a = 12 * (link - 1)
+    T = _ca.vertcat(_ca.horzcat(_ca.reshape(buf[a:a + 9], 3, 3).T, buf[a + 9:a + 12]), _ca.DM([[0, 0, 0, 1]]))
+    J = _jac(buf, link)[0]
+    bufd = _x_fkd(q, qd, p)
+    Jd, pos, z, o, last = _jac(bufd, link)
+    base = 12 * (N + 1) + 6 * N
+    zd = [bufd[base + 3 * j:base + 3 * j + 3] for j in range(N)]
+    od = [bufd[base + 3 * N + 3 * j:base + 3 * N + 3 * j + 3] for j in range(N)]
+    pd = _ca.mtimes(Jd[:3, :], qd)
+    acc = _ca.SX.zeros(6, 1)
+    for k in range(last):
+        if REVOLUTE[k]:
+            acc = acc + _ca.vertcat(_ca.cross(zd[k], pos - o[k]) + _ca.cross(z[k], pd - od[k]), zd[k]) * qd[k]
+        else:
+            acc = acc + _ca.vertcat(zd[k], _ca.SX.zeros(3, 1)) * qd[k]
+    F = _ca.Function
+    return {"fk": F("fk", [q, p], [T], ["q", "p"], ["T"]),
+            "jacobian": F("jacobian", [q, p], [J], ["q", "p"], ["J"]),
+            "jacobian_dot_qd": F("jacobian_dot_qd", [q, qd, p], [acc], ["q", "qd", "p"], ["Jdot_qd"])}
+
+
+def derivative_functions():
+    """tau_derivatives (dtau/dq, dtau/dqd) and qdd_derivatives (dqdd/dq, dqdd/dqd, dqdd/dtau)."""
+    q, qd, qdd, tau = (_ca.SX.sym(s, N) for s in ("q", "qd", "qdd", "tau"))
+    p = _ca.SX.sym("p", NP)
+
+    def dtau(q, qd, qdd):
+        d = _x_dtau(_x_kin(q, p), qd, qdd, p)
+        dq, dqd = _mat(d[:N * N]), _mat(d[N * N:])
+        if HAS_FRICTION:
+            dqd = dqd + _ca.diag(_x_friction(p)[:N])
+        return dq, dqd
+    F = _ca.Function
+    k = _x_kin(q, p)
+    M = _sym(_x_M(k, p))
+    b = _x_tau(k, qd, _ca.SX.zeros(N, 1), p) + _friction_of(qd, p)
+    a = _cho_solve(M, tau - b)
+    dq, dqd = dtau(q, qd, a)
+    sol = lambda B: _ca.horzcat(*[_cho_solve(M, B[:, c]) for c in range(N)])
+    return {"tau_derivatives": F("tau_derivatives", [q, qd, qdd, p], list(dtau(q, qd, qdd)),
+                                 ["q", "qd", "qdd", "p"], ["dtau_dq", "dtau_dqd"]),
+            "qdd_derivatives": F("qdd_derivatives", [q, qd, tau, p], [sol(-dq), sol(-dqd), sol(_ca.SX.eye(N))],
+                                 ["q", "qd", "tau", "p"], ["dqdd_dq", "dqdd_dqd", "dqdd_dtau"])}
 '''
 
 #: method → (state argument names, number of outputs)
 _SIGNATURES = {"M": ("q",), "C": ("q", "qd"), "g": ("q",), "MCg": ("q", "qd"), "tau": ("q", "qd", "qdd"),
                "qdd": ("q", "qd", "tau"), "Mdot": ("q", "qd"), "dM_dq": ("q",), "friction": ("qd",),
                "bias": ("q", "qd")}
-_VECTORS = {"g", "tau", "qdd", "friction", "bias"}
+_SIGNATURES.update({"fk": ("q",), "jacobian": ("q",), "jacobian_dot_qd": ("q", "qd"),
+                    "tau_derivatives": ("q", "qd", "qdd"), "qdd_derivatives": ("q", "qd", "tau")})
+_VECTORS = {"g", "tau", "qdd", "friction", "bias", "jacobian_dot_qd"}
+_TUPLES = {"MCg", "tau_derivatives", "qdd_derivatives"}
 
 
 class CasadiModel:
@@ -253,10 +335,10 @@ class CasadiModel:
             raise StateError(f"{fn}: params: expected {len(self.free)} values (the names in free)")
         return p
 
-    def _call(self, fn, values, params):
+    def _call(self, fn, values, params, f=None):
         import casadi as ca
         import numpy as np
-        f = self.functions[fn]
+        f = f if f is not None else self.functions[fn]
         p = self._p(fn, params)
         if any(isinstance(v, (ca.SX, ca.MX)) for v in values) or isinstance(p, (ca.SX, ca.MX)):
             out = f(*values, p)
@@ -276,13 +358,13 @@ class CasadiModel:
             res = tuple(self._shape(fn, np.array(o), None, k) for k, o in enumerate(outs))
         else:
             N = arrays[0].shape[0]
-            key = (fn, N)
+            key = (f.name(), id(f), N)
             if key not in self._maps:
                 self._maps[key] = f.map(N)
             out = self._maps[key](*[a.T for a in arrays], p)
             outs = out if isinstance(out, tuple) else (out,)
             res = tuple(self._shape(fn, np.array(o), N, k) for k, o in enumerate(outs))
-        return res if fn == "MCg" else res[0]
+        return res if fn in _TUPLES else res[0]
 
     @staticmethod
     def _shape(fn, a, N, k):
@@ -335,10 +417,57 @@ class CasadiModel:
         """Joint friction G²B q̇ + |G|Tc±."""
         return self._call("friction", (qd,), params)
 
+    # ---- task space and derivatives (as the NumericModel's methods of the same names)
+    def _frame(self, fn, link, default):
+        from .jax_backend import JaxModel
+        return JaxModel._link(self, fn, link, default)
+
+    def _task_function(self, fn, link):
+        if "tau_derivatives" not in self.functions:
+            raise KrondynError(f"{fn}: this CasADi module was generated without the task-space programs")
+        if link == self.n + 1:
+            return self.functions[fn]
+        key = ("task", link)
+        if key not in self._maps:
+            self._maps[key] = self.module.task_functions(link)
+        return self._maps[key][fn]
+
+    def fk(self, q, link=None, *, params=None):
+        """Frames T_0_i (eq. 15): (4, 4) for one link or "tool"; link=None stacks the n link frames (n, 4, 4)."""
+        import numpy as np
+        if link is None:
+            frames = [self.fk(q, i, params=params) for i in range(1, self.n + 1)]
+            if any(not isinstance(f, np.ndarray) for f in frames):
+                return frames
+            return np.stack(frames, axis=-3)
+        which = self._frame("fk", link, self.n + 1)
+        return self._call("fk", (q,), params, f=self._task_function("fk", which))
+
+    def jacobian(self, q, link="tool", *, params=None):
+        """Geometric Jacobian (eq. 23–24) of a frame's origin, rows [linear; angular]; (6, n)."""
+        which = self._frame("jacobian", link, self.n + 1)
+        return self._call("jacobian", (q,), params, f=self._task_function("jacobian", which))
+
+    def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
+        """J̇ q̇ of a frame's origin; (6,)."""
+        which = self._frame("jacobian_dot_qd", link, self.n + 1)
+        return self._call("jacobian_dot_qd", (q, qd), params, f=self._task_function("jacobian_dot_qd", which))
+
+    def tau_derivatives(self, q, qd, qdd, *, params=None):
+        """(∂τ/∂q, ∂τ/∂q̇), each (n, n)."""
+        return self._call("tau_derivatives", (q, qd, qdd), params)
+
+    def qdd_derivatives(self, q, qd, tau, *, params=None):
+        """(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹), each (n, n)."""
+        return self._call("qdd_derivatives", (q, qd, tau), params)
+
 
 def export_files(programs, n, m, ident, header, has_friction, *, prepared, version) -> dict:
     """``krondyn export --lang casadi``: ``<ident>_casadi.py``, the module
     (``functions()``) with the robot's parameter values as ``PARAMS``."""
+    from .extras import extra_programs
+    from .jax_backend import revolute_flags
     text = casadi_source(programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
-                         params=prepared.defaults, has_friction=has_friction, header=header)
+                         params=prepared.defaults, has_friction=has_friction, header=header,
+                         extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot))
     return {f"{ident}_casadi.py": text}

@@ -132,7 +132,7 @@ def _programs_used(programs: dict) -> list[str]:
 
 def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
                param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
-               header: list[str] | None = None) -> str:
+               header: list[str] | None = None, extra: dict | None = None, revolute=()) -> str:
     """The source of the JAX module of a model.
 
     Parameters
@@ -148,6 +148,13 @@ def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str,
         every call passes ``p``.
     header : list of str, optional
         Extra docstring lines, already escaped (:func:`krondyn.codegen.escape.python_text`).
+    extra : dict of str → Program, optional
+        The task-space and derivative programs
+        (:func:`krondyn.codegen.extras.extra_programs`), written as kernels
+        ``_x_<name>``; with them the module has ``fk``, ``jacobian``,
+        ``jacobian_dot_qd``, ``tau_derivatives`` and ``qdd_derivatives``.
+    revolute : sequence of bool
+        Per joint, whether it is revolute (the Jacobian's columns).
     """
     nk = dict(programs["kin"].groups)["k"]
     title = f"krondyn {python_text(version)}: JAX dynamics of \"{python_text(robot_name)}\" (n = {n}); generated, do not edit."
@@ -185,9 +192,18 @@ def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str,
     for name in names:
         lines.append(kernel_source(programs[name], JAX, f"_{name}", "_stack", zero_out="_jnp.zeros(0)"))
         lines += ["", ""]
-    lines.append("KERNELS = {" + ", ".join(f"'{k}': _{k}" for k in names) + "}")
-    lines.append("KERNEL_ARGS = {" + ", ".join(f"'{k}': {kernel_args(programs[k])!r}" for k in names) + "}")
+    extra = extra or {}
+    xnames = _programs_used(extra)
+    for name in xnames:
+        lines.append(kernel_source(extra[name], JAX, f"_x_{name}", "_stack", zero_out="_jnp.zeros(0)"))
+        lines += ["", ""]
+    lines.append("KERNELS = {" + ", ".join([f"'{k}': _{k}" for k in names] + [f"'x_{k}': _x_{k}" for k in xnames]) + "}")
+    lines.append("KERNEL_ARGS = {" + ", ".join([f"'{k}': {kernel_args(programs[k])!r}" for k in names]
+                                               + [f"'x_{k}': {kernel_args(extra[k])!r}" for k in xnames]) + "}")
+    lines.append(f"REVOLUTE = ({''.join(('True' if r else 'False') + ', ' for r in revolute)})")
     lines += ["", "", _METHODS]
+    if {"fk", "fkd", "dtau", "kin", "M", "tau"} <= set(xnames):
+        lines += ["", _TASK_METHODS]
     return "\n".join(lines) + "\n"
 
 
@@ -265,6 +281,86 @@ def dM_dq(q, p=PARAMS):
     cs = _jax.vmap(lambda e: _C(k, e, p).reshape(N, N))(_jnp.eye(N, dtype=_jnp.result_type(q, float)))
     d = cs + _jnp.swapaxes(cs, 1, 2)
     return _jnp.transpose(d, (1, 2, 0)).reshape(N, N * N)
+'''
+
+
+_TASK_METHODS = '''
+def _frames(buf):
+    """Rotations (N+1, 3, 3) and origins (N+1, 3) of the link frames 1..N and the tool."""
+    t = buf[:12 * (N + 1)].reshape(N + 1, 12)
+    return t[:, :9].reshape(N + 1, 3, 3), t[:, 9:]
+
+
+def fk(q, link=0, p=PARAMS):
+    """T_0_i (eq. 15): link=0 every link frame (N, 4, 4); 1..N that link's; N + 1 the tool frame (4, 4)."""
+    R, o = _frames(_x_fk(q, _p(p)))
+    T = _jnp.concatenate([_jnp.concatenate([R, o[:, :, None]], axis=2),
+                          _jnp.broadcast_to(_jnp.asarray([0.0, 0.0, 0.0, 1.0], dtype=R.dtype), (N + 1, 1, 4))], axis=1)
+    return T[:N] if link == 0 else T[link - 1]
+
+
+def _jac(buf, link):
+    base = 12 * (N + 1)
+    z = buf[base:base + 3 * N].reshape(N, 3)
+    o = buf[base + 3 * N:base + 6 * N].reshape(N, 3)
+    pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
+    last = min(link, N)
+    zero = _jnp.zeros(3, dtype=buf.dtype)
+    cols = []
+    for j in range(N):
+        if j >= last:
+            cols.append(_jnp.zeros(6, dtype=buf.dtype))
+        elif REVOLUTE[j]:
+            cols.append(_jnp.concatenate([_jnp.cross(z[j], pos - o[j]), z[j]]))
+        else:
+            cols.append(_jnp.concatenate([z[j], zero]))
+    return _jnp.stack(cols, axis=1), pos, z, o, last
+
+
+def jacobian(q, link=N + 1, p=PARAMS):
+    """Geometric Jacobian (eq. 23-24) of frame *link* (1..N, N + 1 the tool), rows [linear; angular], (6, N)."""
+    return _jac(_x_fk(q, _p(p)), link)[0]
+
+
+def jacobian_dot_qd(q, qd, link=N + 1, p=PARAMS):
+    """Jdot qd of frame *link*: its origin's classical acceleration at qdd = 0, (6,)."""
+    buf = _x_fkd(q, qd, _p(p))
+    J, pos, z, o, last = _jac(buf, link)
+    base = 12 * (N + 1) + 6 * N
+    zd = buf[base:base + 3 * N].reshape(N, 3)
+    od = buf[base + 3 * N:base + 6 * N].reshape(N, 3)
+    pd = J[:3] @ qd
+    out = _jnp.zeros(6, dtype=buf.dtype)
+    for k in range(last):
+        if REVOLUTE[k]:
+            lin = _jnp.cross(zd[k], pos - o[k]) + _jnp.cross(z[k], pd - od[k])
+            out = out + _jnp.concatenate([lin, zd[k]]) * qd[k]
+        else:
+            out = out + _jnp.concatenate([zd[k], _jnp.zeros(3, dtype=buf.dtype)]) * qd[k]
+    return out
+
+
+def tau_derivatives(q, qd, qdd, p=PARAMS):
+    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (viscous friction on the diagonal)."""
+    p = _p(p)
+    d = _x_dtau(_x_kin(q, p), qd, qdd, p)
+    dq, dqd = d[:N * N].reshape(N, N), d[N * N:].reshape(N, N)
+    if HAS_FRICTION:
+        dqd = dqd + _jnp.diag(_x_friction(p)[:N])
+    return dq, dqd
+
+
+def qdd_derivatives(q, qd, tau_, p=PARAMS):
+    """(dqdd/dq, dqdd/dqd, dqdd/dtau = M^-1), each (N, N), by solves with the Cholesky factor of M."""
+    p = _p(p)
+    k = _x_kin(q, p)
+    c = _jsl.cho_factor(_sym(_x_M(k, p)), lower=True)
+    b = _x_tau(k, qd, _jnp.zeros_like(qd), p)
+    if HAS_FRICTION:
+        b = b + friction(qd, p)
+    a = _jsl.cho_solve(c, tau_ - b)
+    dq, dqd = tau_derivatives(q, qd, a, p)
+    return _jsl.cho_solve(c, -dq), _jsl.cho_solve(c, -dqd), _jsl.cho_solve(c, _jnp.eye(N, dtype=a.dtype))
 '''
 
 
@@ -408,6 +504,61 @@ class JaxModel:
         """Joint friction G²B q̇ + |G|Tc±; shape (n,) or (N, n)."""
         return self._call("friction", ("qd",), (qd,), params)
 
+    # ---- task space and derivatives (as the NumericModel's methods of the same names)
+    def _link(self, fn, link, default):
+        n = self.n
+        if link is None:
+            return default
+        if isinstance(link, str):
+            if link == "tool":
+                return n + 1
+            raise StateError(f"{fn}: link: no frame {python_text(link[:60])!r}: expected an integer 1..{n} or 'tool'")
+        if isinstance(link, (bool, float)) or not hasattr(link, "__index__"):
+            raise StateError(f"{fn}: link: expected an integer 1..{n} or 'tool'")
+        v = link.__index__()
+        if not 1 <= v <= n:
+            raise StateError(f"{fn}: link: {v} is out of range: expected 1..{n} or 'tool'")
+        return v
+
+    def _task(self, fn, names, values, params, **static):
+        import functools
+        import jax
+        if not hasattr(self.module, fn):
+            raise KrondynError(f"{fn}: this JAX module was generated without the task-space programs")
+        states = self._states(fn, names, values)
+        p = self._p(fn, params)
+        f = functools.partial(getattr(self.module, fn), **static)
+        if states[0].ndim == 1:
+            return f(*states, p=p)
+        return jax.vmap(lambda *a: f(*a, p=p))(*states)
+
+    def fk(self, q, link=None, *, params=None):
+        """Frames T_0_i (eq. 15): (n, 4, 4) for link=None, (4, 4) for one link or "tool"; batches add a leading N."""
+        return self._task("fk", ("q",), (q,), params, link=self._link("fk", link, 0))
+
+    def jacobian(self, q, link="tool", *, params=None):
+        """Geometric Jacobian (eq. 23–24) of a frame's origin, rows [linear; angular] in the base frame; (6, n)."""
+        return self._task("jacobian", ("q",), (q,), params, link=self._link("jacobian", link, self.n + 1))
+
+    def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
+        """J̇ q̇ of a frame's origin (rows as :meth:`jacobian`); (6,)."""
+        return self._task("jacobian_dot_qd", ("q", "qd"), (q, qd), params,
+                          link=self._link("jacobian_dot_qd", link, self.n + 1))
+
+    def tau_derivatives(self, q, qd, qdd, *, params=None):
+        """(∂τ/∂q, ∂τ/∂q̇), each (n, n), from the generated derivative program."""
+        return self._task("tau_derivatives", ("q", "qd", "qdd"), (q, qd, qdd), params)
+
+    def qdd_derivatives(self, q, qd, tau, *, params=None):
+        """(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹), each (n, n), by Cholesky solves."""
+        return self._task("qdd_derivatives", ("q", "qd", "tau"), (q, qd, tau), params)
+
+
+def revolute_flags(robot) -> tuple[bool, ...]:
+    """Per joint, whether it is revolute."""
+    from ..robot import JointType
+    return tuple(link.joint is JointType.REVOLUTE for link in robot.links)
+
 
 def _doc_programs():
     """Programs of the planar 2R arm (for the doctests)."""
@@ -421,6 +572,8 @@ def _doc_programs():
 def export_files(programs, n, m, ident, header, has_friction, *, prepared, version) -> dict:
     """``krondyn export --lang jax``: ``<ident>_jax.py``, the module with the
     robot's parameter values as the default ``p`` (``PARAMS``)."""
+    from .extras import extra_programs
     text = jax_source(programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
-                      params=prepared.defaults, has_friction=has_friction, header=header)
+                      params=prepared.defaults, has_friction=has_friction, header=header,
+                      extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot))
     return {f"{ident}_jax.py": text}
