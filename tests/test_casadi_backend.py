@@ -213,3 +213,19 @@ def test_panda_point_to_point_example_shortened_reaches_the_goal_on_pinocchio():
 @pytest.mark.slow
 def test_panda_point_to_point_example_runs():
     assert _example("casadi_panda_p2p.py")["main"]([]) == 0
+
+
+@pytest.mark.parametrize("key", ["puma560", (2, 4)], ids=str)
+def test_task_space_and_derivatives_equal_the_c_backend(models, key):
+    from test_jax_backend import TASK
+    c, k = models(key)
+    Q, QD, QDD = (np.stack(x) for x in zip(*random_states(c.n, 3, seed=13)))
+    for name, m, kw in TASK + [("fk", 1, {"link": None})]:
+        args = (Q, QD, QDD)[:m]
+        for i in (None, 0):
+            a_args = args if i is None else tuple(a[i] for a in args)
+            ours, ref = getattr(k, name)(*a_args, **kw), getattr(c, name)(*a_args, **kw)
+            for a, b in zip(ours if isinstance(ref, tuple) else (ours,), ref if isinstance(ref, tuple) else (ref,)):
+                assert_close(a, b, rtol=1e-12, what=f"{key} {name} {kw} {i}")
+    q = ca.SX.sym("q", c.n)
+    assert isinstance(k.jacobian(q), ca.SX)

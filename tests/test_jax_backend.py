@@ -295,3 +295,35 @@ def test_paper_arm_shooting_example_shortened():
 @pytest.mark.slow
 def test_paper_arm_shooting_example_runs():
     assert _example("jax_paper_arm.py")["main"]([]) == 0
+
+
+TASK = [("fk", 1, {}), ("fk", 1, {"link": 2}), ("fk", 1, {"link": "tool"}), ("jacobian", 1, {}),
+        ("jacobian", 1, {"link": 1}), ("jacobian_dot_qd", 2, {}), ("jacobian_dot_qd", 2, {"link": 2}),
+        ("tau_derivatives", 3, {}), ("qdd_derivatives", 3, {})]
+
+
+@pytest.mark.parametrize("key", ["puma560", "stanford", (2, 4)], ids=str)
+def test_task_space_and_derivatives_equal_the_c_backend(models, key):
+    c, j = models(key)
+    Q, QD, QDD = (np.stack(x) for x in zip(*random_states(c.n, 3, seed=13)))
+    for name, k, kw in TASK:
+        args = (Q, QD, QDD)[:k]
+        ours, ref = getattr(j, name)(*args, **kw), getattr(c, name)(*args, **kw)
+        for a, b in zip(ours if isinstance(ref, tuple) else (ours,), ref if isinstance(ref, tuple) else (ref,)):
+            assert_close(a, b, rtol=1e-12, what=f"{key} {name} {kw}")
+        one = getattr(j, name)(*(a[0] for a in args), **kw)
+        ref1 = getattr(c, name)(*(a[0] for a in args), **kw)
+        for a, b in zip(one if isinstance(ref1, tuple) else (one,), ref1 if isinstance(ref1, tuple) else (ref1,)):
+            assert_close(a, b, rtol=1e-12, what=f"{key} {name} {kw} single")
+
+
+def test_jacfwd_tau_equals_the_analytic_tau_derivatives(models):
+    c, j = models("puma560")                 # with friction: viscous term on dtau/dqd
+    jac = jax.jacfwd(j.tau, argnums=(0, 1, 2))
+    for q, qd, qdd in random_states(6, 2, seed=17):
+        qd = qd + 0.1 * np.sign(qd)          # away from the Coulomb jump
+        dq, dv, da = jac(q, qd, qdd)
+        r_dq, r_dv = c.tau_derivatives(q, qd, qdd)
+        assert_close(dq, r_dq, rtol=1e-12, what="dtau/dq")
+        assert_close(dv, r_dv, rtol=1e-12, what="dtau/dqd")
+        assert_close(da, c.M(q), rtol=1e-12, what="dtau/dqdd = M")

@@ -1,0 +1,172 @@
+"""krondyn's JAX and CasADi backends against adam-robotics on the Panda URDF.
+
+Same process, measurements interleaved (A, B, A, B, ...; the minimum over
+rounds of each one's per-call time), float64:
+
+* JAX, ``jax.jit``, one state: M and C q̇ + g (krondyn: the M and τ(q, q̇, 0)
+  programs; adam: ``mass_matrix`` and ``bias_force``, fixed base);
+* JAX, ``jax.vmap`` under ``jax.jit``, a batch of 10⁵ states on the CPU, states/s,
+  and a Python loop over Pinocchio's ``crba`` + ``nonLinearEffects``;
+* CasADi, one ``casadi.Function`` call each for M and the bias C q̇ + g
+  (adam: ``mass_matrix_fun`` and ``bias_force_fun``).
+
+adam's functions are floating-base ((6 + n)² mass matrix); the fixed-base
+block is what krondyn computes. The URDF's two prismatic finger joints are
+made fixed for adam (adam 0.5 fails on prismatic joints under JAX; krondyn
+holds them at zero too).
+
+Run: ``python benchmarks/bench_backends.py [--batch 100000] [--json benchmarks/results_backends.json]``
+(needs ``pip install 'krondyn[bench,jax,casadi,validate]'``).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import json
+import tempfile
+import time
+import warnings
+
+import numpy as np
+
+
+def panda_urdf() -> str:
+    dist = importlib.metadata.distribution("example-robot-data")
+    for f in dist.files or ():
+        if str(f).endswith("panda_description/urdf/panda.urdf"):
+            return str(dist.locate_file(f))
+    raise FileNotFoundError("panda.urdf")
+
+
+def per_call(f, number: int) -> float:
+    t = time.perf_counter()
+    for _ in range(number):
+        f()
+    return (time.perf_counter() - t) / number
+
+
+def interleaved(fns: dict, number: int, rounds: int = 5) -> dict:
+    """Seconds per call of each function: the minimum over *rounds* of blocks run in turn."""
+    best = {k: np.inf for k in fns}
+    for _ in range(rounds):
+        for k, f in fns.items():
+            best[k] = min(best[k], per_call(f, number))
+    return best
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--batch", type=int, default=100_000)
+    ap.add_argument("--json", metavar="PATH")
+    args = ap.parse_args(argv)
+
+    import jax
+    jax.config.update("jax_enable_x64", True)
+    import casadi as ca
+    import jax.numpy as jnp
+    import pinocchio as pin
+
+    import krondyn
+
+    path = panda_urdf()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = krondyn.load(path, tip="panda_hand_tcp")
+    n = robot.n
+    out = {"robot": "panda (example-robot-data URDF)", "jax": jax.__version__, "casadi": ca.__version__,
+           "adam": importlib.metadata.version("adam-robotics"), "pinocchio": pin.__version__}
+    t = time.perf_counter()
+    kj = krondyn.compile(robot, backend="jax", quiet=True)
+    kc = krondyn.compile(robot, backend="casadi", quiet=True)
+    out["krondyn_build_s"] = round(time.perf_counter() - t, 2)
+
+    # adam, on the URDF with the finger joints fixed
+    text = open(path, encoding="utf-8").read().replace('type="prismatic"', 'type="fixed"')
+    tmp = tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False)
+    tmp.write(text)
+    tmp.close()
+    joints = [f"panda_joint{i}" for i in range(1, 8)]
+    import logging
+    logging.disable(logging.WARNING)
+    from adam.casadi import KinDynComputations as AdamCasadi
+    from adam.jax import KinDynComputations as AdamJax
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        aj = AdamJax(tmp.name, joints)
+        ac = AdamCasadi(tmp.name, joints)
+
+    rng = np.random.default_rng(0)
+    q, qd = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
+    H, v6 = np.eye(4), np.zeros(6)
+
+    # ---- agreement (M's joint block, bias) before timing
+    Mk = np.asarray(kj.M(q))
+    bk = np.asarray(kj.tau(q, qd, np.zeros(n)))
+    Ma = np.asarray(aj.mass_matrix(H, q))[6:, 6:]
+    ba = np.asarray(aj.bias_force(H, q, v6, qd))[6:]
+    out["agreement_M_rel"] = float(np.abs(Mk - Ma).max() / np.abs(Ma).max())
+    out["agreement_bias_rel"] = float(np.abs(bk - ba).max() / np.abs(ba).max())
+
+    # ---- JAX, jit, one state
+    fk = jax.jit(lambda q, qd: (kj.M(q), kj.tau(q, qd, jnp.zeros_like(qd))))
+    fa = jax.jit(lambda q, qd: (aj.mass_matrix(H, q), aj.bias_force(H, q, v6, qd)))
+    qj, qdj = jnp.asarray(q), jnp.asarray(qd)
+    t = time.perf_counter()
+    jax.block_until_ready(fk(qj, qdj))
+    out["jit_compile_krondyn_s"] = round(time.perf_counter() - t, 2)
+    t = time.perf_counter()
+    jax.block_until_ready(fa(qj, qdj))
+    out["jit_compile_adam_s"] = round(time.perf_counter() - t, 2)
+    s = interleaved({"krondyn": lambda: jax.block_until_ready(fk(qj, qdj)),
+                     "adam": lambda: jax.block_until_ready(fa(qj, qdj))}, 500)
+    out["jax_jit_one_state_us"] = {k: round(v * 1e6, 2) for k, v in s.items()}
+    out["jax_jit_ratio"] = round(s["krondyn"] / s["adam"], 3)
+
+    # ---- JAX, vmap batch on the CPU; Pinocchio loop
+    N = args.batch
+    Q, QD = rng.uniform(-1, 1, (N, n)), rng.uniform(-1, 1, (N, n))
+    Qj, QDj = jnp.asarray(Q), jnp.asarray(QD)
+    bk_ = jax.jit(jax.vmap(lambda q, qd: (kj.M(q), kj.tau(q, qd, jnp.zeros_like(qd)))))
+    ba_ = jax.jit(jax.vmap(lambda q, qd: (aj.mass_matrix(H, q), aj.bias_force(H, q, v6, qd))))
+    jax.block_until_ready(bk_(Qj, QDj))
+    jax.block_until_ready(ba_(Qj, QDj))
+    from krondyn.validate.pinocchio import build_model
+    from krondyn.chain import chain_numbers
+    pm = build_model(chain_numbers(robot))
+    pdata = pm.createData()
+
+    def pin_loop():
+        for i in range(N):
+            pin.crba(pm, pdata, Q[i])
+            pin.nonLinearEffects(pm, pdata, Q[i], QD[i])
+    # check the Pinocchio model against krondyn on one state
+    Mp = pin.crba(pm, pdata, q).copy()
+    out["agreement_pinocchio_M_rel"] = float(np.abs(np.triu(Mp) + np.triu(Mp, 1).T - Mk).max() / np.abs(Mk).max())
+    s = interleaved({"krondyn": lambda: jax.block_until_ready(bk_(Qj, QDj)),
+                     "adam": lambda: jax.block_until_ready(ba_(Qj, QDj)),
+                     "pinocchio_loop": pin_loop}, 1, rounds=3)
+    out["batch"] = N
+    out["batch_states_per_s"] = {k: round(N / v) for k, v in s.items()}
+    out["batch_vs_adam"] = round(s["adam"] / s["krondyn"], 2)
+    out["batch_vs_pinocchio_loop"] = round(s["pinocchio_loop"] / s["krondyn"], 2)
+
+    # ---- CasADi Function calls, one state
+    FM, Fb = kc.functions["M"], kc.functions["bias"]
+    AM, Ab = ac.mass_matrix_fun(), ac.bias_force_fun()
+    e = np.zeros(0)
+    s = interleaved({"krondyn": lambda: (FM(q, e), Fb(q, qd, e)),
+                     "adam": lambda: (AM(H, q), Ab(H, q, v6, qd))}, 2000)
+    out["casadi_one_state_us"] = {k: round(v * 1e6, 2) for k, v in s.items()}
+    out["casadi_ratio"] = round(s["krondyn"] / s["adam"], 3)
+    out["agreement_casadi_M_rel"] = float(np.abs(np.array(FM(q, e)) - np.array(AM(H, q))[6:, 6:]).max()
+                                          / np.abs(Ma).max())
+
+    print(json.dumps(out, indent=2))
+    if args.json:
+        from krondyn.io.files import write_atomic
+        write_atomic(args.json, json.dumps(out, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
