@@ -8,7 +8,7 @@ rounds of each one's per-call time), float64:
 * JAX, ``jax.vmap`` under ``jax.jit``, a batch of 10⁵ states on the CPU, states/s,
   and a Python loop over Pinocchio's ``crba`` + ``nonLinearEffects``;
 * CasADi, one ``casadi.Function`` call each for M and the bias C q̇ + g
-  (adam: ``mass_matrix_fun`` and ``bias_force_fun``).
+  (adam: ``mass_matrix_fun`` and ``bias_force_fun``), inputs as ``casadi.DM``.
 
 adam's functions are floating-base ((6 + n)² mass matrix); the fixed-base
 block is what krondyn computes. The URDF's two prismatic finger joints are
@@ -153,12 +153,14 @@ def main(argv=None) -> int:
     # ---- CasADi Function calls, one state
     FM, Fb = kc.functions["M"], kc.functions["bias"]
     AM, Ab = ac.mass_matrix_fun(), ac.bias_force_fun()
-    e = np.zeros(0)
-    s = interleaved({"krondyn": lambda: (FM(q, e), Fb(q, qd, e)),
-                     "adam": lambda: (AM(H, q), Ab(H, q, v6, qd))}, 2000)
+    e, qD, qdD, HD, vD = ca.DM(0, 1), ca.DM(q), ca.DM(qd), ca.DM(H), ca.DM(v6)     # CasADi's own inputs
+    s = interleaved({"krondyn": lambda: (FM(qD, e), Fb(qD, qdD, e)),
+                     "adam": lambda: (AM(HD, qD), Ab(HD, qD, vD, qdD))}, 2000)
     out["casadi_one_state_us"] = {k: round(v * 1e6, 2) for k, v in s.items()}
     out["casadi_ratio"] = round(s["krondyn"] / s["adam"], 3)
-    out["agreement_casadi_M_rel"] = float(np.abs(np.array(FM(q, e)) - np.array(AM(H, q))[6:, 6:]).max()
+    out["casadi_instructions"] = {"krondyn_M": FM.n_instructions(), "krondyn_bias": Fb.n_instructions(),
+                                  "adam_M": AM.n_instructions(), "adam_bias": Ab.n_instructions()}
+    out["agreement_casadi_M_rel"] = float(np.abs(np.array(FM(qD, e)) - np.array(AM(HD, qD))[6:, 6:]).max()
                                           / np.abs(Ma).max())
 
     print(json.dumps(out, indent=2))
