@@ -17,6 +17,7 @@ nav:
       - URDF files: urdf.md
       - Fast numeric models: codegen.md
       - Simulation and control: simulation.md
+      - Optimal control (CasADi, JAX): optimal-control.md
       - Identification: identification.md
       - Pictures of the arm: visualisation.md
   - The paper:
