@@ -158,6 +158,12 @@ def main(argv=None) -> int:
                      "adam": lambda: (AM(HD, qD), Ab(HD, qD, vD, qdD))}, 2000)
     out["casadi_one_state_us"] = {k: round(v * 1e6, 2) for k, v in s.items()}
     out["casadi_ratio"] = round(s["krondyn"] / s["adam"], 3)
+    FMb = kc.functions["M_bias"]                   # krondyn's M and bias from one call
+    s2 = interleaved({"krondyn_one_call": lambda: FMb(qD, qdD, e),
+                      "adam": lambda: (AM(HD, qD), Ab(HD, qD, vD, qdD))}, 2000)
+    out["casadi_one_call_us"] = {k: round(v * 1e6, 2) for k, v in s2.items()}
+    out["casadi_one_call_ratio"] = round(s2["krondyn_one_call"] / s2["adam"], 3)
+    out["casadi_instructions_M_bias"] = FMb.n_instructions()
     out["casadi_instructions"] = {"krondyn_M": FM.n_instructions(), "krondyn_bias": Fb.n_instructions(),
                                   "adam_M": AM.n_instructions(), "adam_bias": Ab.n_instructions()}
     out["agreement_casadi_M_rel"] = float(np.abs(np.array(FM(qD, e)) - np.array(AM(HD, qD))[6:, 6:]).max()

@@ -60,6 +60,9 @@ def test_every_method_equals_the_c_backend(models, key):
             assert_close(a, b, rtol=1e-12, what=f"{key} MCg {what}")
         M, C, g = c.MCg(q, qd)
         assert_close(k.bias(q, qd), C @ qd + g, rtol=1e-12, what="bias")
+        Mb, b = k.functions["M_bias"](q, qd, k.params)
+        assert_close(np.array(Mb), M, rtol=1e-12, what="M_bias M")
+        assert_close(np.array(b).ravel(), C @ qd + g, rtol=1e-12, what="M_bias bias")
         assert_close(k.friction(qd), c.friction(qd), rtol=1e-12, what="friction")
 
 

@@ -12,6 +12,7 @@ name            inputs                 outputs
 ``g``           q, p                   g (n), eq. (45)
 ``MCg``         q, qd, p               M, C, g
 ``bias``        q, qd, p               C q̇ + g (n)
+``M_bias``      q, qd, p               M, C q̇ + g (one call, shared kinematics)
 ``tau``         q, qd, qdd, p          τ (n), with friction
 ``qdd``         q, qd, tau, p          q̈ (n): M q̈ = τ − C q̇ − g − τ_f by Cholesky
 ``Mdot``        q, qd, p               Ṁ = C + Cᵀ (eq. 55)
@@ -57,7 +58,7 @@ def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: s
              "generated, do not edit.")
     doc = [title, ""] + list(header or []) + [
         "functions() returns a dict of casadi.Function (SX), each with inputs named q, qd, qdd, tau, p:",
-        "  M(q, p); C(q, qd, p); g(q, p); MCg(q, qd, p); bias(q, qd, p) = C qd + g;",
+        "  M(q, p); C(q, qd, p); g(q, p); MCg(q, qd, p); bias(q, qd, p) = C qd + g; M_bias(q, qd, p);",
         "  tau(q, qd, qdd, p); qdd(q, qd, tau, p) (Cholesky); Mdot(q, qd, p); dM_dq(q, p) (n x n*n);",
         "  friction(qd, p). p holds the runtime parameters (PARAM_NAMES), size NP.",
     ]
@@ -178,6 +179,7 @@ def functions():
         "g": F("g", [q, p], [e["g"]], ["q", "p"], ["g"]),
         "MCg": F("MCg", [q, qd, p], [e["M"], e["C"], e["g"]], ["q", "qd", "p"], ["M", "C", "g"]),
         "bias": F("bias", [q, qd, p], [e["bias"]], ["q", "qd", "p"], ["bias"]),
+        "M_bias": F("M_bias", [q, qd, p], [e["M"], e["bias"]], ["q", "qd", "p"], ["M", "bias"]),
         "tau": F("tau", [q, qd, qdd, p], [e["tau"]], ["q", "qd", "qdd", "p"], ["tau"]),
         "qdd": F("qdd", [q, qd, tau, p], [e["qdd"]], ["q", "qd", "tau", "p"], ["qdd"]),
         "Mdot": F("Mdot", [q, qd, p], [e["Mdot"]], ["q", "qd", "p"], ["Mdot"]),
