@@ -239,7 +239,8 @@ class _Artists:
         self.tool = []
         if pose.tool is not None:
             for letter, color in zip("xyz", self.COLORS):
-                c = Line3DCollection(empty, colors=color, linewidths=2.6, gid=f"tool {letter}")
+                c = Line3DCollection(empty, colors=color, linewidths=2.6, gid=f"tool {letter}",
+                                     label="tool frame" if letter == "x" else None)
                 ax.add_collection3d(c, autolim=False)
                 self.tool.append(c)
         self.update(pose)
