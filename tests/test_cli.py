@@ -89,7 +89,7 @@ def test_robots_lists_every_builtin():
 
 def test_check_command():
     code, out, _ = run(["check", "paper-3link", "--states", "5"])
-    assert code == 0 and "Mdot - 2C skew (eq. 55)" in out and "FAILED" not in out
+    assert code == 0 and "Mdot - 2C skew (eq. 55;" in out and "FAILED" not in out
 
 
 def test_console_script_and_module_entry_point():
@@ -97,8 +97,9 @@ def test_console_script_and_module_entry_point():
     assert proc.returncode == 0 and "paper-3link" in proc.stdout
 
 
-def test_examples_run(capsys):
+def test_examples_run(capsys, monkeypatch):
     for path in sorted((ROOT / "examples").glob("*.py")):
+        monkeypatch.setattr(sys, "argv", [str(path)])      # as run from a shell, without arguments
         runpy.run_path(str(path), run_name="__main__")
     assert "M22 =" in capsys.readouterr().out
 

@@ -8,6 +8,7 @@ run.csv and summary.json (and with ``--animate`` DIR/animation.gif or .html).
 from __future__ import annotations
 
 from . import robot_arguments
+from .bounds import MAX_SAMPLES, float_in
 
 PLANTS = ("krondyn", "pinocchio", "mujoco")
 
@@ -21,7 +22,8 @@ def add_parser(sub, name):
     p.add_argument("--reference", default="sin", metavar="sin|FILE.csv",
                    help="'sin': a_i (1 - cos 2 pi t) as the paper's eq. (73) (a = 1, 0.75, 0.5, 0.5, ... rad); "
                         "or a run file with columns t,q1..qn[,qd1..qdn[,qdd1..qddn]] (e.g. from krondyn excite)")
-    p.add_argument("--duration", type=float, default=2.0, metavar="T", help="simulated time in s (default 2)")
+    p.add_argument("--duration", type=float_in(0, 1e6, open_lo=True), default=2.0, metavar="T",
+                   help="simulated time in s (default 2)")
     p.add_argument("--output", "-o", required=True, metavar="DIR", help="directory for the plots, CSV and JSON")
     p.add_argument("--plant", choices=PLANTS, default="krondyn",
                    help="what the controller drives: krondyn's forward dynamics (default), Pinocchio ABA, "
@@ -33,9 +35,11 @@ def add_parser(sub, name):
     p.add_argument("--q0", metavar="Q1,...,QN", help="initial q (default: the reference at t = 0)")
     p.add_argument("--qd0", metavar="QD1,...", help="initial qd (default: the reference's at t = 0)")
     p.add_argument("--method", default="DOP853", help="solve_ivp method (default DOP853)")
-    p.add_argument("--rtol", type=float, default=1e-10, help="solve_ivp rtol (default 1e-10)")
-    p.add_argument("--atol", type=float, default=1e-10, help="solve_ivp atol (default 1e-10)")
-    p.add_argument("--sample", type=float, default=1e-3, metavar="DT", help="sample interval in s (default 1e-3)")
+    p.add_argument("--rtol", type=float_in(0, 1, open_lo=True), default=1e-10, help="solve_ivp rtol (default 1e-10)")
+    p.add_argument("--atol", type=float_in(0, 1e6, open_lo=True), default=1e-10,
+                   help="solve_ivp atol (default 1e-10)")
+    p.add_argument("--sample", type=float_in(1e-6, 1e6), default=1e-3, metavar="DT",
+                   help=f"sample interval in s (default 1e-3, at least 1e-6; at most {MAX_SAMPLES} samples)")
     p.add_argument("--friction", choices=["auto", "on", "off"], default="auto",
                    help="whether the controller adds the model's joint friction (robots with actuators). "
                         "auto (default): when the plant has friction, i.e. krondyn's plant of a robot with "
@@ -66,6 +70,7 @@ def _gain(text: str, n: int, option: str):
 def run(args):
     import json
     import math
+    import os
     import sys
     from pathlib import Path
 
@@ -86,9 +91,11 @@ def run(args):
             raise KrondynError(f"{option}: must be positive, got {value}")
     if args.method not in METHODS:
         raise KrondynError(f"--method: {args.method!r} is not one of {', '.join(METHODS)}")
+    if args.duration / args.sample > MAX_SAMPLES:
+        raise KrondynError(f"--sample: {args.duration:g} s / {args.sample:g} s is more than {MAX_SAMPLES} samples")
     robot = load_robot(args)
     if robot.free_symbols:
-        raise KrondynError(f"{robot.source}: parameters: no value for {', '.join(robot.free_symbols)}")
+        raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
     n = robot.n
     if args.reference == "sin":
         reference = SineReference.default(robot)
@@ -100,8 +107,14 @@ def run(args):
     out = Path(args.output)
     try:
         out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise KrondynError(f"--output: {out} exists and is not a directory") from None
     except OSError as exc:
         raise KrondynError(f"--output: cannot create {out}: {exc.strerror or exc}") from None
+    if not out.is_dir():
+        raise KrondynError(f"--output: {out} is not a directory")
+    if not os.access(out, os.W_OK):
+        raise KrondynError(f"--output: cannot write into {out} (permission denied)")
 
     with Progress(quiet=args.quiet) as progress:
         progress.stage("compiling the model")
@@ -192,17 +205,28 @@ def _bar(fraction: float, width: int = 24) -> str:
     return f"simulating [{'#' * done}{'.' * (width - done)}]"
 
 
+def units(robot) -> tuple[list[str], str]:
+    """Per-joint position units ("rad" or "m") and the unit of a torque axis
+    ("N m", "N", or "N m or N" for a robot with both joint types)."""
+    q_units = ["rad" if link.joint.value == "revolute" else "m" for link in robot.links]
+    kinds = set(q_units)
+    tau_unit = "N m" if kinds == {"rad"} else "N" if kinds == {"m"} else "N m or N"
+    return q_units, tau_unit
+
+
 def _plots(res, q_r, e, robot, args, out):
     from ..experiments.paper import pyplot, save_figure
     plt = pyplot()
     n = robot.n
+    q_units, tau_unit = units(robot)
+    e_unit = "rad" if set(q_units) == {"rad"} else "m" if set(q_units) == {"m"} else "rad or m"
     title = f"{robot.name}: {args.controller} on {args.plant}"
     fig, axes = plt.subplots(n, 1, figsize=(7, 1.6 * n + 1), sharex=True, squeeze=False)
     for j in range(n):
         ax = axes[j, 0]
         ax.plot(res.t, q_r[:, j], color="k", lw=2.5, alpha=0.3, label="reference")
         ax.plot(res.t, res.q[:, j], color=f"C{j % 10}", lw=1.2, label=f"q{j + 1}")
-        ax.set_ylabel(f"q{j + 1}")
+        ax.set_ylabel(f"q{j + 1} ({q_units[j]})")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
     axes[0, 0].set_title(title + ": q and reference")
@@ -210,7 +234,8 @@ def _plots(res, q_r, e, robot, args, out):
     fig.tight_layout()
     save_figure(fig, out / "q.png")
     plt.close(fig)
-    for name, data, ylabel, label in (("error.png", e, "e = q_r − q", "e"), ("torque.png", res.tau, "τ", "τ")):
+    for name, data, ylabel, label in (("error.png", e, f"$e = q_r - q$ ({e_unit})", "e"),
+                                      ("torque.png", res.tau, f"τ ({tau_unit})", "τ")):
         fig, ax = plt.subplots(figsize=(7, 4))
         for j in range(n):
             ax.plot(res.t, data[:, j], lw=1.2, label=f"{label}{j + 1}")
