@@ -30,6 +30,7 @@ nav:
       - Symbolic model: api/symbolic.md
       - Numeric models: api/codegen.md
       - Simulation and control: api/sim.md
+      - Pictures: api/viz.md
       - Identification: api/ident.md
       - Reading and writing robots: api/io.md
       - Independent plants: api/validate.md
