@@ -130,6 +130,8 @@ def test_drawn_chain_equals_pinocchio_forward_kinematics(name):
             pin.framesForwardKinematics(model, data, q)
             check_tool(fig, data.oMf[frame_ids[-1]].homogeneous, scale)     # no tool key: link frame n
         assert robot_pose(robot, q, model=fast).source == "compiled fk"
+        # the compiled path draws fk's own numbers
+        assert np.array_equal(drawn(fig)["link frames"], fast.fk(q)[:, :3, 3])
 
 
 def check_tool(fig, T_tool, scale):
