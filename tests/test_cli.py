@@ -97,12 +97,13 @@ def test_console_script_and_module_entry_point():
     assert proc.returncode == 0 and "paper-3link" in proc.stdout
 
 
-def test_examples_run(capsys):
+def test_examples_run(capsys, monkeypatch):
     # the optimal-control examples (casadi_*, jax_*) run in tests/test_casadi_backend.py
     # and tests/test_jax_backend.py (shortened, and in full as slow tests)
     for path in sorted((ROOT / "examples").glob("*.py")):
         if path.name.startswith(("casadi_", "jax_")):
             continue
+        monkeypatch.setattr(sys, "argv", [str(path)])      # as run from a shell, without arguments
         runpy.run_path(str(path), run_name="__main__")
     assert "M22 =" in capsys.readouterr().out
 

@@ -2,7 +2,8 @@
 `krondyn show` and `krondyn simulate --animate` write, and Jupyter's displays.
 
 What was drawn is read back from the matplotlib artists (each carries a
-``gid``) and compared with Pinocchio:
+``gid``) and compared with Pinocchio — for both sources of the link frames, the
+compiled model's ``fk`` and the core's numeric chain:
 
 * built-in robots: Pinocchio models built from the description
   (``krondyn.validate.pinocchio.build_model``) with an operational frame at
@@ -112,16 +113,25 @@ def check_drawing(fig, robot, expected, scale):
 
 @pytest.mark.parametrize("name", BUILTINS)
 def test_drawn_chain_equals_pinocchio_forward_kinematics(name):
+    """Both sources of T_0_i — the compiled model's fk and the core's chain — draw what Pinocchio computes."""
     robot = load(name)
     model, frame_ids = pinocchio_of_description(robot)
     kinds = [l.joint.value for l in robot.links]
+    fast = krondyn.compile(robot, quiet=True)
     rng = np.random.default_rng(7)
     scale = float(sum(np.abs(l.origin[:3, 3]).sum() + np.abs(l.tip[:3, 3]).sum()
                       for l in chain_numbers(robot).links))
+    data = model.createData()
     for _ in range(3):
         q = rng.uniform(-np.pi, np.pi, robot.n)
-        fig = draw_robot(robot, q)
-        check_drawing(fig, robot, pinocchio_pose(model, frame_ids, kinds, q), scale)
+        expected = pinocchio_pose(model, frame_ids, kinds, q)
+        for source, fig in (("krondyn.chain", draw_robot(robot, q)), ("compiled fk", draw_robot(robot, q, model=fast))):
+            check_drawing(fig, robot, expected, scale)
+            pin.framesForwardKinematics(model, data, q)
+            check_tool(fig, data.oMf[frame_ids[-1]].homogeneous, scale)     # no tool key: link frame n
+        assert robot_pose(robot, q, model=fast).source == "compiled fk"
+        # the compiled path draws fk's own numbers
+        assert np.array_equal(drawn(fig)["link frames"], fast.fk(q)[:, :3, 3])
 
 
 def check_tool(fig, T_tool, scale):
@@ -150,9 +160,9 @@ def test_drawn_tool_frame_of_a_robot_file_equals_pinocchio(tmp_path):
     data = model.createData()
     q = np.array([0.4, -1.1, 2.0])
     pin.framesForwardKinematics(model, data, q)
-    fig = draw_robot(robot, q)
-    check_tool(fig, data.oMf[fid].homogeneous, 1.0)
-    check_drawing(fig, robot, pinocchio_pose(model, frame_ids, ["revolute"] * 3, q), 1.0)
+    for fig in (draw_robot(robot, q), draw_robot(robot, q, model=krondyn.compile(robot, quiet=True))):
+        check_tool(fig, data.oMf[fid].homogeneous, 1.0)
+        check_drawing(fig, robot, pinocchio_pose(model, frame_ids, ["revolute"] * 3, q), 1.0)
 
 
 @pytest.mark.parametrize("which", ["panda", "ur5"])
@@ -165,16 +175,17 @@ def test_drawn_urdf_chain_equals_pinocchio_urdf_parser(which):
     model = pinocchio_model(path, keep=keep)
     frame_ids = [model.getFrameId(link.name) for link in robot.links]
     kinds = [l.joint.value for l in robot.links]
+    fast = krondyn.compile(robot, quiet=True)
     rng = np.random.default_rng(11)
     for _ in range(3):
         q = rng.uniform(-np.pi, np.pi, robot.n)
-        fig = draw_robot(robot, q)
         qp = pin_config(model, q)
-        check_drawing(fig, robot, pinocchio_pose(model, frame_ids, kinds, qp), 1.0)
-        if tip is not None:     # the tool frame: the --tip link behind fixed joints
-            data = model.createData()
-            pin.framesForwardKinematics(model, data, qp)
-            check_tool(fig, data.oMf[model.getFrameId(tip)].homogeneous, 1.0)
+        for fig in (draw_robot(robot, q), draw_robot(robot, q, model=fast)):
+            check_drawing(fig, robot, pinocchio_pose(model, frame_ids, kinds, qp), 1.0)
+            if tip is not None:     # the tool frame: the --tip link behind fixed joints
+                data = model.createData()
+                pin.framesForwardKinematics(model, data, qp)
+                check_tool(fig, data.oMf[model.getFrameId(tip)].homogeneous, 1.0)
 
 
 def test_pose_checks_the_state():
