@@ -17,6 +17,7 @@ nav:
       - URDF files: urdf.md
       - Fast numeric models: codegen.md
       - Simulation and control: simulation.md
+      - Optimal control (CasADi, JAX): optimal-control.md
       - Identification: identification.md
       - Pictures of the arm: visualisation.md
   - The paper:
@@ -30,6 +31,7 @@ nav:
       - Symbolic model: api/symbolic.md
       - Numeric models: api/codegen.md
       - Simulation and control: api/sim.md
+      - Pictures: api/viz.md
       - Identification: api/ident.md
       - Reading and writing robots: api/io.md
       - Independent plants: api/validate.md
