@@ -26,6 +26,7 @@ nav:
   - Design:
       - Architecture: architecture.md
       - Benchmarks: benchmarks.md
+      - Security: security.md
   - API reference:
       - The flat API (krondyn): api/index.md
       - Symbolic model: api/symbolic.md
