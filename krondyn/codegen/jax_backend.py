@@ -14,9 +14,9 @@ parameters (``free=``) are an ordinary input ``p``, so gradients with respect
 to inertial parameters come for free.
 
 Precision: with ``jax.config.update("jax_enable_x64", True)`` everything is
-float64 and agrees with the C backend to ~1e-13 relative. Without it JAX
-computes in float32: expect ~1e-6 relative on M, C, g and τ (a few 1e-5 on
-q̈, which solves with M), like any float32 code.
+float64 and agrees with the C backend to ~1e-15 relative. Without it JAX
+computes in float32: expect a few 1e-7 relative on M, C, g and τ (a few 1e-5
+on q̈, which solves with M), like any float32 code.
 
 :class:`JaxModel` wraps a loaded module with the interface of
 :class:`~krondyn.codegen.numeric_model.NumericModel`: one state (n,) or a
