@@ -64,6 +64,9 @@ class CompileRequest:
         The cache root (None: ``$KRONDYN_CACHE_DIR`` or the user's cache directory).
     quiet : bool
         No progress display.
+    threads : int or None
+        Threads for batch calls of the C backend by default (None: every processor the
+        process may run on; 1: one thread); not part of the cache key.
     """
     robot: Robot
     backend: str = "c"
@@ -73,6 +76,7 @@ class CompileRequest:
     cache: bool = True
     cache_dir: str | None = None
     quiet: bool = False
+    threads: int | None = None
 
     def __post_init__(self):
         if not isinstance(self.robot, Robot):
@@ -85,6 +89,9 @@ class CompileRequest:
             object.__setattr__(self, "free", tuple(self.free))
         if self.cache_dir is not None:
             object.__setattr__(self, "cache_dir", os.fspath(self.cache_dir))
+        if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
+                                         or self.threads < 1):
+            raise KrondynError(f"threads: expected None (every processor) or a positive integer, got {self.threads!r}")
 
     @property
     def options(self) -> str:
@@ -127,6 +134,8 @@ class Builder:
         Loads a built module.
     needs_toolchain : bool
         Whether :attr:`toolchain` returning None makes the backend unavailable.
+    threaded : bool
+        Whether :attr:`load` takes the keyword ``threads`` (the default of batch calls).
     model : callable or None
         Makes the model from the loaded module (``model(module, robot=, free=, params=,
         has_friction=, info=)``); None: a :class:`NumericModel` over the kernel.
@@ -137,6 +146,7 @@ class Builder:
     load: Callable
     needs_toolchain: bool = False
     model: Callable | None = None
+    threaded: bool = False
 
 
 def _c_toolchain():
@@ -160,7 +170,7 @@ def _c_build(programs, prepared, module, build_dir, comp, version):
             "compile_seconds": round(time.perf_counter() - t_cc, 3)}
 
 
-def _c_load(file, manifest, defaults):
+def _c_load(file, manifest, defaults, *, threads=None):
     import importlib.machinery
     import importlib.util
     import sys
@@ -172,7 +182,7 @@ def _c_load(file, manifest, defaults):
         module = importlib.util.module_from_spec(spec)
         loader.exec_module(module)
         sys.modules[name] = module
-    kernel = module.Kernel(defaults) if len(defaults) else module.Kernel()
+    kernel = module.Kernel(defaults, threads=threads)
     return kernel, module.width
 
 
@@ -242,7 +252,7 @@ def _module_model(backend, module, **kwargs):
 
 
 BACKENDS: dict[str, Builder] = {
-    "c": Builder(_c_toolchain, _c_abi, _c_build, _c_load, needs_toolchain=True),
+    "c": Builder(_c_toolchain, _c_abi, _c_build, _c_load, needs_toolchain=True, threaded=True),
     "numpy": Builder(lambda: None, _py_abi, _numpy_build, _numpy_load),
     "jax": Builder(lambda: _require("jax"), _py_abi, lambda *a: _module_build("jax", *a), _module_load,
                    model=lambda *a, **k: _module_model("jax", *a, **k)),
@@ -258,7 +268,7 @@ def _ops(programs) -> dict:
 
 def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: Method = "spatial",
             cse: bool = True, cache: bool = True, cache_dir: str | os.PathLike | None = None,
-            quiet: bool = False) -> NumericModel:
+            quiet: bool = False, threads: int | None = None) -> NumericModel:
     r"""A numeric model of *robot*: M, C, g, τ, q̈, Ṁ, ∂M/∂q for one state or a batch.
 
     The robot's parameter values are folded into the generated code (exact
@@ -296,6 +306,12 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
         The cache root; default ``$KRONDYN_CACHE_DIR`` or the user's cache directory.
     quiet : bool, keyword-only
         No progress display (it only shows on a terminal, after 1 s).
+    threads : int or None, keyword-only
+        C backend: how many threads a batch call uses by default — None (default)
+        every processor the process may run on, 1 one thread; each call can
+        override it (``model.MCg(Q, QD, threads=1)``). Small batches run in one
+        thread whatever this says, and the results do not depend on it (bit for
+        bit). The NumPy backend runs in one thread. Not part of the cache key.
 
     Returns
     -------
@@ -313,7 +329,7 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     >>> model.M(np.zeros(2)).shape
     (2, 2)
     """
-    request = CompileRequest(robot, backend or "c", method, free, cse, cache, cache_dir, quiet)
+    request = CompileRequest(robot, backend or "c", method, free, cse, cache, cache_dir, quiet, threads)
     return compile_request(request)
 
 
@@ -438,7 +454,9 @@ def _load(request: CompileRequest, path: Path, manifest: dict, prepared, status:
     import numpy as np
 
     defaults = np.array(prepared.defaults, dtype=float)
-    kernel, width = BACKENDS[manifest["backend"]].load(path / manifest["file"], manifest, defaults)
+    builder = BACKENDS[manifest["backend"]]
+    options = {"threads": request.threads} if builder.threaded else {}
+    kernel, width = builder.load(path / manifest["file"], manifest, defaults, **options)
     has_friction = any(link.actuator is not None for link in prepared.robot.links)
     info = {"key": manifest.get("key"), "cache": status, "path": str(path), "seconds": seconds,
             "method": manifest.get("method"), "width": width, "ops": manifest.get("ops"),

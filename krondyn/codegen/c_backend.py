@@ -325,6 +325,7 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
     names = ", ".join(_c_string(s) for s in param_names) or "0"
     out["kd_module.c"] = _module_template().replace("@MODULE@", module).replace("@PARAM_NAMES@", names) \
         .replace("@ROBOT@", _c_string(robot_name)).replace("@VERSION@", version)
+    out["kd_batch.h"] = _batch_driver()
     return out
 
 
@@ -362,8 +363,11 @@ def _run(cmd, timeout: float, what: str):
 
 
 def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: Compiler, *, jobs: int | None = None,
-                    timeout: float | None = None) -> Path:
+                    timeout: float | None = None, defines: dict[str, int] | None = None) -> Path:
     """Compile *sources* (written to *out_dir*) into ``module``'s shared object.
+
+    *defines* are integer macros for the module glue (``-DNAME=value``; e.g.
+    ``KD_MIN_WORK``, the fewest output doubles per batch thread).
 
     Returns the path of the built file. Raises :class:`CompileError` (also when a
     compiler process runs longer than *timeout* seconds, default
@@ -381,6 +385,7 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
     py_inc = sysconfig.get_paths()["include"]
     np_inc = numpy.get_include()
     flags = comp.flags()
+    glue_defines = [f"-D{k}={int(v)}" for k, v in (defines or {}).items()]
     units = [name for name in sources if name.endswith(".c")]
     # the biggest first, so that the pool finishes together
     units.sort(key=lambda u: -len(sources[u]))
@@ -390,7 +395,7 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
         cmd = [comp.path, *flags, "-std=gnu99", "-I", str(out_dir)]
         if unit == "kd_module.c":
             # the glue (argument checks, copies) needs no -O2, and compiles in half the time
-            cmd = [("-O1" if f == "-O2" else f) for f in cmd] + ["-I", py_inc, "-I", np_inc]
+            cmd = [("-O1" if f == "-O2" else f) for f in cmd] + ["-pthread", *glue_defines, "-I", py_inc, "-I", np_inc]
         cmd += ["-c", str(out_dir / unit), "-o", str(obj)]
         res = _run(cmd, timeout, f"compiling {unit}")
         if res.returncode != 0:
@@ -401,7 +406,7 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         objs = list(pool.map(compile_one, units))
     target = out_dir / (module + sysconfig.get_config_var("EXT_SUFFIX"))
-    cmd = [comp.path, "-shared", *[str(o) for o in objs], "-o", str(target), "-lm"]
+    cmd = [comp.path, "-shared", *[str(o) for o in objs], "-o", str(target), "-pthread", "-lm"]
     if sys.platform == "darwin":
         cmd[1:2] = ["-bundle", "-undefined", "dynamic_lookup"]
     res = _run(cmd, timeout, f"linking {target.name}")
@@ -417,6 +422,15 @@ def _tail(text: str, lines: int = 12) -> str:
 
 
 # --------------------------------------------------------------------------- the module glue
+
+def _batch_driver() -> str:
+    """The batch driver (``templates/batch.c``, written as ``kd_batch.h`` and included by the
+    module glue after its ``Job`` type): every batch method splits its states over threads
+    there, on slice boundaries that are multiples of the vector width (so the results are
+    bit-for-bit those of one thread); see docs/codegen.md, "Batches and threads"."""
+    from importlib.resources import files
+    return files(__package__).joinpath("templates", "batch.c").read_text(encoding="utf-8")
+
 
 def _module_template() -> str:
     """The C source of the module glue (``templates/module.c``, packaged with krondyn);

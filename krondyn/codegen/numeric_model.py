@@ -17,7 +17,10 @@ class NumericModel:
     (n,), or a batch, shape (N, n) — all state arguments of a call alike —
     and the keyword ``params``: the runtime parameters named in
     :attr:`free`, shape (m,), default :attr:`params`. Results are new
-    float64 arrays.
+    float64 arrays. With the C backend every method also takes the keyword
+    ``threads`` (None: every processor; 1: one thread; default
+    :attr:`threads`): a batch is split over that many threads, with the same
+    results bit for bit.
 
     ==================================  ====================================================
     ``M(q)``                            (n, n) / (N, n, n): inertia matrix, eq. (28), with G²Jm
@@ -48,6 +51,9 @@ class NumericModel:
         ``params=`` is required).
     has_friction : bool
         Whether the robot has actuators (``tau`` and ``qdd`` include friction).
+    threads : int or None
+        Threads of a batch call by default (None: every processor the process may
+        run on); 1 for the NumPy backend.
     info : dict
         How the model was made: ``key``, ``cache`` ("hit", "built" or
         "off"), ``path``, ``seconds``, ``method``, ``width`` (states per
@@ -79,6 +85,11 @@ class NumericModel:
             setattr(self, name, getattr(kernel, name))
 
     @property
+    def threads(self) -> int | None:
+        """Threads of a batch call by default (None: every processor; see :func:`krondyn.compile`)."""
+        return getattr(self._kernel, "threads", 1)
+
+    @property
     def params(self) -> np.ndarray:
         """Default values of the runtime parameters, shape (m,)."""
         return np.array(self._kernel.params, dtype=float)
@@ -94,7 +105,7 @@ class NumericModel:
         if values.shape != (len(self.free),):
             raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
         kernel = type(self._kernel)(self._kernel_module(), values) if self.backend == "numpy" \
-            else type(self._kernel)(values)
+            else type(self._kernel)(values, threads=self._kernel.threads)
         return NumericModel(kernel, backend=self.backend, robot=self.robot, free=self.free,
                             has_friction=self.has_friction, info=self.info)
 

@@ -14,6 +14,7 @@ typedef struct {
     double p[KD_NPA];
     double fr[3 * KD_N];
     int complete;            /* every default parameter value is a number */
+    int threads;             /* threads for batches: 0 = every processor */
 } Kernel;
 
 /* ---- friction: viscous*qd + (Tc+ if qd > 0, Tc- if qd < 0, 0 at rest) */
@@ -210,6 +211,8 @@ static void blk_qdd(const double *const *in, double *const *out, Job *j, npy_int
 }
 #endif
 
+#include "kd_batch.h"
+
 /* ---- argument handling */
 typedef struct { PyArrayObject *arr; const double *data; } In;
 
@@ -299,11 +302,12 @@ static int get_params(Kernel *self, const char *fn, PyObject *obj, double *pbuf,
     return 0;
 }
 
-/* Match positional and keyword arguments to names[0..nreq-1] and "params". */
+/* Match positional and keyword arguments to names[0..nreq-1], "params" (slots[nreq]) and
+   "threads" (slots[nreq + 1]). */
 static int parse(const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                  int nreq, const char *const *names, PyObject **slots)
 {
-    for (int i = 0; i <= nreq; i++) slots[i] = NULL;
+    for (int i = 0; i <= nreq + 1; i++) slots[i] = NULL;
     if (nargs > nreq) {
         PyErr_Format(PyExc_TypeError, "%s() takes %d positional arguments but %zd were given", fn, nreq, nargs);
         return -1;
@@ -316,6 +320,7 @@ static int parse(const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObje
             if (key == NULL) return -1;
             int found = -1;
             if (strcmp(key, "params") == 0) found = nreq;
+            else if (strcmp(key, "threads") == 0) found = nreq + 1;
             for (int r = 0; r < nreq && found < 0; r++) if (strcmp(key, names[r]) == 0) found = r;
             if (found < 0) {
                 PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%s'", fn, key);
@@ -336,23 +341,21 @@ static int parse(const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObje
     return 0;
 }
 
-typedef void (*one_fn)(const double *const *, double *const *, const Job *);
-typedef void (*qdd_fn)(const double *const *, double *const *, Job *, npy_intp);
-
 /* Evaluate a method: nin state arguments, nout outputs of the given sizes (per state). */
 static PyObject *run(Kernel *self, const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                      int nin, const char *const *names, int nout, const int *osize, const int *ondim, const npy_intp (*oshape)[2],
                      one_fn one, one_fn blk, qdd_fn qone, qdd_fn qblk)
 {
-    PyObject *slots[4];
+    PyObject *slots[5];
     In in[3] = {{0}};
     PyArrayObject *out[3] = {0};
     double pbuf[KD_NPA], frbuf[3 * KD_N];
     Job job;
-    int ndim = 0;
+    int ndim = 0, threads = 1;
     npy_intp N = 0;
     PyObject *result = NULL;
     if (parse(fn, args, nargs, kwnames, nin, names, slots) < 0) return NULL;
+    if (get_threads(self->threads, fn, slots[nin + 1], &threads) < 0) return NULL;
     for (int i = 0; i < nin; i++)
         if (get_state(fn, names[i], slots[i], &ndim, &N, &in[i]) < 0) goto done;
     if (get_params(self, fn, slots[nin], pbuf, frbuf, &job) < 0) goto done;
@@ -370,23 +373,10 @@ static PyObject *run(Kernel *self, const char *fn, PyObject *const *args, Py_ssi
     if (ndim == 1) {
         if (qone) qone(job.in, job.out, &job, 0); else one(job.in, job.out, &job);
     } else {
+        Batch bt = {nin, nout, {0, 0, 0}, one, blk, qone, qblk};
+        for (int o = 0; o < nout; o++) bt.osize[o] = osize[o];
         Py_BEGIN_ALLOW_THREADS
-        npy_intp b = 0;
-        const double *ip[3];
-        double *op[3];
-#if KD_W > 1
-        if (blk || qblk)
-            for (; b + KD_W <= N; b += KD_W) {
-                for (int i = 0; i < nin; i++) ip[i] = job.in[i] + b * KD_N;
-                for (int o = 0; o < nout; o++) op[o] = job.out[o] + b * osize[o];
-                if (qblk) qblk(ip, op, &job, b); else blk(ip, op, &job);
-            }
-#endif
-        for (; b < N; b++) {
-            for (int i = 0; i < nin; i++) ip[i] = job.in[i] + b * KD_N;
-            for (int o = 0; o < nout; o++) op[o] = job.out[o] + b * osize[o];
-            if (qone) qone(ip, op, &job, b); else one(ip, op, &job);
-        }
+        job.bad = kd_batch(&job, N, &bt, threads);
         Py_END_ALLOW_THREADS
     }
     if (job.bad >= 0) {
@@ -450,9 +440,10 @@ static PyMethodDef kernel_methods[] = {
 
 static int kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
 {
-    PyObject *obj = NULL;
-    static char *kw[] = {"params", NULL};
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "|O", kw, &obj)) return -1;
+    PyObject *obj = NULL, *thr = NULL;
+    static char *kw[] = {"params", "threads", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "|OO", kw, &obj, &thr)) return -1;
+    if (get_threads(0, "Kernel", thr, &self->threads) < 0) return -1;
     for (int i = 0; i < KD_NPA; i++) self->p[i] = NAN;
     if (KD_NP > 0) {
         if (obj == NULL) { PyErr_SetString(PyExc_TypeError, "Kernel() needs params"); return -1; }
@@ -481,8 +472,16 @@ static PyObject *kernel_params(Kernel *self, void *closure)
     return a;
 }
 
+static PyObject *kernel_threads(Kernel *self, void *closure)
+{
+    (void)closure;
+    if (self->threads == 0) Py_RETURN_NONE;
+    return PyLong_FromLong(self->threads);
+}
+
 static PyGetSetDef kernel_getset[] = {
     {"params", (getter)kernel_params, NULL, "the default parameter values", NULL},
+    {"threads", (getter)kernel_threads, NULL, "threads for batches by default (None: every processor)", NULL},
     {NULL, NULL, NULL, NULL, NULL}
 };
 
@@ -515,5 +514,6 @@ PyMODINIT_FUNC PyInit_@MODULE@(void)
     PyModule_AddIntConstant(m, "n", KD_N);
     PyModule_AddIntConstant(m, "nparams", KD_NP);
     PyModule_AddIntConstant(m, "width", KD_W);
+    PyModule_AddIntConstant(m, "min_work", KD_MIN_WORK);
     return m;
 }
