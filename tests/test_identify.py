@@ -8,7 +8,6 @@ and predicts the torques of a fresh trajectory, which the toolbox computes witho
 """
 import io
 import json
-import time
 import warnings
 from contextlib import redirect_stderr, redirect_stdout
 
@@ -63,16 +62,14 @@ def own_inertia(theta10):
 
 def test_identify_the_toolbox_puma_and_predict_a_fresh_run(runs):
     folder, train, fresh, sigma = runs
-    start = time.monotonic()
     code, out, err = run_cli(["identify", "puma560", "--data", str(folder / "train.csv"),
                               "--validate", str(folder / "fresh.csv"), "--format", "json",
                               "--output", str(folder / "report")])
-    elapsed = time.monotonic() - start
     assert code == 0, err
     rep = json.loads(out)
     assert json.loads((folder / "report" / "report.json").read_text()) == rep
-    print(f"\nPUMA 560 identification: {rep['base_count']} base parameters, condition {rep['condition']:.3g}, "
-          f"{elapsed:.1f} s")
+    print(f"\nPUMA 560 identification: {rep['base_count']} base parameters, condition {rep['condition']:.3g} "
+          "(its run time: benchmarks/timings.py)")
     # the noise level is recovered
     assert np.allclose(rep["noise_std"], sigma, rtol=0.1)
     # the estimates are within their statistical error of the toolbox's true values
@@ -93,8 +90,8 @@ def test_identify_the_toolbox_puma_and_predict_a_fresh_run(runs):
     # the consistent estimate is physically consistent, checked here from its standard parameters
     std_params = rep["consistent"]["standard"]
     for i in range(1, 7):
-        th = [std_params[k] for k in (f"m{i}", f"mx{i}", f"my{i}", f"mz{i}", f"I{i}xx", f"I{i}yy", f"I{i}zz",
-                                       f"I{i}xy", f"I{i}xz", f"I{i}yz")]
+        th = [std_params[k] for k in (f"m{i}", f"h{i}x", f"h{i}y", f"h{i}z", f"IO{i}xx", f"IO{i}yy", f"IO{i}zz",
+                                       f"IO{i}xy", f"IO{i}xz", f"IO{i}yz")]
         m, IC = own_inertia(th)
         assert m > 0 and np.all(np.linalg.eigvalsh(IC) > 0), (i, m, np.linalg.eigvalsh(IC))
         assert std_params[f"Jm{i}"] >= 0 and std_params[f"B{i}"] >= 0

@@ -27,15 +27,23 @@ def _load(name):
         return krondyn.load(name)
 
 
-def _low_threshold_kernel(robot, tmp_path, module, free=None, **kernel_options):
-    """The C kernel of *robot* built with KD_MIN_WORK=1 (threads for every batch of 2+ blocks)."""
+def _low_threshold_kernel(robot, tmp_path, module, free=None, part="main", **kernel_options):
+    """The C kernel of *robot* (*part* "main": M, C, g, …; "extra": fk, Jacobians, derivatives)
+    built with KD_MIN_WORK=1 (threads for every batch of two vector blocks or more)."""
     from krondyn import __version__
+    from krondyn.codegen.extras import extra_programs
+    from krondyn.robot import JointType
     comp = find_compiler()
     assert comp is not None, "the tests need a C compiler"
     prepared = prepare(robot, free)
-    programs = METHODS["spatial"](prepared.robot, prepared.free, cse=True)
+    if part == "main":
+        programs = METHODS["spatial"](prepared.robot, prepared.free, cse=True)
+    else:
+        programs = extra_programs(prepared, cse=True)
+    revolute = tuple(link.joint is JointType.REVOLUTE for link in prepared.robot.links)
     sources = generate_sources(programs, n=robot.n, m=len(prepared.free), module=module,
-                               robot_name=robot.name, param_names=prepared.free, version=__version__)
+                               robot_name=robot.name, param_names=prepared.free, version=__version__,
+                               part=part, revolute=revolute)
     target = build_extension(sources, module, tmp_path, comp, defines={"KD_MIN_WORK": 1})
     kernel, width = _c_load(target, {"module": module}, np.array(prepared.defaults, dtype=float),
                             **kernel_options)
@@ -45,6 +53,16 @@ def _low_threshold_kernel(robot, tmp_path, module, free=None, **kernel_options):
 @pytest.fixture(scope="module")
 def panda_kernel(tmp_path_factory):
     return _low_threshold_kernel(_load("panda"), tmp_path_factory.mktemp("threads-panda"), "_kd_test_threads_panda")
+
+
+@pytest.fixture(scope="module")
+def panda_extra_kernel(tmp_path_factory):
+    return _low_threshold_kernel(_load("panda"), tmp_path_factory.mktemp("threads-panda-x"),
+                                 "_kd_test_threads_panda_x", part="extra")
+
+
+EXTRA_ARGS = {"fk": (1, {}), "fk-link": (1, {"link": 3}), "jacobian": (1, {}), "jacobian-link": (1, {"link": 5}),
+              "jacobian_dot_qd": (2, {}), "tau_derivatives": (3, {}), "qdd_derivatives": (3, {})}
 
 
 def _states(n, N, seed):
@@ -77,6 +95,35 @@ def test_every_batch_method_is_bit_identical_over_threads(panda_kernel, method):
             alone = _as_tuple(fn(*[a[i] for a in args]))
             for a, b in zip(one, alone):
                 assert np.allclose(a[i], b, rtol=1e-12, atol=1e-12), (method, N, i)
+
+
+@pytest.mark.parametrize("method", sorted(EXTRA_ARGS))
+def test_task_space_and_derivative_batches_are_bit_identical_over_threads(panda_extra_kernel, method):
+    kernel, _ = panda_extra_kernel
+    nargs, kwargs = EXTRA_ARGS[method]
+    fn = getattr(kernel, method.split("-")[0])
+    for N in SIZES:
+        q, qd, x = _states(7, N, seed=100 + N)
+        if method == "qdd_derivatives":
+            x = kernel.tau(q, qd, x) if hasattr(kernel, "tau") else x
+        args = [q, qd, x][:nargs]
+        one = _as_tuple(fn(*args, **kwargs, threads=1))
+        for t in THREADS:
+            other = _as_tuple(fn(*args, **kwargs, threads=t))
+            for a, b in zip(one, other):
+                assert a.shape == b.shape and np.array_equal(a, b), (method, N, t)
+        alone = _as_tuple(fn(*[a[N - 1] for a in args], **kwargs))
+        for a, b in zip(one, alone):
+            assert np.allclose(a[N - 1], b, rtol=1e-12, atol=1e-12), (method, N)
+
+
+def test_compiled_model_extra_methods_take_threads(tmp_path):
+    model = krondyn.compile(_load("planar2r"), threads=1, cache_dir=tmp_path, quiet=True)
+    q, qd, qdd = _states(2, 9, seed=5)
+    d1 = model.tau_derivatives(q, qd, qdd)
+    d2 = model.tau_derivatives(q, qd, qdd, threads=2)
+    assert all(np.array_equal(a, b) for a, b in zip(d1, d2))
+    assert model._extra.threads == 1
 
 
 def test_default_threads_and_per_call_override(tmp_path):

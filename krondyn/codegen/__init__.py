@@ -161,9 +161,10 @@ def _c_abi(comp):
 
 def _c_build(programs, prepared, module, build_dir, comp, version):
     from .c_backend import build_extension, generate_sources
+    from .numeric_model import method_docs
     robot = prepared.robot
     sources = generate_sources(programs, n=robot.n, m=len(prepared.free), module=module, robot_name=robot.name,
-                               param_names=prepared.free, version=version)
+                               param_names=prepared.free, version=version, docs=method_docs())
     t_cc = time.perf_counter()
     target = build_extension(sources, module, build_dir, comp)
     return {"file": target.name, "compiler": comp.path, "flags": comp.flags(),
@@ -292,7 +293,8 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     free : None, "inertial" or sequence of str
         Runtime parameters: names of the robot's parameters, or
         ``"inertial"`` for all ten inertial parameters of every link
-        (``m1, cx1, cy1, cz1, Ixx1, Iyy1, Izz1, Ixy1, Ixz1, Iyz1, m2, …``).
+        (``m1, c1x, c1y, c1z, I1xx, I1yy, I1zz, I1xy, I1xz, I1yz, m2, …``; the naming scheme of
+        ``docs/conventions.md``).
     method : {"spatial", "closed-form"}, keyword-only
         How the kernels are written: along the chain in 6-D form (default,
         compact and fast), or from the expanded closed-form M and ∂M/∂q with
@@ -411,16 +413,22 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Numeri
     from .. import __version__ as version
     from . import cache as cache_mod
 
+    from .extras import ExtraRequest
+
     backend = request.backend
     key = _key(prepared, backend, toolchain)
     robot = prepared.robot
+    # the task-space and derivative module, built on first use (codegen/extras.py)
+    extra = ExtraRequest(prepared=prepared, backend=backend, compiler=toolchain, cse=request.cse,
+                         cache=request.cache, cache_dir=request.cache_dir, key=key, version=version) \
+        if backend in ("c", "numpy") else None
     if request.cache:
         root = cache_mod.open_root(request.cache_dir)
         progress.stage("looking up the cache")
         entry, why = cache_mod.lookup(root, key, backend=backend, version=version)
         if entry is not None:
             progress.stage("loading")
-            return _load(request, entry.path, entry.manifest, prepared, "hit", time.perf_counter() - t0)
+            return _load(request, entry.path, entry.manifest, prepared, "hit", time.perf_counter() - t0, extra)
     else:
         root = Path(tempfile.mkdtemp(prefix="krondyn-"))
         os.chmod(root, 0o700)
@@ -440,9 +448,9 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Numeri
         if request.cache:
             entry = cache_mod.publish(root, key, build_dir, manifest)
             progress.stage("loading")
-            return _load(request, entry.path, entry.manifest, prepared, "built", time.perf_counter() - t0)
+            return _load(request, entry.path, entry.manifest, prepared, "built", time.perf_counter() - t0, extra)
         progress.stage("loading")
-        return _load(request, build_dir, dict(manifest, key=key), prepared, "off", time.perf_counter() - t0)
+        return _load(request, build_dir, dict(manifest, key=key), prepared, "off", time.perf_counter() - t0, extra)
     finally:
         if build_dir.exists() and (not request.cache or build_dir.name.startswith("tmp-")):
             shutil.rmtree(build_dir, ignore_errors=True)
@@ -450,7 +458,8 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Numeri
             shutil.rmtree(root, ignore_errors=True)
 
 
-def _load(request: CompileRequest, path: Path, manifest: dict, prepared, status: str, seconds: float) -> NumericModel:
+def _load(request: CompileRequest, path: Path, manifest: dict, prepared, status: str, seconds: float,
+          extra=None) -> NumericModel:
     import numpy as np
 
     defaults = np.array(prepared.defaults, dtype=float)
@@ -467,4 +476,4 @@ def _load(request: CompileRequest, path: Path, manifest: dict, prepared, status:
         return wrap(kernel, robot=request.robot, free=prepared.free, params=defaults,
                     has_friction=has_friction, info=info)
     return NumericModel(kernel, backend=manifest["backend"], robot=request.robot,
-                        free=prepared.free, has_friction=has_friction, info=info)
+                        free=prepared.free, has_friction=has_friction, info=info, extra=extra)

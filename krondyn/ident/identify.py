@@ -40,7 +40,7 @@ from .filtering import Filtering, prepare_run
 from .regressor import Regressor, regressor
 
 __all__ = ["Run", "DataError", "read_run", "write_run", "Identification", "Validation", "FrictionEstimate",
-           "identify", "prediction_error", "link_lmi", "PRIOR_WEIGHT"]
+           "identify", "prediction_error", "observation", "link_lmi", "PRIOR_WEIGHT"]
 
 #: Weight of the pull towards the prior in the consistent fit (relative to χ² units).
 PRIOR_WEIGHT = 1e-6
@@ -187,7 +187,7 @@ def prediction_error(ident: Identification, run: Run, *, estimate: str = "ls") -
         ``overall`` = ‖τ̂ − τ‖ / ‖τ‖ over all joints and samples, and ``predicted`` (N, n).
     """
     _check_run(ident.base.regressor, run)
-    pred = ident.predict(run.q, run.qd, run.qdd, estimate=estimate)
+    pred = observation(ident.base, run) @ ident._estimate(estimate)
     diff = pred - run.tau
     rms = np.sqrt(np.mean(diff ** 2, axis=0))
     ref = np.sqrt(np.mean(run.tau ** 2, axis=0))
@@ -270,12 +270,21 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     n, r, N = reg.n, base.count, run.samples
     if N * n <= r:
         raise DataError(f"{run.source}: {N} samples give {N * n} equations for {r} base parameters")
-    W = base.Y(run.q, run.qd, run.qdd)                      # (N, n, r)
+    W = observation(base, run)                               # (N, n, r)
     tau = run.tau
     Wf = W.reshape(-1, r)
+    if not (np.all(np.isfinite(Wf)) and np.all(np.isfinite(tau))):
+        raise DataError(f"{run.source}: the regressor or the torques of the run overflow (values too large?)")
     scale = np.linalg.norm(Wf, axis=0)
     scale[scale == 0] = 1.0
     dof = max(N - r / n, 1.0)
+    # the run must excite every base parameter: a rank-deficient regressor (all zeros, q
+    # constant, a joint that never moves) has no least-squares solution
+    sv_data = np.linalg.svd(Wf / scale, compute_uv=False)
+    rank = int(np.sum(sv_data > 1e-10 * max(float(sv_data[0]), 1e-300))) if sv_data.size else 0
+    if rank < r:
+        raise DataError(f"{run.source}: the run excites only {rank} of the {r} base parameters (is q constant, "
+                        "or does a joint not move?): use a richer excitation")
 
     def solve(w):
         Q, R = np.linalg.qr((W * w[None, :, None]).reshape(-1, r) / scale)
@@ -330,6 +339,27 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
                               cutoff=filtering.cutoff if filtering is not None else cutoff, decimate=decimate)
         ident = replace(ident, validation=_validation(ident, vrun))
     return ident
+
+
+def observation(base: BaseParameters, run: Run) -> np.ndarray:
+    """The base regressor over the samples of *run*, shape (N, n, count).
+
+    For a filtered run (``run.extra["coulomb"]``, :func:`krondyn.ident.filtering.prepare_run`)
+    the Coulomb columns |G| [q̇_i > 0], |G| [q̇_i < 0] are the filtered ones.
+    """
+    W = base.Y(run.q, run.qd, run.qdd)
+    signs = run.extra.get("coulomb")
+    if signs is not None:
+        reg = base.regressor
+        position = {idx: k for k, idx in enumerate(base.independent)}
+        for i, G in enumerate(reg.gear_ratios):
+            if G is None:
+                continue
+            for s, name in enumerate((f"Tcp{i + 1}", f"Tcn{i + 1}")):
+                k = position.get(reg.names.index(name))
+                if k is not None and np.count_nonzero(base.K[k]) == 1:
+                    W[:, i, k] = abs(G) * signs[:, i, s]
+    return W
 
 
 def _load(reg: Regressor, data, columns) -> Run:
@@ -428,14 +458,15 @@ def link_lmi(theta10, constraint: str = "pd") -> np.ndarray:
 
 def _generic_prior(reg: Regressor):
     """θ0 and the typical magnitudes of each parameter (m 1 kg, h 0.1 kg m, I 0.01 kg m², motors)."""
-    typical = {"m": 1.0, "mx": 0.1, "my": 0.1, "mz": 0.1, "Jm": 1e-4, "B": 1e-3, "Tcp": 0.1, "Tcn": 0.1}
+    from ..robot import split_name
+    typical = {"m": 1.0, "h": 0.1, "Jm": 1e-4, "B": 1e-3, "Tcp": 0.1, "Tcn": 0.1}
     theta0 = np.zeros(reg.p)
     scale = np.empty(reg.p)
     for k, name in enumerate(reg.names):
-        key = name.rstrip("0123456789")
-        if name.startswith("I") and name[1].isdigit():
+        key, _, axes = split_name(name)
+        if key == "IO":
             scale[k] = 0.01
-            theta0[k] = 0.01 if name[-2] == name[-1] else 0.0
+            theta0[k] = 0.01 if axes in ("xx", "yy", "zz") else 0.0
         else:
             scale[k] = typical[key]
             theta0[k] = 1.0 if key == "m" else 0.0
@@ -481,13 +512,15 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
         val, g, H = 0.0, np.zeros(reg.p), np.zeros((reg.p, reg.p))
         for idx, basis in blocks:
             S = np.tensordot(x[idx], basis, 1)
+            if not np.all(np.isfinite(S)):
+                return math.inf, None, None
             try:
                 L = np.linalg.cholesky(S)
+                Sinv = np.linalg.inv(S) if derivatives else None
             except np.linalg.LinAlgError:
                 return math.inf, None, None
             val -= 2 * np.sum(np.log(np.diag(L)))
             if derivatives:
-                Sinv = np.linalg.inv(S)
                 P = np.einsum("ab,kbc->kac", Sinv, basis)        # S⁻¹ S_k
                 g[idx] -= np.einsum("kaa->k", P)
                 H[np.ix_(idx, idx)] += np.einsum("kab,lba->kl", P, P)
@@ -507,6 +540,9 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
     while True:
         for _ in range(200):                          # Newton on t f + barrier
             phi, gb, Hb = barrier(x)
+            if gb is None:                              # x left the feasible set (round-off)
+                stalled = True
+                break
             gf = AtA @ x - Atb + Dw * (x - theta0)
             grad = t * gf + gb
             H = t * Hf + Hb
@@ -515,6 +551,9 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
                 step = -d * np.linalg.solve(H * np.outer(d, d), d * grad)
             except np.linalg.LinAlgError:
                 step = -d * np.linalg.lstsq(H * np.outer(d, d), d * grad, rcond=None)[0]
+            if not np.all(np.isfinite(step)):
+                stalled = True
+                break
             dec = -grad @ step                          # Newton decrement²
             newton += 1
             if dec / 2 <= 1e-10:
@@ -536,14 +575,43 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
                 stalled = True
                 break
             x = trial
-        if degree / t < 1e-7:
+        if degree / t < 1e-7 or stalled:
             break
         t *= 10.0
     misfit = float(np.sum((A @ x - b) ** 2))
-    return x, {"success": not stalled,
+    violated = _violations(reg, blocks, bounds, x)
+    problems = (["a line search stalled"] if stalled else []) + violated
+    return x, {"success": not problems and math.isfinite(misfit),
                "message": f"interior point ({constraint}): gap bound {degree / t:.1e}"
-                          + (" (a line search stalled)" if stalled else ""),
+                          + (f" (FAILED: {'; '.join(problems)})" if problems else ""),
                "newton_steps": newton, "misfit": misfit, "seconds": time.monotonic() - t_start}
+
+
+def _violations(reg: Regressor, blocks, bounds, x) -> list[str]:
+    """The constraints the consistent estimate *x* does not satisfy (its own check of the result):
+    each link's LMI positive definite, its mass positive and I_C positive semi-definite beyond
+    round-off, the motor parameters of the right sign, everything finite."""
+    from .regressor import inertial_from_standard
+
+    if not np.all(np.isfinite(x)):
+        return ["the estimate is not finite"]
+    out = []
+    for i, (idx, basis) in enumerate(blocks, start=1):
+        if not _is_pd(np.tensordot(x[idx], basis, 1)):
+            out.append(f"link {i}: the consistency matrix is not positive definite")
+            continue
+        try:
+            m, _, IC = inertial_from_standard(x[idx[:10]])
+        except (ValueError, ZeroDivisionError):
+            out.append(f"link {i}: no positive mass")
+            continue
+        eig = np.linalg.eigvalsh(IC)
+        if not m > 0 or eig[0] < -1e-9 * max(float(np.abs(eig).max()), 1e-300):
+            out.append(f"link {i}: I_C has the negative eigenvalue {eig[0]:.3g}")
+    for k, sign in bounds:
+        if not sign * x[k] > 0:
+            out.append(f"{reg.names[k]} has the wrong sign")
+    return out
 
 
 def _is_pd(S) -> bool:

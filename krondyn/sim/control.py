@@ -121,6 +121,11 @@ class SineReference(Reference):
         return a * (1 - c), a * w * s, a * w * w * c
 
 
+#: largest |t|, |q|, |qd|, |qdd| in a reference (rad, m, s): beyond it the spline's
+#: derivatives and the controller's torques overflow (docs/security.md)
+MAX_REFERENCE_VALUE = 1e6
+
+
 @dataclass(frozen=True)
 class CsvReference(Reference):
     """A reference from samples: times t (strictly increasing) and q (and
@@ -199,6 +204,12 @@ def read_reference_csv(path, n: int | None = None, *, robot=None) -> CsvReferenc
     run = read_run(path, robot, n=n)
     if run.qdd is not None and run.qd is None:
         raise ReferenceFileError(f"{run.source}: qdd columns need qd columns")
+    for name in ("t", "q", "qd", "qdd"):
+        a = getattr(run, name)
+        if a is not None and a.size and float(np.max(np.abs(a))) > MAX_REFERENCE_VALUE:
+            raise ReferenceFileError(f"{run.source}: {name}: a value is out of range (|value| <= "
+                                     f"{MAX_REFERENCE_VALUE:g}; the spline's derivatives and the torques "
+                                     "would overflow)")
     def tuples(a):
         return None if a is None else tuple(map(tuple, a))
     return CsvReference(t=tuple(run.t), q=tuples(run.q), qd=tuples(run.qd), qdd=tuples(run.qdd), source=run.source)
@@ -229,8 +240,30 @@ def _mv(A, x):
 
 
 class Controller:
-    """Base of the controllers: ``tau = controller(t, q, qd)``."""
+    """Base of the controllers: ``tau = controller(t, q, qd)``.
+
+    What the controllers share lives here, once: the check that the reference has the
+    model's joints, the gains (the fields named in :attr:`GAINS`: a number, n numbers
+    or an n×n matrix, stored as an n×n tuple), the model torque M a + C v + g, and the
+    optional friction compensation (``friction=True`` adds the model's τ_f(q̇)).
+    """
     name = "controller"
+    #: the fields that are gains
+    GAINS: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        _check(self.model, self.reference)
+        for gain in self.GAINS:
+            object.__setattr__(self, gain, _gain(getattr(self, gain), self.model.n, gain))
+
+    def _model_torque(self, q, qd, a, v) -> np.ndarray:
+        """M(q) a + C(q, q̇) v + g(q)."""
+        m = self.model
+        return _mv(m.M(q), a) + _mv(m.C(q, qd), v) + np.asarray(m.g(q), float)
+
+    def _with_friction(self, tau, qd) -> np.ndarray:
+        """τ, plus the model's joint friction τ_f(q̇) when the controller compensates it."""
+        return tau + np.asarray(self.model.friction(qd), float) if self.friction else tau
 
 
 @dataclass(frozen=True, eq=False)
@@ -241,14 +274,9 @@ class Feedforward(Controller):
     friction: bool = False
     name = "feedforward"
 
-    def __post_init__(self):
-        _check(self.model, self.reference)
-
     def __call__(self, t, q=None, qd=None):
-        m = self.model
         q_r, qd_r, qdd_r = self.reference(t)
-        tau = _mv(m.M(q_r), qdd_r) + _mv(m.C(q_r, qd_r), qd_r) + np.asarray(m.g(q_r), float)
-        return tau + np.asarray(m.friction(qd_r), float) if self.friction else tau
+        return self._with_friction(self._model_torque(q_r, qd_r, qdd_r, qd_r), qd_r)
 
 
 @dataclass(frozen=True, eq=False)
@@ -260,19 +288,12 @@ class ComputedTorque(Controller):
     kd: object = 20.0
     friction: bool = False
     name = "computed-torque"
-
-    def __post_init__(self):
-        _check(self.model, self.reference)
-        object.__setattr__(self, "kp", _gain(self.kp, self.model.n, "kp"))
-        object.__setattr__(self, "kd", _gain(self.kd, self.model.n, "kd"))
+    GAINS = ("kp", "kd")
 
     def __call__(self, t, q, qd):
-        m = self.model
         q_r, qd_r, qdd_r = self.reference(t)
-        e, ed = q_r - q, qd_r - qd
-        a = qdd_r + _mv(self.kd, ed) + _mv(self.kp, e)
-        tau = _mv(m.M(q), a) + _mv(m.C(q, qd), qd) + np.asarray(m.g(q), float)
-        return tau + np.asarray(m.friction(qd), float) if self.friction else tau
+        a = qdd_r + _mv(self.kd, qd_r - qd) + _mv(self.kp, q_r - q)
+        return self._with_friction(self._model_torque(q, qd, a, qd), qd)
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,16 +305,12 @@ class PDGravity(Controller):
     kd: object = 20.0
     friction: bool = False
     name = "pd-gravity"
-
-    def __post_init__(self):
-        _check(self.model, self.reference)
-        object.__setattr__(self, "kp", _gain(self.kp, self.model.n, "kp"))
-        object.__setattr__(self, "kd", _gain(self.kd, self.model.n, "kd"))
+    GAINS = ("kp", "kd")
 
     def __call__(self, t, q, qd):
         q_r, qd_r, _ = self.reference(t)
         tau = _mv(self.kp, q_r - q) + _mv(self.kd, qd_r - qd) + np.asarray(self.model.g(q), float)
-        return tau + np.asarray(self.model.friction(qd), float) if self.friction else tau
+        return self._with_friction(tau, qd)
 
 
 @dataclass(frozen=True, eq=False)
@@ -305,11 +322,7 @@ class SlotineLi(Controller):
     k: object = 20.0
     friction: bool = False
     name = "slotine-li"
-
-    def __post_init__(self):
-        _check(self.model, self.reference)
-        object.__setattr__(self, "lam", _gain(self.lam, self.model.n, "lam"))
-        object.__setattr__(self, "k", _gain(self.k, self.model.n, "k"))
+    GAINS = ("lam", "k")
 
     def sliding(self, t, q, qd):
         """(q̇_v, q̈_v, s) at one state."""
@@ -320,10 +333,8 @@ class SlotineLi(Controller):
         return v, a, v - qd
 
     def __call__(self, t, q, qd):
-        m = self.model
         v, a, s = self.sliding(t, q, qd)
-        tau = _mv(m.M(q), a) + _mv(m.C(q, qd), v) + np.asarray(m.g(q), float) + _mv(self.k, s)
-        return tau + np.asarray(m.friction(qd), float) if self.friction else tau
+        return self._with_friction(self._model_torque(q, qd, a, v) + _mv(self.k, s), qd)
 
 
 #: CLI name → controller class

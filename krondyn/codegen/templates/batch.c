@@ -1,5 +1,4 @@
-/* krondyn: the batch driver of the extension module (written next to the module glue as
-   kd_batch.h and included after the Job type). Every batch method runs through kd_batch:
+/* ---- the batch driver (templates/batch.c, after common.c). Every batch method runs through kd_batch:
    the states [0, N) are cut into slices whose boundaries are multiples of KD_W, so that each
    state goes through the same kernel (vector block or scalar tail) as in one thread, and the
    results are bit-for-bit those of one thread; slices run on POSIX threads (the caller holds no
