@@ -13,12 +13,19 @@ per translation unit, linked into one shared object):
     ``kv_<kernel>(…)``, the same programs over GCC/Clang vector types
     (``KD_W`` states per call, one per lane: 8 with AVX-512, 4 with AVX,
     else 2), used for batches;
+``kd_large_<i>.c``
+    kernels of over :data:`~krondyn.codegen.c_split.SPLIT_ABOVE` statements (chains of
+    more than ~12 joints), cut into parts of a few hundred statements
+    (:mod:`krondyn.codegen.c_split`) and compiled at -O1: the compile time then grows
+    about linearly with the code; past :data:`~krondyn.codegen.c_split.VECTOR_ABOVE`
+    statements (~25 joints) the model has no vector kernels (``KD_NO_VECTOR``);
 ``kd_module.c``
     the Python type ``Kernel`` (its runtime parameters, friction constants)
     with METH_FASTCALL methods ``M, C, g, MCg, tau, qdd, Mdot, dM_dq,
     friction``; each takes one state, shape (n,), or a batch, shape (N, n)
     (any array-like; float64 C-contiguous arrays are read in place), checks
-    shapes and finiteness, and runs the batch loop in C with the GIL released.
+    shapes and finiteness, and runs the batch loop in C with the GIL released, split over
+    threads by the batch driver (``templates/batch.c``).
 
 Flags: ``-O2 -ffp-contract=off`` (no fused multiply-adds, so a batch gives
 the same bits as a loop over single states) and ``-march=native`` where the
@@ -249,8 +256,10 @@ _HEADER = r"""/* krondyn {version}: generated code for {robot} (n = {n}); do not
 #define KD_NU {nu}
 #if defined(__GNUC__)
 #define KD_HIDDEN __attribute__((visibility("hidden")))
+#define KD_NOINLINE __attribute__((noinline))
 #else
 #define KD_HIDDEN
+#define KD_NOINLINE
 #endif
 #if defined(__GNUC__) && !defined(KD_NO_VECTOR)
 #  if defined(__AVX512F__)
@@ -320,6 +329,14 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
     gives the docstring of each method (``help()`` shows it).
     """
     kernels, vector = PART_KERNELS[part], PART_VECTOR[part]
+    scalar = {k: emit_kernel(programs[k], f"kd_{k}", vector=False) for k in kernels}
+    # A model with a kernel over VECTOR_ABOVE statements (chains of ~25 joints and more) gets
+    # no vector kernels: they would double the compile time, for batches 1.7x faster at 30
+    # joints (docs/benchmarks.md, "Scaling"); its batches run the scalar kernels, on threads.
+    from .c_split import VECTOR_ABOVE
+    large = any(_statements(t) > VECTOR_ABOVE for t in scalar.values())
+    if large:
+        vector = ()
     nk = dict(programs["kin"].groups)["k"]
     nu = n * (n + 1) // 2
     protos = [_prototype(f"kd_{k}", k, False) for k in kernels]
@@ -328,26 +345,24 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
     protos.append("#endif")
     header = _HEADER.format(version=version, robot=_c_comment(robot_name), n=n, m=m, m_alloc=max(m, 1),
                             nk=nk, nk_alloc=max(nk, 1), nu=nu, prototypes="\n".join(protos))
+    if large:
+        header = header.replace("#include <math.h>\n", "#include <math.h>\n#define KD_NO_VECTOR 1\n", 1)
     out = {"kd.h": header}
     # Kernels packed into translation units of about equal size, so that the
-    # compiler runs in parallel on a big robot and starts few processes on a small one.
-    texts = [(f"kd_{k}", emit_kernel(programs[k], f"kd_{k}", vector=False)) for k in kernels]
-    texts += [(f"kv_{k}", "#if KD_W > 1\n" + emit_kernel(programs[k], f"kv_{k}", vector=True) + "\n#endif")
-              for k in vector]
-    total = sum(len(t) for _, t in texts)
-    limit = max(40000, total // 6)
-    units: list[list] = []
-    for name, text in sorted(texts, key=lambda x: -len(x[1])):
-        for unit in units:
-            if unit[0] + len(text) <= limit:
-                unit[0] += len(text)
-                unit[1].append(text)
-                break
-        else:
-            units.append([len(text), [text]])
-    for i, (_, parts) in enumerate(units):
-        body = ['#include "kd.h"', "#if KD_W > 1", _VECTOR_HELPERS, "#endif"] + parts
-        out[f"kd_kernels_{i}.c"] = "\n\n".join(body) + "\n"
+    # compiler runs in parallel on a big robot and starts few processes on a small one;
+    # kernels over SPLIT_ABOVE statements are cut into parts (c_split.py) that go into
+    # units of their own, kd_large_<i>.c, compiled at -O1 (build_extension).
+    texts: dict[bool, list[str]] = {False: [], True: []}
+    for k, vec in [(k, False) for k in kernels] + [(k, True) for k in vector]:
+        name = f"{'kv' if vec else 'kd'}_{k}"
+        pieces = _pieces(scalar[k] if not vec else emit_kernel(programs[k], name, vector=True), vec)
+        if vec:
+            pieces = ["#if KD_W > 1\n" + t + "\n#endif" for t in pieces]
+        texts[len(pieces) > 1] += pieces
+    for large, prefix in ((False, "kd_kernels"), (True, "kd_large")):
+        for i, parts in enumerate(_pack(texts[large])):
+            body = ['#include "kd.h"', "#if KD_W > 1", _VECTOR_HELPERS, "#endif"] + parts
+            out[f"{prefix}_{i}.c"] = "\n\n".join(body) + "\n"
     names = ", ".join(_c_string(s) for s in param_names) or "0"
     docs = docs or {}
     text = "\n".join(_template(t) for t in ("common.c", "batch.c", _TEMPLATES[part], "tail.c"))
@@ -356,6 +371,39 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
         .replace("@ROBOT@", _c_string(robot_name)).replace("@VERSION@", version) \
         .replace("@REVOLUTE@", ", ".join("1" if r else "0" for r in revolute) or "0")
     return out
+
+
+def _statements(text: str) -> int:
+    return text.count("\n") - 2
+
+
+def _split_above() -> int:
+    from .c_split import SPLIT_ABOVE
+    return SPLIT_ABOVE
+
+
+def _pieces(text: str, vector: bool) -> list[str]:
+    """One kernel's function, or its parts and driver if it has over SPLIT_ABOVE statements."""
+    from .c_split import split_function
+    if _statements(text) <= _split_above():
+        return [text]
+    return split_function(text, vector=vector)
+
+
+def _pack(texts: list[str]) -> list[list[str]]:
+    """*texts* packed into a few lists of about equal total size (biggest first)."""
+    total = sum(len(t) for t in texts)
+    limit = max(40000, total // 6)
+    units: list[list] = []
+    for text in sorted(texts, key=len, reverse=True):
+        for unit in units:
+            if unit[0] + len(text) <= limit:
+                unit[0] += len(text)
+                unit[1].append(text)
+                break
+        else:
+            units.append([len(text), [text]])
+    return [parts for _, parts in units]
 
 
 def _c_string(s: str) -> str:
@@ -422,6 +470,10 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
     def compile_one(unit):
         obj = out_dir / (unit[:-2] + ".o")
         cmd = [comp.path, *flags, "-std=gnu99", "-I", str(out_dir)]
+        if unit.startswith("kd_large_"):
+            # parts of big kernels: -O1 compiles them in about half the time of -O2 and
+            # runs them at nearly the same speed (docs/benchmarks.md, "Scaling")
+            cmd = [("-O1" if f == "-O2" else f) for f in cmd]
         if unit == "kd_module.c":
             # the glue (argument checks, copies) needs no -O2, and compiles in half the time
             cmd = [("-O1" if f == "-O2" else f) for f in cmd] + ["-pthread", *glue_defines, "-I", py_inc, "-I", np_inc]
