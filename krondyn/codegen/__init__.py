@@ -436,6 +436,8 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Numeri
     try:
         progress.stage("generating code")
         t_gen = time.perf_counter()
+        from .c_backend import check_joint_count
+        check_joint_count(robot.n, robot.name)
         programs = METHODS[request.method](robot, prepared.free, cse=request.cse)
         module = f"_kd_{key[:20]}"
         gen_seconds = time.perf_counter() - t_gen

@@ -52,7 +52,8 @@ from .printers import C, C_VECTOR, to_source
 from .program import Program
 
 __all__ = ["Compiler", "find_compiler", "generate_sources", "build_extension", "CompileError",
-           "KERNEL_ARGS", "COMPILE_TIMEOUT", "MAX_SOURCE_BYTES", "check_source_size"]
+           "KERNEL_ARGS", "COMPILE_TIMEOUT", "MAX_SOURCE_BYTES", "check_source_size", "MAX_JOINTS",
+           "check_joint_count"]
 
 #: seconds one compiler process may run (each translation unit, and the link) before it is
 #: stopped and the build fails (the NumPy backend is used instead, with a CompilerWarning)
@@ -60,6 +61,9 @@ COMPILE_TIMEOUT = 600.0
 #: most bytes of generated source (C, or the NumPy backend's Python) for one model: about
 #: 100 links by the spatial method (a 7-joint arm: 0.15 MB; 40 joints: 1.7 MB)
 MAX_SOURCE_BYTES = 8_000_000
+#: most joints of a generated model: its straight-line code grows about as n^2.2 (2 MB of C at
+#: 50 joints, 9 MB at 100), so a longer chain is refused before any code is generated
+MAX_JOINTS = 100
 
 
 class CompileError(KrondynError):
@@ -427,6 +431,23 @@ def check_source_size(size: int, language: str) -> None:
                          f"{MAX_SOURCE_BYTES / 1e6:.0f} MB: use method='spatial' (not 'closed-form'), fewer "
                          "runtime parameters (free=), or fewer links (a shorter chain, URDF --tip); "
                          "see docs/security.md")
+
+
+def check_joint_count(n: int, robot_name: str) -> None:
+    """Raise :class:`~krondyn.errors.LimitError` (before any generation) if a robot of *n*
+    joints is over :data:`MAX_JOINTS`: its unrolled code would take many minutes to generate
+    and compile (a 200-link chain: ~35 MB of C)."""
+    if n > MAX_JOINTS:
+        from ..errors import LimitError, printable
+        raise LimitError(f"robot {printable(robot_name, 60)!r} has {n} joints, more than the {MAX_JOINTS} of krondyn's "
+                         f"generated (unrolled) kernels, whose code grows as n^2.2 (~{_mb_estimate(n):.0f} MB here): "
+                         "model a shorter chain (URDF --tip), or use a recursive-algorithm library such as "
+                         "Pinocchio for this robot; see docs/codegen.md")
+
+
+def _mb_estimate(n: int) -> float:
+    """Megabytes of C of an n-joint chain (fitted on random chains: 2.0 MB at n = 50)."""
+    return 2.0 * (n / 50) ** 2.2
 
 
 def _run(cmd, timeout: float, what: str):
