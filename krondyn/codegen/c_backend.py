@@ -13,6 +13,12 @@ per translation unit, linked into one shared object):
     ``kv_<kernel>(…)``, the same programs over GCC/Clang vector types
     (``KD_W`` states per call, one per lane: 8 with AVX-512, 4 with AVX,
     else 2), used for batches;
+``kd_large_<i>.c``
+    kernels of over :data:`~krondyn.codegen.c_split.SPLIT_ABOVE` statements (chains of
+    more than ~12 joints), cut into parts of a few hundred statements
+    (:mod:`krondyn.codegen.c_split`) and compiled at -O1: the compile time then grows
+    about linearly with the code; past :data:`~krondyn.codegen.c_split.VECTOR_ABOVE`
+    statements (~25 joints) the model has no vector kernels (``KD_NO_VECTOR``);
 ``kd_module.c``
     the packaged glue ``templates/common.c`` + ``module.c`` (or ``extra.c``)
     + ``tail.c``: the Python type ``Kernel`` (its runtime parameters, friction
@@ -21,7 +27,8 @@ per translation unit, linked into one shared object):
     jacobian_dot_qd, tau_derivatives, qdd_derivatives``); each takes one
     state, shape (n,), or a batch, shape (N, n) (any array-like; float64
     C-contiguous arrays are read in place), checks shapes and finiteness, and
-    runs the batch loop in C with the GIL released.
+    runs the batch loop in C with the GIL released, split over threads by the
+    batch driver (``templates/batch.c``).
 
 Flags: ``-O2 -ffp-contract=off`` (no fused multiply-adds, so a batch gives
 the same bits as a loop over single states) and ``-march=native`` where the
@@ -49,7 +56,8 @@ from .printers import C, C_VECTOR, to_source
 from .program import Program
 
 __all__ = ["Compiler", "find_compiler", "generate_sources", "build_extension", "CompileError",
-           "KERNEL_ARGS", "COMPILE_TIMEOUT", "MAX_SOURCE_BYTES", "check_source_size"]
+           "KERNEL_ARGS", "COMPILE_TIMEOUT", "MAX_SOURCE_BYTES", "check_source_size", "MAX_JOINTS",
+           "check_joint_count"]
 
 #: seconds one compiler process may run (each translation unit, and the link) before it is
 #: stopped and the build fails (the NumPy backend is used instead, with a CompilerWarning)
@@ -57,6 +65,9 @@ COMPILE_TIMEOUT = 600.0
 #: most bytes of generated source (C, or the NumPy backend's Python) for one model: about
 #: 100 links by the spatial method (a 7-joint arm: 0.15 MB; 40 joints: 1.7 MB)
 MAX_SOURCE_BYTES = 8_000_000
+#: most joints of a generated model: its straight-line code grows about as n^2.2 (2 MB of C at
+#: 50 joints, 9 MB at 100), so a longer chain is refused before any code is generated
+MAX_JOINTS = 100
 
 
 class CompileError(KrondynError):
@@ -247,8 +258,10 @@ _HEADER = r"""/* krondyn {version}: generated code for {robot} (n = {n}); do not
 #define KD_NU {nu}
 #if defined(__GNUC__)
 #define KD_HIDDEN __attribute__((visibility("hidden")))
+#define KD_NOINLINE __attribute__((noinline))
 #else
 #define KD_HIDDEN
+#define KD_NOINLINE
 #endif
 #if defined(__GNUC__) && !defined(KD_NO_VECTOR)
 #  if defined(__AVX512F__)
@@ -318,6 +331,14 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
     gives the docstring of each method (``help()`` shows it).
     """
     kernels, vector = PART_KERNELS[part], PART_VECTOR[part]
+    scalar = {k: emit_kernel(programs[k], f"kd_{k}", vector=False) for k in kernels}
+    # A model with a kernel over VECTOR_ABOVE statements (chains of ~25 joints and more) gets
+    # no vector kernels: they would double the compile time, for batches 1.7x faster at 30
+    # joints (docs/benchmarks.md, "Scaling"); its batches run the scalar kernels, on threads.
+    from .c_split import VECTOR_ABOVE
+    large = any(_statements(t) > VECTOR_ABOVE for t in scalar.values())
+    if large:
+        vector = ()
     nk = dict(programs["kin"].groups)["k"]
     nu = n * (n + 1) // 2
     protos = [_prototype(f"kd_{k}", k, False) for k in kernels]
@@ -326,16 +347,57 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
     protos.append("#endif")
     header = _HEADER.format(version=version, robot=_c_comment(robot_name), n=n, m=m, m_alloc=max(m, 1),
                             nk=nk, nk_alloc=max(nk, 1), nu=nu, prototypes="\n".join(protos))
+    if large:
+        header = header.replace("#include <math.h>\n", "#include <math.h>\n#define KD_NO_VECTOR 1\n", 1)
     out = {"kd.h": header}
     # Kernels packed into translation units of about equal size, so that the
-    # compiler runs in parallel on a big robot and starts few processes on a small one.
-    texts = [(f"kd_{k}", emit_kernel(programs[k], f"kd_{k}", vector=False)) for k in kernels]
-    texts += [(f"kv_{k}", "#if KD_W > 1\n" + emit_kernel(programs[k], f"kv_{k}", vector=True) + "\n#endif")
-              for k in vector]
-    total = sum(len(t) for _, t in texts)
+    # compiler runs in parallel on a big robot and starts few processes on a small one;
+    # kernels over SPLIT_ABOVE statements are cut into parts (c_split.py) that go into
+    # units of their own, kd_large_<i>.c, compiled at -O1 (build_extension).
+    texts: dict[bool, list[str]] = {False: [], True: []}
+    for k, vec in [(k, False) for k in kernels] + [(k, True) for k in vector]:
+        name = f"{'kv' if vec else 'kd'}_{k}"
+        pieces = _pieces(scalar[k] if not vec else emit_kernel(programs[k], name, vector=True), vec)
+        if vec:
+            pieces = ["#if KD_W > 1\n" + t + "\n#endif" for t in pieces]
+        texts[len(pieces) > 1] += pieces
+    for large, prefix in ((False, "kd_kernels"), (True, "kd_large")):
+        for i, parts in enumerate(_pack(texts[large])):
+            body = ['#include "kd.h"', "#if KD_W > 1", _VECTOR_HELPERS, "#endif"] + parts
+            out[f"{prefix}_{i}.c"] = "\n\n".join(body) + "\n"
+    names = ", ".join(_c_string(s) for s in param_names) or "0"
+    docs = docs or {}
+    text = "\n".join(_template(t) for t in ("common.c", "batch.c", _TEMPLATES[part], "tail.c"))
+    text = re.sub(r"@DOC:(\w+)@", lambda mo: _c_string(docs.get(mo.group(1), mo.group(1))), text)
+    out["kd_module.c"] = text.replace("@MODULE@", module).replace("@PARAM_NAMES@", names) \
+        .replace("@ROBOT@", _c_string(robot_name)).replace("@VERSION@", version) \
+        .replace("@REVOLUTE@", ", ".join("1" if r else "0" for r in revolute) or "0")
+    return out
+
+
+def _statements(text: str) -> int:
+    return text.count("\n") - 2
+
+
+def _split_above() -> int:
+    from .c_split import SPLIT_ABOVE
+    return SPLIT_ABOVE
+
+
+def _pieces(text: str, vector: bool) -> list[str]:
+    """One kernel's function, or its parts and driver if it has over SPLIT_ABOVE statements."""
+    from .c_split import split_function
+    if _statements(text) <= _split_above():
+        return [text]
+    return split_function(text, vector=vector)
+
+
+def _pack(texts: list[str]) -> list[list[str]]:
+    """*texts* packed into a few lists of about equal total size (biggest first)."""
+    total = sum(len(t) for t in texts)
     limit = max(40000, total // 6)
     units: list[list] = []
-    for name, text in sorted(texts, key=lambda x: -len(x[1])):
+    for text in sorted(texts, key=len, reverse=True):
         for unit in units:
             if unit[0] + len(text) <= limit:
                 unit[0] += len(text)
@@ -343,17 +405,7 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
                 break
         else:
             units.append([len(text), [text]])
-    for i, (_, parts) in enumerate(units):
-        body = ['#include "kd.h"', "#if KD_W > 1", _VECTOR_HELPERS, "#endif"] + parts
-        out[f"kd_kernels_{i}.c"] = "\n\n".join(body) + "\n"
-    names = ", ".join(_c_string(s) for s in param_names) or "0"
-    docs = docs or {}
-    text = (_template("common.c") + "\n" + _template(_TEMPLATES[part]) + "\n" + _template("tail.c"))
-    text = re.sub(r"@DOC:(\w+)@", lambda mo: _c_string(docs.get(mo.group(1), mo.group(1))), text)
-    out["kd_module.c"] = text.replace("@MODULE@", module).replace("@PARAM_NAMES@", names) \
-        .replace("@ROBOT@", _c_string(robot_name)).replace("@VERSION@", version) \
-        .replace("@REVOLUTE@", ", ".join("1" if r else "0" for r in revolute) or "0")
-    return out
+    return [parts for _, parts in units]
 
 
 def _c_string(s: str) -> str:
@@ -379,6 +431,23 @@ def check_source_size(size: int, language: str) -> None:
                          "see docs/security.md")
 
 
+def check_joint_count(n: int, robot_name: str) -> None:
+    """Raise :class:`~krondyn.errors.LimitError` (before any generation) if a robot of *n*
+    joints is over :data:`MAX_JOINTS`: its unrolled code would take many minutes to generate
+    and compile (a 200-link chain: ~35 MB of C)."""
+    if n > MAX_JOINTS:
+        from ..errors import LimitError, printable
+        raise LimitError(f"robot {printable(robot_name, 60)!r} has {n} joints, more than the {MAX_JOINTS} of krondyn's "
+                         f"generated (unrolled) kernels, whose code grows as n^2.2 (~{_mb_estimate(n):.0f} MB here): "
+                         "model a shorter chain (URDF --tip), or use a recursive-algorithm library such as "
+                         "Pinocchio for this robot; see docs/codegen.md")
+
+
+def _mb_estimate(n: int) -> float:
+    """Megabytes of C of an n-joint chain (fitted on random chains: 2.0 MB at n = 50)."""
+    return 2.0 * (n / 50) ** 2.2
+
+
 def _run(cmd, timeout: float, what: str):
     try:
         return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
@@ -390,8 +459,11 @@ def _run(cmd, timeout: float, what: str):
 
 
 def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: Compiler, *, jobs: int | None = None,
-                    timeout: float | None = None) -> Path:
+                    timeout: float | None = None, defines: dict[str, int] | None = None) -> Path:
     """Compile *sources* (written to *out_dir*) into ``module``'s shared object.
+
+    *defines* are integer macros for the module glue (``-DNAME=value``; e.g.
+    ``KD_MIN_WORK``, the fewest output doubles per batch thread).
 
     Returns the path of the built file. Raises :class:`CompileError` (also when a
     compiler process runs longer than *timeout* seconds, default
@@ -409,6 +481,7 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
     py_inc = sysconfig.get_paths()["include"]
     np_inc = numpy.get_include()
     flags = comp.flags()
+    glue_defines = [f"-D{k}={int(v)}" for k, v in (defines or {}).items()]
     units = [name for name in sources if name.endswith(".c")]
     # the biggest first, so that the pool finishes together
     units.sort(key=lambda u: -len(sources[u]))
@@ -416,9 +489,13 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
     def compile_one(unit):
         obj = out_dir / (unit[:-2] + ".o")
         cmd = [comp.path, *flags, "-std=gnu99", "-I", str(out_dir)]
+        if unit.startswith("kd_large_"):
+            # parts of big kernels: -O1 compiles them in about half the time of -O2 and
+            # runs them at nearly the same speed (docs/benchmarks.md, "Scaling")
+            cmd = [("-O1" if f == "-O2" else f) for f in cmd]
         if unit == "kd_module.c":
             # the glue (argument checks, copies) needs no -O2, and compiles in half the time
-            cmd = [("-O1" if f == "-O2" else f) for f in cmd] + ["-I", py_inc, "-I", np_inc]
+            cmd = [("-O1" if f == "-O2" else f) for f in cmd] + ["-pthread", *glue_defines, "-I", py_inc, "-I", np_inc]
         cmd += ["-c", str(out_dir / unit), "-o", str(obj)]
         res = _run(cmd, timeout, f"compiling {unit}")
         if res.returncode != 0:
@@ -429,7 +506,7 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         objs = list(pool.map(compile_one, units))
     target = out_dir / (module + sysconfig.get_config_var("EXT_SUFFIX"))
-    cmd = [comp.path, "-shared", *[str(o) for o in objs], "-o", str(target), "-lm"]
+    cmd = [comp.path, "-shared", *[str(o) for o in objs], "-o", str(target), "-pthread", "-lm"]
     if sys.platform == "darwin":
         cmd[1:2] = ["-bundle", "-undefined", "dynamic_lookup"]
     res = _run(cmd, timeout, f"linking {target.name}")
@@ -448,7 +525,8 @@ def _tail(text: str, lines: int = 12) -> str:
 
 def _template(name: str) -> str:
     """A C source of the module glue (``templates/<name>``, packaged with krondyn):
-    ``common.c`` (types, argument checks, friction, Cholesky), then ``module.c``
+    ``common.c`` (types, argument checks, friction, Cholesky), ``batch.c`` (the batch
+    driver every batch method runs through: threads, see docs/codegen.md), then ``module.c``
     (M, C, g, …) or ``extra.c`` (fk, Jacobians, derivatives), then ``tail.c``
     (the Python type and module); ``@MODULE@``, ``@PARAM_NAMES@``, ``@ROBOT@``,
     ``@VERSION@``, ``@REVOLUTE@`` and ``@DOC:name@`` are filled in."""
