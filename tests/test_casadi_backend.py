@@ -60,6 +60,9 @@ def test_every_method_equals_the_c_backend(models, key):
             assert_close(a, b, rtol=1e-12, what=f"{key} MCg {what}")
         M, C, g = c.MCg(q, qd)
         assert_close(k.bias(q, qd), C @ qd + g, rtol=1e-12, what="bias")
+        Mb, b = k.functions["M_bias"](q, qd, k.params)
+        assert_close(np.array(Mb), M, rtol=1e-12, what="M_bias M")
+        assert_close(np.array(b).ravel(), C @ qd + g, rtol=1e-12, what="M_bias bias")
         assert_close(k.friction(qd), c.friction(qd), rtol=1e-12, what="friction")
 
 
@@ -184,3 +187,48 @@ def test_argument_errors(models):
     with pytest.raises(krondyn.StateError, match="qd: expected shape"):
         k.C(np.zeros((3, 2)), np.zeros((4, 2)))
     assert "CasadiModel" in repr(k)
+
+
+def _example(name):
+    import runpy
+    from pathlib import Path
+    return runpy.run_path(str(Path(__file__).resolve().parents[1] / "examples" / name), run_name="example")
+
+
+def test_panda_point_to_point_example_shortened_reaches_the_goal_on_pinocchio():
+    """examples/casadi_panda_p2p.py with 20 intervals: IPOPT converges within the
+    URDF's limits, and its torques, open loop on Pinocchio, end within 1e-4 rad."""
+    ex = _example("casadi_panda_p2p.py")
+    out = ex["solve"](intervals=20)
+    assert out["status"] == "Solve_Succeeded"
+    lim_q, lim_qd, lim_tau = out["limits"]
+    n = out["U"].shape[0]
+    assert np.all(np.abs(out["U"]) <= lim_tau[:, None] * (1 + 1e-9))
+    assert np.all(np.abs(out["X"][n:]) <= lim_qd[:, None] * (1 + 1e-9))
+    assert np.all((out["X"][:n] >= lim_q[:, :1] - 1e-9) & (out["X"][:n] <= lim_q[:, 1:] + 1e-9))
+    res = out["sim"]
+    assert res.success and res.plant == "pinocchio"
+    assert out["goal_error"] < 1e-4
+    assert np.abs(res.q[0] - ex["Q_START"]).max() == 0 and np.abs(res.q[-1] - ex["Q_GOAL"]).max() < 1e-4
+    assert np.abs(res.qd[-1]).max() < 1e-3                  # at rest at the goal
+
+
+@pytest.mark.slow
+def test_panda_point_to_point_example_runs():
+    assert _example("casadi_panda_p2p.py")["main"]([]) == 0
+
+
+@pytest.mark.parametrize("key", ["puma560", (2, 4)], ids=str)
+def test_task_space_and_derivatives_equal_the_c_backend(models, key):
+    from test_jax_backend import TASK
+    c, k = models(key)
+    Q, QD, QDD = (np.stack(x) for x in zip(*random_states(c.n, 3, seed=13)))
+    for name, m, kw in TASK + [("fk", 1, {"link": None})]:
+        args = (Q, QD, QDD)[:m]
+        for i in (None, 0):
+            a_args = args if i is None else tuple(a[i] for a in args)
+            ours, ref = getattr(k, name)(*a_args, **kw), getattr(c, name)(*a_args, **kw)
+            for a, b in zip(ours if isinstance(ref, tuple) else (ours,), ref if isinstance(ref, tuple) else (ref,)):
+                assert_close(a, b, rtol=1e-12, what=f"{key} {name} {kw} {i}")
+    q = ca.SX.sym("q", c.n)
+    assert isinstance(k.jacobian(q), ca.SX)

@@ -1,7 +1,8 @@
 """``krondyn show ROBOT --q ... --output arm.png``: a 3D drawing of the chain.
 
 Link frames as triads, joint axes, centres of mass and the tool frame, drawn
-by :func:`krondyn.viz.draw_robot` with matplotlib (``pip install 'krondyn[plot]'``);
+by :func:`krondyn.viz.draw_robot` with matplotlib from the compiled model's
+``fk`` (``krondyn.compile``, cached) (``pip install 'krondyn[plot]'``);
 PNG, SVG or PDF by the output's suffix.
 """
 from __future__ import annotations
@@ -42,7 +43,13 @@ def run(args):
     if robot.free_symbols:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
     q = parse_state(args.q, robot.n, "--q")
-    fig = draw_robot(robot, q, title=args.title, elev=args.elev, azim=args.azim)
+    from ..progress import Progress
+    from .. import compile as compile_model
+    with Progress(quiet=args.quiet) as progress:
+        progress.stage("compiling the model")
+        model = compile_model(robot, quiet=True)          # cached: T_0_i and the tool frame from its fk
+        progress.stage("drawing")
+        fig = draw_robot(robot, q, model=model, title=args.title, elev=args.elev, azim=args.azim)
     try:
         save_figure_file(fig, out, option="--output")
     except OSError as exc:
