@@ -187,7 +187,7 @@ def test_simulate_tracks_an_excitation_and_identify_takes_its_run(tmp_path):
     assert np.abs(np.array(cons["base"]) - truth).max() <= 1e-4 * np.abs(truth).max()
     md = (tmp_path / "rep" / "report.md").read_text()
     assert "The robot has no actuators: no friction terms were identified." in md and rep["friction"] == []
-    assert "`I1yy - 0.0361*m2 + I2yy - 0.065*m3 + I3yy`" in md            # the symbolic base parameters
+    assert "`IO1yy - 0.0361*m2 + IO2yy - 0.065*m3 + IO3yy`" in md            # the symbolic base parameters
     # a run of another robot is refused, naming both
     code, _, err = run_cli(["identify", "planar2r", "--data", str(tmp_path / "sim" / "run.csv")])
     assert code == 2 and err.count("\n") == 1
