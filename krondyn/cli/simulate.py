@@ -7,6 +7,8 @@ run.csv and summary.json (and with ``--animate`` DIR/animation.gif or .html).
 """
 from __future__ import annotations
 
+from ..errors import printable
+
 from . import robot_arguments
 from .bounds import MAX_SAMPLES
 
@@ -218,7 +220,7 @@ def _plots(res, q_r, e, robot, args, out):
     n = robot.n
     q_units, tau_unit = units(robot)
     e_unit = "rad" if set(q_units) == {"rad"} else "m" if set(q_units) == {"m"} else "rad or m"
-    title = f"{robot.name}: {args.controller} on {args.plant}"
+    title = f"{printable(robot.name)}: {args.controller} on {args.plant}"
     fig, axes = plt.subplots(n, 1, figsize=(7, 1.6 * n + 1), sharex=True, squeeze=False)
     for j in range(n):
         ax = axes[j, 0]

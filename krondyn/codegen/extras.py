@@ -127,7 +127,7 @@ def _load(path: Path, manifest: dict):
             loader.exec_module(module)
             sys.modules[name] = module
         cls = module.Kernel
-        return lambda params: cls(params) if len(params) else cls()
+        return lambda params, threads=None: cls(params, threads=threads)
     from ..errors import KrondynError
     from .numpy_backend import NumpyExtraKernel, load_module
     data = file.read_bytes()

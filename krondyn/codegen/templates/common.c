@@ -14,6 +14,7 @@ typedef struct {
     double p[KD_NPA];
     double fr[3 * KD_N];
     int complete;            /* every default parameter value is a number */
+    int threads;             /* threads for batches: 0 = every processor */
 } Kernel;
 
 /* ---- friction: viscous*qd + (Tc+ if qd > 0, Tc- if qd < 0, 0 at rest) */
@@ -166,12 +167,12 @@ static int get_params(Kernel *self, const char *fn, PyObject *obj, double *pbuf,
     return 0;
 }
 
-/* Match positional and keyword arguments to names[0..nnames-1] and "params"
-   (slots[nnames]); names[nreq..] are optional. */
+/* Match positional and keyword arguments to names[0..nnames-1], "params" (slots[nnames]) and
+   "threads" (slots[nnames + 1]); names[nreq..] are optional. */
 static int parse(const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                  int nreq, int nnames, const char *const *names, PyObject **slots)
 {
-    for (int i = 0; i <= nnames; i++) slots[i] = NULL;
+    for (int i = 0; i <= nnames + 1; i++) slots[i] = NULL;
     if (nargs > nnames) {
         PyErr_Format(PyExc_TypeError, "%s() takes %d positional arguments but %zd were given", fn, nnames, nargs);
         return -1;
@@ -184,6 +185,7 @@ static int parse(const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObje
             if (key == NULL) return -1;
             int found = -1;
             if (strcmp(key, "params") == 0) found = nnames;
+            else if (strcmp(key, "threads") == 0) found = nnames + 1;
             for (int r = 0; r < nnames && found < 0; r++) if (strcmp(key, names[r]) == 0) found = r;
             if (found < 0) {
                 PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%s'", fn, key);
@@ -205,11 +207,14 @@ static int parse(const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObje
 }
 
 
+static int get_threads(int dflt, const char *fn, PyObject *obj, int *threads);   /* batch.c */
+
 static int kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
 {
-    PyObject *obj = NULL;
-    static char *kw[] = {"params", NULL};
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "|O", kw, &obj)) return -1;
+    PyObject *obj = NULL, *thr = NULL;
+    static char *kw[] = {"params", "threads", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "|OO", kw, &obj, &thr)) return -1;
+    if (get_threads(0, "Kernel", thr, &self->threads) < 0) return -1;
     for (int i = 0; i < KD_NPA; i++) self->p[i] = NAN;
     if (KD_NP > 0) {
         if (obj == NULL) { PyErr_SetString(PyExc_TypeError, "Kernel() needs params"); return -1; }
@@ -238,8 +243,16 @@ static PyObject *kernel_params(Kernel *self, void *closure)
     return a;
 }
 
+static PyObject *kernel_threads(Kernel *self, void *closure)
+{
+    (void)closure;
+    if (self->threads == 0) Py_RETURN_NONE;
+    return PyLong_FromLong(self->threads);
+}
+
 static PyGetSetDef kernel_getset[] = {
     {"params", (getter)kernel_params, NULL, "the default parameter values", NULL},
+    {"threads", (getter)kernel_threads, NULL, "threads for batches by default (None: every processor)", NULL},
     {NULL, NULL, NULL, NULL, NULL}
 };
 

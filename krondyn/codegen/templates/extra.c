@@ -248,16 +248,17 @@ static PyObject *run_x(Kernel *self, const char *fn, PyObject *const *args, Py_s
                        int nout, int ondim_all, int ondim_one, npy_intp d0, npy_intp d1, npy_intp d2,
                        x_fn one, xb_fn blk)
 {
-    PyObject *slots[5];
+    PyObject *slots[6];
     In in[3] = {{0}};
     PyArrayObject *out[3] = {0};
     double pbuf[KD_NPA], frbuf[3 * KD_N];
     Job job;
-    int ndim = 0, link = 0;
+    int ndim = 0, link = 0, threads = 1;
     npy_intp N = 0;
     PyObject *result = NULL;
     int nn = nin + (has_link ? 1 : 0);
     if (parse(fn, args, nargs, kwnames, nin, nn, names, slots) < 0) return NULL;
+    if (get_threads(self->threads, fn, slots[nn + 1], &threads) < 0) return NULL;
     for (int i = 0; i < nin; i++)
         if (get_state(fn, names[i], slots[i], &ndim, &N, &in[i]) < 0) goto done;
     if (has_link && get_link(fn, slots[nin], dflt_link, &link) < 0) goto done;
@@ -282,23 +283,9 @@ static PyObject *run_x(Kernel *self, const char *fn, PyObject *const *args, Py_s
     for (int o = 0; o < nout; o++) job.out[o] = (double *)PyArray_DATA(out[o]);
     if (ndim == 1) one(job.in, job.out, &job, 0);
     else {
+        Batch bt = {nin, nout, {osize, osize, osize}, NULL, blk, one, NULL};
         Py_BEGIN_ALLOW_THREADS
-        npy_intp b = 0;
-        const double *ip[3];
-        double *op[3];
-#if KD_W > 1
-        if (blk)
-            for (; b + KD_W <= N; b += KD_W) {
-                for (int i = 0; i < nin; i++) ip[i] = job.in[i] + b * KD_N;
-                for (int o = 0; o < nout; o++) op[o] = job.out[o] + b * osize;
-                blk(ip, op, &job);
-            }
-#endif
-        for (; b < N; b++) {
-            for (int i = 0; i < nin; i++) ip[i] = job.in[i] + b * KD_N;
-            for (int o = 0; o < nout; o++) op[o] = job.out[o] + b * osize;
-            one(ip, op, &job, b);
-        }
+        job.bad = kd_batch(&job, N, &bt, threads);
         Py_END_ALLOW_THREADS
     }
     if (job.bad >= 0) {

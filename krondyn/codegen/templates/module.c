@@ -135,23 +135,21 @@ static void blk_qdd(const double *const *in, double *const *out, Job *j, npy_int
 }
 #endif
 
-typedef void (*one_fn)(const double *const *, double *const *, const Job *);
-typedef void (*qdd_fn)(const double *const *, double *const *, Job *, npy_intp);
-
 /* Evaluate a method: nin state arguments, nout outputs of the given sizes (per state). */
 static PyObject *run(Kernel *self, const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                      int nin, const char *const *names, int nout, const int *osize, const int *ondim, const npy_intp (*oshape)[2],
                      one_fn one, one_fn blk, qdd_fn qone, qdd_fn qblk)
 {
-    PyObject *slots[4];
+    PyObject *slots[5];
     In in[3] = {{0}};
     PyArrayObject *out[3] = {0};
     double pbuf[KD_NPA], frbuf[3 * KD_N];
     Job job;
-    int ndim = 0;
+    int ndim = 0, threads = 1;
     npy_intp N = 0;
     PyObject *result = NULL;
     if (parse(fn, args, nargs, kwnames, nin, nin, names, slots) < 0) return NULL;
+    if (get_threads(self->threads, fn, slots[nin + 1], &threads) < 0) return NULL;
     for (int i = 0; i < nin; i++)
         if (get_state(fn, names[i], slots[i], &ndim, &N, &in[i]) < 0) goto done;
     if (get_params(self, fn, slots[nin], pbuf, frbuf, &job) < 0) goto done;
@@ -169,23 +167,10 @@ static PyObject *run(Kernel *self, const char *fn, PyObject *const *args, Py_ssi
     if (ndim == 1) {
         if (qone) qone(job.in, job.out, &job, 0); else one(job.in, job.out, &job);
     } else {
+        Batch bt = {nin, nout, {0, 0, 0}, one, blk, qone, qblk};
+        for (int o = 0; o < nout; o++) bt.osize[o] = osize[o];
         Py_BEGIN_ALLOW_THREADS
-        npy_intp b = 0;
-        const double *ip[3];
-        double *op[3];
-#if KD_W > 1
-        if (blk || qblk)
-            for (; b + KD_W <= N; b += KD_W) {
-                for (int i = 0; i < nin; i++) ip[i] = job.in[i] + b * KD_N;
-                for (int o = 0; o < nout; o++) op[o] = job.out[o] + b * osize[o];
-                if (qblk) qblk(ip, op, &job, b); else blk(ip, op, &job);
-            }
-#endif
-        for (; b < N; b++) {
-            for (int i = 0; i < nin; i++) ip[i] = job.in[i] + b * KD_N;
-            for (int o = 0; o < nout; o++) op[o] = job.out[o] + b * osize[o];
-            if (qone) qone(ip, op, &job, b); else one(ip, op, &job);
-        }
+        job.bad = kd_batch(&job, N, &bt, threads);
         Py_END_ALLOW_THREADS
     }
     if (job.bad >= 0) {

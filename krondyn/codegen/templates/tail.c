@@ -27,5 +27,6 @@ PyMODINIT_FUNC PyInit_@MODULE@(void)
     PyModule_AddIntConstant(m, "n", KD_N);
     PyModule_AddIntConstant(m, "nparams", KD_NP);
     PyModule_AddIntConstant(m, "width", KD_W);
+    PyModule_AddIntConstant(m, "min_work", KD_MIN_WORK);
     return m;
 }
