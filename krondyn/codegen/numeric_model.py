@@ -23,7 +23,10 @@ class NumericModel:
     (n,), or a batch, shape (N, n) — all state arguments of a call alike —
     and the keyword ``params``: the runtime parameters named in
     :attr:`free`, shape (m,), default :attr:`params`. Results are new
-    float64 arrays; a batch gives exactly the single-state results.
+    float64 arrays; a batch gives exactly the single-state results. With the C backend every method also
+    takes the keyword ``threads`` (None: every processor; 1: one thread; default
+    :attr:`threads`): a batch is split over that many threads, with the same results bit
+    for bit.
 
     ====================================  ==================================================
     ``M(q)``                              (n, n): inertia matrix, eq. (28), with G²Jm
@@ -61,6 +64,9 @@ class NumericModel:
         ``params=`` is required).
     has_friction : bool
         Whether the robot has actuators (``tau`` and ``qdd`` include friction).
+    threads : int or None
+        Threads of a batch call by default (None: every processor the process may
+        run on); 1 for the NumPy backend.
     info : dict
         How the model was made: ``key``, ``cache`` ("hit", "built" or
         "off"), ``path``, ``seconds``, ``method``, ``width`` (states per
@@ -90,12 +96,18 @@ class NumericModel:
         self.n = int(kernel.n if hasattr(kernel, "n") else info["n"])
         self._extra_request = extra
         self._extra = None
+        self._A0 = None               # linearize's constant part
         # Fast path: the compiled kernel's methods (which carry these methods'
         # signatures and docstrings) become instance attributes, so that a call
         # costs one C call with no Python frame in between.
         if backend == "c":
             for name in _METHODS:
                 setattr(self, name, getattr(kernel, name))
+
+    @property
+    def threads(self) -> int | None:
+        """Threads of a batch call by default (None: every processor; see :func:`krondyn.compile`)."""
+        return getattr(self._kernel, "threads", 1)
 
     @property
     def params(self) -> np.ndarray:
@@ -113,7 +125,7 @@ class NumericModel:
         if values.shape != (len(self.free),):
             raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
         kernel = type(self._kernel)(self._kernel._m, values) if self.backend == "numpy" \
-            else type(self._kernel)(values)
+            else type(self._kernel)(values, threads=self._kernel.threads)
         return NumericModel(kernel, backend=self.backend, robot=self.robot, free=self.free,
                             has_friction=self.has_friction, info=self.info, extra=self._extra_request)
 
@@ -130,7 +142,7 @@ class NumericModel:
             from .extras import load_extra
             factory = load_extra(self._extra_request)
             values = np.array(self._kernel.params, dtype=float)
-            self._extra = factory(values)
+            self._extra = factory(values, threads=self._kernel.threads) if self.backend == "c" else factory(values)
             if self.backend == "c":
                 for name in _EXTRA:
                     setattr(self, name, getattr(self._extra, name))
@@ -401,8 +413,11 @@ class NumericModel:
         dq, dqd, minv = self.qdd_derivatives(q, qd, tau, params=params)
         n = self.n
         lead = dq.shape[:-2]
-        A = np.zeros(lead + (2 * n, 2 * n))
-        A[..., :n, n:] = np.eye(n)
+        if self._A0 is None:
+            A0 = np.zeros((2 * n, 2 * n))
+            A0[:n, n:] = np.eye(n)
+            self._A0 = A0
+        A = np.broadcast_to(self._A0, lead + (2 * n, 2 * n)).copy()
         A[..., n:, :n] = dq
         A[..., n:, n:] = dqd
         B = np.zeros(lead + (2 * n, n))
