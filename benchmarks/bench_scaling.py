@@ -10,7 +10,8 @@ tests/test_scaling.py):
 * one state from Python, interleaved with Pinocchio built from the same robot
   (krondyn.validate.pinocchio_plant) in this process: krondyn ``MCg`` against
   ``crba + computeCoriolisMatrix + computeGeneralizedGravity``, ``tau`` against ``rnea``;
-  best of the rounds (the machine is shared: the minimum is the least disturbed);
+  best of the rounds in process CPU time (the machine is shared: the minimum is the least
+  disturbed, and CPU time is not charged the waits for a core);
 * growth exponents fitted by least squares on log-log (n ≥ 7).
 
 The 200-link chain is refused before generation (``MAX_JOINTS``): the time to refuse and
@@ -102,27 +103,30 @@ def cold_compile(n: int, cache_dir: Path) -> dict:
 
 
 def best_us(cands: dict, rounds: int, block: float) -> dict:
-    """name -> the least µs per call over *rounds* interleaved rounds (blocks of ~block s)."""
+    """name -> the least µs per call over *rounds* interleaved rounds (blocks of ~block s).
+
+    Timed in process CPU time (``time.process_time``): on a shared machine a block that
+    waits for a core is not charged the wait, so the ratios between candidates stay fair."""
     counts = {}
     for name, fn in cands.items():
         fn()
         k = 1
         while True:
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             for _ in range(k):
                 fn()
-            if time.perf_counter() - t0 > block / 4 or k > 1 << 20:
+            if time.process_time() - t0 > block / 4 or k > 1 << 20:
                 break
             k *= 4
-        counts[name] = max(1, int(k * block / max(time.perf_counter() - t0, 1e-9)))
+        counts[name] = max(1, int(k * block / max(time.process_time() - t0, 1e-9)))
     best = {name: float("inf") for name in cands}
     for _ in range(rounds):
         for name, fn in cands.items():
             k = counts[name]
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             for _ in range(k):
                 fn()
-            best[name] = min(best[name], (time.perf_counter() - t0) / k * 1e6)
+            best[name] = min(best[name], (time.process_time() - t0) / k * 1e6)
     return best
 
 

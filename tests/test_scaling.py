@@ -1,4 +1,4 @@
-"""Long chains: kernels cut into parts (codegen/c_split.py, compiled at -O1), models without
+"""Long chains: kernels cut into parts (codegen/c_split.py), models without
 vector kernels past VECTOR_ABOVE statements, and the refusal of chains longer than MAX_JOINTS.
 
 Each model is checked against Pinocchio built from the same robot (krondyn.validate:
@@ -73,7 +73,7 @@ def test_cut_kernels_match_pinocchio_and_the_whole_kernels(tmp_path, monkeypatch
     assert any(name.startswith("kd_large_") for name in src), "a 16-joint chain has kernels to cut"
     assert "_p1(" in "".join(src.values()) and "#define KD_NO_VECTOR" not in src["kd.h"]
     _against_pinocchio(model, robot, seed=1)
-    # the same kernels printed whole (and compiled at -O2): the same bits
+    # the same kernels printed whole: the same bits
     monkeypatch.setattr(c_split, "SPLIT_ABOVE", 10**9)
     whole = krondyn.compile(robot, cache_dir=tmp_path / "whole", quiet=True)
     assert not any(name.startswith("kd_large_") for name in _sources(whole))

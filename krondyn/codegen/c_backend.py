@@ -16,7 +16,7 @@ per translation unit, linked into one shared object):
 ``kd_large_<i>.c``
     kernels of over :data:`~krondyn.codegen.c_split.SPLIT_ABOVE` statements (chains of
     more than ~12 joints), cut into parts of a few hundred statements
-    (:mod:`krondyn.codegen.c_split`) and compiled at -O1: the compile time then grows
+    (:mod:`krondyn.codegen.c_split`), in units of their own: the compile time then grows
     about linearly with the code; past :data:`~krondyn.codegen.c_split.VECTOR_ABOVE`
     statements (~25 joints) the model has no vector kernels (``KD_NO_VECTOR``);
 ``kd_module.c``
@@ -355,7 +355,8 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
     # Kernels packed into translation units of about equal size, so that the
     # compiler runs in parallel on a big robot and starts few processes on a small one;
     # kernels over SPLIT_ABOVE statements are cut into parts (c_split.py) that go into
-    # units of their own, kd_large_<i>.c, compiled at -O1 (build_extension).
+    # units of their own, kd_large_<i>.c (still -O2: at -O1, without SLP vectorisation, the
+    # Coriolis kernel of a 40-joint chain runs 1.45x slower).
     texts: dict[bool, list[str]] = {False: [], True: []}
     for k, vec in [(k, False) for k in kernels] + [(k, True) for k in vector]:
         name = f"{'kv' if vec else 'kd'}_{k}"
@@ -491,10 +492,6 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
     def compile_one(unit):
         obj = out_dir / (unit[:-2] + ".o")
         cmd = [comp.path, *flags, "-std=gnu99", "-I", str(out_dir)]
-        if unit.startswith("kd_large_"):
-            # parts of big kernels: -O1 compiles them in about half the time of -O2 and
-            # runs them at nearly the same speed (docs/benchmarks.md, "Scaling")
-            cmd = [("-O1" if f == "-O2" else f) for f in cmd]
         if unit == "kd_module.c":
             # the glue (argument checks, copies) needs no -O2, and compiles in half the time
             cmd = [("-O1" if f == "-O2" else f) for f in cmd] + ["-pthread", *glue_defines, "-I", py_inc, "-I", np_inc]

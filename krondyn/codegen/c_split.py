@@ -33,7 +33,7 @@ import re
 
 __all__ = ["split_function", "SPLIT_ABOVE", "VECTOR_ABOVE", "PART_STATEMENTS"]
 
-#: kernels with more statements than this are cut into parts and compiled at -O1 (the
+#: kernels with more statements than this are cut into parts (the
 #: Panda's biggest kernel has about 500; random 12-joint chains about 1 000, 20-joint
 #: chains 2 100), so the models of arms of up to ~12 joints are built as before
 SPLIT_ABOVE = 1200
