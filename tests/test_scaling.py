@@ -67,6 +67,9 @@ def _sources(model):
 
 
 def test_cut_kernels_match_pinocchio_and_the_whole_kernels(tmp_path, monkeypatch):
+    # a 16-joint chain's biggest kernels have ~1 500 statements: cut them at 600 (the packaged
+    # SPLIT_ABOVE cuts chains of ~25 joints and more, see the 30-link test)
+    monkeypatch.setattr(c_split, "SPLIT_ABOVE", 600)
     robot = random_dh_chain(16, seed=16)
     model = krondyn.compile(robot, cache_dir=tmp_path / "cut", quiet=True)
     src = _sources(model)
@@ -91,6 +94,7 @@ def test_a_30_link_chain_compiles_and_matches_pinocchio(tmp_path):
     model = krondyn.compile(robot, cache_dir=tmp_path, quiet=True)
     src = _sources(model)
     assert "#define KD_NO_VECTOR" in src["kd.h"] and model.info["width"] == 1
+    assert any(name.startswith("kd_large_") for name in src)
     _against_pinocchio(model, robot, seed=3)
     # batches run the scalar kernels on threads: the same bits
     rng = np.random.default_rng(4)

@@ -15,7 +15,7 @@ per translation unit, linked into one shared object):
     else 2), used for batches;
 ``kd_large_<i>.c``
     kernels of over :data:`~krondyn.codegen.c_split.SPLIT_ABOVE` statements (chains of
-    more than ~12 joints), cut into parts of a few hundred statements
+    ~25 joints and more), cut into parts of a few hundred statements
     (:mod:`krondyn.codegen.c_split`), in units of their own: the compile time then grows
     about linearly with the code; past :data:`~krondyn.codegen.c_split.VECTOR_ABOVE`
     statements (~25 joints) the model has no vector kernels (``KD_NO_VECTOR``);

@@ -33,10 +33,11 @@ import re
 
 __all__ = ["split_function", "SPLIT_ABOVE", "VECTOR_ABOVE", "PART_STATEMENTS"]
 
-#: kernels with more statements than this are cut into parts (the
-#: Panda's biggest kernel has about 500; random 12-joint chains about 1 000, 20-joint
-#: chains 2 100), so the models of arms of up to ~12 joints are built as before
-SPLIT_ABOVE = 1200
+#: kernels with more statements than this are cut into parts (the Panda's biggest kernel
+#: has about 500; random 12-joint chains about 1 000, 20-joint chains 2 100, 30-joint chains
+#: 3 800): models of up to ~25 joints are built as before (cutting costs 5-30 % of the speed
+#: of one state, which only the compile time of longer chains is worth)
+SPLIT_ABOVE = 2500
 #: a model with a kernel of more statements than this (chains of ~25 joints and more) gets
 #: no vector kernels: batches run the scalar kernels, on threads
 VECTOR_ABOVE = 2500
