@@ -17,6 +17,7 @@ nav:
       - URDF files: urdf.md
       - Fast numeric models: codegen.md
       - Simulation and control: simulation.md
+      - Optimal control (CasADi, JAX): optimal-control.md
       - Identification: identification.md
       - Pictures of the arm: visualisation.md
   - The paper:
@@ -25,11 +26,13 @@ nav:
   - Design:
       - Architecture: architecture.md
       - Benchmarks: benchmarks.md
+      - Security and limits: security.md
   - API reference:
       - The flat API (krondyn): api/index.md
       - Symbolic model: api/symbolic.md
       - Numeric models: api/codegen.md
       - Simulation and control: api/sim.md
+      - Pictures: api/viz.md
       - Identification: api/ident.md
       - Reading and writing robots: api/io.md
       - Independent plants: api/validate.md
