@@ -15,8 +15,8 @@ per translation unit, linked into one shared object):
     else 2), used for batches;
 ``kd_large_<i>.c``
     kernels of over :data:`~krondyn.codegen.c_split.SPLIT_ABOVE` statements (chains of
-    more than ~12 joints), cut into parts of a few hundred statements
-    (:mod:`krondyn.codegen.c_split`) and compiled at -O1: the compile time then grows
+    ~25 joints and more), cut into parts of a few hundred statements
+    (:mod:`krondyn.codegen.c_split`), in units of their own: the compile time then grows
     about linearly with the code; past :data:`~krondyn.codegen.c_split.VECTOR_ABOVE`
     statements (~25 joints) the model has no vector kernels (``KD_NO_VECTOR``);
 ``kd_module.c``
@@ -65,8 +65,9 @@ COMPILE_TIMEOUT = 600.0
 #: most bytes of generated source (C, or the NumPy backend's Python) for one model: about
 #: 100 links by the spatial method (a 7-joint arm: 0.15 MB; 40 joints: 1.7 MB)
 MAX_SOURCE_BYTES = 8_000_000
-#: most joints of a generated model: its straight-line code grows about as n^2.2 (2 MB of C at
-#: 50 joints, 9 MB at 100), so a longer chain is refused before any code is generated
+#: most joints of a generated model: its straight-line code grows about as n^1.5 (2 MB of C at
+#: 50 joints, ~6 MB at 100; 20 s of compiler CPU time at 50), so a longer chain is refused
+#: before any code is generated
 MAX_JOINTS = 100
 
 
@@ -353,7 +354,8 @@ def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: st
     # Kernels packed into translation units of about equal size, so that the
     # compiler runs in parallel on a big robot and starts few processes on a small one;
     # kernels over SPLIT_ABOVE statements are cut into parts (c_split.py) that go into
-    # units of their own, kd_large_<i>.c, compiled at -O1 (build_extension).
+    # units of their own, kd_large_<i>.c (still -O2: at -O1, without SLP vectorisation, the
+    # Coriolis kernel of a 40-joint chain runs 1.45x slower).
     texts: dict[bool, list[str]] = {False: [], True: []}
     for k, vec in [(k, False) for k in kernels] + [(k, True) for k in vector]:
         name = f"{'kv' if vec else 'kd'}_{k}"
@@ -434,18 +436,19 @@ def check_source_size(size: int, language: str) -> None:
 def check_joint_count(n: int, robot_name: str) -> None:
     """Raise :class:`~krondyn.errors.LimitError` (before any generation) if a robot of *n*
     joints is over :data:`MAX_JOINTS`: its unrolled code would take many minutes to generate
-    and compile (a 200-link chain: ~35 MB of C)."""
+    and compile (a 200-link chain: ~16 MB of C)."""
     if n > MAX_JOINTS:
         from ..errors import LimitError, printable
         raise LimitError(f"robot {printable(robot_name, 60)!r} has {n} joints, more than the {MAX_JOINTS} of krondyn's "
-                         f"generated (unrolled) kernels, whose code grows as n^2.2 (~{_mb_estimate(n):.0f} MB here): "
+                         f"generated (unrolled) kernels, whose code grows as n^1.5 (~{_mb_estimate(n):.0f} MB here): "
                          "model a shorter chain (URDF --tip), or use a recursive-algorithm library such as "
                          "Pinocchio for this robot; see docs/codegen.md")
 
 
 def _mb_estimate(n: int) -> float:
-    """Megabytes of C of an n-joint chain (fitted on random chains: 2.0 MB at n = 50)."""
-    return 2.0 * (n / 50) ** 2.2
+    """Megabytes of C of an n-joint chain (fitted on random chains: 2.0 MB at n = 50, operations
+    growing as n^1.45 from n = 7 to 50; docs/benchmarks.md)."""
+    return 2.0 * (n / 50) ** 1.5
 
 
 def _run(cmd, timeout: float, what: str):
@@ -489,10 +492,6 @@ def build_extension(sources: dict[str, str], module: str, out_dir: Path, comp: C
     def compile_one(unit):
         obj = out_dir / (unit[:-2] + ".o")
         cmd = [comp.path, *flags, "-std=gnu99", "-I", str(out_dir)]
-        if unit.startswith("kd_large_"):
-            # parts of big kernels: -O1 compiles them in about half the time of -O2 and
-            # runs them at nearly the same speed (docs/benchmarks.md, "Scaling")
-            cmd = [("-O1" if f == "-O2" else f) for f in cmd]
         if unit == "kd_module.c":
             # the glue (argument checks, copies) needs no -O2, and compiles in half the time
             cmd = [("-O1" if f == "-O2" else f) for f in cmd] + ["-pthread", *glue_defines, "-I", py_inc, "-I", np_inc]
