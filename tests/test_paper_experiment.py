@@ -101,7 +101,10 @@ def test_cli_paper_short_run(tmp_path, capsys):
 
 def _sim(tmp_path, *extra):
     out = tmp_path / "sim"
-    code = main(["simulate", *extra, "--output", str(out), "--quiet"])
+    try:
+        code = main(["simulate", *extra, "--output", str(out), "--quiet"])
+    except SystemExit as exc:          # an option refused while parsing (exit status 2)
+        code = exc.code
     return code, out
 
 
@@ -145,11 +148,10 @@ def test_cli_simulate_errors(tmp_path, capsys):
     bad.write_text("t,q1,q2,q3\n0,0,0,0\n0.1,0,x,0\n")
     code, _ = _sim(tmp_path, "paper-3link", "--controller", "feedforward", "--reference", str(bad))
     assert code == 2 and f"{bad}: line 3, column 3 (q2): 'x' is not a number" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as exit_:       # refused while parsing the options
-        _sim(tmp_path, "paper-3link", "--controller", "feedforward", "--duration", "-1")
-    assert exit_.value.code == 2 and "--duration" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        _sim(tmp_path, "paper-3link", "--controller", "bang-bang")
+    code, _ = _sim(tmp_path, "paper-3link", "--controller", "feedforward", "--duration", "-1")
+    assert code == 2 and "--duration" in capsys.readouterr().err
+    code, _ = _sim(tmp_path, "paper-3link", "--controller", "bang-bang")
+    assert code == 2 and "--controller" in capsys.readouterr().err
 
 
 def test_cli_simulate_mujoco_puma_says_what_it_cannot_take(tmp_path, capsys):
