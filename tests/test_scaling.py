@@ -1,4 +1,4 @@
-"""Long chains: kernels cut into parts (codegen/c_split.py, compiled at -O1), models without
+"""Long chains: kernels cut into parts (codegen/c_split.py), models without
 vector kernels past VECTOR_ABOVE statements, and the refusal of chains longer than MAX_JOINTS.
 
 Each model is checked against Pinocchio built from the same robot (krondyn.validate:
@@ -67,13 +67,16 @@ def _sources(model):
 
 
 def test_cut_kernels_match_pinocchio_and_the_whole_kernels(tmp_path, monkeypatch):
+    # a 16-joint chain's biggest kernels have ~1 500 statements: cut them at 600 (the packaged
+    # SPLIT_ABOVE cuts chains of ~25 joints and more, see the 30-link test)
+    monkeypatch.setattr(c_split, "SPLIT_ABOVE", 600)
     robot = random_dh_chain(16, seed=16)
     model = krondyn.compile(robot, cache_dir=tmp_path / "cut", quiet=True)
     src = _sources(model)
     assert any(name.startswith("kd_large_") for name in src), "a 16-joint chain has kernels to cut"
     assert "_p1(" in "".join(src.values()) and "#define KD_NO_VECTOR" not in src["kd.h"]
     _against_pinocchio(model, robot, seed=1)
-    # the same kernels printed whole (and compiled at -O2): the same bits
+    # the same kernels printed whole: the same bits
     monkeypatch.setattr(c_split, "SPLIT_ABOVE", 10**9)
     whole = krondyn.compile(robot, cache_dir=tmp_path / "whole", quiet=True)
     assert not any(name.startswith("kd_large_") for name in _sources(whole))
@@ -91,6 +94,7 @@ def test_a_30_link_chain_compiles_and_matches_pinocchio(tmp_path):
     model = krondyn.compile(robot, cache_dir=tmp_path, quiet=True)
     src = _sources(model)
     assert "#define KD_NO_VECTOR" in src["kd.h"] and model.info["width"] == 1
+    assert any(name.startswith("kd_large_") for name in src)
     _against_pinocchio(model, robot, seed=3)
     # batches run the scalar kernels on threads: the same bits
     rng = np.random.default_rng(4)
