@@ -45,6 +45,7 @@ import numpy as np
 
 from ..errors import KrondynError
 from ..io.runs import RunFileError as ReferenceFileError  # one error class for every run file
+from .plant import DynamicsModel
 
 __all__ = ["Reference", "SineReference", "CsvReference", "ReferenceFileError", "read_reference_csv",
            "Controller", "Feedforward", "ComputedTorque", "PDGravity", "SlotineLi", "CONTROLLERS"]
@@ -269,7 +270,7 @@ class Controller:
 @dataclass(frozen=True, eq=False)
 class Feedforward(Controller):
     """Eq. (72): τ = M(q_r) q̈_r + C(q_r, q̇_r) q̇_r + g(q_r), ignoring the measured state."""
-    model: object
+    model: DynamicsModel
     reference: Reference
     friction: bool = False
     name = "feedforward"
@@ -282,7 +283,7 @@ class Feedforward(Controller):
 @dataclass(frozen=True, eq=False)
 class ComputedTorque(Controller):
     """τ = M(q)(q̈_r + Kd ė + Kp e) + C(q, q̇) q̇ + g(q), e = q_r − q."""
-    model: object
+    model: DynamicsModel
     reference: Reference
     kp: object = 100.0
     kd: object = 20.0
@@ -299,7 +300,7 @@ class ComputedTorque(Controller):
 @dataclass(frozen=True, eq=False)
 class PDGravity(Controller):
     """τ = Kp e + Kd ė + g(q), e = q_r − q (exact regulation to a constant q_r)."""
-    model: object
+    model: DynamicsModel
     reference: Reference
     kp: object = 100.0
     kd: object = 20.0
@@ -316,7 +317,7 @@ class PDGravity(Controller):
 @dataclass(frozen=True, eq=False)
 class SlotineLi(Controller):
     """Passivity-based tracking (Slotine & Li): τ = M q̈_v + C(q, q̇) q̇_v + g + K s (module docstring)."""
-    model: object
+    model: DynamicsModel
     reference: Reference
     lam: object = 10.0
     k: object = 20.0

@@ -40,6 +40,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import KrondynError, StateError
+from .plant import Plant
 
 __all__ = ["simulate", "SimulationResult", "METHODS", "energies", "SimulationError"]
 
@@ -174,7 +175,7 @@ class _Halt(Exception):
     """Raised by the right-hand side to end a run that cannot go on."""
 
 
-def simulate(model, torque: Callable, t_span, q0, qd0, *, method: str = "DOP853",
+def simulate(model: Plant, torque: Callable, t_span, q0, qd0, *, method: str = "DOP853",
              rtol: float = 1e-10, atol: float = 1e-10, t_eval=None, max_step: float = math.inf,
              max_nfev: int = 2_000_000, max_state: float = 1e6, max_wall_time: float | None = None,
              progress: Callable[[float], None] | None = None) -> SimulationResult:
@@ -182,10 +183,11 @@ def simulate(model, torque: Callable, t_span, q0, qd0, *, method: str = "DOP853"
 
     Parameters
     ----------
-    model : NumericModel or plant
-        Has ``n``, ``qdd(q, qd, tau)`` (forward dynamics) and ``M(q)``; P comes
-        from ``potential(q)`` if it has one, else from ``robot``. A krondyn
-        NumericModel, a :class:`~krondyn.validate.pinocchio.PinocchioPlant` or a
+    model : Plant
+        A :class:`~krondyn.sim.plant.Plant`: ``n``, ``robot``, ``qdd(q, qd, tau)``
+        (forward dynamics) and ``M(q)``; P comes from ``potential(q)`` if it has
+        one, else from ``robot``. A krondyn NumericModel, a
+        :class:`~krondyn.validate.pinocchio.PinocchioPlant` or a
         :class:`~krondyn.validate.mujoco.MujocoPlant`.
     torque : callable
         ``torque(t, q, qd) -> tau`` of shape (n,): a controller of
@@ -218,6 +220,9 @@ def simulate(model, torque: Callable, t_span, q0, qd0, *, method: str = "DOP853"
     """
     if method not in METHODS:
         raise SimulationError(f"method: {method!r} is not one of {', '.join(METHODS)}")
+    if not isinstance(model, Plant):
+        raise SimulationError(f"model: expected a plant (n, robot, M(q), qdd(q, qd, tau): a compiled model, "
+                              f"a Pinocchio or MuJoCo plant), got {type(model).__name__}")
     rtol = _check_number("rtol", rtol)
     atol = _check_number("atol", atol)
     max_step = _check_number("max_step", max_step)

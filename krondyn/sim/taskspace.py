@@ -54,6 +54,7 @@ import numpy as np
 
 from ..errors import KrondynError
 from .control import Controller, _gain, _mv
+from .plant import DynamicsModel
 
 __all__ = ["CartesianReference", "CartesianCircle", "TaskSpaceInverseDynamics", "tool_positions",
            "require_tool_kinematics"]
@@ -197,7 +198,7 @@ class TaskSpaceInverseDynamics(Controller):
     friction : bool
         Add the model's joint friction at the measured q̇.
     """
-    model: object
+    model: DynamicsModel
     reference: CartesianReference
     kp: object = 100.0
     kd: object = 20.0
