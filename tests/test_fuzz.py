@@ -18,7 +18,8 @@ every case:
 * each case finishes within a time budget.
 
 Profiles: in the suite, 90 cases, the same every run (about 20 s); with
-``KRONDYN_FUZZ=big``, ``KRONDYN_FUZZ_EXAMPLES`` cases (default 10 500), new ones each run,
+``KRONDYN_FUZZ=big``, ``KRONDYN_FUZZ_EXAMPLES`` cases (default 10 500), new ones for each
+``--hypothesis-seed`` (.ci/run fixes it),
 exporting on one case in 20 and compiling C on one in 200 — the separate CI step of
 ``.ci/run`` (figures in docs/security.md).
 """
@@ -54,7 +55,7 @@ EXPORT_EVERY, C_EVERY = (20, 200) if BIG else (5, 25)
 #: seconds one case may take (a budget, far above the usual 0.1-1 s)
 CASE_BUDGET = 120.0
 
-# in the suite the same cases every run (derandomized); the big fuzz explores new ones each run
+# in the suite the same cases every run (derandomized); the big fuzz: the cases of --hypothesis-seed
 settings.register_profile("krondyn-fuzz", max_examples=max(2 * EXAMPLES // 3, 1), deadline=None,
                           derandomize=not BIG, suppress_health_check=list(HealthCheck), database=None,
                           print_blob=True)
