@@ -38,7 +38,7 @@ from __future__ import annotations
 
 from ..errors import KrondynError, StateError
 from .escape import python_text
-from .jax_backend import _programs_used, floats_literal, kernel_args, kernel_source, names_literal
+from .jax_backend import floats_literal, kernel_table, names_literal
 from .printers import Language
 from .program import Program, upper_index
 
@@ -78,19 +78,7 @@ def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: s
              "def _stack(xs):",
              "    return _ca.vertcat(*xs)",
              "", ""]
-    names = _programs_used(programs)
-    for name in names:
-        lines.append(kernel_source(programs[name], CASADI, f"_{name}", "_stack", zero_out="_ca.SX(0, 1)"))
-        lines += ["", ""]
-    extra = extra or {}
-    xnames = _programs_used(extra)
-    for name in xnames:
-        lines.append(kernel_source(extra[name], CASADI, f"_x_{name}", "_stack", zero_out="_ca.SX(0, 1)"))
-        lines += ["", ""]
-    lines.append("KERNELS = {" + ", ".join([f"'{k}': _{k}" for k in names] + [f"'x_{k}': _x_{k}" for k in xnames]) + "}")
-    lines.append("KERNEL_ARGS = {" + ", ".join([f"'{k}': {kernel_args(programs[k])!r}" for k in names]
-                                               + [f"'x_{k}': {kernel_args(extra[k])!r}" for k in xnames]) + "}")
-    lines.append(f"REVOLUTE = ({''.join(('True' if r else 'False') + ', ' for r in revolute)})")
+    xnames = kernel_table(lines, programs, extra, revolute, CASADI, zero_out="_ca.SX(0, 1)")
     lines.append(f"HAS_TASK = {({'fk', 'fkd', 'dtau', 'kin', 'M', 'tau'} <= set(xnames))}")
     lines += ["", "", _FUNCTIONS, "", _TASK]
     return "\n".join(lines) + "\n"

@@ -124,6 +124,27 @@ def floats_literal(values) -> str:
     return "(" + "".join(f"{v}, " for v in out) + ")"
 
 
+def kernel_table(lines: list, programs: dict, extra: dict | None, revolute, lang: Language, *,
+                 zero_out: str) -> list[str]:
+    """Append to *lines* every kernel of *programs* (``_name``) and of the task-space and
+    derivative programs *extra* (``_x_name``), the tables ``KERNELS`` and ``KERNEL_ARGS``
+    and ``REVOLUTE``, for the JAX and CasADi modules alike; return the names of *extra*."""
+    names = _programs_used(programs)
+    for name in names:
+        lines.append(kernel_source(programs[name], lang, f"_{name}", "_stack", zero_out=zero_out))
+        lines += ["", ""]
+    extra = extra or {}
+    xnames = _programs_used(extra)
+    for name in xnames:
+        lines.append(kernel_source(extra[name], lang, f"_x_{name}", "_stack", zero_out=zero_out))
+        lines += ["", ""]
+    lines.append("KERNELS = {" + ", ".join([f"'{k}': _{k}" for k in names] + [f"'x_{k}': _x_{k}" for k in xnames]) + "}")
+    lines.append("KERNEL_ARGS = {" + ", ".join([f"'{k}': {kernel_args(programs[k])!r}" for k in names]
+                                               + [f"'x_{k}': {kernel_args(extra[k])!r}" for k in xnames]) + "}")
+    lines.append(f"REVOLUTE = ({''.join(('True' if r else 'False') + ', ' for r in revolute)})")
+    return xnames
+
+
 def _programs_used(programs: dict) -> list[str]:
     """Kernel names in a stable order: the known ones first."""
     known = [k for k in ("kin", "g", "M", "gk", "C", "tau", "friction") if k in programs]
@@ -188,19 +209,7 @@ def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str,
              "def _stack(xs):",
              "    return _jnp.stack([_jnp.asarray(x) for x in xs])",
              "", ""]
-    names = _programs_used(programs)
-    for name in names:
-        lines.append(kernel_source(programs[name], JAX, f"_{name}", "_stack", zero_out="_jnp.zeros(0)"))
-        lines += ["", ""]
-    extra = extra or {}
-    xnames = _programs_used(extra)
-    for name in xnames:
-        lines.append(kernel_source(extra[name], JAX, f"_x_{name}", "_stack", zero_out="_jnp.zeros(0)"))
-        lines += ["", ""]
-    lines.append("KERNELS = {" + ", ".join([f"'{k}': _{k}" for k in names] + [f"'x_{k}': _x_{k}" for k in xnames]) + "}")
-    lines.append("KERNEL_ARGS = {" + ", ".join([f"'{k}': {kernel_args(programs[k])!r}" for k in names]
-                                               + [f"'x_{k}': {kernel_args(extra[k])!r}" for k in xnames]) + "}")
-    lines.append(f"REVOLUTE = ({''.join(('True' if r else 'False') + ', ' for r in revolute)})")
+    xnames = kernel_table(lines, programs, extra, revolute, JAX, zero_out="_jnp.zeros(0)")
     lines += ["", "", _METHODS]
     if {"fk", "fkd", "dtau", "kin", "M", "tau"} <= set(xnames):
         lines += ["", _TASK_METHODS]
