@@ -31,7 +31,6 @@ def test_engine_plants(robot):
 def test_simulate_refuses_what_is_not_a_plant(robot):
     class NoForwardDynamics:
         n = 3
-        robot = None
 
         def M(self, q):
             return np.eye(3)

@@ -184,7 +184,7 @@ def simulate(model: Plant, torque: Callable, t_span, q0, qd0, *, method: str = "
     Parameters
     ----------
     model : Plant
-        A :class:`~krondyn.sim.plant.Plant`: ``n``, ``robot``, ``qdd(q, qd, tau)``
+        A :class:`~krondyn.sim.plant.Plant`: ``n``, ``qdd(q, qd, tau)``
         (forward dynamics) and ``M(q)``; P comes from ``potential(q)`` if it has
         one, else from ``robot``. A krondyn NumericModel, a
         :class:`~krondyn.validate.pinocchio.PinocchioPlant` or a
@@ -221,7 +221,7 @@ def simulate(model: Plant, torque: Callable, t_span, q0, qd0, *, method: str = "
     if method not in METHODS:
         raise SimulationError(f"method: {method!r} is not one of {', '.join(METHODS)}")
     if not isinstance(model, Plant):
-        raise SimulationError(f"model: expected a plant (n, robot, M(q), qdd(q, qd, tau): a compiled model, "
+        raise SimulationError(f"model: expected a plant (n, M(q), qdd(q, qd, tau): a compiled model, "
                               f"a Pinocchio or MuJoCo plant), got {type(model).__name__}")
     rtol = _check_number("rtol", rtol)
     atol = _check_number("atol", atol)

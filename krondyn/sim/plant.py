@@ -33,18 +33,16 @@ __all__ = ["Plant", "DynamicsModel"]
 class Plant(Protocol):
     """What :func:`krondyn.simulate` integrates.
 
+    The potential energy P(q) (eq. 17) of the energy balance comes from a
+    ``potential(q)`` method where the plant has one, else from its ``robot``
+    (the description); neither is part of the protocol.
+
     Attributes
     ----------
     n : int
         Number of joints.
-    robot : Robot
-        The description (the potential energy P(q), eq. 17, comes from it unless
-        the plant has a ``potential(q)`` method).
     """
     n: int
-
-    @property
-    def robot(self): ...
 
     def M(self, q) -> np.ndarray:
         """Inertia matrix, shape (n, n) or (N, n, n)."""
