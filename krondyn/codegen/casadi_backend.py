@@ -302,7 +302,7 @@ class CasadiModel:
         import numpy as np
         values = np.asarray(params, dtype=float).reshape(-1)
         if values.shape != (len(self.free),):
-            raise ValueError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
         return CasadiModel(self.module, robot=self.robot, free=self.free, params=values,
                            has_friction=self.has_friction, info=self.info, functions=self.functions)
 

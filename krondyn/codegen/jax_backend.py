@@ -425,7 +425,7 @@ class JaxModel:
         import numpy as np
         values = np.asarray(params, dtype=float).reshape(-1)
         if values.shape != (len(self.free),):
-            raise ValueError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
         return JaxModel(self.module, robot=self.robot, free=self.free, params=values,
                         has_friction=self.has_friction, info=self.info)
 
