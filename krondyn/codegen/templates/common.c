@@ -93,6 +93,24 @@ static int fail(const char *fn, const char *arg, const char *fmt, ...)
 }
 
 /* A float64 C-contiguous array of shape (n,) or (N, n); all states of one call alike. */
+/* The result of a kernel call: the error naming the first state whose M(q) is not positive
+   definite (bad >= 0), else the one output array or a tuple of them; the arrays handed over
+   are set to NULL in *out. */
+static PyObject *finish(const char *fn, npy_intp bad, int ndim, int nout, PyArrayObject **out)
+{
+    PyObject *result;
+    if (bad >= 0) {
+        if (ndim == 1) fail(fn, "q", "M(q) is not positive definite");
+        else fail(fn, "q", "M(q) is not positive definite at state %" NPY_INTP_FMT, bad);
+        return NULL;
+    }
+    if (nout == 1) { result = (PyObject *)out[0]; out[0] = NULL; return result; }
+    result = PyTuple_New(nout);
+    if (result)
+        for (int o = 0; o < nout; o++) { PyTuple_SET_ITEM(result, o, (PyObject *)out[o]); out[o] = NULL; }
+    return result;
+}
+
 static int get_state(const char *fn, const char *arg, PyObject *obj, int *ndim, npy_intp *N, In *in)
 {
     PyArrayObject *a;

@@ -288,17 +288,7 @@ static PyObject *run_x(Kernel *self, const char *fn, PyObject *const *args, Py_s
         job.bad = kd_batch(&job, N, &bt, threads);
         Py_END_ALLOW_THREADS
     }
-    if (job.bad >= 0) {
-        if (ndim == 1) fail(fn, "q", "M(q) is not positive definite");
-        else fail(fn, "q", "M(q) is not positive definite at state %" NPY_INTP_FMT, job.bad);
-        goto done;
-    }
-    if (nout == 1) { result = (PyObject *)out[0]; out[0] = NULL; }
-    else {
-        result = PyTuple_New(nout);
-        if (result)
-            for (int o = 0; o < nout; o++) { PyTuple_SET_ITEM(result, o, (PyObject *)out[o]); out[o] = NULL; }
-    }
+    result = finish(fn, job.bad, ndim, nout, out);
 done:
     for (int i = 0; i < 3; i++) { Py_XDECREF(in[i].arr); Py_XDECREF(out[i]); }
     return result;
