@@ -4,6 +4,7 @@ new process without a rebuild, corrupted / truncated / stale entries rebuilt
 import json
 import os
 import re
+import shutil
 import stat
 import subprocess
 import sys
@@ -165,3 +166,62 @@ def test_codegen_never_pickles_evals_or_execs():
         text = path.read_text()
         assert not re.search(r"\bpickle\b|\bmarshal\b|\bshelve\b", text), path
         assert not re.search(r"(?<![\w.])(eval|exec)\(", text), path
+
+
+def test_module_names_are_the_keys_own(tmp_path):
+    """Both parts' module names pass the check (the extra module's ``_kdx_`` did not, so it was
+    rebuilt in every process); a name that is not the one module_name gives for the key is refused."""
+    key = "ab" * 32
+    assert cache.module_name(key) == "_kd_" + key[:20]
+    assert cache.module_name(key, "extra") == "_kdx_" + key[:20]
+    assert cache.valid_module_name(cache.module_name(key, "extra"), key, "extra")
+    assert not cache.valid_module_name(cache.module_name(key, "extra"), key, "main")
+    assert not cache.valid_module_name("_kd_" + "cd" * 10, key, "main")
+    for bad in ("os", "_kd_" + key[:19], "_kd_" + key[:20] + "\n", None, 3):
+        assert not cache.valid_module_name(bad)
+    with pytest.raises(ValueError):
+        cache.module_name(key, "other")
+    root = cache.open_root(tmp_path / "c")
+    other = "cd" * 32
+    for part, module, expect in [("extra", cache.module_name(key, "extra"), "ok"),
+                                 ("main", cache.module_name(other), "bad module name"),
+                                 ("main", cache.module_name(key, "extra"), "bad module name"),
+                                 ("nonsense", cache.module_name(key), "unknown part")]:
+        d = root / key
+        shutil.rmtree(d, ignore_errors=True)
+        d.mkdir()
+        (d / f"{module}.py").write_text("X = 1\n")
+        data = (d / f"{module}.py").read_bytes()
+        (d / "manifest.json").write_text(json.dumps({
+            "format": cache.FORMAT, "krondyn": krondyn.__version__, "key": key, "backend": "numpy",
+            "module": module, "file": f"{module}.py", "n": 2, "part": part, "size": len(data),
+            "sha256": __import__("hashlib").sha256(data).hexdigest()}))
+        assert cache.verify(d, key=key, backend="numpy", version=krondyn.__version__)[1] == expect
+        assert cache.verify(d)[1] == expect        # as `krondyn cache info` checks it
+
+
+def _build(root, key, text="X = 1\n"):
+    d = cache.new_build_dir(root)
+    module = cache.module_name(key)
+    (d / f"{module}.py").write_text(text)
+    return d, {"krondyn": krondyn.__version__, "backend": "numpy", "module": module,
+               "file": f"{module}.py", "n": 2}
+
+
+def test_publish_keeps_the_first_good_entry_and_replaces_a_broken_one(tmp_path):
+    root = cache.open_root(tmp_path / "c")
+    key = "ef" * 32
+    first = cache.publish(root, key, *_build(root, key))
+    second = cache.publish(root, key, *_build(root, key, "X = 2\n"))    # lost the race
+    assert second.manifest["build_id"] == first.manifest["build_id"]
+    assert second.file.read_text() == "X = 1\n"
+    # a broken entry in the way is replaced, not an error
+    (root / key / "manifest.json").write_text("{broken")
+    third = cache.publish(root, key, *_build(root, key, "X = 3\n"))
+    assert third.file.read_text() == "X = 3\n"
+    assert cache.verify(root / key, key=key, backend="numpy", version=krondyn.__version__)[1] == "ok"
+    assert cache.leftovers(root) == []
+    # a manifest whose module is not the key's is refused before anything is published
+    d, manifest = _build(root, "01" * 32)
+    with pytest.raises(ValueError):
+        cache.publish(root, "01" * 32, d, dict(manifest, module=cache.module_name(key)))

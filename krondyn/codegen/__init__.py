@@ -452,11 +452,11 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Numeri
         from .c_backend import check_joint_count
         check_joint_count(robot.n, robot.name)
         programs = METHODS[request.method](robot, prepared.free, cse=request.cse)
-        module = f"_kd_{key[:20]}"
+        module = cache_mod.module_name(key, "main")
         gen_seconds = time.perf_counter() - t_gen
         manifest = {"krondyn": version, "backend": backend, "module": module, "robot": robot.name,
                     "robot_hash": prepared.robot_hash, "n": robot.n, "free": list(prepared.free),
-                    "method": request.method, "cse": request.cse, "ops": _ops(programs),
+                    "part": "main", "method": request.method, "cse": request.cse, "ops": _ops(programs),
                     "generate_seconds": round(gen_seconds, 3)}
         progress.stage(f"compiling ({Path(toolchain.path).name})" if toolchain is not None else "writing")
         manifest.update(BACKENDS[backend].build(programs, prepared, module, build_dir, toolchain, version))

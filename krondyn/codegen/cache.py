@@ -16,6 +16,10 @@ Rules:
   by another user is refused;
 * an entry is built in a temporary directory under the root and published
   with one ``os.rename`` (atomic), so a reader sees a complete entry or none;
+  concurrent builders of one key all succeed: the first rename wins and the
+  others load the winner's entry (:func:`publish`);
+* each part of a model (``"main"``, ``"extra"``: :data:`PARTS`) has the one module
+  name :func:`module_name` gives for its key; any other name is refused;
 * before loading, the manifest's format, version, key and backend must match
   and the file's size and sha256 must equal the manifest's — otherwise the
   entry is discarded and rebuilt, never loaded;
@@ -29,6 +33,7 @@ the default is the user's cache directory (``$XDG_CACHE_HOME/krondyn``,
 """
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
@@ -45,14 +50,43 @@ from pathlib import Path
 from ..errors import KrondynError
 
 __all__ = ["CacheError", "default_root", "open_root", "Entry", "lookup", "publish", "new_build_dir",
-           "entries", "clear", "FORMAT"]
+           "entries", "clear", "FORMAT", "PARTS", "module_name", "valid_module_name"]
 
 FORMAT = 1
 _KEY_RE = re.compile(r"^[0-9a-f]{64}$")
-_MODULE_RE = re.compile(r"^_kd_[0-9a-f]{20}$")
+#: the module-name prefix of each part of a compiled model: the main module (M, C, g, τ, q̈) and
+#: the task-space / derivative module built on first use (``codegen/extras.py``)
+PARTS = {"main": "_kd_", "extra": "_kdx_"}
+_MODULE_RE = re.compile(r"^_kdx?_[0-9a-f]{20}$")
 #: manifest fields a loader reads, and their types: an entry without one is discarded and rebuilt
 _REQUIRED = {"module": str, "file": str, "n": int, "backend": str, "size": int, "sha256": str}
 _TMP_PREFIX = "tmp-"
+#: how often :func:`publish` retries a rename that finds a broken entry in the way
+_PUBLISH_ATTEMPTS = 8
+
+
+def module_name(key: str, part: str = "main") -> str:
+    """The Python module name of the *part* of the entry *key*: the part's prefix
+    (:data:`PARTS`) and the key's first 20 hex digits, e.g. ``_kd_0123…`` / ``_kdx_0123…``.
+
+    Every builder names its module with this function, and :func:`verify` accepts
+    an entry only if its manifest's module is exactly this name for its key and part.
+    """
+    if part not in PARTS:
+        raise ValueError(f"part: expected one of {sorted(PARTS)}, got {part!r}")
+    if not _KEY_RE.fullmatch(key):
+        raise ValueError(f"key: expected 64 hex digits, got {key!r}")
+    return f"{PARTS[part]}{key[:20]}"
+
+
+def valid_module_name(name: object, key: str | None = None, part: str | None = None) -> bool:
+    """Whether *name* is a module name :func:`module_name` can give (for *key* and
+    *part*, when given)."""
+    if not isinstance(name, str) or not _MODULE_RE.fullmatch(name):
+        return False
+    if key is not None and part is not None:
+        return _KEY_RE.fullmatch(key) is not None and part in PARTS and name == module_name(key, part)
+    return True
 
 
 class CacheError(KrondynError):
@@ -146,7 +180,12 @@ def verify(path: Path, *, key: str | None = None, backend: str | None = None, ve
     for field, kind in _REQUIRED.items():
         if not isinstance(manifest.get(field), kind) or isinstance(manifest.get(field), bool):
             return None, f"manifest lacks {field!r}"
-    if not _MODULE_RE.match(manifest["module"]):
+    part = manifest.get("part", "main")
+    if part not in PARTS:
+        return None, "unknown part"
+    # the module name must be the one module_name gives for this entry (its directory is its key)
+    own = key if key is not None else (path.name if _KEY_RE.fullmatch(path.name) else manifest.get("key"))
+    if not valid_module_name(manifest["module"], own if isinstance(own, str) else None, part):
         return None, "bad module name"
     name = manifest.get("file")
     if not isinstance(name, str) or "/" in name or "\\" in name or name.startswith("."):
@@ -178,7 +217,9 @@ def lookup(root: Path, key: str, *, backend: str, version: str):
         return None, "missing"
     entry, why = verify(path, key=key, backend=backend, version=version)
     if entry is None:
-        _discard(root, path)
+        entry = _discard_bad(root, path, key=key, backend=backend, version=version)
+        if entry is not None:       # another process replaced it with a good entry meanwhile
+            return entry, "ok"
     return entry, why
 
 
@@ -189,11 +230,22 @@ def new_build_dir(root: Path) -> Path:
 
 def publish(root: Path, key: str, build_dir: Path, manifest: dict) -> Entry:
     """Write the manifest (with the module file's size and sha256) and move
-    *build_dir* to ``root/key`` atomically. If another process published the
-    same key first, its entry is kept and returned (when intact)."""
+    *build_dir* to ``root/key`` atomically.
+
+    Race-free among any number of processes publishing the same key: the first
+    ``os.rename`` wins; a loser finds the winner's entry, verifies it and returns it
+    (its own build is deleted). An entry in the way that does not verify (stale,
+    damaged) is moved aside atomically and the rename retried; should another
+    process publish in between, that entry is taken instead. Errors other than
+    "the target exists" (a read-only or full cache) are raised as they are.
+    """
     file = build_dir / manifest["file"]
     manifest = dict(manifest, format=FORMAT, key=key, size=file.stat().st_size, sha256=_sha256(file),
                     build_id=uuid.uuid4().hex, created=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+    manifest.setdefault("part", "main")
+    if not valid_module_name(manifest.get("module"), key, manifest["part"]):
+        raise ValueError(f"manifest module {manifest.get('module')!r} is not "
+                         f"{module_name(key, manifest['part'])!r}")
     tmp = build_dir / "manifest.json.tmp"
     with open(tmp, "w", encoding="utf-8") as fh:
         json.dump(manifest, fh, indent=1, sort_keys=True)
@@ -202,17 +254,48 @@ def publish(root: Path, key: str, build_dir: Path, manifest: dict) -> Entry:
     os.replace(tmp, build_dir / "manifest.json")
     os.chmod(build_dir, 0o700)
     target = root / key
-    try:
-        os.rename(build_dir, target)
-    except OSError:
-        # someone else published first (or a broken entry is in the way)
+    for _ in range(_PUBLISH_ATTEMPTS):
+        try:
+            os.rename(build_dir, target)
+            return Entry(target, manifest)
+        except OSError as exc:
+            if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY, errno.EISDIR, errno.ENOTDIR):
+                raise
+        # someone else published first, or a stale / broken entry is in the way
         entry, _ = verify(target, key=key, backend=manifest["backend"], version=manifest["krondyn"])
+        if entry is None:
+            entry = _discard_bad(root, target, key=key, backend=manifest["backend"], version=manifest["krondyn"])
         if entry is not None:
             shutil.rmtree(build_dir, ignore_errors=True)
             return entry
-        _discard(root, target)
-        os.rename(build_dir, target)
-    return Entry(target, manifest)
+    raise CacheError(f"{target}: could not publish the entry after {_PUBLISH_ATTEMPTS} attempts "
+                     "(another process keeps replacing it)")
+
+
+def _discard_bad(root: Path, path: Path, *, key: str, backend: str, version: str) -> Entry | None:
+    """Move the entry at *path*, found bad, out of the way (atomic) and delete it.
+
+    Between the check and the move another process may have replaced the bad entry
+    with its good one; what was moved is checked again, and a good entry is put back
+    (or, if a third one took its place meanwhile, that one is kept). Returns the good
+    entry now at *path*, if one was seen, else None.
+    """
+    trash = root / f"{_TMP_PREFIX}trash-{uuid.uuid4().hex}"
+    try:
+        os.rename(path, trash)
+    except OSError:
+        entry, _ = verify(path, key=key, backend=backend, version=version)
+        return entry
+    moved, _ = verify(trash, key=key, backend=backend, version=version)
+    if moved is not None:
+        try:
+            os.rename(trash, path)
+            return Entry(path, moved.manifest)
+        except OSError:
+            pass
+    shutil.rmtree(trash, ignore_errors=True)
+    entry, _ = verify(path, key=key, backend=backend, version=version)
+    return entry
 
 
 def _discard(root: Path, path: Path) -> bool:
@@ -235,7 +318,7 @@ def entries(root: Path) -> list[tuple[Path, dict | None]]:
     if not root.is_dir():
         return out
     for p in sorted(root.iterdir()):
-        if _KEY_RE.match(p.name) and p.is_dir() and not p.is_symlink():
+        if _KEY_RE.fullmatch(p.name) and p.is_dir() and not p.is_symlink():
             out.append((p, _read_manifest(p)))
     return out
 
@@ -293,7 +376,7 @@ def clear(root: Path) -> dict:
     for p in list(root.iterdir()):
         if p.is_symlink() or not p.is_dir():
             continue
-        is_entry = _KEY_RE.match(p.name) is not None
+        is_entry = _KEY_RE.fullmatch(p.name) is not None
         if is_entry or p.name.startswith(_TMP_PREFIX):
             if _discard(root, p):
                 out["removed" if is_entry else "leftovers_removed"] += 1

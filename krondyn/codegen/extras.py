@@ -79,7 +79,7 @@ def load_extra(req: ExtraRequest):
         programs = extra_programs(prepared, cse=req.cse)
         n, m = robot.n, len(prepared.free)
         revolute = tuple(link.joint is JointType.REVOLUTE for link in robot.links)
-        module = f"_kdx_{key[:20]}"
+        module = cache_mod.module_name(key, "extra")
         manifest = {"krondyn": req.version, "backend": req.backend, "module": module, "robot": robot.name,
                     "robot_hash": prepared.robot_hash, "n": n, "free": list(prepared.free), "part": "extra",
                     "ops": {k: p.ops()["total"] for k, p in programs.items()},

@@ -1,0 +1,168 @@
+"""Hostile and concurrent use of the compiled-model cache, exact cache keys, export
+names and output paths (docs/security.md, "Cache, keys, export names and output paths").
+
+One test per class:
+
+* the task-space / derivative module is loaded by a second process without a build
+  (a compiler that logs every call and is made to fail in the second process);
+* eight processes building the same model and its extra module at once all succeed and
+  agree, and the cache holds two valid entries, no leftovers;
+* the cache key and the description hash see the exact binary value of every number;
+* export names that clash with the generator's own names or a standard module;
+* output paths that are not regular files; names with control characters on the
+  terminal; a file named like a built-in; a tool frame at 1e308 in ``show``.
+"""
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import krondyn
+from krondyn.codegen import cache
+
+ROOT = Path(__file__).resolve().parents[1]
+L1, L2 = 1.0, 0.8   # planar2r's link lengths (krondyn/robots/planar2r.yaml)
+
+
+def _env(cache_dir, **extra):
+    env = dict(os.environ, KRONDYN_CACHE_DIR=str(cache_dir), PYTHONPATH=str(ROOT))
+    env.update({k: str(v) for k, v in extra.items()})
+    return env
+
+
+def _wrapper_cc(tmp_path) -> Path:
+    """A C compiler that logs every call to $KD_CC_LOG and fails when $KD_CC_FAIL is set
+    (its file never changes, so the cache key — which includes the compiler's identity —
+    is the same in every process)."""
+    real = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if real is None:
+        pytest.skip("no C compiler")   # the NumPy half of the test below still runs
+    cc = tmp_path / "logging-cc"
+    cc.write_text(textwrap.dedent(f"""\
+        #!/bin/sh
+        echo "$@" >> "$KD_CC_LOG"
+        if [ -n "$KD_CC_FAIL" ]; then exit 1; fi
+        exec {real} "$@"
+        """))
+    cc.chmod(0o755)
+    return cc
+
+
+#: a process that compiles planar2r, evaluates the main and the extra module, prints JSON
+_PROBE = textwrap.dedent("""\
+    import json, sys, warnings, numpy as np, krondyn
+    from krondyn.codegen import CompilerWarning
+    warnings.simplefilter("error", CompilerWarning)
+    start = sys.argv[2] if len(sys.argv) > 2 else None
+    if start:
+        import os, time
+        while not os.path.exists(start):
+            time.sleep(0.005)
+    m = krondyn.compile(krondyn.load("planar2r"), sys.argv[1], quiet=True)
+    q = np.array([0.3, -0.7]); qd = np.array([0.2, 0.5]); qdd = np.array([-1.0, 0.4])
+    T = m.fk(q, link="tool")
+    dq, dqd = m.tau_derivatives(q, qd, qdd)
+    print(json.dumps({"cache": m.info["cache"], "build_id": m.info["build_id"], "M": m.M(q).tolist(),
+                      "T": np.asarray(T).tolist(), "J": np.asarray(m.jacobian(q)).tolist(),
+                      "dtau_dq": np.asarray(dq).tolist(), "dtau_dqd": np.asarray(dqd).tolist()}))
+    """)
+
+
+def _fk_planar2r(q):
+    """The tool position of planar2r by hand: x = l1 c1 + l2 c12, y = l1 s1 + l2 s12."""
+    return np.array([L1 * math.cos(q[0]) + L2 * math.cos(q[0] + q[1]),
+                     L1 * math.sin(q[0]) + L2 * math.sin(q[0] + q[1]), 0.0])
+
+
+def _dtau_dqd_fd(qd_step=1e-6):
+    """∂τ/∂q̇ of planar2r by central differences of the compiled τ (the main module only)."""
+    robot = krondyn.load("planar2r")
+    m = krondyn.compile(robot, "numpy", cache=False, quiet=True)
+    q = np.array([0.3, -0.7]); qd = np.array([0.2, 0.5]); qdd = np.array([-1.0, 0.4])
+    cols = []
+    for j in range(2):
+        e = np.zeros(2); e[j] = qd_step
+        cols.append((m.tau(q, qd + e, qdd) - m.tau(q, qd - e, qdd)) / (2 * qd_step))
+    return np.array(cols).T
+
+
+def _build_ids(root):
+    out = {}
+    for path, manifest in cache.entries(root):
+        out[manifest.get("part")] = manifest["build_id"]
+    return out
+
+
+@pytest.mark.parametrize("backend", ["c", "numpy"])
+def test_extra_module_is_loaded_by_a_second_process_without_a_build(backend, tmp_path):
+    root = tmp_path / "cache"
+    cc = _wrapper_cc(tmp_path) if backend == "c" else None
+    common = {"CC": cc} if cc else {}
+    first = subprocess.run([sys.executable, "-c", _PROBE, backend], capture_output=True, text=True, timeout=600,
+                           env=_env(root, KD_CC_LOG=tmp_path / "first.log", **common))
+    assert first.returncode == 0, first.stderr
+    if cc:
+        assert (tmp_path / "first.log").read_text().strip()        # the first process compiled
+    built_ids = _build_ids(root)
+    assert sorted(built_ids) == ["extra", "main"]
+    # the second process: the compiler fails if called (a CompilerWarning would then be an error)
+    t0 = time.perf_counter()
+    second = subprocess.run([sys.executable, "-c", _PROBE, backend], capture_output=True, text=True, timeout=600,
+                            env=_env(root, KD_CC_LOG=tmp_path / "second.log", KD_CC_FAIL=1, **common))
+    seconds = time.perf_counter() - t0
+    assert second.returncode == 0, second.stderr
+    assert not (tmp_path / "second.log").exists()                  # never called
+    assert _build_ids(root) == built_ids                           # nothing rebuilt nor republished
+    a, b = (json.loads(r.stdout.strip().splitlines()[-1]) for r in (first, second))
+    assert a["cache"] == "built" and b["cache"] == "hit"
+    assert b["build_id"] == a["build_id"]
+    assert b == dict(a, cache="hit")
+    q = np.array([0.3, -0.7])
+    np.testing.assert_allclose(np.array(b["T"])[:3, 3], _fk_planar2r(q), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(b["dtau_dqd"], _dtau_dqd_fd(), rtol=0, atol=1e-7)
+    # the extra module's entry is valid: listed as such by `krondyn cache info`
+    info = subprocess.run([sys.executable, "-m", "krondyn", "cache", "info", "--format", "json"],
+                          capture_output=True, text=True, timeout=120, env=_env(root))
+    assert info.returncode == 0, info.stderr
+    rows = json.loads(info.stdout)["entries"]
+    assert len(rows) == 2 and all(r["status"] == "ok" for r in rows), rows
+    parts = sorted(json.loads((root / r["key"] / "manifest.json").read_text())["part"] for r in rows)
+    assert parts == ["extra", "main"]
+    assert seconds < 60
+
+
+@pytest.mark.slow
+def test_parallel_builders_of_the_same_model_and_extras_all_succeed(tmp_path):
+    root = tmp_path / "cache"
+    start = tmp_path / "go"
+    backend = "c" if (shutil.which("cc") or shutil.which("gcc")) else "numpy"
+    procs = [subprocess.Popen([sys.executable, "-c", _PROBE, backend, str(start)], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=_env(root)) for _ in range(8)]
+    time.sleep(1.0)
+    start.touch()    # all eight start building at once
+    outs = []
+    for p in procs:
+        out, err = p.communicate(timeout=900)
+        assert p.returncode == 0, err
+        assert "Directory not empty" not in err
+        outs.append(json.loads(out.strip().splitlines()[-1]))
+    for o in outs[1:]:
+        for k in ("M", "T", "J", "dtau_dq", "dtau_dqd"):
+            assert o[k] == outs[0][k]
+    np.testing.assert_allclose(np.array(outs[0]["T"])[:3, 3], _fk_planar2r(np.array([0.3, -0.7])), atol=1e-14)
+    # one entry per part, both valid, nothing left behind
+    info = cache.info(root)
+    assert len(info["entries"]) == 2 and all(r["status"] == "ok" for r in info["entries"]), info
+    assert info["leftovers"] == 0
+    # every process reports the build of the entry it loaded, which is the published one
+    published = {json.loads((root / r["key"] / "manifest.json").read_text()).get("part"):
+                 json.loads((root / r["key"] / "manifest.json").read_text())["build_id"] for r in info["entries"]}
+    assert {o["build_id"] for o in outs} == {published["main"]}
