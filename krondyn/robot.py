@@ -23,7 +23,7 @@ from functools import cached_property
 
 import symengine as se
 
-__all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
+__all__ = ["exact_text", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
            "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "parameter_name", "split_name"]
 
 # --- One naming scheme for per-link parameters (docs/conventions.md) ------------------------
@@ -41,6 +41,56 @@ STANDARD_FIELDS = (("m", ""), ("h", "x"), ("h", "y"), ("h", "z"), ("IO", "xx"), 
                    ("IO", "xy"), ("IO", "xz"), ("IO", "yz"))
 #: The motor-side actuator parameters of link i: rotor inertia, viscous, Coulomb Tc⁺ and Tc⁻.
 ACTUATOR_FIELDS = (("Jm", ""), ("B", ""), ("Tcp", ""), ("Tcn", ""))
+
+
+def exact_text(expr, memo: dict | None = None) -> str:
+    """A text that identifies the SymEngine expression *expr* exactly, for hashing.
+
+    ``str()`` prints floats to 15 significant digits, so ``1e16 + 2`` and ``1e16``
+    print alike; here a float is written by its exact binary value (``float.hex``),
+    integers and rationals in full, symbols by name, and every other node as its type
+    with its arguments (those of sums and products sorted, so that the text does not
+    depend on SymEngine's internal order).
+
+    >>> import symengine as se
+    >>> exact_text(se.RealDouble(1e16 + 2)) != exact_text(se.RealDouble(1e16))
+    True
+    >>> exact_text(se.Symbol("m2") * se.RealDouble(0.5))
+    "Mul(f0x1.0000000000000p-1,s'm2')"
+    """
+    if memo is None:
+        memo = {}
+    try:
+        return memo[expr]
+    except (KeyError, TypeError):
+        pass
+    if isinstance(expr, (int, float)) and not isinstance(expr, bool):
+        expr = se.sympify(expr)
+    if isinstance(expr, se.RealDouble):
+        out = "f" + float(expr).hex()
+    elif isinstance(expr, se.ComplexDouble):
+        z = complex(expr)
+        out = f"z{z.real.hex()},{z.imag.hex()}"
+    elif isinstance(expr, (se.Integer, se.Rational)):
+        out = f"r{expr}"
+    elif isinstance(expr, se.Symbol):
+        out = f"s{str(expr)!r}"
+    else:
+        args = [exact_text(a, memo) for a in expr.args]
+        if isinstance(expr, (se.Add, se.Mul)):
+            args.sort()
+        name = type(expr).__name__
+        if not args:
+            out = f"{name}:{expr}"           # pi, E, I, oo, nan: exact by name
+        else:
+            fname = getattr(expr, "get_name", None)
+            head = f"{name}:{fname()}" if callable(fname) else name
+            out = f"{head}({','.join(args)})"
+    try:
+        memo[expr] = out
+    except TypeError:
+        pass
+    return out
 
 
 def parameter_name(quantity: str, i: int, axes: str = "") -> str:
@@ -273,21 +323,28 @@ class Robot:
         return "no value for " + "; ".join(parts)
 
     def canonical(self) -> str:
-        """A text that identifies the description exactly (for hashing)."""
-        parts = [f"name={self.name}", f"gravity={list(map(str, self.gravity))}",
-                 f"parameters={sorted(self.parameters)}"]
+        """A text that identifies the description exactly (for hashing): every number by its
+        exact binary value (:func:`exact_text`), so descriptions that differ in the last bit
+        of one float never share a cache key or a description sha256."""
+        memo: dict = {}
+
+        def x(e) -> str:
+            return exact_text(e, memo)
+
+        parts = [f"name={self.name!r}", f"gravity={[x(e) for e in self.gravity]}",
+                 f"parameters={[(k, float(v).hex()) for k, v in sorted(self.parameters)]}"]
         for link in self.links:
             parts.append(repr((link.name, link.joint.value,
-                               [[str(e) for e in row] for row in link.origin],
-                               [str(e) for e in link.axis],
-                               [[str(e) for e in row] for row in link.tip],
-                               str(link.inertial.mass), [str(e) for e in link.inertial.com],
-                               [str(e) for e in link.inertial.inertia],
+                               [[x(e) for e in row] for row in link.origin],
+                               [x(e) for e in link.axis],
+                               [[x(e) for e in row] for row in link.tip],
+                               x(link.inertial.mass), [x(e) for e in link.inertial.com],
+                               [x(e) for e in link.inertial.inertia],
                                None if link.actuator is None else
-                               [str(link.actuator.gear_ratio), str(link.actuator.rotor_inertia),
-                                str(link.actuator.viscous), [str(c) for c in link.actuator.coulomb]])))
+                               [x(link.actuator.gear_ratio), x(link.actuator.rotor_inertia),
+                                x(link.actuator.viscous), [x(c) for c in link.actuator.coulomb]])))
         if self.tool != IDENTITY:
-            parts.append(f"tool={[[str(e) for e in row] for row in self.tool]}")
+            parts.append(f"tool={[[x(e) for e in row] for row in self.tool]}")
         return "\n".join(parts)
 
     def _repr_png_(self) -> bytes | None:

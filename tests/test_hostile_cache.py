@@ -166,3 +166,72 @@ def test_parallel_builders_of_the_same_model_and_extras_all_succeed(tmp_path):
     published = {json.loads((root / r["key"] / "manifest.json").read_text()).get("part"):
                  json.loads((root / r["key"] / "manifest.json").read_text())["build_id"] for r in info["entries"]}
     assert {o["build_id"] for o in outs} == {published["main"]}
+
+
+# ----------------------------------------------------------------------------- exact cache keys
+
+def _far_com_robot(tmp_path, D: str) -> Path:
+    """Two general links: link 2's joint at x = D, its centre of mass at -1e16 in its frame, mass 1.
+    By hand at q = 0: M11 = I1zz + m2 (D - 1e16)^2 = 0.01 + (D - 1e16)^2 (link 2 has no inertia)."""
+    path = tmp_path / f"far-{len(list(tmp_path.glob('far-*')))}.yaml"
+    path.write_text(textwrap.dedent(f"""\
+        name: far-com
+        links:
+          - joint: revolute
+            origin: {{xyz: [0, 0, 0], rpy: [0, 0, 0]}}
+            axis: [0, 0, 1]
+            mass: 1
+            inertia: [0.01, 0.01, 0.01]
+          - joint: revolute
+            origin: {{xyz: [{D}, 0, 0], rpy: [0, 0, 0]}}
+            axis: [0, 0, 1]
+            mass: 1
+            com: [-1e16, 0, 0]
+            inertia: [0, 0, 0]
+        """))
+    return path
+
+
+def test_cache_key_sees_the_last_bit_of_every_number(tmp_path, monkeypatch, capsys):
+    from krondyn.cli import main
+    monkeypatch.setenv("KRONDYN_CACHE_DIR", str(tmp_path / "cache"))
+    # the order of the report: 1e16 + 2 first, then the two that used to hit its entry
+    for D, d in [("1e16 + 2", 2.0), ("1e16", 0.0), ("1e16 + 4", 4.0)]:
+        assert (1e16 + d) - 1e16 == d       # all three are exact doubles, 2 apart
+        # at q = 0 (elsewhere the rotated 1e16 terms cancel only to within their own rounding)
+        assert main(["eval", str(_far_com_robot(tmp_path, D)), "--q", "0,0", "--format", "json",
+                     "--quiet", "--backend", "numpy"]) == 0
+        M = np.array(json.loads(capsys.readouterr().out)["M"])
+        assert M[0, 0] == pytest.approx(0.01 + d * d, rel=1e-12), D
+    # --set: 1.0000000000000002 and 1.0 are two models, two keys, two descriptions
+    from krondyn.codegen.prepare import description_hash, prepare
+    base = krondyn.load("planar2r")
+    a, b = base.with_parameters(m2=1.0000000000000002), base.with_parameters(m2=1.0)
+    assert prepare(a).key != prepare(b).key
+    assert description_hash(a) != description_hash(b)
+    ma = krondyn.compile(a, "numpy", cache_dir=tmp_path / "c2", quiet=True)
+    mb = krondyn.compile(b, "numpy", cache_dir=tmp_path / "c2", quiet=True)
+    assert ma.info["cache"] == mb.info["cache"] == "built" and ma.info["key"] != mb.info["key"]
+    # planar2r by hand (Spong §7.4.1): M22 = m2 (l2/2)^2 + m2 (l2^2 + w^2)/12
+    for m2, model in [(1.0000000000000002, ma), (1.0, mb)]:
+        hand = m2 * (L2 / 2) ** 2 + m2 * (L2 ** 2 + 0.05 ** 2) / 12
+        assert model.M(np.array([0.3, -0.4]))[1, 1] == pytest.approx(hand, rel=1e-15)
+    # the exported header's description sha256 differs too
+    from krondyn.codegen.export import export
+    heads = []
+    for robot, where in [(a, "ea"), (b, "eb")]:
+        files = export(robot, "python", tmp_path / where, quiet=True)
+        heads.append([ln for ln in files[0].read_text().splitlines() if "sha256" in ln])
+    assert heads[0] and heads[0] != heads[1]
+
+
+def test_exact_text_distinguishes_floats_and_ignores_term_order():
+    import symengine as se
+    from krondyn.robot import exact_text
+    x, y = se.symbols("x y")
+    assert exact_text(x + se.RealDouble(1e16 + 2)) != exact_text(x + se.RealDouble(1e16))
+    assert exact_text(se.RealDouble(0.0)) != exact_text(se.RealDouble(-0.0))
+    assert exact_text(x * y + se.sin(x)) == exact_text(se.sin(x) + y * x)
+    assert exact_text(se.Rational(1, 3)) != exact_text(se.RealDouble(1 / 3))
+    assert exact_text(x ** 2) != exact_text(se.Integer(2) ** x)
+    assert exact_text(se.Integer(10) ** 70 + 1) != exact_text(se.Integer(10) ** 70)
