@@ -235,3 +235,90 @@ def test_exact_text_distinguishes_floats_and_ignores_term_order():
     assert exact_text(se.Rational(1, 3)) != exact_text(se.RealDouble(1 / 3))
     assert exact_text(x ** 2) != exact_text(se.Integer(2) ** x)
     assert exact_text(se.Integer(10) ** 70 + 1) != exact_text(se.Integer(10) ** 70)
+
+
+# ----------------------------------------------------------------------------- export names
+
+def _named(name):
+    from dataclasses import replace
+    return replace(krondyn.load("planar2r"), name=name)
+
+
+def _planar2r_M(q):
+    """planar2r's M by hand (Spong §7.4.1, square bars of side w = 0.05, m1 = 1, m2 = 0.8)."""
+    m1, m2, w = 1.0, 0.8, 0.05
+    lc1, lc2 = L1 / 2, L2 / 2
+    I1, I2 = m1 * (L1 ** 2 + w ** 2) / 12, m2 * (L2 ** 2 + w ** 2) / 12
+    c2 = math.cos(q[1])
+    m11 = m1 * lc1 ** 2 + m2 * (L1 ** 2 + lc2 ** 2 + 2 * L1 * lc2 * c2) + I1 + I2
+    m12 = m2 * (lc2 ** 2 + L1 * lc2 * c2) + I2
+    return np.array([[m11, m12], [m12, m2 * lc2 ** 2 + I2]])
+
+
+Q = (0.3, -0.4)
+
+
+def test_export_names_that_clash_are_renamed_or_refused(tmp_path, capsys):
+    from krondyn.cli import main
+    from krondyn.codegen.export import export, reserved_name
+    cc = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    # C: a robot named kd (the kernels are kd_kin, kd_M, ...) or math (math.h)
+    for robot_name, ident in [("kd", "kd_robot"), ("math", "math_robot"), ("KD", "kd_robot")]:
+        out = tmp_path / f"c-{robot_name}"
+        files = export(_named(robot_name), "c", out, quiet=True)
+        assert sorted(f.name for f in files) == [f"{ident}.c", f"{ident}.h"]
+        if cc is None:
+            continue
+        (out / "main.c").write_text(textwrap.dedent(f"""\
+            #include <stdio.h>
+            #include <math.h>
+            #include "{ident}.h"
+            int main(void) {{
+                double q[2] = {{{Q[0]!r}, {Q[1]!r}}}, M[4];
+                {ident}_M(q, M);
+                printf("%.17g %.17g %.17g %.17g %.17g\\n", M[0], M[1], M[2], M[3], sqrt(4.0));
+                return 0;
+            }}
+            """))
+        res = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-I.", "main.c",
+                              f"{ident}.c", "-lm", "-o", "main"], cwd=out, capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+        got = np.array(subprocess.run([str(out / "main")], capture_output=True, text=True, check=True)
+                       .stdout.split(), dtype=float)
+        np.testing.assert_allclose(got[:4].reshape(2, 2), _planar2r_M(Q), rtol=1e-13)
+        assert got[4] == 2.0
+    # Python: a robot named math writes math_robot.py; math is still the standard library's
+    for robot_name, ident in [("math", "math_robot"), ("json", "json_robot"), ("class", "class_robot"),
+                              ("numpy", "numpy_robot")]:
+        out = tmp_path / f"py-{robot_name}"
+        (path,) = export(_named(robot_name), "python", out, quiet=True)
+        assert path.name == f"{ident}.py"
+        code = (f"import {ident}, math, json, numpy\n"
+                "assert math.sqrt(4.0) == 2.0 and json.dumps([1]) == '[1]' and numpy.zeros(1).size == 1\n"
+                f"print({ident}.M({list(Q)!r}))\n")
+        res = subprocess.run([sys.executable, "-c", code], cwd=out, capture_output=True, text=True, timeout=60)
+        assert res.returncode == 0, res.stderr
+        np.testing.assert_allclose(np.array(json.loads(res.stdout)), _planar2r_M(Q), rtol=1e-13)
+    # JAX / CasADi write kd_jax.py / kd_casadi.py: nothing to rename; Julia's module is KdDynamics
+    assert reserved_name("kd", "jax") is None and reserved_name("math", "julia") is None
+    # an explicit --name that is reserved is a one-line error, nothing written
+    for lang, name in [("c", "kd"), ("c", "stdio"), ("octave", "kd"), ("python", "os"), ("python", "import")]:
+        out = tmp_path / f"refused-{lang}-{name}"
+        assert main(["export", "planar2r", "--lang", lang, "--name", name, "--output", str(out), "--quiet"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--name" in err[0] and "reserved" in err[0], err
+        assert not out.exists()
+
+
+def test_octave_export_of_a_robot_named_kd_runs(tmp_path):
+    from krondyn.codegen.export import export
+    files = export(_named("kd"), "octave", tmp_path, quiet=True)
+    assert sorted(f.name for f in files) == [f"kd_robot_{x}.m" for x in ("C", "M", "g", "tau")]
+    octave = shutil.which("octave-cli") or shutil.which("octave")
+    if octave is None:
+        pytest.skip("octave not installed: the names are checked only")
+    res = subprocess.run([octave, "--no-gui", "--norc", "--quiet", "--no-window-system", "--eval",
+                          f"M = kd_robot_M([{Q[0]!r}; {Q[1]!r}]); printf('%.17g ', M');"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    np.testing.assert_allclose(np.array(res.stdout.split(), dtype=float).reshape(2, 2), _planar2r_M(Q), rtol=1e-13)

@@ -21,13 +21,80 @@ from .escape import c_text, identifier, julia_text, octave_text, python_text
 from .printers import C, JULIA, OCTAVE, PYTHON_SCALAR, to_source
 from .program import Program, upper_index
 
-__all__ = ["export", "LANGUAGES"]
+__all__ = ["export", "LANGUAGES", "reserved_name", "export_identifier"]
 
 LANGUAGES = ("c", "python", "octave", "julia", "jax", "casadi")
 #: the escaping function of each language (:mod:`krondyn.codegen.escape`)
 _ESCAPE = {"c": c_text, "python": python_text, "octave": octave_text, "julia": julia_text,
            "jax": python_text, "casadi": python_text}
 Language = Literal["c", "python", "octave", "julia", "jax", "casadi"]
+
+
+#: the generator's own names: the C and Octave exports call their kernels ``kd_kin``, ``kd_M``, …,
+#: so an export named ``kd`` would define ``kd_M`` twice
+_GENERATOR_PREFIXES = {"c": ("kd",), "octave": ("kd",)}
+#: the C standard library's headers (C99–C17): ``math.h`` next to a program built with ``-I.``
+#: would replace ``<math.h>``
+_C_HEADERS = frozenset("""assert complex ctype errno fenv float inttypes iso646 limits locale math setjmp
+    signal stdalign stdarg stdatomic stdbool stddef stdint stdio stdlib stdnoreturn string tgmath threads
+    time uchar wchar wctype""".split())
+#: besides the standard library, the modules the Python-language exports import (or might sit next to)
+_PY_MODULES = frozenset({"numpy", "scipy", "jax", "jaxlib", "casadi", "sympy", "symengine", "krondyn"})
+
+
+def _python_reserved(name: str) -> str | None:
+    import keyword
+    import sys
+    if keyword.iskeyword(name) or keyword.issoftkeyword(name):
+        return "a Python keyword (the module could not be imported by name)"
+    stdlib = getattr(sys, "stdlib_module_names", frozenset())
+    if name in stdlib or name in sys.builtin_module_names:
+        return "a module of Python's standard library (the file would shadow it)"
+    if name in _PY_MODULES:
+        return f"the module {name} (the file would shadow it)"
+    return None
+
+
+def reserved_name(ident: str, lang: str) -> str | None:
+    """Why *ident* cannot name a *lang* export, or None if it can.
+
+    Reserved: the generator's own prefix ``kd`` (C, Octave), the C standard headers'
+    names (C: ``math`` would write ``math.h``), Python's keywords, the standard library's
+    module names and the modules the exports import (Python: ``math`` would write
+    ``math.py``). The JAX and CasADi files are ``<ident>_jax.py`` / ``<ident>_casadi.py`` and
+    the Julia module ``<Ident>Dynamics``: those names cannot be a standard module's.
+    """
+    if ident in _GENERATOR_PREFIXES.get(lang, ()):
+        return f"the generated code's own {ident}_* functions use it"
+    if lang == "c" and ident in _C_HEADERS:
+        return f"{ident}.h is a C standard header"
+    if lang == "python":
+        return _python_reserved(ident)
+    if lang in ("jax", "casadi"):
+        return _python_reserved(f"{ident}_{lang}")
+    return None
+
+
+def export_identifier(robot_name: str, lang: str, name: str | None = None) -> str:
+    """The identifier of an export (file and function prefix).
+
+    An explicit *name* (``--name``) that is reserved for *lang* (:func:`reserved_name`) is an
+    error; a robot name that is reserved is renamed by appending ``_robot`` (``math`` →
+    ``math_robot.py``, ``kd`` → ``kd_robot.c``).
+
+    >>> export_identifier("math", "python"), export_identifier("math", "julia")
+    ('math_robot', 'math')
+    """
+    if name is not None:
+        ident = identifier(name)
+        why = reserved_name(ident, lang)
+        if why:
+            raise KrondynError(f"--name: {ident!r} is reserved for the {lang} export ({why}); choose another name")
+        return ident
+    ident = identifier(robot_name)
+    if reserved_name(ident, lang):
+        ident = identifier(ident[:40] + "_robot")
+    return ident
 
 
 def _units(robot: Robot) -> list[str]:
@@ -89,6 +156,9 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
         argument ``p`` (after the states) of every function.
     name : str, optional
         Prefix of the functions and files (default: the robot's name, as an identifier).
+        A name reserved for *lang* (:func:`reserved_name`: ``kd`` in C and Octave, a C
+        standard header, a Python keyword or standard module) is an error; a robot name
+        that is reserved gets ``_robot`` appended.
 
     Returns
     -------
@@ -107,7 +177,7 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
 
     if lang not in LANGUAGES:
         raise KrondynError(f"--lang: expected one of {', '.join(LANGUAGES)}, got {lang!r}")
-    ident = identifier(name or robot.name)
+    ident = export_identifier(robot.name, lang, name)
     out = Path(output)
     with Progress(quiet=quiet) as progress:
         progress.stage("preparing")
