@@ -322,3 +322,79 @@ def test_octave_export_of_a_robot_named_kd_runs(tmp_path):
                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     np.testing.assert_allclose(np.array(res.stdout.split(), dtype=float).reshape(2, 2), _planar2r_M(Q), rtol=1e-13)
+
+
+# ----------------------------------------------------------------------------- output paths
+
+def _plant(kind, path: Path):
+    """A hostile output target at *path*: a FIFO, or a symbolic link to fd 1 or to /dev/null."""
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "fd1":
+        path.symlink_to("/proc/self/fd/1")
+    else:
+        path.symlink_to("/dev/null")
+    return (os.lstat(path).st_mode, os.readlink(path) if path.is_symlink() else None)
+
+
+def _state(path: Path):
+    return (os.lstat(path).st_mode, os.readlink(path) if path.is_symlink() else None)
+
+
+COMMANDS = {
+    "convert": lambda t: ["convert", "planar2r", "--to", "yaml", "--output", str(t)],
+    "excite": lambda t: ["excite", "planar2r", "--duration", "1", "--harmonics", "1", "--output", str(t)],
+    "excite-plot": lambda t: ["excite", "planar2r", "--duration", "1", "--harmonics", "1",
+                              "--output", str(t.parent / "traj.csv"), "--plot", str(t)],
+    "show": lambda t: ["show", "planar2r", "--output", str(t)],
+    "export": lambda t: ["export", "planar2r", "--lang", "python", "--output", str(t.parent)],
+    "simulate": lambda t: ["simulate", "planar2r", "--controller", "computed-torque", "--duration", "0.05",
+                           "--output", str(t.parent)],
+}
+#: the file each command is made to write (the hostile target's name)
+TARGETS = {"convert": "arm.yaml", "excite": "traj.csv", "excite-plot": "plot.png", "show": "arm.png",
+           "export": "planar2r.py", "simulate": "summary.json"}
+
+
+@pytest.mark.parametrize("kind", ["fifo", "fd1", "devnull"])
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_outputs_that_are_not_regular_files_are_refused(tmp_path, capsys, command, kind):
+    from krondyn.cli import main
+    if not hasattr(os, "mkfifo"):
+        pytest.skip("POSIX only")
+    target = tmp_path / TARGETS[command]
+    before = _plant(kind, target)
+    assert main([*COMMANDS[command](target), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("krondyn: error:") and "not a regular file" in err[0], err
+    assert _state(target) == before                      # the FIFO / the link is still there, untouched
+    if command == "excite-plot":
+        assert not (tmp_path / "traj.csv").exists()      # refused before any work: nothing half-written
+
+
+def test_write_atomic_refuses_system_paths_and_keeps_ordinary_links(tmp_path):
+    from krondyn.io.files import OutputPathError, check_output, write_atomic
+    for path in ("/dev/stdout", "/dev/null", "/proc/self/fd/1", "/sys/kernel/x"):
+        with pytest.raises(OutputPathError, match="system directory"):
+            check_output(path)
+    chain = tmp_path / "a"
+    chain.symlink_to(tmp_path / "b")
+    (tmp_path / "b").symlink_to("/proc/self/fd/2")
+    with pytest.raises(OutputPathError, match="/proc/self/fd/2"):
+        write_atomic(chain, "x")
+    loop = tmp_path / "loop"
+    loop.symlink_to(loop)
+    with pytest.raises(OutputPathError):
+        check_output(loop)
+    (tmp_path / "d").mkdir()
+    with pytest.raises(OutputPathError, match="a directory"):
+        write_atomic(tmp_path / "d", "x")
+    assert isinstance(OutputPathError("p", "a FIFO"), OSError)     # reported like any failed write
+    # a link to a regular file is replaced, not written through (unchanged rule)
+    victim = tmp_path / "victim"
+    victim.write_text("precious")
+    link = tmp_path / "out.txt"
+    link.symlink_to(victim)
+    write_atomic(link, "new")
+    assert victim.read_text() == "precious" and link.read_text() == "new" and not link.is_symlink()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "b", "d", "loop", "out.txt", "victim"]

@@ -27,6 +27,9 @@ def run(args):
     from ..io.convert import robot_to_urdf, robot_to_yaml
     from . import load_robot
 
+    if args.output:
+        from ..io.files import check_output
+        check_output(args.output, "--output")
     robot = load_robot(args)
     if args.to == "urdf":
         if args.drop_actuators and any(link.actuator is not None for link in robot.links):

@@ -36,6 +36,8 @@ def run(args):
     if out.suffix.lower() not in FORMATS:
         raise KrondynError(f"--output: {out.name}: unknown picture format {out.suffix or '(none)'!r} "
                            f"(expected {', '.join(FORMATS)})")
+    from ..io.files import check_output
+    check_output(out, "--output")
     for option, value in (("--elev", args.elev), ("--azim", args.azim)):
         if not math.isfinite(value):
             raise KrondynError(f"{option}: must be finite, got {value}")

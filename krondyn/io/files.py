@@ -1,13 +1,93 @@
 """Reading input files with a size limit and writing output files atomically."""
 from __future__ import annotations
 
+import errno
 import os
+import stat
 import tempfile
 from pathlib import Path
 
-from ..errors import RobotFileError
+from ..errors import KrondynError, RobotFileError, printable
 
-__all__ = ["read_limited", "write_atomic"]
+__all__ = ["read_limited", "write_atomic", "check_output", "OutputPathError"]
+
+
+class OutputPathError(KrondynError, OSError):
+    """An output path names something that is not a regular file (a FIFO, a device, a
+    directory, a symbolic link to one of those): krondyn writes only regular files.
+
+    Also an :class:`OSError` (``errno.EINVAL``, ``filename`` the path), so that code that
+    reports a failed write by its ``strerror`` reports this too."""
+
+    def __init__(self, path, what: str, option: str | None = None):
+        super().__init__(errno.EINVAL, f"{what}, not a regular file; krondyn writes only regular files",
+                         str(path))
+        self.option = option
+
+    def __str__(self) -> str:
+        where = f"{self.option}: " if self.option else ""
+        return f"{where}{printable(self.filename)}: {self.strerror}"
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+#: directories whose entries are never replaced by an output file: device nodes and the
+#: kernel's magic links (``/dev/stdout`` → ``/proc/self/fd/1`` → whatever fd 1 is)
+_SYSTEM_DIRS = ("/dev", "/proc", "/sys")
+#: most symbolic links followed when checking an output path (the kernel's own limit is 40)
+_MAX_LINKS = 40
+
+
+def _in_system_dir(path: str) -> bool:
+    p = os.path.normpath(os.path.abspath(path))
+    if p.startswith("/dev/shm/"):
+        return False                # a tmpfs of ordinary files
+    return any(p == d or p.startswith(d + os.sep) for d in _SYSTEM_DIRS)
+
+
+def check_output(path, option: str | None = None) -> None:
+    """Refuse an output *path* that exists and is not a regular file.
+
+    Refused (:class:`OutputPathError`): a FIFO, a device node, a socket or a directory at
+    *path*; a path in ``/dev``, ``/proc`` or ``/sys`` (``--output /dev/stdout``); a
+    symbolic link to any of those or through those directories (a link to
+    ``/proc/self/fd/1`` or ``/dev/null``) — :func:`write_atomic` would otherwise replace
+    the node or link itself with a regular file. A symbolic link that ends at a regular
+    file elsewhere, or a dangling one, is fine (the link is replaced, never written
+    through); so is a path that does not exist. *option* (``"--output"``) names the
+    command-line option in the message.
+
+    Commands check their output files with this before the work, so that nothing is
+    half-written; :func:`write_atomic` checks again.
+    """
+    current = os.fspath(path)
+    for _ in range(_MAX_LINKS):
+        if _in_system_dir(current) or _in_system_dir(os.path.realpath(os.path.dirname(os.path.abspath(current)))):
+            shown = "" if current == os.fspath(path) else f"a symbolic link to {current}, "
+            raise OutputPathError(path, f"{shown}in a system directory ({', '.join(_SYSTEM_DIRS)})", option)
+        try:
+            st = os.lstat(current)
+        except OSError:
+            return          # does not exist (a dangling link ends here), or the write will say why
+        if stat.S_ISREG(st.st_mode):
+            return
+        if not stat.S_ISLNK(st.st_mode):
+            what = _kind(st.st_mode)
+            raise OutputPathError(path, what if current == os.fspath(path) else f"a symbolic link to {what}",
+                                  option)
+        try:
+            target = os.readlink(current)
+        except OSError:
+            return
+        current = os.path.join(os.path.dirname(current), target)
+    raise OutputPathError(path, "a chain of too many symbolic links", option)
 
 
 def read_limited(path, source: str, kind: str, max_bytes: int) -> bytes:
@@ -39,8 +119,13 @@ def write_atomic(path, data: str | bytes) -> None:
     *path* itself rather than the file it points to); on any failure it is
     removed and the old file is untouched. The new file gets the usual
     permissions (0666 less the umask), set on the open descriptor.
+
+    A *path* that is a FIFO, a device, a socket, a directory or a symbolic link to one of
+    those is refused first (:func:`check_output`), so ``--output /dev/stdout`` or a
+    planted link to ``/dev/null`` never replaces a device node.
     """
     path = Path(path)
+    check_output(path)
     binary = isinstance(data, bytes)
     fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
                                prefix=f".{path.name}.", suffix=".tmp")
