@@ -398,3 +398,101 @@ def test_write_atomic_refuses_system_paths_and_keeps_ordinary_links(tmp_path):
     write_atomic(link, "new")
     assert victim.read_text() == "precious" and link.read_text() == "new" and not link.is_symlink()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "b", "d", "loop", "out.txt", "victim"]
+
+
+# ----------------------------------------------------------------------------- terminals and names
+
+_CONTROL = __import__("re").compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+
+_EVIL = textwrap.dedent("""\
+    name: "arm\\e[2J\\e]0;owned\\a"
+    convention: standard
+    source: "s\\e[31m"
+    notes: ["n\\e[1m"]
+    links:
+      - name: "l1\\e[31mred\\u202e"
+        joint: revolute
+        a: 0.5
+        mass: 1
+        com: [-0.25, 0, 0]
+        inertia: [0, 0.02, 0.02]
+      - name: "l2\\e[0m"
+        joint: revolute
+        a: 0.4
+        mass: 1
+        com: [-0.2, 0, 0]
+        inertia: [0.001, 0.01, 0.01]
+    """)
+
+
+def test_names_with_control_characters_never_reach_the_terminal_raw(tmp_path, capsys, monkeypatch):
+    from krondyn.cli import main
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("KRONDYN_CACHE_DIR", str(tmp_path / "cache"))
+    (tmp_path / "evil.yaml").write_text(_EVIL)
+    runs = [["eval", "evil.yaml", "--q", "0,0", "--backend", "numpy"], ["derive", "evil.yaml"],
+            ["check", "evil.yaml", "--states", "3"], ["export", "evil.yaml", "--lang", "c", "--output", "ex"],
+            ["show", "evil.yaml", "--output", "a.png"],
+            # the MuJoCo plant's "regularised" warning names the link (link 1 has a zero moment)
+            ["simulate", "evil.yaml", "--controller", "computed-torque", "--duration", "0.02", "--plant", "mujoco",
+             "--regularize", "--output", "sim"],
+            ["cache", "info"]]
+    seen = ""
+    for argv in runs:
+        code = main(argv)
+        out, err = capsys.readouterr()
+        assert code in (0, 1), (argv, err)
+        bad = _CONTROL.findall(out + err)
+        assert not bad, (argv, bad, err)
+        seen += err
+    assert "MuJoCo plant regularised: link 1 (l1\\x1b[31mred\\u202e)" in seen
+    assert "\\x1b" in seen
+
+
+def test_a_bare_name_is_the_builtin_even_with_a_file_of_that_name_here(tmp_path, monkeypatch, capsys):
+    from krondyn.cli import main
+    from krondyn.io.loader import BuiltinNameWarning
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "planar2r").write_text(_EVIL)          # planted: a different, 2-link robot
+    with pytest.warns(BuiltinNameWarning, match=r"write \./planar2r"):
+        robot = krondyn.load("planar2r")
+    assert robot.name == "planar2r" and robot.values["l1"] == L1
+    with pytest.warns(krondyn.PhysicalWarning):
+        planted = krondyn.load("./planar2r")
+    assert planted.name.startswith("arm")
+    # on the command line: the built-in's M (by hand), and one warning line saying so
+    assert main(["eval", "planar2r", "--q", ",".join(map(str, Q)), "--format", "json", "--quiet",
+                 "--backend", "numpy"]) == 0
+    out, err = capsys.readouterr()
+    np.testing.assert_allclose(json.loads(out)["M"], _planar2r_M(Q), rtol=1e-12)
+    assert err.count("\n") == 1 and "built-in robot planar2r" in err and "./planar2r" in err
+    # no file of that name: no warning
+    (tmp_path / "planar2r").unlink()
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", BuiltinNameWarning)
+        krondyn.load("planar2r")
+
+
+def test_show_of_a_tool_frame_at_1e308_is_a_one_line_error(tmp_path, capsys):
+    from krondyn.cli import main
+    path = tmp_path / "far.yaml"
+    path.write_text(textwrap.dedent("""\
+        name: fartool
+        convention: standard
+        tool: {xyz: [1e308, 0, 0], rpy: [0, 0, 0]}
+        links:
+          - joint: revolute
+            a: 1
+            mass: 1
+            com: [-0.5, 0, 0]
+            inertia: [0.01, 0.1, 0.1]
+        """))
+    assert main(["show", str(path), "--output", str(tmp_path / "far.png"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the tool frame is at 1e+308 m" in err[0] and "far.yaml" in err[0], err
+    assert not (tmp_path / "far.png").exists()
+    # at 1e6 m it is drawn
+    path.write_text(path.read_text().replace("1e308", "1e6"))
+    assert main(["show", str(path), "--output", str(tmp_path / "far.png"), "--quiet"]) == 0
+    assert (tmp_path / "far.png").read_bytes()[:4] == b"\x89PNG"

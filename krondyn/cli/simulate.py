@@ -130,7 +130,7 @@ def run(args):
             from ..validate import mujoco_plant
             plant = mujoco_plant(robot, regularize=args.regularize)
             for change in plant.regularization:
-                print(f"krondyn: warning: MuJoCo plant regularised: {change}", file=sys.stderr)
+                print(f"krondyn: warning: MuJoCo plant regularised: {printable(change, limit=2000)}", file=sys.stderr)
         plant_friction = bool(args.plant == "krondyn" and getattr(model, "has_friction", False))
         friction = plant_friction if args.friction == "auto" else args.friction == "on"
         if args.controller == "task-space":
@@ -182,7 +182,8 @@ def run(args):
             from ..viz.animate import animate_result
             animate_result(robot, res, out / f"animation.{args.animate}", model=model, option="--animate")
     if not res.success:
-        print(f"krondyn: error: {res.message} (wrote what was done to {out})", file=sys.stderr)
+        print(f"krondyn: error: {printable(res.message, limit=2000)} (wrote what was done to {printable(out)})",
+              file=sys.stderr)
         return 1
     if len(e):
         print(f"{args.controller} on {args.plant}: max |e| = {float(np.abs(e).max()):.3e}, "
@@ -332,7 +333,8 @@ def _task_space(args, robot, model, plant, friction, out, progress):
         from ..viz.animate import animate_result
         animate_result(robot, res, out / f"animation.{args.animate}", model=model, option="--animate")
     if not res.success:
-        print(f"krondyn: error: {res.message} (wrote what was done to {out})", file=sys.stderr)
+        print(f"krondyn: error: {printable(res.message, limit=2000)} (wrote what was done to {printable(out)})",
+              file=sys.stderr)
         return 1
     if len(norm):
         print(f"task-space on {args.plant}: max |e| = {norm.max():.3e} m, final |e| = {norm[-1]:.3e} m; "

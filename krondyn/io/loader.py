@@ -15,7 +15,23 @@ from ..robots import builtin_names, builtin_path
 from .expr import ExpressionError, to_expression
 from .robotfile import check_physical, load_robot_file
 
-__all__ = ["load", "with_overrides", "OverrideError"]
+__all__ = ["load", "with_overrides", "OverrideError", "BuiltinNameWarning", "is_builtin_name"]
+
+
+class BuiltinNameWarning(UserWarning):
+    """A file in the working directory has a built-in robot's name; the built-in was
+    loaded (a bare name always means the built-in: write ``./NAME`` for the file)."""
+
+
+def is_builtin_name(text: str) -> bool:
+    """Whether *text* names a built-in robot: a built-in's name with no path separator.
+
+    A bare name is always the built-in, even where a file of that name exists in the
+    working directory (which could have been planted there); a file is loaded by a
+    path: ``./planar2r``, ``robots/planar2r``, or a name with a suffix (``arm.yaml``).
+    """
+    seps = [s for s in (os.sep, os.altsep) if s]
+    return builtin_path(text) is not None and not any(s in text for s in seps)
 
 
 class OverrideError(KrondynError, ValueError):
@@ -43,7 +59,10 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     ----------
     path_or_name : str or path-like
         A YAML robot file, a URDF file (``.urdf``), or the name of a built-in
-        robot (see :func:`krondyn.robots.builtin_names`).
+        robot (see :func:`krondyn.robots.builtin_names`). A built-in's name without a
+        path separator is always the built-in (:func:`is_builtin_name`), even if a file
+        of that name is in the working directory (then a :class:`BuiltinNameWarning`
+        says so); ``./planar2r`` loads the file.
     strict : bool, keyword-only
         Make the physical warnings (zero mass, semi-definite inertia, broken
         triangle inequality) errors.
@@ -90,7 +109,12 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         return with_overrides(robot, parameters, gravity)
     if base is not None or tip is not None:
         raise RobotFileError(text, "--base/--tip", "only URDF files take a base or tip link")
-    if not path.exists() and builtin_path(text) is not None and os.sep not in text:
+    if is_builtin_name(text):
+        if os.path.lexists(text):
+            from ..errors import printable, warn_user
+            warn_user(BuiltinNameWarning(
+                f"{printable(text)}: loaded the built-in robot {printable(text)}, not the file ./{printable(text)} "
+                f"in the working directory (write ./{printable(text)} to load the file)"))
         robot = load_robot_file(builtin_path(text), strict=strict, display=text, check=False)
     elif not path.exists() and path.suffix == "" and os.sep not in text:
         close = difflib.get_close_matches(text, builtin_names(), n=1, cutoff=0.6)

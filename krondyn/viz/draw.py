@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from ..chain import ChainNumbers, chain_numbers, link_transforms
-from ..errors import KrondynError, StateError
+from ..errors import KrondynError, StateError, printable
 
 __all__ = ["Pose", "robot_pose", "tool_transform", "draw_pose", "draw_robot", "figure_bytes", "save_figure_file", "FORMATS"]
 
@@ -274,6 +274,10 @@ class _Artists:
 
 def _limits(ax, points: np.ndarray, margin: float):
     """Equal-scale axes around *points* (m, 3)."""
+    if points.size and not (np.all(np.isfinite(points)) and np.max(np.abs(points)) <= MAX_DRAWN_DISTANCE):
+        far = float(np.max(np.abs(np.nan_to_num(points, nan=np.inf))))
+        raise KrondynError(f"a drawn point is at {far:.3g} m from the base; krondyn draws chains within "
+                           f"{MAX_DRAWN_DISTANCE:g} m")
     lo, hi = points.min(axis=0) - margin, points.max(axis=0) + margin
     centre, half = (lo + hi) / 2, float(max((hi - lo).max() / 2, margin))
     ax.set_xlim(centre[0] - half, centre[0] + half)
@@ -284,6 +288,30 @@ def _limits(ax, points: np.ndarray, margin: float):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
+
+
+#: the farthest point (m from the base) a drawing may contain: beyond it matplotlib's tick
+#: computation overflows (a tool frame at 1e308 m ended in a ValueError traceback)
+MAX_DRAWN_DISTANCE = 1e12
+
+
+def _check_extent(pose: Pose, source: str | None = None) -> None:
+    """A one-line :class:`KrondynError` if a frame or centre of mass of *pose* is not finite
+    or farther than :data:`MAX_DRAWN_DISTANCE` from the base (*source*: the robot's file,
+    for the message)."""
+    where = f"{printable(source)}: " if source else ""
+    named = [(f"link frame {i + 1}", T[:3, 3]) for i, T in enumerate(pose.T_0_i)]
+    named += [(f"centre of mass {i + 1}", p) for i, p in enumerate(pose.p_C0_i)]
+    if pose.tool is not None:
+        named.append(("the tool frame", pose.tool[:3, 3]))
+    for what, p in named:
+        p = np.asarray(p, dtype=float)
+        if not np.all(np.isfinite(p)):
+            raise KrondynError(f"{where}{what} is not finite at this q ({p.tolist()}): nothing to draw")
+        far = float(np.max(np.abs(p)))
+        if far > MAX_DRAWN_DISTANCE:
+            raise KrondynError(f"{where}{what} is at {far:.3g} m from the base; krondyn draws chains within "
+                               f"{MAX_DRAWN_DISTANCE:g} m")
 
 
 def _extent_points(pose: Pose, length: float) -> np.ndarray:
@@ -315,6 +343,7 @@ def draw_pose(pose: Pose, *, ax=None, length: float = 0.1, title: str | None = N
     (Figure, _Artists)
         The figure and the drawn artists (``.update(pose)`` redraws in place).
     """
+    _check_extent(pose)
     if ax is None:
         fig = _figure((5.5, 5.5))
         ax = fig.add_subplot(projection="3d")
@@ -369,6 +398,7 @@ def draw_robot(robot, q=None, *, model=None, ax=None, title: str | None = None, 
     pose = robot_pose(chain, q, model=model, chain=chain, tool=tool)
     if title is None:
         title = f"{chain.name}: q = [" + ", ".join(f"{x:.3g}" for x in pose.q) + "]"
+    _check_extent(pose, None if isinstance(robot, ChainNumbers) else getattr(robot, "source", None))
     fig, _ = draw_pose(pose, ax=ax, length=_scale(chain), title=title, elev=elev, azim=azim)
     return fig
 
