@@ -43,7 +43,7 @@ STANDARD_FIELDS = (("m", ""), ("h", "x"), ("h", "y"), ("h", "z"), ("IO", "xx"), 
 ACTUATOR_FIELDS = (("Jm", ""), ("B", ""), ("Tcp", ""), ("Tcn", ""))
 
 
-def exact_text(expr, memo: dict | None = None) -> str:
+def exact_text(expr) -> str:
     """A text that identifies the SymEngine expression *expr* exactly, for hashing.
 
     ``str()`` prints floats to 15 significant digits, so ``1e16 + 2`` and ``1e16``
@@ -58,12 +58,7 @@ def exact_text(expr, memo: dict | None = None) -> str:
     >>> exact_text(se.Symbol("m2") * se.RealDouble(0.5))
     "Mul(f0x1.0000000000000p-1,s'm2')"
     """
-    if memo is None:
-        memo = {}
-    try:
-        return memo[expr]
-    except (KeyError, TypeError):
-        pass
+    # no memo by expression: SymEngine's == holds for 0.0 and -0.0; the walk is as long as str()'s
     if isinstance(expr, (int, float)) and not isinstance(expr, bool):
         expr = se.sympify(expr)
     if isinstance(expr, se.RealDouble):
@@ -76,7 +71,7 @@ def exact_text(expr, memo: dict | None = None) -> str:
     elif isinstance(expr, se.Symbol):
         out = f"s{str(expr)!r}"
     else:
-        args = [exact_text(a, memo) for a in expr.args]
+        args = [exact_text(a) for a in expr.args]
         if isinstance(expr, (se.Add, se.Mul)):
             args.sort()
         name = type(expr).__name__
@@ -86,10 +81,6 @@ def exact_text(expr, memo: dict | None = None) -> str:
             fname = getattr(expr, "get_name", None)
             head = f"{name}:{fname()}" if callable(fname) else name
             out = f"{head}({','.join(args)})"
-    try:
-        memo[expr] = out
-    except TypeError:
-        pass
     return out
 
 
@@ -326,10 +317,7 @@ class Robot:
         """A text that identifies the description exactly (for hashing): every number by its
         exact binary value (:func:`exact_text`), so descriptions that differ in the last bit
         of one float never share a cache key or a description sha256."""
-        memo: dict = {}
-
-        def x(e) -> str:
-            return exact_text(e, memo)
+        x = exact_text
 
         parts = [f"name={self.name!r}", f"gravity={[x(e) for e in self.gravity]}",
                  f"parameters={[(k, float(v).hex()) for k, v in sorted(self.parameters)]}"]

@@ -496,3 +496,12 @@ def test_show_of_a_tool_frame_at_1e308_is_a_one_line_error(tmp_path, capsys):
     path.write_text(path.read_text().replace("1e308", "1e6"))
     assert main(["show", str(path), "--output", str(tmp_path / "far.png"), "--quiet"]) == 0
     assert (tmp_path / "far.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_canonical_keeps_the_sign_of_zero_within_one_description():
+    import symengine as se
+    from dataclasses import replace
+    robot = krondyn.load("planar2r")
+    a = replace(robot, gravity=(se.RealDouble(0.0), se.RealDouble(-9.81), se.RealDouble(-0.0)))
+    b = replace(robot, gravity=(se.RealDouble(0.0), se.RealDouble(-9.81), se.RealDouble(0.0)))
+    assert a.canonical() != b.canonical()
