@@ -369,7 +369,9 @@ def test_outputs_that_are_not_regular_files_are_refused(tmp_path, capsys, comman
     assert len(err) == 1 and err[0].startswith("krondyn: error:") and "not a regular file" in err[0], err
     assert _state(target) == before                      # the FIFO / the link is still there, untouched
     if command == "excite-plot":
-        assert not (tmp_path / "traj.csv").exists()      # refused before any work: nothing half-written
+        assert not (tmp_path / "traj.csv").exists()
+    if command == "simulate":
+        assert not (tmp_path / "run.csv").exists()      # refused before any work: nothing half-written
 
 
 def test_write_atomic_refuses_system_paths_and_keeps_ordinary_links(tmp_path):

@@ -117,6 +117,10 @@ def run(args):
         raise KrondynError(f"--output: {out} is not a directory")
     if not os.access(out, os.W_OK):
         raise KrondynError(f"--output: cannot write into {out} (permission denied)")
+    from ..io.files import check_output
+    for name in ("run.csv", "summary.json", "q.png", "error.png", "torque.png", "tool.png",
+                 f"animation.{args.animate or 'gif'}"):
+        check_output(out / name, "--output")       # before the run: nothing half-written
 
     with Progress(quiet=args.quiet) as progress:
         progress.stage("compiling the model")
