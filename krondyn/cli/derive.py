@@ -62,7 +62,7 @@ def parse_entries(text: str, n: int) -> list[tuple[str, tuple | None]]:
     [('M', (1, 2)), ('g', None)]
     """
     items, depth, start = [], 0, 0
-    for k, ch in enumerate(text + ","):
+    for k, ch in enumerate(text):
         if ch == "[":
             depth += 1
         elif ch == "]":
@@ -72,6 +72,7 @@ def parse_entries(text: str, n: int) -> list[tuple[str, tuple | None]]:
             start = k + 1
         if len(items) > MAX_ENTRY_ITEMS:
             raise KrondynError(f"--entries: more than {MAX_ENTRY_ITEMS} items")
+    items.append(text[start:])                  # the last item (or an unclosed bracket's rest)
     out = []
     for item in items:
         shown = printable(item.strip(), limit=60)
@@ -141,7 +142,8 @@ def collect(model, include, simplify, progress=None, entries=None):
     out = {}
     for name, index in entries or [("M", None), ("C", None), ("g", None)]:
         m = getattr(model, name)
-        out[name if index is None else _label(name, index)] = m if index is None else m[index[0], index[-1]]
+        out[name if index is None else _label(name, index)] = \
+            m if index is None else m[index[0], index[1] if len(index) == 2 else 0]
     for name, v in _extras(model, include).items():
         out[name] = model.P if name == "P" else v
     out = {k: _full(v) for k, v in out.items()}
@@ -280,7 +282,7 @@ def _full_form(robot, items, args, header, progress) -> str:
                             equations.append((_latex_entry(k, (i,) if cols == 1 else (i, j)), _to_se(v[i, j])))
                 else:
                     equations.append((_latex_name(k), _to_se(v)))
-            return latex_document(robot.name, header, [], equations, progress=progress)
+            return latex_document(robot.name, header, [], equations, progress=progress.stage)
         for k in _every(list(items), "printing", progress, "quantities"):
             out.append(f"{_latex_name(k)} = {sp.latex(items[k])}\n\n")
         return "".join(out)
