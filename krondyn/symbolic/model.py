@@ -315,6 +315,29 @@ class Model:
             raise KrondynError(f"link: expected an integer 1..{n} or 'tool', got {link!r}")
         return SymbolicMatrix(_frame_jacobian(self.kinematics, self.work_robot, T, index))
 
+    def compact(self):
+        """M, C, g in the compact form: common subexpressions named once, C through eq. (52).
+
+        Returns
+        -------
+        CompactForm
+            See :func:`krondyn.symbolic.printing.compact_form` (``definitions``,
+            ``derivatives``, ``entries``, ``substituted()``); print it with
+            :func:`~krondyn.symbolic.printing.compact_text` and friends.
+
+        Examples
+        --------
+        >>> import krondyn
+        >>> form = krondyn.derive(krondyn.load("planar2r")).compact()
+        >>> form.subexpressions > 0, [str(s) for s, _ in form.derivatives][:2]
+        (True, ['dM_1_1_1', 'dM_1_1_2'])
+        """
+        from .printing import compact_form
+        n = self.n
+        selection = ([("M", (i, j)) for i in range(n) for j in range(n)]
+                     + [("C", (i, j)) for i in range(n) for j in range(n)] + [("g", (i,)) for i in range(n)])
+        return compact_form(self.dynamics, selection)
+
     def _repr_latex_(self) -> str:
         r"""M, C, g as LaTeX for Jupyter, bounded.
 
