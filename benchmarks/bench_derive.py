@@ -9,7 +9,8 @@ time, so imports and the derivation count), stdout to a file:
 * optionally the full form of a smaller robot (``--full ROBOT``, ``--no-cse``).
 
 Each command runs ``--repeat`` times; the table shows the minimum and the
-median wall time and the size of the output.
+median wall time, the least CPU time (user + system of the child: what the
+command costs when the machine is shared) and the size of the output.
 
 Run: ``python benchmarks/bench_derive.py [--robot panda] [--repeat 3] [--pdflatex]
 [--full puma560] [--json benchmarks/results_derive.json]``.
@@ -19,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -28,14 +30,17 @@ import time
 from pathlib import Path
 
 
-def timed(argv, out: Path, cwd=None) -> float:
+def timed(argv, out: Path, cwd=None) -> tuple[float, float]:
+    """(wall time, CPU time of the child: user + system) of one run, stdout to *out*."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     with open(out, "w") as f:
         proc = subprocess.run(argv, stdout=f, stderr=subprocess.PIPE, text=True, cwd=cwd)
     wall = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(argv)} failed: {proc.stderr.strip()}")
-    return wall
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main() -> None:
@@ -57,11 +62,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for label, argv in cases:
             out = Path(tmp) / "out.txt"
-            walls = [timed(py + argv, out) for _ in range(args.repeat)]
+            runs = [timed(py + argv, out) for _ in range(args.repeat)]
+            walls, cpus = [w for w, _ in runs], [c for _, c in runs]
             rows.append({"command": f"krondyn derive {label}", "min_s": min(walls),
-                         "median_s": statistics.median(walls), "bytes": out.stat().st_size})
-            print(f"{rows[-1]['command']:<55} {min(walls):6.2f} s (median {statistics.median(walls):6.2f} s)"
-                  f"  {out.stat().st_size / 1e6:8.3f} MB", flush=True)
+                         "median_s": statistics.median(walls), "cpu_s": min(cpus), "bytes": out.stat().st_size})
+            print(f"{rows[-1]['command']:<55} {min(walls):6.2f} s (median {statistics.median(walls):6.2f} s, "
+                  f"CPU {min(cpus):5.2f} s)  {out.stat().st_size / 1e6:8.3f} MB", flush=True)
             if args.pdflatex and "--standalone" in argv:
                 pdflatex = shutil.which("pdflatex")
                 if pdflatex is None:

@@ -28,7 +28,7 @@ doubles to 15 digits).
 """
 from __future__ import annotations
 
-import math
+import functools
 import re
 from dataclasses import dataclass
 
@@ -183,8 +183,8 @@ def compact_form(dyn, selection, *, extras=(), derivatives_all: bool = False, ch
     rename = {old: se.Symbol(f"{xp}{k + 1}") for k, (old, _) in enumerate(reps)}
     say("naming common subexpressions", 0.5)
     everything = [e for _, e in reps] + list(reduced)
-    if rename and everything:                     # one xreplace over a matrix: one map, not one per entry
-        everything = list(se.DenseMatrix(len(everything), 1, everything).xreplace(rename))
+    if rename and everything:     # one xreplace of one expression holding them all: one map built, not one per entry
+        everything = list(se.Function("_all")(*everything).xreplace(rename).args)
     definitions = [(rename[old], e) for (old, _), e in zip(reps, everything)]
     it = iter(everything[len(reps):])
     shared = [e if e.is_Number else next(it) for e in direct]
@@ -281,7 +281,10 @@ def _split_mul(e):
 
 def _natural(text: str) -> tuple:
     """A sort key that orders ``x2`` before ``x10``."""
-    return tuple((0, int(p), "") if p.isdigit() else (1, 0, p) for p in re.split(r"(\d+)", text) if p)
+    return tuple((0, int(p), "") if p.isdigit() else (1, 0, p) for p in _DIGITS.split(text) if p)
+
+
+_DIGITS = re.compile(r"(\d+)")
 
 
 def _rank(e) -> int:
@@ -359,6 +362,7 @@ _TRIG = ("sin", "cos", "tan")
 _NAMED = ("sin", "cos", "tan", "exp", "log", "sinh", "cosh", "tanh")
 
 
+@functools.lru_cache(maxsize=65536)
 def latex_symbol(name: str, *, x_prefix: str = "x", d_prefix: str = "dM") -> str:
     """A symbol's LaTeX: ``q3`` → ``q_{3}``, ``qd3`` → ``\\dot{q}_{3}``, ``x12`` → ``x_{12}``,
     ``dM_1_2_3`` → ``\\partial_{3} M_{1,2}``, ``m2`` → ``m_{2}``, ``I3zz`` → ``I_{3zz}``, a Greek
