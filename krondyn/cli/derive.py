@@ -230,7 +230,8 @@ def run(args):
         if compact:
             text = _compact(model, entries, include, args, header, progress)
         else:
-            progress.stage("simplifying" if args.simplify else "converting to SymPy")
+            _convert(model, entries, progress)
+            progress.stage("simplifying" if args.simplify else "printing")
             items = collect(model, include, args.simplify, progress, entries=entries)
             text = _full_form(robot, items, args, header, progress)
     if compact and args.cse is None and not args.quiet:
@@ -238,6 +239,16 @@ def run(args):
               "the compact form (--no-cse for the full one)", file=sys.stderr)
     sys.stdout.write(text)
     return 0
+
+
+def _convert(model, entries, progress) -> None:
+    """Convert the printed entries of M, C, g to SymPy one by one, telling *progress*
+    (the model keeps them: :func:`collect` then finds them converted)."""
+    chosen = [(name, index) for name, index in _selection(entries, model.n)]
+    for k, (name, index) in enumerate(chosen):
+        if k % 4 == 0:
+            progress.stage(f"converting to SymPy ({k}/{len(chosen)} entries)", k / len(chosen))
+        getattr(model, name)[index[0], index[1] if len(index) == 2 else 0]
 
 
 def _every(items, stage, progress, what):
@@ -292,6 +303,7 @@ def _full_form(robot, items, args, header, progress) -> str:
         if isinstance(v, sp.MatrixBase):
             rows, cols = v.shape
             for i in range(rows):
+                progress.stage(f"printing {k} (row {i + 1}/{rows})", i / rows)
                 for j in range(cols):
                     if k in ("M",) and j < i:
                         continue
