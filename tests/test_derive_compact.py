@@ -22,7 +22,7 @@ import symengine as se
 import krondyn
 from krondyn.cli import main
 from krondyn.cli.derive import COMPACT_ABOVE_CHARS, parse_entries
-from krondyn.symbolic.printing import compact_form, latex_expr, latex_lines, text_expr
+from krondyn.symbolic.printing import CompactForm, Entry, compact_form, latex_expr, latex_lines, text_expr
 
 
 def run(argv):
@@ -136,10 +136,25 @@ def _numbers(form, robot, q, qd):
     return out
 
 
-def test_panda_compact_form_matches_the_compiled_model_at_random_states():
+@pytest.mark.slow
+def test_panda_compact_form_is_the_model_and_matches_the_compiled_model_at_random_states():
     robot = krondyn.load("panda")
     model = krondyn.derive(robot)
-    form = compact_form(model.dynamics, everything(7))
+    dyn = model.dynamics
+    form = compact_form(dyn, everything(7))
+    # M, g and every named derivative substituted back are the model's own expression trees
+    # (SymEngine's structural equality: the same floats, the same operations)
+    back = form.substituted()
+    for e in form.entries:
+        if e.quantity in ("M", "g"):
+            assert back[(e.quantity, e.index)] == reference(dyn, e.quantity, e.index), (e.quantity, e.index)
+    names = [s for s, _ in form.derivatives]              # the dM names as entries of their own
+    as_entries = CompactForm(form.n, form.definitions, form.derivatives,
+                             tuple(Entry("D", (k,), s) for k, s in enumerate(names)), (("D", (len(names), 1)),))
+    got = as_entries.substituted()
+    for k, (s, (i, j, kk)) in enumerate(form.derivatives):
+        assert got[("D", (k,))] == dyn.dM_dq[i, j * 7 + kk], s
+    # C, through (52), numerically
     fast = krondyn.compile(robot)
     rng = np.random.default_rng(18)
     for _ in range(3):
@@ -276,6 +291,10 @@ def test_names_that_collide_with_the_robot_parameters_get_another_prefix(tmp_pat
     form = compact_form(model.dynamics, everything(2))
     names = {str(s) for s, _ in form.definitions}
     assert "x1" not in names and "x_1" in names
+    from krondyn.symbolic.printing import latex_symbol
+    assert latex_symbol("x1", x_prefix="x_") == "x_{1}" and latex_symbol("x_1", x_prefix="x_") == r"\bar{x}_{1}"
+    code, out, _ = run(["derive", str(path), "--cse", "--format", "latex"])
+    assert code == 0 and r"\bar{x}_{1} &= " in out and "x_{1}" in out
     back = form.substituted()
     for e in form.entries:
         assert se.expand(back[(e.quantity, e.index)] - reference(model.dynamics, e.quantity, e.index)) == 0

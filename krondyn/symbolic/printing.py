@@ -94,10 +94,14 @@ class CompactForm:
     def substituted(self) -> dict[tuple[str, tuple[int, ...]], se.Basic]:
         """Every entry with the definitions put back: ``{(quantity, index): expr}``
         over the robot's symbols only (the expanded closed form; large for big arms)."""
-        values: dict = {}
-        for sym, expr in self.definitions:
-            values[sym] = expr.xreplace(values) if values else expr
-        return {(e.quantity, e.index): e.expr.xreplace(values) for e in self.entries}
+        defs = dict(self.definitions)
+        every = se.Function("_all")(*[e.expr for e in self.entries]) if self.entries else None
+        for _ in range(len(defs) + 1):      # each pass replaces one level of names (one map per pass)
+            if every is None or not (every.free_symbols & defs.keys()):
+                break
+            every = every.xreplace(defs)
+        exprs = every.args if every is not None else ()
+        return {(e.quantity, e.index): x for e, x in zip(self.entries, exprs)}
 
 
 def _fresh_prefix(taken: set[str], wanted: str) -> str:
@@ -376,8 +380,8 @@ def latex_symbol(name: str, *, x_prefix: str = "x", d_prefix: str = "dM") -> str
         base = {"q": "q", "qd": r"\dot{q}", "qdd": r"\ddot{q}"}[m.group(1)]
         return f"{base}_{{{m.group(2)}}}"
     m = re.fullmatch(re.escape(x_prefix) + r"(\d+)", name)
-    if m:
-        return f"x_{{{m.group(1)}}}"
+    if m:                                   # a robot parameter may be called x1: then the x's are barred
+        return f"x_{{{m.group(1)}}}" if x_prefix == "x" else rf"\bar{{x}}_{{{m.group(1)}}}"
     if name in _GREEK:
         return "\\" + name
     m = re.fullmatch(r"([A-Za-z])([0-9][A-Za-z0-9]*)", name)
@@ -534,11 +538,17 @@ def _printed(form: CompactForm, whole: set):
 def _summary(form: CompactForm) -> str:
     xp, dp = prefixes(form)
     k, d = form.subexpressions, len(form.derivatives)
-    parts = [f"{k} common subexpressions {xp}1 ... {xp}{k}, each named once" if k else "no common subexpressions"]
+    if k == 0:
+        parts = ["no common subexpressions"]
+    elif k == 1:
+        parts = [f"1 common subexpression {xp}1"]
+    else:
+        parts = [f"{k} common subexpressions {xp}1 ... {xp}{k}, each named once"]
     if d:
-        parts.append(f"{d} nonzero derivatives {dp}_i_j_k = dM[i,j]/dq_k (i <= j; dM[j,i]/dq_k is the same; "
-                     "those not listed are zero)")
-    parts.append("M[j,i] = M[i,j]")
+        parts.append(f"{d} nonzero derivative{'s' if d > 1 else ''} {dp}_i_j_k = dM[i,j]/dq_k (i <= j; "
+                     "dM[j,i]/dq_k is the same; those not listed are zero)")
+    if any(e.quantity == "M" for e in form.entries):
+        parts.append("M[j,i] = M[i,j]")
     return "; ".join(parts)
 
 
@@ -617,13 +627,17 @@ def _latex_title(name: str) -> str:
 def compact_latex_intro(form: CompactForm) -> list[str]:
     """The lines that say what the compact form's names mean (LaTeX, for a document body)."""
     k, d = form.subexpressions, len(form.derivatives)
+    xp, dp = prefixes(form)
+    first, last = (latex_symbol(f"{xp}{i}", x_prefix=xp, d_prefix=dp) for i in (1, k))
     text = [r"\noindent The compact closed form: "
-            + (f"common subexpressions $x_{{1}}, \\dots, x_{{{k}}}$, each named once" if k
-               else "no common subexpressions")]
+            + (f"common subexpressions ${first}, \\dots, {last}$, each named once" if k > 1
+               else f"one common subexpression ${first}$" if k else "no common subexpressions")]
     if d:
         text.append(r"; the nonzero derivatives $\partial_{k} M_{i,j} = \partial M_{i,j} / \partial q_{k}$ "
                     r"($i \le j$; $\partial_{k} M_{j,i} = \partial_{k} M_{i,j}$; those not listed are zero)")
-    text.append(r"; $M_{j,i} = M_{i,j}$.")
+    if any(e.quantity == "M" for e in form.entries):
+        text.append(r"; $M_{j,i} = M_{i,j}$")
+    text.append(".")
     out = ["".join(text)]
     if any(e.quantity in ("C", "C_christoffel") for e in form.entries):
         first, second = C_FORMULA_LATEX.split(r", \quad ")
