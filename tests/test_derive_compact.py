@@ -205,7 +205,8 @@ def test_small_arms_keep_the_full_form_and_big_ones_switch():
     code, out, err = run(["derive", "paper-3link"])
     assert code == 0 and "compact form" not in out and not re.search(r"^x1 = ", out, re.M)
     assert re.search(r"^M\[1,1\] = ", out, re.M) and re.search(r"^C\[3,3\] = ", out, re.M)
-    code, out, err = run(["derive", "puma560", "--quiet"])
+    code, out, err = run(["derive", "puma560"])
+    assert "krondyn: note: the full closed form is over 200 k characters; printing the compact form" in err
     assert code == 0 and "# compact form:" in out and re.search(r"^x1 = ", out, re.M)
     assert re.search(r"^dM_1_1_2 = ", out, re.M) and "by eq. (52)" in out
     assert len(out) < 200_000
