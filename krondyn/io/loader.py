@@ -6,6 +6,7 @@ from __future__ import annotations
 import difflib
 import math
 import os
+import shlex
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -84,6 +85,9 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     """
     text = os.fspath(path_or_name)
     path = Path(text)
+    if path.suffix.lower() == ".xacro":
+        raise RobotFileError(text, "", f"a xacro file is a URDF template; run xacro first: "
+                             f"xacro {shlex.quote(text)} > robot.urdf")
     if path.suffix.lower() == ".urdf":
         from .urdf import load_urdf
         robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok)

@@ -146,6 +146,73 @@ class URDFTree:
         """The joint whose child is *link* (None for the root)."""
         return self._by_child.get(link)
 
+    def tips(self, below: str) -> list[tuple[str, int, bool, bool]]:
+        """Every link of the subtree of *below* as ``(link, moving, usable, leaf)``, depth first.
+
+        *moving* counts the moving joints from *below* to the link; *usable* says whether the
+        path could end a chain: no mimic joint on it, no joint on it that another joint mimics,
+        no floating or planar joint; *leaf*: the link has no children."""
+        led = {j.mimic for j in self.joints.values() if j.mimic is not None}
+        out, stack = [], [(below, 0, True)]
+        while stack:
+            link, moving, usable = stack.pop()
+            kids = self.children(link)
+            out.append((link, moving, usable, not kids))
+            for j in reversed(kids):
+                ok = usable and j.mimic is None and j.name not in led and j.type not in ("floating", "planar")
+                stack.append((j.child, moving + (j.type != "fixed"), ok))
+        return out
+
+    def candidate_tips(self, at: str, branches, *, here: bool = False) -> list[str]:
+        """Where a chain that branches at link *at* could end, most moving joints first.
+
+        Below each branching joint: the end of every usable path (:meth:`tips`), i.e. each link
+        moved by a joint with no usable moving joint below it, followed along an unbranched run
+        of fixed joints (as the tool frame is); a branch without a usable path gives its deepest
+        leaf, after the usable tips. With *here*, first the first leaf fixed to *at* (the chain
+        ends at the branch point)."""
+        found = []                               # (usable, moving joints below at, link)
+        if here:
+            fixed = [t for t in self.tips(at) if t[1] == 0 and t[3] and t[0] != at]
+            if fixed:
+                found.append((True, 0, fixed[0][0]))
+        led = {j.mimic for j in self.joints.values() if j.mimic is not None}
+        for joint in branches:
+            ok = joint.mimic is None and joint.name not in led and joint.type not in ("floating", "planar")
+            links = self.tips(joint.child)
+            if ok:
+                bodies = [t for t in links if t[2] and (t[0] == joint.child or self.parent_joint(t[0]).type != "fixed")]
+                has_below = {self._body_above(t[0]) for t in bodies if t[0] != joint.child}
+                for link, moving, _, _ in bodies:
+                    if link not in has_below:
+                        found.append((True, moving + 1, self._fixed_run_end(link)))
+            else:
+                best = max((t for t in links if t[3]), key=lambda t: t[1])
+                found.append((False, best[1] + 1, best[0]))
+        found.sort(key=lambda f: (not f[0], -f[1]))
+        out = []
+        for _, _, link in found:
+            if link not in out:
+                out.append(link)
+        return out
+
+    def _body_above(self, link: str) -> str:
+        """The link moved by the nearest moving joint above *link*'s own joint."""
+        here = self.parent_joint(link).parent
+        while True:
+            pj = self.parent_joint(here)
+            if pj is None or pj.type != "fixed":
+                return here
+            here = pj.parent
+
+    def _fixed_run_end(self, link: str) -> str:
+        """The end of the unbranched run of fixed joints below *link* (*link* itself if none)."""
+        kids = self.children(link)
+        while len(kids) == 1 and kids[0].type == "fixed":
+            link = kids[0].child
+            kids = self.children(link)
+        return link
+
     def leaves(self, below: str) -> list[str]:
         """The links without children in the subtree of *below*, in depth-first order."""
         out, stack = [], [below]
@@ -438,6 +505,20 @@ def _listing(names) -> str:
     return shown + (f", ... ({len(names)} in all)" if len(names) > _MAX_LISTED else "")
 
 
+#: the length a one-line error message is cut to (krondyn.errors)
+_MESSAGE = 300
+
+
+def _tips(names, room: int) -> str:
+    """As many candidate tips as fit in *room* characters (at least one), then "and N more"."""
+    names = list(names)
+    for k in range(len(names), 0, -1):
+        text = ", ".join(f"'{t}'" for t in names[:k]) + (f" and {len(names) - k} more" if k < len(names) else "")
+        if len(text) <= room or k == 1:
+            return text
+    return ""
+
+
 # ---------------------------------------------------------------------------
 # the chain: base → tip, fixed and held joints merged
 
@@ -499,11 +580,11 @@ def _single_chain(tree: URDFTree, base: str) -> list[URDFJoint]:
         if len(moving) > 1:
             parents = {j.parent for j, _ in moving}
             where = f"at link '{moving[0][0].parent}'" if len(parents) == 1 else f"below link '{link}'"
-            raise RobotFileError(
-                tree.source, "--tip",
-                f"the robot is not a single chain: {where} the joints "
-                f"{_listing(j.name for j, _ in moving)} branch; choose the chain's end with --tip LINK "
-                f"(the other joints are then held at zero). Candidate tips: {_listing(tree.leaves(base))}")
+            text = (f"the robot is not a single chain: {where} the joints "
+                    f"{_listing(j.name for j, _ in moving)} branch; pass --tip LINK (the others are held at "
+                    f"zero; krondyn info: the tree). Candidate tips: ")
+            raise RobotFileError(tree.source, "--tip", text + _tips(
+                tree.candidate_tips(link, [j for j, _ in moving], here=bool(path)), room=_MESSAGE - len(text)))
         joint, fixed = moving[0]
         path += fixed + [joint]
         link = joint.child
@@ -598,13 +679,16 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
     if held:
         order = {k: i for i, k in enumerate(tree.joints)}
         held.sort(key=order.__getitem__)
-        merged = [k for k in held if k not in world_held]
-        text = f"held at zero (not on the chain '{base}' -> '{links[-1].name if tip is None else tip}'): " \
-               f"joints {_listing(held)}"
-        if merged:
-            into = sorted({body_of.get(tree.joints[k].child, "?") for k in merged})
-            text += f"; their links are merged into {_listing(into)}"
-        notes.append(text)
+        text = f"held at zero (not on the chain '{base}' -> '{links[-1].name if tip is None else tip}'): "
+        groups: dict[str, list[str]] = {}         # chain link (or "" for the world) → held joints
+        for k in held:
+            groups.setdefault("" if k in world_held else body_of.get(tree.joints[k].child, "?"), []).append(k)
+        parts = []
+        for body, names in groups.items():
+            where = ("fixed to the world with the base, so they play no part" if body == ""
+                     else f"merged into '{body}'")
+            parts.append(f"joints {_listing(names)}; their links are {where}")
+        notes.append(text + "; ".join(parts))
     for k in held:
         jt = tree.joints[k]
         if jt.mimic is not None and jt.mimic in chain_names:

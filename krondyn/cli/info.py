@@ -1,0 +1,183 @@
+"""``krondyn info ROBOT``: the links, joints, frames, parents and limits of a robot, and its
+coordinate order, with the tree drawn in text.
+
+For a URDF the whole tree is drawn (fixed joints, joints held at zero, links above the base),
+the modelled chain marked with its coordinates q1..qn; a tree that branches without ``--tip``
+is drawn with no chain and the candidate tips (every leaf link, the ones with the most moving
+joints first). Nothing is derived or compiled: this is a description of the input.
+"""
+from __future__ import annotations
+
+from ..errors import printable
+
+from . import robot_arguments
+
+#: the tree drawing indents at most this many levels (deeper lines say their depth instead),
+#: so that a 4096-link chain prints in linear size (docs/security.md)
+MAX_INDENT = 40
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help="list a robot's links, joints, frames, parents, limits and coordinate "
+                                  "order, with its tree drawn in text (a URDF: the whole tree, the "
+                                  "modelled chain marked, candidate tips)")
+    robot_arguments(p)
+    return p
+
+
+def _num(x) -> str:
+    try:
+        return f"{float(x):.6g}"
+    except (TypeError, RuntimeError, ValueError):
+        return printable(str(x), limit=60)
+
+
+def _limits(link) -> tuple[str, str]:
+    unit = "rad" if link.joint.value == "revolute" else "m"
+    lim = link.limits
+    pos = f"{lim.position[0]:.6g} … {lim.position[1]:.6g} {unit}" if lim is not None and lim.position else "-"
+    vel = f"{lim.velocity:.6g} {unit}/s" if lim is not None and lim.velocity else "-"
+    return pos, vel
+
+
+def chain_rows(robot, joint_names=None) -> list[str]:
+    """The chain as a table in coordinate order: q_i, joint, type, axis, link (frame i), parent frame,
+    position and velocity limits."""
+    names = joint_names or [f"joint {i}" for i in range(1, robot.n + 1)]
+    rows = [("coordinate", "joint", "type", "axis", "link = frame i", "parent frame", "position limits",
+             "velocity limit")]
+    for i, (link, joint) in enumerate(zip(robot.links, names), start=1):
+        parent = "0 (base)" if i == 1 else f"{i - 1} ({robot.links[i - 2].name})"
+        rows.append((f"q{i}", joint, link.joint.value, " ".join(_num(a) for a in link.axis),
+                     f"{i} ({link.name})", parent, *_limits(link)))
+    rows = [tuple(printable(c, limit=80) for c in r) for r in rows]
+    widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
+    return ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
+
+
+def _tool_line(robot, tool_link=None) -> str:
+    import symengine as se
+    T = robot.tool
+    values = {se.Symbol(k): v for k, v in robot.values.items()}
+    try:
+        xyz = [float((se.Integer(0) + T[r][3]).subs(values)) for r in range(3)]
+        offset = "offset xyz = (" + ", ".join(f"{x:.6g}" for x in xyz) + ") m in frame n"
+    except (TypeError, RuntimeError, ValueError):
+        offset = "offset symbolic"
+    where = f" ({printable(tool_link)})" if tool_link else ""
+    return f"tool frame{where}: fixed to frame {robot.n} ({printable(robot.links[-1].name)}), {offset}"
+
+
+def _builtin_tree(robot) -> list[str]:
+    lines = ["base (frame 0)"]
+    for i, link in enumerate(robot.links, start=1):
+        pad = "    " * min(i - 1, MAX_INDENT) if i - 1 <= MAX_INDENT else f"[depth {i}] "
+        lines.append(f"{pad}└── joint {i} [{link.joint.value}] → {printable(link.name)}   q{i}")
+    pad = "    " * min(robot.n, MAX_INDENT) if robot.n <= MAX_INDENT else f"[depth {robot.n + 1}] "
+    lines.append(f"{pad}└── [fixed] → tool")
+    return lines
+
+
+def urdf_tree_lines(tree, robot=None, base=None) -> list[str]:
+    """The URDF tree drawn in text: one line per joint, ``joint [type, what] → child link``; the
+    chain's joints marked with their coordinate (``◀ q3``), moving joints off it ``held at 0``,
+    links above the base ``fixed to the world``."""
+    chain = {}
+    if robot is not None:
+        for i, link in enumerate(robot.links, start=1):
+            j = tree.parent_joint(link.name)
+            if j is not None:
+                chain[j.name] = i
+    above = set()
+    if base is not None and base != tree.root:
+        link = base
+        while tree.parent_joint(link) is not None:
+            j = tree.parent_joint(link)
+            above.add(j.name)
+            link = j.parent
+    lines = [printable(tree.root, limit=120) + ("   (base, frame 0)" if robot is not None and base in (None, tree.root)
+                                                 else "")]
+    stack = [(j, 1, "", k == len(tree.children(tree.root)) - 1) for k, j in
+             reversed(list(enumerate(tree.children(tree.root))))]
+    while stack:
+        joint, depth, prefix, last = stack.pop()
+        marks = []
+        if joint.name in chain:
+            marks.append(f"◀ q{chain[joint.name]}")
+        elif joint.type != "fixed" and robot is not None:
+            marks.append("fixed to the world (above the base)" if joint.name in above else "held at 0")
+        if joint.mimic:
+            marks.append(f"mimics {printable(joint.mimic, limit=80)}")
+        if robot is not None and joint.child == base and base != tree.root:
+            marks.append("(base, frame 0)")
+        lim = ""
+        if joint.limits is not None and joint.limits.position:
+            lim = f", {joint.limits.position[0]:.4g} … {joint.limits.position[1]:.4g}"
+        kind = joint.type + ("" if joint.type == "fixed" else f", axis {' '.join(f'{a:g}' for a in joint.axis)}{lim}")
+        shown = prefix if depth <= MAX_INDENT else f"[depth {depth}] "
+        lines.append(f"{shown}{'└── ' if last else '├── '}{printable(joint.name, limit=120)} [{kind}] → "
+                     f"{printable(joint.child, limit=120)}" + ("   " + "  ".join(marks) if marks else ""))
+        kids = tree.children(joint.child)
+        child_prefix = prefix + ("    " if last else "│   ") if depth < MAX_INDENT else prefix
+        for k in reversed(range(len(kids))):
+            stack.append((kids[k], depth + 1, child_prefix, k == len(kids) - 1))
+    return lines
+
+
+def run(args):
+    from pathlib import Path
+
+    from ..errors import RobotFileError
+    from ..io.files import read_limited
+    from ..io.urdf import MAX_BYTES, read_urdf_tree
+    from . import load_robot
+
+    is_urdf = Path(args.robot).suffix.lower() == ".urdf"
+    tree = robot = reason = None
+    if is_urdf:
+        tree = read_urdf_tree(read_limited(args.robot, args.robot, "URDF file", MAX_BYTES), source=args.robot)
+    try:
+        robot = load_robot(args)
+    except RobotFileError as exc:
+        if not (is_urdf and args.tip is None and exc.field == "--tip"):
+            raise
+        reason = exc.message
+    out = []
+    if robot is not None:
+        kinds = "".join("R" if link.joint.value == "revolute" else "P" for link in robot.links)
+        out.append(f"{printable(robot.name)}: {robot.n} joints ({kinds}), "
+                   f"{robot.convention.value + ' DH' if robot.convention else 'general links'}; "
+                   f"from {printable(robot.source, limit=200)}")
+    else:
+        out.append(f"{printable(tree.name)}: {len(tree.links)} links, {len(tree.joints)} joints; "
+                   f"from {printable(tree.source, limit=200)}")
+    if tree is not None:
+        moving = sum(1 for j in tree.joints.values() if j.type != "fixed")
+        out += ["", f"URDF tree ({len(tree.links)} links, {len(tree.joints)} joints, {moving} moving):"]
+        out += urdf_tree_lines(tree, robot, base=args.base or tree.root)
+    else:
+        out += ["", "chain:"] + _builtin_tree(robot)
+    if robot is None:
+        out += ["", f"no chain is modelled: {printable(reason, limit=400)}"]
+    else:
+        names = None
+        if tree is not None:
+            names = [tree.parent_joint(link.name).name for link in robot.links]
+        out += ["", f"coordinates, in this order: q = ({', '.join(f'q{i}' for i in range(1, robot.n + 1))}); "
+                    f"link frame i moves with q_i (T_0_i)"]
+        out += chain_rows(robot, names)
+        tool_link = None
+        if tree is not None:
+            tool_link = args.tip or tree._fixed_run_end(robot.links[-1].name)
+        out += ["", _tool_line(robot, tool_link)]
+    if tree is not None:
+        base = args.base or tree.root
+        if base in tree.links:
+            tips = sorted(tree.tips(base), key=lambda t: -t[1])
+            leaves = [t for t in tips if t[3]]
+            out += ["", f"candidate tips (the {len(leaves)} leaf links below '{printable(base)}', most moving "
+                        "joints first; * = a mimic joint on the path, not a chain):"]
+            for link, count, usable, _ in leaves:
+                out.append(f"  {printable(link, limit=120)} ({count} moving){'' if usable else ' *'}")
+    print("\n".join(out))
+    return 0
