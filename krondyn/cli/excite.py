@@ -43,6 +43,9 @@ def run(args):
         raise KrondynError(f"--harmonics: must be at least 1, got {args.harmonics}")
     if args.random < 1:
         raise KrondynError(f"--random: must be at least 1, got {args.random}")
+    if args.plot:
+        from ..viz.optional import require_matplotlib
+        require_matplotlib("--plot")
     robot = load_robot(args)
     ex = excite(robot, duration=args.duration, harmonics=args.harmonics, base_frequency=args.base_frequency,
                 boundary=args.boundary, random=args.random, seed=args.seed, time_limit=args.time_limit)

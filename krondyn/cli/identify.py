@@ -32,6 +32,9 @@ def add_parser(sub, name):
     p.add_argument("--output", "-o", metavar="DIR",
                    help="write DIR/report.md (estimates, standard deviations, torque plots, residuals, the base "
                         "parameters' expressions) and DIR/report.json")
+    p.add_argument("--no-plots", action="store_true",
+                   help="with --output: no torque plots (report.md and report.json only; without matplotlib "
+                        "they are skipped with a warning)")
     p.add_argument("--unweighted", action="store_true",
                    help="ordinary least squares (default: weighted by each joint's estimated noise level)")
     p.add_argument("--no-consistent", action="store_true", help="skip the physically consistent estimate")
@@ -176,6 +179,7 @@ def run(args):
     from . import load_robot
     from .regressor import base_of
 
+    from ..viz.optional import have_matplotlib, skipped_plots_message
     columns = parse_column_map(args.columns)
     robot = load_robot(args)
     reg = regressor(robot)
@@ -196,11 +200,17 @@ def run(args):
             raise KrondynError(f"--output: cannot create {out}: {exc.strerror or exc}") from None
         if not out.is_dir():
             raise KrondynError(f"--output: {out} is not a directory")
+        plots = not args.no_plots and have_matplotlib()
         try:
-            write_report(ident, out, robot=robot)
+            written = write_report(ident, out, robot=robot, plots=plots)
             write_atomic(out / "report.json", json.dumps(rep, indent=1) + "\n")
         except OSError as exc:
             raise KrondynError(f"--output: cannot write into {out}: {exc.strerror or exc}") from None
+        import sys
+        if not plots and not args.no_plots:
+            names = ["torque_fit.png"] + (["torque_validation.png"] if ident.validation is not None else [])
+            print(f"krondyn: warning: {skipped_plots_message(names)}", file=sys.stderr)
+        print(f"wrote {out}/report.md, report.json" + "".join(f", {p.name}" for p in written[1:]), file=sys.stderr)
     if ident.consistent is not None and not ident.fit.get("success", False):
         import sys
         print(f"krondyn: error: the physically consistent fit failed: {ident.fit.get('message')}", file=sys.stderr)

@@ -39,6 +39,8 @@ def run(args):
     for option, value in (("--elev", args.elev), ("--azim", args.azim)):
         if not math.isfinite(value):
             raise KrondynError(f"{option}: must be finite, got {value}")
+    from ..viz.optional import require_matplotlib
+    require_matplotlib("show")
     robot = load_robot(args)
     if robot.free_symbols:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")

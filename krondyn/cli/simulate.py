@@ -3,7 +3,9 @@
 Simulates the robot (krondyn's forward dynamics, or an independent Pinocchio
 or MuJoCo plant) under one of the controllers of :mod:`krondyn.sim.control`
 built on krondyn's model, and writes DIR/q.png, error.png, torque.png,
-run.csv and summary.json (and with ``--animate`` DIR/animation.gif or .html).
+run.csv and summary.json (and with ``--animate`` DIR/animation.gif or .html). Without
+matplotlib the plots are skipped with a warning (``--no-plots``: skipped without one);
+``--animate`` then fails before the simulation.
 """
 from __future__ import annotations
 
@@ -52,6 +54,9 @@ def add_parser(sub, name):
     p.add_argument("--period", type=float, default=2.0, help="task-space: the circle's period in s (default 2)")
     p.add_argument("--null-kd", default="10", metavar="D[,D...]",
                    help="task-space: joint damping in the task's null space (default 10)")
+    p.add_argument("--no-plots", action="store_true",
+                   help="write run.csv and summary.json only (without matplotlib the plots are skipped "
+                        "with a warning)")
     p.add_argument("--animate", nargs="?", const="gif", default=None, choices=["gif", "html"],
                    help="also write DIR/animation.gif (default) or DIR/animation.html (a self-contained page): "
                         "the arm drawn along the run, at most 120 frames")
@@ -95,6 +100,10 @@ def run(args):
         raise KrondynError(f"--method: {args.method!r} is not one of {', '.join(METHODS)}")
     if args.duration / args.sample > MAX_SAMPLES:
         raise KrondynError(f"--sample: {args.duration:g} s / {args.sample:g} s is more than {MAX_SAMPLES} samples")
+    from ..viz.optional import have_matplotlib, require_matplotlib
+    if args.animate:
+        require_matplotlib("--animate")
+    plots = not args.no_plots and have_matplotlib()
     robot = load_robot(args)
     if robot.free_symbols:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
@@ -134,7 +143,7 @@ def run(args):
         plant_friction = bool(args.plant == "krondyn" and getattr(model, "has_friction", False))
         friction = plant_friction if args.friction == "auto" else args.friction == "on"
         if args.controller == "task-space":
-            return _task_space(args, robot, model, plant, friction, out, progress)
+            return _task_space(args, robot, model, plant, friction, out, progress, plots)
         cls = CONTROLLERS[args.controller]
         if args.controller in ("computed-torque", "pd-gravity"):
             controller = cls(model, reference, kp=_gain(args.kp, n, "--kp"), kd=_gain(args.kd, n, "--kd"),
@@ -175,20 +184,31 @@ def run(args):
         if getattr(plant, "regularization", ()):
             summary["regularization_effect"] = plant.regularization_effect()
         write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
-        if len(res.t):
+        if len(res.t) and plots:
             _plots(res, q_r, e, robot, args, out)
         if args.animate and len(res.t):
             progress.stage("animating")
             from ..viz.animate import animate_result
             animate_result(robot, res, out / f"animation.{args.animate}", model=model, option="--animate")
+    _say_skipped(args, plots, ["q.png", "error.png", "torque.png"])
     if not res.success:
         print(f"krondyn: error: {res.message} (wrote what was done to {out})", file=sys.stderr)
         return 1
     if len(e):
         print(f"{args.controller} on {args.plant}: max |e| = {float(np.abs(e).max()):.3e}, "
-              f"final |e| = {float(np.abs(e[-1]).max()):.3e}; wrote {out}/q.png, error.png, torque.png, "
-              "run.csv, summary.json" + (f", animation.{args.animate}" if args.animate else ""))
+              f"final |e| = {float(np.abs(e[-1]).max()):.3e}; wrote {out}/"
+              + ("q.png, error.png, torque.png, " if plots else "")
+              + "run.csv, summary.json" + (f", animation.{args.animate}" if args.animate else ""))
     return 0
+
+
+def _say_skipped(args, plots, names) -> None:
+    """The warning of a run whose plots were skipped for want of matplotlib (not with --no-plots)."""
+    import sys
+
+    from ..viz.optional import skipped_plots_message
+    if not plots and not args.no_plots:
+        print(f"krondyn: warning: {skipped_plots_message(names)}", file=sys.stderr)
 
 
 def _write_run(path, robot, res, q_r, e) -> None:
@@ -251,7 +271,7 @@ def _plots(res, q_r, e, robot, args, out):
         plt.close(fig)
 
 
-def _task_space(args, robot, model, plant, friction, out, progress):
+def _task_space(args, robot, model, plant, friction, out, progress, plots=True):
     """``--controller task-space``: the tool tracks a horizontal circle through its start position
     (:mod:`krondyn.sim.taskspace`); writes tool.png, error.png, torque.png, run.csv, summary.json."""
     import json
@@ -325,18 +345,19 @@ def _task_space(args, robot, model, plant, friction, out, progress):
         "controller_friction_compensation": friction,
     }
     write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
-    if len(res.t):
+    if len(res.t) and plots:
         _task_plots(res, x_d, x, norm, robot, args, out)
     if args.animate and len(res.t):
         progress.stage("animating")
         from ..viz.animate import animate_result
         animate_result(robot, res, out / f"animation.{args.animate}", model=model, option="--animate")
+    _say_skipped(args, plots, ["tool.png", "error.png", "torque.png"])
     if not res.success:
         print(f"krondyn: error: {res.message} (wrote what was done to {out})", file=sys.stderr)
         return 1
     if len(norm):
         print(f"task-space on {args.plant}: max |e| = {norm.max():.3e} m, final |e| = {norm[-1]:.3e} m; "
-              f"wrote {out}/tool.png, error.png, torque.png, run.csv, summary.json"
+              f"wrote {out}/" + ("tool.png, error.png, torque.png, " if plots else "") + "run.csv, summary.json"
               + (f", animation.{args.animate}" if args.animate else ""))
     return 0
 

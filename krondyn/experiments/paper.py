@@ -235,7 +235,8 @@ def _fmt(x: float) -> str:
     return "0" if x == 0 else f"{x:.2e}"
 
 
-def report_markdown(run: PaperRun, forms: dict, errata: str) -> str:
+def report_markdown(run: PaperRun, forms: dict, errata: str, *, figures: bool = True) -> str:
+    """The text of report.md (*figures*: with the Figures section, torques.png and tracking.png)."""
     from .. import __version__
     lines = ["# The paper's experiment: feedforward (72) along (73) on independent plants", "",
              "Le, Nguyen & Nguyen (2020), Section 5: the three-link arm of eq. (71) "
@@ -270,10 +271,11 @@ def report_markdown(run: PaperRun, forms: dict, errata: str) -> str:
               "| plant | M | C q̇ | g |", "|---|---|---|---|"]
     for name, a in run.agreement.items():
         lines.append(f"| {name} | {_fmt(a['M'])} | {_fmt(a['Cqd'])} | {_fmt(a['g'])} |")
-    lines += ["", "## Figures", "",
-              "![Figure 5: input torques](torques.png)", "",
-              "![Figure 6: (a) references and responses, (b) tracking errors](tracking.png)", "",
-              "## The closed-form model (krondyn.derive, targeted simplification)", "",
+    if figures:
+        lines += ["", "## Figures", "",
+                  "![Figure 5: input torques](torques.png)", "",
+                  "![Figure 6: (a) references and responses, (b) tracking errors](tracking.png)"]
+    lines += ["", "## The closed-form model (krondyn.derive, targeted simplification)", "",
               "τ = M(q) q̈ + C(q, q̇) q̇ + g(q), C by the Kronecker formula (52); symbols as in "
               "`paper-3link.yaml` (values of eq. 71 substituted only for the simulation). "
               "M is symmetric; its upper triangle is shown.", ""]
@@ -383,7 +385,7 @@ def results_json(run: PaperRun) -> dict:
     }
 
 
-def run(output, *, model=None, quiet: bool = False, **kwargs) -> PaperRun:
+def run(output, *, model=None, quiet: bool = False, plots: bool = True, **kwargs) -> PaperRun:
     """Run the experiment and write DIR/report.md, torques.png, tracking.png, results.json.
 
     Parameters
@@ -392,6 +394,8 @@ def run(output, *, model=None, quiet: bool = False, **kwargs) -> PaperRun:
         The directory (created if missing).
     model : NumericModel, optional
         krondyn's model of paper-3link (default: ``krondyn.compile``).
+    plots : bool, keyword-only
+        Draw the figures (matplotlib); False: report.md (without the figures) and results.json only.
     kwargs
         Passed to :func:`experiment`.
     """
@@ -407,9 +411,10 @@ def run(output, *, model=None, quiet: bool = False, **kwargs) -> PaperRun:
         progress.stage("deriving the closed form")
         forms = closed_form(result.robot)
         progress.stage("writing the report")
-        figure_torques(result, out / "torques.png")
-        figure_tracking(result, out / "tracking.png")
+        if plots:
+            figure_torques(result, out / "torques.png")
+            figure_tracking(result, out / "tracking.png")
         write_atomic(out / "results.json", json.dumps(results_json(result), indent=1) + "\n")
-        write_atomic(out / "report.md", report_markdown(result, forms, errata_section()))
+        write_atomic(out / "report.md", report_markdown(result, forms, errata_section(), figures=plots))
     return result
 

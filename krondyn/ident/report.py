@@ -24,7 +24,7 @@ def _g(x, digits=5) -> str:
 
 
 def report_markdown(ident, *, robot=None, figures=("torque_fit.png", "torque_validation.png")) -> str:
-    """The text of report.md."""
+    """The text of report.md (*figures*: the torque plots' file names, or None when there are none)."""
     base = ident.base
     reg = base.regressor
     name = (robot or reg.robot).name
@@ -45,7 +45,8 @@ def report_markdown(ident, *, robot=None, figures=("torque_fit.png", "torque_val
         rel = ident.residual_rms[j] / rms_tau[j] if rms_tau[j] > 0 else math.nan
         lines.append(f"| {j + 1} | {_g(ident.noise_std[j], 4)} | {_g(ident.residual_rms[j], 4)} | {_g(rms_tau[j], 4)} "
                      f"| {_g(100 * rel, 3)} % |")
-    lines += ["", f"![measured and predicted torque, identification run]({figures[0]})", ""]
+    lines += ["", f"![measured and predicted torque, identification run]({figures[0]})" if figures
+              else "(torque plots not drawn)", ""]
     if ident.validation is not None:
         v = ident.validation
         lines += ["## Validation", "", f"Run `{v.source}`, {v.run.samples} samples: RMS of τ̂ − τ per joint, relative "
@@ -54,7 +55,8 @@ def report_markdown(ident, *, robot=None, figures=("torque_fit.png", "torque_val
         for est, pe in v.errors.items():
             lines.append(f"| {est} | " + " | ".join(f"{_g(pe['rms'][j], 3)} ({_g(100 * pe['relative'][j], 3)} %)"
                                                       for j in range(reg.n)) + f" | {_g(100 * pe['overall'], 3)} % |")
-        lines += ["", f"![measured and predicted torque, validation run]({figures[1]})", ""]
+        lines += ["", f"![measured and predicted torque, validation run]({figures[1]})" if figures
+                  else "(torque plots not drawn)", ""]
     lines += ["## Friction", ""]
     if not ident.friction:
         lines += ["The robot has no actuators: no friction terms were identified.", ""]
@@ -131,20 +133,27 @@ def _torque_plot(path, t, measured, predicted: dict, title: str) -> None:
     write_atomic(path, buf.getvalue())
 
 
-def write_report(ident, directory, *, robot=None) -> Path:
-    """Write DIR/report.md and its plots (torque_fit.png, torque_validation.png); returns report.md's path."""
+def write_report(ident, directory, *, robot=None, plots: bool = True) -> list[Path]:
+    """Write DIR/report.md and, with *plots*, its plots (torque_fit.png, torque_validation.png, with
+    matplotlib); returns the paths written, report.md first."""
     out = Path(directory)
     name = (robot or ident.base.regressor.robot).name
     run = ident.run
-    preds = {"ls": ident.fitted}
-    if ident.consistent is not None:
-        from .identify import observation
-        preds["consistent"] = observation(ident.base, run) @ ident.consistent
-    _torque_plot(out / "torque_fit.png", run.t, run.tau, preds, f"{name}: identification run {Path(run.source).name}")
-    if ident.validation is not None:
-        v = ident.validation
-        _torque_plot(out / "torque_validation.png", v.run.t, v.run.tau, v.predicted,
-                     f"{name}: validation run {Path(v.source).name}")
     path = out / "report.md"
-    write_atomic(path, report_markdown(ident, robot=robot))
-    return path
+    written = [path]
+    if plots:
+        preds = {"ls": ident.fitted}
+        if ident.consistent is not None:
+            from .identify import observation
+            preds["consistent"] = observation(ident.base, run) @ ident.consistent
+        _torque_plot(out / "torque_fit.png", run.t, run.tau, preds,
+                     f"{name}: identification run {Path(run.source).name}")
+        written.append(out / "torque_fit.png")
+        if ident.validation is not None:
+            v = ident.validation
+            _torque_plot(out / "torque_validation.png", v.run.t, v.run.tau, v.predicted,
+                         f"{name}: validation run {Path(v.source).name}")
+            written.append(out / "torque_validation.png")
+    write_atomic(path, report_markdown(ident, robot=robot, figures=None if not plots else
+                                       ("torque_fit.png", "torque_validation.png")))
+    return written
