@@ -44,6 +44,11 @@ validation:
     not_found: warn
     anchors: warn
     unrecognized_links: warn
+hooks:
+  - mkdocs_hooks.py
+extra_javascript:
+  - js/mathjax-config.js
+  - js/mathjax/MathJax.js
 markdown_extensions:
   - toc:
       permalink: true
@@ -60,6 +65,8 @@ plugins:
           paths: ["."]
           options:
             docstring_style: numpy
+            extensions:
+              - mkdocs_hooks.py:KrondynDocstrings
             show_source: false
             show_root_heading: true
             show_root_full_path: false

@@ -5,7 +5,8 @@
 #                    on Pinocchio and MuJoCo, written to out/paper/
 #   ./run.sh test    install into .venv (with test dependencies), then run the whole test suite
 #   ./run.sh docs    install the docs extra too, then build the documentation site into site/
-#                    (MkDocs + mkdocstrings, --strict: a warning or a broken reference fails)
+#                    (MkDocs + mkdocstrings, --strict: a warning or a broken reference fails;
+#                    MathJax from Debian's libjs-mathjax, installed here where apt-get can)
 set -euo pipefail
 cd "$(dirname "$0")"
 PY=${PYTHON:-python3}
@@ -35,6 +36,13 @@ case "${1:-}" in
     if [ ! -f "$docs_stamp" ] || [ pyproject.toml -nt "$docs_stamp" ]; then
       .venv/bin/python -m pip install -q -e '.[docs]'
       touch "$docs_stamp"
+    fi
+    # MathJax 2 for the math (served from the site: it builds and reads offline), from Debian's
+    # libjs-mathjax or KRONDYN_MATHJAX (mkdocs_hooks.py); installed here where apt-get can
+    if ! .venv/bin/python -c "import sys, mkdocs_hooks; sys.exit(mkdocs_hooks.mathjax_source() is None)" \
+        && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+      (apt-get install -y -qq --no-install-recommends libjs-mathjax || (apt-get update -qq \
+        && apt-get install -y -qq --no-install-recommends libjs-mathjax)) >/dev/null 2>&1 || true
     fi
     .venv/bin/python -m mkdocs build --strict --site-dir site "$@"
     echo "site: site/index.html"

@@ -1,6 +1,6 @@
 r"""The JAX backend: the kernels as pure ``jax.numpy`` functions.
 
-:func:`generate_module` prints every :class:`~krondyn.codegen.program.Program`
+:func:`jax_source` prints every :class:`~krondyn.codegen.program.Program`
 of the model (CSE kept: one Python assignment per temporary) as a function of
 one state on 0-d arrays, plus the methods M, C, g, MCg, τ, q̈, Ṁ, ∂M/∂q and
 friction built on them. The module is a real ``.py`` file (in the cache, or

@@ -210,6 +210,8 @@ def _latex_entries(name, mat) -> list[str]:
             if name == "M" and j < i:
                 continue
             idx = f"{i + 1}" if cols == 1 else f"{i + 1}{j + 1}"
+            if out:
+                out.append("")          # a blank line between display blocks, or Markdown merges them
             out.append(f"$$ {name}_{{{idx}}} = {sp.latex(mat[i, j], symbol_names=names)} $$")
     return out
 

@@ -87,7 +87,7 @@ def random_state_batch(n: int, count: int, seed: int):
 
 
 def base_parameters(reg: Regressor, *, samples: int = 300, seed: int = 0, rtol: float = 1e-8) -> BaseParameters:
-    """See :meth:`Regressor.base_parameters`."""
+    """See :meth:`~krondyn.ident.regressor.Regressor.base_parameters`."""
     from scipy.linalg import qr
 
     if samples < 1:
