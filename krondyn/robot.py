@@ -290,6 +290,53 @@ class Robot:
             parts.append(f"tool={[[str(e) for e in row] for row in self.tool]}")
         return "\n".join(parts)
 
+    def __repr__(self) -> str:
+        """One line: name, n, joint types, convention, parameters, source (not every expression).
+
+        >>> import krondyn
+        >>> krondyn.load("planar2r")
+        Robot('planar2r', n=2, joints='RR', standard DH, 6 parameters, source='planar2r')
+        """
+        kinds = "".join("R" if link.joint.value == "revolute" else "P" for link in self.links)
+        conv = f"{self.convention.value} DH" if self.convention is not None else "general links"
+        return (f"Robot({self.name!r}, n={self.n}, joints={kinds!r}, {conv}, {len(self.parameters)} parameter"
+                f"{'' if len(self.parameters) == 1 else 's'}, source={self.source!r})")
+
+    def _repr_latex_(self) -> str:
+        r"""The chain as a LaTeX table for Jupyter: per link the joint, its DH row with the joint
+        variable added (or its axis, for general links) and the mass; up to
+        :data:`LATEX_MAX_LINKS` links, else a one-line summary.
+
+        >>> import krondyn
+        >>> print(krondyn.load("planar2r")._repr_latex_().splitlines()[0])
+        $$\text{planar2r: } n = 2\ \text{(standard DH)}\\
+        """
+        import sympy as sp
+
+        def tex(e) -> str:
+            return sp.latex(e._sympy_()) if hasattr(e, "_sympy_") else sp.latex(e)
+        conv = f"{self.convention.value} DH" if self.convention is not None else "general links"
+        head = r"\text{" + _latex_text(self.name) + r": } n = " + str(self.n) + r"\ \text{(" + conv + ")}"
+        if self.n > LATEX_MAX_LINKS:
+            return f"${head}$"
+        dh = all(link.dh is not None for link in self.links)
+        cols = (r"i & \text{joint} & \theta_i & d_i & a_i & \alpha_i & m_i" if dh
+                else r"i & \text{joint} & \text{axis} & m_i")
+        rows = []
+        for i, link in enumerate(self.links, start=1):
+            q = se.Symbol(f"q{i}")
+            kind = r"\text{" + link.joint.value + "}"
+            if dh:
+                theta = link.dh.theta + q if link.joint.value == "revolute" else link.dh.theta
+                d = link.dh.d + q if link.joint.value == "prismatic" else link.dh.d
+                cells = [tex(theta), tex(d), tex(link.dh.a), tex(link.dh.alpha)]
+            else:
+                cells = [r"(" + ", ".join(tex(a) for a in link.axis) + ")"]
+            rows.append(" & ".join([str(i), kind, *cells, tex(link.inertial.mass)]))
+        align = "c" * (7 if dh else 4)
+        return (f"$${head}\\\\\n\\begin{{array}}{{{align}}}\n{cols} \\\\ \\hline\n"
+                + " \\\\\n".join(rows) + "\n\\end{array}$$")
+
     def _repr_png_(self) -> bytes | None:
         """The chain drawn at q = 0, as PNG, for Jupyter (:func:`krondyn.viz.draw_robot`).
 
@@ -315,6 +362,16 @@ class Robot:
         """A copy in which *names* keep no numeric value (they stay symbolic)."""
         names = set(names)
         return _replace(self, parameters=tuple((k, v) for k, v in self.parameters if k not in names))
+
+
+#: :meth:`Robot._repr_latex_` shows the link table up to this many links, else a summary
+LATEX_MAX_LINKS = 24
+
+
+def _latex_text(name: str) -> str:
+    """A name for LaTeX's ``\\text{...}``: ASCII letters, digits and ``-. `` kept, ``_`` escaped."""
+    kept = "".join(ch for ch in name if (ch.isascii() and ch.isalnum()) or ch in "-_. ")
+    return kept.replace("_", r"\_") or "robot"
 
 
 def _replace(robot: Robot, **changes) -> Robot:

@@ -202,10 +202,21 @@ PUMA_WARNINGS = ["links[1]: zero mass", "links[1]: inertia only positive semi-de
                  "links[1]: inertia breaks the triangle inequality", "links[3]: inertia breaks the triangle"]
 
 
-@pytest.mark.parametrize("argv", [["eval", "puma560", "--q", "0,0,0,0,0,0", "--backend", "numpy"],
-                                  ["convert", "puma560", "--to", "yaml"], ["check", "puma560", "--states", "1",
-                                                                        "--no-symbolic"]])
-def test_physical_warnings_once_per_command_and_quiet_silences_them(argv):
+@pytest.fixture()
+def puma_copy(tmp_path):
+    """A user's copy of the built-in puma560.yaml: the same numbers, so the same four warnings (a
+    built-in's own, documented quirks do not warn, test_builtin_quirks_do_not_warn)."""
+    from krondyn.robots import builtin_path
+    path = tmp_path / "puma560.yaml"
+    path.write_text(builtin_path("puma560").read_text(encoding="utf-8"), encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("argv", [["eval", "ROBOT", "--q", "0,0,0,0,0,0", "--backend", "numpy"],
+                                  ["convert", "ROBOT", "--to", "yaml"], ["check", "ROBOT", "--states", "1",
+                                                                      "--no-symbolic"]])
+def test_physical_warnings_once_per_command_and_quiet_silences_them(argv, puma_copy):
+    argv = [str(puma_copy) if a == "ROBOT" else a for a in argv]
     code, _, err = run(argv)
     assert code in (0, 1)
     for w in PUMA_WARNINGS:
@@ -213,21 +224,51 @@ def test_physical_warnings_once_per_command_and_quiet_silences_them(argv):
     assert err.count("krondyn: warning:") == 4
     code, _, err = run(argv + ["--quiet"])
     assert "warning" not in err
+    code, _, err = run(argv + ["--no-warnings"])
+    assert "warning" not in err
 
 
-def test_python_warnings_once_per_load_with_a_filterable_category():
+def test_python_warnings_once_per_load_with_a_filterable_category(puma_copy):
     for _ in range(2):                                 # each load issues them again, once each
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            krondyn.load("puma560")
+            krondyn.load(puma_copy)
         physical = [w for w in caught if issubclass(w.category, krondyn.PhysicalWarning)]
         assert len(physical) == len(PUMA_WARNINGS)
-        assert all(sum(str(w.message).startswith("puma560: " + s) for w in physical) == 1 for s in PUMA_WARNINGS)
+        assert all(sum(str(w.message).startswith(f"{puma_copy}: " + s) for w in physical) == 1
+                   for s in PUMA_WARNINGS)
         assert {w.filename for w in physical} == {str(HERE)}          # attributed to this line
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warnings.simplefilter("ignore", krondyn.PhysicalWarning)
-        krondyn.load("puma560")                                       # filtered by category
+        krondyn.load(puma_copy)                                       # filtered by category
+
+
+@pytest.mark.parametrize("name", ["puma560", "stanford"])
+def test_builtin_quirks_do_not_warn(name):
+    """The built-ins' published numbers that warn in a user's file (docs/robots.md) are known and
+    documented: loading the built-in does not repeat them; --strict still refuses them."""
+    code, _, err = run(["eval", name, "--q", "0,0,0,0,0,0", "--backend", "numpy"])
+    assert code == 0 and "warning" not in err, err
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", krondyn.PhysicalWarning)
+        krondyn.load(name)
+    with pytest.raises(krondyn.RobotFileError, match=r"\(strict\)"):
+        krondyn.load(name, strict=True)
+    # a problem an override brings in is not a known quirk: it warns, attributed to the caller
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        krondyn.load("planar2r", parameters={"m2": 0})
+    assert [w.filename for w in caught if "links[2]: zero mass" in str(w.message)] == [str(HERE)]
+
+
+def test_no_warnings_hides_warnings_but_not_notes(capsys):
+    from krondyn.cli import main
+    data = Path(__file__).parent / "data" / "urdf" / "branched.urdf"
+    assert main(["eval", "planar2r", "--q", "0,0", "--set", "m2=0", "--no-warnings", "--backend", "numpy"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert main(["eval", str(data), "--tip", "a_tip", "--q", "0,0,0", "--no-warnings", "--backend", "numpy"]) == 0
+    assert "krondyn: note: held at zero" in capsys.readouterr().err
 
 
 def test_unused_parameter_warns(tmp_path):

@@ -255,7 +255,8 @@ def _run_case(path: Path, sandbox: Path, case: int):
             dest = sandbox / f"export-{lang}"
             rc, out, err = _cli(["export", str(path), "--lang", lang, "--output", str(dest), "--quiet"])
             assert rc == 0, (lang, err)
-            files = [Path(f) for f in out.split()]
+            assert all(line.startswith("wrote ") for line in out.splitlines()), out
+            files = [Path(line.removeprefix("wrote ")) for line in out.splitlines()]
             assert files and all(f.parent == dest for f in files)
             if lang == "python":
                 import importlib.util

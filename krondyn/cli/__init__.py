@@ -51,6 +51,8 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("robot options (every command that loads a robot)")
     group.add_argument("--quiet", action="store_true",
                        help="no progress display and no physical warnings (notes on what loading did still print)")
+    group.add_argument("--no-warnings", action="store_true",
+                       help="no physical warnings (the progress display still shows)")
     group.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="set_values",
                        help="give parameter NAME the value VALUE (a number or a constant expression "
                             "such as pi/2); repeatable. A URDF robot has the parameter g")
@@ -94,13 +96,14 @@ def parse_gravity(text: str | None):
 def load_robot(args):
     """Load the robot named on the command line, with the common options applied.
 
-    Physical warnings are printed once each (``--quiet``: not at all)."""
+    Physical warnings are printed once each (``--quiet``, ``--no-warnings``: not at all)."""
     from ..errors import ParameterWarning, PhysicalWarning
     from ..io.loader import OverrideError, load
     parameters, gravity = parse_set(args.set_values), parse_gravity(args.gravity)
+    hide = args.quiet or getattr(args, "no_warnings", False)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore" if args.quiet else "once", PhysicalWarning)
-        warnings.simplefilter("ignore" if args.quiet else "once", ParameterWarning)
+        warnings.simplefilter("ignore" if hide else "once", PhysicalWarning)
+        warnings.simplefilter("ignore" if hide else "once", ParameterWarning)
         try:
             robot = load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok,
                          parameters=parameters, gravity=gravity)

@@ -15,7 +15,8 @@ def add_parser(sub, name):
     p.add_argument("--qd", metavar="QD1,...", help="joint rates (default zeros)")
     p.add_argument("--qdd", metavar="QDD1,...", help="joint accelerations (default zeros)")
     p.add_argument("--tau", metavar="TAU1,...",
-                   help="joint torques: with --include derivatives, also dqdd_dq, dqdd_dqd at (q, qd, tau)")
+                   help="joint torques: also print qdd_from_tau = M^-1 (tau - C qd - g), the forward dynamics "
+                        "at (q, qd, tau); with --include derivatives also dqdd_dq, dqdd_dqd there")
     p.add_argument("--include", default="", metavar="LIST",
                    help=f"comma-separated extras: {', '.join(EXTRAS)} (fk: n x 4 x 4 link frames; "
                         "jacobian: 6 x n of the tool frame, [linear; angular] in the base frame; "
@@ -55,6 +56,8 @@ def run(args):
     else:
         print(gravity_line(robot))
         np.set_printoptions(precision=10, suppress=False, linewidth=120)
+        labels = {"qdd_from_tau": "qdd_from_tau = M^-1 (tau - C qd - g"
+                                  + (" - friction" if "friction" in res else "") + "), tau from --tau"}
         for k, v in res.items():
-            print(f"{k} =\n{np.asarray(v)}")
+            print(f"{labels.get(k, k)} =\n{np.asarray(v)}")
     return 0

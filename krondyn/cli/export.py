@@ -26,5 +26,5 @@ def run(args):
         free = [s.strip() for s in args.free.split(",") if s.strip()]
     files = export(robot, args.lang, args.output, free=free, name=args.name, quiet=args.quiet)
     for f in files:
-        print(f)
+        print(f"wrote {f}")
     return 0

@@ -25,6 +25,12 @@ def run(args):
 
     from ..viz.optional import have_matplotlib, skipped_plots_message
     plots = not args.no_plots and have_matplotlib()
+    from ..errors import printable
+    from ..validate.mujoco import route_mujoco_warnings
+    try:
+        route_mujoco_warnings(lambda text: print(f"krondyn: warning: MuJoCo: {printable(text)}", file=sys.stderr))
+    except KrondynError:
+        pass                      # MuJoCo missing: the experiment says so itself
     result = run_paper(args.output, quiet=args.quiet, duration=args.duration, plots=plots)
     for key, err in result.errors.items():
         mark = "ok" if err <= TARGET else "above 1e-10"

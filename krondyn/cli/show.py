@@ -14,13 +14,23 @@ def add_parser(sub, name):
     p = sub.add_parser(name, help="draw the chain in 3D at a joint state (link frames, joint axes, "
                                   "centres of mass, tool frame) to a PNG/SVG/PDF file")
     robot_arguments(p)
-    p.add_argument("--q", metavar="Q1,...,QN", help="joint positions (rad or m; default zeros)")
+    p.add_argument("--q", metavar="Q1,...,QN",
+                   help="joint positions (rad or m; default: the middle of each joint's position limits, "
+                        "0 where the robot gives none)")
     p.add_argument("--output", "-o", required=True, metavar="FILE",
                    help="the picture: .png, .svg or .pdf")
     p.add_argument("--elev", type=float, default=25.0, help="view elevation in degrees (default 25)")
     p.add_argument("--azim", type=float, default=-60.0, help="view azimuth in degrees (default -60)")
     p.add_argument("--title", help="title (default: the robot's name and q)")
     return p
+
+
+def middle_pose(robot):
+    """The middle of each joint's position range, 0 where the robot gives none: a pose inside the
+    limits (q = 0 is outside some, e.g. the Panda's joint 4, -3.07 … -0.07 rad)."""
+    import numpy as np
+    return np.array([sum(link.limits.position) / 2 if link.limits is not None and link.limits.position else 0.0
+                     for link in robot.links])
 
 
 def run(args):
@@ -44,7 +54,7 @@ def run(args):
     robot = load_robot(args)
     if robot.free_symbols:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
-    q = parse_state(args.q, robot.n, "--q")
+    q = parse_state(args.q, robot.n, "--q") if args.q is not None else middle_pose(robot)
     from ..progress import Progress
     from .. import compile as compile_model
     with Progress(quiet=args.quiet) as progress:

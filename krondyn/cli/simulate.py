@@ -137,6 +137,8 @@ def run(args):
             plant = pinocchio_plant(robot)
         else:
             from ..validate import mujoco_plant
+            from ..validate.mujoco import route_mujoco_warnings
+            route_mujoco_warnings(lambda text: print(f"krondyn: warning: MuJoCo: {printable(text)}", file=sys.stderr))
             plant = mujoco_plant(robot, regularize=args.regularize)
             for change in plant.regularization:
                 print(f"krondyn: warning: MuJoCo plant regularised: {change}", file=sys.stderr)
@@ -362,6 +364,20 @@ def _task_space(args, robot, model, plant, friction, out, progress, plots=True):
     return 0
 
 
+def panel_range(*values, min_span: float) -> tuple[float, float]:
+    """The y range of a plot panel: the data's, widened about its middle to at least *min_span*
+    (a coordinate the reference holds still would otherwise be scaled up to its 1e-12 m noise)."""
+    import numpy as np
+    data = np.concatenate([np.ravel(v) for v in values])
+    lo, hi = float(data.min()), float(data.max())
+    pad = 0.05 * (hi - lo)
+    lo, hi = lo - pad, hi + pad
+    if hi - lo < min_span:
+        mid = (lo + hi) / 2
+        lo, hi = mid - min_span / 2, mid + min_span / 2
+    return lo, hi
+
+
 def _task_plots(res, x_d, x, norm, robot, args, out):
     import numpy as np
 
@@ -372,6 +388,8 @@ def _task_plots(res, x_d, x, norm, robot, args, out):
     for j, (ax, letter) in enumerate(zip(axes, "xyz")):
         ax.plot(res.t, x_d[:, j], color="k", lw=2.5, alpha=0.3, label="reference")
         ax.plot(res.t, x[:, j], color=f"C{j}", lw=1.2, label=letter)
+        ax.set_ylim(*panel_range(x_d[:, j], x[:, j], min_span=2 * args.radius))
+        ax.ticklabel_format(axis="y", useOffset=False)
         ax.set_ylabel(f"{letter} (m)")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")

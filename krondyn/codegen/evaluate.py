@@ -23,13 +23,15 @@ def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False, include=(), t
         (``jacobian``, 6 × n, the tool frame's), ``"derivatives"`` (``dtau_dq``,
         ``dtau_dqd``, n × n; with *tau* also ``dqdd_dq``, ``dqdd_dqd`` at (q, q̇, τ)).
     tau : array_like, shape (n,), optional
+        Joint torques: adds ``qdd_from_tau`` (n,), the forward dynamics
+        q̈ = M⁻¹(τ − C q̇ − g (− friction)) at (q, q̇, τ).
 
     Returns
     -------
     dict
         ``M`` (n, n), ``C`` (n, n), ``g`` (n,), ``tau`` (n,) = M q̈ + C q̇ + g
         (+ ``friction`` (n,) = G²B q̇ + |G|Tc±, included in τ, when the robot
-        has actuators).
+        has actuators); with *tau* also ``qdd_from_tau``.
 
     Raises
     ------
@@ -46,6 +48,8 @@ def evaluate_once(robot, q, qd, qdd, *, backend=None, quiet=False, include=(), t
     out = {"M": M, "C": C, "g": g, "tau": model.tau(q, qd, qdd)}
     if model.has_friction:
         out["friction"] = model.friction(qd)
+    if tau is not None:
+        out["qdd_from_tau"] = model.qdd(q, qd, np.asarray(tau, dtype=float))
     if "fk" in include:
         out["fk"] = model.fk(q)
     if "jacobian" in include:

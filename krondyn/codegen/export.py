@@ -183,7 +183,7 @@ def _c(programs, n, m, ident, header, has_friction):
     guard = f"KRONDYN_{ident.upper()}_H"
     build = [f"Build: cc -std=c99 -O2 -c {ident}.c; link the program with -lm (the kernels call sin, cos",
              "and sqrt from the C math library), e.g. cc main.c " + f"{ident}.o -lm."]
-    doc = header + build + [f"  {p};  -- {d}" for p, d in protos]
+    doc = header + [f"  {p};  -- {d}" for p, d in protos] + ["", *build]
     h = ["/*"] + [(" * " + ln).rstrip() for ln in doc] + [" */", f"#ifndef {guard}", f"#define {guard}", "",
                                                           f"#define {ident.upper()}_N {n}",
                                                           f"#define {ident.upper()}_NP {m}", ""]

@@ -4,13 +4,15 @@ and ``--gravity``)."""
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import os
+import warnings
 import shlex
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..errors import KrondynError, RobotFileError
+from ..errors import KrondynError, PhysicalWarning, RobotFileError, warn_user
 from ..robot import Robot
 from ..robots import builtin_names, builtin_path
 from .expr import ExpressionError, to_expression
@@ -96,6 +98,9 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         raise RobotFileError(text, "--base/--tip", "only URDF files take a base or tip link")
     if not path.exists() and builtin_path(text) is not None and os.sep not in text:
         robot = load_robot_file(builtin_path(text), strict=strict, display=text, check=False)
+        robot = with_overrides(robot, parameters, gravity)
+        _check_builtin(robot, text, strict=strict)
+        return robot
     elif not path.exists() and path.suffix == "" and os.sep not in text:
         close = difflib.get_close_matches(text, builtin_names(), n=1, cutoff=0.6)
         hint = f"did you mean {close[0]}? " if close else ""
@@ -105,6 +110,32 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     robot = with_overrides(robot, parameters, gravity)
     check_physical(robot, strict=strict)
     return robot
+
+
+@functools.lru_cache(maxsize=None)
+def _known_quirks(name: str) -> frozenset:
+    """The physical warnings of built-in *name* with its own values: documented in its file and
+    in docs/robots.md, so loading it does not repeat them."""
+    robot = load_robot_file(builtin_path(name), display=name, check=False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_physical(robot)
+    return frozenset(str(w.message) for w in caught if issubclass(w.category, PhysicalWarning))
+
+
+def _check_builtin(robot: Robot, name: str, *, strict: bool) -> None:
+    """:func:`check_physical` of a built-in, without its known quirks (``strict`` still refuses them);
+    a problem that overrides bring in still warns."""
+    if strict:
+        check_physical(robot, strict=True)
+        return
+    known = _known_quirks(name)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_physical(robot)
+    for w in caught:
+        if not (issubclass(w.category, PhysicalWarning) and str(w.message) in known):
+            warn_user(w.message if isinstance(w.message, Warning) else w.category(str(w.message)))
 
 
 def with_overrides(robot: Robot, parameters: Mapping | None = None, gravity: Sequence | None = None, *,

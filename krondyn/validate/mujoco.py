@@ -33,7 +33,18 @@ import numpy as np
 
 from . import PlantError, batch, chain_numbers, joint_placement, require
 
-__all__ = ["MujocoPlant", "mjcf", "inertia_problems", "regularized_chain", "MJMINVAL"]
+__all__ = ["MujocoPlant", "mjcf", "inertia_problems", "regularized_chain", "MJMINVAL", "route_mujoco_warnings"]
+
+
+def route_mujoco_warnings(report) -> None:
+    """Send MuJoCo's warnings to ``report(text)`` instead of its default handler, which appends
+    them to ``MUJOCO_LOG.TXT`` in the working directory.
+
+    A process-wide setting (MuJoCo has one warning handler), so the library never calls it; the
+    ``krondyn`` command line does, before it builds a MuJoCo plant, with a handler that prints
+    ``krondyn: warning: MuJoCo: ...`` lines.
+    """
+    _mujoco().set_mju_user_warning(lambda text: report(str(text).strip()))
 
 #: MuJoCo's smallest mass / principal moment of a moving body
 MJMINVAL = 1e-15
