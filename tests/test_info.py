@@ -157,3 +157,46 @@ def test_xacro_file_says_run_xacro_first(tmp_path, capsys):
     assert main(["eval", str(path), "--q", "0"]) == 2
     _, err = capsys.readouterr()
     assert err.count("\n") == 1 and "run xacro first: xacro " in err and "mapping" not in err
+
+
+_XACRO = '''<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="arm">
+  <xacro:property name="length" value="0.4"/>
+  <xacro:macro name="rod" params="name mass">
+    <link name="${name}"><inertial><origin xyz="${length/2} 0 0"/><mass value="${mass}"/>
+      <inertia ixx="0.01" iyy="${mass*length*length/12}" izz="${mass*length*length/12}" ixy="0" ixz="0" iyz="0"/>
+    </inertial></link>
+  </xacro:macro>
+  <link name="base"/>
+  <xacro:rod name="l1" mass="2"/>
+  <xacro:rod name="l2" mass="1.5"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="${length} 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+</robot>'''
+
+
+def test_xacro_opt_in_expands_the_file_like_the_xacro_tool(tmp_path, capsys):
+    import subprocess
+    import sys
+    path = tmp_path / "arm.urdf.xacro"
+    path.write_text(_XACRO)
+    robot = krondyn.load(path, xacro=True)
+    # the same as the URDF the xacro tool itself prints, read by Pinocchio
+    urdf = subprocess.run([sys.executable, "-c", "import sys, xacro; sys.argv = ['xacro', sys.argv[1]]; xacro.main()",
+                           str(path)], capture_output=True, text=True, check=True).stdout
+    (tmp_path / "arm.urdf").write_text(urdf)
+    assert [link.name for link in robot.links] == ["l1", "l2"]
+    compare_with_pinocchio(robot, pinocchio_model(tmp_path / "arm.urdf"), seed=5)
+    assert main(["info", str(path), "--xacro", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "◀ q1" in out and "◀ q2" in out
+    # a xacro error is one line naming the file and --xacro; so is the file without the opt-in
+    bad = tmp_path / "bad.xacro"
+    bad.write_text(_XACRO.replace("${length}", "${lenght}"))
+    assert main(["eval", str(bad), "--xacro", "--q", "0,0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{bad}: --xacro: xacro failed" in err and "lenght" in err
+    assert main(["eval", str(path), "--q", "0,0"]) == 2
+    err = capsys.readouterr().err
+    assert "run xacro first" in err and "--xacro" in err and "only for files you trust" in err

@@ -65,6 +65,8 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--base", metavar="LINK", help="URDF: the chain's base link")
     group.add_argument("--tip", metavar="LINK", help="URDF: the chain's tip link")
     group.add_argument("--massless-ok", action="store_true", help="URDF: allow moving links without <inertial>")
+    group.add_argument("--xacro", action="store_true", help="a .xacro file: expand it with xacro first (xacro "
+                       "evaluates the file's expressions as Python: only for files you trust)")
 
 
 def parse_set(items) -> dict[str, str]:
@@ -106,7 +108,7 @@ def load_robot(args):
         warnings.simplefilter("ignore" if hide else "once", ParameterWarning)
         try:
             robot = load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok,
-                         parameters=parameters, gravity=gravity)
+                         parameters=parameters, gravity=gravity, xacro=getattr(args, "xacro", False))
         except OverrideError as exc:
             option = {"parameters": "--set", "gravity": "--gravity"}.get(exc.option, exc.option)
             raise OverrideError(option, exc.detail) from None

@@ -132,10 +132,14 @@ def run(args):
     from ..io.urdf import MAX_BYTES, read_urdf_tree
     from . import load_robot
 
-    is_urdf = Path(args.robot).suffix.lower() == ".urdf"
+    suffix = Path(args.robot).suffix.lower()
+    is_urdf = suffix == ".urdf" or (suffix == ".xacro" and args.xacro)
     tree = robot = reason = None
-    if is_urdf:
+    if suffix == ".urdf":
         tree = read_urdf_tree(read_limited(args.robot, args.robot, "URDF file", MAX_BYTES), source=args.robot)
+    elif is_urdf:
+        from ..io.xacro import expand_xacro
+        tree = read_urdf_tree(expand_xacro(args.robot), source=args.robot)
     try:
         robot = load_robot(args)
     except RobotFileError as exc:

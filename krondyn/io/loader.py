@@ -39,7 +39,7 @@ class OverrideError(KrondynError, ValueError):
 
 def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | None = None,
          tip: str | None = None, massless_ok: bool = False, parameters: Mapping | None = None,
-         gravity: Sequence | None = None) -> Robot:
+         gravity: Sequence | None = None, xacro: bool = False) -> Robot:
     """Load a robot description.
 
     Parameters
@@ -63,6 +63,11 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     gravity : sequence of 3 float or str, optional, keyword-only
         The gravity vector in the base frame (m/s²), replacing the robot's;
         entries may use the robot's parameters (``(0, 0, "-g")``).
+    xacro : bool, keyword-only
+        A ``.xacro`` file: expand it with the xacro tool first
+        (:func:`krondyn.io.xacro.expand_xacro`). xacro evaluates the file's
+        expressions as Python: use it on files you trust. Without it a
+        ``.xacro`` file is an error saying to run xacro first.
 
     Returns
     -------
@@ -88,8 +93,15 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     text = os.fspath(path_or_name)
     path = Path(text)
     if path.suffix.lower() == ".xacro":
-        raise RobotFileError(text, "", f"a xacro file is a URDF template; run xacro first: "
-                             f"xacro {shlex.quote(text)} > robot.urdf")
+        if not xacro:
+            raise RobotFileError(text, "", f"a xacro file is a URDF template; run xacro first: "
+                                 f"xacro {shlex.quote(text)} > robot.urdf (or pass --xacro / xacro=True: "
+                                 "it evaluates the file's expressions, so only for files you trust)")
+        from .urdf import robot_from_urdf_string
+        from .xacro import expand_xacro
+        robot = robot_from_urdf_string(expand_xacro(path), source=text, strict=strict, base=base, tip=tip,
+                                       massless_ok=massless_ok)
+        return with_overrides(robot, parameters, gravity)
     if path.suffix.lower() == ".urdf":
         from .urdf import load_urdf
         robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
