@@ -50,7 +50,8 @@ def test_info_draws_the_whole_urdf_tree_and_marks_the_chain(capsys):
         assert line.index("── ") == 4 * depth + 1, line
     marks = {ln.split(" [")[0].split("── ")[1]: ln for ln in lines if "── " in ln}
     assert "◀ q1" in marks["j1"] and "◀ q2" in marks["j2a"] and "◀ q3" in marks["j3a"]
-    assert "held at 0" in marks["j2b"] and "held at 0" in marks["b_finger"] and "mimics j2b" in marks["b_finger"]
+    assert "held at 0, merged into turret" in marks["j2b"] and "held at 0, merged into turret" in marks["b_finger"]
+    assert "mimics j2b" in marks["b_finger"]
     # the coordinate table: one row per chain joint, in order, limits as the file gives them
     rows = [ln for ln in lines if re.match(r"^q\d+\s", ln)]
     assert [r.split()[0] for r in rows] == ["q1", "q2", "q3"] and [r.split()[1] for r in rows] == ["j1", "j2a", "j3a"]
@@ -132,7 +133,7 @@ def test_candidate_tips_name_arm_tips_first(relative, arms):
         assert robot.n >= 7, (tip, robot.n)
 
 
-def test_baxter_note_says_what_happens_to_the_held_joints():
+def test_baxter_note_says_what_happens_to_the_held_joints(capsys):
     import warnings
     path = example_robot_data("baxter_description/urdf/baxter.urdf")
     with warnings.catch_warnings():
@@ -143,6 +144,13 @@ def test_baxter_note_says_what_happens_to_the_held_joints():
     assert "'head_pan'" in world and "'right_s0'" in world and "fixed to the world" in world
     assert "'l_gripper_l_finger_joint'" in merged and "merged into 'left_wrist'" in merged
     assert "'head_pan'" not in merged and "'right_s0'" not in merged
+    # info's tree says the same per joint
+    assert main(["info", str(path), "--tip", "left_wrist", "--quiet"]) == 0
+    lines = {ln.split(" [")[0].split("── ")[-1]: ln for ln in capsys.readouterr().out.splitlines() if "── " in ln}
+    assert lines["head_pan"].endswith("held at 0, fixed to the world with the base")
+    assert lines["right_w2"].endswith("held at 0, fixed to the world with the base")
+    assert "held at 0, merged into left_wrist" in lines["l_gripper_l_finger_joint"]
+    assert lines["left_s0"].endswith("◀ q1") and lines["left_w2"].endswith("◀ q7")
     # and it is true: the model equals Pinocchio's with everything but the left arm locked
     keep = {f"left_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")}
     compare_with_pinocchio(robot, pinocchio_model(path, keep=keep), seed=18)

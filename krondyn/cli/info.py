@@ -95,6 +95,22 @@ def urdf_tree_lines(tree, robot=None, base=None) -> list[str]:
             j = tree.parent_joint(link)
             above.add(j.name)
             link = j.parent
+    bodies: dict[str, str | None] = {}
+
+    def body_of(link):
+        """The chain link whose body *link* belongs to (None: fixed to the world), memoised."""
+        path = []
+        while link not in bodies:
+            j = tree.parent_joint(link)
+            if j is None or j.name in chain:
+                bodies[link] = None if j is None else j.child
+                break
+            path.append(link)
+            link = j.parent
+        for k in path:
+            bodies[k] = bodies[link]
+        return bodies[link]
+
     lines = [printable(tree.root, limit=120) + ("   (base, frame 0)" if robot is not None and base in (None, tree.root)
                                                  else "")]
     stack = [(j, 1, "", k == len(tree.children(tree.root)) - 1) for k, j in
@@ -105,7 +121,12 @@ def urdf_tree_lines(tree, robot=None, base=None) -> list[str]:
         if joint.name in chain:
             marks.append(f"◀ q{chain[joint.name]}")
         elif joint.type != "fixed" and robot is not None:
-            marks.append("fixed to the world (above the base)" if joint.name in above else "held at 0")
+            if joint.name in above:
+                marks.append("fixed to the world (above the base)")
+            else:
+                body = body_of(joint.parent)
+                marks.append("held at 0, " + ("fixed to the world with the base" if body is None
+                                              else f"merged into {printable(body, limit=120)}"))
         if joint.mimic:
             marks.append(f"mimics {printable(joint.mimic, limit=80)}")
         if robot is not None and joint.child == base and base != tree.root:
