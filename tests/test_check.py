@@ -51,8 +51,7 @@ def test_the_output_says_why_the_symbolic_part_is_skipped(tmp_path):
 def test_skip_reasons():
     assert symbolic_skip_reason(krondyn.derive(krondyn.load("paper-3link"))) is None
     assert symbolic_skip_reason(krondyn.derive(krondyn.load("paper-3link"), numeric=True)).startswith("floating")
-    with pytest.warns(krondyn.PhysicalWarning):
-        puma = krondyn.load("puma560")
+    puma = krondyn.load("puma560")          # its documented quirks do not warn (test_cli_options)
     assert symbolic_skip_reason(krondyn.derive(puma)).startswith("n = 6 > 4")
 
 
