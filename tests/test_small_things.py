@@ -63,6 +63,8 @@ def test_mujoco_warnings_do_not_write_a_log_into_the_working_directory(tmp_path,
     assert not (ROOT / "MUJOCO_LOG.TXT").exists()
     assert "MUJOCO_LOG.TXT" in (ROOT / ".gitignore").read_text().split()
     monkeypatch.chdir(tmp_path)
+    import conftest
+    conftest._route_mujoco_warnings()               # an in-process CLI test may have set the CLI's handler
     # the URDF krondyn convert writes for a prismatic joint without limits (lower = upper = 0)
     with pytest.warns(RuntimeWarning, match="MuJoCo: joint 'joint3' has equal lower and upper limits"):
         mujoco.MjModel.from_xml_string(_EQUAL_LIMITS)              # the test session's handler (conftest)
@@ -71,7 +73,6 @@ def test_mujoco_warnings_do_not_write_a_log_into_the_working_directory(tmp_path,
     try:
         mujoco.MjModel.from_xml_string(_EQUAL_LIMITS)
     finally:
-        import conftest
         conftest._route_mujoco_warnings()
     assert said == ["joint 'joint3' has equal lower and upper limits, limit ignored"]
     assert list(tmp_path.iterdir()) == []
