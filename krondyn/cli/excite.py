@@ -43,6 +43,9 @@ def run(args):
         raise KrondynError(f"--harmonics: must be at least 1, got {args.harmonics}")
     if args.random < 1:
         raise KrondynError(f"--random: must be at least 1, got {args.random}")
+    if args.plot:
+        from ..viz.optional import require_matplotlib
+        require_matplotlib("--plot")
     from ..io.files import check_output
     check_output(args.output, "--output")
     if args.plot:
