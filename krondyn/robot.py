@@ -24,7 +24,8 @@ from functools import cached_property
 import symengine as se
 
 __all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
-           "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "parameter_name", "split_name"]
+           "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "SIGMOID_FIELD",
+           "parameter_name", "split_name"]
 
 # --- One naming scheme for per-link parameters (docs/conventions.md) ------------------------
 # The quantity, the link number, then the axes: m1, c1x, I1xx, h2y, IO3xz, Jm4. The same names
@@ -41,6 +42,9 @@ STANDARD_FIELDS = (("m", ""), ("h", "x"), ("h", "y"), ("h", "z"), ("IO", "xx"), 
                    ("IO", "xy"), ("IO", "xz"), ("IO", "yz"))
 #: The motor-side actuator parameters of link i: rotor inertia, viscous, Coulomb Tc⁺ and Tc⁻.
 ACTUATOR_FIELDS = (("Jm", ""), ("B", ""), ("Tcp", ""), ("Tcn", ""))
+#: The joint-side sigmoid friction amplitude φ1 of link i (the regressor's parameter where the
+#: actuator has a sigmoid friction; φ2, φ3 stay as given, :class:`Actuator`).
+SIGMOID_FIELD = ("Fs", "")
 
 
 def parameter_name(quantity: str, i: int, axes: str = "") -> str:
@@ -116,14 +120,23 @@ class Inertial:
 
 @dataclass(frozen=True)
 class Actuator:
-    """A geared motor, given at the motor side as in Corke's toolbox.
+    r"""A geared motor, given at the motor side as in Corke's toolbox, and optionally a
+    joint-side sigmoid friction (Gaz et al. 2019).
 
-    Joint-side effects: G² Jm on M's diagonal; friction G² B q̇ + |G| Tc±.
+    Joint-side effects: G² Jm on M's diagonal; friction G² B q̇ + |G| Tc± and, with
+    ``sigmoid = (φ1, φ2, φ3)`` (joint side, not scaled by G: N·m or N, s/rad, rad/s),
+
+    .. math::
+       \tau_s = \frac{\varphi_1}{1 + e^{-\varphi_2(\dot q + \varphi_3)}} - \frac{\varphi_1}{1 + e^{-\varphi_2\varphi_3}}
+               = \frac{\varphi_1}{2}\Big(\tanh\frac{\varphi_2(\dot q + \varphi_3)}{2} - \tanh\frac{\varphi_2\varphi_3}{2}\Big)
+
+    (zero at rest; the tanh form, which every backend evaluates, cannot overflow).
     """
     gear_ratio: Expr
     rotor_inertia: Expr
     viscous: Expr
     coulomb: tuple[Expr, Expr]  # (Tc+, Tc-)
+    sigmoid: tuple[Expr, Expr, Expr] | None = None   # (φ1, φ2, φ3), joint side
 
 
 @dataclass(frozen=True)
@@ -215,7 +228,7 @@ class Robot:
             yield from link.inertial.inertia
             if link.actuator is not None:
                 a = link.actuator
-                yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb)
+                yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb, *(a.sigmoid or ()))
         for row in self.tool:
             yield from row
 
@@ -245,6 +258,8 @@ class Robot:
                 for key, e in (("gear_ratio", a.gear_ratio), ("rotor_inertia", a.rotor_inertia),
                                ("viscous", a.viscous), ("coulomb", a.coulomb[0]), ("coulomb", a.coulomb[1])):
                     yield f"{where}.actuator.{key}", e
+                for e in a.sigmoid or ():
+                    yield f"{where}.actuator.sigmoid", e
         for row in self.tool:
             for e in row:
                 yield "tool", e
@@ -285,7 +300,9 @@ class Robot:
                                [str(e) for e in link.inertial.inertia],
                                None if link.actuator is None else
                                [str(link.actuator.gear_ratio), str(link.actuator.rotor_inertia),
-                                str(link.actuator.viscous), [str(c) for c in link.actuator.coulomb]])))
+                                str(link.actuator.viscous), [str(c) for c in link.actuator.coulomb]]
+                               + ([] if link.actuator is None or link.actuator.sigmoid is None else
+                                  [[str(c) for c in link.actuator.sigmoid]]))))
         if self.tool != IDENTITY:
             parts.append(f"tool={[[str(e) for e in row] for row in self.tool]}")
         return "\n".join(parts)
@@ -373,7 +390,8 @@ def map_expressions(robot: Robot, f, *, transform=None, parameters=None) -> Robo
                             tuple(map(f, link.inertial.inertia)))
         act = link.actuator
         if act is not None:
-            act = Actuator(f(act.gear_ratio), f(act.rotor_inertia), f(act.viscous), tuple(map(f, act.coulomb)))
+            act = Actuator(f(act.gear_ratio), f(act.rotor_inertia), f(act.viscous), tuple(map(f, act.coulomb)),
+                           None if act.sigmoid is None else tuple(map(f, act.sigmoid)))
         dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
         links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
                              inertial=inertial, actuator=act, dh=dh))

@@ -55,7 +55,9 @@ def _header_lines(robot: Robot, prepared, version: str, lang: str, has_friction:
         "  g: gravity vector (eq. 45)",
     ]
     if has_friction:
-        lines.append("  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest")
+        lines += ["  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,",
+                  "    + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction",
+                  "    phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow"]
     lines += ["", "Joint order and units (SI):"] + ["  " + u for u in _units(robot)]
     if prepared.free:
         lines += ["", f"p: runtime parameters, {len(prepared.free)} values in this order:",
@@ -224,10 +226,12 @@ def _c(programs, n, m, ident, header, has_friction):
     ]
     if has_friction:
         c += [
-            f"    double fr[{3 * n}];",
+            f"    double fr[{6 * n}];",
             f"    kd_friction({Pa}, fr);",
             f"    for (int i = 0; i < {n}; i++)",
-            f"        tau[i] += fr[i] * qd[i] + (qd[i] > 0 ? fr[{n} + i] : (qd[i] < 0 ? fr[{2 * n} + i] : 0.0));",
+            f"        tau[i] += fr[i] * qd[i] + (qd[i] > 0 ? fr[{n} + i] : (qd[i] < 0 ? fr[{2 * n} + i] : 0.0))",
+            f"                  + 0.5 * fr[{3 * n} + i] * (tanh(0.5 * fr[{4 * n} + i] * (qd[i] + fr[{5 * n} + i]))",
+            f"                                           - tanh(0.5 * fr[{4 * n} + i] * fr[{5 * n} + i]));",
         ]
     c += ["}", ""]
     return {f"{ident}.h": "\n".join(h), f"{ident}.c": "\n".join(c)}
@@ -247,7 +251,7 @@ def _python(programs, n, m, ident, header, has_friction):
             f"tau(q, qd, qdd{P}) -> list of {n}"]
     doc = header + ["  " + s for s in sigs]
     lines = ['"""' + doc[0]] + doc[1:] + ['"""',
-             "from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log",
+             "from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log, tanh as _tanh",
              "", f"N = {n}", f"NP = {m}", "", ""]
     for k, args in (("kin", ("q", "p")), ("g", ("q", "p")), ("M", ("k", "p")), ("C", ("k", "qd", "p")),
                     ("tau", ("k", "qd", "qdd", "p")), ("friction", ("p",))):
@@ -278,7 +282,8 @@ def _python(programs, n, m, ident, header, has_friction):
             f"    fr = _friction({Pa})",
             f"    for i in range({n}):",
             f"        c = fr[{n} + i] if qd[i] > 0 else (fr[{2 * n} + i] if qd[i] < 0 else 0.0)",
-            "        t[i] += fr[i] * qd[i] + c",
+            f"        a, o = 0.5 * fr[{4 * n} + i], fr[{5 * n} + i]",
+            f"        t[i] += fr[i] * qd[i] + c + 0.5 * fr[{3 * n} + i] * (_tanh(a * (qd[i] + o)) - _tanh(a * o))",
         ]
     lines += ["    return t", ""]
     return {f"{ident}.py": "\n".join(lines)}
@@ -337,7 +342,9 @@ def _octave(programs, n, m, ident, header, has_friction):
     if has_friction:
         tbody += [f"  fr = kd_friction({pa});", "  qd = qd(:);",
                   f"  coul = fr({n + 1}:{2 * n}) .* (qd > 0) + fr({2 * n + 1}:{3 * n}) .* (qd < 0);",
-                  f"  tau = tau + fr(1:{n}) .* qd + coul;"]
+                  f"  a = 0.5 * fr({4 * n + 1}:{5 * n}); o = fr({5 * n + 1}:{6 * n});",
+                  f"  sig = 0.5 * fr({3 * n + 1}:{4 * n}) .* (tanh(a .* (qd + o)) - tanh(a .* o));",
+                  f"  tau = tau + fr(1:{n}) .* qd + coul + sig;"]
         locs.append(local("friction", ("p",)))
     file(f"{ident}_tau", f"tau = {ident}_tau(q, qd, qdd{P})",
          f"tau = {ident}_tau(q, qd, qdd{P}): inverse dynamics, {n}x1", tbody, locs)
@@ -382,6 +389,8 @@ def _julia(programs, n, m, ident, header, has_friction):
     if has_friction:
         lines += [f"    fr = _kd_friction({pa})", f"    for i in 1:{n}",
                   f"        c = qd[i] > 0 ? fr[{n} + i] : (qd[i] < 0 ? fr[{2 * n} + i] : 0.0)",
-                  "        t[i] += fr[i] * qd[i] + c", "    end"]
+                  f"        a, o = 0.5 * fr[{4 * n} + i], fr[{5 * n} + i]",
+                  f"        t[i] += fr[i] * qd[i] + c + 0.5 * fr[{3 * n} + i] * (tanh(a * (qd[i] + o)) - tanh(a * o))",
+                  "    end"]
     lines += ["    return t", "end", "", "end # module", ""]
     return {f"{ident}.jl": "\n".join(lines)}

@@ -227,12 +227,27 @@ class NumpyKernel:
         return p, self._friction_constants(p)
 
     def _friction_constants(self, p):
-        return np.asarray(self._m.friction_1(list(p)), dtype=float).reshape(3, self.n)
+        return np.asarray(self._m.friction_1(list(p)), dtype=float).reshape(6, self.n)
 
     @staticmethod
     def _friction(fr, qd):
+        """G²B q̇ + |G|Tc± + φ1/2 (tanh(φ2 (q̇ + φ3)/2) − tanh(φ2 φ3/2)) (the sigmoid of Gaz et al.
+        in a form that cannot overflow); rows of *fr* as ``spatial.FRICTION_ROWS``."""
         coul = np.where(qd > 0, fr[1], np.where(qd < 0, fr[2], 0.0))
-        return fr[0] * qd + coul
+        out = fr[0] * qd + coul
+        if fr[3].any():
+            a = 0.5 * fr[4]
+            out = out + 0.5 * fr[3] * (np.tanh(a * (qd + fr[5])) - np.tanh(a * fr[5]))
+        return out
+
+    @staticmethod
+    def _friction_dqd(fr, qd):
+        """∂τ_f,i/∂q̇_i: G²B + φ1 φ2/4 (1 − tanh²(φ2 (q̇ + φ3)/2)) (the Coulomb term's is 0)."""
+        out = np.broadcast_to(fr[0], qd.shape)
+        if fr[3].any():
+            t = np.tanh(0.5 * fr[4] * (qd + fr[5]))
+            out = out + 0.25 * fr[3] * (fr[4] * ((1.0 - t) * (1.0 + t)))
+        return out
 
     # ---- evaluation helpers: single state (lists of floats) / batch ((size, N) arrays)
     def _kin1(self, q, p):
@@ -477,7 +492,7 @@ class NumpyExtraKernel(NumpyKernel):
         dq = d[:, :n * n].reshape(-1, n, n)
         dqd = d[:, n * n:].reshape(-1, n, n).copy()
         if fr.any():
-            dqd[:, np.arange(n), np.arange(n)] += fr[0]
+            dqd[:, np.arange(n), np.arange(n)] += self._friction_dqd(fr, QD)
         return dq, dqd
 
     def tau_derivatives(self, q, qd, qdd, *, params=None):

@@ -89,7 +89,7 @@ def _outside_inertial_symbols(robot: Robot) -> set[str]:
             add(e)
         if link.actuator is not None:
             a = link.actuator
-            for e in (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb):
+            for e in (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb, *(a.sigmoid or ())):
                 add(e)
     return names
 

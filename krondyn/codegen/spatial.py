@@ -459,15 +459,24 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True,
 
 
 def friction_exprs(robot: Robot, f):
-    """The joint-side friction constants (as in :mod:`krondyn.symbolic.dynamics`):
-    viscous G²B, Coulomb |G|Tc+ and |G|Tc− per joint (0 without an actuator)."""
-    visc, cpos, cneg = [], [], []
+    """The joint-side friction constants (as in :mod:`krondyn.symbolic.dynamics`), six rows
+    of n: viscous G²B, Coulomb |G|Tc+ and |G|Tc−, the sigmoid's φ1, φ2, φ3 per joint (0
+    without an actuator or a sigmoid). Every backend evaluates from them
+    τ_f = G²B q̇ + |G|Tc± + φ1/2 (tanh(φ2 (q̇ + φ3)/2) − tanh(φ2 φ3/2)) (``FRICTION_ROWS``)."""
+    zero = se.Integer(0)
+    rows = [[] for _ in FRICTION_ROWS]
     for link in robot.links:
         a = link.actuator
         if a is None:
-            visc.append(se.Integer(0)), cpos.append(se.Integer(0)), cneg.append(se.Integer(0))
+            vals = [zero] * 6
         else:
-            visc.append(f(a.gear_ratio ** 2 * a.viscous))
-            cpos.append(f(se.Abs(a.gear_ratio) * a.coulomb[0]))
-            cneg.append(f(se.Abs(a.gear_ratio) * a.coulomb[1]))
-    return [("viscous", visc), ("coulomb_pos", cpos), ("coulomb_neg", cneg)]
+            sig = a.sigmoid if a.sigmoid is not None else (zero, zero, zero)
+            vals = [f(a.gear_ratio ** 2 * a.viscous), f(se.Abs(a.gear_ratio) * a.coulomb[0]),
+                    f(se.Abs(a.gear_ratio) * a.coulomb[1]), *(f(e) for e in sig)]
+        for row, v in zip(rows, vals):
+            row.append(v)
+    return list(zip(FRICTION_ROWS, rows))
+
+
+#: The rows of the friction constants, each n long, in the order the backends read them.
+FRICTION_ROWS = ("viscous", "coulomb_pos", "coulomb_neg", "sigmoid_phi1", "sigmoid_phi2", "sigmoid_phi3")

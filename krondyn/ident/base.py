@@ -148,9 +148,9 @@ def base_parameters(reg: Regressor, *, samples: int = 300, seed: int = 0, rtol: 
 def preference_order(reg: Regressor) -> list[int]:
     """The order in which columns are offered to the base set: links 1..n, and within a link
     the inertia entries (xx yy zz xy xz yz), the first moments (x y z), the mass, then the
-    motor parameters (Jm B Tc⁺ Tc⁻). Earlier parameters absorb later ones they are combined
+    motor parameters (Jm B Tc⁺ Tc⁻, the sigmoid's Fs). Earlier parameters absorb later ones they are combined
     with, as in the classical regrouping (e.g. ZZ1R = ZZ1 + Ia1 + …)."""
-    rank = {"IO": 0, "h": 1, "m": 2, "Jm": 3, "B": 3, "Tcp": 3, "Tcn": 3}
+    rank = {"IO": 0, "h": 1, "m": 2, "Jm": 3, "B": 3, "Tcp": 3, "Tcn": 3, "Fs": 3}
     order = []
     for i in range(reg.n):
         idx = [k for k in range(reg.p) if reg.link_of[k] == i]

@@ -466,7 +466,7 @@ def link_lmi(theta10, constraint: str = "pd") -> np.ndarray:
 def _generic_prior(reg: Regressor):
     """θ0 and the typical magnitudes of each parameter (m 1 kg, h 0.1 kg m, I 0.01 kg m², motors)."""
     from ..robot import split_name
-    typical = {"m": 1.0, "h": 0.1, "Jm": 1e-4, "B": 1e-3, "Tcp": 0.1, "Tcn": 0.1}
+    typical = {"m": 1.0, "h": 0.1, "Jm": 1e-4, "B": 1e-3, "Tcp": 0.1, "Tcn": 0.1, "Fs": 0.1}
     theta0 = np.zeros(reg.p)
     scale = np.empty(reg.p)
     for k, name in enumerate(reg.names):

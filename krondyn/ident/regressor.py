@@ -8,7 +8,8 @@ Standard parameters of link i (frame i, in this order)
     the **origin of link frame i** (axes of frame i), entries
     ``IO{i}xx IO{i}yy IO{i}zz IO{i}xy IO{i}xz IO{i}yz`` (I_O = I_C + m S(r_C)ᵀS(r_C), parallel
     axes; the names follow :data:`krondyn.robot.STANDARD_FIELDS`); then, where the link has an actuator, the motor-side ``Jm{i} B{i} Tcp{i} Tcn{i}``
-    (rotor inertia, viscous friction, Coulomb friction Tc⁺ and Tc⁻).
+    (rotor inertia, viscous friction, Coulomb friction Tc⁺ and Tc⁻); then, where the actuator
+    has a sigmoid friction (φ1, φ2, φ3), its amplitude ``Fs{i}`` = φ1 (joint side).
 
 Kinetic and potential energy, linear in θ
     With p_O, R the origin and rotation of frame i, ω_i its angular velocity in frame i,
@@ -32,7 +33,9 @@ Kinetic and potential energy, linear in θ
     :math:`\mathbf U_k = \tfrac{\partial\mathbf M_k}{\partial\mathbf q}(\mathbf 1_n\otimes\dot{\mathbf q})`,
     :math:`\mathbf V_k = \tfrac{\partial\mathbf M_k}{\partial\mathbf q}(\dot{\mathbf q}\otimes\mathbf 1_n)` (eq. 53),
     g_k = (∂P_k/∂q)ᵀ (eq. 45). Friction columns: B: G² q̇_i; Tc⁺: |G| [q̇_i > 0]; Tc⁻: |G| [q̇_i < 0]
-    (zero at rest).
+    (zero at rest); Fs: σ(q̇_i) = 1/(1 + e^(−φ2(q̇_i+φ3))) − 1/(1 + e^(−φ2φ3)), evaluated as
+    (tanh(φ2(q̇_i+φ3)/2) − tanh(φ2φ3/2))/2. The sigmoid is linear in φ1 only: φ2 and φ3 are the
+    robot file's values (they must be numbers), and identification estimates φ1 given them.
 
 Numerics
     SymEngine derives the link kinematics R, J_O, J_R and their ∂/∂q (Definition 2) with the
@@ -65,7 +68,7 @@ import symengine as se
 from ..errors import KrondynError, StateError
 from ..symbolic.kinematics import kinematics, skew
 from ..symbolic.matcalc import column, matrix_derivative
-from ..robot import ACTUATOR_FIELDS, STANDARD_FIELDS, Robot, parameter_name, substitute
+from ..robot import ACTUATOR_FIELDS, SIGMOID_FIELD, STANDARD_FIELDS, Robot, parameter_name, substitute
 
 __all__ = ["Regressor", "regressor", "linear_dynamics", "parameter_names",
            "standard_parameters", "standard_from_inertial", "inertial_from_standard"]
@@ -89,6 +92,8 @@ def parameter_names(robot: Robot) -> tuple[str, ...]:
         names += [parameter_name(q, i, a) for q, a in STANDARD_FIELDS]
         if link.actuator is not None:
             names += [parameter_name(q, i, a) for q, a in ACTUATOR_FIELDS]
+            if link.actuator.sigmoid is not None:
+                names.append(parameter_name(SIGMOID_FIELD[0], i, SIGMOID_FIELD[1]))
     return tuple(names)
 
 
@@ -167,6 +172,8 @@ def standard_parameters(robot: Robot) -> np.ndarray:
         a = link.actuator
         if a is not None:
             out += [_value(e, values) for e in (a.rotor_inertia, a.viscous, *a.coulomb)]
+            if a.sigmoid is not None:
+                out.append(_value(a.sigmoid[0], values))
     return np.array(out, dtype=float)
 
 
@@ -180,6 +187,8 @@ def _geometry_symbols(robot: Robot) -> set[str]:
             names.update(str(s) for s in e.free_symbols)
         if link.actuator is not None:
             names.update(str(s) for s in link.actuator.gear_ratio.free_symbols)
+            for e in (link.actuator.sigmoid or ())[1:]:          # φ2, φ3: not linear
+                names.update(str(s) for s in e.free_symbols)
     return names
 
 
@@ -221,7 +230,7 @@ def linear_dynamics(robot: Robot):
         P = P - (g0.T * (pO * m + R * h))[0, 0]
         if link.actuator is not None:
             M[i, i] = M[i, i] + link.actuator.gear_ratio ** 2 * theta[k]
-            k += 4
+            k += 4 + (link.actuator.sigmoid is not None)
     return M, P, theta
 
 
@@ -264,6 +273,8 @@ class Regressor:
     link_of: tuple[int, ...]
     gear_ratios: tuple[float | None, ...]
     gravity: tuple[float, float, float]
+    #: (φ2, φ3) of each link's sigmoid friction, None where it has none
+    sigmoids: tuple[tuple[float, float] | None, ...]
     _kin: object = field(repr=False, compare=False)
 
     @property
@@ -388,6 +399,11 @@ class Regressor:
                 act[:, i, 2] = abs(G) * (qd[:, i] > 0)
                 act[:, i, 3] = abs(G) * (qd[:, i] < 0)
                 cols.append(act)
+            if self.sigmoids[i] is not None:
+                p2, p3 = self.sigmoids[i]
+                sig = np.zeros((N, n, 1))
+                sig[:, i, 0] = 0.5 * (np.tanh(0.5 * p2 * (qd[:, i] + p3)) - np.tanh(0.5 * p2 * p3))
+                cols.append(sig)
         return np.concatenate(cols, axis=2)
 
 
@@ -433,7 +449,7 @@ def regressor(robot: Robot) -> Regressor:
     missing = sorted(s for s in needed if s not in values)
     if missing:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing(missing)} "
-                           "(the regressor needs numeric geometry, gravity and gear ratios)")
+                           "(the regressor needs numeric geometry, gravity, gear ratios and sigmoid phi2, phi3)")
     folded = substitute(robot)
     kin = kinematics(folded)
     n, q = folded.n, folded.q
@@ -447,9 +463,11 @@ def regressor(robot: Robot) -> Regressor:
     fun = se.Lambdify(list(q), flat, cse=True)
     gears = tuple(None if link.actuator is None else float(link.actuator.gear_ratio) for link in folded.links)
     names = parameter_names(robot)
+    sigmoids = tuple(None if link.actuator is None or link.actuator.sigmoid is None else
+                     (float(link.actuator.sigmoid[1]), float(link.actuator.sigmoid[2])) for link in folded.links)
     link_of = []
     for i, link in enumerate(robot.links):
-        link_of += [i] * (10 if link.actuator is None else 14)
+        link_of += [i] * (10 if link.actuator is None else 14 + (link.actuator.sigmoid is not None))
     return Regressor(robot=robot, names=names, theta=tuple(float(x) for x in standard_parameters(robot)),
-                     link_of=tuple(link_of), gear_ratios=gears,
+                     link_of=tuple(link_of), gear_ratios=gears, sigmoids=sigmoids,
                      gravity=tuple(float(e) for e in folded.gravity), _kin=fun)

@@ -407,6 +407,8 @@ def robot_to_mapping(robot: Robot) -> dict:
             a = link.actuator
             item["actuator"] = {"gear_ratio": _text(a.gear_ratio), "rotor_inertia": _text(a.rotor_inertia),
                                 "viscous": _text(a.viscous), "coulomb": [_text(c) for c in a.coulomb]}
+            if a.sigmoid is not None:
+                item["actuator"]["sigmoid"] = [_text(c) for c in a.sigmoid]
         if link.limits is not None:
             lim = link.limits
             limits = {}

@@ -16,7 +16,8 @@ The schema (see ``docs/robot-file.md``)::
         mass: m1
         com: [0, l0 - r0, 0]
         inertia: [I1xx, I1yy, I1zz] # or [xx, yy, zz, xy, xz, yz] or a 3×3 list
-        actuator: {gear_ratio: G, rotor_inertia: Jm, viscous: B, coulomb: [Tc+, Tc-]}
+        actuator: {gear_ratio: G, rotor_inertia: Jm, viscous: B, coulomb: [Tc+, Tc-],
+                   sigmoid: [phi1, phi2, phi3]}   # sigmoid: joint-side friction (Gaz et al. 2019)
         limits: {position: [-pi, pi], velocity: 2, acceleration: 10}   # optional, numbers
       - joint: revolute             # or a general joint, as URDF has it:
         origin: {xyz: [0, 0, 0.3], rpy: [0, 0, 0]}
@@ -51,7 +52,7 @@ _TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "
 _DH_KEYS = {"theta", "d", "a", "alpha"}
 _LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis", "limits"} | _DH_KEYS
 _LIMIT_KEYS = {"position", "velocity", "acceleration"}
-_ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb"}
+_ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb", "sigmoid"}
 #: largest robot file read (bytes); a 256-link file is about 30 kB
 MAX_BYTES = 1_000_000
 #: most YAML nodes (scalars, lists, mappings) composed; a 256-link file has about 6000
@@ -365,7 +366,10 @@ def _actuator(source, field, value) -> Actuator:
     if not isinstance(coulomb, list):
         coulomb = [coulomb, -coulomb] if isinstance(coulomb, (int, float)) and not isinstance(coulomb, bool) else coulomb
     tc = _vector(source, f"{field}.coulomb", coulomb, 2)
-    return Actuator(gear_ratio=gear, rotor_inertia=jm, viscous=visc, coulomb=tc)
+    sigmoid = None
+    if "sigmoid" in value:
+        sigmoid = _vector(source, f"{field}.sigmoid", value["sigmoid"], 3)
+    return Actuator(gear_ratio=gear, rotor_inertia=jm, viscous=visc, coulomb=tc, sigmoid=sigmoid)
 
 
 def _numeric(expr: se.Basic, values: dict[str, float], source: str = "<robot>", field: str = "") -> float | None:
@@ -467,6 +471,16 @@ def _check_actuator(source: str, field: str, act: Actuator, values: dict[str, fl
     if tc_neg is not None and tc_neg > 0:
         raise RobotFileError(source, f"{field}.coulomb[1]",
                              f"Tc- = {tc_neg:g} > 0: Coulomb friction for qd < 0 must be <= 0 ([Tc+, Tc-])")
+    if act.sigmoid is not None:
+        # phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)) has the sign of qd (it dissipates)
+        # exactly when phi1 phi2 >= 0; both >= 0 as published
+        for k, what in ((0, "phi1 (the amplitude)"), (1, "phi2 (the slope)")):
+            x = _numeric(act.sigmoid[k], values, source, f"{field}.sigmoid[{k}]")
+            if x is not None and x < 0:
+                raise RobotFileError(source, f"{field}.sigmoid[{k}]",
+                                     f"{what} = {x:g} < 0: sigmoid friction [phi1, phi2, phi3] needs phi1 >= 0 "
+                                     "and phi2 >= 0 (it would add energy)")
+        _numeric(act.sigmoid[2], values, source, f"{field}.sigmoid[2]")
 
 
 def check_inertial(source: str, field: str, inertial: Inertial, values: dict[str, float], *,

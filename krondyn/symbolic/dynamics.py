@@ -15,7 +15,10 @@ r"""The dynamic model τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (paper §4, eqs 28–
   reflected rotor inertia G² Jm is added to M's diagonal, and ``viscous`` (G² B)
   and ``coulomb`` (|G| Tc+, |G| Tc−) give the joint-side friction
   τ_f = G² B q̇ + |G| Tc± (Tc+ for q̇ > 0, Tc− for q̇ < 0, zero at rest),
-  kept apart from C q̇ (see ``docs/conventions.md``).
+  kept apart from C q̇ (see ``docs/conventions.md``); ``sigmoid`` (φ1, φ2, φ3, joint side)
+  adds the sigmoid friction of Gaz et al. (2019),
+  τ_s = φ1/(1 + e^(−φ2(q̇+φ3))) − φ1/(1 + e^(−φ2φ3)) = φ1/2 (tanh(φ2(q̇+φ3)/2) − tanh(φ2φ3/2)),
+  and :meth:`Dynamics.friction` gives the whole τ_f(q̇) as expressions.
 
 (52) and the Christoffel matrix are the same matrix, entry by entry:
 :math:`U_{ij} = \sum_k \partial_k M_{ij}\dot q_k`, :math:`V_{ij} = \sum_k \partial_j M_{ik}\dot q_k`,
@@ -53,6 +56,19 @@ class Dynamics:
     K: se.Basic            # (27)
     viscous: Matrix        # n×1, G² B per joint (0 without actuator)
     coulomb: Matrix        # n×2, |G| Tc+, |G| Tc- per joint
+    sigmoid: Matrix        # n×3, φ1, φ2, φ3 per joint (joint side; 0 without a sigmoid friction)
+
+    def friction(self) -> Matrix:
+        r"""The joint friction τ_f(q̇), n×1, as expressions in ``qd1..qdn``:
+        :math:`G^2 B\dot q + |G| T_c^\pm + \tfrac{\varphi_1}2(\tanh\tfrac{\varphi_2(\dot q+\varphi_3)}2 - \tanh\tfrac{\varphi_2\varphi_3}2)`,
+        the Coulomb term as Piecewise (Tc+ for q̇ > 0, Tc− for q̇ < 0, 0 at rest)."""
+        out = se.zeros(self.robot.n, 1)
+        for i, w in enumerate(self.robot.qd):
+            coul = se.Piecewise((self.coulomb[i, 0], w > 0), (self.coulomb[i, 1], w < 0), (se.Integer(0), True))
+            p1, p2, p3 = (self.sigmoid[i, k] for k in range(3))
+            sig = p1 / 2 * (se.tanh(p2 * (w + p3) / 2) - se.tanh(p2 * p3 / 2))
+            out[i, 0] = self.viscous[i, 0] * w + coul + sig
+        return Matrix(out)
 
 
 def inertia_matrix(kin: Kinematics, *, mirror: bool = True) -> se.DenseMatrix:
@@ -107,12 +123,15 @@ def dynamics(kin: Kinematics) -> Dynamics:
         P = P - link.inertial.mass * (g0.T * se.DenseMatrix(kin.p_C0_i[i]))[0, 0]   # (17)
     g = column([P.diff(qk) for qk in q])                            # (45)
     K = (qdv.T * M * qdv)[0, 0] / 2                                 # (27)
-    viscous, coulomb = se.zeros(n, 1), se.zeros(n, 2)
+    viscous, coulomb, sigmoid = se.zeros(n, 1), se.zeros(n, 2), se.zeros(n, 3)
     for i, link in enumerate(robot.links):
         a = link.actuator
         if a is not None:
             viscous[i, 0] = a.gear_ratio**2 * a.viscous
             coulomb[i, 0] = se.Abs(a.gear_ratio) * a.coulomb[0]
             coulomb[i, 1] = se.Abs(a.gear_ratio) * a.coulomb[1]
+            for k, e in enumerate(a.sigmoid or ()):
+                sigmoid[i, k] = e
     return Dynamics(robot, kin, Matrix(M), Matrix(dM), Matrix(U), Matrix(V), Matrix(C),
-                    Matrix(Cc), Matrix(Cf), Matrix(g), P, K, Matrix(viscous), Matrix(coulomb))
+                    Matrix(Cc), Matrix(Cf), Matrix(g), P, K, Matrix(viscous), Matrix(coulomb),
+                    Matrix(sigmoid))

@@ -84,8 +84,7 @@ static void one_jdot(const double *const *in, double *const *out, const Job *j)
     }
 }
 
-/* dtau_dq, dtau_dqd (+ the viscous friction G^2 B on dtau_dqd's diagonal; the Coulomb term is
-   piecewise constant in qd: its derivative, 0, is taken at qd = 0 too) */
+/* dtau_dq, dtau_dqd (+ the friction's derivative on dtau_dqd's diagonal, friction_dqd) */
 static void dtau_one(const double *k, const double *qd, const double *qdd, const Job *j, double *dq, double *dqd)
 {
     double buf[2 * KD_N * KD_N];
@@ -93,7 +92,7 @@ static void dtau_one(const double *k, const double *qd, const double *qdd, const
     memcpy(dq, buf, KD_N * KD_N * sizeof(double));
     memcpy(dqd, buf + KD_N * KD_N, KD_N * KD_N * sizeof(double));
     if (j->fric)
-        for (int i = 0; i < KD_N; i++) dqd[i * KD_N + i] += j->fr[i];
+        for (int i = 0; i < KD_N; i++) dqd[i * KD_N + i] += friction_dqd(j->fr, qd, i);
 }
 
 static void one_dtau(const double *const *in, double *const *out, const Job *j)
@@ -114,7 +113,7 @@ static void blk_dtau(const double *const *in, double *const *out, const Job *j)
         double *a = out[0] + l * KD_N * KD_N, *b = out[1] + l * KD_N * KD_N;
         for (int i = 0; i < KD_N * KD_N; i++) { a[i] = d[i][l]; b[i] = d[KD_N * KD_N + i][l]; }
         if (j->fric)
-            for (int i = 0; i < KD_N; i++) b[i * KD_N + i] += j->fr[i];
+            for (int i = 0; i < KD_N; i++) b[i * KD_N + i] += friction_dqd(j->fr, in[1] + l * KD_N, i);
     }
 }
 #endif
@@ -251,7 +250,7 @@ static PyObject *run_x(Kernel *self, const char *fn, PyObject *const *args, Py_s
     PyObject *slots[6];
     In in[3] = {{0}};
     PyArrayObject *out[3] = {0};
-    double pbuf[KD_NPA], frbuf[3 * KD_N];
+    double pbuf[KD_NPA], frbuf[KD_NFR];
     Job job;
     int ndim = 0, link = 0, threads = 1;
     npy_intp N = 0;

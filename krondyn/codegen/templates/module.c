@@ -144,7 +144,7 @@ static PyObject *run(Kernel *self, const char *fn, PyObject *const *args, Py_ssi
     PyObject *slots[5];
     In in[3] = {{0}};
     PyArrayObject *out[3] = {0};
-    double pbuf[KD_NPA], frbuf[3 * KD_N];
+    double pbuf[KD_NPA], frbuf[KD_NFR];
     Job job;
     int ndim = 0, threads = 1;
     npy_intp N = 0;
