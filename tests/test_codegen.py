@@ -325,8 +325,14 @@ def test_friction(compiled):
     q, qdd = np.full(6, 0.3), np.full(6, -0.2)
     M, C, g = model.MCg(q, qd)
     np.testing.assert_allclose(model.tau(q, qd, qdd), M @ qdd + C @ qd + g + expected, rtol=1e-12, atol=1e-12)
-    assert not compiled("panda")["c"].has_friction
-    assert np.all(compiled("panda")["c"].friction(qd[:6].tolist() + [1.0]) == 0)
+    # the panda's friction is the sigmoid of Gaz et al. (2019), Table I, joint side
+    panda = compiled("panda")["c"]
+    assert panda.has_friction
+    w = np.array(qd[:6].tolist() + [1.0])
+    phi = [[float(e) for e in link.actuator.sigmoid] for link in compiled("panda")["robot"].links]
+    expected = [p1 / (1 + np.exp(-p2 * (x + p3))) - p1 / (1 + np.exp(-p2 * p3)) for (p1, p2, p3), x in zip(phi, w)]
+    np.testing.assert_allclose(panda.friction(w), expected, rtol=1e-13)
+    assert np.all(panda.friction(np.zeros(7)) == 0)
 
 
 @pytest.mark.parametrize("backend", ["c", "numpy"])

@@ -10,6 +10,7 @@ import warnings
 
 import numpy as np
 import pytest
+import symengine as se
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -42,8 +43,9 @@ def check_with_pinocchio(robot, fast, states, rtol=1e-10):
         dq, dqd = fast.tau_derivatives(q, qd, qdd)
         pin.computeRNEADerivatives(model, data, q, qd, qdd)
         fr = fast.friction(qd)
-        # Pinocchio has no joint friction: add d(friction)/dqd = G^2 B (viscous; Coulomb is piecewise constant)
-        visc = np.diag(fast.friction(np.ones(n)) - fast.friction(np.zeros(n)) - _coulomb(fast, np.ones(n)))
+        # Pinocchio has no joint friction: add d(friction)/dqd (viscous G^2 B, the sigmoid's slope; Coulomb
+        # is piecewise constant), by hand from the description
+        visc = np.diag(friction_slope(robot, qd))
         m_scale = float(np.abs(fast.M(q)).max())
         floor_q = m_scale * (np.abs(qdd).max() + np.abs(qd).max() ** 2) + _g_scale(robot)
         floor_qd = m_scale * np.abs(qd).max()
@@ -61,10 +63,21 @@ def check_with_pinocchio(robot, fast, states, rtol=1e-10):
                      floor=float(np.abs(Minv).max()) * floor_qd)
 
 
-def _coulomb(fast, qd):
-    """The Coulomb part of friction(qd) for qd > 0 (friction(qd) − viscous·qd)."""
-    two = fast.friction(2 * qd) - fast.friction(qd)      # = viscous · qd
-    return fast.friction(qd) - two
+def friction_slope(robot, qd):
+    """∂τ_f,i/∂q̇_i from the robot's numbers: G²B + φ1 φ2 σ(1 − σ), σ = 1/(1 + e^(−φ2(q̇+φ3)))."""
+    values = robot.values
+    num = lambda e: float(e.subs({se.Symbol(k): v for k, v in values.items()})) if e.free_symbols else float(e)
+    out = np.zeros(robot.n)
+    for i, link in enumerate(robot.links):
+        a = link.actuator
+        if a is None:
+            continue
+        out[i] = num(a.gear_ratio) ** 2 * num(a.viscous)
+        if a.sigmoid is not None:
+            p1, p2, p3 = (num(e) for e in a.sigmoid)
+            s = 1 / (1 + np.exp(-p2 * (qd[i] + p3)))
+            out[i] += p1 * p2 * s * (1 - s)
+    return out
 
 
 def _g_scale(robot):
@@ -121,8 +134,8 @@ def test_analytic_program_equals_forward_mode_differentiation(name):
     f = _python_function(prog)
     fast = krondyn.compile(robot, quiet=True)
     n = robot.n
-    visc = np.diag(fast.friction(np.ones(n)) - fast.friction(np.zeros(n)) - _coulomb(fast, np.ones(n)))
     for q, qd, qdd in random_states(n, 4, seed=4):
+        visc = np.diag(friction_slope(robot, qd))
         out = np.array(f(q, qd, qdd))
         dq, dqd = fast.tau_derivatives(q, qd, qdd)
         assert_close(dq, out[:n * n].reshape(n, n), rtol=1e-12, floor=1.0)

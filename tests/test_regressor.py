@@ -84,7 +84,9 @@ class Reference:
                 continue
             G = num(a.gear_ratio, robot)
             self.gears.append(G)
-            self.friction_coeffs.append((G, num(a.viscous, robot), num(a.coulomb[0], robot), num(a.coulomb[1], robot)))
+            sig = None if a.sigmoid is None else tuple(num(e, robot) for e in a.sigmoid)
+            self.friction_coeffs.append((G, num(a.viscous, robot), num(a.coulomb[0], robot), num(a.coulomb[1], robot),
+                                         sig))
 
     def Y(self, q, qd, qdd):
         Yp = np.array(pin.computeJointTorqueRegressor(self.model, self.data, q, qd, qdd)).reshape(self.n, 10 * self.n)
@@ -95,6 +97,12 @@ class Reference:
                 act = np.zeros((self.n, 4))
                 act[i] = [G * G * qdd[i], G * G * qd[i], abs(G) * (qd[i] > 0), abs(G) * (qd[i] < 0)]
                 cols.append(act)
+                sig = self.friction_coeffs[sum(g is not None for g in self.gears[:i])][4]
+                if sig is not None:                     # the sigmoid's column: τ_s / φ1 (Gaz et al. 2019)
+                    _, p2, p3 = sig
+                    col = np.zeros((self.n, 1))
+                    col[i] = 1 / (1 + np.exp(-p2 * (qd[i] + p3))) - 1 / (1 + np.exp(-p2 * p3))
+                    cols.append(col)
         return np.hstack(cols)
 
     def friction(self, qd):
@@ -103,9 +111,12 @@ class Reference:
         for i, G in enumerate(self.gears):
             if G is None:
                 continue
-            _, B, tp, tn = self.friction_coeffs[k]
+            _, B, tp, tn, sig = self.friction_coeffs[k]
             k += 1
             out[i] = G * G * B * qd[i] + abs(G) * (tp if qd[i] > 0 else tn if qd[i] < 0 else 0.0)
+            if sig is not None:
+                p1, p2, p3 = sig
+                out[i] += p1 / (1 + np.exp(-p2 * (qd[i] + p3))) - p1 / (1 + np.exp(-p2 * p3))
         return out
 
     def tau(self, q, qd, qdd):

@@ -60,13 +60,14 @@ def pinocchio_agreement(robot, *, states: int, seed: int) -> tuple[str, bool]:
 
 def run(args):
     from ..errors import KrondynError
-    from ..symbolic.checks import check_model
+    from ..symbolic.checks import check_model, check_size
     from ..symbolic.model import derive
     from . import load_robot
 
     if args.states < 1:
         raise KrondynError("--states: must be at least 1")
     robot = load_robot(args)
+    check_size(robot)
     report = check_model(derive(robot), states=args.states, seed=args.seed, symbolic=not args.no_symbolic)
     line, failed = pinocchio_agreement(robot, states=args.states, seed=args.seed)
     for out in report.lines(extra=[line]):

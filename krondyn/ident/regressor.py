@@ -38,11 +38,24 @@ Kinetic and potential energy, linear in θ
     robot file's values (they must be numbers), and identification estimates φ1 given them.
 
 Numerics
-    SymEngine derives the link kinematics R, J_O, J_R and their ∂/∂q (Definition 2) with the
-    robot's numbers folded in, and ``Lambdify(cse=True)`` evaluates them; M_k, ∂M_k/∂q (by the
-    product rule, Theorem 1), g_k and the Kronecker products of (53) are then assembled with
-    NumPy for a whole batch of states. :func:`linear_dynamics` gives the same M(θ), P(θ)
-    symbolically.
+    Two ways to the same Y (``method=``; the default ``"auto"`` takes ``"symbolic"`` up to
+    :data:`AUTO_SYMBOLIC_JOINTS` joints, where it is quick, and ``"compiled"`` above):
+
+    * ``"compiled"``: τ is linear in θ, so each column is Y_k = ∂τ/∂θ_k, read off the
+      compiled model's τ (the spatial Newton–Euler program of :func:`krondyn.compile`, with the
+      inertial parameters as runtime inputs, ``free="inertial"``) at 1 + 10 n parameter points:
+      τ(0) (no link), m = 1 (the mass column), m = 1 with r_C = e_a and I_C = −m S(e_a)ᵀS(e_a)
+      (first moment h = e_a, I_O = 0; minus the mass column), and I_C = E (the entry's unit
+      tensor). The differences are exact up to round-off (the function is linear). Work and memory
+      grow as n² per state: a 14-joint chain takes seconds (``docs/security.md``).
+    * ``"symbolic"``: SymEngine derives the link kinematics R, J_O, J_R and their ∂/∂q
+      (Definition 2) with the robot's numbers folded in, and ``Lambdify(cse=True)`` evaluates them;
+      M_k, ∂M_k/∂q (by the product rule, Theorem 1), g_k and the Kronecker products of (53) are
+      then assembled with NumPy for a whole batch of states. The expressions grow quickly with the
+      chain, so it is refused above :data:`MAX_SYMBOLIC_JOINTS` joints.
+
+    The actuator columns (Jm, B, Tc±, Fs) are written out in both. :func:`linear_dynamics` gives
+    the same M(θ), P(θ) symbolically.
 
 Base parameters
     :meth:`Regressor.base_parameters` (the computation is in :mod:`krondyn.ident.base`).
@@ -75,6 +88,17 @@ __all__ = ["Regressor", "regressor", "linear_dynamics", "parameter_names",
 
 
 _CHUNK = 128  # states per NumPy batch (bounds the memory of ∂M_k/∂q)
+#: The symbolic regressor (``method="symbolic"``) is refused for longer chains: its expressions
+#: grow quickly with n (a 6-joint random chain takes ~10 s, 10 joints minutes).
+MAX_SYMBOLIC_JOINTS = 7
+#: ``method="auto"`` uses the symbolic regressor up to this many joints (it builds in well under
+#: a second there, without a compiler), the compiled one above.
+AUTO_SYMBOLIC_JOINTS = 4
+#: The most joints a regressor is built for (the compiled path: 10 n + 1 evaluations of τ per
+#: state, Y of n × (10 n + …) entries per state).
+MAX_REGRESSOR_JOINTS = 64
+#: The most entries (states × n × p) one call of :meth:`Regressor.Y` returns (8 bytes each: 256 MB).
+MAX_Y_ENTRIES = 32_000_000
 
 
 def parameter_names(robot: Robot) -> tuple[str, ...]:
@@ -276,6 +300,8 @@ class Regressor:
     #: (φ2, φ3) of each link's sigmoid friction, None where it has none
     sigmoids: tuple[tuple[float, float] | None, ...]
     _kin: object = field(repr=False, compare=False)
+    #: "compiled" or "symbolic" (see the module docstring)
+    method: str = "compiled"
 
     @property
     def n(self) -> int:
@@ -302,6 +328,10 @@ class Regressor:
         ndarray, shape (n, p) or (N, n, p)
         """
         q, qd, qdd, single = _states(self.n, q, qd, qdd)
+        if q.shape[0] * self.n * self.p > MAX_Y_ENTRIES:
+            from ..errors import LimitError
+            raise LimitError(f"regressor: {q.shape[0]} states × {self.n} joints × {self.p} parameters is more than "
+                             f"{MAX_Y_ENTRIES} entries of Y in one call (pass fewer states at a time)")
         out = np.empty((q.shape[0], self.n, self.p))
         for s in range(0, q.shape[0], _CHUNK):
             out[s:s + _CHUNK] = self._batch(q[s:s + _CHUNK], qd[s:s + _CHUNK], qdd[s:s + _CHUNK])
@@ -341,6 +371,63 @@ class Regressor:
 
     # -- assembly ----------------------------------------------------------------------------
     def _batch(self, q, qd, qdd) -> np.ndarray:
+        if self.method == "compiled":
+            return self._batch_compiled(q, qd, qdd)
+        return self._batch_symbolic(q, qd, qdd)
+
+    def _actuator_columns(self, i, qd, qdd):
+        """The columns of link i's actuator (Jm, B, Tc⁺, Tc⁻, then Fs), shape (N, n, 4 or 5); None without one."""
+        G = self.gear_ratios[i]
+        if G is None:
+            return None
+        N, n = qd.shape
+        act = np.zeros((N, n, 4 + (self.sigmoids[i] is not None)))
+        act[:, i, 0] = G * G * qdd[:, i]
+        act[:, i, 1] = G * G * qd[:, i]
+        act[:, i, 2] = abs(G) * (qd[:, i] > 0)
+        act[:, i, 3] = abs(G) * (qd[:, i] < 0)
+        if self.sigmoids[i] is not None:
+            p2, p3 = self.sigmoids[i]
+            act[:, i, 4] = 0.5 * (np.tanh(0.5 * p2 * (qd[:, i] + p3)) - np.tanh(0.5 * p2 * p3))
+        return act
+
+    def _batch_compiled(self, q, qd, qdd) -> np.ndarray:
+        """Y_k = τ(θ with θ_k = 1) − τ(reference), τ of the compiled model (linear in θ)."""
+        n, N = self.n, q.shape[0]
+        model = self._kin
+        P = 10 * n
+
+        def tau(p):
+            return np.asarray(model.tau(q, qd, qdd, params=p), dtype=float).reshape(N, n)
+        zero = np.zeros(P)
+        t0 = tau(zero)
+        cols = []
+        for i in range(n):
+            blk = np.empty((N, n, 10))
+            base = 10 * i
+            p = zero.copy()
+            p[base] = 1.0                                         # m = 1, r_C = 0, I_C = 0
+            tm = tau(p)
+            blk[:, :, 0] = tm - t0
+            for a in range(3):                                    # h = e_a: r_C = e_a, I_C = −S(e_a)ᵀS(e_a)
+                p = zero.copy()
+                p[base] = 1.0
+                p[base + 1 + a] = 1.0
+                for b in range(3):
+                    if b != a:
+                        p[base + 4 + b] = -1.0                    # the diagonal entries other than aa
+                blk[:, :, 1 + a] = tau(p) - tm
+            for e in range(6):                                    # I_O = I_C = the unit tensor of the entry
+                p = zero.copy()
+                p[base + 4 + e] = 1.0
+                blk[:, :, 4 + e] = tau(p) - t0
+            cols.append(blk)
+            act = self._actuator_columns(i, qd, qdd)
+            if act is not None:
+                cols.append(act)
+        return np.concatenate(cols, axis=2)
+
+    def _batch_symbolic(self, q, qd, qdd) -> np.ndarray:
         n, N = self.n, q.shape[0]
         raw = np.asarray(self._kin(q)).reshape(N, -1)
         g0 = np.array(self.gravity)
@@ -391,19 +478,9 @@ class Regressor:
             C = (U + V - V.transpose(0, 1, 3, 2)) / 2
             tau = (np.einsum("Nkij,Nj->Nki", Mk, qdd) + np.einsum("Nkij,Nj->Nki", C, qd) + gk)
             cols.append(tau.transpose(0, 2, 1))                # (N, n, 10)
-            G = self.gear_ratios[i]
-            if G is not None:
-                act = np.zeros((N, n, 4))
-                act[:, i, 0] = G * G * qdd[:, i]
-                act[:, i, 1] = G * G * qd[:, i]
-                act[:, i, 2] = abs(G) * (qd[:, i] > 0)
-                act[:, i, 3] = abs(G) * (qd[:, i] < 0)
+            act = self._actuator_columns(i, qd, qdd)
+            if act is not None:
                 cols.append(act)
-            if self.sigmoids[i] is not None:
-                p2, p3 = self.sigmoids[i]
-                sig = np.zeros((N, n, 1))
-                sig[:, i, 0] = 0.5 * (np.tanh(0.5 * p2 * (qd[:, i] + p3)) - np.tanh(0.5 * p2 * p3))
-                cols.append(sig)
         return np.concatenate(cols, axis=2)
 
 
@@ -417,7 +494,7 @@ def _states(n, q, qd, qdd):
     return (*(np.atleast_2d(a) for a in arrs), single)
 
 
-def regressor(robot: Robot) -> Regressor:
+def regressor(robot: Robot, *, method: str = "auto") -> Regressor:
     """Build the regressor Y(q, q̇, q̈) of *robot*: τ = Y θ (see the module docstring).
 
     Parameters
@@ -425,6 +502,11 @@ def regressor(robot: Robot) -> Regressor:
     robot : Robot
         Geometry, gravity and gear ratios must have values; inertial and friction values
         are optional (they only give :attr:`Regressor.theta`).
+    method : {"auto", "compiled", "symbolic"}, keyword-only
+        ``"auto"`` (default): ``"symbolic"`` up to :data:`AUTO_SYMBOLIC_JOINTS` joints, else
+        ``"compiled"``. ``"compiled"``: the columns from the compiled model's τ (any chain up to
+        :data:`MAX_REGRESSOR_JOINTS` joints); ``"symbolic"``: from the symbolic link
+        kinematics (up to :data:`MAX_SYMBOLIC_JOINTS` joints). Both give the same Y to round-off.
 
     Returns
     -------
@@ -433,7 +515,9 @@ def regressor(robot: Robot) -> Regressor:
     Raises
     ------
     KrondynError
-        A value the regressor needs is missing.
+        A value the regressor needs is missing, or *method* is unknown.
+    LimitError
+        More joints than the method's limit.
 
     Examples
     --------
@@ -444,6 +528,16 @@ def regressor(robot: Robot) -> Regressor:
     >>> Y.shape
     (2, 20)
     """
+    from ..errors import LimitError
+    if method not in ("auto", "compiled", "symbolic"):
+        raise KrondynError(f"method: expected 'auto', 'compiled' or 'symbolic', got {method!r}")
+    if method == "auto":
+        method = "symbolic" if robot.n <= AUTO_SYMBOLIC_JOINTS else "compiled"
+    limit = MAX_SYMBOLIC_JOINTS if method == "symbolic" else MAX_REGRESSOR_JOINTS
+    if robot.n > limit:
+        raise LimitError(f"{robot.source}: the {method} regressor takes at most {limit} joints, the robot has "
+                         f"{robot.n}" + (" (use method='compiled')" if method == "symbolic" and
+                                         robot.n <= MAX_REGRESSOR_JOINTS else "") + " (docs/security.md)")
     values = robot.values
     needed = _geometry_symbols(robot)
     missing = sorted(s for s in needed if s not in values)
@@ -451,16 +545,7 @@ def regressor(robot: Robot) -> Regressor:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing(missing)} "
                            "(the regressor needs numeric geometry, gravity, gear ratios and sigmoid phi2, phi3)")
     folded = substitute(robot)
-    kin = kinematics(folded)
-    n, q = folded.n, folded.q
-    qv = se.DenseMatrix(list(q))
-    flat = []
-    for i in range(n):
-        pO, R, JR = se.DenseMatrix(kin.p_0_i[i]), se.DenseMatrix(kin.R_0_i[i]), se.DenseMatrix(kin.J_R_i[i])
-        JO = pO.jacobian(qv)
-        for mat in (R, JO, JR, matrix_derivative(R, q), matrix_derivative(JO, q), matrix_derivative(JR, q)):
-            flat.extend(mat)
-    fun = se.Lambdify(list(q), flat, cse=True)
+    fun = _symbolic_kinematics(folded) if method == "symbolic" else _compiled_model(robot)
     gears = tuple(None if link.actuator is None else float(link.actuator.gear_ratio) for link in folded.links)
     names = parameter_names(robot)
     sigmoids = tuple(None if link.actuator is None or link.actuator.sigmoid is None else
@@ -470,4 +555,38 @@ def regressor(robot: Robot) -> Regressor:
         link_of += [i] * (10 if link.actuator is None else 14 + (link.actuator.sigmoid is not None))
     return Regressor(robot=robot, names=names, theta=tuple(float(x) for x in standard_parameters(robot)),
                      link_of=tuple(link_of), gear_ratios=gears, sigmoids=sigmoids,
-                     gravity=tuple(float(e) for e in folded.gravity), _kin=fun)
+                     gravity=tuple(float(e) for e in folded.gravity), _kin=fun, method=method)
+
+
+def _symbolic_kinematics(folded: Robot):
+    """Lambdify of R, J_O, J_R and their ∂/∂q for every link (the symbolic method)."""
+    kin = kinematics(folded)
+    n, q = folded.n, folded.q
+    qv = se.DenseMatrix(list(q))
+    flat = []
+    for i in range(n):
+        pO, R, JR = se.DenseMatrix(kin.p_0_i[i]), se.DenseMatrix(kin.R_0_i[i]), se.DenseMatrix(kin.J_R_i[i])
+        JO = pO.jacobian(qv)
+        for mat in (R, JO, JR, matrix_derivative(R, q), matrix_derivative(JO, q), matrix_derivative(JR, q)):
+            flat.extend(mat)
+    return se.Lambdify(list(q), flat, cse=True)
+
+
+def _compiled_model(robot: Robot):
+    """The compiled model of the rigid chain (no actuators: their columns are written out) with
+    the inertial parameters as runtime inputs, ``free="inertial"`` (10 per link, COM_FIELDS order)."""
+    import warnings
+    from dataclasses import replace
+    from ..codegen import compile as compile_model
+    from ..errors import ParameterWarning, PhysicalWarning
+    rigid = replace(robot, links=tuple(replace(link, actuator=None) for link in robot.links))
+    with warnings.catch_warnings():
+        # the inertial values are replaced by runtime inputs, and parameters only the actuators
+        # used are unused here: neither is the user's concern
+        warnings.simplefilter("ignore", ParameterWarning)
+        warnings.simplefilter("ignore", PhysicalWarning)
+        model = compile_model(rigid, free="inertial", quiet=True)
+    if len(model.free) != 10 * robot.n:
+        raise KrondynError(f"{robot.source}: the compiled regressor expected {10 * robot.n} inertial inputs, "
+                           f"got {len(model.free)}")
+    return model

@@ -144,6 +144,22 @@ def symbolic_checks(model: Model, *, max_n: int = 4) -> dict:
     return res
 
 
+#: ``check`` evaluates the symbolic M, C, U and the Christoffel C, whose expressions grow quickly
+#: with the chain (a random 7-joint chain takes ~20 s, 8 joints ~80 s, 12 minutes, 256 ran out of
+#: memory): longer chains are refused.
+MAX_CHECK_JOINTS = 7
+
+
+def check_size(robot) -> None:
+    """Refuse (:class:`~krondyn.errors.LimitError`) a chain longer than :data:`MAX_CHECK_JOINTS`
+    before any symbolic work."""
+    if robot.n > MAX_CHECK_JOINTS:
+        from ..errors import LimitError
+        raise LimitError(f"{robot.source}: check evaluates the symbolic model, at most {MAX_CHECK_JOINTS} joints; "
+                         f"the robot has {robot.n} (compare a compiled model with Pinocchio instead: "
+                         "krondyn.validate.pinocchio_plant; docs/security.md)")
+
+
 def check_model(model: Model, *, states: int = 20, seed: int = 0, symbolic: bool = True,
                 values: dict | None = None) -> CheckReport:
     """Check M, C of *model* symbolically and at *states* seeded random states.
@@ -165,7 +181,13 @@ def check_model(model: Model, *, states: int = 20, seed: int = 0, symbolic: bool
     Returns
     -------
     CheckReport
+
+    Raises
+    ------
+    LimitError
+        More than :data:`MAX_CHECK_JOINTS` joints.
     """
+    check_size(model.robot)
     dyn = model.dynamics
     robot = dyn.robot
     n = robot.n
