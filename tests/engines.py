@@ -137,3 +137,22 @@ def random_states(n, count=20, seed=0):
     rng = np.random.default_rng(seed)
     for _ in range(count):
         yield (rng.uniform(-np.pi, np.pi, n), rng.uniform(-2, 2, n), rng.uniform(-3, 3, n))
+
+
+def friction_slope(robot, qd):
+    """∂τ_f,i/∂q̇_i from the robot's numbers: G²B + φ1 φ2 σ(1 − σ), σ = 1/(1 + e^(−φ2(q̇+φ3)))."""
+    values = robot.values
+
+    def num(e):
+        return float(e.subs({se.Symbol(k): v for k, v in values.items()})) if e.free_symbols else float(e)
+    out = np.zeros(robot.n)
+    for i, link in enumerate(robot.links):
+        a = link.actuator
+        if a is None:
+            continue
+        out[i] = num(a.gear_ratio) ** 2 * num(a.viscous)
+        if a.sigmoid is not None:
+            p1, p2, p3 = (num(e) for e in a.sigmoid)
+            s = 1 / (1 + np.exp(-p2 * (qd[i] + p3)))
+            out[i] += p1 * p2 * s * (1 - s)
+    return out

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import krondyn
-from engines import assert_close, dh_numbers, pinocchio_from_dh, random_states
+from engines import assert_close, dh_numbers, friction_slope, pinocchio_from_dh, random_states
 from krondyn import StateError
 from test_jax_backend import CHAINS, random_chain
 
@@ -94,6 +94,7 @@ def test_symbols_jacobian_equals_pinocchio_rnea_derivatives(models):
         dq, dv, da = (np.array(a) for a in jac(x, xd, xdd))
         r = [np.array(a) for a in pin.computeRNEADerivatives(pm, pd, x, xd, xdd)]
         r[2] = np.triu(r[2]) + np.triu(r[2], 1).T
+        r[1] = r[1] + np.diag(friction_slope(_load("panda"), xd))   # Pinocchio has no friction (the sigmoid)
         assert_close(dq, r[0], rtol=1e-11, what="dtau/dq")
         assert_close(dv, r[1], rtol=1e-11, what="dtau/dqd")
         assert_close(da, r[2], rtol=1e-11, what="dtau/dqdd")

@@ -218,7 +218,7 @@ def test_gravity_survives_urdf_and_other_readers_ignore_the_extension(name):
     import mujoco
     robot = quiet_load(name)
     g = gravity_magnitude(robot)
-    text = robot_to_urdf(robot)
+    text = robot_to_urdf(robot, drop_actuators=True)      # the panda's friction has no URDF form
     back = robot_from_urdf_string(text)
     assert back.values["g"] == g
     model = pin.buildModelFromXML(text)

@@ -10,12 +10,11 @@ import warnings
 
 import numpy as np
 import pytest
-import symengine as se
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import krondyn
-from engines import assert_close, random_states
+from engines import assert_close, friction_slope, random_states
 from test_dynamics import random_chain
 
 import pinocchio as pin  # a test dependency (pyproject [test]): never skipped
@@ -61,23 +60,6 @@ def check_with_pinocchio(robot, fast, states, rtol=1e-10):
                      floor=float(np.abs(Minv).max()) * floor_q)
         assert_close(b, data.ddq_dv - Minv @ visc, rtol=rtol, what=f"{robot.name} dqdd_dqd",
                      floor=float(np.abs(Minv).max()) * floor_qd)
-
-
-def friction_slope(robot, qd):
-    """∂τ_f,i/∂q̇_i from the robot's numbers: G²B + φ1 φ2 σ(1 − σ), σ = 1/(1 + e^(−φ2(q̇+φ3)))."""
-    values = robot.values
-    num = lambda e: float(e.subs({se.Symbol(k): v for k, v in values.items()})) if e.free_symbols else float(e)
-    out = np.zeros(robot.n)
-    for i, link in enumerate(robot.links):
-        a = link.actuator
-        if a is None:
-            continue
-        out[i] = num(a.gear_ratio) ** 2 * num(a.viscous)
-        if a.sigmoid is not None:
-            p1, p2, p3 = (num(e) for e in a.sigmoid)
-            s = 1 / (1 + np.exp(-p2 * (qd[i] + p3)))
-            out[i] += p1 * p2 * s * (1 - s)
-    return out
 
 
 def _g_scale(robot):

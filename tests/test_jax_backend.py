@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import krondyn
-from engines import assert_close, dh_numbers, pinocchio_from_dh, random_states
+from engines import assert_close, dh_numbers, friction_slope, pinocchio_from_dh, random_states
 
 import jax  # a test dependency (pyproject [test]): never skipped
 import jax.numpy as jnp
@@ -134,6 +134,7 @@ def test_jacfwd_tau_equals_pinocchio_rnea_derivatives_and_differences(models, na
         dq, dv, da = (np.asarray(x) for x in jac(q, qd, qdd))
         r_dq, r_dv, r_da = (np.array(x) for x in pin.computeRNEADerivatives(pm, pd, q, qd, qdd))
         r_da = np.triu(r_da) + np.triu(r_da, 1).T
+        r_dv = r_dv + np.diag(friction_slope(robot, qd))    # Pinocchio has no friction (the panda's sigmoid)
         assert_close(dq, r_dq, rtol=1e-11, what="dtau/dq vs Pinocchio")
         assert_close(dv, r_dv, rtol=1e-11, what="dtau/dqd vs Pinocchio")
         assert_close(da, r_da, rtol=1e-11, what="dtau/dqdd = M vs Pinocchio")

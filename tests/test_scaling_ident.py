@@ -40,7 +40,7 @@ def urdf_chain(n: int, seed: int) -> str:
         rpy = " ".join(f"{x:.3f}" for x in rng.uniform(-3, 3, 3))
         com = " ".join(f"{x:.3f}" for x in rng.uniform(-0.1, 0.1, 3))
         axis = rng.normal(size=3)
-        axis = " ".join(f"{x:.4f}" for x in axis / np.linalg.norm(axis))
+        axis = " ".join(repr(float(x)) for x in axis / np.linalg.norm(axis))
         parts.append(f'<link name="l{i}"><inertial><origin xyz="{com}"/><mass value="{rng.uniform(0.2, 3):.3f}"/>'
                      f'<inertia ixx="{a:.4f}" iyy="{b:.4f}" izz="{c:.4f}" ixy="0" ixz="0" iyz="0"/></inertial></link>')
         parts.append(f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'

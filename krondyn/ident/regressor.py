@@ -94,9 +94,10 @@ MAX_SYMBOLIC_JOINTS = 7
 #: ``method="auto"`` uses the symbolic regressor up to this many joints (it builds in well under
 #: a second there, without a compiler), the compiled one above.
 AUTO_SYMBOLIC_JOINTS = 4
-#: The most joints a regressor is built for (the compiled path: 10 n + 1 evaluations of τ per
-#: state, Y of n × (10 n + …) entries per state).
-MAX_REGRESSOR_JOINTS = 64
+#: The most joints a regressor is built for (the compiled path: a cold build compiles the chain
+#: with 10 n runtime inputs, ~60 s at 30 joints on 2 busy cores; then 10 n + 1 evaluations of τ
+#: per state, Y of n × (10 n + …) entries per state).
+MAX_REGRESSOR_JOINTS = 32
 #: The most entries (states × n × p) one call of :meth:`Regressor.Y` returns (8 bytes each: 256 MB).
 MAX_Y_ENTRIES = 32_000_000
 
