@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import KrondynError
 from ..io.runs import Run, RunFileError, check_run, read_run, write_run
 from .base import BaseParameters
-from .filtering import Filtering, prepare_run
+from .filtering import Filtering, noise_correlation, prepare_run
 from .regressor import Regressor, regressor
 
 __all__ = ["Run", "DataError", "read_run", "write_run", "Identification", "Validation", "FrictionEstimate",
@@ -267,19 +267,23 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     if constraint not in ("pd", "density"):
         raise KrondynError(f"constraint: expected 'pd' or 'density', got {constraint!r}")
     raw = _load(reg, data, columns)
-    run, filtering = prepare_run(raw, cutoff=cutoff, decimate=decimate)
     base = reg.base_parameters() if base is None else base
-    n, r, N = reg.n, base.count, run.samples
-    if N * n <= r:
-        raise DataError(f"{run.source}: {N} samples give {N * n} equations for {r} base parameters")
-    W = observation(base, run)                               # (N, n, r)
+
+    def regress(q, qd, qdd, signs):
+        return _observe(base, q, qd, qdd, signs)
+
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        run, filtering = prepare_run(raw, cutoff=cutoff, decimate=decimate, regressor=regress)
+        n, r, N = reg.n, base.count, run.samples
+        if N * n <= r:
+            raise DataError(f"{run.source}: {N} samples give {N * n} equations for {r} base parameters")
+        W = observation(base, run)                               # (N, n, r)
     tau = run.tau
     Wf = W.reshape(-1, r)
     if not (np.all(np.isfinite(Wf)) and np.all(np.isfinite(tau))):
         raise DataError(f"{run.source}: the regressor or the torques of the run overflow (values too large?)")
     scale = np.linalg.norm(Wf, axis=0)
     scale[scale == 0] = 1.0
-    dof = max(N - r / n, 1.0)
     # the run must excite every base parameter: a rank-deficient regressor (all zeros, q
     # constant, a joint that never moves) has no least-squares solution
     sv_data = np.linalg.svd(Wf / scale, compute_uv=False)
@@ -287,43 +291,52 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     if rank < r:
         raise DataError(f"{run.source}: the run excites only {rank} of the {r} base parameters (is q constant, "
                         "or does a joint not move?): use a richer excitation")
+    # the noise of the kept samples: white noise on the log's torques, through the filter and the
+    # decimation, has the autocorrelation ρ (krondyn.ident.filtering.noise_correlation); a run
+    # used as given has independent samples (ρ = [1])
+    rho = noise_correlation(filtering, N - 1) if filtering is not None else np.ones(1)
+    noise = _NoiseModel(rho, N, n)
 
     def solve(w):
         Q, R = np.linalg.qr((W * w[None, :, None]).reshape(-1, r) / scale)
         theta = np.linalg.solve(R, Q.T @ (tau * w[None, :]).reshape(-1)) / scale
-        return theta, R, np.sqrt(np.sum((tau - W @ theta) ** 2, axis=0) / dof)
+        G = noise.gram(Q.reshape(N, n, r))                  # G_j = Q_jᵀ R_ρ Q_j
+        return theta, R, G, Q.reshape(N, n, r), np.sum((tau - W @ theta) ** 2, axis=0)
 
     floor = 1e-12 * max(float(np.sqrt(np.mean(tau ** 2))), 1e-300)
     w = np.ones(n)
-    theta_ls, Rw, sigma = solve(w)                  # ordinary least squares
+    theta_ls, Rw, G, Qj, rss = solve(w)                     # ordinary least squares
+    var = noise.variances(Qj, G, rss, w, pooled=not weighted)   # s_j², the noise of the equations
     if weighted:
-        # weighted by 1/σ_j, σ_j re-estimated from the weighted fit's residuals until it settles
+        # weighted by 1/s_j, s_j re-estimated from the weighted fit's residuals until it settles
         # (the ordinary fit lets the large joints' noise leak into the small joints' residuals)
         for _ in range(10):
-            w = 1.0 / np.maximum(sigma, floor)
-            theta_ls, Rw, new = solve(w)
-            settled = np.all(np.abs(new - sigma) <= 1e-3 * sigma)
-            sigma = new
+            w = 1.0 / np.maximum(np.sqrt(var), floor)
+            theta_ls, Rw, G, Qj, rss = solve(w)
+            new = noise.variances(Qj, G, rss, w)
+            settled = np.all(np.abs(np.sqrt(new) - np.sqrt(var)) <= 1e-3 * np.sqrt(var))
+            var = new
             if settled:
                 break
-    else:
-        pooled = math.sqrt(float(np.sum(sigma ** 2 * dof)) / max(N * n - r, 1))
-        sigma = np.full(n, max(pooled, 1e-300))
-        w = 1.0 / sigma
-        Rw = Rw * w[0]
+    sigma_eq = np.sqrt(var)
+    sigma = sigma_eq / math.sqrt(rho[0])                      # on the log's own samples
+    # covariance of θ̂ = R⁻¹ Qᵀ (w τ) / scale: R⁻¹ (Σ_j w_j² s_j² G_j) R⁻ᵀ / scale scaleᵀ (the sandwich)
+    Bmat = np.tensordot(w ** 2 * var, G, axes=1)
+    Bmat = 0.5 * (Bmat + Bmat.T)
     Rinv = np.linalg.inv(Rw)
-    cov = (Rinv @ Rinv.T) / np.outer(scale, scale)
-    std = np.sqrt(np.diag(cov))
+    cov = (Rinv @ Bmat @ Rinv.T) / np.outer(scale, scale)
+    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     sv = np.linalg.svd(Rw, compute_uv=False)
     condition = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
     truth = _truth(base)
     cons_b = cons_std = None
     fit = {}
     if consistent:
-        Lw = Rw * scale[None, :]                             # ‖Lw (θ_b − θ̂)‖² = χ² − χ²_min
+        # ‖Lw (θ_b − θ̂)‖² = (θ_b − θ̂)ᵀ cov⁻¹ (θ_b − θ̂): LwᵀLw = scale Rᵀ B⁻¹ R scale
+        Lw = np.linalg.solve(np.linalg.cholesky(Bmat), Rw) * scale[None, :]
         # near noise-free data (simulations) the χ² units are so large that the interior point's
         # Newton steps lose all precision: count the noise as at least 1e-6 of each joint's RMS torque
-        rel = sigma / np.maximum(np.sqrt(np.mean(tau ** 2, axis=0)), 1e-300)
+        rel = sigma_eq / np.maximum(np.sqrt(np.mean(tau ** 2, axis=0)), 1e-300)
         if rel.max() < NOISE_FLOOR:
             Lw = Lw * (rel.max() / NOISE_FLOOR)
         cons_std, fit = _consistent(reg, base, Lw, theta_ls, prior, constraint)
@@ -342,20 +355,88 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
                            residual_rms=residual_rms, run=run, fitted=fitted, filtering=filtering,
                            friction=friction)
     if validate is not None:
-        vrun, _ = prepare_run(_load(reg, validate, columns),
-                              cutoff=filtering.cutoff if filtering is not None else cutoff, decimate=decimate)
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            vrun, _ = prepare_run(_load(reg, validate, columns),
+                                  cutoff=filtering.cutoff if filtering is not None else cutoff, decimate=decimate,
+                                  regressor=regress)
         ident = replace(ident, validation=_validation(ident, vrun))
     return ident
+
+
+class _NoiseModel:
+    r"""The noise of the fit's equations: per joint j, stationary with variance s_j² and the
+    correlation c(L) = ρ(L k)/ρ(0) between samples L apart (:func:`noise_correlation`), the
+    joints independent of each other.
+
+    With Q_j the rows of joint j of the weighted, column-scaled regressor's Q (W̃ = Q R) and
+    R_c the Toeplitz matrix of c, G_j = Q_jᵀ R_c Q_j (r × r) gives both
+
+    * the covariance of θ̂ = R⁻¹Qᵀ(w τ): R⁻¹ (Σ_j w_j² s_j² G_j) R⁻ᵀ (scaled back), and
+    * the expected residual sums: E‖w_j e_j‖² = u_j (N − 2 tr G_j) + Σ_i u_i tr(G_i Q_jᵀQ_j),
+      u_i = w_i² s_i², whose n × n linear system gives unbiased s_j² from the residuals.
+
+    For independent samples (c = [1]) G_j = Q_jᵀQ_j, Σ_j G_j = 1 and these are the usual
+    (W_bᵀΣ⁻¹W_b)⁻¹ and the residual sums over N − (leverage of joint j) degrees of freedom.
+    """
+
+    def __init__(self, rho, N: int, n: int):
+        rho = np.asarray(rho, dtype=float)
+        nz = np.flatnonzero(rho)
+        rho = rho[: nz[-1] + 1] if nz.size else rho[:1]
+        self.c = rho / rho[0]
+        self.N, self.n = N, n
+
+    def gram(self, Q) -> np.ndarray:
+        """G_j for Q of shape (N, n, r): shape (n, r, r)."""
+        if self.c.size == 1:
+            return np.einsum("tjr,tjs->jrs", Q, Q)
+        from scipy.signal import fftconvolve
+        kernel = np.concatenate([self.c[:0:-1], self.c])[:, None]
+        out = np.empty((self.n, Q.shape[2], Q.shape[2]))
+        for j in range(self.n):
+            RQ = fftconvolve(Q[:, j, :], kernel, mode="same", axes=0)
+            G = Q[:, j, :].T @ RQ
+            out[j] = 0.5 * (G + G.T)
+        return out
+
+    def variances(self, Q, G, rss, w, *, pooled: bool = False) -> np.ndarray:
+        """s_j² from the residual sums of squares *rss* (n,) of the fit with weights *w* (n,)."""
+        N, n = self.N, self.n
+        M = np.einsum("tjr,tjs->jrs", Q, Q)                    # Q_jᵀ Q_j
+        T = np.einsum("irs,jrs->ji", G, M)                     # T_ji = tr(G_i Q_jᵀQ_j)
+        A = np.diag(N - 2.0 * np.einsum("jrr->j", G)) + T
+        b = w ** 2 * rss
+        naive = rss / max(N - Q.shape[2] / n, 1.0)
+        if pooled:
+            total = float(A.sum())
+            s2 = float(b.sum()) / total if total > 0 else float(naive.mean())
+            return np.full(n, s2) / w ** 2
+        try:
+            u = np.linalg.solve(A, b)
+        except np.linalg.LinAlgError:
+            u = np.full(n, -1.0)
+        s2 = u / w ** 2
+        bad = ~(np.isfinite(s2) & (s2 > 0))
+        s2[bad] = naive[bad]                                   # too few samples for the exact count
+        return s2
 
 
 def observation(base: BaseParameters, run: Run) -> np.ndarray:
     """The base regressor over the samples of *run*, shape (N, n, count).
 
-    For a filtered run (``run.extra["coulomb"]``, :func:`krondyn.ident.filtering.prepare_run`)
-    the Coulomb columns |G| [q̇_i > 0], |G| [q̇_i < 0] are the filtered ones.
+    For a run filtered in two stages (:func:`krondyn.ident.filtering.prepare_run` with a
+    regressor) the filtered regressor it holds (``run.extra["W"]``); for a filtered run
+    (``run.extra["coulomb"]``) the Coulomb columns |G| [q̇_i > 0], |G| [q̇_i < 0] are the
+    filtered ones.
     """
-    W = base.Y(run.q, run.qd, run.qdd)
-    signs = run.extra.get("coulomb")
+    W = run.extra.get("W")
+    if W is not None:
+        return np.array(W)
+    return _observe(base, run.q, run.qd, run.qdd, run.extra.get("coulomb"))
+
+
+def _observe(base: BaseParameters, q, qd, qdd, signs) -> np.ndarray:
+    W = base.Y(q, qd, qdd)
     if signs is not None:
         reg = base.regressor
         position = {idx: k for k, idx in enumerate(base.independent)}
