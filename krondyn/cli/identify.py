@@ -73,7 +73,8 @@ def report(robot, ident, data=None, validation=None) -> dict:
                "bandwidth_hz": ident.filtering.bandwidth, "rate_hz": ident.filtering.rate,
                "order": ident.filtering.order, "decimation": ident.filtering.decimation,
                "trimmed": ident.filtering.trimmed, "estimated": list(ident.filtering.estimated),
-               "samples_in": ident.filtering.samples_in},
+               "samples_in": ident.filtering.samples_in, "stages": ident.filtering.stages,
+               "doubts": list(ident.filtering.doubts)},
            "friction": [{"joint": f.joint, "identified": list(f.identified), "viscous": _num(f.viscous),
                          "viscous_std": _num(f.viscous_std), "coulomb": _num(f.coulomb),
                          "coulomb_std": _num(f.coulomb_std), "offset": _num(f.offset),
@@ -123,6 +124,7 @@ def text(rep: dict) -> str:
         lines.append(f"filtered: zero-phase Butterworth at {f['cutoff_hz']:.4g} Hz ({f['cutoff_from']}); estimated "
                      f"{', '.join(f['estimated']) or 'nothing'}; every {f['decimation']}. sample of "
                      f"{f['samples_in']} at {f['rate_hz']:.6g} Hz")
+        lines += [f"warning: the cut-off is doubtful: {d}" for d in f["doubts"]]
     for fr in rep["friction"]:
         lines.append(f"friction joint {fr['joint']}: identified {', '.join(fr['identified']) or 'none'}"
                      + "".join(f"; {k} {fr[k]:.4g} ± {fr[k + '_std']:.2g}" for k in ("viscous", "coulomb", "offset")

@@ -47,6 +47,12 @@ PRIOR_WEIGHT = 1e-6
 #: The consistent fit counts the torque noise as at least this fraction of each joint's RMS torque.
 NOISE_FLOOR = 1e-6
 
+#: The largest |τ| in a run must lie in [TORQUE_MIN, TORQUE_MAX] (N m or N): outside, the log is in
+#: the wrong units for any real arm, and inside every step of the fit stays far within double range.
+TORQUE_MIN, TORQUE_MAX = 1e-12, 1e12
+#: The largest |q|, |q̇|, |q̈| in a run (rad, m, and per s, s²).
+STATE_MAX = 1e6
+
 #: A run file is malformed or does not fit the robot (the one error class of :mod:`krondyn.io.runs`).
 DataError = RunFileError
 
@@ -191,12 +197,15 @@ def prediction_error(ident: Identification, run: Run, *, estimate: str = "ls") -
     _check_run(ident.base.regressor, run)
     pred = observation(ident.base, run) @ ident._estimate(estimate)
     diff = pred - run.tau
-    rms = np.sqrt(np.mean(diff ** 2, axis=0))
-    ref = np.sqrt(np.mean(run.tau ** 2, axis=0))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        rms = np.sqrt(np.mean(diff ** 2, axis=0))
+        ref = np.sqrt(np.mean(run.tau ** 2, axis=0))
         rel = np.where(ref > 0, rms / ref, np.nan)
-    return {"rms": rms, "relative": rel, "overall": float(np.linalg.norm(diff) / np.linalg.norm(run.tau)),
-            "predicted": pred}
+        top = max(float(np.max(np.abs(run.tau))), 1e-300)           # norms of scaled arrays: no overflow
+        overall = float(np.linalg.norm(diff / top) / np.linalg.norm(run.tau / top))
+    if not (np.all(np.isfinite(pred)) and np.all(np.isfinite(rms)) and math.isfinite(overall)):
+        raise DataError(f"{run.source}: the predicted torques or their error overflow (or every torque is zero)")
+    return {"rms": rms, "relative": rel, "overall": overall, "predicted": pred}
 
 
 def _check_run(reg: Regressor, run: Run) -> None:
@@ -455,10 +464,33 @@ def _load(reg: Regressor, data, columns) -> Run:
         check_run(data, reg.robot)
         if data.tau is None:
             raise DataError(f"{data.source}: no tau columns")
-        return data
-    if isinstance(data, (str, os.PathLike)):
-        return read_run(data, reg.robot, require=("tau",), columns=columns)
-    raise KrondynError(f"data: expected a Run or the path of a run file, got {type(data).__name__}")
+        run = data
+    elif isinstance(data, (str, os.PathLike)):
+        run = read_run(data, reg.robot, require=("tau",), columns=columns)
+    else:
+        raise KrondynError(f"data: expected a Run or the path of a run file, got {type(data).__name__}")
+    _check_values(run)
+    return run
+
+
+def _check_values(run: Run) -> None:
+    """One-line errors for runs no fit can use: non-finite values, torques all zero or outside
+    [TORQUE_MIN, TORQUE_MAX], positions, rates or accelerations beyond STATE_MAX."""
+    for name in ("t", "q", "qd", "qdd", "tau"):
+        a = getattr(run, name)
+        if a is not None and not np.all(np.isfinite(a)):
+            raise DataError(f"{run.source}: {name}: not every value is a finite number")
+    for name, unit in (("q", "rad or m"), ("qd", "rad/s or m/s"), ("qdd", "rad/s² or m/s²")):
+        a = getattr(run, name)
+        if a is not None and a.size and float(np.max(np.abs(a))) > STATE_MAX:
+            raise DataError(f"{run.source}: {name}: |{name}| up to {float(np.max(np.abs(a))):.3g} {unit}, "
+                            f"beyond the {STATE_MAX:g} a fit accepts")
+    top = float(np.max(np.abs(run.tau))) if run.tau.size else 0.0
+    if top == 0.0:
+        raise DataError(f"{run.source}: tau: every torque is zero: there is nothing to identify from")
+    if not TORQUE_MIN <= top <= TORQUE_MAX:
+        raise DataError(f"{run.source}: tau: the largest |tau| is {top:.3g}, outside [{TORQUE_MIN:g}, {TORQUE_MAX:g}] "
+                        "(N m or N): the log is in other units or not torques")
 
 
 def _validation(ident: "Identification", run: Run) -> "Validation":

@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 import os
 import re
+from array import array
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -48,12 +49,18 @@ from ..errors import KrondynError
 from .files import write_atomic
 
 __all__ = ["Run", "RunFileError", "read_run", "write_run", "parse_column_map", "MAX_ROWS", "MAX_COLUMNS",
-           "BLOCKS"]
+           "MAX_BYTES", "MAX_LINE_BYTES", "MAX_VALUES", "BLOCKS"]
 
 #: The most samples a run file may hold (a 1 kHz log of 16 minutes).
 MAX_ROWS = 1_000_000
 #: The most columns a run file may hold.
 MAX_COLUMNS = 1024
+#: The most bytes a run file may hold (a 1 kHz log of 16 minutes with 30 columns: about 500 MB).
+MAX_BYTES = 1 << 30
+#: The most bytes one line may hold (1024 columns of 64 characters).
+MAX_LINE_BYTES = 1 << 16
+#: The most numbers a run may hold in all (samples × columns read; 400 MB of doubles).
+MAX_VALUES = 50_000_000
 #: The optional blocks of columns, in the order they are written.
 BLOCKS = ("qd", "qdd", "tau")
 #: Columns ``krondyn simulate`` writes beside the run (read and ignored).
@@ -165,15 +172,17 @@ def read_run(path, robot=None, *, n: int | None = None, require=(), columns=None
     if robot is not None:
         n = robot.n
     try:
-        fh = open(name, encoding="utf-8-sig")
+        fh = open(name, "rb")
     except OSError as exc:
         raise RunFileError(f"{name}: cannot read: {exc.strerror or exc}") from None
     meta: dict[str, tuple[str, int]] = {}
-    header, header_line, rows = None, 0, []
+    header, header_line, rows = None, 0, 0
+    values = array("d")                       # the samples, flat: 8 bytes a number
+    previous = -math.inf
     take: list[int] = []
     try:
         with fh:
-            for lineno, line in enumerate(fh, 1):
+            for lineno, line in enumerate(_lines(fh, name), 1):
                 text = line.strip()
                 if not text:
                     continue
@@ -190,8 +199,11 @@ def read_run(path, robot=None, *, n: int | None = None, require=(), columns=None
                 if len(cells) != len(header):
                     raise RunFileError(f"{name}: line {lineno}: expected {len(header)} values "
                                        f"(the header's columns), got {len(cells)}")
-                if len(rows) >= max_rows:
+                if rows >= max_rows:
                     raise RunFileError(f"{name}: line {lineno}: more than {max_rows} samples "
+                                       "(split the run or decimate it)")
+                if (rows + 1) * len(take) > MAX_VALUES:
+                    raise RunFileError(f"{name}: line {lineno}: more than {MAX_VALUES} numbers in all "
                                        "(split the run or decimate it)")
                 row = []
                 for col in take:
@@ -204,17 +216,19 @@ def read_run(path, robot=None, *, n: int | None = None, require=(), columns=None
                         raise RunFileError(f"{name}: line {lineno}, column {col + 1} ({header[col]}): "
                                            f"{cell[:40]!r} is out of range")
                     row.append(value)
-                rows.append(row)
-                if len(rows) > 1 and row[0] <= rows[-2][0]:
+                if rows and row[0] <= previous:
                     raise RunFileError(f"{name}: line {lineno}, column {take[0] + 1} ({header[take[0]]}): "
-                                       f"time {row[0]:g} does not increase (previous {rows[-2][0]:g})")
+                                       f"time {row[0]:g} does not increase (previous {previous:g})")
+                values.extend(row)
+                rows += 1
+                previous = row[0]
     except UnicodeDecodeError:
         raise RunFileError(f"{name}: not a UTF-8 text file") from None
     except OSError as exc:
         raise RunFileError(f"{name}: cannot read: {exc.strerror or exc}") from None
     if header is None:
         raise RunFileError(f"{name}: no header line (expected t,q1,...,qn[,qd1..][,qdd1..][,tau1..])")
-    if len(rows) < 2:
+    if rows < 2:
         raise RunFileError(f"{name}: line {header_line}: need at least two samples after the header")
     mapped = [columns.get(header[c], header[c]) for c in take]
     nq = sum(1 for h in mapped if re.fullmatch(r"q\d+", h))
@@ -223,7 +237,7 @@ def read_run(path, robot=None, *, n: int | None = None, require=(), columns=None
     if missing:
         want = ", ".join(f"{b}1..{b}{nq}" for b in missing)
         raise RunFileError(f"{name}: line {header_line}: the header lacks the column(s) {want}")
-    a = np.array(rows)
+    a = np.frombuffer(values, dtype=float).reshape(rows, len(take)).copy()
     index = {h: k for k, h in enumerate(mapped)}
 
     def block(prefix):
@@ -247,6 +261,29 @@ def read_run(path, robot=None, *, n: int | None = None, require=(), columns=None
     if robot is not None:
         check_run(run, robot, lines=meta)
     return run
+
+
+def _lines(fh, name):
+    """The lines of the binary file *fh* as text, each at most MAX_LINE_BYTES, MAX_BYTES in all."""
+    total = 0
+    lineno = 0
+    while True:
+        raw = fh.readline(MAX_LINE_BYTES + 1)
+        if not raw:
+            return
+        lineno += 1
+        total += len(raw)
+        if total > MAX_BYTES:
+            raise RunFileError(f"{name}: line {lineno}: the file is larger than {MAX_BYTES} bytes "
+                               "(split the run or decimate it)")
+        if len(raw) > MAX_LINE_BYTES:
+            raise RunFileError(f"{name}: line {lineno}: longer than {MAX_LINE_BYTES} bytes (not a run file?)")
+        if b"\0" in raw:
+            raise RunFileError(f"{name}: line {lineno}: a NUL byte: not a text file")
+        try:
+            yield raw.decode("utf-8-sig" if lineno == 1 else "utf-8")
+        except UnicodeDecodeError:
+            raise RunFileError(f"{name}: line {lineno}: not UTF-8 text") from None
 
 
 def _check_header(name, lineno, header, columns, n, robot=None):
