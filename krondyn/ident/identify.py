@@ -277,6 +277,10 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
         raise KrondynError(f"constraint: expected 'pd' or 'density', got {constraint!r}")
     raw = _load(reg, data, columns)
     base = reg.base_parameters() if base is None else base
+    if raw.samples * reg.n <= base.count:
+        raise DataError(f"{raw.source}: {raw.samples} samples give {raw.samples * reg.n} equations for "
+                        f"{base.count} base parameters")
+    _check_values(raw)
 
     def regress(q, qd, qdd, signs):
         return _observe(base, q, qd, qdd, signs)
@@ -365,7 +369,9 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
                            friction=friction)
     if validate is not None:
         with np.errstate(over="ignore", invalid="ignore", under="ignore"):
-            vrun, _ = prepare_run(_load(reg, validate, columns),
+            vraw = _load(reg, validate, columns)
+            _check_values(vraw)
+            vrun, _ = prepare_run(vraw,
                                   cutoff=filtering.cutoff if filtering is not None else cutoff, decimate=decimate,
                                   regressor=regress)
         ident = replace(ident, validation=_validation(ident, vrun))
@@ -469,7 +475,6 @@ def _load(reg: Regressor, data, columns) -> Run:
         run = read_run(data, reg.robot, require=("tau",), columns=columns)
     else:
         raise KrondynError(f"data: expected a Run or the path of a run file, got {type(data).__name__}")
-    _check_values(run)
     return run
 
 
