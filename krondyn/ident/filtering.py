@@ -97,8 +97,12 @@ class Filtering:
     def describe(self) -> str:
         """One sentence for reports."""
         est = " and ".join({"qd": "q̇", "qdd": "q̈"}[e] for e in self.estimated)
-        src = {"cutoff": "given", "file": f"5 × the run's bandwidth {self.bandwidth:.4g} Hz",
-               "spectrum": f"5 × the bandwidth {self.bandwidth:.4g} Hz estimated from q's spectrum"}[self.cutoff_from]
+        if self.cutoff_from == "cutoff" or self.bandwidth is None:
+            src = "given"
+        elif self.cutoff_from == "file":
+            src = f"5 × the run's bandwidth {self.bandwidth:.4g} Hz"
+        else:
+            src = f"5 × the bandwidth {self.bandwidth:.4g} Hz estimated from q's spectrum"
         return (f"zero-phase Butterworth low-pass (order {self.order}, filtfilt) at {self.cutoff:.4g} Hz ({src}) "
                 f"on q and τ" + (f"; {est} by central differences of the filtered signals" if est else "")
                 + f"; {self.trimmed} samples dropped at each end, every {self.decimation}. sample kept "
