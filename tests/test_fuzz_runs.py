@@ -87,13 +87,15 @@ def run_file(draw):
     for _ in range(draw(st.sampled_from([0, 0, 0, 1, 2, 4]))):
         kind = draw(st.integers(0, 9))
         if kind <= 3 and rows:                                   # a wild cell
-            r, c = draw(st.integers(0, len(rows) - 1)), draw(st.integers(0, len(cols) - 1))
-            rows[r][c] = draw(wild_cell)
+            r, c = draw(st.integers(0, len(rows) - 1)), draw(st.integers(0, 63))
+            if rows[r]:
+                rows[r][c % len(rows[r])] = draw(wild_cell)
         elif kind == 4 and rows:                                 # a whole column wild or constant
-            c = draw(st.integers(0, len(cols) - 1))
+            c = draw(st.integers(0, 63))
             value = draw(st.one_of(st.sampled_from(["0", "1e300", "-1e300", "1e-300"]), wild_cell))
             for row in rows:
-                row[c] = value
+                if row:
+                    row[c % len(row)] = value
         elif kind == 5 and rows:                                 # repeated or decreasing time
             r = draw(st.integers(0, len(rows) - 1))
             rows[r][0] = draw(st.sampled_from(["0", "-1", rows[0][0]]))

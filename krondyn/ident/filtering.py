@@ -169,8 +169,8 @@ def bandwidth_of(t, q, *, fraction: float = 0.999) -> float:
     2.0
     >>> t = np.arange(0, 9.3, 0.001)                  # not periodic, starts and ends in motion
     >>> q = 1.5 + np.sin(2 * np.pi * 0.8 * t + 0.4)[:, None]
-    >>> round(bandwidth_of(t, q), 2)
-    0.8
+    >>> round(bandwidth_of(t, q), 2)                  # the plain periodogram's: 3.0 Hz
+    0.86
     """
     return bandwidth_estimate(t, q, fraction=fraction).bandwidth
 

@@ -69,7 +69,9 @@ class Identification:
     ls, ls_std : ndarray, shape (count,)
         Least-squares base parameters and their standard deviations.
     noise_std : ndarray, shape (n,)
-        σ_j, the torque noise level per joint estimated from the residuals.
+        σ_j, the torque noise level per joint of the log's own samples, estimated from the
+        residuals; for a filtered run, the white noise on τ that the filters turn into the
+        residuals' noise (s_j = σ_j √ρ(0), ``docs/identification.md``).
     consistent : ndarray or None, shape (count,)
         Base parameters K θ̂ of the physically consistent estimate θ̂.
     consistent_standard : ndarray or None, shape (p,)
@@ -84,7 +86,9 @@ class Identification:
         The consistent fit's ``success``, ``message``, ``newton_steps``, ``misfit``
         (χ² − χ²_min, the price of consistency) and ``seconds``.
     ls_cov : ndarray, shape (count, count)
-        Covariance of the least-squares estimate, (W_bᵀ Σ⁻¹ W_b)⁻¹ with Σ from the residuals.
+        Covariance of the least-squares estimate: (W_bᵀ Σ⁻¹ W_b)⁻¹ with Σ from the residuals for
+        independent samples; for a filtered run the sandwich with the filtered noise's own
+        correlation between samples (:class:`_NoiseModel`).
     relative_std : ndarray, shape (count,)
         ls_std / |ls| (inf where the estimate is 0): above ~0.1 a base parameter is poorly excited.
     residual_rms : ndarray, shape (n,)
@@ -331,6 +335,7 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
             var = new
             if settled:
                 break
+    var = np.maximum(var, floor ** 2)                        # an exact fit: the floor, not zero
     sigma_eq = np.sqrt(var)
     sigma = sigma_eq / math.sqrt(rho[0])                      # on the log's own samples
     # covariance of θ̂ = R⁻¹ Qᵀ (w τ) / scale: R⁻¹ (Σ_j w_j² s_j² G_j) R⁻ᵀ / scale scaleᵀ (the sandwich)
@@ -346,7 +351,12 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     fit = {}
     if consistent:
         # ‖Lw (θ_b − θ̂)‖² = (θ_b − θ̂)ᵀ cov⁻¹ (θ_b − θ̂): LwᵀLw = scale Rᵀ B⁻¹ R scale
-        Lw = np.linalg.solve(np.linalg.cholesky(Bmat), Rw) * scale[None, :]
+        try:
+            Lw = np.linalg.solve(np.linalg.cholesky(Bmat), Rw) * scale[None, :]
+        except np.linalg.LinAlgError:                        # B numerically singular: its square root
+            ev, V = np.linalg.eigh(Bmat)
+            ev = np.maximum(ev, 1e-300 + 1e-15 * max(float(ev.max()), 0.0))
+            Lw = ((V / np.sqrt(ev)).T @ Rw) * scale[None, :]
         # near noise-free data (simulations) the χ² units are so large that the interior point's
         # Newton steps lose all precision: count the noise as at least 1e-6 of each joint's RMS torque
         rel = sigma_eq / np.maximum(np.sqrt(np.mean(tau ** 2, axis=0)), 1e-300)
