@@ -69,8 +69,10 @@ def report_markdown(ident, *, robot=None, figures=("torque_fit.png", "torque_val
             lines.append(f"| {f.joint} | {', '.join(f.identified) or 'none'} | " + " | ".join(cell) + " |")
         lines.append("")
     lines += ["## Base parameters", "",
-              "Standard deviations from the residual covariance (W_bᵀ Σ⁻¹ W_b)⁻¹; relative std = std / |estimate| "
-              "(above ~10 % a parameter is poorly excited).", ""]
+              ("Standard deviations from the residual covariance (W_bᵀ Σ⁻¹ W_b)⁻¹" if ident.filtering is None else
+               "Standard deviations from the residual covariance with the filtered noise's correlation between "
+               "samples (the sandwich of docs/identification.md)")
+              + "; relative std = std / |estimate| (above ~10 % a parameter is poorly excited).", ""]
     head = "| # | base parameter (combination of standard parameters) | LS | std | rel. std |"
     sep = "|---|---|---|---|---|"
     if ident.consistent is not None:
