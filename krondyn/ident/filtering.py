@@ -103,8 +103,10 @@ class Filtering:
             src = f"5 × the run's bandwidth {self.bandwidth:.4g} Hz"
         else:
             src = f"5 × the bandwidth {self.bandwidth:.4g} Hz estimated from q's spectrum"
+        where = ("on q, then on τ and on every column of the regressor at the kept samples (after an "
+                 "anti-alias low-pass of τ: two-stage parallel filtering)") if self.stages == 2 else "on q and τ"
         return (f"zero-phase Butterworth low-pass (order {self.order}, filtfilt) at {self.cutoff:.4g} Hz ({src}) "
-                f"on q and τ" + (f"; {est} by central differences of the filtered signals" if est else "")
+                f"{where}" + (f"; {est} by central differences of the filtered signals" if est else "")
                 + f"; {self.trimmed} samples dropped at each end, every {self.decimation}. sample kept "
                 f"({self.samples_in} → {self.samples_out} samples at {self.rate:.6g} Hz in)"
                 + "".join(f"; DOUBTFUL: {d}" for d in self.doubts))
