@@ -137,3 +137,20 @@ def test_standard_deviations_and_noise_level_by_monte_carlo(planar):
     assert 0.90 <= inside <= 0.99
     np.testing.assert_allclose(noise.mean(axis=0), 0.2, rtol=0.05)
     assert np.all(np.abs(noise / 0.2 - 1) < 0.4)
+
+
+def test_noise_in_the_regressor_is_recognised(planar, tmp_path):
+    """10 times the position noise (1e-3 rad) makes q's noise through q̈ the larger part of joint 1's
+    residual noise (M11 q̈ with 0.04 rad/s² of noise at f_c = 4 Hz, against 0.017 N m of filtered τ
+    noise): the fit says so; joint 2 (M22 = 0.17 kg m², several times smaller) stays dominated by τ."""
+    robot, reg, base = planar
+    t, q, qd, qdd, tau = trajectory(robot, 11, duration=10.0, rate=500.0)
+    rng = np.random.default_rng(9)
+    log = tmp_path / "log.csv"
+    write_run(log, run_for(robot, t, q + 1e-3 * rng.standard_normal(q.shape),
+                           tau=tau + 0.2 * rng.standard_normal(tau.shape)))
+    res = krondyn.identify(reg, log, base=base, consistent=False)
+    assert res.regressor_noise[0] > 0.5 and res.regressor_noise[1] < 0.5, res.regressor_noise
+    code, out, err = run_cli(["identify", "planar2r", "--data", str(log), "--no-consistent"])
+    assert code == 0, err
+    assert "warning: joint 1:" in out and "errors in variables" in out and "warning: joint 2:" not in out

@@ -68,6 +68,7 @@ def report(robot, ident, data=None, validation=None) -> dict:
            "weighted": ident.weighted, "noise_std": _list(ident.noise_std), "condition": _num(ident.condition),
            "ls": _list(ident.ls), "ls_std": _list(ident.ls_std), "relative_std": _list(ident.relative_std),
            "residual_rms": _list(ident.residual_rms),
+           "regressor_noise": None if ident.regressor_noise is None else _list(ident.regressor_noise),
            "filtering": None if ident.filtering is None else {
                "cutoff_hz": ident.filtering.cutoff, "cutoff_from": ident.filtering.cutoff_from,
                "bandwidth_hz": ident.filtering.bandwidth, "rate_hz": ident.filtering.rate,
@@ -125,6 +126,11 @@ def text(rep: dict) -> str:
                      f"{', '.join(f['estimated']) or 'nothing'}; every {f['decimation']}. sample of "
                      f"{f['samples_in']} at {f['rate_hz']:.6g} Hz")
         lines += [f"warning: the cut-off is doubtful: {d}" for d in f["doubts"]]
+    for j, share in enumerate(rep.get("regressor_noise") or [], start=1):
+        if share is not None and share > 0.5:
+            lines.append(f"warning: joint {j}: {100 * share:.0f} % of the residual noise looks like position noise "
+                         "through q̈ (errors in variables): the standard deviations are conservative and the noise "
+                         "std overstates the torque noise (a lower --cutoff or a finer encoder helps)")
     for fr in rep["friction"]:
         lines.append(f"friction joint {fr['joint']}: identified {', '.join(fr['identified']) or 'none'}"
                      + "".join(f"; {k} {fr[k]:.4g} ± {fr[k + '_std']:.2g}" for k in ("viscous", "coulomb", "offset")

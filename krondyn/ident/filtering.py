@@ -343,34 +343,54 @@ def prepare_run(run: Run, *, cutoff: float | None = None, decimate: int | None =
     return out, info
 
 
-def noise_correlation(info: Filtering, lags: int) -> np.ndarray:
-    r"""Autocovariance of white unit-variance noise after the filter and the decimation of *info*.
+def noise_correlation(info: Filtering, lags: int, *, source: str = "tau") -> np.ndarray:
+    r"""Autocovariance of white unit-variance noise after the filters and the decimation of *info*.
 
-    filtfilt applies H forwards and backwards, so white noise of variance 1 leaves with the
-    power spectrum |H(e^{iω})|⁴ and the autocovariance ρ(m) = (1/2π) ∫ |H|⁴ e^{iωm} dω
-    (m in input samples); the kept samples are k apart, so the equations of the fit see
-    ρ(0), ρ(k), ρ(2k), …: ρ(0) < 1 is the fraction of the noise power the filter passes
-    (≈ 2 f_c / f_s), and ρ(k L) ≠ 0 says the kept samples are not independent.
+    ``source="tau"``: noise on τ. filtfilt applies H forwards and backwards, so white noise of
+    variance 1 leaves with the power spectrum |H(e^{iω})|⁴ and the autocovariance
+    ρ(m) = (1/2π) ∫ |H|⁴ e^{iωm} dω (m in input samples); the kept samples are k apart, so
+    the equations of the fit see ρ(0), ρ(k), ρ(2k), … — for two-stage filtering, the anti-alias
+    stage's ρ at those lags, then through the second stage's |H|⁴ at the kept rate. ρ(0) < 1 is
+    the fraction of the noise power the filters pass, and ρ(L) ≠ 0 says the kept samples are
+    not independent.
+
+    ``source="q"``: noise on q, as it reaches q̈ (filtered by H, differentiated twice by central
+    differences: |H|⁴ sin⁴ω / Δt⁴) and then the second stage — the shape of the equation error
+    that the noise in the regressor (errors in variables) causes through M(q) q̈.
 
     Parameters
     ----------
     info : Filtering
     lags : int
         The most lags L wanted (at most the kept samples − 1).
+    source : {"tau", "q"}, keyword-only
 
     Returns
     -------
     ndarray, shape (L + 1,)
-        ρ(0), ρ(k), …, ρ(L k), cut where |ρ| stays below 1e-9 ρ(0) (the rest is zero).
+        ρ(0), ρ(1), …, ρ(L) at the kept samples, cut where |ρ| stays below 1e-9 ρ(0) (the rest is zero).
     """
     from scipy.signal import butter
 
     k = info.decimation
+    H1 = butter(info.order, info.cutoff, fs=info.rate, output="sos")
+    if source == "q":
+        span = 64 * info.rate / info.cutoff + 16
+        first = _autocov(H1, span, weight=lambda w: np.sin(w) ** 4 * info.rate ** 4)[::k]
+    elif source == "tau":
+        if info.stages != 2:
+            first = _autocov(H1, min(64 * info.rate / info.cutoff + 16, 2 * (lags + 1) * k + 16))[::k]
+        elif k > 1:
+            fs_k = info.rate / k
+            first = _autocov(butter(info.order, ALIAS_FRACTION * fs_k, fs=info.rate, output="sos"),
+                             64 * k / ALIAS_FRACTION + 16)[::k]
+        else:
+            first = np.ones(1)
+    else:
+        raise ValueError(f"source: expected 'tau' or 'q', got {source!r}")
     if info.stages == 2:
-        fs_k = info.rate / k
-        first = (_autocov(butter(info.order, ALIAS_FRACTION * fs_k, fs=info.rate, output="sos"),
-                          64 * k / ALIAS_FRACTION + 16)[::k] if k > 1 else np.ones(1))
         # the decimated noise (autocovariance `first`) through the second stage at the kept rate
+        fs_k = info.rate / k
         span = first.size + 64 * fs_k / info.cutoff + 16
         P = min(1 << max(int(math.ceil(math.log2(2 * span))), 4), 1 << 24)
         seq = np.zeros(P)
@@ -379,12 +399,8 @@ def noise_correlation(info: Filtering, lags: int) -> np.ndarray:
         seq[P - m + 1:] = first[1:m][::-1]
         S = np.fft.rfft(seq).real                               # its spectrum on the grid
         H = _response(butter(info.order, info.cutoff, fs=fs_k, output="sos"), P)
-        rho = np.fft.irfft(S * np.abs(H) ** 4, n=P)[: P // 2 + 1]
-        out = rho[: min(lags, P // 2) + 1].copy()
-    else:
-        rho = _autocov(butter(info.order, info.cutoff, fs=info.rate, output="sos"),
-                       min(64 * info.rate / info.cutoff + 16, 2 * (lags + 1) * k + 16))
-        out = rho[: min(lags * k, rho.size - 1) + 1: k].copy()
+        first = np.fft.irfft(S * np.abs(H) ** 4, n=P)[: P // 2 + 1]
+    out = first[: min(lags, first.size - 1) + 1].copy()
     small = np.abs(out) < 1e-9 * out[0]
     if small.any() and (~small).any():
         out[np.flatnonzero(~small)[-1] + 1:] = 0.0
@@ -397,8 +413,12 @@ def _response(sos, P):
     return sosfreqz(sos, worN=np.linspace(0.0, math.pi, P // 2 + 1))[1]
 
 
-def _autocov(sos, span):
-    """ρ(m), m = 0 … P/2, of white unit noise through filtfilt with *sos*: the inverse transform
-    of |H|⁴ on a grid of P ≥ 2 *span* points (the correlation dies out well within *span*)."""
+def _autocov(sos, span, weight=None):
+    """ρ(m), m = 0 … P/2, of white unit noise through filtfilt with *sos* (and a further power
+    response *weight*(ω)): the inverse transform of |H|⁴ on a grid of P ≥ 2 *span* points (the
+    correlation dies out well within *span*)."""
     P = min(1 << max(int(math.ceil(math.log2(2 * span))), 4), 1 << 24)
-    return np.fft.irfft(np.abs(_response(sos, P)) ** 4, n=P)[: P // 2 + 1]
+    power = np.abs(_response(sos, P)) ** 4
+    if weight is not None:
+        power = power * weight(np.linspace(0.0, math.pi, P // 2 + 1))
+    return np.fft.irfft(power, n=P)[: P // 2 + 1]

@@ -103,6 +103,10 @@ class Identification:
         One per joint with an actuator.
     validation : Validation or None
         The prediction on the ``validate`` run.
+    regressor_noise : ndarray or None, shape (n,)
+        For a run whose q̇, q̈ were estimated: the share of each joint's residual noise whose
+        correlation is that of q's noise through q̈ (errors in variables) rather than τ's. Above
+        ~0.5 the standard deviations are conservative and ``noise_std`` overstates τ's noise.
     """
     base: BaseParameters
     ls: np.ndarray
@@ -124,6 +128,7 @@ class Identification:
     filtering: Filtering | None = None
     friction: tuple = ()
     validation: "Validation | None" = field(default=None, repr=False)
+    regressor_noise: np.ndarray | None = None
 
     def predict(self, q, qd, qdd, *, estimate: str = "ls") -> np.ndarray:
         """Torques Y_b θ̂_b at states of shape (N, n) (or (n,)); *estimate* ``"ls"`` or ``"consistent"``."""
@@ -312,7 +317,8 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     # decimation, has the autocorrelation ρ (krondyn.ident.filtering.noise_correlation); a run
     # used as given has independent samples (ρ = [1])
     rho = noise_correlation(filtering, N - 1) if filtering is not None else np.ones(1)
-    noise = _NoiseModel(rho, N, n)
+    rho_q = noise_correlation(filtering, N - 1, source="q") if filtering is not None and filtering.estimated else None
+    noise = _NoiseModel(rho, N, n, rho_q)
 
     def solve(w):
         Q, R = np.linalg.qr((W * w[None, :, None]).reshape(-1, r) / scale)
@@ -335,6 +341,12 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
             var = new
             if settled:
                 break
+    if noise.c_q is not None:
+        # the noise in the regressor (q's noise through q̈) has another correlation than τ's: its
+        # share is reported; the covariance keeps τ's correlation, which for a given residual
+        # variance puts the most noise at the low frequencies where the regressor lives (an
+        # upper bound when q's noise is a part of it)
+        noise.fit_shares(tau - W @ theta_ls)
     var = np.maximum(var, floor ** 2)                        # an exact fit: the floor, not zero
     sigma_eq = np.sqrt(var)
     sigma = sigma_eq / math.sqrt(rho[0])                      # on the log's own samples
@@ -376,7 +388,7 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
                            consistent_standard=cons_std, truth=truth, samples=N, condition=condition,
                            weighted=weighted, constraint=constraint, fit=fit, ls_cov=cov, relative_std=rel_std,
                            residual_rms=residual_rms, run=run, fitted=fitted, filtering=filtering,
-                           friction=friction)
+                           friction=friction, regressor_noise=None if noise.c_q is None else noise.beta.copy())
     if validate is not None:
         with np.errstate(over="ignore", invalid="ignore", under="ignore"):
             vraw = _load(reg, validate, columns)
@@ -404,22 +416,51 @@ class _NoiseModel:
     (W_bᵀΣ⁻¹W_b)⁻¹ and the residual sums over N − (leverage of joint j) degrees of freedom.
     """
 
-    def __init__(self, rho, N: int, n: int):
-        rho = np.asarray(rho, dtype=float)
-        nz = np.flatnonzero(rho)
-        rho = rho[: nz[-1] + 1] if nz.size else rho[:1]
-        self.c = rho / rho[0]
+    def __init__(self, rho, N: int, n: int, rho_q=None):
+        def trimmed(r):
+            r = np.asarray(r, dtype=float)
+            nz = np.flatnonzero(r)
+            r = r[: nz[-1] + 1] if nz.size else r[:1]
+            return r / r[0]
+        self.c = trimmed(rho)
+        self.c_q = None if rho_q is None else trimmed(rho_q)
+        if self.c_q is not None:
+            size = max(self.c.size, self.c_q.size)
+            self.c = np.pad(self.c, (0, size - self.c.size))
+            self.c_q = np.pad(self.c_q, (0, size - self.c_q.size))
         self.N, self.n = N, n
+        self.beta = np.zeros(n)                                  # share of q's noise per joint
+
+    def fit_shares(self, e) -> None:
+        """β_j, the share of joint j's equation noise with the shape of q's noise (errors in
+        variables), from the residuals' autocovariance: γ̂(L) ≈ a c_τ(L) + b c_q(L), a, b ≥ 0
+        (non-negative least squares over the lags where either shape is above 1e-3), β = b/(a + b)."""
+        if self.c_q is None:
+            return
+        from scipy.optimize import nnls
+        N = e.shape[0]
+        big = np.flatnonzero(np.maximum(np.abs(self.c), np.abs(self.c_q)) > 1e-3)
+        L = int(min(big[-1] if big.size else 0, N // 4))
+        if L < 2:
+            return
+        A = np.column_stack([self.c[:L + 1], self.c_q[:L + 1]])
+        for j in range(self.n):
+            x = e[:, j]
+            gamma = np.array([x[:N - m] @ x[m:] / N for m in range(L + 1)])
+            (a, b), _ = nnls(A, gamma)
+            self.beta[j] = b / (a + b) if a + b > 0 else 0.0
+
+    def kernel(self, j: int) -> np.ndarray:
+        return np.concatenate([self.c[:0:-1], self.c])[:, None]
 
     def gram(self, Q) -> np.ndarray:
         """G_j for Q of shape (N, n, r): shape (n, r, r)."""
         if self.c.size == 1:
             return np.einsum("tjr,tjs->jrs", Q, Q)
         from scipy.signal import fftconvolve
-        kernel = np.concatenate([self.c[:0:-1], self.c])[:, None]
         out = np.empty((self.n, Q.shape[2], Q.shape[2]))
         for j in range(self.n):
-            RQ = fftconvolve(Q[:, j, :], kernel, mode="same", axes=0)
+            RQ = fftconvolve(Q[:, j, :], self.kernel(j), mode="same", axes=0)
             G = Q[:, j, :].T @ RQ
             out[j] = 0.5 * (G + G.T)
         return out
