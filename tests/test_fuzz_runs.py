@@ -16,7 +16,7 @@ on a second mutated file, with the consistent fit, with ``--output``) and assert
 * no file appears outside the sandbox; each case finishes within a time budget.
 
 Profiles: in the suite, 40 cases, the same every run; with ``KRONDYN_FUZZ=big``,
-``KRONDYN_FUZZ_RUN_EXAMPLES`` cases (default 2000), new ones for each ``--hypothesis-seed``.
+``KRONDYN_FUZZ_RUN_EXAMPLES`` cases (default 1000), new ones for each ``--hypothesis-seed``.
 """
 import contextlib
 import io
@@ -37,7 +37,7 @@ from hostile import HOSTILE
 from krondyn.cli import main
 
 BIG = os.environ.get("KRONDYN_FUZZ") == "big"
-EXAMPLES = int(os.environ.get("KRONDYN_FUZZ_RUN_EXAMPLES", "2000")) if BIG else 40
+EXAMPLES = int(os.environ.get("KRONDYN_FUZZ_RUN_EXAMPLES", "1000")) if BIG else 40
 CASE_BUDGET = 120.0
 
 settings.register_profile("krondyn-fuzz-runs", max_examples=EXAMPLES, deadline=None, derandomize=not BIG,

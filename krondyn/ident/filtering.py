@@ -6,19 +6,25 @@ torque noise must be kept out of the regression. :func:`prepare_run`
 1. checks the sampling is uniform (rate f_s = 1 / median Δt);
 2. chooses the cut-off f_c: ``cutoff`` if given, else 5 × the trajectory's bandwidth f_b —
    the run file's ``# bandwidth:`` line (``krondyn excite`` writes it), or else the
-   frequency below which 99.9 % of the power of q − mean(q) lies (periodogram);
-3. filters q (and q̇, q̈, τ where given) with a Butterworth low-pass of order 4 run forwards
+   frequency below which 99.9 % of the power of q lies, in the spectrum of q less its
+   end-matched quadratic (:func:`bandwidth_of`: a record that starts and ends in motion is not
+   read as broad-band), and says why the cut-off may be wrong (:attr:`Filtering.doubts`);
+3. filters q (and q̇, q̈ where given) with a Butterworth low-pass of order 4 run forwards
    and backwards (``scipy.signal.sosfiltfilt``: zero phase, magnitude |H|², no delay);
 4. differentiates the filtered signals by central differences where q̇ or q̈ is absent
    (q̇ = d(H q)/dt, q̈ = d(H q̇)/dt);
-5. filters τ with the **same** filter (*parallel filtering*, Gautier 1997), and with it the
-   regressor's Coulomb columns [q̇_i > 0], [q̇_i < 0] (computed at the full rate from q̇_f):
-   they jump at every velocity reversal, so that filtering τ alone would bias the fit there.
-   The other columns are smooth functions of band-limited signals, which the filter passes
-   unchanged; the regression H τ = H(Y θ) then sees the same filter on both sides;
-6. drops f_s / f_c samples at each end (the filter's edge transient) and keeps every k-th
-   sample, k = ⌊f_s / (20 f_c)⌋ unless ``decimate`` is given (the filter has removed what
-   would alias: the new Nyquist frequency is 10 f_c).
+5. *parallel filtering* (Gautier 1997), in two stages when given the ``regressor``: τ and the
+   Coulomb indicators [q̇_i > 0], [q̇_i < 0] through an anti-alias low-pass at 0.4 × the kept
+   rate, every k-th sample kept (k = ⌊f_s / (20 f_c)⌋ unless ``decimate`` is given), the
+   regressor evaluated there, then τ and every regressor column through the same low-pass at
+   f_c: the regression H τ = H(Y θ) sees exactly the same filter on both sides, also where the
+   nonlinear dynamics put torque above f_c and at the edges (without a regressor: τ and the
+   Coulomb columns through the first filter, as before);
+6. drops 5 periods of the cut-off at each end (the filters' edge transients).
+
+:func:`noise_correlation` gives the correlation that white noise on τ (or on q, through q̈)
+has between the kept samples, from which :mod:`krondyn.ident.identify` computes honest
+standard deviations.
 
 A run with q̇ and q̈ and no ``cutoff`` is used as it is.
 """
