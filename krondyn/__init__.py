@@ -32,8 +32,10 @@ from .sim.integrate import simulate
 from .ident.regressor import regressor
 from .ident.identify import identify
 from .ident.excitation import excite
+# the 3-D view: viser is imported only when a view is opened (pip install 'krondyn[view]')
+from .viz.view import view
 
 __all__ = ["__version__", "load", "derive", "compile", "kinematics", "dynamics", "substitute", "builtin_names", "simulate",
-           "regressor", "identify", "excite",
+           "regressor", "identify", "excite", "view",
            "Robot", "Kinematics", "Dynamics", "Model",
            "KrondynError", "RobotFileError", "StateError", "PhysicalWarning", "ParameterWarning"]

@@ -36,6 +36,7 @@ COMMANDS = {
     "identify": "identify",
     "excite": "excite",
     "show": "show",
+    "view": "view",
 }
 
 

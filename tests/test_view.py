@@ -1,0 +1,478 @@
+"""The 3-D viewer (``krondyn view``, ``krondyn.view``): its poses against Pinocchio, safe mesh
+paths, the page as a headless Chromium renders it, and ``show`` without the extra."""
+from __future__ import annotations
+
+import glob
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import krondyn
+from krondyn.chain import chain_numbers
+from krondyn.errors import KrondynError
+from krondyn.viz.draw import robot_pose
+from krondyn.viz.scene import (MeshPathError, MeshWarning, build_scene, load_mesh, resolve_mesh_path,
+                               urdf_bodies)
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _panda_urdf() -> str:
+    import pinocchio  # noqa: F401  (example-robot-data comes with the test extra)
+    found = glob.glob(os.path.join(sys.prefix, "lib", "python3*", "site-packages", "cmeel.prefix", "share",
+                                   "example-robot-data", "robots", "panda_description", "urdf", "panda.urdf"))
+    if not found:
+        pytest.fail("example-robot-data's panda.urdf is not installed (the test extra)")
+    return found[0]
+
+
+def _share(urdf: str) -> str:
+    return urdf.split(os.sep + "example-robot-data" + os.sep)[0]
+
+
+# ---------------------------------------------------------------------------
+# poses against Pinocchio
+
+
+def _pin_full(urdf):
+    import pinocchio as pin
+    model = pin.buildModelFromUrdf(urdf)
+    return pin, model, model.createData()
+
+
+def _pin_q(pin, model, values: dict[str, float]):
+    q = pin.neutral(model)
+    for name, v in values.items():
+        q[model.joints[model.getJointId(name)].idx_q] = v
+    return q
+
+
+@pytest.mark.parametrize("base", [None, "panda_link2"])
+def test_every_urdf_link_frame_matches_pinocchio(base):
+    """Every URDF link's frame (fixed and held joints merged by the reader) = Pinocchio's
+    framesForwardKinematics on the full URDF model, expressed in the chain's base frame."""
+    urdf = _panda_urdf()
+    robot = krondyn.load(urdf, base=base, tip="panda_hand")
+    chain = chain_numbers(robot)
+    from krondyn.io.urdf import read_urdf_tree
+    tree = read_urdf_tree(Path(urdf).read_bytes(), source=urdf)
+    bodies = urdf_bodies(tree, chain)
+    assert set(bodies) == set(tree.links)
+    pin, model, data = _pin_full(urdf)
+    rng = np.random.default_rng(18)
+    scene = build_scene(robot, geometry="links")            # body transforms only (no meshes read)
+    for _ in range(4):
+        q = rng.uniform(-1.5, 1.5, robot.n)
+        joint_of = {tree.parent_joint(link.name).name: qi for link, qi in zip(robot.links, q)}
+        qp = _pin_q(pin, model, joint_of)
+        pin.framesForwardKinematics(model, data, qp)
+        oMbase = data.oMf[model.getFrameId(base or "panda_link0")].homogeneous
+        T = scene.body_transforms(q)
+        for name, (body, X) in bodies.items():
+            expected = np.linalg.solve(oMbase, data.oMf[model.getFrameId(name)].homogeneous)
+            np.testing.assert_allclose(T[body] @ X, expected, atol=1e-12, err_msg=name)
+    # the fingers hang off link 7 (held at zero), the hand off link 7 through fixed joints
+    assert bodies["panda_leftfinger"][0] == bodies["panda_hand"][0] == robot.n
+    assert bodies["panda_link0"][0] == 0
+
+
+def test_visual_placements_match_pinocchio_geometry():
+    """Each visual's frame = Pinocchio's GeometryModel placement (buildGeomFromUrdf, VISUAL)."""
+    urdf = _panda_urdf()
+    robot = krondyn.load(urdf, tip="panda_hand")
+    scene = build_scene(robot)
+    assert scene.origin == "urdf visuals" and scene.warnings == ()
+    pin, model, data = _pin_full(urdf)
+    geom = pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.VISUAL, package_dirs=[_share(urdf)])
+    gdata = pin.GeometryData(geom)
+    q = np.array([0.3, -0.4, 0.2, -2.0, 0.1, 1.4, 0.6])
+    from krondyn.io.urdf import read_urdf_tree
+    tree = read_urdf_tree(Path(urdf).read_bytes(), source=urdf)
+    qp = _pin_q(pin, model, {tree.parent_joint(link.name).name: qi for link, qi in zip(robot.links, q)})
+    pin.forwardKinematics(model, data, qp)
+    pin.updateGeometryPlacements(model, data, geom, gdata)
+    placed = dict(zip((s.name for s in scene.shapes), scene.shape_transforms(q)))
+    seen = 0
+    for k, obj in enumerate(geom.geometryObjects):
+        link, index = obj.name.rsplit("_", 1)
+        mine = [T for name, T in placed.items() if name == f"{link}/visual{index}" or name.startswith(f"{link}/visual{index}/")]
+        assert mine, obj.name
+        for T in mine:
+            np.testing.assert_allclose(T, gdata.oMg[k].homogeneous, atol=1e-12, err_msg=obj.name)
+        seen += 1
+    assert seen == 11                     # link0..7, hand, two fingers
+    # the meshes were read: the hand's DAE in metres, about 0.2 m across (Franka's hand)
+    hand = np.vstack([s.vertices for s in scene.shapes if s.link == "panda_hand"])
+    assert 0.15 < np.ptp(hand[:, 1]) < 0.25
+
+
+def test_link_geometry_joins_the_joint_frames():
+    """Without visuals the cylinders run between consecutive points of the chain's polyline
+    (base, joint 1, frame 1, ..., frame n), which tests/test_viz.py checks against Pinocchio."""
+    robot = krondyn.load("puma560")
+    scene = build_scene(robot)
+    assert scene.origin == "link geometry"
+    q = np.array([0.2, -0.5, 0.8, 0.1, 0.4, -0.3])
+    pts = robot_pose(robot, q).points
+    ends = []
+    for s, T in zip(scene.shapes, scene.shape_transforms(q)):
+        if "segment" in s.name:
+            h = np.ptp(s.vertices[:, 2]) / 2
+            ends.append((T @ [0, 0, -h, 1])[:3])
+            ends.append((T @ [0, 0, h, 1])[:3])
+    for e in ends:
+        assert min(np.linalg.norm(pts - e, axis=1)) < 1e-9, e
+    # every non-degenerate step of the polyline is drawn
+    steps = [k for k in range(len(pts) - 1) if np.linalg.norm(pts[k + 1] - pts[k]) > 1e-9]
+    assert len(ends) == 2 * len(steps)
+
+
+# ---------------------------------------------------------------------------
+# mesh files: safe paths, bounded reads, missing meshes
+
+
+def _box_stl(path: Path, extents=(0.1, 0.2, 0.3)):
+    import trimesh
+    path.write_bytes(trimesh.creation.box(extents=extents).export(file_type="stl"))
+
+
+def _package(tmp_path: Path) -> Path:
+    pkg = tmp_path / "ws" / "my_robot"
+    (pkg / "urdf").mkdir(parents=True)
+    (pkg / "meshes").mkdir()
+    (pkg / "package.xml").write_text("<package><name>my_robot</name></package>")
+    _box_stl(pkg / "meshes" / "box.stl")
+    return pkg
+
+
+def _urdf(pkg: Path, mesh: str, scale="1 1 1") -> Path:
+    text = f"""<robot name="one">
+      <link name="base"><visual><geometry><box size="0.2 0.2 0.05"/></geometry></visual></link>
+      <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
+        <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+      <link name="arm">
+        <inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+        <visual><origin xyz="0.5 0 0"/><geometry><mesh filename="{mesh}" scale="{scale}"/></geometry>
+          <material name="m"><color rgba="0.2 0.4 0.6 1"/></material></visual>
+      </link>
+    </robot>"""
+    path = pkg / "urdf" / "one.urdf"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("name", ["package://my_robot/meshes/box.stl", "../meshes/box.stl", "MESHABS"])
+def test_mesh_found_inside_the_package(tmp_path, name):
+    pkg = _package(tmp_path)
+    name = name.replace("MESHABS", "file://" + str(pkg / "meshes" / "box.stl"))
+    urdf = _urdf(pkg, name, scale="2 1 -1")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MeshWarning)
+        scene = build_scene(krondyn.load(str(urdf)))
+    mesh = [s for s in scene.shapes if s.kind == "mesh"]
+    assert len(mesh) == 1 and mesh[0].body == 1 and mesh[0].rgba == (0.2, 0.4, 0.6, 1.0)
+    np.testing.assert_allclose(np.ptp(mesh[0].vertices, axis=0), [0.2, 0.2, 0.3], atol=1e-12)   # scaled
+    np.testing.assert_allclose(mesh[0].X[:3, 3], [0.5, 0, 0])
+    box = [s for s in scene.shapes if s.kind == "box"]
+    assert len(box) == 1 and box[0].body == 0
+    np.testing.assert_allclose(np.ptp(box[0].vertices, axis=0), [0.2, 0.2, 0.05])
+
+
+@pytest.mark.parametrize("name, why", [
+    ("package://my_robot/../outside.stl", "outside"),
+    ("package://my_robot/meshes/../../outside.stl", "outside"),
+    ("../../outside.stl", "outside"),
+    ("OUTSIDEABS", "outside"),
+    ("package://my_robot/meshes/link.stl", "symlink"),
+    ("package://other/box.stl", "no package 'other'"),
+    ("package://my_robot/meshes/nope.stl", "no such file"),
+    ("package://my_robot/meshes/box.obj", "unknown mesh format"),
+])
+def test_mesh_paths_cannot_escape_the_package(tmp_path, name, why):
+    pkg = _package(tmp_path)
+    outside = tmp_path / "ws" / "outside.stl"
+    _box_stl(outside)
+    (pkg / "meshes" / "link.stl").symlink_to(outside)
+    (pkg / "meshes" / "box.obj").write_text("v 0 0 0\n")
+    name = name.replace("OUTSIDEABS", str(outside))
+    urdf = _urdf(pkg, name)
+    with pytest.raises(MeshPathError) as err:
+        load_mesh(resolve_mesh_path(name, urdf))
+    message = str(err.value)
+    assert ("outside" in message if why in ("outside", "symlink") else why in message), message
+    # in a scene: a warning naming the file and link, a primitive drawn instead
+    with pytest.warns(MeshWarning, match=r"one\.urdf: link 'arm' <visual> 1: .*drawn as a primitive"):
+        scene = build_scene(krondyn.load(str(urdf)))
+    kinds = {s.kind for s in scene.shapes if s.body == 1}
+    assert "sphere" in kinds and "cylinder" in kinds and "mesh" not in kinds
+
+
+def test_package_dirs_and_size_limit(tmp_path, monkeypatch):
+    pkg = _package(tmp_path)
+    urdf = _urdf(pkg, "package://elsewhere/box.stl")
+    other = tmp_path / "shared" / "elsewhere"
+    other.mkdir(parents=True)
+    _box_stl(other / "box.stl", extents=(1, 1, 1))
+    with pytest.raises(MeshPathError, match="no package 'elsewhere'"):
+        resolve_mesh_path("package://elsewhere/box.stl", urdf)
+    for d in (other, other.parent):                      # the package itself, or a folder of packages
+        assert resolve_mesh_path("package://elsewhere/box.stl", urdf, [d]) == (other / "box.stl").resolve()
+    size = (other / "box.stl").stat().st_size
+    with pytest.raises(MeshPathError, match=f"larger than {size - 1} bytes"):
+        load_mesh(other / "box.stl", max_bytes=size - 1)
+    with pytest.warns(MeshWarning, match="more than 5 triangles"):
+        scene = build_scene(krondyn.load(str(urdf)), package_dirs=[other], max_triangles=5)
+    assert not any(s.kind == "mesh" for s in scene.shapes)
+
+
+def test_hostile_collada_is_not_parsed(tmp_path):
+    bomb = tmp_path / "bomb.dae"
+    bomb.write_text('<?xml version="1.0"?><!DOCTYPE c [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;">]>'
+                    '<COLLADA>&b;</COLLADA>')
+    with pytest.raises(MeshPathError, match="not a safe, well-formed COLLADA file"):
+        load_mesh(bomb)
+    junk = tmp_path / "junk.stl"
+    junk.write_bytes(b"\x00" * 10)
+    with pytest.raises(MeshPathError, match="junk.stl"):
+        load_mesh(junk)
+
+
+def test_bad_visual_elements_are_one_line_errors(tmp_path):
+    from krondyn.io.visuals import read_visuals
+    from krondyn.errors import RobotFileError
+    for body, message in [('<geometry><box size="1 2"/></geometry>', "expected 3 numbers"),
+                          ('<geometry><cylinder radius="-1" length="1"/></geometry>', "must be positive"),
+                          ('<geometry><capsule radius="1"/></geometry>', "expected exactly one of"),
+                          ('<geometry><mesh/></geometry>', "missing attribute filename"),
+                          ('<geometry><sphere radius="1"/></geometry><material><color rgba="2 0 0 1"/></material>',
+                           "in \\[0, 1\\]")]:
+        text = f'<robot name="r"><link name="a"><visual>{body}</visual></link></robot>'
+        with pytest.raises(RobotFileError, match=message) as err:
+            read_visuals(text, source="r.urdf")
+        assert "\n" not in str(err.value) and "r.urdf: link 'a' <visual> 1" in str(err.value)
+
+
+# ---------------------------------------------------------------------------
+# the viewer without a browser: playback, options, the extra
+
+
+def _run(tmp_path, robot, t, q):
+    from krondyn.io.runs import Run, write_run
+    path = tmp_path / "run.csv"
+    write_run(path, Run(t=np.asarray(t, float), q=np.asarray(q, float), robot=robot.name,
+                        joints=tuple(link.name for link in robot.links)))
+    return path
+
+
+def test_playback_interpolates_the_run(tmp_path):
+    robot = krondyn.load("planar2r")
+    t = np.linspace(0, 2, 21)
+    q = np.c_[np.sin(t), np.cos(3 * t)]
+    with krondyn.view(robot, _run(tmp_path, robot, t, q), port=0, quiet=True) as v:
+        np.testing.assert_allclose(v.q, q[0])
+        for tt in (0.0, 0.37, 1.05, 2.0, 5.0):
+            v.set_time(tt)
+            expected = [np.interp(min(tt, 2.0), t, q[:, j]) for j in range(2)]
+            np.testing.assert_allclose(v.q, expected, atol=1e-15)
+            np.testing.assert_allclose(v.scene.body_transforms(v.q)[2], robot_pose(robot, expected).T_0_i[1],
+                                       atol=1e-12)
+        v.set_time(0.0)
+        v.play()
+        time.sleep(0.6)
+        v.pause()
+        assert 0.2 < v.time < 2.0 and v.playing is False
+        with pytest.raises(KrondynError, match=r"q: expected shape \(2,\)"):
+            v.set_q([1.0])
+    assert v.closed
+
+
+def test_view_options_and_missing_extra(monkeypatch):
+    with pytest.raises(KrondynError, match="port: expected an integer from 0 to 65535"):
+        krondyn.view("planar2r", port=70000)
+    with pytest.raises(KrondynError, match="host: expected a host name"):
+        krondyn.view("planar2r", host="a b")
+    monkeypatch.setitem(sys.modules, "viser", None)
+    with pytest.raises(KrondynError, match=r"pip install 'krondyn\[view\]'"):
+        krondyn.view("planar2r", port=0)
+
+
+def _krondyn(*args, timeout=120, **kw):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "krondyn", *args], capture_output=True, text=True,
+                          timeout=timeout, env=env, **kw)
+
+
+def test_cli_bad_input_is_one_line(tmp_path):
+    robot = krondyn.load("planar2r")
+    bad_run = _run(tmp_path, krondyn.load("paper-3link"), [0, 1], [[0, 0, 0], [1, 1, 1]])
+    cases = [(["--port", "70000"], "--port"), (["--timeout", "-1"], "--timeout"),
+             (["--package-dir", str(tmp_path / "nope")], "--package-dir"),
+             (["--run", str(bad_run)], "run.csv"), (["--q", "1"], "--q"),
+             (["--columns", "a=t"], "--columns")]
+    for extra, where in cases:
+        r = _krondyn("view", "planar2r", *extra)
+        assert r.returncode == 2, (extra, r.stderr)
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("krondyn: error:") and where in lines[0], (extra, r.stderr)
+    del robot
+
+
+def test_show_and_import_do_not_need_the_extra(tmp_path):
+    code = textwrap.dedent(f"""
+        import sys
+        sys.modules["viser"] = None          # not installed
+        sys.modules["trimesh"] = None
+        import krondyn
+        from krondyn.cli import main
+        assert main(["show", "planar2r", "--output", {str(tmp_path / 'arm.png')!r}]) == 0
+        loaded = [m for m in sys.modules if m.split('.')[0] in ("viser", "trimesh") and sys.modules[m] is not None]
+        assert loaded == [], loaded
+        print("ok")
+    """)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stderr
+    assert (tmp_path / "arm.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_jupyter_html_is_an_iframe_of_the_url():
+    with krondyn.view("planar2r", port=0, quiet=True) as v:
+        page = v._repr_html_()
+        assert re.fullmatch(r"http://127\.0\.0\.1:\d+", v.url)
+        assert f'<iframe src="{v.url}"' in page
+        import urllib.request
+        with urllib.request.urlopen(v.url, timeout=30) as response:      # the page is served
+            assert response.status == 200 and b"<html" in response.read().lower()
+
+
+# ---------------------------------------------------------------------------
+# the page as a user sees it: headless Chromium screenshots
+
+def _chromium() -> str:
+    for name in ("/usr/lib/chromium/chromium", "chromium", "chromium-browser", "google-chrome"):
+        path = name if os.path.isabs(name) and os.access(name, os.X_OK) else shutil.which(name)
+        if path:
+            return path
+    pytest.skip("chromium is not installed (apt-get install -y chromium)")
+
+
+SIZE = (1000, 700)
+
+
+def _screenshot(url: str, out: Path) -> np.ndarray:
+    from PIL import Image
+    with tempfile.TemporaryDirectory() as profile:
+        cmd = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+               "--disable-background-networking", "--disable-component-update", "--disable-sync",
+               f"--user-data-dir={profile}", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+               "--hide-scrollbars", f"--screenshot={out}", f"--window-size={SIZE[0]},{SIZE[1]}",
+               "--virtual-time-budget=8000", url]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    assert out.is_file(), r.stderr[-2000:]
+    return np.asarray(Image.open(out).convert("RGB"), dtype=int)
+
+
+def _project(camera, points) -> np.ndarray:
+    """Pixel (column, row) of base-frame points seen by the page's perspective camera."""
+    pos, f = camera["position"], camera["look_at"] - camera["position"]
+    f = f / np.linalg.norm(f)
+    r = np.cross(f, camera["up"])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    d = np.asarray(points) - pos
+    x, y, z = d @ r, d @ u, d @ f
+    t = np.tan(camera["fov"] / 2)
+    W, H = SIZE
+    return np.c_[(x / (z * t * W / H) + 1) / 2 * W, (1 - y / (z * t)) / 2 * H]
+
+
+def _blue(img) -> np.ndarray:
+    """The link geometry's blue (0.35, 0.52, 0.75) under any shading: blue well above red."""
+    return (img[..., 2] - img[..., 0] > 45)
+
+
+def _hit(mask, px, radius=6) -> bool:
+    c, r = int(round(px[0])), int(round(px[1]))
+    return bool(mask[max(r - radius, 0):r + radius + 1, max(c - radius, 0):c + radius + 1].any())
+
+
+def _in_view(px) -> bool:
+    """Inside the window and clear of the controls panel (right) and the notification (top left)."""
+    c, r = px
+    return 20 < c < SIZE[0] - 360 and 160 < r < SIZE[1] - 20
+
+
+@pytest.mark.slow
+def test_screenshot_shows_the_robot_and_follows_set_q(tmp_path):
+    _chromium()
+    robot = krondyn.load("planar2r")
+    qa, qb = np.array([0.0, 0.0]), np.array([np.pi / 2, 0.6])
+    with krondyn.view(robot, q=qa, port=0, quiet=True) as v:
+        def midpoints(q):
+            p = robot_pose(robot, q).points
+            return np.array([(p[k] + p[k + 1]) / 2 for k in range(len(p) - 1) if np.linalg.norm(p[k + 1] - p[k]) > 1e-9])
+        A = _project(v.camera, midpoints(qa))
+        B = _project(v.camera, midpoints(qb))
+        assert all(_in_view(p) for p in np.vstack([A, B])), (A, B)
+        img_a = _blue(_screenshot(v.url, tmp_path / "a.png"))
+        v.set_q(qb)
+        img_b = _blue(_screenshot(v.url, tmp_path / "b.png"))
+    # the links are where the camera model puts them, in each pose
+    assert all(_hit(img_a, p) for p in A), A
+    assert all(_hit(img_b, p) for p in B), B
+    # link 2 moved: at pose B its pose-A midpoint shows the background
+    assert not _hit(img_b, A[-1], radius=2) and not _hit(img_a, B[-1], radius=2)
+    # blue pixels only near the robot: none in the window's bottom corners
+    assert not img_a[-60:, :80].any() and not img_a[-60:, -80:].any()
+    assert img_a.sum() > 500 and abs(int(img_a.sum()) - int(img_b.sum())) < 0.8 * img_a.sum()
+
+
+@pytest.mark.slow
+def test_screenshot_of_the_panda_meshes_from_the_command_line(tmp_path):
+    """``krondyn view panda.urdf`` in a subprocess; two poses (the second through a run file's
+    playback is not reachable from outside, so the CLI's --q): the arm's pixels move."""
+    _chromium()
+    urdf = _panda_urdf()
+    robot = krondyn.load(urdf, tip="panda_hand")
+    from krondyn.viz.view import home_pose
+    qa = home_pose(robot)
+    qb = qa.copy()
+    qb[0] += 1.4
+    images, cameras = [], []
+    for k, q in enumerate((qa, qb)):
+        proc = subprocess.Popen([sys.executable, "-m", "krondyn", "view", urdf, "--tip", "panda_hand", "--quiet",
+                                 "--port", "0", "--timeout", "400", "--q", ",".join(f"{x:.17g}" for x in q)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env=dict(os.environ, PYTHONPATH=str(ROOT)))
+        try:
+            line = proc.stdout.readline()
+            match = re.search(r"is at (http://127\.0\.0\.1:\d+) for 400 s", line)
+            assert match, (line, proc.stderr.read() if proc.poll() is not None else "")
+            images.append(_screenshot(match.group(1), tmp_path / f"panda{k}.png"))
+        finally:
+            proc.terminate()
+            proc.wait(timeout=30)
+    from krondyn.viz import view as view_module
+    from krondyn.viz.view import initial_camera      # the camera the command aims with
+    scene = build_scene(robot)
+    background = np.array(view_module._BACKGROUND)
+    robotish = [np.abs(img - background).sum(axis=2) > 60 for img in images]
+    for img, q in zip(robotish, (qa, qb)):
+        cam = initial_camera(scene, q)
+        pts = _project(cam, [T[:3, 3] for T in scene.body_transforms(q)[1:]])
+        shown = [p for p in pts if _in_view(p)]
+        assert len(shown) >= 4, pts
+        assert all(_hit(img, p, radius=8) for p in shown), pts
+    changed = (np.abs(images[0] - images[1]).sum(axis=2) > 60)
+    assert changed.sum() > 2000                # the arm turned about joint 1
+    assert not robotish[0][-40:, :60].any()    # the background stays background
