@@ -366,7 +366,7 @@ def _chromium() -> str:
     pytest.skip("chromium is not installed (apt-get install -y chromium)")
 
 
-SIZE = (1000, 700)
+SIZE = (1400, 900)
 
 
 def _screenshot(url: str, out: Path) -> np.ndarray:
@@ -397,8 +397,9 @@ def _project(camera, points) -> np.ndarray:
 
 
 def _blue(img) -> np.ndarray:
-    """The link geometry's blue (0.35, 0.52, 0.75) under any shading: blue well above red."""
-    return (img[..., 2] - img[..., 0] > 45)
+    """The link geometry's blue (0.15, 0.38, 0.8) under the page's lights: blue well above red
+    (the white background, the grey grid and the orange joints have blue <= red)."""
+    return (img[..., 2] - img[..., 0] > 30)
 
 
 def _hit(mask, px, radius=6) -> bool:
@@ -409,14 +410,14 @@ def _hit(mask, px, radius=6) -> bool:
 def _in_view(px) -> bool:
     """Inside the window and clear of the controls panel (right) and the notification (top left)."""
     c, r = px
-    return 20 < c < SIZE[0] - 360 and 160 < r < SIZE[1] - 20
+    return 20 < c < SIZE[0] - 370 and 20 < r < SIZE[1] - 20 and not (c < 330 and r < 170)
 
 
 @pytest.mark.slow
 def test_screenshot_shows_the_robot_and_follows_set_q(tmp_path):
     _chromium()
     robot = krondyn.load("planar2r")
-    qa, qb = np.array([0.0, 0.0]), np.array([np.pi / 2, 0.6])
+    qa, qb = np.array([0.0, 0.0]), np.array([np.pi, 1.5])
     with krondyn.view(robot, q=qa, port=0, quiet=True) as v:
         def midpoints(q):
             p = robot_pose(robot, q).points
@@ -433,46 +434,66 @@ def test_screenshot_shows_the_robot_and_follows_set_q(tmp_path):
     # link 2 moved: at pose B its pose-A midpoint shows the background
     assert not _hit(img_b, A[-1], radius=2) and not _hit(img_a, B[-1], radius=2)
     # blue pixels only near the robot: none in the window's bottom corners
-    assert not img_a[-60:, :80].any() and not img_a[-60:, -80:].any()
+    assert not img_a[-60:, -80:].any() and not img_b[-60:, -80:].any()
     assert img_a.sum() > 500 and abs(int(img_a.sum()) - int(img_b.sum())) < 0.8 * img_a.sum()
 
 
 @pytest.mark.slow
-def test_screenshot_of_the_panda_meshes_from_the_command_line(tmp_path):
-    """``krondyn view panda.urdf`` in a subprocess; two poses (the second through a run file's
-    playback is not reachable from outside, so the CLI's --q): the arm's pixels move."""
+def test_screenshot_of_the_panda_meshes_follows_set_q(tmp_path):
+    """The Panda's DAE meshes drawn: where link frames 4..7 project at pose A the page changes
+    when the arm turns about joint 1 (pose B), and where they project at pose B too."""
     _chromium()
     urdf = _panda_urdf()
     robot = krondyn.load(urdf, tip="panda_hand")
     from krondyn.viz.view import home_pose
     qa = home_pose(robot)
     qb = qa.copy()
-    qb[0] += 1.4
-    images, cameras = [], []
-    for k, q in enumerate((qa, qb)):
-        proc = subprocess.Popen([sys.executable, "-m", "krondyn", "view", urdf, "--tip", "panda_hand", "--quiet",
-                                 "--port", "0", "--timeout", "400", "--q", ",".join(f"{x:.17g}" for x in q)],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                env=dict(os.environ, PYTHONPATH=str(ROOT)))
-        try:
-            line = proc.stdout.readline()
-            match = re.search(r"is at (http://127\.0\.0\.1:\d+) for 400 s", line)
-            assert match, (line, proc.stderr.read() if proc.poll() is not None else "")
-            images.append(_screenshot(match.group(1), tmp_path / f"panda{k}.png"))
-        finally:
-            proc.terminate()
-            proc.wait(timeout=30)
-    from krondyn.viz import view as view_module
-    from krondyn.viz.view import initial_camera      # the camera the command aims with
+    qb[0] += 1.2
+    with krondyn.view(robot, q=qa, port=0, quiet=True) as v:
+        assert v.scene.origin == "urdf visuals" and v.scene.triangles() > 100_000
+        A, B = v.scene.body_transforms(qa)[1:, :3, 3], v.scene.body_transforms(qb)[1:, :3, 3]
+        moved = np.linalg.norm(A - B, axis=1) > 0.05         # links 4..7 (1..3 sit on joint 1's axis)
+        assert moved.sum() == 4
+        pa, pb = _project(v.camera, A[moved]), _project(v.camera, B[moved])
+        img_a = _screenshot(v.url, tmp_path / "a.png")
+        v.set_q(qb)
+        img_b = _screenshot(v.url, tmp_path / "b.png")
+    changed = np.abs(img_a - img_b).sum(axis=2) > 60
+    shown = [p for p in np.vstack([pa, pb]) if _in_view(p)]
+    assert len(shown) == 8, (pa, pb)
+    assert all(_hit(changed, p, radius=10) for p in shown), (pa, pb)
+    # the change is the arm's: nothing changes in the bottom-right corner, and the arm covers
+    # a good part of the picture
+    assert not changed[-100:, -300:].any()
+    assert changed.sum() > 3000
+
+
+@pytest.mark.slow
+def test_screenshot_from_the_command_line_with_a_run(tmp_path):
+    """``krondyn view planar2r --run run.csv`` in a subprocess, as a user starts it: the page
+    shows the arm at the run's first sample."""
+    _chromium()
+    robot = krondyn.load("planar2r")
+    t = np.linspace(0, 1, 11)
+    q = np.c_[np.pi - 0.5 * t, 1.5 - t]
+    run = _run(tmp_path, robot, t, q)
+    proc = subprocess.Popen([sys.executable, "-m", "krondyn", "view", "planar2r", "--run", str(run), "--port", "0",
+                             "--timeout", "400", "--frames", "--com"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    try:
+        line = proc.stdout.readline()
+        match = re.search(r"the view of planar2r is at (http://127\.0\.0\.1:\d+) for 400 s", line)
+        assert match, (line, proc.stderr.read() if proc.poll() is not None else "")
+        img = _blue(_screenshot(match.group(1), tmp_path / "cli.png"))
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+    from krondyn.viz.view import initial_camera
     scene = build_scene(robot)
-    background = np.array(view_module._BACKGROUND)
-    robotish = [np.abs(img - background).sum(axis=2) > 60 for img in images]
-    for img, q in zip(robotish, (qa, qb)):
-        cam = initial_camera(scene, q)
-        pts = _project(cam, [T[:3, 3] for T in scene.body_transforms(q)[1:]])
-        shown = [p for p in pts if _in_view(p)]
-        assert len(shown) >= 4, pts
-        assert all(_hit(img, p, radius=8) for p in shown), pts
-    changed = (np.abs(images[0] - images[1]).sum(axis=2) > 60)
-    assert changed.sum() > 2000                # the arm turned about joint 1
-    assert not robotish[0][-40:, :60].any()    # the background stays background
+    p = robot_pose(robot, q[0]).points
+    mids = [(p[k] + p[k + 1]) / 2 for k in range(len(p) - 1) if np.linalg.norm(p[k + 1] - p[k]) > 1e-9]
+    px = _project(initial_camera(scene, q[0]), mids)
+    assert all(_in_view(x) for x in px), px
+    assert all(_hit(img, x) for x in px), px
+    assert not img[-60:, -80:].any()

@@ -58,7 +58,7 @@ MAX_TRIANGLES = 4_000_000
 MESH_SUFFIXES = (".stl", ".dae")
 #: how far above a URDF file a ``package.xml`` is looked for
 _PACKAGE_LEVELS = 8
-_LINK_RGBA = (0.35, 0.52, 0.75, 1.0)
+_LINK_RGBA = (0.15, 0.38, 0.8, 1.0)
 _JOINT_RGBA = (0.93, 0.55, 0.18, 1.0)
 _MISSING_RGBA = (0.85, 0.25, 0.25, 1.0)
 

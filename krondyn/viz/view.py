@@ -36,8 +36,6 @@ __all__ = ["Viewer", "view", "home_pose"]
 _INSTALL = "viser is needed for the 3-D view; install with pip install 'krondyn[view]'"
 _FRAME_SECONDS = 1 / 30
 _COM_RGB = (200, 30, 160)
-#: the scene's background colour (light grey: white meshes stand out)
-_BACKGROUND = (232, 235, 240)
 #: the camera's vertical field of view (degrees)
 FOV_DEGREES = 50.0
 #: the fastest playback speed (times real time)
@@ -156,7 +154,6 @@ class Viewer:
         scene = self.scene
         L = scene.length
         s.world_axes.visible = False
-        s.set_background_image(np.full((4, 4, 3), _BACKGROUND, dtype=np.uint8), format="png")
         s.add_grid("/grid", width=12 * L, height=12 * L, cell_size=L, section_size=5 * L,
                    plane="xy", position=(0.0, 0.0, 0.0))
         self._bodies = []
