@@ -26,8 +26,8 @@ Where the shapes come from (:func:`build_scene`):
 
 >>> import krondyn
 >>> scene = build_scene(krondyn.load("planar2r"))
->>> scene.origin, len(scene.shapes), scene.chain.n
-('link geometry', 6, 2)
+>>> scene.origin, len(scene.shapes), scene.chain.n     # per link: joint → frame cylinder, joint marker
+('link geometry', 4, 2)
 >>> T = scene.body_transforms([0.0, 0.0])
 >>> T.shape, T[2][:3, 3].round(6).tolist()            # link frame 2 at q = 0: (l1 + l2, 0, 0)
 ((3, 4, 4), [1.8, 0.0, 0.0])
