@@ -116,25 +116,42 @@ def test_visual_placements_match_pinocchio_geometry():
     assert 0.15 < np.ptp(hand[:, 1]) < 0.25
 
 
-def test_link_geometry_joins_the_joint_frames():
-    """Without visuals the cylinders run between consecutive points of the chain's polyline
-    (base, joint 1, frame 1, ..., frame n), which tests/test_viz.py checks against Pinocchio."""
-    robot = krondyn.load("puma560")
+@pytest.mark.parametrize("name", krondyn.builtin_names())
+def test_link_geometry_joins_the_joint_frames(name):
+    """Without visuals the cylinders run from frame i-1 to joint i at q_i = 0 and from joint i to
+    frame i — for revolute chains the steps of show's polyline (base, joint 1, frame 1, ...,
+    frame n), which tests/test_viz.py checks against Pinocchio; each joint's marker lies along
+    its axis, through the joint."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.PhysicalWarning)
+        robot = krondyn.load(name)
     scene = build_scene(robot)
     assert scene.origin == "link geometry"
-    q = np.array([0.2, -0.5, 0.8, 0.1, 0.4, -0.3])
-    pts = robot_pose(robot, q).points
-    ends = []
-    for s, T in zip(scene.shapes, scene.shape_transforms(q)):
+    q = np.random.default_rng(7).uniform(-1, 1, robot.n)
+    pose = robot_pose(robot, q)
+    markers = [(s, T) for s, T in zip(scene.shapes, scene.shape_transforms(q)) if s.name.startswith("joint")]
+    assert len(markers) == robot.n
+    for (s, T), J, axis, kind in zip(markers, pose.joint_frames, pose.joint_axes, pose.kinds):
+        np.testing.assert_allclose(T[:3, 3], J[:3, 3], atol=1e-12)
+        np.testing.assert_allclose(T[:3, 2], axis, atol=1e-12)
+        assert s.kind == ("cylinder" if kind == "revolute" else "box")
+    # expected: frame i-1 → the joint at q_i = 0 (T_0_{i-1} origin_i), joint i → frame i
+    T = [np.eye(4), *pose.T_0_i]
+    expected = []
+    for i, link in enumerate(chain_numbers(robot).links, start=1):
+        expected += [(T[i - 1][:3, 3], (T[i - 1] @ link.origin)[:3, 3]), (pose.joint_frames[i - 1][:3, 3], T[i][:3, 3])]
+    expected = [(a, b) for a, b in expected if np.linalg.norm(b - a) > 1e-9]
+    drawn = []
+    for s, X in zip(scene.shapes, scene.shape_transforms(q)):
         if "segment" in s.name:
             h = np.ptp(s.vertices[:, 2]) / 2
-            ends.append((T @ [0, 0, -h, 1])[:3])
-            ends.append((T @ [0, 0, h, 1])[:3])
-    for e in ends:
-        assert min(np.linalg.norm(pts - e, axis=1)) < 1e-9, e
-    # every non-degenerate step of the polyline is drawn
-    steps = [k for k in range(len(pts) - 1) if np.linalg.norm(pts[k + 1] - pts[k]) > 1e-9]
-    assert len(ends) == 2 * len(steps)
+            drawn.append(((X @ [0, 0, -h, 1])[:3], (X @ [0, 0, h, 1])[:3]))
+    assert len(drawn) == len(expected)
+    for a, b in expected:
+        assert any(np.allclose(a, d0, atol=1e-9) and np.allclose(b, d1, atol=1e-9) for d0, d1 in drawn), (a, b)
+    if "prismatic" not in pose.kinds:            # then the segments are the steps of show's polyline
+        pts = pose.points
+        assert len(drawn) == sum(np.linalg.norm(pts[k + 1] - pts[k]) > 1e-9 for k in range(len(pts) - 1))
 
 
 # ---------------------------------------------------------------------------
@@ -288,9 +305,13 @@ def test_playback_interpolates_the_run(tmp_path):
                                        atol=1e-12)
         v.set_time(0.0)
         v.play()
-        time.sleep(0.6)
+        deadline = time.monotonic() + 30
+        while v.time < 0.1 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert v.playing
         v.pause()
-        assert 0.2 < v.time < 2.0 and v.playing is False
+        assert 0.1 <= v.time < 2.0 and v.playing is False
+        np.testing.assert_allclose(v.q, [np.interp(v.time, t, q[:, j]) for j in range(2)], atol=1e-15)
         with pytest.raises(KrondynError, match=r"q: expected shape \(2,\)"):
             v.set_q([1.0])
     assert v.closed
@@ -301,6 +322,8 @@ def test_view_options_and_missing_extra(monkeypatch):
         krondyn.view("planar2r", port=70000)
     with pytest.raises(KrondynError, match="host: expected a host name"):
         krondyn.view("planar2r", host="a b")
+    with pytest.raises(KrondynError, match="host: cannot serve on 192.0.2.1"):     # TEST-NET-1, no machine's own
+        krondyn.view("planar2r", host="192.0.2.1", port=0)
     monkeypatch.setitem(sys.modules, "viser", None)
     with pytest.raises(KrondynError, match=r"pip install 'krondyn\[view\]'"):
         krondyn.view("planar2r", port=0)
@@ -343,6 +366,20 @@ def test_show_and_import_do_not_need_the_extra(tmp_path):
                        env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stderr
     assert (tmp_path / "arm.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_frames_and_centres_of_mass_hang_off_the_link_frames():
+    robot = krondyn.load("paper-3link")
+    chain = chain_numbers(robot)
+    with krondyn.view(robot, port=0, quiet=True, frames=True, com=True) as v:
+        assert sorted(v.markers) == ["com", "frames", "tool"]
+        assert [b for b, _ in v.markers["frames"]] == list(range(robot.n + 1))
+        coms = v.markers["com"]
+        assert [b for b, _ in coms] == [i for i, link in enumerate(chain.links, start=1) if link.mass > 0]
+        for b, handle in coms:
+            np.testing.assert_allclose(handle.position, chain.links[b - 1].com)
+    with krondyn.view(robot, port=0, quiet=True) as v:
+        assert v.markers == {}
 
 
 def test_jupyter_html_is_an_iframe_of_the_url():

@@ -44,8 +44,8 @@ def run(args):
 
     if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
         raise KrondynError(f"--timeout: must be a positive number of seconds, got {args.timeout}")
-    if not 0 <= args.port <= 65535:
-        raise KrondynError(f"--port: expected an integer from 0 to 65535, got {args.port}")
+    from ..viz.view import check_address, check_bindable
+    check_address(args.host, args.port, prefix="--")
     for d in args.package_dirs:
         import os
         if not os.path.isdir(d):
@@ -60,6 +60,7 @@ def run(args):
         run_data = read_run(args.run, robot, columns=parse_column_map(args.columns))
     elif args.columns is not None:
         raise KrondynError("--columns: only with --run")
+    check_bindable(args.host, prefix="--")
     from ..viz.view import view
     from ..progress import Progress
     with Progress(quiet=args.quiet) as progress:

@@ -21,7 +21,8 @@ Where the shapes come from (:func:`build_scene`):
   or read is drawn as a sphere at its origin plus the body's link geometry, with a
   :class:`MeshWarning`.
 * **any other robot** (robot files, DH, URDFs without visuals): link geometry — a cylinder
-  from each frame origin to the next joint, a cylinder from the joint to its link frame, and
+  from each frame origin to the next joint (a prismatic joint: where it sits at q = 0; the gap
+  is its travel), a cylinder from the joint to its link frame, and
   at each joint a short cylinder along a revolute joint's axis or a box along a prismatic one.
 
 >>> import krondyn

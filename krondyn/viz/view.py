@@ -100,13 +100,35 @@ def initial_camera(scene, q) -> dict:
             "up": np.array([0.0, 0.0, 1.0]), "fov": math.radians(FOV_DEGREES)}
 
 
-def check_address(host, port) -> tuple[str, int]:
-    """*host* (a name or address, no spaces) and *port* (0 … 65535; 0: any free port), checked."""
+def check_address(host, port, *, prefix: str = "") -> tuple[str, int]:
+    """*host* (a name or address, no spaces) and *port* (0 … 65535; 0: any free port), checked
+    (messages name ``{prefix}host`` and ``{prefix}port``)."""
     if not isinstance(host, str) or not host or len(host) > 255 or any(c.isspace() or not c.isprintable() for c in host):
-        raise OptionError(f"host: expected a host name or address, got {printable(repr(host), limit=80)}")
+        raise OptionError(f"{prefix}host: expected a host name or address, got {printable(repr(host), limit=80)}")
     if isinstance(port, bool) or not isinstance(port, (int, np.integer)) or not 0 <= int(port) <= 65535:
-        raise OptionError(f"port: expected an integer from 0 to 65535, got {printable(repr(port), limit=80)}")
+        raise OptionError(f"{prefix}port: expected an integer from 0 to 65535, got {printable(repr(port), limit=80)}")
     return host, int(port)
+
+
+def check_bindable(host: str, *, prefix: str = "") -> None:
+    """Raise :class:`OptionError` unless this machine can serve on *host* (tried on a free port):
+    a name that does not resolve or an address of another machine (the server would otherwise
+    retry port after port)."""
+    import socket
+    try:
+        infos = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except (socket.gaierror, UnicodeError) as exc:
+        raise OptionError(f"{prefix}host: cannot resolve {printable(host, limit=80)} ({exc})") from None
+    error = None
+    for family, kind, proto, _, address in infos:
+        try:
+            with socket.socket(family, kind, proto) as probe:
+                probe.bind(address)
+            return
+        except OSError as exc:
+            error = exc
+    raise OptionError(f"{prefix}host: cannot serve on {printable(host, limit=80)} "
+                      f"({error.strerror if error is not None and error.strerror else error})")
 
 
 class Viewer:
@@ -165,17 +187,20 @@ class Viewer:
                               np.asarray(shape.faces, dtype=np.uint32), color=_rgb(shape.rgba),
                               opacity=None if shape.rgba[3] >= 1 else float(shape.rgba[3]),
                               flat_shading=False, wxyz=_wxyz(X[:3, :3]), position=X[:3, 3])
+        #: the markers drawn on request: "frames", "tool", "com" → [(body, scene handle)]
+        self.markers = {}
         if frames:
-            for b in range(scene.n + 1):
-                s.add_frame(f"/robot/body{b}/frame", axes_length=1.2 * L, axes_radius=0.06 * L)
+            self.markers["frames"] = [(b, s.add_frame(f"/robot/body{b}/frame", axes_length=1.2 * L,
+                                                      axes_radius=0.06 * L)) for b in range(scene.n + 1)]
             if scene.tool is not None:
                 T = scene.tool
-                s.add_frame(f"/robot/body{scene.n}/tool", axes_length=2 * L, axes_radius=0.08 * L,
-                            wxyz=_wxyz(T[:3, :3]), position=T[:3, 3])
+                self.markers["tool"] = [(scene.n, s.add_frame(f"/robot/body{scene.n}/tool", axes_length=2 * L,
+                                                              axes_radius=0.08 * L, wxyz=_wxyz(T[:3, :3]),
+                                                              position=T[:3, 3]))]
         if com:
-            for i, link in enumerate(scene.chain.links, start=1):
-                if link.mass > 0:
-                    s.add_icosphere(f"/robot/body{i}/com", radius=0.3 * L, color=_COM_RGB, position=link.com)
+            self.markers["com"] = [(i, s.add_icosphere(f"/robot/body{i}/com", radius=0.3 * L, color=_COM_RGB,
+                                                       position=link.com))
+                                   for i, link in enumerate(scene.chain.links, start=1) if link.mass > 0]
         self._controls()
         self._apply(self._q)
         self._aim()
@@ -418,6 +443,7 @@ def view(robot, run=None, *, q=None, frames: bool = False, com: bool = False, ho
         elif run.q.ndim != 2 or run.q.shape[1] != robot.n or run.samples < 1:
             raise KrondynError(f"{run.source}: q: expected shape (N, {robot.n}), got {run.q.shape}")
     viser = _import_viser()
+    check_bindable(host)
     scene = build_scene(robot, geometry=geometry, package_dirs=package_dirs)
     if q is None:
         q = run.q[0] if run is not None else home_pose(robot)
