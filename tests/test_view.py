@@ -250,6 +250,10 @@ def test_package_dirs_and_size_limit(tmp_path, monkeypatch):
     with pytest.warns(MeshWarning, match="more than 5 triangles"):
         scene = build_scene(krondyn.load(str(urdf)), package_dirs=[other], max_triangles=5)
     assert not any(s.kind == "mesh" for s in scene.shapes)
+    with pytest.warns(MeshWarning, match=f"would exceed {size - 1} bytes"):
+        build_scene(krondyn.load(str(urdf)), package_dirs=[other], max_scene_bytes=size - 1)
+    with pytest.warns(MeshWarning, match="vertices beyond 1e\\+06 m once scaled"):
+        build_scene(krondyn.load(str(_urdf(pkg, "package://my_robot/meshes/box.stl", scale="1e8 1 1"))))
 
 
 def test_hostile_collada_is_not_parsed(tmp_path):
@@ -322,6 +326,8 @@ def test_view_options_and_missing_extra(monkeypatch):
         krondyn.view("planar2r", port=70000)
     with pytest.raises(KrondynError, match="host: expected a host name"):
         krondyn.view("planar2r", host="a b")
+    with pytest.raises(KrondynError, match=r"q: values must lie within ±1e\+06"):
+        krondyn.view("planar2r", q=[1e7, 0], port=0)
     with pytest.raises(KrondynError, match="host: cannot serve on 192.0.2.1"):     # TEST-NET-1, no machine's own
         krondyn.view("planar2r", host="192.0.2.1", port=0)
     monkeypatch.setitem(sys.modules, "viser", None)
@@ -338,9 +344,12 @@ def _krondyn(*args, timeout=120, **kw):
 def test_cli_bad_input_is_one_line(tmp_path):
     robot = krondyn.load("planar2r")
     bad_run = _run(tmp_path, krondyn.load("paper-3link"), [0, 1], [[0, 0, 0], [1, 1, 1]])
+    (tmp_path / "one").mkdir()
+    one_sample = _run(tmp_path / "one", robot, [0], [[0, 0]])
     cases = [(["--port", "70000"], "--port"), (["--timeout", "-1"], "--timeout"),
              (["--package-dir", str(tmp_path / "nope")], "--package-dir"),
-             (["--run", str(bad_run)], "run.csv"), (["--q", "1"], "--q"),
+             (["--run", str(bad_run)], "run.csv"), (["--q", "1"], "--q"), (["--q", "1e7,0"], "--q"),
+             (["--run", str(one_sample)], "at least two samples"), (["--host", "192.0.2.1"], "--host: cannot serve"),
              (["--columns", "a=t"], "--columns")]
     for extra, where in cases:
         r = _krondyn("view", "planar2r", *extra)

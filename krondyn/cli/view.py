@@ -54,6 +54,9 @@ def run(args):
     if robot.free_symbols:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
     q = parse_state(args.q, robot.n, "--q") if args.q is not None else None
+    from ..viz.scene import MAX_Q
+    if q is not None and not all(abs(x) <= MAX_Q for x in q):
+        raise KrondynError(f"--q: values must lie within ±{MAX_Q:g} (rad or m)")
     run_data = None
     if args.run is not None:
         from ..io.runs import parse_column_map, read_run

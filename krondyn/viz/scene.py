@@ -49,12 +49,18 @@ from ..errors import KrondynError, StateError
 from .draw import tool_transform
 
 __all__ = ["Shape", "Scene", "MeshWarning", "MeshPathError", "build_scene", "resolve_mesh_path", "load_mesh",
-           "MAX_MESH_BYTES", "MAX_TRIANGLES", "MESH_SUFFIXES"]
+           "package_root", "urdf_bodies", "link_geometry", "MAX_MESH_BYTES", "MAX_TRIANGLES", "MAX_SCENE_BYTES",
+           "MESH_SUFFIXES"]
 
 #: largest mesh file read (bytes)
 MAX_MESH_BYTES = 32_000_000
 #: at most this many triangles in one scene; meshes past the budget are drawn as primitives
 MAX_TRIANGLES = 4_000_000
+#: at most this many bytes of mesh files read for one scene (each file once)
+MAX_SCENE_BYTES = 256_000_000
+#: the largest |q| shown (rad or m), and the largest coordinate of a mesh vertex (m)
+MAX_Q = 1e6
+MAX_COORDINATE = 1e6
 #: the mesh formats read
 MESH_SUFFIXES = (".stl", ".dae")
 #: how far above a URDF file a ``package.xml`` is looked for
@@ -148,6 +154,8 @@ class Scene:
             raise StateError(f"q: expected shape ({self.n},), got {q.shape}")
         if not np.all(np.isfinite(q)):
             raise StateError("q: contains non-finite values")
+        if not np.all(np.abs(q) <= MAX_Q):
+            raise StateError(f"q: values must lie within ±{MAX_Q:g} (rad or m)")
         return q
 
     def body_transforms(self, q) -> np.ndarray:
@@ -504,7 +512,8 @@ def urdf_bodies(tree, chain: ChainNumbers) -> dict[str, tuple[int, np.ndarray]]:
     return out
 
 
-def _urdf_shapes(robot, chain: ChainNumbers, length: float, package_dirs, max_triangles, notes) -> list[Shape] | None:
+def _urdf_shapes(robot, chain: ChainNumbers, length: float, package_dirs, max_triangles, max_scene_bytes,
+                 notes) -> list[Shape] | None:
     from ..io.files import read_limited
     from ..io.urdf import MAX_BYTES, read_urdf_tree
     from ..io.visuals import read_visuals
@@ -517,7 +526,8 @@ def _urdf_shapes(robot, chain: ChainNumbers, length: float, package_dirs, max_tr
     bodies = urdf_bodies(tree, chain)
     shapes: list[Shape] = []
     fallback: set[int] = set()
-    triangles = 0
+    triangles = bytes_read = 0
+    loaded: dict[Path, list] = {}           # a file named by several visuals is read once
     for link, items in visuals.items():
         body, X_link = bodies[link]
         for vis in items:
@@ -529,13 +539,23 @@ def _urdf_shapes(robot, chain: ChainNumbers, length: float, package_dirs, max_tr
                 shapes.append(Shape(name, body, _frozen(X), _frozen(v), _frozen(f, int), vis.rgba, vis.kind, link))
                 triangles += len(f)
                 continue
+            scale = np.asarray(vis.size, dtype=float)
             try:
                 path = resolve_mesh_path(vis.filename, robot.source, package_dirs)
-                parts = load_mesh(path)
+                if path not in loaded:
+                    size = path.stat().st_size
+                    if bytes_read + size > max_scene_bytes:
+                        raise MeshPathError(f"{vis.filename}: the scene's mesh files would exceed {max_scene_bytes} "
+                                            "bytes (see docs/security.md)")
+                    bytes_read += size
+                    loaded[path] = load_mesh(path)
+                parts = loaded[path]
                 count = sum(len(f) for _, f, _ in parts)
                 if triangles + count > max_triangles:
                     raise MeshPathError(f"{vis.filename}: the scene would have more than {max_triangles} "
                                         "triangles (see docs/security.md)")
+                if not all(np.all(np.abs(v * scale) <= MAX_COORDINATE) for v, _, _ in parts):
+                    raise MeshPathError(f"{vis.filename}: vertices beyond {MAX_COORDINATE:g} m once scaled")
             except MeshPathError as exc:
                 message = f"{robot.source}: link '{link}' <visual> {vis.index + 1}: {exc}; drawn as a primitive"
                 notes.append(message)
@@ -546,7 +566,6 @@ def _urdf_shapes(robot, chain: ChainNumbers, length: float, package_dirs, max_tr
                 fallback.add(body)
                 continue
             triangles += count
-            scale = np.asarray(vis.size, dtype=float)
             explicit = vis.rgba
             for k, (v, f, rgba) in enumerate(parts):
                 if np.prod(scale) < 0:          # a mirroring scale turns the faces inside out
@@ -558,7 +577,8 @@ def _urdf_shapes(robot, chain: ChainNumbers, length: float, package_dirs, max_tr
     return shapes
 
 
-def build_scene(robot, *, geometry: str = "auto", package_dirs=(), max_triangles: int = MAX_TRIANGLES) -> Scene:
+def build_scene(robot, *, geometry: str = "auto", package_dirs=(), max_triangles: int = MAX_TRIANGLES,
+                max_scene_bytes: int = MAX_SCENE_BYTES) -> Scene:
     """The shapes the viewer draws for *robot* (module docstring).
 
     Parameters
@@ -573,6 +593,8 @@ def build_scene(robot, *, geometry: str = "auto", package_dirs=(), max_triangles
         (:func:`resolve_mesh_path`).
     max_triangles : int, keyword-only
         The scene's triangle budget.
+    max_scene_bytes : int, keyword-only
+        The most bytes of mesh files read for the scene (each file once).
 
     Returns
     -------
@@ -591,7 +613,7 @@ def build_scene(robot, *, geometry: str = "auto", package_dirs=(), max_triangles
     notes: list[str] = []
     shapes = None
     if geometry != "links" and _is_urdf(robot):
-        shapes = _urdf_shapes(robot, chain, length, package_dirs, max_triangles, notes)
+        shapes = _urdf_shapes(robot, chain, length, package_dirs, max_triangles, max_scene_bytes, notes)
     if shapes is None and geometry == "visuals":
         raise KrondynError(f"{robot.source}: no URDF visuals to draw (use the link geometry)")
     origin = "urdf visuals" if shapes is not None else "link geometry"

@@ -38,6 +38,8 @@ _FRAME_SECONDS = 1 / 30
 _COM_RGB = (200, 30, 160)
 #: the camera's vertical field of view (degrees)
 FOV_DEGREES = 50.0
+#: the largest |q| shown (rad or m; as the references of krondyn.sim.control)
+MAX_Q = 1e6
 #: the fastest playback speed (times real time)
 MAX_SPEED = 100.0
 
@@ -223,7 +225,8 @@ class Viewer:
                     lo, hi = self._range(i)
                     slider = gui.add_slider(printable(f"q{i + 1} {link.name}", limit=40), min=lo, max=hi,
                                             step=(hi - lo) / 1000, initial_value=float(np.clip(self._q[i], lo, hi)))
-                    slider.on_update(lambda event, i=i: self._slider_moved(i, event.target.value))
+                    slider.on_update(lambda event, i=i: event.client is not None      # a user's move, not ours
+                                     and self._slider_moved(i, event.target.value))
                     self._sliders.append(slider)
             return
         t = self.run.t
@@ -231,7 +234,8 @@ class Viewer:
             self._time_slider = gui.add_slider("time (s)", min=float(t[0]), max=float(t[-1]),
                                                step=max(float(t[-1] - t[0]) / 2000, 1e-9),
                                                initial_value=float(t[0]))
-            self._time_slider.on_update(lambda event: self._show_time(event.target.value, from_slider=True))
+            self._time_slider.on_update(lambda event: event.client is not None
+                                        and self._show_time(event.target.value, from_slider=True))
             play = gui.add_button("play")
             pause = gui.add_button("pause")
             speed = gui.add_number("speed (x real time)", initial_value=1.0, min=0.01, max=MAX_SPEED, step=0.01)
@@ -271,12 +275,11 @@ class Viewer:
     def set_q(self, q) -> None:
         """Show the robot at *q* (shape (n,), finite); stops a playback."""
         q = self.scene.check_q(q)
-        self.pause()
-        self._apply(q)
-        for slider, value in zip(self._sliders, q):
-            lo, hi = slider.min, slider.max
-            with self._lock:
-                slider.value = float(np.clip(value, lo, hi))
+        with self._lock:
+            self._playing = False
+            self._apply(q)
+            for slider, value in zip(self._sliders, q):
+                slider.value = float(np.clip(value, slider.min, slider.max))
 
     @property
     def time(self) -> float | None:
@@ -323,7 +326,8 @@ class Viewer:
 
     def pause(self) -> None:
         """Stop the playback at the time shown."""
-        self._playing = False
+        with self._lock:
+            self._playing = False
 
     @property
     def playing(self) -> bool:
@@ -338,11 +342,12 @@ class Viewer:
         last = time.monotonic()
         while not self._closed.wait(_FRAME_SECONDS):
             now = time.monotonic()
-            if self._playing:
-                t = self._time + (now - last) * self._speed
-                if t > self.run.t[-1]:
-                    t = float(self.run.t[0])
-                self._show_time(t)
+            with self._lock:
+                if self._playing:
+                    t = self._time + (now - last) * self._speed
+                    if t > self.run.t[-1]:
+                        t = float(self.run.t[0])
+                    self._show_time(t)
             last = now
 
     # -- the server -----------------------------------------------------------
@@ -440,8 +445,12 @@ def view(robot, run=None, *, q=None, frames: bool = False, com: bool = False, ho
         from ..io.runs import Run, read_run
         if not isinstance(run, Run):
             run = read_run(run, robot)
-        elif run.q.ndim != 2 or run.q.shape[1] != robot.n or run.samples < 1:
+        elif run.q.ndim != 2 or run.q.shape[1] != robot.n:
             raise KrondynError(f"{run.source}: q: expected shape (N, {robot.n}), got {run.q.shape}")
+        if run.samples < 2:
+            raise KrondynError(f"{run.source}: a run to play back needs at least 2 samples, got {run.samples}")
+        if not np.all(np.abs(run.q) <= MAX_Q):
+            raise KrondynError(f"{run.source}: q: values must lie within ±{MAX_Q:g} (rad or m)")
     viser = _import_viser()
     check_bindable(host)
     scene = build_scene(robot, geometry=geometry, package_dirs=package_dirs)
