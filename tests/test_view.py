@@ -359,6 +359,28 @@ def test_cli_bad_input_is_one_line(tmp_path):
     del robot
 
 
+def test_cli_serves_until_ctrl_c():
+    import signal
+    import urllib.request
+    proc = subprocess.Popen([sys.executable, "-m", "krondyn", "view", "planar2r", "--port", "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        line = proc.stdout.readline()
+        match = re.search(r"the view of planar2r is at (http://127\.0\.0\.1:\d+); Ctrl-C stops it", line)
+        assert match, (line, proc.stderr.read() if proc.poll() is not None else "")
+        with urllib.request.urlopen(match.group(1), timeout=30) as response:
+            assert response.status == 200
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0 and "the view is closed" in out, (out, err)
+    assert "Traceback" not in err
+
+
 def test_show_and_import_do_not_need_the_extra(tmp_path):
     code = textwrap.dedent(f"""
         import sys

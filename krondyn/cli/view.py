@@ -74,5 +74,8 @@ def run(args):
         print(f"krondyn: the view of {printable(viewer.scene.name, limit=80)} is at {viewer.url}"
               + (f" (port {args.port} was busy)" if args.port not in (0, viewer.port) else "")
               + (f" for {args.timeout:g} s" if args.timeout is not None else "; Ctrl-C stops it"), flush=True)
-        viewer.wait(args.timeout)
+        try:
+            viewer.wait(args.timeout)
+        except KeyboardInterrupt:          # the usual way to stop a view
+            print("krondyn: the view is closed", flush=True)
     return 0

@@ -10,6 +10,11 @@
   :class:`~krondyn.sim.integrate.SimulationResult` (GIF or a self-contained
   HTML page), with a bounded number of frames.
 
+* :func:`~krondyn.viz.view.view` (``krondyn.view``, ``krondyn view``) — an interactive 3-D
+  view in the browser (viser, ``pip install 'krondyn[view]'``): a URDF's visual meshes or link
+  geometry (:mod:`krondyn.viz.scene`), frames, centres of mass, playback of a run. Imported
+  with ``krondyn.viz.view``; viser only when a view is opened.
+
 matplotlib is optional (``pip install 'krondyn[plot]'``) and imported only
 inside these functions. They never touch pyplot's global state: figures are
 ``matplotlib.figure.Figure`` objects on an Agg canvas, so a Jupyter session's

@@ -30,7 +30,7 @@ Where the shapes come from (:func:`build_scene`):
 >>> scene.origin, len(scene.shapes), scene.chain.n     # per link: joint → frame cylinder, joint marker
 ('link geometry', 4, 2)
 >>> T = scene.body_transforms([0.0, 0.0])
->>> T.shape, T[2][:3, 3].round(6).tolist()            # link frame 2 at q = 0: (l1 + l2, 0, 0)
+>>> T.shape, T[2, :3, 3].round(6).tolist()            # link frame 2 at q = 0: (l1 + l2, 0, 0)
 ((3, 4, 4), [1.8, 0.0, 0.0])
 """
 from __future__ import annotations
