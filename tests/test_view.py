@@ -321,6 +321,24 @@ def test_playback_interpolates_the_run(tmp_path):
     assert v.closed
 
 
+def test_plays_what_simulate_writes(tmp_path):
+    """``krondyn simulate ... --output DIR`` then ``krondyn.view(robot, DIR/run.csv)``: the run's
+    q (with simulate's extra columns q_r, e, energy ignored) at the sample times."""
+    from krondyn.cli import main
+    from krondyn.io.runs import read_run
+    assert main(["simulate", "planar2r", "--controller", "computed-torque", "--duration", "0.2", "--sample", "0.01",
+                 "--output", str(tmp_path), "--quiet"]) == 0
+    robot = krondyn.load("planar2r")
+    run = read_run(tmp_path / "run.csv", robot)
+    with krondyn.view(robot, tmp_path / "run.csv", port=0, quiet=True) as v:
+        assert v.run.samples == run.samples == 21
+        for k in (0, 7, 20):
+            v.set_time(run.t[k])
+            np.testing.assert_allclose(v.q, run.q[k], atol=1e-15)
+    with pytest.raises(KrondynError, match="no URDF visuals"):
+        krondyn.view(robot, port=0, geometry="visuals")
+
+
 def test_view_options_and_missing_extra(monkeypatch):
     with pytest.raises(KrondynError, match="port: expected an integer from 0 to 65535"):
         krondyn.view("planar2r", port=70000)
