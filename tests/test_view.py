@@ -211,6 +211,8 @@ def test_mesh_found_inside_the_package(tmp_path, name):
     ("../../outside.stl", "outside"),
     ("OUTSIDEABS", "outside"),
     ("package://my_robot/meshes/link.stl", "symlink"),
+    ("package://my_robot/" + "/" + "OUTSIDEABS", "outside"),
+    ("package://../outside.stl", "expected package://PACKAGE/PATH"),
     ("package://other/box.stl", "no package 'other'"),
     ("package://my_robot/meshes/nope.stl", "no such file"),
     ("package://my_robot/meshes/box.obj", "unknown mesh format"),
@@ -221,7 +223,7 @@ def test_mesh_paths_cannot_escape_the_package(tmp_path, name, why):
     _box_stl(outside)
     (pkg / "meshes" / "link.stl").symlink_to(outside)
     (pkg / "meshes" / "box.obj").write_text("v 0 0 0\n")
-    name = name.replace("OUTSIDEABS", str(outside))
+    name = name.replace("/OUTSIDEABS", str(outside)).replace("OUTSIDEABS", str(outside))
     urdf = _urdf(pkg, name)
     with pytest.raises(MeshPathError) as err:
         load_mesh(resolve_mesh_path(name, urdf))

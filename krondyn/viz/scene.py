@@ -336,9 +336,9 @@ def resolve_mesh_path(filename: str, urdf_path, package_dirs=()) -> Path:
     dirs = [Path(d).resolve() for d in package_dirs]
     if filename.startswith("package://"):
         pkg, _, rest = filename[len("package://"):].partition("/")
-        if not pkg or not rest:
+        if not pkg or not rest or pkg in (".", ".."):
             raise MeshPathError(f"{filename}: expected package://PACKAGE/PATH")
-        roots = [d for d in dirs if d.name == pkg] + [d / pkg for d in dirs if (d / pkg).is_dir()]
+        roots = [d for d in dirs if d.name == pkg] + [(d / pkg).resolve() for d in dirs if (d / pkg).is_dir()]
         roots += [d for d in [urdf_dir, *urdf_dir.parents] if d.name == pkg]
         if not roots:
             raise MeshPathError(f"{filename}: no package '{pkg}' (not a directory above the URDF file "
