@@ -143,10 +143,16 @@ class Viewer:
     ----------
     url : str
         ``http://HOST:PORT`` of the page (the port actually bound).
+    port : int
+        The port bound.
     scene : Scene
         What is drawn (:func:`krondyn.viz.scene.build_scene`).
     run : Run or None
         The run played back.
+    camera : dict
+        Where the page's camera starts (:func:`initial_camera`).
+    markers : dict
+        The markers drawn on request: ``"frames"``, ``"tool"``, ``"com"`` → list of (body, viser handle).
     """
 
     def __init__(self, server, scene, run, q0, *, frames: bool, com: bool, host: str, limits=()):
@@ -189,7 +195,6 @@ class Viewer:
                               np.asarray(shape.faces, dtype=np.uint32), color=_rgb(shape.rgba),
                               opacity=None if shape.rgba[3] >= 1 else float(shape.rgba[3]),
                               flat_shading=False, wxyz=_wxyz(X[:3, :3]), position=X[:3, 3])
-        #: the markers drawn on request: "frames", "tool", "com" → [(body, scene handle)]
         self.markers = {}
         if frames:
             self.markers["frames"] = [(b, s.add_frame(f"/robot/body{b}/frame", axes_length=1.2 * L,
@@ -428,9 +433,13 @@ def view(robot, run=None, *, q=None, frames: bool = False, com: bool = False, ho
     ------
     KrondynError
         viser is not installed (with the install line), a parameter has no value, the run does
-        not fit the robot, a bad *q*, *host* or *port*.
-    OSError
-        The address cannot be served on.
+        not fit the robot, a bad *q*, *port*, or a *host* that does not resolve or is not this
+        machine's (:class:`~krondyn.errors.OptionError`).
+
+    Warns
+    -----
+    MeshWarning
+        A URDF mesh that cannot be found or read (drawn as a primitive).
     """
     from ..robot import Robot
     from .scene import build_scene
@@ -469,7 +478,10 @@ def view(robot, run=None, *, q=None, frames: bool = False, com: bool = False, ho
     if not quiet:
         print(f"krondyn: the view of {printable(robot.name, limit=80)} is at {viewer.url}", flush=True)
     if block:
-        viewer.wait()
+        try:
+            viewer.wait()
+        except KeyboardInterrupt:
+            pass                            # Ctrl-C ends the blocking view; the handle is closed
     return viewer
 
 
