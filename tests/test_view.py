@@ -457,17 +457,35 @@ def _chromium() -> str:
 SIZE = (1400, 900)
 
 
+def _settled(img) -> bool:
+    """The page has drawn its scene: coloured (max - min channel > 40) or dark (min < 150)
+    pixels in the canvas away from the notification, the controls panel and the axes gizmo.
+    While viser connects and fades the scene in, the picture is near-white."""
+    H, W = img.shape[:2]
+    strong = (img.max(axis=2) - img.min(axis=2) > 40) | (img.min(axis=2) < 150)
+    strong[:170, :330] = False             # the software-rendering notification
+    strong[:, W - 370:] = False            # the controls panel
+    strong[H - 90:, :90] = False           # the axes gizmo
+    return int(strong.sum()) > 300
+
+
 def _screenshot(url: str, out: Path) -> np.ndarray:
+    """A headless Chromium picture of the page, retaken with a longer virtual-time budget while
+    the scene has not settled (a loaded machine may be slow to connect and fade it in)."""
     from PIL import Image
-    with tempfile.TemporaryDirectory() as profile:
-        cmd = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-               "--disable-background-networking", "--disable-component-update", "--disable-sync",
-               f"--user-data-dir={profile}", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-               "--hide-scrollbars", f"--screenshot={out}", f"--window-size={SIZE[0]},{SIZE[1]}",
-               "--virtual-time-budget=8000", url]
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
-    assert out.is_file(), r.stderr[-2000:]
-    return np.asarray(Image.open(out).convert("RGB"), dtype=int)
+    for budget in (8000, 20000, 40000):
+        with tempfile.TemporaryDirectory() as profile:
+            cmd = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                   f"--user-data-dir={profile}", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                   "--hide-scrollbars", f"--screenshot={out}", f"--window-size={SIZE[0]},{SIZE[1]}",
+                   f"--virtual-time-budget={budget}", url]
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        assert out.is_file(), r.stderr[-2000:]
+        img = np.asarray(Image.open(out).convert("RGB"), dtype=int)
+        if _settled(img):
+            break
+    return img
 
 
 def _project(camera, points) -> np.ndarray:
