@@ -484,8 +484,8 @@ def _screenshot(url: str, out: Path) -> np.ndarray:
         assert out.is_file(), r.stderr[-2000:]
         img = np.asarray(Image.open(out).convert("RGB"), dtype=int)
         if _settled(img):
-            break
-    return img
+            return img
+    pytest.fail(f"the page at {url} did not draw its scene within {budget} ms of virtual time ({out})")
 
 
 def _project(camera, points) -> np.ndarray:
