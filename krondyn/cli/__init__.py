@@ -37,6 +37,7 @@ COMMANDS = {
     "excite": "excite",
     "show": "show",
     "info": "info",
+    "view": "view",
 }
 
 
