@@ -138,6 +138,19 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2
         self.exit(2, f"krondyn: error: {message}\n")
 
+    def _get_value(self, action, arg_string):
+        # ``type=float`` / ``type=int`` read ASCII numerals only (float("١") would be 1.0)
+        if action.type in (float, int):
+            from ..io.numbers import ascii_float, ascii_int
+            convert = ascii_float if action.type is float else ascii_int
+            try:
+                return convert(arg_string)
+            except ValueError:
+                kind = "a number" if action.type is float else "an integer"
+                raise argparse.ArgumentError(action, f"expected {kind} in ASCII digits, got "
+                                                     f"{printable(arg_string, 60)!r}") from None
+        return super()._get_value(action, arg_string)
+
     def parse_known_args(self, args=None, namespace=None):
         args = list(sys.argv[1:] if args is None else args)
         out, k = [], 0

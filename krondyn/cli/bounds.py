@@ -13,6 +13,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from ..io.numbers import ascii_float, ascii_int
+
 __all__ = ["int_in", "float_in", "SEED", "MAX_SAMPLES"]
 
 #: most samples a simulation writes (duration / sample interval)
@@ -23,7 +25,7 @@ def int_in(lo: int, hi: int):
     """An argparse type: an integer in [lo, hi]."""
     def parse(text: str) -> int:
         try:
-            value = int(text, 10)
+            value = ascii_int(text)
         except (TypeError, ValueError):
             value = None
         if value is None or not lo <= value <= hi:
@@ -37,7 +39,7 @@ def float_in(lo: float, hi: float, *, open_lo: bool = False):
     """An argparse type: a finite number in [lo, hi] (or (lo, hi] with *open_lo*)."""
     def parse(text: str) -> float:
         try:
-            value = float(text)
+            value = ascii_float(text)
         except (TypeError, ValueError):
             value = math.nan
         ok = math.isfinite(value) and (value > lo if open_lo else value >= lo) and value <= hi

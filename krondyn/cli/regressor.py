@@ -44,6 +44,18 @@ def base_of(reg, args):
     return reg.base_parameters(samples=args.samples, seed=args.seed, rtol=args.rank_tol)
 
 
+def _check_finite(what, values) -> None:
+    """A NaN (where no value is unknown) or an infinity in what is printed is an overflow: an error."""
+    import numpy as np
+
+    from ..errors import NonFiniteError
+    a = np.asarray(values, dtype=float)
+    bad = np.isinf(a).any() or (np.isnan(a).any() and what == "Y") or (np.isnan(a).any() and what.startswith("tau"))
+    if bad:
+        raise NonFiniteError(f"{what}: not finite at this state (an overflow: the state or the parameter "
+                             "values are too large)")
+
+
 def _num(x):
     import math
     return None if math.isnan(x) else float(x)
@@ -65,16 +77,22 @@ def run(args):
     qdd = parse_state(args.qdd, n, "--qdd")
     reg = regressor(robot)
     base = base_of(reg, args)
-    Y = reg.Y(q, qd, qdd)
-    theta = reg.theta_array
-    base_theta = base.theta()
+    with np.errstate(all="ignore"):     # an overflow is reported below, not warned
+        Y = reg.Y(q, qd, qdd)
+        theta = reg.theta_array
+        base_theta = base.theta()
+        tau = Y @ theta
+    _check_finite("Y", Y)
+    _check_finite("base parameter values", base_theta)
+    if not np.isnan(theta).any():
+        _check_finite("tau = Y theta", tau)
     if args.format == "json":
         out = {"Y": Y.tolist(), "theta": [_num(x) for x in theta], "names": list(reg.names),
                "base_count": base.count, "base_names": list(base.expressions),
                "Y_base": Y[:, list(base.independent)].tolist(),
                "base_theta": [_num(x) for x in base_theta],
                "unidentifiable": [reg.names[k] for k in base.unidentifiable],
-               "tau": None if np.isnan(theta).any() else (Y @ theta).tolist()}
+               "tau": None if np.isnan(theta).any() else tau.tolist()}
         print(json.dumps(out, indent=1))
         return 0
     width = max(len(s) for s in reg.names)
@@ -88,7 +106,7 @@ def run(args):
         th = "" if np.isnan(theta[k]) else f"{theta[k]:.6g}"
         print(f"{name:<{width}}  {th:>13}  {col}")
     if not np.isnan(theta).any():
-        print("tau =", np.array2string(Y @ theta, precision=10, max_line_width=120))
+        print("tau =", np.array2string(tau, precision=10, max_line_width=120))
     print("base parameters:")
     for k, expr in enumerate(base.expressions):
         val = "" if np.isnan(base_theta[k]) else f" = {base_theta[k]:.6g}"

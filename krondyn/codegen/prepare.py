@@ -10,7 +10,7 @@ value into the description, and hash the result.
   (i = 1..n), with the robot's numbers as their default values.
 
 Exact trigonometry: a sine or cosine whose argument is, once values are
-folded in, a multiple of π/2 to within a few ulps (``alpha: pi/2``, or a
+folded in, a multiple of π/2 to within 8 ulps of 1, absolutely (``SNAP_TOLERANCE``; (``alpha: pi/2``, or a
 parameter with value 1.5707963267948966) is replaced by its exact value 0 or
 ±1; rotation entries of the fixed transforms within 1e-15 of 0 or ±1 (as a
 URDF ``rpy`` gives after ``sin`` of a float) are snapped too. So a DH twist
@@ -147,9 +147,22 @@ def inertial_names_of(robot: Robot) -> list[str]:
     return out
 
 
+#: how far (absolutely, in rad) a folded angle may be from a multiple of π/2 to be snapped:
+#: a few ulps of 2π. Absolute, so that a huge angle (1e16, whose ulp is 2) is never snapped —
+#: it means the same whether written as a number or through a parameter.
+SNAP_TOLERANCE = 8 * 2.220446049250313e-16
+
+
 def _near_half_pi_multiple(x: float):
+    """k mod 4 if *x* is within :data:`SNAP_TOLERANCE` of k π/2, else None.
+
+    >>> _near_half_pi_multiple(1.5707963267948966), _near_half_pi_multiple(1e16)
+    (1, None)
+    """
+    if not math.isfinite(x) or abs(x) > 1e6:
+        return None
     k = round(x / (math.pi / 2))
-    if abs(x - k * (math.pi / 2)) <= 8 * 2.220446049250313e-16 * max(1.0, abs(x)):
+    if abs(x - k * (math.pi / 2)) <= SNAP_TOLERANCE:
         return k % 4
     return None
 

@@ -62,7 +62,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import symengine as se
 
-from ..errors import KrondynError, StateError
+from ..errors import KrondynError, NonFiniteError, StateError
 from ..symbolic.kinematics import kinematics, skew
 from ..symbolic.matcalc import column, matrix_derivative
 from ..robot import ACTUATOR_FIELDS, STANDARD_FIELDS, Robot, parameter_name, substitute
@@ -163,7 +163,11 @@ def standard_parameters(robot: Robot) -> np.ndarray:
         if any(math.isnan(x) for x in nums):
             out += [math.nan] * 10
         else:
-            out += list(standard_from_inertial(nums[0], nums[1:4], nums[4:10]))
+            std = list(standard_from_inertial(nums[0], nums[1:4], nums[4:10]))
+            if not all(math.isfinite(x) for x in std):
+                raise NonFiniteError(f"{robot.source}: {link.name}: its standard parameters (m, m c, I + m [c]x^T [c]x) "
+                                     "overflow (huge inertial values?)")
+            out += std
         a = link.actuator
         if a is not None:
             out += [_value(e, values) for e in (a.rotor_inertia, a.viscous, *a.coulomb)]

@@ -26,7 +26,7 @@ import symengine as se
 from ..errors import KrondynError
 
 __all__ = ["ExpressionError", "parse_expression", "to_expression", "NAME_RE", "RESERVED",
-           "MAX_NODES", "MAX_DEGREE"]
+           "MAX_NODES", "MAX_DEGREE", "MAX_RATIONAL_BITS"]
 
 #: A valid parameter name: a letter, then letters, digits or underscores.
 NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -40,6 +40,10 @@ _MAX_LENGTH = 2000
 _MAX_DEPTH = 60
 _MAX_EXPONENT = 64
 _MAX_INT_DIGITS = 60
+#: most bits of the numerator or denominator of an exact rational number built while parsing:
+#: ``((1/3)**64)**64`` has 6493 and is refused before it is computed (one more power of 64
+#: would take GMP seconds and gigabytes); every float is below 2**1024
+MAX_RATIONAL_BITS = 4096
 #: most nodes in the expression built from one field (after SymEngine's own simplification)
 MAX_NODES = 400
 #: highest polynomial degree of one field's expression, counting powers of
@@ -81,6 +85,10 @@ def parse_expression(text: str) -> se.Basic:
         raise ExpressionError(f"expression longer than {_MAX_LENGTH} characters")
     if not text.strip():
         raise ExpressionError("empty expression")
+    if not text.isascii():
+        bad = next(ch for ch in text if not ch.isascii())
+        raise ExpressionError(f"non-ASCII character {bad!r} (U+{ord(bad):04X}): an expression is written in "
+                              "ASCII (digits 0-9, names of letters A-Z, a-z, digits and _)")
     depth = _nesting(text)
     if depth > _MAX_DEPTH:
         raise ExpressionError(f"expression nested deeper than {_MAX_DEPTH} levels")
@@ -210,6 +218,7 @@ def _build(node: ast.AST, depth: int) -> se.Basic:
                 raise ExpressionError(f"exponent {right} larger than {_MAX_EXPONENT} in magnitude")
             if left == 0 and float(right) < 0:
                 raise ExpressionError("division by zero")
+            _check_power_bits(left, right)
             return _finite(left**right)
         return _reject(f"the operator {type(op).__name__}")
     if isinstance(node, ast.Call):
@@ -231,11 +240,42 @@ def _build(node: ast.AST, depth: int) -> se.Basic:
     return _reject(names.get(type(node).__name__, f"the syntax {type(node).__name__}"))
 
 
+def _bits(expr: se.Basic) -> int:
+    """The larger bit length of the numerator and denominator of the exact rational
+    coefficients in *expr* (0 for floats and symbols)."""
+    best = 0
+    stack = [expr]
+    while stack:
+        e = stack.pop()
+        if isinstance(e, (se.Integer, se.Rational)):
+            p, q = e.get_num_den() if isinstance(e, se.Rational) else (e, se.Integer(1))
+            best = max(best, int(p).bit_length(), int(q).bit_length())
+        else:
+            stack.extend(e.args)
+    return best
+
+
+def _check_power_bits(base: se.Basic, exponent: se.Basic) -> None:
+    """Refuse base**exponent when the exact rationals of the result would exceed
+    :data:`MAX_RATIONAL_BITS` bits, before SymEngine computes them."""
+    if not isinstance(exponent, (se.Integer, se.Rational)):
+        return
+    p, q = exponent.get_num_den() if isinstance(exponent, se.Rational) else (exponent, se.Integer(1))
+    bits = _bits(base) * abs(int(p))
+    if bits > MAX_RATIONAL_BITS:
+        raise ExpressionError(f"exact number of about {bits} bits (more than {MAX_RATIONAL_BITS}; "
+                              "see docs/security.md): write it as a decimal number")
+
+
 def _finite(expr: se.Basic) -> se.Basic:
+    bits = _bits(expr)
+    if bits > MAX_RATIONAL_BITS:
+        raise ExpressionError(f"exact number of {bits} bits (more than {MAX_RATIONAL_BITS}; "
+                              "see docs/security.md): write it as a decimal number")
     if expr.is_Number:
         value = complex(expr)
         if not (math.isfinite(value.real) and value.imag == 0):
-            raise ExpressionError(f"non-finite or complex value {expr}")
+            raise ExpressionError(f"non-finite or complex value {_short(str(expr))}")
     return expr
 
 

@@ -129,6 +129,19 @@ class _RobotFileLoader(yaml.SafeLoader):
                                  "(see docs/security.md)")
         return super().compose_node(parent, index)
 
+    def construct_mapping(self, node, deep=False):
+        # a key given twice (two ``mass:`` in one link, a typo) is an error, not "the last wins"
+        seen = {}
+        for key_node, _ in node.value:
+            key = key_node.value if isinstance(key_node, yaml.ScalarNode) else None
+            if key is not None and key in seen:
+                mark = key_node.start_mark
+                raise RobotFileError(self._source, str(key), f"duplicate key at line {mark.line + 1}, column "
+                                     f"{mark.column + 1} (first given at line {seen[key] + 1})")
+            if key is not None:
+                seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
 
 def _load_yaml(text: str, source: str):
     loader = _RobotFileLoader(text, source)
@@ -440,6 +453,10 @@ def check_description(robot: Robot, values: dict[str, float], *, strict: bool = 
                                          e.free_symbols for e in link.axis) else ")"))
         if link.actuator is not None:
             _check_actuator(source, f"{where}.actuator", link.actuator, values)
+        if i == robot.n:
+            for row in robot.tool:
+                for e in row:
+                    _numeric(e, values, source, "tool")
         if physical_warnings:
             check_inertial(source, where, link.inertial, values, strict=strict)
         else:
@@ -499,14 +516,23 @@ def check_inertial(source: str, field: str, inertial: Inertial, values: dict[str
         raise RobotFileError(source, f"{field}.inertia", "non-finite value")
     xx, yy, zz, xy, xz, yz = entries
     tensor = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-    eig = np.linalg.eigvalsh(tensor)
-    scale = max(float(np.abs(eig).max()), 1e-300)
+    # eigenvalues of the tensor divided by its largest entry (no overflow for entries of 1e308,
+    # whose eigenvalues may not be representable), compared at that scale
+    big = float(np.abs(tensor).max())
+    unit = np.linalg.eigvalsh(tensor / big) if big > 0 else np.zeros(3)
+    scale = float(np.abs(unit).max())
     tol = 1e-9 * scale
-    if eig[0] < -tol:
+
+    def shown(u):
+        with np.errstate(over="ignore"):
+            v = float(u) * big
+        return f"{v:.6g}" if math.isfinite(v) else f"{u:.6g} * {big:.6g}"
+
+    if unit[0] < -tol:
         raise RobotFileError(source, f"{field}.inertia",
-                             f"negative eigenvalue {eig[0]:.6g} (not positive semi-definite)")
-    if scale == 1e-300 or abs(eig[0]) <= tol:
-        warn(f"inertia only positive semi-definite (eigenvalues {', '.join(f'{e:.6g}' for e in eig)})")
-    a, b, c = eig
+                             f"negative eigenvalue {shown(unit[0])} (not positive semi-definite)")
+    if scale == 0 or abs(unit[0]) <= tol:
+        warn(f"inertia only positive semi-definite (eigenvalues {', '.join(shown(e) for e in unit)})")
+    a, b, c = unit
     if a + b < c - tol:
-        warn(f"inertia breaks the triangle inequality ({a:.6g} + {b:.6g} < {c:.6g})")
+        warn(f"inertia breaks the triangle inequality ({shown(a)} + {shown(b)} < {shown(c)})")

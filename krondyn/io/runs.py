@@ -46,6 +46,7 @@ import numpy as np
 
 from ..errors import KrondynError
 from .files import write_atomic
+from .numbers import NUMBER_RE
 
 __all__ = ["Run", "RunFileError", "read_run", "write_run", "parse_column_map", "MAX_ROWS", "MAX_COLUMNS",
            "BLOCKS"]
@@ -59,7 +60,7 @@ BLOCKS = ("qd", "qdd", "tau")
 #: Columns ``krondyn simulate`` writes beside the run (read and ignored).
 _INFO = re.compile(r"^(q_r[1-9]\d*|e[1-9]\d*|energy)$")
 _COLUMN = re.compile(r"^(t|(q|qd|qdd|tau)([1-9]\d*))$")
-_NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
+_NUMBER = NUMBER_RE          # ASCII digits only (io/numbers.py)
 _META = re.compile(r"^#\s*([A-Za-z_]+)\s*:\s*(.*)$")
 
 
@@ -196,7 +197,7 @@ def read_run(path, robot=None, *, n: int | None = None, require=(), columns=None
                 row = []
                 for col in take:
                     cell = cells[col]
-                    if not _NUMBER.match(cell):
+                    if not _NUMBER.fullmatch(cell):
                         raise RunFileError(f"{name}: line {lineno}, column {col + 1} ({header[col]}): "
                                            f"{cell[:40]!r} is not a number")
                     value = float(cell)
@@ -239,7 +240,7 @@ def read_run(path, robot=None, *, n: int | None = None, require=(), columns=None
     if "bandwidth" in meta:
         text, lineno = meta["bandwidth"]
         value = text.split()[0] if text.split() else ""
-        if not _NUMBER.match(value) or not (math.isfinite(float(value)) and float(value) > 0):
+        if not _NUMBER.fullmatch(value) or not (math.isfinite(float(value)) and float(value) > 0):
             raise RunFileError(f"{name}: line {lineno}: bandwidth: expected a positive number of Hz, got {text!r}")
         bandwidth = float(value)
     run = Run(t=a[:, index["t"]], q=block("q"), **{b: block(b) for b in blocks}, source=name,

@@ -62,6 +62,7 @@ from ..errors import PhysicalWarning, RobotFileError, warn_user
 from ..robot import IDENTITY, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
+from .numbers import NUMBER_RE
 from .robotfile import MAX_LINKS, axis_norm, check_inertial
 
 __all__ = ["load_urdf", "robot_from_urdf_string", "read_urdf_tree", "URDFTree", "URDFLink", "URDFJoint",
@@ -76,7 +77,7 @@ STANDARD_GRAVITY = 9.80665
 KRONDYN_NS = "urn:krondyn:urdf"
 #: largest URDF read (bytes)
 MAX_BYTES = 8_000_000
-_NUMBER_RE = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
+_NUMBER_RE = NUMBER_RE       # ASCII digits only (io/numbers.py)
 _MOVING = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC}
 _JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 _MAX_LISTED = 12
@@ -293,7 +294,7 @@ def _local(tag) -> str:
 
 def _number(source, field, attr, text) -> float:
     word = text.strip()
-    if not _NUMBER_RE.match(word):
+    if not _NUMBER_RE.fullmatch(word):
         hint = " (an unexpanded xacro expression? run xacro first)" if "$" in word else ""
         raise RobotFileError(source, field, f"{attr}: {word!r} is not a number{hint}")
     value = float(word)

@@ -47,7 +47,7 @@ class CheckReport:
     symbolic: dict                  # name → True/False/None (None: not attempted)
     nonfinite_states: int = 0       # states at which M, C or Mdot had a NaN or infinite entry
     raw_symmetric_error: float = 0.0   # max |M_raw − M_rawᵀ| / max |M|, eq. (28) before mirroring
-    Mdot_fd_error: float = 0.0      # max |U − (M(q + h q̇) − M(q − h q̇)) / 2h| / max |U|
+    Mdot_fd_error: float = 0.0      # max |U − D(h)| / (max |U| + the quotient's own error / FD_TOL), D(h) = (M(q + h q̇) − M(q − h q̇)) / 2h
     symbolic_skipped: str | None = None   # why the symbolic identities were not checked
 
     @property
@@ -100,7 +100,9 @@ class CheckReport:
         return out
 
 
-#: relative tolerance of U against central differences of M (h = 1e-5 · max(1, |q|)/|q̇|)
+#: relative tolerance of U against central differences D(h) of M (h = 1e-5 · max(1, |q|)/|q̇|),
+#: beyond the difference quotient's own error (estimated from D(h) − D(2h) and the rounding
+#: eps |M| / h at each state, so that the check does not fail by chance on many states)
 FD_TOL = 1e-6
 
 
@@ -196,14 +198,20 @@ def check_model(model: Model, *, states: int = 20, seed: int = 0, symbolic: bool
                 continue
             M, C, Cc, Cf, Md, Mr = out
             h = 1e-5 * max(1.0, float(np.abs(q).max())) / max(float(np.abs(qd).max()), 1e-300)
-            Mp = np.asarray(f_M(np.concatenate([q + h * qd, qd, pvals]))).reshape(n, n)
-            Mm = np.asarray(f_M(np.concatenate([q - h * qd, qd, pvals]))).reshape(n, n)
+            Mp, Mm, Mp2, Mm2 = (np.asarray(f_M(np.concatenate([q + s * h * qd, qd, pvals]))).reshape(n, n)
+                                for s in (1, -1, 2, -2))
             scale_m = max(np.abs(M).max(), 1e-300)
             scale_d = max(np.abs(Md).max(), np.abs(C).max(), 1e-300)
             worst["sym"] = max(worst["sym"], np.abs(M - M.T).max() / scale_m)
             worst["raw"] = max(worst["raw"], np.abs(Mr - Mr.T).max() / scale_m)
-            worst["fd"] = max(worst["fd"], np.abs(Md - (Mp - Mm) / (2 * h)).max()
-                              / max(np.abs(Md).max(), 1e-12 * scale_m * float(np.abs(qd).max())))
+            # the difference quotient's own error, estimated from the step: its truncation error
+            # (|D(h) - D(2h)| is 3x that of D(h)) and its rounding (eps |M| / h); U passes where
+            # |U - D(h)| <= FD_TOL |U| + that error, whatever the state (a small |U| included)
+            D, D2 = (Mp - Mm) / (2 * h), (Mp2 - Mm2) / (4 * h)
+            step_error = np.abs(D - D2).max() + 8 * np.finfo(float).eps * scale_m / h
+            worst["fd"] = max(worst["fd"], np.abs(Md - D).max()
+                              / max(np.abs(Md).max() + step_error / FD_TOL,
+                                    1e-12 * scale_m * float(np.abs(qd).max())))
             worst["eig"] = min(worst["eig"], float(np.linalg.eigvalsh((M + M.T) / 2)[0]))
             S = Md - 2 * C
             worst["skew"] = max(worst["skew"], np.abs(S + S.T).max() / scale_d)

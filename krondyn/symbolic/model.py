@@ -418,4 +418,56 @@ def derive(robot: Robot, *, numeric: bool = False, keep=()) -> Model:
     0
     """
     work = substitute(robot, keep=keep) if numeric else robot
-    return Model(robot=robot, dynamics=dynamics(kinematics(work)), numeric=numeric)
+    dyn = dynamics(kinematics(work))
+    if _largest_number(work) > SAFE_MAGNITUDE:
+        check_finite(dyn)
+    return Model(robot=robot, dynamics=dyn, numeric=numeric)
+
+
+#: M, C, g multiply a few numbers of the description each (m l², ½ m l² q̇, m g l, G² Jm; rotation
+#: entries are at most 1): while none exceeds this in magnitude (six factors and 10^6 terms stay
+#: below 1e300), no coefficient can overflow and :func:`check_finite` (which costs about as
+#: much as the derivation) is skipped
+SAFE_MAGNITUDE = 1e40
+
+
+def _largest_number(robot: Robot) -> float:
+    """The largest magnitude of a number in *robot*'s description (inf if one is not finite)."""
+    import symengine as se
+    best = [0.0]
+
+    def look(e):
+        for atom in e.atoms(se.Number):
+            try:
+                best[0] = max(best[0], abs(complex(atom)))
+            except (TypeError, ValueError, RuntimeError, OverflowError):
+                best[0] = float("inf")
+        return e
+
+    from ..robot import map_expressions
+    map_expressions(robot, look)
+    return best[0]
+
+
+def check_finite(dyn: Dynamics) -> None:
+    """Raise :class:`~krondyn.errors.NonFiniteError` if a number in M, C or g is
+    infinite or NaN (SymEngine's ``oo``, ``zoo``, ``nan``: a coefficient that overflowed
+    once huge parameter values were multiplied), naming the first such entry."""
+    import cmath
+
+    import symengine as se
+
+    from ..errors import NonFiniteError
+    for name in ("M", "C", "g"):
+        mat = getattr(dyn, name)
+        for r in range(mat.rows):
+            for c in range(mat.cols):
+                for atom in mat[r, c].atoms(se.Number):
+                    try:
+                        ok = cmath.isfinite(complex(atom))
+                    except (TypeError, ValueError, RuntimeError, OverflowError):
+                        ok = False
+                    if not ok:
+                        where = f"{r + 1}" if mat.cols == 1 else f"{r + 1},{c + 1}"
+                        raise NonFiniteError(f"{dyn.robot.source}: {name}[{where}]: a coefficient is {atom} "
+                                             "(an overflow: parameter values too large?)")
