@@ -342,6 +342,9 @@ def substitute(robot: Robot, values: dict[str, float] | None = None, *, keep=())
     Numbers replace names only; exact constants such as ``pi/2`` stay exact, so
     ``cos(-pi/2)`` is 0 and not 6e-17.
     """
+    if not isinstance(robot, Robot):
+        from .io.loader import require_robot
+        robot = require_robot(robot)
     values = robot.values if values is None else dict(values)
     keep = set(keep)
     sub = {se.Symbol(k): se.RealDouble(v) for k, v in values.items() if k not in keep}

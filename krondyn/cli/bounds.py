@@ -15,10 +15,20 @@ import math
 
 from ..io.numbers import ascii_float, ascii_int
 
-__all__ = ["int_in", "float_in", "SEED", "MAX_SAMPLES"]
+__all__ = ["int_in", "float_in", "SEED", "MAX_SAMPLES", "SIMULATE_SECONDS", "MAX_GAIN", "RTOL_RANGE", "ATOL_RANGE"]
 
-#: most samples a simulation writes (duration / sample interval)
-MAX_SAMPLES = 1_000_000
+#: most samples a simulation writes (duration / sample interval): each costs a controller call,
+#: the energies, a CSV row and plot points (about 0.3 ms on a 2-core machine)
+MAX_SAMPLES = 100_000
+#: seconds of computing the integrator of ``krondyn simulate`` may take by default (``--max-seconds``)
+SIMULATE_SECONDS = 300.0
+#: largest magnitude of a controller gain (``--kp``, ``--kd``, ``--lambda``, ``--k``, ``--null-kd``):
+#: beyond it the closed loop is so stiff that an explicit integrator crawls
+MAX_GAIN = 1e9
+#: the tolerances of ``solve_ivp`` that ``krondyn simulate`` accepts (SciPy itself raises rtol
+#: below 100 eps to 100 eps, with a warning)
+RTOL_RANGE = (1e-13, 1.0)
+ATOL_RANGE = (1e-16, 1e6)
 
 
 def int_in(lo: int, hi: int):
@@ -29,7 +39,7 @@ def int_in(lo: int, hi: int):
         except (TypeError, ValueError):
             value = None
         if value is None or not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f"expected an integer from {lo} to {hi}, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected an integer from {lo} to {hi}{_ascii_hint(text)}, got {text!r}")
         return value
     parse.__name__ = "integer"
     return parse
@@ -45,10 +55,14 @@ def float_in(lo: float, hi: float, *, open_lo: bool = False):
         ok = math.isfinite(value) and (value > lo if open_lo else value >= lo) and value <= hi
         if not ok:
             raise argparse.ArgumentTypeError(
-                f"expected a number {'>' if open_lo else '>='} {lo:g} and <= {hi:g}, got {text!r}")
+                f"expected a number {'>' if open_lo else '>='} {lo:g} and <= {hi:g}{_ascii_hint(text)}, got {text!r}")
         return value
     parse.__name__ = "number"
     return parse
+
+
+def _ascii_hint(text) -> str:
+    return " in ASCII digits" if isinstance(text, str) and not text.isascii() else ""
 
 
 #: a random seed: what numpy's generators take

@@ -29,20 +29,24 @@ def add_parser(sub, name):
 
 
 def run(args):
-    import math
-
     from ..errors import KrondynError
-    from ..ident.excitation import excite
-    from ..io.runs import write_run
+    from ..ident.excitation import check_option, excite
+    from ..io.runs import MAX_ROWS, write_run
     from . import load_robot
 
-    for option, value in (("--duration", args.duration), ("--rate", args.rate), ("--time-limit", args.time_limit)):
-        if not (math.isfinite(value) and value > 0):
-            raise KrondynError(f"{option}: must be positive, got {value}")
-    if args.harmonics < 1:
-        raise KrondynError(f"--harmonics: must be at least 1, got {args.harmonics}")
-    if args.random < 1:
-        raise KrondynError(f"--random: must be at least 1, got {args.random}")
+    for name, value in (("duration", args.duration), ("rate", args.rate), ("time_limit", args.time_limit)):
+        check_option(name, value, option="--" + name.replace("_", "-"))
+    for name, value in (("harmonics", args.harmonics), ("random", args.random), ("seed", args.seed)):
+        check_option(name, value, option="--" + name, integer=True)
+    if args.base_frequency is not None:
+        check_option("base_frequency", args.base_frequency, option="--base-frequency")
+    bandwidth = args.harmonics * (1.0 / args.duration if args.base_frequency is None else args.base_frequency)
+    if args.rate < 2 * bandwidth:
+        raise KrondynError(f"--rate: {args.rate:g} Hz does not resolve the trajectory (its highest frequency, "
+                           f"harmonics × base frequency, is {bandwidth:g} Hz: the rate must be at least {2 * bandwidth:g})")
+    if args.duration * args.rate + 1 > MAX_ROWS:
+        raise KrondynError(f"--rate: {args.duration:g} s at {args.rate:g} Hz is more than {MAX_ROWS} samples "
+                           "(a run file's limit)")
     robot = load_robot(args)
     ex = excite(robot, duration=args.duration, harmonics=args.harmonics, base_frequency=args.base_frequency,
                 boundary=args.boundary, random=args.random, seed=args.seed, time_limit=args.time_limit)
@@ -59,7 +63,7 @@ def run(args):
     print(f"{printable(robot.name)}: {ex.base_count} base parameters; condition number {ex.condition:.4g} "
           f"(best of {len(ex.random_conditions)} random feasible trajectories of {args.duration:g} s: "
           f"{ex.random_condition:.4g}); {ex.message}, {ex.iterations} iterations, {ex.seconds:.1f} s; "
-          f"wrote {args.output}")
+          f"wrote {args.output}" + (f" and {args.plot}" if args.plot else ""))
     return 0
 
 
@@ -68,6 +72,7 @@ def plot(ex, path) -> None:
     import numpy as np
 
     from ..experiments.paper import pyplot, save_figure
+    from ..text import plot_text
     plt = pyplot()
     T = ex.trajectory.duration
     t = np.linspace(0, T, 1000)
@@ -80,7 +85,7 @@ def plot(ex, path) -> None:
         ax.set_ylabel(unit)
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7, ncol=min(y.shape[1], 7), loc="upper right")
-    axes[0].set_title(f"{ex.robot.name}: excitation, {ex.trajectory.harmonics} harmonics, condition number "
+    axes[0].set_title(f"{plot_text(ex.robot.name)}: excitation, {ex.trajectory.harmonics} harmonics, condition number "
                       f"{ex.condition:.3g} (best random {ex.random_condition:.3g})", fontsize=9)
     axes[-1].set_xlabel("t (s)")
     fig.tight_layout()

@@ -7,10 +7,10 @@ run.csv and summary.json (and with ``--animate`` DIR/animation.gif or .html).
 """
 from __future__ import annotations
 
-from ..errors import printable
+from ..text import plot_text
 
 from . import robot_arguments
-from .bounds import MAX_SAMPLES, float_in
+from .bounds import ATOL_RANGE, MAX_GAIN, MAX_SAMPLES, RTOL_RANGE, SIMULATE_SECONDS, float_in
 
 PLANTS = ("krondyn", "pinocchio", "mujoco")
 
@@ -37,9 +37,13 @@ def add_parser(sub, name):
     p.add_argument("--q0", metavar="Q1,...,QN", help="initial q (default: the reference at t = 0)")
     p.add_argument("--qd0", metavar="QD1,...", help="initial qd (default: the reference's at t = 0)")
     p.add_argument("--method", default="DOP853", help="solve_ivp method (default DOP853)")
-    p.add_argument("--rtol", type=float_in(0, 1, open_lo=True), default=1e-10, help="solve_ivp rtol (default 1e-10)")
-    p.add_argument("--atol", type=float_in(0, 1e6, open_lo=True), default=1e-10,
-                   help="solve_ivp atol (default 1e-10)")
+    p.add_argument("--rtol", type=float_in(*RTOL_RANGE), default=1e-10,
+                   help=f"solve_ivp rtol (default 1e-10; from {RTOL_RANGE[0]:g} to {RTOL_RANGE[1]:g})")
+    p.add_argument("--atol", type=float_in(*ATOL_RANGE), default=1e-10,
+                   help=f"solve_ivp atol (default 1e-10; from {ATOL_RANGE[0]:g} to {ATOL_RANGE[1]:g})")
+    p.add_argument("--max-seconds", type=float_in(0, 86_400, open_lo=True), default=SIMULATE_SECONDS, metavar="S",
+                   help=f"seconds of computing the integrator may take (default {SIMULATE_SECONDS:g}); the run then "
+                        "stops with what was done and exit status 1")
     p.add_argument("--sample", type=float_in(1e-6, 1e6), default=1e-3, metavar="DT",
                    help=f"sample interval in s (default 1e-3; at most {MAX_SAMPLES} samples in all)")
     p.add_argument("--friction", choices=["auto", "on", "off"], default="auto",
@@ -48,8 +52,8 @@ def add_parser(sub, name):
                         "actuators; Pinocchio and MuJoCo have none")
     p.add_argument("--regularize", action="store_true",
                    help="MuJoCo plant: raise inertial numbers MuJoCo rejects minimally (reported), instead of failing")
-    p.add_argument("--radius", type=float, default=0.1, help="task-space: the circle's radius in m (default 0.1)")
-    p.add_argument("--period", type=float, default=2.0, help="task-space: the circle's period in s (default 2)")
+    p.add_argument("--radius", type=float_in(1e-6, 1e3), default=0.1, help="task-space: the circle's radius in m (default 0.1)")
+    p.add_argument("--period", type=float_in(1e-3, 1e6), default=2.0, help="task-space: the circle's period in s (default 2)")
     p.add_argument("--null-kd", default="10", metavar="D[,D...]",
                    help="task-space: joint damping in the task's null space (default 10)")
     p.add_argument("--animate", nargs="?", const="gif", default=None, choices=["gif", "html"],
@@ -61,12 +65,15 @@ def add_parser(sub, name):
 def _gain(text: str, n: int, option: str):
     from ..errors import KrondynError
     from ..io.state import parse_state
+    import numpy as np
     items = [t for t in text.split(",")]
-    if len(items) == 1:
-        return float(parse_state(text, 1, option)[0])
-    if len(items) != n:
+    if len(items) not in (1, n):
         raise KrondynError(f"{option}: expected one value or {n} comma-separated values, got {len(items)}")
-    return parse_state(text, n, option)
+    values = parse_state(text, len(items), option)
+    if np.abs(values).max() > MAX_GAIN:
+        raise KrondynError(f"{option}: a gain of magnitude above {MAX_GAIN:g} makes the closed loop too stiff to "
+                           f"integrate (got {np.abs(values).max():g})")
+    return float(values[0]) if len(items) == 1 else values
 
 
 def run(args):
@@ -94,7 +101,8 @@ def run(args):
     if args.method not in METHODS:
         raise KrondynError(f"--method: {args.method!r} is not one of {', '.join(METHODS)}")
     if args.duration / args.sample > MAX_SAMPLES:
-        raise KrondynError(f"--sample: {args.duration:g} s / {args.sample:g} s is more than {MAX_SAMPLES} samples")
+        raise KrondynError(f"--sample: {args.duration:g} s / {args.sample:g} s is more than {MAX_SAMPLES} samples "
+                           "(take a larger --sample)")
     robot = load_robot(args)
     if robot.free_symbols:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
@@ -152,7 +160,8 @@ def run(args):
                            else [args.duration])
         progress.stage("simulating", 0.0)
         res = simulate(plant, controller, (0.0, args.duration), q0, qd0, method=args.method, rtol=args.rtol,
-                       atol=args.atol, t_eval=t_eval, progress=lambda f: progress.stage(_bar(f), f))
+                       atol=args.atol, t_eval=t_eval, max_wall_time=args.max_seconds,
+                       progress=lambda f: progress.stage(_bar(f), f))
         progress.stage("writing")
         q_r, qd_r, _ = reference.sample(res.t) if len(res.t) else (np.empty((0, n)),) * 3
         e = q_r - res.q
@@ -222,7 +231,7 @@ def _plots(res, q_r, e, robot, args, out):
     n = robot.n
     q_units, tau_unit = units(robot)
     e_unit = "rad" if set(q_units) == {"rad"} else "m" if set(q_units) == {"m"} else "rad or m"
-    title = f"{printable(robot.name)}: {args.controller} on {args.plant}"
+    title = plot_text(f"{robot.name}: {args.controller} on {args.plant}")
     fig, axes = plt.subplots(n, 1, figsize=(7, 1.6 * n + 1), sharex=True, squeeze=False)
     for j in range(n):
         ax = axes[j, 0]
@@ -292,7 +301,8 @@ def _task_space(args, robot, model, plant, friction, out, progress):
                        else [args.duration])
     progress.stage("simulating", 0.0)
     res = simulate(plant, controller, (0.0, args.duration), q0, qd0, method=args.method, rtol=args.rtol,
-                   atol=args.atol, t_eval=t_eval, progress=lambda f: progress.stage(_bar(f), f))
+                   atol=args.atol, t_eval=t_eval, max_wall_time=args.max_seconds,
+                   progress=lambda f: progress.stage(_bar(f), f))
     progress.stage("writing")
     x_d = reference.sample(res.t)[0] if len(res.t) else np.empty((0, 3))
     x = tool_positions(model, res.q) if len(res.t) else np.empty((0, 3))
@@ -346,7 +356,7 @@ def _task_plots(res, x_d, x, norm, robot, args, out):
 
     from ..experiments.paper import pyplot, save_figure
     plt = pyplot()
-    title = f"{robot.name}: task-space on {args.plant}"
+    title = plot_text(f"{robot.name}: task-space on {args.plant}")
     fig, axes = plt.subplots(3, 1, figsize=(7, 5.8), sharex=True)
     for j, (ax, letter) in enumerate(zip(axes, "xyz")):
         ax.plot(res.t, x_d[:, j], color="k", lw=2.5, alpha=0.3, label="reference")

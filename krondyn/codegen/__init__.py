@@ -80,7 +80,8 @@ class CompileRequest:
 
     def __post_init__(self):
         if not isinstance(self.robot, Robot):
-            raise KrondynError(f"robot: expected a krondyn Robot (from krondyn.load), got {type(self.robot).__name__}")
+            from ..io.loader import require_robot
+            require_robot(self.robot)                       # the API's one error for what is not a Robot
         if self.backend not in BACKENDS:
             raise KrondynError(f"backend: expected one of {', '.join(map(repr, BACKENDS))}, got {self.backend!r}")
         if self.method not in METHODS:

@@ -31,14 +31,67 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import KrondynError
+from ..errors import KrondynError, LimitError, OptionError
 
 __all__ = ["FourierTrajectory", "Excitation", "JointLimits", "joint_limits", "excite", "fourier_trajectory",
-           "condition_number", "DEFAULT_LIMITS", "BOUNDARIES"]
+           "condition_number", "DEFAULT_LIMITS", "BOUNDARIES", "BOUNDS", "MAX_CONSTRAINT_ENTRIES", "check_option"]
 
 #: Used where the robot gives no limit: revolute (rad, rad/s, rad/s²) and prismatic (m, m/s, m/s²).
 DEFAULT_LIMITS = {"revolute": ((-math.pi, math.pi), 2.0, 10.0), "prismatic": ((-0.5, 0.5), 0.5, 2.0)}
 BOUNDARIES = ("rest", "periodic")
+
+#: the range of each option of :func:`excite` (and ``krondyn excite``): (lowest, highest, unit);
+#: a trajectory of 1e-300 s or 1e300 Hz overflows, 20000 harmonics or 1e9 samples do not fit in memory
+BOUNDS = {
+    "duration": (1e-3, 1e6, "s"),
+    "base_frequency": (1e-6, 1e4, "Hz"),
+    "bandwidth": (1e-6, 1e4, "Hz"),            # harmonics × base frequency, the highest frequency
+    "harmonics": (1, 100, ""),
+    "random": (1, 100_000, ""),
+    "seed": (0, 2**32 - 1, ""),
+    "samples": (1, 100_000, ""),
+    "check_samples": (1, 100_000, ""),
+    "time_limit": (1e-3, 86_400.0, "s"),
+    "max_iterations": (1, 100_000, ""),
+    "rate": (1e-3, 1e6, "Hz"),
+}
+#: most entries of the constraint matrix (the joint limits on the grid: 6 n (grid points) rows,
+#: n (2K - 3) columns), about 80 MB; SLSQP's workspace is of the same size
+MAX_CONSTRAINT_ENTRIES = 10_000_000
+#: a condition number above this (or infinite) means some base parameter is not excited
+MAX_CONDITION = 1e12
+
+
+def check_option(name: str, value, *, option: str | None = None, integer: bool = False):
+    """*value* checked against :data:`BOUNDS` [*name*]; an :class:`~krondyn.errors.OptionError`
+    naming *option* (default *name*) otherwise. Returns it as an int or float.
+
+    >>> check_option("harmonics", 5, integer=True)
+    5
+    >>> check_option("rate", 1e9, option="--rate")
+    Traceback (most recent call last):
+    ...
+    krondyn.errors.OptionError: --rate: must be from 0.001 to 1e+06 Hz, got 1e+09
+    """
+    lo, hi, unit = BOUNDS[name]
+    option = option or name
+    if integer:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            if not (isinstance(value, (float, np.floating)) and float(value).is_integer()):
+                raise OptionError(f"{option}: expected a whole number, got {value!r}")
+        value = int(value)
+        if not lo <= value <= hi:
+            raise OptionError(f"{option}: must be from {lo} to {hi}, got {value}")
+        return value
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise OptionError(f"{option}: expected a number, got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise OptionError(f"{option}: must be positive, got {value!r}")
+    if not lo <= v <= hi:
+        raise OptionError(f"{option}: must be from {lo:g} to {hi:g} {unit}, got {v:g}".replace(" ,", ","))
+    return v
 
 
 @dataclass(frozen=True)
@@ -189,7 +242,11 @@ class Excitation:
     def run(self, rate: float = 100.0):
         """The trajectory as a :class:`krondyn.io.runs.Run` (t, q, qd, qdd) sampled at *rate* Hz, ends included."""
         from ..io.runs import run_for
+        from ..io.runs import MAX_ROWS
+        rate = check_option("rate", rate)
         T = self.trajectory.duration
+        if T * rate + 1 > MAX_ROWS:
+            raise OptionError(f"rate: {T:g} s at {rate:g} Hz is more than {MAX_ROWS} samples (a run file's limit)")
         steps = int(round(T * rate))
         t = np.linspace(0.0, T, steps + 1)
         q, qd, qdd = self.trajectory.sample(t)
@@ -209,6 +266,7 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
     Parameters
     ----------
     robot : Robot
+        From :func:`krondyn.load`.
     duration : float, keyword-only
         T in s.
     harmonics : int, keyword-only
@@ -243,25 +301,25 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
     """
     from scipy.optimize import minimize
 
+    from ..io.loader import require_robot
     from .regressor import regressor
 
-    if not (math.isfinite(duration) and duration > 0):
-        raise KrondynError(f"duration: must be positive, got {duration!r}")
-    if int(harmonics) != harmonics or harmonics < 1:
-        raise KrondynError(f"harmonics: expected a positive whole number, got {harmonics!r}")
+    robot = require_robot(robot)
+    duration = check_option("duration", duration)
+    harmonics = check_option("harmonics", harmonics, integer=True)
     if boundary not in BOUNDARIES:
-        raise KrondynError(f"boundary: expected one of {', '.join(BOUNDARIES)}, got {boundary!r}")
-    if int(random) != random or random < 1:
-        raise KrondynError(f"random: expected a positive whole number, got {random!r}")
-    f = 1.0 / duration if base_frequency is None else float(base_frequency)
-    if not (math.isfinite(f) and f > 0):
-        raise KrondynError(f"base_frequency: must be positive, got {base_frequency!r}")
+        raise OptionError(f"boundary: expected one of {', '.join(BOUNDARIES)}, got {boundary!r}")
+    random = check_option("random", random, integer=True)
+    seed = check_option("seed", seed, integer=True)
+    check_samples = check_option("check_samples", check_samples, integer=True)
+    max_iterations = check_option("max_iterations", max_iterations, integer=True)
+    f = 1.0 / duration if base_frequency is None else check_option("base_frequency", base_frequency)
+    check_option("bandwidth", harmonics * f, option=f"harmonics × base_frequency ({harmonics} × {f:g} Hz)")
     periods = duration * f
     if boundary == "periodic" and abs(periods - round(periods)) > 1e-9 * max(1.0, periods):
         raise KrondynError(f"base_frequency: a periodic trajectory needs a whole number of periods in the duration "
                            f"({duration:g} s × {f:g} Hz = {periods:g}); or use boundary 'rest'")
-    if not (math.isfinite(time_limit) and time_limit > 0):
-        raise KrondynError(f"time_limit: must be positive, got {time_limit!r}")
+    time_limit = check_option("time_limit", time_limit)
     start = time.monotonic()
     K, n = int(harmonics), robot.n
     base = regressor(robot).base_parameters() if base is None else base
@@ -287,13 +345,22 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
     def grid(count):
         return np.linspace(0.0, duration, count, endpoint=boundary == "rest")
 
-    samples = max(40, 3 * math.ceil(base.count / n)) if samples is None else int(samples)
+    samples = (max(40, 3 * math.ceil(base.count / n)) if samples is None
+               else check_option("samples", samples, integer=True))
     t_opt, t_chk = grid(samples), grid(check_samples)
-    intervals = max(200, int(50 * K * periods))              # 50 points per period of the highest harmonic
-    t_con = np.linspace(0.0, duration, intervals + 1)
+    # q(t) is periodic with period 1/f whatever the boundary: the limits hold over [0, T] when they
+    # hold over one period (or over [0, T] if that is shorter); 50 points per period of the
+    # highest harmonic
+    span = min(duration, 1.0 / f)
+    intervals = max(200, int(50 * K * min(periods, 1.0)))
+    entries = 6 * n * (intervals + 1) * n * d
+    if entries > MAX_CONSTRAINT_ENTRIES:
+        raise LimitError(f"harmonics: {K} harmonics for {n} joints give a constraint matrix of {entries:.3g} "
+                         f"entries, more than {MAX_CONSTRAINT_ENTRIES:.0e} (see docs/security.md); use fewer")
+    t_con = np.linspace(0.0, span, intervals + 1)
     Pq, Pd, Pa = (B @ Nj for B in _basis(t_con, K, f))       # (M, d)
     # between grid points a signal x exceeds its grid values by at most max|x''| Δ²/8: tighten by that
-    delta2 = (duration / intervals) ** 2 / 8
+    delta2 = (span / intervals) ** 2 / 8
     wK2 = (2 * math.pi * K * f) ** 2
     # G z <= h over all joints: z = (z_1, ..., z_n), joint j's q = Pq z_j, ...
     blocks_G, blocks_h = [], []
@@ -308,6 +375,12 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
                 blocks_G.append(Gj)
                 blocks_h.append(np.full(P.shape[0], bound))
     G, h = np.vstack(blocks_G), np.concatenate(blocks_h)
+    for j in range(n):
+        amax = limits.acceleration[j]
+        room = (limits.upper[j] - limits.lower[j]) - 2 * amax * delta2
+        if not room > 0:
+            raise OptionError(f"joint {j + 1}'s position limits [{limits.lower[j]:.6g}, {limits.upper[j]:.6g}] leave no "
+                              f"room to move (less than the sampling margin {2 * amax * delta2:.3g})")
 
     def coefficients(z):
         x = (Nj @ z.reshape(n, d).T).T                       # (n, m)
@@ -327,6 +400,8 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
     slack = h - G @ centre
     candidates = []
     for _ in range(int(random)):
+        if candidates and time.monotonic() - start > time_limit:
+            break                                            # the time limit covers the random ones too
         direction = rng.standard_normal(n * d)
         direction[d - 1::d] = 0.0
         Gd = G @ direction
@@ -359,11 +434,25 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
         res = minimize(objective, centre + 0.8 * (z0 - centre), method="SLSQP", callback=count,
                        constraints=[{"type": "ineq", "fun": lambda z: h - G @ z, "jac": lambda z: -G}],
                        options={"maxiter": int(max_iterations), "ftol": 1e-6})
-        success, message = bool(res.success), str(res.message)
+        success = bool(res.success)
+        message = ("converged" if success else
+                   f"the optimiser stopped early ({str(res.message).rstrip('.')}); kept the best feasible point")
     except _Stop:
-        success, message = False, f"stopped at the time limit ({time_limit:g} s)"
+        success, message = False, f"stopped at the time limit ({time_limit:g} s); kept the best feasible point"
     z = best["z"]
-    return Excitation(trajectory=trajectory(z), condition=cond_at(z, t_chk), random_condition=min(random_conditions),
+    violation = float(np.max(G @ z - h))
+    if not violation <= 1e-9 * max(1.0, float(np.abs(h).max())):   # never hand out a trajectory beyond the limits
+        raise KrondynError(f"no feasible excitation found within the joint limits (worst excess {violation:.3g}); "
+                           "check the robot's limits")
+    condition = cond_at(z, t_chk)
+    if not (math.isfinite(condition) and condition <= MAX_CONDITION):
+        narrow = [j + 1 for j in range(n) if not limits.upper[j] - limits.lower[j] > 1e-9]
+        hint = (f"joint {narrow[0]}'s position limits leave no room to move" if narrow else
+                f"too slow a motion: base frequency {f:g} Hz over {duration:g} s" if periods < 1e-2 else
+                "the joint limits leave too little motion")
+        raise KrondynError(f"the best excitation found has condition number {condition:.3g} (> {MAX_CONDITION:g}): "
+                           f"it does not excite every base parameter ({hint})")
+    return Excitation(trajectory=trajectory(z), condition=condition, random_condition=min(random_conditions),
                       random_conditions=random_conditions, start_condition=cond_at(z0, t_chk), limits=limits,
                       boundary=boundary, success=success, message=message, iterations=iterations,
                       evaluations=best["evals"], seconds=time.monotonic() - start, base_count=base.count,

@@ -261,7 +261,11 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     >>> bool(np.allclose(result.ls, result.truth))
     True
     """
-    reg = model if isinstance(model, Regressor) else regressor(model)
+    if not isinstance(model, Regressor):
+        from ..io.loader import require_robot
+        reg = regressor(require_robot(model, "model"))
+    else:
+        reg = model
     if prior not in ("generic", "robot"):
         raise KrondynError(f"prior: expected 'generic' or 'robot', got {prior!r}")
     if constraint not in ("pd", "density"):

@@ -411,7 +411,7 @@ def regressor(robot: Robot) -> Regressor:
     Parameters
     ----------
     robot : Robot
-        Geometry, gravity and gear ratios must have values; inertial and friction values
+        From :func:`krondyn.load`. Geometry, gravity and gear ratios must have values; inertial and friction values
         are optional (they only give :attr:`Regressor.theta`).
 
     Returns
@@ -432,6 +432,8 @@ def regressor(robot: Robot) -> Regressor:
     >>> Y.shape
     (2, 20)
     """
+    from ..io.loader import require_robot
+    robot = require_robot(robot)
     values = robot.values
     needed = _geometry_symbols(robot)
     missing = sorted(s for s in needed if s not in values)

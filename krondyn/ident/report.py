@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.files import write_atomic
+from ..text import markdown_code, markdown_text, plot_text
 
 __all__ = ["write_report", "report_markdown"]
 
@@ -29,8 +30,8 @@ def report_markdown(ident, *, robot=None, figures=("torque_fit.png", "torque_val
     reg = base.regressor
     name = (robot or reg.robot).name
     run = ident.run
-    lines = [f"# Identification of {name}", "",
-             f"Data: `{run.source}`, {run.samples} samples used; "
+    lines = [f"# Identification of {markdown_text(name)}", "",
+             f"Data: {markdown_code(run.source)}, {run.samples} samples used; "
              f"{'weighted' if ident.weighted else 'ordinary'} least squares. "
              f"**{base.count} base parameters** of {reg.p} standard ones; condition number of the "
              f"(weighted, column-scaled) base regressor **{ident.condition:.4g}**.", ""]
@@ -48,7 +49,7 @@ def report_markdown(ident, *, robot=None, figures=("torque_fit.png", "torque_val
     lines += ["", f"![measured and predicted torque, identification run]({figures[0]})", ""]
     if ident.validation is not None:
         v = ident.validation
-        lines += ["## Validation", "", f"Run `{v.source}`, {v.run.samples} samples: RMS of τ̂ − τ per joint, relative "
+        lines += ["## Validation", "", f"Run {markdown_code(v.source)}, {v.run.samples} samples: RMS of τ̂ − τ per joint, relative "
                   "to the joint's RMS torque.", "", "| estimate | " + " | ".join(f"joint {j + 1}" for j in range(reg.n))
                   + " | overall |", "|---|" + "---|" * (reg.n + 1)]
         for est, pe in v.errors.items():
@@ -122,7 +123,7 @@ def _torque_plot(path, t, measured, predicted: dict, title: str) -> None:
         ax.set_ylabel(f"τ{j + 1} (N m)")
         ax.grid(True, alpha=0.3)
     axes[0, 0].legend(fontsize=7, loc="upper right", ncol=3)
-    axes[0, 0].set_title(title)
+    axes[0, 0].set_title(plot_text(title))
     axes[-1, 0].set_xlabel("t (s)")
     fig.tight_layout()
     buf = io.BytesIO()

@@ -15,7 +15,7 @@ from ..robots import builtin_names, builtin_path
 from .expr import ExpressionError, to_expression
 from .robotfile import check_physical, load_robot_file
 
-__all__ = ["load", "with_overrides", "OverrideError"]
+__all__ = ["load", "require_robot", "with_overrides", "OverrideError"]
 
 
 class OverrideError(KrondynError, ValueError):
@@ -82,7 +82,14 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     >>> krondyn.load("planar2r", parameters={"g": 9.80665, "m2": "2*0.4"}).values["m2"]
     0.8
     """
+    if not isinstance(path_or_name, (str, os.PathLike)) or isinstance(path_or_name, bytes):
+        raise KrondynError(f"path_or_name: expected a robot file's path or a built-in's name (a str or path), "
+                           f"got {_kind(path_or_name)}")
     text = os.fspath(path_or_name)
+    if not isinstance(text, str):
+        raise KrondynError(f"path_or_name: expected a str path, got {_kind(text)}")
+    if not text.strip():
+        raise KrondynError("path_or_name: empty (expected a robot file's path or a built-in's name)")
     path = Path(text)
     if path.suffix.lower() == ".urdf":
         from .urdf import load_urdf
@@ -101,6 +108,35 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     robot = with_overrides(robot, parameters, gravity)
     check_physical(robot, strict=strict)
     return robot
+
+
+def require_robot(value, argument: str = "robot") -> Robot:
+    """*value* if it is a :class:`Robot`; otherwise the one error every function of the
+    public API that takes a robot raises (``derive``, ``kinematics``, ``substitute``,
+    ``compile``, ``regressor``, ``identify``, ``excite``): a
+    :class:`~krondyn.errors.KrondynError` naming *argument*, saying what was given and
+    how to get a Robot (``krondyn.load`` for a name or path, ``.robot`` of a model).
+
+    >>> require_robot("planar2r")
+    Traceback (most recent call last):
+    ...
+    krondyn.errors.KrondynError: robot: expected a krondyn Robot (from krondyn.load), got a str: load it first, krondyn.load('planar2r')
+    """
+    if isinstance(value, Robot):
+        return value
+    hint = ""
+    if isinstance(value, (str, os.PathLike)) and not isinstance(value, bytes):
+        hint = f": load it first, krondyn.load({os.fspath(value)[:200]!r})"
+    elif isinstance(getattr(value, "robot", None), Robot):
+        hint = f": this {type(value).__name__} has one, pass its .robot"
+    raise KrondynError(f"{argument}: expected a krondyn Robot (from krondyn.load), got {_kind(value)}{hint}")
+
+
+def _kind(value) -> str:
+    if value is None:
+        return "None"
+    name = type(value).__name__
+    return f"{'an' if name[:1].lower() in 'aeiou' else 'a'} {name}"
 
 
 def with_overrides(robot: Robot, parameters: Mapping | None = None, gravity: Sequence | None = None, *,

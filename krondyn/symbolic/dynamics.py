@@ -87,6 +87,10 @@ def dynamics(kin: Kinematics) -> Dynamics:
     -------
     Dynamics
     """
+    if not isinstance(kin, Kinematics):
+        from ..errors import KrondynError
+        raise KrondynError(f"kin: expected the Kinematics of krondyn.kinematics(robot), got "
+                           f"{'None' if kin is None else 'a ' + type(kin).__name__}")
     robot: Robot = kin.robot
     n, q, qd = robot.n, robot.q, robot.qd
     M = inertia_matrix(kin)

@@ -77,6 +77,7 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
     Parameters
     ----------
     robot : Robot
+        From :func:`krondyn.load`.
     method : {"recursive", "definition"}, keyword-only
         How eq. 10 is evaluated (see the module docstring). Both give the same
         angular velocities; "recursive" gives far smaller expressions.
@@ -93,6 +94,8 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
     [0, -qd1, 0]
     <BLANKLINE>
     """
+    from ..io.loader import require_robot
+    robot = require_robot(robot)
     if method not in ("recursive", "definition"):
         raise OptionError(f"method: expected 'recursive' or 'definition', got {method!r}")
     q, qd = robot.q, robot.qd

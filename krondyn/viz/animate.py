@@ -23,6 +23,7 @@ import numpy as np
 
 from ..chain import chain_numbers
 from ..errors import KrondynError
+from ..text import plot_text
 
 __all__ = ["animate_result", "ANIMATION_FORMATS", "frame_indices"]
 
@@ -116,7 +117,7 @@ def animate_result(robot, result, path, *, model=None, max_frames: int = 120, fp
     def frame(k):
         drawn = artists.update(poses[k])
         trace.set_data_3d(tips[: k + 1, 0], tips[: k + 1, 1], tips[: k + 1, 2])
-        ax.set_title(f"{name}: t = {t[idx[k]]:.3f} s", fontsize=10)
+        ax.set_title(plot_text(f"{name}: t = {t[idx[k]]:.3f} s"), fontsize=10)
         return [*drawn, trace]
 
     anim = animation.FuncAnimation(fig, frame, frames=len(poses), interval=1000.0 / rate, blit=False)

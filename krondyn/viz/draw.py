@@ -43,6 +43,7 @@ import numpy as np
 
 from ..chain import ChainNumbers, chain_numbers, link_transforms
 from ..errors import KrondynError, StateError
+from ..text import plot_text
 
 __all__ = ["Pose", "robot_pose", "tool_transform", "draw_pose", "draw_robot", "figure_bytes", "save_figure_file", "FORMATS"]
 
@@ -325,7 +326,7 @@ def draw_pose(pose: Pose, *, ax=None, length: float = 0.1, title: str | None = N
     _limits(ax, pts, 1.8 * length)
     ax.view_init(elev=elev, azim=azim)
     if title:
-        ax.set_title(title, fontsize=10)
+        ax.set_title(plot_text(title), fontsize=10)          # literal text: no mathtext
     if legend:
         ax.legend(loc="upper left", fontsize=7, framealpha=0.6)
     return fig, artists
