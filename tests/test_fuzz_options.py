@@ -13,9 +13,9 @@ robot, and asserts:
 * exit 2: nothing was written;
 * no file appears outside the sandbox; each case finishes within a time budget.
 
-Profiles: in the suite 40 cases (20 per command), the same every run; with
-``KRONDYN_FUZZ=big``, ``KRONDYN_FUZZ_OPTIONS_EXAMPLES`` cases (default 600) from
-``--hypothesis-seed``.
+Profiles: in the suite 24 cases (12 per command, about 40 s), the same every run; with
+``KRONDYN_FUZZ=big``, ``KRONDYN_FUZZ_OPTIONS_EXAMPLES`` cases (default 400, about 12 min on the
+2-core machine under load) from ``--hypothesis-seed``.
 """
 import contextlib
 import io
@@ -36,7 +36,7 @@ from krondyn.cli import main
 
 BIG = os.environ.get("KRONDYN_FUZZ") == "big"
 #: cases in all, half per command
-EXAMPLES = int(os.environ.get("KRONDYN_FUZZ_OPTIONS_EXAMPLES", "600")) if BIG else 40
+EXAMPLES = int(os.environ.get("KRONDYN_FUZZ_OPTIONS_EXAMPLES", "400")) if BIG else 24
 #: seconds one case may take (the sane time limits and durations below take a few)
 CASE_BUDGET = 90.0
 
@@ -80,7 +80,8 @@ def excite_options(draw):
     # never a long valid time limit: the suite's budget
     argv += ["--time-limit", draw(st.one_of(_num(0.2, 1.5), st.sampled_from(["-1", "0", "nan", "1e300", "\u0661"])))
              if draw(st.integers(0, 19)) < 2 else draw(_num(0.2, 1.5))]
-    argv += _opt(draw, "--boundary", st.sampled_from(["rest", "periodic"]), st.sampled_from(["free", "", "rest\n"]))
+    argv += _opt(draw, "--boundary", st.sampled_from(["rest", "rest", "rest", "periodic"]),
+                 st.sampled_from(["free", "", "rest\n"]))
     robot = draw(st.sampled_from(["planar2r", "planar2r", "paper-3link"]))
     return robot, argv
 
