@@ -52,8 +52,8 @@ def add_parser(sub, name):
                         "actuators; Pinocchio and MuJoCo have none")
     p.add_argument("--regularize", action="store_true",
                    help="MuJoCo plant: raise inertial numbers MuJoCo rejects minimally (reported), instead of failing")
-    p.add_argument("--radius", type=float_in(1e-6, 1e3), default=0.1, help="task-space: the circle's radius in m (default 0.1)")
-    p.add_argument("--period", type=float_in(1e-3, 1e6), default=2.0, help="task-space: the circle's period in s (default 2)")
+    p.add_argument("--radius", type=float, default=0.1, help="task-space: the circle's radius in m (default 0.1)")
+    p.add_argument("--period", type=float, default=2.0, help="task-space: the circle's period in s (default 2)")
     p.add_argument("--null-kd", default="10", metavar="D[,D...]",
                    help="task-space: joint damping in the task's null space (default 10)")
     p.add_argument("--animate", nargs="?", const="gif", default=None, choices=["gif", "html"],
@@ -280,9 +280,11 @@ def _task_space(args, robot, model, plant, friction, out, progress):
     if args.reference != "sin":
         raise KrondynError("--reference: the task-space controller follows a Cartesian circle "
                            "(--radius, --period); a joint reference does not apply")
-    for option, value in (("--radius", args.radius), ("--period", args.period)):
+    for option, value, (lo, hi) in (("--radius", args.radius, (1e-6, 1e3)), ("--period", args.period, (1e-3, 1e6))):
         if not (math.isfinite(value) and value > 0):
             raise KrondynError(f"{option}: must be positive, got {value}")
+        if not lo <= value <= hi:
+            raise KrondynError(f"{option}: must be from {lo:g} to {hi:g}, got {value:g}")
     if args.q0 is None:     # the middle of each joint's range where the robot file gives one, else a_i of --reference sin
         amp = SineReference.default(robot).amplitude
         q0 = np.array([sum(link.limits.position) / 2 if link.limits is not None and link.limits.position
