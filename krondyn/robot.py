@@ -23,8 +23,9 @@ from functools import cached_property
 
 import symengine as se
 
-__all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
-           "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "parameter_name", "split_name"]
+__all__ = ["exact_text", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute",
+           "map_expressions", "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS",
+           "SIGMOID_FIELD", "parameter_name", "split_name"]
 
 # --- One naming scheme for per-link parameters (docs/conventions.md) ------------------------
 # The quantity, the link number, then the axes: m1, c1x, I1xx, h2y, IO3xz, Jm4. The same names
@@ -41,6 +42,50 @@ STANDARD_FIELDS = (("m", ""), ("h", "x"), ("h", "y"), ("h", "z"), ("IO", "xx"), 
                    ("IO", "xy"), ("IO", "xz"), ("IO", "yz"))
 #: The motor-side actuator parameters of link i: rotor inertia, viscous, Coulomb Tc⁺ and Tc⁻.
 ACTUATOR_FIELDS = (("Jm", ""), ("B", ""), ("Tcp", ""), ("Tcn", ""))
+#: The joint-side sigmoid friction amplitude φ1 of link i (the regressor's parameter where the
+#: actuator has a sigmoid friction; φ2, φ3 stay as given, :class:`Actuator`).
+SIGMOID_FIELD = ("Fs", "")
+
+
+def exact_text(expr) -> str:
+    """A text that identifies the SymEngine expression *expr* exactly, for hashing.
+
+    ``str()`` prints floats to 15 significant digits, so ``1e16 + 2`` and ``1e16``
+    print alike; here a float is written by its exact binary value (``float.hex``),
+    integers and rationals in full, symbols by name, and every other node as its type
+    with its arguments (those of sums and products sorted, so that the text does not
+    depend on SymEngine's internal order).
+
+    >>> import symengine as se
+    >>> exact_text(se.RealDouble(1e16 + 2)) != exact_text(se.RealDouble(1e16))
+    True
+    >>> exact_text(se.Symbol("m2") * se.RealDouble(0.5))
+    "Mul(f0x1.0000000000000p-1,s'm2')"
+    """
+    # no memo by expression: SymEngine's == holds for 0.0 and -0.0; the walk is as long as str()'s
+    if isinstance(expr, (int, float)) and not isinstance(expr, bool):
+        expr = se.sympify(expr)
+    if isinstance(expr, se.RealDouble):
+        out = "f" + float(expr).hex()
+    elif isinstance(expr, se.ComplexDouble):
+        z = complex(expr)
+        out = f"z{z.real.hex()},{z.imag.hex()}"
+    elif isinstance(expr, (se.Integer, se.Rational)):
+        out = f"r{expr}"
+    elif isinstance(expr, se.Symbol):
+        out = f"s{str(expr)!r}"
+    else:
+        args = [exact_text(a) for a in expr.args]
+        if isinstance(expr, (se.Add, se.Mul)):
+            args.sort()
+        name = type(expr).__name__
+        if not args:
+            out = f"{name}:{expr}"           # pi, E, I, oo, nan: exact by name
+        else:
+            fname = getattr(expr, "get_name", None)
+            head = f"{name}:{fname()}" if callable(fname) else name
+            out = f"{head}({','.join(args)})"
+    return out
 
 
 def parameter_name(quantity: str, i: int, axes: str = "") -> str:
@@ -116,14 +161,23 @@ class Inertial:
 
 @dataclass(frozen=True)
 class Actuator:
-    """A geared motor, given at the motor side as in Corke's toolbox.
+    r"""A geared motor, given at the motor side as in Corke's toolbox, and optionally a
+    joint-side sigmoid friction (Gaz et al. 2019).
 
-    Joint-side effects: G² Jm on M's diagonal; friction G² B q̇ + |G| Tc±.
+    Joint-side effects: G² Jm on M's diagonal; friction G² B q̇ + |G| Tc± and, with
+    ``sigmoid = (φ1, φ2, φ3)`` (joint side, not scaled by G: N·m or N, s/rad, rad/s),
+
+    .. math::
+       \tau_s = \frac{\varphi_1}{1 + e^{-\varphi_2(\dot q + \varphi_3)}} - \frac{\varphi_1}{1 + e^{-\varphi_2\varphi_3}}
+               = \frac{\varphi_1}{2}\Big(\tanh\frac{\varphi_2(\dot q + \varphi_3)}{2} - \tanh\frac{\varphi_2\varphi_3}{2}\Big)
+
+    (zero at rest; the tanh form, which every backend evaluates, cannot overflow).
     """
     gear_ratio: Expr
     rotor_inertia: Expr
     viscous: Expr
     coulomb: tuple[Expr, Expr]  # (Tc+, Tc-)
+    sigmoid: tuple[Expr, Expr, Expr] | None = None   # (φ1, φ2, φ3), joint side
 
 
 @dataclass(frozen=True)
@@ -215,7 +269,7 @@ class Robot:
             yield from link.inertial.inertia
             if link.actuator is not None:
                 a = link.actuator
-                yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb)
+                yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb, *(a.sigmoid or ()))
         for row in self.tool:
             yield from row
 
@@ -245,6 +299,8 @@ class Robot:
                 for key, e in (("gear_ratio", a.gear_ratio), ("rotor_inertia", a.rotor_inertia),
                                ("viscous", a.viscous), ("coulomb", a.coulomb[0]), ("coulomb", a.coulomb[1])):
                     yield f"{where}.actuator.{key}", e
+                for e in a.sigmoid or ():
+                    yield f"{where}.actuator.sigmoid", e
         for row in self.tool:
             for e in row:
                 yield "tool", e
@@ -273,22 +329,75 @@ class Robot:
         return "no value for " + "; ".join(parts)
 
     def canonical(self) -> str:
-        """A text that identifies the description exactly (for hashing)."""
-        parts = [f"name={self.name}", f"gravity={list(map(str, self.gravity))}",
-                 f"parameters={sorted(self.parameters)}"]
+        """A text that identifies the description exactly (for hashing): every number by its
+        exact binary value (:func:`exact_text`), so descriptions that differ in the last bit
+        of one float never share a cache key or a description sha256."""
+        x = exact_text
+
+        parts = [f"name={self.name!r}", f"gravity={[x(e) for e in self.gravity]}",
+                 f"parameters={[(k, float(v).hex()) for k, v in sorted(self.parameters)]}"]
         for link in self.links:
             parts.append(repr((link.name, link.joint.value,
-                               [[str(e) for e in row] for row in link.origin],
-                               [str(e) for e in link.axis],
-                               [[str(e) for e in row] for row in link.tip],
-                               str(link.inertial.mass), [str(e) for e in link.inertial.com],
-                               [str(e) for e in link.inertial.inertia],
+                               [[x(e) for e in row] for row in link.origin],
+                               [x(e) for e in link.axis],
+                               [[x(e) for e in row] for row in link.tip],
+                               x(link.inertial.mass), [x(e) for e in link.inertial.com],
+                               [x(e) for e in link.inertial.inertia],
                                None if link.actuator is None else
-                               [str(link.actuator.gear_ratio), str(link.actuator.rotor_inertia),
-                                str(link.actuator.viscous), [str(c) for c in link.actuator.coulomb]])))
+                               [x(link.actuator.gear_ratio), x(link.actuator.rotor_inertia),
+                                x(link.actuator.viscous), [x(c) for c in link.actuator.coulomb]]
+                               + ([] if link.actuator is None or link.actuator.sigmoid is None else
+                                  [[x(c) for c in link.actuator.sigmoid]]))))
         if self.tool != IDENTITY:
-            parts.append(f"tool={[[str(e) for e in row] for row in self.tool]}")
+            parts.append(f"tool={[[x(e) for e in row] for row in self.tool]}")
         return "\n".join(parts)
+
+    def __repr__(self) -> str:
+        """One line: name, n, joint types, convention, parameters, source (not every expression).
+
+        >>> import krondyn
+        >>> krondyn.load("planar2r")
+        Robot('planar2r', n=2, joints='RR', standard DH, 6 parameters, source='planar2r')
+        """
+        kinds = "".join("R" if link.joint.value == "revolute" else "P" for link in self.links)
+        conv = f"{self.convention.value} DH" if self.convention is not None else "general links"
+        return (f"Robot({self.name!r}, n={self.n}, joints={kinds!r}, {conv}, {len(self.parameters)} parameter"
+                f"{'' if len(self.parameters) == 1 else 's'}, source={self.source!r})")
+
+    def _repr_latex_(self) -> str:
+        r"""The chain as a LaTeX table for Jupyter: per link the joint, its DH row with the joint
+        variable added (or its axis, for general links) and the mass; up to
+        :data:`LATEX_MAX_LINKS` links, else a one-line summary.
+
+        >>> import krondyn
+        >>> print(krondyn.load("planar2r")._repr_latex_().splitlines()[0])
+        $$\text{planar2r: } n = 2\ \text{(standard DH)}\\
+        """
+        import sympy as sp
+
+        def tex(e) -> str:
+            return sp.latex(e._sympy_()) if hasattr(e, "_sympy_") else sp.latex(e)
+        conv = f"{self.convention.value} DH" if self.convention is not None else "general links"
+        head = r"\text{" + _latex_text(self.name) + r": } n = " + str(self.n) + r"\ \text{(" + conv + ")}"
+        if self.n > LATEX_MAX_LINKS:
+            return f"${head}$"
+        dh = all(link.dh is not None for link in self.links)
+        cols = (r"i & \text{joint} & \theta_i & d_i & a_i & \alpha_i & m_i" if dh
+                else r"i & \text{joint} & \text{axis} & m_i")
+        rows = []
+        for i, link in enumerate(self.links, start=1):
+            q = se.Symbol(f"q{i}")
+            kind = r"\text{" + link.joint.value + "}"
+            if dh:
+                theta = link.dh.theta + q if link.joint.value == "revolute" else link.dh.theta
+                d = link.dh.d + q if link.joint.value == "prismatic" else link.dh.d
+                cells = [tex(theta), tex(d), tex(link.dh.a), tex(link.dh.alpha)]
+            else:
+                cells = [r"(" + ", ".join(tex(a) for a in link.axis) + ")"]
+            rows.append(" & ".join([str(i), kind, *cells, tex(link.inertial.mass)]))
+        align = "c" * (7 if dh else 4)
+        return (f"$${head}\\\\\n\\begin{{array}}{{{align}}}\n{cols} \\\\ \\hline\n"
+                + " \\\\\n".join(rows) + "\n\\end{array}$$")
 
     def _repr_png_(self) -> bytes | None:
         """The chain drawn at q = 0, as PNG, for Jupyter (:func:`krondyn.viz.draw_robot`).
@@ -315,6 +424,16 @@ class Robot:
         """A copy in which *names* keep no numeric value (they stay symbolic)."""
         names = set(names)
         return _replace(self, parameters=tuple((k, v) for k, v in self.parameters if k not in names))
+
+
+#: :meth:`Robot._repr_latex_` shows the link table up to this many links, else a summary
+LATEX_MAX_LINKS = 24
+
+
+def _latex_text(name: str) -> str:
+    """A name for LaTeX's ``\\text{...}``: ASCII letters, digits and ``-. `` kept, ``_`` escaped."""
+    kept = "".join(ch for ch in name if (ch.isascii() and ch.isalnum()) or ch in "-_. ")
+    return kept.replace("_", r"\_") or "robot"
 
 
 def _replace(robot: Robot, **changes) -> Robot:
@@ -376,7 +495,8 @@ def map_expressions(robot: Robot, f, *, transform=None, parameters=None) -> Robo
                             tuple(map(f, link.inertial.inertia)))
         act = link.actuator
         if act is not None:
-            act = Actuator(f(act.gear_ratio), f(act.rotor_inertia), f(act.viscous), tuple(map(f, act.coulomb)))
+            act = Actuator(f(act.gear_ratio), f(act.rotor_inertia), f(act.viscous), tuple(map(f, act.coulomb)),
+                           None if act.sigmoid is None else tuple(map(f, act.sigmoid)))
         dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
         links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
                              inertial=inertial, actuator=act, dh=dh))

@@ -47,6 +47,13 @@ def run(args):
     if args.duration * args.rate + 1 > MAX_ROWS:
         raise KrondynError(f"--rate: {args.duration:g} s at {args.rate:g} Hz is more than {MAX_ROWS} samples "
                            "(a run file's limit)")
+    if args.plot:
+        from ..viz.optional import require_matplotlib
+        require_matplotlib("--plot")
+    from ..io.files import check_output
+    check_output(args.output, "--output")
+    if args.plot:
+        check_output(args.plot, "--plot")
     robot = load_robot(args)
     ex = excite(robot, duration=args.duration, harmonics=args.harmonics, base_frequency=args.base_frequency,
                 boundary=args.boundary, random=args.random, seed=args.seed, time_limit=args.time_limit)

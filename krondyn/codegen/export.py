@@ -21,13 +21,80 @@ from .escape import c_text, identifier, julia_text, octave_text, python_text
 from .printers import C, JULIA, OCTAVE, PYTHON_SCALAR, to_source
 from .program import Program, upper_index
 
-__all__ = ["export", "LANGUAGES"]
+__all__ = ["export", "LANGUAGES", "reserved_name", "export_identifier"]
 
 LANGUAGES = ("c", "python", "octave", "julia", "jax", "casadi")
 #: the escaping function of each language (:mod:`krondyn.codegen.escape`)
 _ESCAPE = {"c": c_text, "python": python_text, "octave": octave_text, "julia": julia_text,
            "jax": python_text, "casadi": python_text}
 Language = Literal["c", "python", "octave", "julia", "jax", "casadi"]
+
+
+#: the generator's own names: the C and Octave exports call their kernels ``kd_kin``, ``kd_M``, …,
+#: so an export named ``kd`` would define ``kd_M`` twice
+_GENERATOR_PREFIXES = {"c": ("kd",), "octave": ("kd",)}
+#: the C standard library's headers (C99–C17): ``math.h`` next to a program built with ``-I.``
+#: would replace ``<math.h>``
+_C_HEADERS = frozenset("""assert complex ctype errno fenv float inttypes iso646 limits locale math setjmp
+    signal stdalign stdarg stdatomic stdbool stddef stdint stdio stdlib stdnoreturn string tgmath threads
+    time uchar wchar wctype""".split())
+#: besides the standard library, the modules the Python-language exports import (or might sit next to)
+_PY_MODULES = frozenset({"numpy", "scipy", "jax", "jaxlib", "casadi", "sympy", "symengine", "krondyn"})
+
+
+def _python_reserved(name: str) -> str | None:
+    import keyword
+    import sys
+    if keyword.iskeyword(name) or keyword.issoftkeyword(name):
+        return "a Python keyword (the module could not be imported by name)"
+    stdlib = getattr(sys, "stdlib_module_names", frozenset())
+    if name in stdlib or name in sys.builtin_module_names:
+        return "a module of Python's standard library (the file would shadow it)"
+    if name in _PY_MODULES:
+        return f"the module {name} (the file would shadow it)"
+    return None
+
+
+def reserved_name(ident: str, lang: str) -> str | None:
+    """Why *ident* cannot name a *lang* export, or None if it can.
+
+    Reserved: the generator's own prefix ``kd`` (C, Octave), the C standard headers'
+    names (C: ``math`` would write ``math.h``), Python's keywords, the standard library's
+    module names and the modules the exports import (Python: ``math`` would write
+    ``math.py``). The JAX and CasADi files are ``<ident>_jax.py`` / ``<ident>_casadi.py`` and
+    the Julia module ``<Ident>Dynamics``: those names cannot be a standard module's.
+    """
+    if ident in _GENERATOR_PREFIXES.get(lang, ()):
+        return f"the generated code's own {ident}_* functions use it"
+    if lang == "c" and ident in _C_HEADERS:
+        return f"{ident}.h is a C standard header"
+    if lang == "python":
+        return _python_reserved(ident)
+    if lang in ("jax", "casadi"):
+        return _python_reserved(f"{ident}_{lang}")
+    return None
+
+
+def export_identifier(robot_name: str, lang: str, name: str | None = None) -> str:
+    """The identifier of an export (file and function prefix).
+
+    An explicit *name* (``--name``) that is reserved for *lang* (:func:`reserved_name`) is an
+    error; a robot name that is reserved is renamed by appending ``_robot`` (``math`` →
+    ``math_robot.py``, ``kd`` → ``kd_robot.c``).
+
+    >>> export_identifier("math", "python"), export_identifier("math", "julia")
+    ('math_robot', 'math')
+    """
+    if name is not None:
+        ident = identifier(name)
+        why = reserved_name(ident, lang)
+        if why:
+            raise KrondynError(f"--name: {ident!r} is reserved for the {lang} export ({why}); choose another name")
+        return ident
+    ident = identifier(robot_name)
+    if reserved_name(ident, lang):
+        ident = identifier(ident[:40] + "_robot")
+    return ident
 
 
 def _units(robot: Robot) -> list[str]:
@@ -55,7 +122,9 @@ def _header_lines(robot: Robot, prepared, version: str, lang: str, has_friction:
         "  g: gravity vector (eq. 45)",
     ]
     if has_friction:
-        lines.append("  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest")
+        lines += ["  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,",
+                  "    + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction",
+                  "    phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow"]
     lines += ["", "Joint order and units (SI):"] + ["  " + u for u in _units(robot)]
     if prepared.free:
         lines += ["", f"p: runtime parameters, {len(prepared.free)} values in this order:",
@@ -89,6 +158,9 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
         argument ``p`` (after the states) of every function.
     name : str, optional
         Prefix of the functions and files (default: the robot's name, as an identifier).
+        A name reserved for *lang* (:func:`reserved_name`: ``kd`` in C and Octave, a C
+        standard header, a Python keyword or standard module) is an error; a robot name
+        that is reserved gets ``_robot`` appended.
 
     Returns
     -------
@@ -107,7 +179,7 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
 
     if lang not in LANGUAGES:
         raise KrondynError(f"--lang: expected one of {', '.join(LANGUAGES)}, got {lang!r}")
-    ident = identifier(name or robot.name)
+    ident = export_identifier(robot.name, lang, name)
     out = Path(output)
     with Progress(quiet=quiet) as progress:
         progress.stage("preparing")
@@ -183,7 +255,7 @@ def _c(programs, n, m, ident, header, has_friction):
     guard = f"KRONDYN_{ident.upper()}_H"
     build = [f"Build: cc -std=c99 -O2 -c {ident}.c; link the program with -lm (the kernels call sin, cos",
              "and sqrt from the C math library), e.g. cc main.c " + f"{ident}.o -lm."]
-    doc = header + build + [f"  {p};  -- {d}" for p, d in protos]
+    doc = header + [f"  {p};  -- {d}" for p, d in protos] + ["", *build]
     h = ["/*"] + [(" * " + ln).rstrip() for ln in doc] + [" */", f"#ifndef {guard}", f"#define {guard}", "",
                                                           f"#define {ident.upper()}_N {n}",
                                                           f"#define {ident.upper()}_NP {m}", ""]
@@ -224,10 +296,12 @@ def _c(programs, n, m, ident, header, has_friction):
     ]
     if has_friction:
         c += [
-            f"    double fr[{3 * n}];",
+            f"    double fr[{6 * n}];",
             f"    kd_friction({Pa}, fr);",
             f"    for (int i = 0; i < {n}; i++)",
-            f"        tau[i] += fr[i] * qd[i] + (qd[i] > 0 ? fr[{n} + i] : (qd[i] < 0 ? fr[{2 * n} + i] : 0.0));",
+            f"        tau[i] += fr[i] * qd[i] + (qd[i] > 0 ? fr[{n} + i] : (qd[i] < 0 ? fr[{2 * n} + i] : 0.0))",
+            f"                  + 0.5 * fr[{3 * n} + i] * (tanh(0.5 * fr[{4 * n} + i] * (qd[i] + fr[{5 * n} + i]))",
+            f"                                           - tanh(0.5 * fr[{4 * n} + i] * fr[{5 * n} + i]));",
         ]
     c += ["}", ""]
     return {f"{ident}.h": "\n".join(h), f"{ident}.c": "\n".join(c)}
@@ -247,7 +321,7 @@ def _python(programs, n, m, ident, header, has_friction):
             f"tau(q, qd, qdd{P}) -> list of {n}"]
     doc = header + ["  " + s for s in sigs]
     lines = ['"""' + doc[0]] + doc[1:] + ['"""',
-             "from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log",
+             "from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log, tanh as _tanh",
              "", f"N = {n}", f"NP = {m}", "", ""]
     for k, args in (("kin", ("q", "p")), ("g", ("q", "p")), ("M", ("k", "p")), ("C", ("k", "qd", "p")),
                     ("tau", ("k", "qd", "qdd", "p")), ("friction", ("p",))):
@@ -278,7 +352,8 @@ def _python(programs, n, m, ident, header, has_friction):
             f"    fr = _friction({Pa})",
             f"    for i in range({n}):",
             f"        c = fr[{n} + i] if qd[i] > 0 else (fr[{2 * n} + i] if qd[i] < 0 else 0.0)",
-            "        t[i] += fr[i] * qd[i] + c",
+            f"        a, o = 0.5 * fr[{4 * n} + i], fr[{5 * n} + i]",
+            f"        t[i] += fr[i] * qd[i] + c + 0.5 * fr[{3 * n} + i] * (_tanh(a * (qd[i] + o)) - _tanh(a * o))",
         ]
     lines += ["    return t", ""]
     return {f"{ident}.py": "\n".join(lines)}
@@ -337,7 +412,9 @@ def _octave(programs, n, m, ident, header, has_friction):
     if has_friction:
         tbody += [f"  fr = kd_friction({pa});", "  qd = qd(:);",
                   f"  coul = fr({n + 1}:{2 * n}) .* (qd > 0) + fr({2 * n + 1}:{3 * n}) .* (qd < 0);",
-                  f"  tau = tau + fr(1:{n}) .* qd + coul;"]
+                  f"  a = 0.5 * fr({4 * n + 1}:{5 * n}); o = fr({5 * n + 1}:{6 * n});",
+                  f"  sig = 0.5 * fr({3 * n + 1}:{4 * n}) .* (tanh(a .* (qd + o)) - tanh(a .* o));",
+                  f"  tau = tau + fr(1:{n}) .* qd + coul + sig;"]
         locs.append(local("friction", ("p",)))
     file(f"{ident}_tau", f"tau = {ident}_tau(q, qd, qdd{P})",
          f"tau = {ident}_tau(q, qd, qdd{P}): inverse dynamics, {n}x1", tbody, locs)
@@ -382,6 +459,8 @@ def _julia(programs, n, m, ident, header, has_friction):
     if has_friction:
         lines += [f"    fr = _kd_friction({pa})", f"    for i in 1:{n}",
                   f"        c = qd[i] > 0 ? fr[{n} + i] : (qd[i] < 0 ? fr[{2 * n} + i] : 0.0)",
-                  "        t[i] += fr[i] * qd[i] + c", "    end"]
+                  f"        a, o = 0.5 * fr[{4 * n} + i], fr[{5 * n} + i]",
+                  f"        t[i] += fr[i] * qd[i] + c + 0.5 * fr[{3 * n} + i] * (tanh(a * (qd[i] + o)) - tanh(a * o))",
+                  "    end"]
     lines += ["    return t", "end", "", "end # module", ""]
     return {f"{ident}.jl": "\n".join(lines)}

@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import KrondynError
 from ..io.runs import Run, RunFileError, check_run, read_run, write_run
 from .base import BaseParameters
-from .filtering import Filtering, prepare_run
+from .filtering import Filtering, noise_correlation, prepare_run
 from .regressor import Regressor, regressor
 
 __all__ = ["Run", "DataError", "read_run", "write_run", "Identification", "Validation", "FrictionEstimate",
@@ -46,6 +46,12 @@ __all__ = ["Run", "DataError", "read_run", "write_run", "Identification", "Valid
 PRIOR_WEIGHT = 1e-6
 #: The consistent fit counts the torque noise as at least this fraction of each joint's RMS torque.
 NOISE_FLOOR = 1e-6
+
+#: The largest |τ| in a run must lie in [TORQUE_MIN, TORQUE_MAX] (N m or N): outside, the log is in
+#: the wrong units for any real arm, and inside every step of the fit stays far within double range.
+TORQUE_MIN, TORQUE_MAX = 1e-12, 1e12
+#: The largest |q|, |q̇|, |q̈| in a run (rad, m, and per s, s²).
+STATE_MAX = 1e6
 
 #: A run file is malformed or does not fit the robot (the one error class of :mod:`krondyn.io.runs`).
 DataError = RunFileError
@@ -63,7 +69,9 @@ class Identification:
     ls, ls_std : ndarray, shape (count,)
         Least-squares base parameters and their standard deviations.
     noise_std : ndarray, shape (n,)
-        σ_j, the torque noise level per joint estimated from the residuals.
+        σ_j, the torque noise level per joint of the log's own samples, estimated from the
+        residuals; for a filtered run, the white noise on τ that the filters turn into the
+        residuals' noise (s_j = σ_j √ρ(0), ``docs/identification.md``).
     consistent : ndarray or None, shape (count,)
         Base parameters K θ̂ of the physically consistent estimate θ̂.
     consistent_standard : ndarray or None, shape (p,)
@@ -78,7 +86,9 @@ class Identification:
         The consistent fit's ``success``, ``message``, ``newton_steps``, ``misfit``
         (χ² − χ²_min, the price of consistency) and ``seconds``.
     ls_cov : ndarray, shape (count, count)
-        Covariance of the least-squares estimate, (W_bᵀ Σ⁻¹ W_b)⁻¹ with Σ from the residuals.
+        Covariance of the least-squares estimate: (W_bᵀ Σ⁻¹ W_b)⁻¹ with Σ from the residuals for
+        independent samples; for a filtered run the sandwich with the filtered noise's own
+        correlation between samples (:class:`_NoiseModel`).
     relative_std : ndarray, shape (count,)
         ls_std / |ls| (inf where the estimate is 0): above ~0.1 a base parameter is poorly excited.
     residual_rms : ndarray, shape (n,)
@@ -93,6 +103,10 @@ class Identification:
         One per joint with an actuator.
     validation : Validation or None
         The prediction on the ``validate`` run.
+    regressor_noise : ndarray or None, shape (n,)
+        For a run whose q̇, q̈ were estimated: the share of each joint's residual noise whose
+        correlation is that of q's noise through q̈ (errors in variables) rather than τ's. Above
+        ~0.5 the standard deviations are conservative and ``noise_std`` overstates τ's noise.
     """
     base: BaseParameters
     ls: np.ndarray
@@ -114,6 +128,7 @@ class Identification:
     filtering: Filtering | None = None
     friction: tuple = ()
     validation: "Validation | None" = field(default=None, repr=False)
+    regressor_noise: np.ndarray | None = None
 
     def predict(self, q, qd, qdd, *, estimate: str = "ls") -> np.ndarray:
         """Torques Y_b θ̂_b at states of shape (N, n) (or (n,)); *estimate* ``"ls"`` or ``"consistent"``."""
@@ -191,12 +206,15 @@ def prediction_error(ident: Identification, run: Run, *, estimate: str = "ls") -
     _check_run(ident.base.regressor, run)
     pred = observation(ident.base, run) @ ident._estimate(estimate)
     diff = pred - run.tau
-    rms = np.sqrt(np.mean(diff ** 2, axis=0))
-    ref = np.sqrt(np.mean(run.tau ** 2, axis=0))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        rms = np.sqrt(np.mean(diff ** 2, axis=0))
+        ref = np.sqrt(np.mean(run.tau ** 2, axis=0))
         rel = np.where(ref > 0, rms / ref, np.nan)
-    return {"rms": rms, "relative": rel, "overall": float(np.linalg.norm(diff) / np.linalg.norm(run.tau)),
-            "predicted": pred}
+        top = max(float(np.max(np.abs(run.tau))), 1e-300)           # norms of scaled arrays: no overflow
+        overall = float(np.linalg.norm(diff / top) / np.linalg.norm(run.tau / top))
+    if not (np.all(np.isfinite(pred)) and np.all(np.isfinite(rms)) and math.isfinite(overall)):
+        raise DataError(f"{run.source}: the predicted torques or their error overflow (or every torque is zero)")
+    return {"rms": rms, "relative": rel, "overall": overall, "predicted": pred}
 
 
 def _check_run(reg: Regressor, run: Run) -> None:
@@ -271,19 +289,27 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     if constraint not in ("pd", "density"):
         raise KrondynError(f"constraint: expected 'pd' or 'density', got {constraint!r}")
     raw = _load(reg, data, columns)
-    run, filtering = prepare_run(raw, cutoff=cutoff, decimate=decimate)
     base = reg.base_parameters() if base is None else base
-    n, r, N = reg.n, base.count, run.samples
-    if N * n <= r:
-        raise DataError(f"{run.source}: {N} samples give {N * n} equations for {r} base parameters")
-    W = observation(base, run)                               # (N, n, r)
+    if raw.samples * reg.n <= base.count:
+        raise DataError(f"{raw.source}: {raw.samples} samples give {raw.samples * reg.n} equations for "
+                        f"{base.count} base parameters")
+    _check_values(raw)
+
+    def regress(q, qd, qdd, signs):
+        return _observe(base, q, qd, qdd, signs)
+
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        run, filtering = prepare_run(raw, cutoff=cutoff, decimate=decimate, regressor=regress)
+        n, r, N = reg.n, base.count, run.samples
+        if N * n <= r:
+            raise DataError(f"{run.source}: {N} samples give {N * n} equations for {r} base parameters")
+        W = observation(base, run)                               # (N, n, r)
     tau = run.tau
     Wf = W.reshape(-1, r)
     if not (np.all(np.isfinite(Wf)) and np.all(np.isfinite(tau))):
         raise DataError(f"{run.source}: the regressor or the torques of the run overflow (values too large?)")
     scale = np.linalg.norm(Wf, axis=0)
     scale[scale == 0] = 1.0
-    dof = max(N - r / n, 1.0)
     # the run must excite every base parameter: a rank-deficient regressor (all zeros, q
     # constant, a joint that never moves) has no least-squares solution
     sv_data = np.linalg.svd(Wf / scale, compute_uv=False)
@@ -291,43 +317,65 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     if rank < r:
         raise DataError(f"{run.source}: the run excites only {rank} of the {r} base parameters (is q constant, "
                         "or does a joint not move?): use a richer excitation")
+    # the noise of the kept samples: white noise on the log's torques, through the filter and the
+    # decimation, has the autocorrelation ρ (krondyn.ident.filtering.noise_correlation); a run
+    # used as given has independent samples (ρ = [1])
+    rho = noise_correlation(filtering, N - 1) if filtering is not None else np.ones(1)
+    rho_q = noise_correlation(filtering, N - 1, source="q") if filtering is not None and filtering.estimated else None
+    noise = _NoiseModel(rho, N, n, rho_q)
 
     def solve(w):
         Q, R = np.linalg.qr((W * w[None, :, None]).reshape(-1, r) / scale)
         theta = np.linalg.solve(R, Q.T @ (tau * w[None, :]).reshape(-1)) / scale
-        return theta, R, np.sqrt(np.sum((tau - W @ theta) ** 2, axis=0) / dof)
+        G = noise.gram(Q.reshape(N, n, r))                  # G_j = Q_jᵀ R_ρ Q_j
+        return theta, R, G, Q.reshape(N, n, r), np.sum((tau - W @ theta) ** 2, axis=0)
 
     floor = 1e-12 * max(float(np.sqrt(np.mean(tau ** 2))), 1e-300)
     w = np.ones(n)
-    theta_ls, Rw, sigma = solve(w)                  # ordinary least squares
+    theta_ls, Rw, G, Qj, rss = solve(w)                     # ordinary least squares
+    var = noise.variances(Qj, G, rss, w, pooled=not weighted)   # s_j², the noise of the equations
     if weighted:
-        # weighted by 1/σ_j, σ_j re-estimated from the weighted fit's residuals until it settles
+        # weighted by 1/s_j, s_j re-estimated from the weighted fit's residuals until it settles
         # (the ordinary fit lets the large joints' noise leak into the small joints' residuals)
         for _ in range(10):
-            w = 1.0 / np.maximum(sigma, floor)
-            theta_ls, Rw, new = solve(w)
-            settled = np.all(np.abs(new - sigma) <= 1e-3 * sigma)
-            sigma = new
+            w = 1.0 / np.maximum(np.sqrt(var), floor)
+            theta_ls, Rw, G, Qj, rss = solve(w)
+            new = noise.variances(Qj, G, rss, w)
+            settled = np.all(np.abs(np.sqrt(new) - np.sqrt(var)) <= 1e-3 * np.sqrt(var))
+            var = new
             if settled:
                 break
-    else:
-        pooled = math.sqrt(float(np.sum(sigma ** 2 * dof)) / max(N * n - r, 1))
-        sigma = np.full(n, max(pooled, 1e-300))
-        w = 1.0 / sigma
-        Rw = Rw * w[0]
+    if noise.c_q is not None:
+        # the noise in the regressor (q's noise through q̈) has another correlation than τ's: its
+        # share is reported; the covariance keeps τ's correlation, which for a given residual
+        # variance puts the most noise at the low frequencies where the regressor lives (an
+        # upper bound when q's noise is a part of it)
+        noise.fit_shares(tau - W @ theta_ls)
+    var = np.maximum(var, floor ** 2)                        # an exact fit: the floor, not zero
+    sigma_eq = np.sqrt(var)
+    sigma = sigma_eq / math.sqrt(rho[0])                      # on the log's own samples
+    # covariance of θ̂ = R⁻¹ Qᵀ (w τ) / scale: R⁻¹ (Σ_j w_j² s_j² G_j) R⁻ᵀ / scale scaleᵀ (the sandwich)
+    Bmat = np.tensordot(w ** 2 * var, G, axes=1)
+    Bmat = 0.5 * (Bmat + Bmat.T)
     Rinv = np.linalg.inv(Rw)
-    cov = (Rinv @ Rinv.T) / np.outer(scale, scale)
-    std = np.sqrt(np.diag(cov))
+    cov = (Rinv @ Bmat @ Rinv.T) / np.outer(scale, scale)
+    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     sv = np.linalg.svd(Rw, compute_uv=False)
     condition = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
     truth = _truth(base)
     cons_b = cons_std = None
     fit = {}
     if consistent:
-        Lw = Rw * scale[None, :]                             # ‖Lw (θ_b − θ̂)‖² = χ² − χ²_min
+        # ‖Lw (θ_b − θ̂)‖² = (θ_b − θ̂)ᵀ cov⁻¹ (θ_b − θ̂): LwᵀLw = scale Rᵀ B⁻¹ R scale
+        try:
+            Lw = np.linalg.solve(np.linalg.cholesky(Bmat), Rw) * scale[None, :]
+        except np.linalg.LinAlgError:                        # B numerically singular: its square root
+            ev, V = np.linalg.eigh(Bmat)
+            ev = np.maximum(ev, 1e-300 + 1e-15 * max(float(ev.max()), 0.0))
+            Lw = ((V / np.sqrt(ev)).T @ Rw) * scale[None, :]
         # near noise-free data (simulations) the χ² units are so large that the interior point's
         # Newton steps lose all precision: count the noise as at least 1e-6 of each joint's RMS torque
-        rel = sigma / np.maximum(np.sqrt(np.mean(tau ** 2, axis=0)), 1e-300)
+        rel = sigma_eq / np.maximum(np.sqrt(np.mean(tau ** 2, axis=0)), 1e-300)
         if rel.max() < NOISE_FLOOR:
             Lw = Lw * (rel.max() / NOISE_FLOOR)
         cons_std, fit = _consistent(reg, base, Lw, theta_ls, prior, constraint)
@@ -344,22 +392,121 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
                            consistent_standard=cons_std, truth=truth, samples=N, condition=condition,
                            weighted=weighted, constraint=constraint, fit=fit, ls_cov=cov, relative_std=rel_std,
                            residual_rms=residual_rms, run=run, fitted=fitted, filtering=filtering,
-                           friction=friction)
+                           friction=friction, regressor_noise=None if noise.c_q is None else noise.beta.copy())
     if validate is not None:
-        vrun, _ = prepare_run(_load(reg, validate, columns),
-                              cutoff=filtering.cutoff if filtering is not None else cutoff, decimate=decimate)
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            vraw = _load(reg, validate, columns)
+            _check_values(vraw)
+            vrun, _ = prepare_run(vraw,
+                                  cutoff=filtering.cutoff if filtering is not None else cutoff, decimate=decimate,
+                                  regressor=regress)
         ident = replace(ident, validation=_validation(ident, vrun))
     return ident
+
+
+class _NoiseModel:
+    r"""The noise of the fit's equations: per joint j, stationary with variance s_j² and the
+    correlation c(L) = ρ(L k)/ρ(0) between samples L apart (:func:`noise_correlation`), the
+    joints independent of each other.
+
+    With Q_j the rows of joint j of the weighted, column-scaled regressor's Q (W̃ = Q R) and
+    R_c the Toeplitz matrix of c, G_j = Q_jᵀ R_c Q_j (r × r) gives both
+
+    * the covariance of θ̂ = R⁻¹Qᵀ(w τ): R⁻¹ (Σ_j w_j² s_j² G_j) R⁻ᵀ (scaled back), and
+    * the expected residual sums: E‖w_j e_j‖² = u_j (N − 2 tr G_j) + Σ_i u_i tr(G_i Q_jᵀQ_j),
+      u_i = w_i² s_i², whose n × n linear system gives unbiased s_j² from the residuals.
+
+    For independent samples (c = [1]) G_j = Q_jᵀQ_j, Σ_j G_j = 1 and these are the usual
+    (W_bᵀΣ⁻¹W_b)⁻¹ and the residual sums over N − (leverage of joint j) degrees of freedom.
+    """
+
+    def __init__(self, rho, N: int, n: int, rho_q=None):
+        def trimmed(r):
+            r = np.asarray(r, dtype=float)
+            nz = np.flatnonzero(r)
+            r = r[: nz[-1] + 1] if nz.size else r[:1]
+            return r / r[0]
+        self.c = trimmed(rho)
+        self.c_q = None if rho_q is None else trimmed(rho_q)
+        if self.c_q is not None:
+            size = max(self.c.size, self.c_q.size)
+            self.c = np.pad(self.c, (0, size - self.c.size))
+            self.c_q = np.pad(self.c_q, (0, size - self.c_q.size))
+        self.N, self.n = N, n
+        self.beta = np.zeros(n)                                  # share of q's noise per joint
+
+    def fit_shares(self, e) -> None:
+        """β_j, the share of joint j's equation noise with the shape of q's noise (errors in
+        variables), from the residuals' autocovariance: γ̂(L) ≈ a c_τ(L) + b c_q(L), a, b ≥ 0
+        (non-negative least squares over the lags where either shape is above 1e-3), β = b/(a + b)."""
+        if self.c_q is None:
+            return
+        from scipy.optimize import nnls
+        N = e.shape[0]
+        big = np.flatnonzero(np.maximum(np.abs(self.c), np.abs(self.c_q)) > 1e-3)
+        L = int(min(big[-1] if big.size else 0, N // 4))
+        if L < 2:
+            return
+        A = np.column_stack([self.c[:L + 1], self.c_q[:L + 1]])
+        for j in range(self.n):
+            x = e[:, j]
+            gamma = np.array([x[:N - m] @ x[m:] / N for m in range(L + 1)])
+            (a, b), _ = nnls(A, gamma)
+            self.beta[j] = b / (a + b) if a + b > 0 else 0.0
+
+    def kernel(self, j: int) -> np.ndarray:
+        return np.concatenate([self.c[:0:-1], self.c])[:, None]
+
+    def gram(self, Q) -> np.ndarray:
+        """G_j for Q of shape (N, n, r): shape (n, r, r)."""
+        if self.c.size == 1:
+            return np.einsum("tjr,tjs->jrs", Q, Q)
+        from scipy.signal import fftconvolve
+        out = np.empty((self.n, Q.shape[2], Q.shape[2]))
+        for j in range(self.n):
+            RQ = fftconvolve(Q[:, j, :], self.kernel(j), mode="same", axes=0)
+            G = Q[:, j, :].T @ RQ
+            out[j] = 0.5 * (G + G.T)
+        return out
+
+    def variances(self, Q, G, rss, w, *, pooled: bool = False) -> np.ndarray:
+        """s_j² from the residual sums of squares *rss* (n,) of the fit with weights *w* (n,)."""
+        N, n = self.N, self.n
+        M = np.einsum("tjr,tjs->jrs", Q, Q)                    # Q_jᵀ Q_j
+        T = np.einsum("irs,jrs->ji", G, M)                     # T_ji = tr(G_i Q_jᵀQ_j)
+        A = np.diag(N - 2.0 * np.einsum("jrr->j", G)) + T
+        b = w ** 2 * rss
+        naive = rss / max(N - Q.shape[2] / n, 1.0)
+        if pooled:
+            total = float(A.sum())
+            s2 = float(b.sum()) / total if total > 0 else float(naive.mean())
+            return np.full(n, s2) / w ** 2
+        try:
+            u = np.linalg.solve(A, b)
+        except np.linalg.LinAlgError:
+            u = np.full(n, -1.0)
+        s2 = u / w ** 2
+        bad = ~(np.isfinite(s2) & (s2 > 0))
+        s2[bad] = naive[bad]                                   # too few samples for the exact count
+        return s2
 
 
 def observation(base: BaseParameters, run: Run) -> np.ndarray:
     """The base regressor over the samples of *run*, shape (N, n, count).
 
-    For a filtered run (``run.extra["coulomb"]``, :func:`krondyn.ident.filtering.prepare_run`)
-    the Coulomb columns |G| [q̇_i > 0], |G| [q̇_i < 0] are the filtered ones.
+    For a run filtered in two stages (:func:`krondyn.ident.filtering.prepare_run` with a
+    regressor) the filtered regressor it holds (``run.extra["W"]``); for a filtered run
+    (``run.extra["coulomb"]``) the Coulomb columns |G| [q̇_i > 0], |G| [q̇_i < 0] are the
+    filtered ones.
     """
-    W = base.Y(run.q, run.qd, run.qdd)
-    signs = run.extra.get("coulomb")
+    W = run.extra.get("W")
+    if W is not None:
+        return np.array(W)
+    return _observe(base, run.q, run.qd, run.qdd, run.extra.get("coulomb"))
+
+
+def _observe(base: BaseParameters, q, qd, qdd, signs) -> np.ndarray:
+    W = base.Y(q, qd, qdd)
     if signs is not None:
         reg = base.regressor
         position = {idx: k for k, idx in enumerate(base.independent)}
@@ -378,10 +525,32 @@ def _load(reg: Regressor, data, columns) -> Run:
         check_run(data, reg.robot)
         if data.tau is None:
             raise DataError(f"{data.source}: no tau columns")
-        return data
-    if isinstance(data, (str, os.PathLike)):
-        return read_run(data, reg.robot, require=("tau",), columns=columns)
-    raise KrondynError(f"data: expected a Run or the path of a run file, got {type(data).__name__}")
+        run = data
+    elif isinstance(data, (str, os.PathLike)):
+        run = read_run(data, reg.robot, require=("tau",), columns=columns)
+    else:
+        raise KrondynError(f"data: expected a Run or the path of a run file, got {type(data).__name__}")
+    return run
+
+
+def _check_values(run: Run) -> None:
+    """One-line errors for runs no fit can use: non-finite values, torques all zero or outside
+    [TORQUE_MIN, TORQUE_MAX], positions, rates or accelerations beyond STATE_MAX."""
+    for name in ("t", "q", "qd", "qdd", "tau"):
+        a = getattr(run, name)
+        if a is not None and not np.all(np.isfinite(a)):
+            raise DataError(f"{run.source}: {name}: not every value is a finite number")
+    for name, unit in (("q", "rad or m"), ("qd", "rad/s or m/s"), ("qdd", "rad/s² or m/s²")):
+        a = getattr(run, name)
+        if a is not None and a.size and float(np.max(np.abs(a))) > STATE_MAX:
+            raise DataError(f"{run.source}: {name}: |{name}| up to {float(np.max(np.abs(a))):.3g} {unit}, "
+                            f"beyond the {STATE_MAX:g} a fit accepts")
+    top = float(np.max(np.abs(run.tau))) if run.tau.size else 0.0
+    if top == 0.0:
+        raise DataError(f"{run.source}: tau: every torque is zero: there is nothing to identify from")
+    if not TORQUE_MIN <= top <= TORQUE_MAX:
+        raise DataError(f"{run.source}: tau: the largest |tau| is {top:.3g}, outside [{TORQUE_MIN:g}, {TORQUE_MAX:g}] "
+                        "(N m or N): the log is in other units or not torques")
 
 
 def _validation(ident: "Identification", run: Run) -> "Validation":
@@ -470,7 +639,7 @@ def link_lmi(theta10, constraint: str = "pd") -> np.ndarray:
 def _generic_prior(reg: Regressor):
     """θ0 and the typical magnitudes of each parameter (m 1 kg, h 0.1 kg m, I 0.01 kg m², motors)."""
     from ..robot import split_name
-    typical = {"m": 1.0, "h": 0.1, "Jm": 1e-4, "B": 1e-3, "Tcp": 0.1, "Tcn": 0.1}
+    typical = {"m": 1.0, "h": 0.1, "Jm": 1e-4, "B": 1e-3, "Tcp": 0.1, "Tcn": 0.1, "Fs": 0.1}
     theta0 = np.zeros(reg.p)
     scale = np.empty(reg.p)
     for k, name in enumerate(reg.names):
