@@ -9,6 +9,7 @@ matplotlib the plots are skipped with a warning (``--no-plots``: skipped without
 """
 from __future__ import annotations
 
+from ..errors import printable
 from ..text import plot_text
 
 from . import robot_arguments
