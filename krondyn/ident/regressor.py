@@ -78,7 +78,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import symengine as se
 
-from ..errors import KrondynError, StateError
+from ..errors import KrondynError, NonFiniteError, StateError
 from ..symbolic.kinematics import kinematics, skew
 from ..symbolic.matcalc import column, matrix_derivative
 from ..robot import ACTUATOR_FIELDS, SIGMOID_FIELD, STANDARD_FIELDS, Robot, parameter_name, substitute
@@ -193,7 +193,11 @@ def standard_parameters(robot: Robot) -> np.ndarray:
         if any(math.isnan(x) for x in nums):
             out += [math.nan] * 10
         else:
-            out += list(standard_from_inertial(nums[0], nums[1:4], nums[4:10]))
+            std = list(standard_from_inertial(nums[0], nums[1:4], nums[4:10]))
+            if not all(math.isfinite(x) for x in std):
+                raise NonFiniteError(f"{robot.source}: {link.name}: its standard parameters (m, m c, I + m [c]x^T [c]x) "
+                                     "overflow (huge inertial values?)")
+            out += std
         a = link.actuator
         if a is not None:
             out += [_value(e, values) for e in (a.rotor_inertia, a.viscous, *a.coulomb)]
@@ -501,7 +505,7 @@ def regressor(robot: Robot, *, method: str = "auto") -> Regressor:
     Parameters
     ----------
     robot : Robot
-        Geometry, gravity and gear ratios must have values; inertial and friction values
+        From :func:`krondyn.load`. Geometry, gravity and gear ratios must have values; inertial and friction values
         are optional (they only give :attr:`Regressor.theta`).
     method : {"auto", "compiled", "symbolic"}, keyword-only
         ``"auto"`` (default): ``"symbolic"`` up to :data:`AUTO_SYMBOLIC_JOINTS` joints, else
@@ -529,6 +533,8 @@ def regressor(robot: Robot, *, method: str = "auto") -> Regressor:
     >>> Y.shape
     (2, 20)
     """
+    from ..io.loader import require_robot
+    robot = require_robot(robot)
     from ..errors import LimitError
     if method not in ("auto", "compiled", "symbolic"):
         raise KrondynError(f"method: expected 'auto', 'compiled' or 'symbolic', got {method!r}")
