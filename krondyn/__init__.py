@@ -11,9 +11,9 @@ Le, Nguyen & Nguyen (2020), eq. (52), so that Ṁ − 2C is skew-symmetric.
 """
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
-from .errors import KrondynError, ParameterWarning, PhysicalWarning, RobotFileError, StateError
+from .version import __version__
+from .errors import (CacheWarning, CompilerWarning, KrondynError, KrondynWarning, OptionError, ParameterWarning,
+                     PhysicalWarning, RobotFileError, StateError)
 from .io.loader import load
 from .symbolic.kinematics import Kinematics, kinematics
 from .symbolic.dynamics import Dynamics, dynamics
@@ -32,8 +32,10 @@ from .sim.integrate import simulate
 from .ident.regressor import regressor
 from .ident.identify import identify
 from .ident.excitation import excite
+from . import viz  # noqa: F401  (sets Robot._repr_png_; matplotlib is imported on the first picture)
 
 __all__ = ["__version__", "load", "derive", "compile", "kinematics", "dynamics", "substitute", "builtin_names", "simulate",
            "regressor", "identify", "excite",
            "Robot", "Kinematics", "Dynamics", "Model",
-           "KrondynError", "RobotFileError", "StateError", "PhysicalWarning", "ParameterWarning"]
+           "KrondynError", "RobotFileError", "StateError", "OptionError",
+           "KrondynWarning", "PhysicalWarning", "ParameterWarning", "CompilerWarning", "CacheWarning"]

@@ -1,12 +1,39 @@
-"""Exceptions and warnings raised by krondyn.
+"""Exceptions and warnings raised by krondyn — all of them, in one place.
 
 Every error a user can cause carries a one-line message naming the file and
 field it comes from; the command line prints that line and exits non-zero.
+Every exception class descends from :class:`KrondynError`, every warning class
+from :class:`KrondynWarning`; a bad option (a keyword argument or a command-line
+flag) is an :class:`OptionError` wherever it is checked.
+
+======================  ==============================================================
+``KrondynError``        the root
+``RobotFileError``      a robot description is malformed (file and field named)
+``ExpressionError``     an expression in a robot file is not of the whitelisted form
+``RunFileError``        a run file is malformed or does not fit the robot
+``StateError``          a joint state of the wrong shape or not numeric
+``OptionError``         an option outside its allowed set or range
+``OverrideError``       a ``parameters=`` / ``gravity=`` override (an ``OptionError``)
+``SimulationError``     a bad argument to ``krondyn.simulate`` (an ``OptionError``)
+``NonFiniteError``      a result that overflows
+``LimitError``          an input over the documented work bounds (``docs/security.md``)
+``PlantError``          an engine (Pinocchio, MuJoCo) cannot take the robot
+``CompileError``        the C compiler failed
+``CacheError``          the cache directory cannot be used
+``KrondynWarning``      the root of the warnings
+``PhysicalWarning``     questionable inertial data that loads
+``ParameterWarning``    a parameter no field uses
+``CompilerWarning``     no usable C compiler: NumPy is used
+``CacheWarning``        the cache cannot be written: built in a temporary directory
+======================  ==============================================================
 """
 from __future__ import annotations
 
 __all__ = ["KrondynError", "RobotFileError", "StateError", "OptionError", "LimitError", "NonFiniteError",
-           "PhysicalWarning", "ParameterWarning", "warn_user", "printable"]
+           "ExpressionError", "OverrideError", "RunFileError", "SimulationError", "PlantError", "CompileError",
+           "CacheError",
+           "KrondynWarning", "PhysicalWarning", "ParameterWarning", "CompilerWarning", "CacheWarning",
+           "warn_user", "printable"]
 
 
 class KrondynError(Exception):
@@ -41,6 +68,46 @@ class OptionError(KrondynError, ValueError):
     """An option (keyword argument or command-line flag) has a value outside its allowed set or range."""
 
 
+class ExpressionError(KrondynError, ValueError):
+    """The text is not an expression of the whitelisted form, or is too big (see ``docs/security.md``)."""
+
+
+class RunFileError(KrondynError, ValueError):
+    """A run file is malformed or does not fit the robot (the message names file, line and column)."""
+
+
+class OverrideError(OptionError):
+    """A parameter or gravity override names no parameter of the robot or is not a number.
+
+    Attributes
+    ----------
+    option : str
+        The argument it comes from (``"parameters"`` or ``"gravity"``, or as the caller named it).
+    detail : str
+        The message without the argument's name.
+    """
+
+    def __init__(self, option: str, detail: str):
+        self.option, self.detail = option, detail
+        super().__init__(f"{option}: {detail}")
+
+
+class SimulationError(OptionError):
+    """A bad argument to :func:`krondyn.simulate` (the message names it)."""
+
+
+class PlantError(KrondynError, ValueError):
+    """An engine cannot take the robot as it is (the message says which link and why)."""
+
+
+class CompileError(KrondynError):
+    """The C compiler failed (the message ends with its last lines of output)."""
+
+
+class CacheError(KrondynError):
+    """The cache directory cannot be used (owned by someone else, not a directory, …)."""
+
+
 class NonFiniteError(KrondynError, ValueError):
     """A result that must be a finite number is NaN or infinite (an overflow from
     huge parameter values or states)."""
@@ -52,17 +119,31 @@ class LimitError(KrondynError):
     compile time); see ``docs/security.md``."""
 
 
-class PhysicalWarning(UserWarning):
+class KrondynWarning(UserWarning):
+    """Base class of every warning krondyn issues (``warnings.simplefilter("ignore",
+    krondyn.KrondynWarning)`` silences them all)."""
+
+
+class PhysicalWarning(KrondynWarning):
     """Inertial data that is physically questionable but loads (zero mass,
     semi-definite inertia, broken triangle inequality). ``strict=True``
     turns it into a :class:`RobotFileError`."""
 
 
-class ParameterWarning(UserWarning):
+class ParameterWarning(KrondynWarning):
     """A robot file's parameter that no field uses (often a misspelt name).
 
     Filter it like any warning: ``warnings.simplefilter("ignore", krondyn.ParameterWarning)``.
     """
+
+
+class CompilerWarning(KrondynWarning):
+    """No usable C compiler: the NumPy backend is used instead."""
+
+
+class CacheWarning(KrondynWarning):
+    """The cache directory cannot be written (read-only, full, not ours): the model is
+    built in a temporary directory and not cached."""
 
 
 def warn_user(warning: Warning) -> None:

@@ -23,6 +23,8 @@ from functools import cached_property
 
 import symengine as se
 
+from .description import check_description
+
 __all__ = ["JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
            "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "parameter_name", "split_name"]
 
@@ -153,7 +155,9 @@ class Link:
 class Robot:
     """A serial chain of ``n`` links, gravity and parameter values.
 
-    Build one with :func:`krondyn.load`; it never changes after that.
+    Build one with :func:`krondyn.load`; it never changes after that. In Jupyter it shows
+    as its picture at q = 0 (``_repr_png_``, :func:`krondyn.viz.robot_png`, set by
+    :mod:`krondyn.viz`, which ``import krondyn`` imports; matplotlib only on the first picture).
     """
     name: str
     links: tuple[Link, ...]
@@ -290,26 +294,32 @@ class Robot:
             parts.append(f"tool={[[str(e) for e in row] for row in self.tool]}")
         return "\n".join(parts)
 
-    def _repr_png_(self) -> bytes | None:
-        """The chain drawn at q = 0, as PNG, for Jupyter (:func:`krondyn.viz.draw_robot`).
-
-        None (Jupyter then shows the text repr) when a parameter has no value
-        or matplotlib is not installed. matplotlib is imported only here.
-        """
-        if self.free_symbols:
-            return None
-        from .errors import KrondynError
-        try:
-            from .viz.draw import draw_robot, figure_bytes
-            return figure_bytes(draw_robot(self), "png", dpi=80)
-        except KrondynError:
-            return None
-
     def with_parameters(self, **values: float) -> "Robot":
-        """A copy with some parameter values replaced or added."""
+        """A copy with some parameter values replaced or added, checked like a robot file.
+
+        Raises
+        ------
+        RobotFileError
+            Once the values are substituted, an entry is not a finite real number, an axis
+            is not a unit vector, or an actuator or inertia is physically impossible
+            (:meth:`check`; the physical warnings were given when the robot was read).
+        """
         merged = dict(self.parameters)
         merged.update({k: float(v) for k, v in values.items()})
-        return _replace(self, parameters=tuple(sorted(merged.items())))
+        robot = _replace(self, parameters=tuple(sorted(merged.items())))
+        robot.check(physical_warnings=False)
+        return robot
+
+    def check(self, *, strict: bool = False, physical_warnings: bool = True) -> None:
+        """Check every entry that is numeric once the parameter values are substituted.
+
+        Errors (:class:`~krondyn.errors.RobotFileError`, naming the source and field): a value
+        that is not a finite real number, a zero or non-unit joint axis, an impossible actuator
+        or inertia; the inertial warnings (:class:`~krondyn.errors.PhysicalWarning`, errors if
+        *strict*) only with *physical_warnings*. :func:`krondyn.load` and
+        :meth:`with_parameters` run it; see :func:`krondyn.description.check_description`.
+        """
+        check_description(self, self.values, strict=strict, physical_warnings=physical_warnings)
 
     def without_values(self, names) -> "Robot":
         """A copy in which *names* keep no numeric value (they stay symbolic)."""

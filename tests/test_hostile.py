@@ -318,8 +318,8 @@ def test_a_hanging_compiler_is_stopped_and_numpy_is_used(tmp_path, monkeypatch):
 
 
 def test_generated_source_size_is_bounded(monkeypatch):
-    from krondyn.codegen import c_backend
-    monkeypatch.setattr(c_backend, "MAX_SOURCE_BYTES", 10_000)
+    from krondyn.codegen import c_backend, limits
+    monkeypatch.setattr(limits, "MAX_SOURCE_BYTES", 10_000)
     for backend in ("numpy", "c"):
         if backend == "c" and c_backend.find_compiler() is None:
             continue

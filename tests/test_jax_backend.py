@@ -372,7 +372,8 @@ def test_hoisted_functions_only_read_inputs():
     temporary is not (the values: every method against the C backend above, on
     DH robots whose angles carry offsets)."""
     import symengine as se
-    from krondyn.codegen.jax_backend import JAX, hoisted_functions, kernel_source
+    from krondyn.codegen.jax_backend import JAX
+    from krondyn.codegen.pysource import hoisted_functions, kernel_source
     from krondyn.codegen.program import build_program, input_symbols
     q0, q1 = se.Symbol("_q_0"), se.Symbol("_q_1")
     a = se.sin(q0 + 0.5) * q1

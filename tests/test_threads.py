@@ -215,12 +215,12 @@ def test_threads_follow_the_work_of_each_method(tmp_path):
     the idle machine (docs/benchmarks.md, bench_threads.py): two threads lose on 512 Panda
     states of MCg, break even at 1 024 and win from 2 048; τ loses at 1 024 and wins at 2 048;
     g wins from 4 096."""
-    from krondyn.codegen.spatial import spatial_programs
+    from krondyn.codegen.derivatives import spatial_derivative_programs
     robot = _load("panda")
     model = krondyn.compile(robot, cache_dir=tmp_path, quiet=True)
     mod = _module_of(model._kernel)
     prepared = prepare(robot)
-    progs = spatial_programs(prepared.robot, prepared.free, derivatives=True)
+    progs = spatial_derivative_programs(prepared.robot, prepared.free)
 
     def work(name):
         ops = progs[name].ops()

@@ -17,7 +17,8 @@ import os
 import sys
 import warnings
 
-from ..errors import KrondynError, printable
+from ..errors import KrondynError, OptionError, printable
+from ..version import __version__
 
 __all__ = ["main"]
 
@@ -73,9 +74,9 @@ def parse_set(items) -> dict[str, str]:
         name, sep, value = item.partition("=")
         name, value = name.strip(), value.strip()
         if not sep or not value:
-            raise KrondynError(f"--set: expected NAME=VALUE, got {item!r}")
+            raise OptionError(f"--set: expected NAME=VALUE, got {item!r}")
         if not valid_name(name):
-            raise KrondynError(f"--set: {name!r} is not a valid parameter name")
+            raise OptionError(f"--set: {name!r} is not a valid parameter name")
         out[name] = value
     return out
 
@@ -86,7 +87,7 @@ def parse_gravity(text: str | None):
         return None
     items = [t.strip() for t in text.split(",")]
     if len(items) != 3 or not all(items):
-        raise KrondynError(f"--gravity: expected three comma-separated values X,Y,Z, got {text!r}")
+        raise OptionError(f"--gravity: expected three comma-separated values X,Y,Z, got {text!r}")
     return items
 
 
@@ -158,7 +159,6 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .. import __version__
     parser = _Parser(prog="krondyn", description="Closed-form robot dynamics: M, C (Kronecker, skew), g.")
     parser.add_argument("--version", action="version", version=f"krondyn {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)

@@ -59,13 +59,13 @@ def pinocchio_agreement(robot, *, states: int, seed: int) -> tuple[str, bool]:
 
 
 def run(args):
-    from ..errors import KrondynError
+    from ..errors import OptionError
     from ..symbolic.checks import check_model
     from ..symbolic.model import derive
     from . import load_robot
 
     if args.states < 1:
-        raise KrondynError("--states: must be at least 1")
+        raise OptionError("--states: must be at least 1")
     robot = load_robot(args)
     report = check_model(derive(robot), states=args.states, seed=args.seed, symbolic=not args.no_symbolic)
     line, failed = pinocchio_agreement(robot, states=args.states, seed=args.seed)

@@ -1,7 +1,7 @@
 """``krondyn derive ROBOT``: print M, C, g (and on request ∂M/∂q, Jacobians, ω_i)."""
 from __future__ import annotations
 
-from ..errors import printable
+from ..errors import OptionError, printable
 
 from . import robot_arguments
 
@@ -73,7 +73,6 @@ def run(args):
 
     import sympy as sp
 
-    from ..errors import KrondynError
     from ..symbolic.model import derive
     from ..progress import Progress
     from . import gravity_line, load_robot
@@ -81,7 +80,7 @@ def run(args):
     include = {s.strip() for s in args.include.split(",") if s.strip()}
     unknown = include - set(EXTRAS)
     if unknown:
-        raise KrondynError(f"--include: unknown item {sorted(unknown)[0]!r} (allowed: {', '.join(EXTRAS)})")
+        raise OptionError(f"--include: unknown item {sorted(unknown)[0]!r} (allowed: {', '.join(EXTRAS)})")
     robot = load_robot(args)
     with Progress(quiet=args.quiet) as progress:
         progress.stage("deriving")

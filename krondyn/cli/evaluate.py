@@ -31,7 +31,7 @@ def run(args):
 
     import numpy as np
 
-    from ..errors import KrondynError
+    from ..errors import KrondynError, OptionError
     from ..io.state import parse_state
     from . import gravity_line, load_robot
     from ..codegen.evaluate import evaluate_once
@@ -39,7 +39,7 @@ def run(args):
     include = {x.strip() for x in args.include.split(",") if x.strip()}
     unknown = include - set(EXTRAS)
     if unknown:
-        raise KrondynError(f"--include: unknown item {sorted(unknown)[0]!r} (allowed: {', '.join(EXTRAS)})")
+        raise OptionError(f"--include: unknown item {sorted(unknown)[0]!r} (allowed: {', '.join(EXTRAS)})")
     robot = load_robot(args)
     missing = robot.free_symbols
     if missing:

@@ -1,7 +1,7 @@
 """``krondyn excite ROBOT --duration T --harmonics K --output traj.csv``: an optimised excitation trajectory."""
 from __future__ import annotations
 
-from ..errors import printable
+from ..errors import OptionError, printable
 
 from . import robot_arguments
 
@@ -40,9 +40,9 @@ def run(args):
         if not (math.isfinite(value) and value > 0):
             raise KrondynError(f"{option}: must be positive, got {value}")
     if args.harmonics < 1:
-        raise KrondynError(f"--harmonics: must be at least 1, got {args.harmonics}")
+        raise OptionError(f"--harmonics: must be at least 1, got {args.harmonics}")
     if args.random < 1:
-        raise KrondynError(f"--random: must be at least 1, got {args.random}")
+        raise OptionError(f"--random: must be at least 1, got {args.random}")
     robot = load_robot(args)
     ex = excite(robot, duration=args.duration, harmonics=args.harmonics, base_frequency=args.base_frequency,
                 boundary=args.boundary, random=args.random, seed=args.seed, time_limit=args.time_limit)

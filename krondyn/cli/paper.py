@@ -14,11 +14,11 @@ def add_parser(sub, name):
 def run(args):
     import math
 
-    from ..errors import KrondynError
+    from ..errors import OptionError
     from ..experiments.paper import TARGET, run as run_paper
 
     if not (math.isfinite(args.duration) and args.duration > 0):
-        raise KrondynError(f"--duration: must be positive, got {args.duration}")
+        raise OptionError(f"--duration: must be positive, got {args.duration}")
     result = run_paper(args.output, quiet=args.quiet, duration=args.duration)
     for key, err in result.errors.items():
         mark = "ok" if err <= TARGET else "above 1e-10"

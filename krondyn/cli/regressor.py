@@ -1,7 +1,7 @@
 """``krondyn regressor ROBOT --q .. --qd .. --qdd ..``: Y(q, q̇, q̈), θ and the base parameters."""
 from __future__ import annotations
 
-from ..errors import printable
+from ..errors import OptionError, printable
 
 from . import robot_arguments
 
@@ -34,13 +34,12 @@ def base_arguments(p) -> None:
 def base_of(reg, args):
     import math
 
-    from ..errors import KrondynError
     if not 1 <= args.samples <= MAX_BASE_SAMPLES:
-        raise KrondynError(f"--samples: must be from 1 to {MAX_BASE_SAMPLES}, got {args.samples}")
+        raise OptionError(f"--samples: must be from 1 to {MAX_BASE_SAMPLES}, got {args.samples}")
     if not 0 <= args.seed < 2**32:
-        raise KrondynError(f"--seed: must be from 0 to {2**32 - 1}, got {args.seed}")
+        raise OptionError(f"--seed: must be from 0 to {2**32 - 1}, got {args.seed}")
     if not (math.isfinite(args.rank_tol) and 0 < args.rank_tol < 1):
-        raise KrondynError(f"--rank-tol: must be in (0, 1), got {args.rank_tol}")
+        raise OptionError(f"--rank-tol: must be in (0, 1), got {args.rank_tol}")
     return reg.base_parameters(samples=args.samples, seed=args.seed, rtol=args.rank_tol)
 
 

@@ -7,7 +7,7 @@ run.csv and summary.json (and with ``--animate`` DIR/animation.gif or .html).
 """
 from __future__ import annotations
 
-from ..errors import printable
+from ..errors import OptionError, printable
 
 from . import robot_arguments
 from .bounds import MAX_SAMPLES, float_in
@@ -92,7 +92,7 @@ def run(args):
         if not (math.isfinite(value) and value > 0):
             raise KrondynError(f"{option}: must be positive, got {value}")
     if args.method not in METHODS:
-        raise KrondynError(f"--method: {args.method!r} is not one of {', '.join(METHODS)}")
+        raise OptionError(f"--method: {args.method!r} is not one of {', '.join(METHODS)}")
     if args.duration / args.sample > MAX_SAMPLES:
         raise KrondynError(f"--sample: {args.duration:g} s / {args.sample:g} s is more than {MAX_SAMPLES} samples")
     robot = load_robot(args)

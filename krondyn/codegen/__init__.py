@@ -14,32 +14,26 @@ from __future__ import annotations
 
 import functools
 import os
-import shutil
-import tempfile
 import time
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Literal
 
-from ..errors import KrondynError
+from ..errors import CacheWarning, CompilerWarning, KrondynError, OptionError
 from ..progress import Progress
 from ..robot import Robot
+from .backend import PartRequest, part_key
+from .extras import extra_programs
+from .limits import check_joint_count
 from .numeric_model import NumericModel
+from .pysource import revolute_flags
+from ..version import __version__
 
 __all__ = ["compile", "CompileRequest", "NumericModel", "CompilerWarning", "CacheWarning", "BACKENDS", "METHODS"]
 
 Backend = Literal["c", "numpy", "jax", "casadi"]
 Method = Literal["spatial", "closed-form"]
-
-
-class CompilerWarning(UserWarning):
-    """No usable C compiler: the NumPy backend is used instead."""
-
-
-class CacheWarning(UserWarning):
-    """The cache directory cannot be written (read-only, full, not ours): the model is
-    built in a temporary directory and not cached."""
 
 
 @dataclass(frozen=True)
@@ -80,18 +74,18 @@ class CompileRequest:
 
     def __post_init__(self):
         if not isinstance(self.robot, Robot):
-            raise KrondynError(f"robot: expected a krondyn Robot (from krondyn.load), got {type(self.robot).__name__}")
+            raise OptionError(f"robot: expected a krondyn Robot (from krondyn.load), got {type(self.robot).__name__}")
         if self.backend not in BACKENDS:
-            raise KrondynError(f"backend: expected one of {', '.join(map(repr, BACKENDS))}, got {self.backend!r}")
+            raise OptionError(f"backend: expected one of {', '.join(map(repr, BACKENDS))}, got {self.backend!r}")
         if self.method not in METHODS:
-            raise KrondynError(f"method: expected one of {', '.join(map(repr, METHODS))}, got {self.method!r}")
+            raise OptionError(f"method: expected one of {', '.join(map(repr, METHODS))}, got {self.method!r}")
         if isinstance(self.free, list):
             object.__setattr__(self, "free", tuple(self.free))
         if self.cache_dir is not None:
             object.__setattr__(self, "cache_dir", os.fspath(self.cache_dir))
         if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
                                          or self.threads < 1):
-            raise KrondynError(f"threads: expected None (every processor) or a positive integer, got {self.threads!r}")
+            raise OptionError(f"threads: expected None (every processor) or a positive integer, got {self.threads!r}")
 
     @property
     def options(self) -> str:
@@ -114,161 +108,111 @@ def _closed_form(robot, free, *, cse):
 METHODS: dict[str, Callable] = {"spatial": _spatial, "closed-form": _closed_form}
 
 
-# --- backends: name -> Builder ----------------------------------------------------------------
+# --- backends: name -> Backend (the contract: krondyn/codegen/backend.py) --------------------
 
-@dataclass(frozen=True)
-class Builder:
-    """How one backend finds its tool chain, writes and builds a module, and loads it.
-
-    Attributes
-    ----------
-    toolchain : callable () -> object or None
-        The tool chain (a C compiler), or None where the backend needs none; a
-        backend with a tool chain that returns None is unavailable.
-    abi : callable (toolchain) -> str
-        What, besides the generated code, decides whether a built module can be reused.
-    build : callable (programs, prepared, module, build_dir, toolchain, version) -> dict
-        Writes (and builds) the module into *build_dir*; returns the manifest entries
-        it adds (at least ``file``).
-    load : callable (file, manifest, defaults) -> (kernel, width)
-        Loads a built module.
-    needs_toolchain : bool
-        Whether :attr:`toolchain` returning None makes the backend unavailable.
-    threaded : bool
-        Whether :attr:`load` takes the keyword ``threads`` (the default of batch calls).
-    model : callable or None
-        Makes the model from the loaded module (``model(module, robot=, free=, params=,
-        has_friction=, info=)``); None: a :class:`NumericModel` over the kernel.
-    """
-    toolchain: Callable
-    abi: Callable
-    build: Callable
-    load: Callable
-    needs_toolchain: bool = False
-    model: Callable | None = None
-    threaded: bool = False
+def _sources_of(part):
+    """What a C or NumPy module of *part* is printed from: n, m, names, the joints' kinds."""
+    robot = part.prepared.robot
+    revolute = revolute_flags(robot) if part.name == "extra" else ()
+    return dict(n=robot.n, m=len(part.prepared.free), robot_name=robot.name, param_names=part.prepared.free,
+                version=part.version, part=part.name, revolute=revolute)
 
 
-def _c_toolchain():
-    from .c_backend import find_compiler
-    return find_compiler()
+class _CBackend:
+    """The C extension (:mod:`krondyn.codegen.c_backend`): threaded batches, both parts."""
+    name, needs_toolchain, threaded, parts = "c", True, True, ("main", "extra")
+
+    def toolchain(self):
+        from .c_backend import find_compiler
+        return find_compiler()
+
+    def abi(self, comp):
+        from .c_backend import compiler_key
+        return compiler_key(comp)
+
+    def write(self, part, build_dir, comp):
+        from .c_backend import build_extension, iter_sources
+        from .numeric_model import method_docs
+        # the units are compiled as they are printed (a long chain's first while the others print)
+        sources = iter_sources(part.programs, module=part.module, docs=method_docs(), **_sources_of(part))
+        t_cc = time.perf_counter()
+        target = build_extension(sources, part.module, build_dir, comp)
+        return {"file": target.name, "compiler": comp.path, "flags": comp.flags(),
+                "compile_seconds": round(time.perf_counter() - t_cc, 3)}
+
+    def kernel(self, module, part, params, *, threads=None):
+        return module.Kernel(params, threads=threads)
 
 
-def _c_abi(comp):
-    from .c_backend import compiler_key
-    return compiler_key(comp)
+class _PythonModule:
+    """A generated Python module, loaded from its verified bytes: what the NumPy, JAX and CasADi
+    backends share."""
+    needs_toolchain, threaded = False, False
+
+    def toolchain(self):
+        return None
+
+    def abi(self, _):
+        import sys
+        return sys.implementation.cache_tag
+
+    def write(self, part, build_dir, _):
+        target = build_dir / f"{part.module}.py"
+        target.write_text(self.source(part), encoding="utf-8")
+        return {"file": target.name}
 
 
-def _c_build(programs, prepared, module, build_dir, comp, version):
-    from .c_backend import build_extension, iter_sources
-    from .numeric_model import method_docs
-    robot = prepared.robot
-    # the units are compiled as they are printed (a long chain's first while the others print)
-    sources = iter_sources(programs, n=robot.n, m=len(prepared.free), module=module, robot_name=robot.name,
-                           param_names=prepared.free, version=version, docs=method_docs())
-    t_cc = time.perf_counter()
-    target = build_extension(sources, module, build_dir, comp)
-    return {"file": target.name, "compiler": comp.path, "flags": comp.flags(),
-            "compile_seconds": round(time.perf_counter() - t_cc, 3)}
+class _NumpyBackend(_PythonModule):
+    """Generated NumPy (:mod:`krondyn.codegen.numpy_backend`), both parts."""
+    name, parts = "numpy", ("main", "extra")
+
+    def source(self, part):
+        from .numpy_backend import generate_module
+        return generate_module(part.programs, **_sources_of(part))
+
+    def kernel(self, module, part, params, *, threads=None):
+        from .numpy_backend import NumpyExtraKernel, NumpyKernel
+        return (NumpyKernel if part == "main" else NumpyExtraKernel)(module, params)
 
 
-def _c_load(file, manifest, defaults, *, threads=None):
-    import importlib.machinery
-    import importlib.util
-    import sys
-    name = manifest["module"]
-    module = sys.modules.get(name)
-    if module is None:
-        loader = importlib.machinery.ExtensionFileLoader(name, str(file))
-        spec = importlib.util.spec_from_file_location(name, str(file), loader=loader)
-        module = importlib.util.module_from_spec(spec)
-        loader.exec_module(module)
-        sys.modules[name] = module
-    kernel = module.Kernel(defaults, threads=threads)
-    return kernel, module.width
+class _TracedBackend(_PythonModule):
+    """JAX or CasADi: one module with every method; its model class is the kernel."""
+    parts = ("main",)
+
+    def __init__(self, name):
+        self.name = name
+
+    def toolchain(self):
+        """The JAX / CasADi package, or a one-line error naming the extra to install."""
+        from .pysource import require
+        require(self.name, self.name)
+        return None
+
+    def source(self, part):
+        from .casadi_backend import casadi_source
+        from .extras import extra_programs
+        from .jax_backend import jax_source
+        write = {"jax": jax_source, "casadi": casadi_source}[self.name]
+        robot = part.prepared.robot
+        return write(part.programs, n=robot.n, m=len(part.prepared.free), robot_name=robot.name,
+                     version=part.version, param_names=part.prepared.free, has_friction=_has_friction(robot),
+                     extra=extra_programs(part.prepared), revolute=revolute_flags(robot))
+
+    def model(self, module, **kwargs):
+        if self.name == "jax":
+            from .jax_backend import JaxModel as cls
+        else:
+            from .casadi_backend import CasadiModel as cls
+        return cls(module, **kwargs)
 
 
-def _py_abi(_):
-    import sys
-    return sys.implementation.cache_tag
+def _has_friction(robot) -> bool:
+    return any(link.actuator is not None for link in robot.links)
 
 
-def _numpy_build(programs, prepared, module, build_dir, _, version):
-    from .numpy_backend import generate_module
-    robot = prepared.robot
-    text = generate_module(programs, n=robot.n, m=len(prepared.free), robot_name=robot.name, version=version,
-                           param_names=prepared.free)
-    target = build_dir / f"{module}.py"
-    target.write_text(text, encoding="utf-8")
-    return {"file": target.name}
-
-
-def _numpy_load(file, manifest, defaults):
-    import hashlib
-
-    from .numpy_backend import NumpyKernel, load_module
-    data = Path(file).read_bytes()
-    if manifest.get("sha256") and hashlib.sha256(data).hexdigest() != manifest["sha256"]:
-        raise KrondynError(f"{file}: changed while being loaded; run again")
-    module = load_module(manifest["module"], str(file), data)
-    return NumpyKernel(module, defaults), None
-
-
-def _require(backend: str):
-    """The JAX / CasADi package, or a one-line error naming the extra to install."""
-    from .jax_backend import require
-    require(backend, backend)
-    return None
-
-
-def _module_build(backend, programs, prepared, module, build_dir, _, version):
-    """Write the JAX or CasADi module (plain Python source, loaded like the NumPy one)."""
-    from .casadi_backend import casadi_source
-    from .jax_backend import jax_source
-    write = {"jax": jax_source, "casadi": casadi_source}[backend]
-    robot = prepared.robot
-    has_friction = any(link.actuator is not None for link in robot.links)
-    from .extras import extra_programs
-    from .jax_backend import revolute_flags
-    text = write(programs, n=robot.n, m=len(prepared.free), robot_name=robot.name, version=version,
-                 param_names=prepared.free, has_friction=has_friction,
-                 extra=extra_programs(prepared), revolute=revolute_flags(robot))
-    target = build_dir / f"{module}.py"
-    target.write_text(text, encoding="utf-8")
-    return {"file": target.name}
-
-
-def _module_load(file, manifest, defaults):
-    import hashlib
-
-    from .numpy_backend import load_module
-    data = Path(file).read_bytes()
-    if manifest.get("sha256") and hashlib.sha256(data).hexdigest() != manifest["sha256"]:
-        raise KrondynError(f"{file}: changed while being loaded; run again")
-    return load_module(manifest["module"], str(file), data), None
-
-
-def _module_model(backend, module, **kwargs):
-    if backend == "jax":
-        from .jax_backend import JaxModel as cls
-    else:
-        from .casadi_backend import CasadiModel as cls
-    return cls(module, **kwargs)
-
-
-BACKENDS: dict[str, Builder] = {
-    "c": Builder(_c_toolchain, _c_abi, _c_build, _c_load, needs_toolchain=True, threaded=True),
-    "numpy": Builder(lambda: None, _py_abi, _numpy_build, _numpy_load),
-    "jax": Builder(lambda: _require("jax"), _py_abi, lambda *a: _module_build("jax", *a), _module_load,
-                   model=lambda *a, **k: _module_model("jax", *a, **k)),
-    "casadi": Builder(lambda: _require("casadi"), _py_abi, lambda *a: _module_build("casadi", *a), _module_load,
-                      model=lambda *a, **k: _module_model("casadi", *a, **k)),
-}
+BACKENDS: dict[str, object] = {"c": _CBackend(), "numpy": _NumpyBackend(), "jax": _TracedBackend("jax"),
+                               "casadi": _TracedBackend("casadi")}
 _FALLBACK = "numpy"   # where the C backend cannot be used
-
-
-def _ops(programs) -> dict:
-    return {name: p.ops()["total"] for name, p in programs.items()}
 
 
 def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: Method = "spatial",
@@ -423,72 +367,44 @@ def _key(prepared, backend: str, toolchain) -> str:
 
 
 def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> NumericModel:
-    from .. import __version__ as version
-    from . import cache as cache_mod
+    """Build (or load from the cache) the main part of the model; the others are built on
+    first use through the same path (:func:`krondyn.codegen.backend.build_part`)."""
+    from .backend import build_part
 
-    from .extras import ExtraRequest
-
-    backend = request.backend
-    key = _key(prepared, backend, toolchain)
+    backend = BACKENDS[request.backend]
+    key = _key(prepared, request.backend, toolchain)
     robot = prepared.robot
-    # the task-space and derivative module, built on first use (codegen/extras.py)
-    extra = ExtraRequest(prepared=prepared, backend=backend, compiler=toolchain, cse=request.cse,
-                         cache=request.cache, cache_dir=request.cache_dir, key=key, version=version) \
-        if backend in ("c", "numpy") else None
-    if request.cache:
-        root = cache_mod.open_root(request.cache_dir)
-        progress.stage("looking up the cache")
-        entry, why = cache_mod.lookup(root, key, backend=backend, version=version)
-        if entry is not None:
-            progress.stage("loading")
-            return _load(request, entry.path, entry.manifest, prepared, "hit", time.perf_counter() - t0, extra)
-    else:
-        root = Path(tempfile.mkdtemp(prefix="krondyn-"))
-        os.chmod(root, 0o700)
-    build_dir = cache_mod.new_build_dir(root)
-    try:
-        progress.stage("generating code")
-        t_gen = time.perf_counter()
-        from .c_backend import check_joint_count
-        check_joint_count(robot.n, robot.name)
-        programs = METHODS[request.method](robot, prepared.free, cse=request.cse)
-        module = f"_kd_{key[:20]}"
-        gen_seconds = time.perf_counter() - t_gen
-        manifest = {"krondyn": version, "backend": backend, "module": module, "robot": robot.name,
-                    "robot_hash": prepared.robot_hash, "n": robot.n, "free": list(prepared.free),
-                    "method": request.method, "cse": request.cse, "ops": _ops(programs),
-                    "generate_seconds": round(gen_seconds, 3)}
-        progress.stage(f"compiling ({Path(toolchain.path).name})" if toolchain is not None else "writing")
-        manifest.update(BACKENDS[backend].build(programs, prepared, module, build_dir, toolchain, version))
-        if request.cache:
-            entry = cache_mod.publish(root, key, build_dir, manifest)
-            progress.stage("loading")
-            return _load(request, entry.path, entry.manifest, prepared, "built", time.perf_counter() - t0, extra)
-        progress.stage("loading")
-        return _load(request, build_dir, dict(manifest, key=key), prepared, "off", time.perf_counter() - t0, extra)
-    finally:
-        if build_dir.exists() and (not request.cache or build_dir.name.startswith("tmp-")):
-            shutil.rmtree(build_dir, ignore_errors=True)
-        if not request.cache:
-            shutil.rmtree(root, ignore_errors=True)
+    check_joint_count(robot.n, robot.name)
+    base = {"krondyn": __version__, "backend": backend.name, "robot": robot.name,
+            "robot_hash": prepared.robot_hash, "n": robot.n, "free": list(prepared.free)}
+    main = PartRequest(backend, "main", lambda: METHODS[request.method](robot, prepared.free, cse=request.cse),
+                       prepared, toolchain, key, request.cache, request.cache_dir, __version__,
+                       dict(base, method=request.method, cse=request.cse))
+    module, manifest, path, status = build_part(main, progress)
+    # the task-space and derivative part, built on first use (codegen/extras.py)
+    extra = None
+    if "extra" in backend.parts:
+        extra = replace(main, part="extra", key=part_key(key, "extra"),
+                        programs=lambda: extra_programs(prepared, cse=request.cse),
+                        manifest=dict(base, part="extra"))
+    return _load(request, module, manifest, path, prepared, status, time.perf_counter() - t0, extra)
 
 
-def _load(request: CompileRequest, path: Path, manifest: dict, prepared, status: str, seconds: float,
+def _load(request: CompileRequest, module, manifest: dict, path: Path, prepared, status: str, seconds: float,
           extra=None) -> NumericModel:
     import numpy as np
 
     defaults = np.array(prepared.defaults, dtype=float)
-    builder = BACKENDS[manifest["backend"]]
-    options = {"threads": request.threads} if builder.threaded else {}
-    kernel, width = builder.load(path / manifest["file"], manifest, defaults, **options)
-    has_friction = any(link.actuator is not None for link in prepared.robot.links)
+    backend = BACKENDS[manifest["backend"]]
+    has_friction = _has_friction(prepared.robot)
     info = {"key": manifest.get("key"), "cache": status, "path": str(path), "seconds": seconds,
-            "method": manifest.get("method"), "width": width, "ops": manifest.get("ops"),
+            "method": manifest.get("method"), "width": getattr(module, "width", None), "ops": manifest.get("ops"),
             "compiler": manifest.get("compiler"), "n": manifest["n"], "build_id": manifest.get("build_id"),
             "robot_hash": prepared.robot_hash}
-    wrap = BACKENDS[manifest["backend"]].model
-    if wrap is not None:
-        return wrap(kernel, robot=request.robot, free=prepared.free, params=defaults,
-                    has_friction=has_friction, info=info)
-    return NumericModel(kernel, backend=manifest["backend"], robot=request.robot,
+    if hasattr(backend, "model"):
+        return backend.model(module, robot=request.robot, free=prepared.free, params=defaults,
+                             has_friction=has_friction, info=info)
+    threads = {"threads": request.threads} if backend.threaded else {}
+    kernel = backend.kernel(module, "main", defaults, **threads)
+    return NumericModel(kernel, backend=backend.name, robot=request.robot,
                         free=prepared.free, has_friction=has_friction, info=info, extra=extra)

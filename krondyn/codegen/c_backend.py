@@ -53,8 +53,10 @@ from pathlib import Path
 
 import symengine as se
 
-from ..errors import KrondynError
-from .emit import scalar_kernel, used_symbols
+from ..errors import CompileError, KrondynError
+from .emit import scalar_kernel
+from .limits import MAX_JOINTS, MAX_SOURCE_BYTES, check_joint_count, check_source_size
+from .program import KERNEL_ARGS, PART_KERNELS, PART_VECTOR, kernel_args, used_symbols, vector_symbols
 from .printers import C, C_VECTOR, to_source
 from .program import Program
 
@@ -65,32 +67,8 @@ __all__ = ["Compiler", "find_compiler", "generate_sources", "iter_sources", "bui
 #: seconds one compiler process may run (each translation unit, and the link) before it is
 #: stopped and the build fails (the NumPy backend is used instead, with a CompilerWarning)
 COMPILE_TIMEOUT = 600.0
-#: most bytes of generated source (C, or the NumPy backend's Python) for one model: about
-#: 100 links by the spatial method (a 7-joint arm: 0.15 MB; 40 joints: 1.7 MB)
-MAX_SOURCE_BYTES = 8_000_000
-#: most joints of a generated model: its straight-line code grows about as n^1.5 (2 MB of C at
-#: 50 joints, ~6 MB at 100; 20 s of compiler CPU time at 50), so a longer chain is refused
-#: before any code is generated
-MAX_JOINTS = 100
 
 
-class CompileError(KrondynError):
-    """The C compiler failed (the message ends with its last lines of output)."""
-
-
-#: arguments of each kernel (besides its output), in order
-KERNEL_ARGS = {
-    "fk": ("q", "p"),
-    "fkd": ("q", "qd", "p"),
-    "dtau": ("k", "qd", "qdd", "p"),
-    "g": ("q", "p"),
-    "kin": ("q", "p"),
-    "M": ("k", "p"),
-    "gk": ("k", "p"),
-    "C": ("k", "qd", "p"),
-    "tau": ("k", "qd", "qdd", "p"),
-    "friction": ("p",),
-}
 
 
 @dataclass(frozen=True)
@@ -185,25 +163,10 @@ def _spell(prog: Program, vector: bool):
     return sym
 
 
-def _vector_symbols(prog: Program) -> set:
-    """Symbols holding vector data in the vector kernel: inputs other than p,
-    and temporaries that depend on them."""
-    vec = {s for s, (arr, _) in prog.symbols.items() if arr in ("q", "qd", "qdd", "k")}
-    for s, e in prog.temps:
-        if e.free_symbols & vec:
-            vec.add(s)
-    return vec
-
-
-def kernel_args(name: str) -> tuple[str, ...]:
-    """The input arrays of kernel *name*, in order (its output ``out`` follows)."""
-    return KERNEL_ARGS[name]
-
-
 def emit_kernel(prog: Program, name: str, *, vector: bool, static: bool = False) -> str:
     """The C function of one kernel: scalar ``double`` (:func:`krondyn.codegen.emit.scalar_kernel`,
     shared with ``export``) or vector ``kd_v``."""
-    args = kernel_args(prog.name)
+    args = kernel_args(prog)
     head = "static " if static else "KD_HIDDEN "
     if not vector:
         return scalar_kernel(prog, name, args, "c", head=head)
@@ -215,7 +178,7 @@ def emit_kernel(prog: Program, name: str, *, vector: bool, static: bool = False)
     for a in args:
         if not any(prog.symbols.get(s, ("", 0))[0] == a for s in used):
             lines.append(f"    (void){a};")
-    vsyms = _vector_symbols(prog)
+    vsyms = vector_symbols(prog)
 
     def is_vec(e):
         return bool(e.free_symbols & vsyms)
@@ -331,24 +294,13 @@ def _doc_program() -> Program:
 
 
 def _prototype(name: str, kernel: str, vector: bool) -> str:
-    args = kernel_args(kernel)
+    args = KERNEL_ARGS[kernel]
     T = "kd_v" if vector else "double"
     params = [f"const double *restrict {a}" if a == "p" or not vector else f"const kd_v *restrict {a}" for a in args]
     params.append(f"{T} *restrict out")
     return f"KD_HIDDEN void {name}({', '.join(params)});"
 
 
-#: the kernels of the main module (M, C, g, tau, qdd, …) and of the task-space and
-#: derivative module built on first use (:func:`generate_sources` ``part``)
-PART_KERNELS = {
-    "main": ("g", "kin", "M", "gk", "C", "tau", "friction"),
-    "extra": ("kin", "M", "tau", "friction", "fk", "fkd", "dtau"),
-}
-#: kernels that also get a vector version (batches), per part
-PART_VECTOR = {
-    "main": ("g", "kin", "M", "gk", "C", "tau"),
-    "extra": ("kin", "dtau"),
-}
 _TEMPLATES = {"main": "module.c", "extra": "extra.c"}
 
 
@@ -551,35 +503,6 @@ def _c_comment(s: str) -> str:
 
 
 # --------------------------------------------------------------------------- building
-
-def check_source_size(size: int, language: str) -> None:
-    """Raise :class:`~krondyn.errors.LimitError` if *size* bytes of generated *language*
-    source exceed :data:`MAX_SOURCE_BYTES` (a compiler would take many minutes)."""
-    if size > MAX_SOURCE_BYTES:
-        from ..errors import LimitError
-        raise LimitError(f"the generated {language} source is {size / 1e6:.1f} MB, more than the limit of "
-                         f"{MAX_SOURCE_BYTES / 1e6:.0f} MB: use method='spatial' (not 'closed-form'), fewer "
-                         "runtime parameters (free=), or fewer links (a shorter chain, URDF --tip); "
-                         "see docs/security.md")
-
-
-def check_joint_count(n: int, robot_name: str) -> None:
-    """Raise :class:`~krondyn.errors.LimitError` (before any generation) if a robot of *n*
-    joints is over :data:`MAX_JOINTS`: its unrolled code would take many minutes to generate
-    and compile (a 200-link chain: ~16 MB of C)."""
-    if n > MAX_JOINTS:
-        from ..errors import LimitError, printable
-        raise LimitError(f"robot {printable(robot_name, 60)!r} has {n} joints, more than the {MAX_JOINTS} of krondyn's "
-                         f"generated (unrolled) kernels, whose code grows as n^1.5 (~{_mb_estimate(n):.0f} MB here): "
-                         "model a shorter chain (URDF --tip), or use a recursive-algorithm library such as "
-                         "Pinocchio for this robot; see docs/codegen.md")
-
-
-def _mb_estimate(n: int) -> float:
-    """Megabytes of C of an n-joint chain (fitted on random chains: 2.0 MB at n = 50, operations
-    growing as n^1.45 from n = 7 to 50; docs/benchmarks.md)."""
-    return 2.0 * (n / 50) ** 1.5
-
 
 def _run(cmd, timeout: float, what: str):
     try:

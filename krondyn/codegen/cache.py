@@ -42,7 +42,7 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import KrondynError
+from ..errors import CacheError, KrondynError
 
 __all__ = ["CacheError", "default_root", "open_root", "Entry", "lookup", "publish", "new_build_dir",
            "entries", "clear", "FORMAT"]
@@ -53,10 +53,6 @@ _MODULE_RE = re.compile(r"^_kd_[0-9a-f]{20}$")
 #: manifest fields a loader reads, and their types: an entry without one is discarded and rebuilt
 _REQUIRED = {"module": str, "file": str, "n": int, "backend": str, "size": int, "sha256": str}
 _TMP_PREFIX = "tmp-"
-
-
-class CacheError(KrondynError):
-    """The cache directory cannot be used (owned by someone else, not a directory, …)."""
 
 
 def default_root() -> Path:

@@ -30,8 +30,8 @@ numbers, SX or MX, mapped over batches (``f.map(N)``), differentiated
 The module is a real ``.py`` file (the cache, or ``krondyn export --lang
 casadi``) imported with importlib, and needs only CasADi.
 
->>> from krondyn.codegen.jax_backend import _doc_programs
->>> "def functions():" in casadi_source(_doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
+>>> from krondyn.codegen.pysource import doc_programs
+>>> "def functions():" in casadi_source(doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
 True
 """
 from __future__ import annotations
@@ -40,7 +40,8 @@ import threading
 
 from ..errors import KrondynError, StateError
 from .escape import python_text
-from .jax_backend import floats_literal, kernel_table, names_literal
+from .front import frame_index
+from .pysource import floats_literal, kernel_table, names_literal, revolute_flags
 from .printers import Language
 from .program import Program, upper_index
 
@@ -460,8 +461,7 @@ class CasadiModel:
 
     # ---- task space and derivatives (as the NumericModel's methods of the same names)
     def _frame(self, fn, link, default):
-        from .jax_backend import JaxModel
-        return JaxModel._link(self, fn, link, default)
+        return frame_index(fn, link, default, self.n)
 
     def _task_function(self, fn, link):
         if "tau_derivatives" not in self.functions:
@@ -517,7 +517,6 @@ def export_files(programs, n, m, ident, header, has_friction, *, prepared, versi
     """``krondyn export --lang casadi``: ``<ident>_casadi.py``, the module
     (``functions()``) with the robot's parameter values as ``PARAMS``."""
     from .extras import extra_programs
-    from .jax_backend import revolute_flags
     text = casadi_source(programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
                          params=prepared.defaults, has_friction=has_friction, header=header,
                          extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot))

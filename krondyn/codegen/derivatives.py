@@ -24,9 +24,12 @@ from __future__ import annotations
 import symengine as se
 
 from ..robot import Robot
-from .program import Program, Tape, input_symbols
+from .algebra import SpatialInertia, add, crf, crm, cross, dot, omega_cross, scale, sym_full
+from .program import Program, Tape, input_symbols, needed_steps
+from .spatial import (ChainValues, NewtonEuler, Velocities, chain_kinematics, coriolis_matrix, inverse_dynamics,
+                      newton_euler, program_symbols, rotor_inertias, spatial_recursion, velocities)
 
-__all__ = ["forward_derivatives", "derivative_programs", "rnea_derivatives"]
+__all__ = ["forward_derivatives", "derivative_programs", "rnea_derivatives", "spatial_derivative_programs"]
 
 _ZERO = se.Integer(0)
 
@@ -74,13 +77,7 @@ def forward_derivatives(tape: Tape, outputs, seeds: dict, ndir: int, *, dtapes=N
     dlet = [tape.let] * ndir if dtapes is None else [t.let for t in dtapes]
     defs = dict(tape.temps)
     # the steps the outputs need, in tape order
-    needed, stack = set(), [s for e in outputs for s in se.sympify(e).free_symbols if s in defs]
-    while stack:
-        s = stack.pop()
-        if s in needed:
-            continue
-        needed.add(s)
-        stack.extend(x for x in defs[s].free_symbols if x in defs and x not in needed)
+    needed = needed_steps(defs, outputs)
     D: dict = {s: [se.sympify(v) for v in vals] for s, vals in seeds.items()}
 
     def derive(e):
@@ -145,15 +142,14 @@ def _forward_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True,
     -------
     dict of str → Program
     """
-    from .spatial import _kinematics, _symbols, inverse_dynamics, rotor_inertias, velocities
-
     n, m = robot.n, len(free)
     syms = input_symbols(n, m)
-    q, qd, qdd, _, f = _symbols(robot, free)
+    q, qd, qdd, _, f = program_symbols(robot, free)
     tape = Tape("s")
-    ch = _kinematics(robot, f, q, tape)
+    ch = chain_kinematics(robot, f, q, tape)
     v = velocities(ch, qd, tape.vec)
-    tau = inverse_dynamics(ch, v, qd, qdd, rotor_inertias(robot, f), tape.let, tape.vec)
+    ne = newton_euler(ch, v, qd, qdd, tape.vec)
+    tau = inverse_dynamics(ch, ne, qdd, rotor_inertias(robot, f), tape.let, tape.vec)
     one, zero = se.Integer(1), _ZERO
     seeds = {}
     for k in range(n):
@@ -195,9 +191,10 @@ def _forward_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True,
     return progs
 
 
-def rnea_derivatives(ch, v, qd, qdd, let, vec) -> tuple[list, list]:
+def rnea_derivatives(ch: ChainValues, v: Velocities, ne: NewtonEuler, let, vec) -> tuple[list, list]:
     r"""∂τ/∂q and ∂τ/∂q̇ (row-major n × n lists, without friction) written on the tape
-    from the chain *ch* and velocities *v* of :mod:`krondyn.codegen.spatial`.
+    from the chain *ch*, the velocities *v* and τ's forward pass *ne*
+    (:func:`krondyn.codegen.spatial.newton_euler`, the function τ's program is built with).
 
     In the coordinates of frame E_1 the motion of joint j moves links j … n
     rigidly with the twist S_j, so that ∂X/∂q_j = S_j ⋆ X for their axes,
@@ -229,40 +226,21 @@ u^T`),
     tests check both against Pinocchio's ``computeRNEADerivatives`` and
     against the forward-mode program (``method="forward"``).
     """
-    from .spatial import _Inertia, _add, _cross, _crf, _crm, _dot, _scale, _sym_full, coriolis_matrix
-
     n = len(ch.S_w)
     zero3 = [_ZERO] * 3
     S = [(ch.S_w[i], ch.S_u[i]) for i in range(n)]
-    # Newton–Euler: accelerations, link forces, momenta I_l v_l
-    a_par, forces, mom = [], [], []
-    aw, au = zero3, [-x for x in ch.g0]
-    for i in range(n):
-        a_par.append((aw, au))
-        aw = vec(_add(_add(aw, _scale(v.Sd_w[i], qd[i])), _scale(ch.S_w[i], qdd[i])))
-        au = vec(_add(_add(au, _scale(v.Sd_u[i], qd[i])), _scale(ch.S_u[i], qdd[i])))
-        L = ch.links[i]
-        n1, f1 = L.apply(aw, au)
-        n2, f2 = L.apply(v.om[i], v.nu[i])
-        n2, f2 = vec(n2), vec(f2)
-        n3, f3 = _crf(v.om[i], v.nu[i], n2, f2)
-        forces.append((vec(_add(n1, n3)), vec(_add(f1, f3))))
-        mom.append((n2, f2))
+    # Newton–Euler (τ's own forward pass): accelerations, link forces, momenta I_l v_l
+    a_par, forces, mom = ne.a_parent, ne.forces, ne.momenta
     # inertia rates
     rates = []
     for i in range(n):
         L, w, u = ch.links[i], v.om[i], v.nu[i]
-        hd = vec(_add(_cross(w, L.h), _scale(u, L.m)))
-        Jf = _sym_full(L.J)
-        X = [[None] * 3 for _ in range(3)]          # X = ω× J
-        for c in range(3):
-            col = _cross(w, [Jf[0][c], Jf[1][c], Jf[2][c]])
-            for r in range(3):
-                X[r][c] = col[r]
-        uh = let(_dot(u, L.h))
+        hd = vec(add(cross(w, L.h), scale(u, L.m)))
+        X = omega_cross(w, sym_full(L.J))
+        uh = let(dot(u, L.h))
         Jd = vec([X[r][c] + X[c][r] + 2 * uh * int(r == c) - L.h[r] * u[c] - u[r] * L.h[c]
                   for r, c in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))])
-        rates.append(_Inertia(_ZERO, hd, Jd))
+        rates.append(SpatialInertia(_ZERO, hd, Jd))
     # composites from the tip: F_i, h^c_i, İ^c_i
     Fc, hc, Ic_dot = [None] * n, [None] * n, [None] * n
     accF = acch = accI = None
@@ -270,39 +248,53 @@ u^T`),
         if accF is None:
             accF, acch, accI = forces[i], mom[i], rates[i]
         else:
-            accF = (vec(_add(accF[0], forces[i][0])), vec(_add(accF[1], forces[i][1])))
-            acch = (vec(_add(acch[0], mom[i][0])), vec(_add(acch[1], mom[i][1])))
-            accI = _Inertia(_ZERO, vec(_add(accI.h, rates[i].h)), vec(_add(accI.J, rates[i].J)))
+            accF = (vec(add(accF[0], forces[i][0])), vec(add(accF[1], forces[i][1])))
+            acch = (vec(add(acch[0], mom[i][0])), vec(add(acch[1], mom[i][1])))
+            accI = SpatialInertia(_ZERO, vec(add(accI.h, rates[i].h)), vec(add(accI.J, rates[i].J)))
         Fc[i], hc[i], Ic_dot[i] = accF, acch, accI
     # per joint j: w_j, α_j, G_j; per i: Y_i
     W, A, G, Y = [], [], [], []
     for j in range(n):
         vw, vu = (v.om[j - 1], v.nu[j - 1]) if j else (zero3, zero3)
         pw, pu = a_par[j]
-        ww, wu = _crm(S[j][0], S[j][1], vw, vu)
+        ww, wu = crm(S[j][0], S[j][1], vw, vu)
         ww, wu = vec(ww), vec(wu)
-        sa = _crm(S[j][0], S[j][1], pw, pu)
-        wv = _crm(ww, wu, vw, vu)
-        al_w, al_u = vec(_add(_scale(sa[0], -1), wv[0])), vec(_add(_scale(sa[1], -1), wv[1]))
+        sa = crm(S[j][0], S[j][1], pw, pu)
+        wv = crm(ww, wu, vw, vu)
+        al_w, al_u = vec(add(scale(sa[0], -1), wv[0])), vec(add(scale(sa[1], -1), wv[1]))
         W.append((ww, wu))
         A.append((al_w, al_u))
-        t1 = _crf(S[j][0], S[j][1], Fc[j][0], Fc[j][1])
+        t1 = crf(S[j][0], S[j][1], Fc[j][0], Fc[j][1])
         t2 = ch.comp[j].apply(al_w, al_u)
         t3 = Ic_dot[j].apply(ww, wu)
-        t4 = _crf(ww, wu, hc[j][0], hc[j][1])
+        t4 = crf(ww, wu, hc[j][0], hc[j][1])
         G.append((vec([t1[0][r] + t2[0][r] - t3[0][r] - t4[0][r] for r in range(3)]),
                   vec([t1[1][r] + t2[1][r] - t3[1][r] - t4[1][r] for r in range(3)])))
         y1 = Ic_dot[j].apply(S[j][0], S[j][1])
-        y2 = _crf(S[j][0], S[j][1], hc[j][0], hc[j][1])
+        y2 = crf(S[j][0], S[j][1], hc[j][0], hc[j][1])
         Y.append((vec([y2[0][r] - y1[0][r] for r in range(3)]), vec([y2[1][r] - y1[1][r] for r in range(3)])))
     dq = []
     for i in range(n):
         FM = ch.FM[i]
         for j in range(n):
             if i >= j:
-                e = _dot(FM, A[j][0] + A[j][1]) + _dot(Y[i][0] + Y[i][1], W[j][0] + W[j][1])
+                e = dot(FM, A[j][0] + A[j][1]) + dot(Y[i][0] + Y[i][1], W[j][0] + W[j][1])
             else:
-                e = _dot(G[j][0] + G[j][1], S[i][0] + S[i][1])
+                e = dot(G[j][0] + G[j][1], S[i][0] + S[i][1])
             dq.append(let(e))
     dqd = [let(2 * c) for c in coriolis_matrix(ch, v, let, vec)]
     return dq, dqd
+
+
+def spatial_derivative_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:
+    """The programs of :func:`krondyn.codegen.spatial.spatial_programs` and ``dtau``
+    (k, q̇, q̈ → ∂τ/∂q then ∂τ/∂q̇, each n × n row-major, without friction;
+    :func:`rnea_derivatives`), written on the same recursion."""
+    rec = spatial_recursion(robot, free, cse=cse)
+    tape = rec.tape
+    # τ's forward pass recorded once more for the derivatives (the same function, not a copy of its
+    # code): the steps the two programs read stay apart, as the generated code always had them
+    # (sharing them changes the order CSE gives the sums of ∂τ/∂q: results 1 ulp apart)
+    ne = newton_euler(rec.chain, rec.velocities, rec.qd, rec.qdd, tape.vec)
+    dq, dqd = rnea_derivatives(rec.chain, rec.velocities, ne, tape.let, tape.vec)
+    return {"dtau": tape.program("dtau", [("dtau_dq", dq), ("dtau_dqd", dqd)], rec.ksyms, cse=cse)} | rec.programs

@@ -14,19 +14,9 @@ from __future__ import annotations
 from typing import Literal
 
 from .printers import C, PYTHON_SCALAR, to_source
-from .program import Program
+from .program import Program, used_symbols
 
-__all__ = ["scalar_kernel", "used_symbols"]
-
-
-def used_symbols(prog: Program) -> set:
-    """The symbols the program's steps and outputs read."""
-    used = set()
-    for _, e in prog.temps:
-        used |= e.free_symbols
-    for e in prog.outputs:
-        used |= e.free_symbols
-    return used
+__all__ = ["scalar_kernel"]
 
 
 def scalar_kernel(prog: Program, name: str, args: tuple[str, ...], lang: Literal["c", "python"], *,

@@ -15,11 +15,12 @@ import os
 from pathlib import Path
 from typing import Literal
 
-from ..errors import KrondynError
+from ..errors import KrondynError, OptionError
 from ..robot import JointType, Robot
 from .escape import c_text, identifier, julia_text, octave_text, python_text
 from .printers import C, JULIA, OCTAVE, PYTHON_SCALAR, to_source
 from .program import Program, upper_index
+from ..version import __version__
 
 __all__ = ["export", "LANGUAGES"]
 
@@ -100,13 +101,12 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
     ``krondyn export panda --lang c --output build/`` writes ``panda.h`` and
     ``panda.c`` with ``void panda_M(const double *q, double *M)`` etc.
     """
-    from .. import __version__
     from ..progress import Progress
     from .prepare import prepare
     from .spatial import spatial_programs
 
     if lang not in LANGUAGES:
-        raise KrondynError(f"--lang: expected one of {', '.join(LANGUAGES)}, got {lang!r}")
+        raise OptionError(f"--lang: expected one of {', '.join(LANGUAGES)}, got {lang!r}")
     ident = identifier(name or robot.name)
     out = Path(output)
     with Progress(quiet=quiet) as progress:

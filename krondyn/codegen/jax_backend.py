@@ -32,186 +32,23 @@ on q̈, which solves with M), like any float32 code.
 batch (N, n) (through ``jax.vmap``), the keyword ``params=``.
 
 >>> from krondyn.codegen.jax_backend import jax_source
->>> "def M(q, p=PARAMS):" in jax_source(_doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
+>>> from krondyn.codegen.pysource import doc_programs
+>>> "def M(q, p=PARAMS):" in jax_source(doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
 True
 """
 from __future__ import annotations
 
-import math
-
-import symengine as se
-
 from ..errors import KrondynError, StateError
 from .escape import python_text
-from .printers import Language, to_source
+from .front import frame_index
+from .printers import Language
 from .program import Program, upper_index
+from .pysource import floats_literal, kernel_table, names_literal, revolute_flags
 
-__all__ = ["jax_source", "JaxModel", "kernel_args", "kernel_source", "require", "export_files"]
+__all__ = ["jax_source", "JaxModel", "export_files"]
 
 JAX = Language("jax", {"sin": "_jnp.sin", "cos": "_jnp.cos", "tan": "_jnp.tan", "exp": "_jnp.exp",
                        "log": "_jnp.log", "Abs": "_jnp.abs", "sqrt": "_jnp.sqrt"}, power="**")
-
-#: kernels whose arguments are known (the C backend's table); others are inferred
-_ORDER = ("k", "q", "qd", "qdd", "p")
-
-
-def require(module: str, extra: str):
-    """Import *module* or raise a one-line KrondynError naming the extra to install."""
-    import importlib
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        raise KrondynError(f"backend={extra!r} needs the {module} package: pip install 'krondyn[{extra}]'") from None
-
-
-def kernel_args(prog: Program) -> tuple[str, ...]:
-    """The input arrays of kernel *prog*, in order: the C backend's table where
-    it has the kernel, else the arrays the program's symbols name (k, q, q̇, q̈, p)."""
-    from .c_backend import KERNEL_ARGS
-    if prog.name in KERNEL_ARGS:
-        return tuple(KERNEL_ARGS[prog.name])
-    arrays = {a for a, _ in prog.symbols.values()}
-    return tuple(a for a in _ORDER if a in arrays and (a == "p" or prog.uses(a)))
-
-
-def _used(prog: Program) -> set:
-    used = set()
-    for _, e in prog.temps:
-        used |= e.free_symbols
-    for e in prog.outputs:
-        used |= e.free_symbols
-    return used
-
-
-def kernel_source(prog: Program, lang: Language, fname: str, stack: str, *, zero_out: str | None = None,
-                  fence: str | None = None) -> str:
-    """One kernel as a Python function of arrays indexed per entry.
-
-    Parameters
-    ----------
-    prog : Program
-    lang : Language
-        How functions are spelled (``_jnp.sin``, ``_ca.sin``).
-    fname : str
-        The function's name.
-    stack : str
-        The function that turns the list of outputs into one vector.
-    zero_out : str, optional
-        What to return for a program without outputs.
-    fence : str, optional
-        The name of a function ``x -> x`` that XLA cannot fuse into its
-        consumers (JAX: ``_fence``). With it, the sines and cosines of the
-        inputs are evaluated first as two vector operations whose result
-        goes through *fence*, so that each is computed once (see
-        :func:`hoisted_functions`).
-    """
-    syms = dict(prog.symbols)
-    temps, outputs = list(prog.temps), list(prog.outputs)
-    hoisted = hoisted_functions(prog) if fence else {}
-    if hoisted:
-        table = {}
-        for j, call in enumerate(c for calls in hoisted.values() for c in calls):
-            marker = se.Symbol(f"_hoisted_{j}")
-            table[call] = marker
-            syms[marker] = ("_f", j)
-        temps = [(s, e.xreplace(table)) for s, e in temps]
-        outputs = [e.xreplace(table) for e in outputs]
-
-    def sym(s):
-        arr, i = syms[s]
-        return f"t{i}" if arr == "t" else f"_f[{i}]" if arr == "_f" else f"{arr}{i}"
-    args = kernel_args(prog)
-    used = _used(prog)
-    lines = [f"def {fname}({', '.join(args)}):"]
-    for a in args:
-        for i in sorted({i for s, (arr, i) in syms.items() if arr == a and s in used}):
-            lines.append(f"    {a}{i} = {a}[{i}]")
-    if hoisted:
-        parts = [f"{lang.functions[name]}({stack}([{', '.join(to_source(c.args[0], lang, sym) for c in calls)}]))"
-                 for name, calls in hoisted.items()]
-        lines.append(f"    _f = {fence}(_jnp.concatenate([{', '.join(parts)}]))")
-    for s, e in temps:
-        lines.append(f"    {sym(s)} = {to_source(e, lang, sym)}")
-    if outputs:
-        outs = ", ".join(to_source(e, lang, sym) for e in outputs)
-        lines.append(f"    return {stack}([{outs}])")
-    else:
-        lines.append(f"    return {zero_out}")
-    return "\n".join(lines)
-
-
-def hoisted_functions(prog: Program) -> dict:
-    """The sines and cosines of *prog* whose arguments read only its inputs
-    (``sin(q1)``, ``cos(q2 + 0.5)``), per function name, in order of first use.
-
-    XLA's CPU compiler fuses a scalar program into one loop per output and
-    copies every cheap shared producer into each (the Panda's jitted M + bias
-    evaluated each of its six sines and cosines 29 times): evaluated up front
-    as vectors behind a fence, they are computed once, which matters most in
-    batches (``vmap``: 2.3x the states per second).
-
-    >>> [str(c) for c in hoisted_functions(_doc_programs()["kin"])["cos"]]
-    ['cos(_q_0)', 'cos(_q_1)']
-    """
-    temps = {s for s, _ in prog.temps}
-    found = {"sin": {}, "cos": {}}
-    seen = set()
-    for e in [e for _, e in prog.temps] + list(prog.outputs):
-        stack = [e]
-        while stack:
-            x = stack.pop()
-            if x in seen or not x.free_symbols or isinstance(x, se.Symbol):
-                continue
-            seen.add(x)
-            name = type(x).__name__
-            if name in found and len(x.args) == 1 and not (x.free_symbols & temps):
-                found[name][x] = None
-                continue
-            stack.extend(reversed(x.args))
-    return {name: list(calls) for name, calls in found.items() if calls}
-
-
-def names_literal(names) -> str:
-    """A tuple literal of parameter names (identifiers only, checked)."""
-    for name in names:
-        if not str(name).isidentifier():
-            raise KrondynError(f"free: \"{python_text(name)}\" is not an identifier")
-    return "(" + "".join(f"'{name}', " for name in names) + ")"
-
-
-def floats_literal(values) -> str:
-    out = []
-    for v in values:
-        v = float(v)
-        out.append("float('nan')" if math.isnan(v) else repr(v))
-    return "(" + "".join(f"{v}, " for v in out) + ")"
-
-
-def kernel_table(lines: list, programs: dict, extra: dict | None, revolute, lang: Language, *,
-                 zero_out: str, fence: str | None = None) -> list[str]:
-    """Append to *lines* every kernel of *programs* (``_name``) and of the task-space and
-    derivative programs *extra* (``_x_name``), the tables ``KERNELS`` and ``KERNEL_ARGS``
-    and ``REVOLUTE``, for the JAX and CasADi modules alike; return the names of *extra*."""
-    names = _programs_used(programs)
-    for name in names:
-        lines.append(kernel_source(programs[name], lang, f"_{name}", "_stack", zero_out=zero_out, fence=fence))
-        lines += ["", ""]
-    extra = extra or {}
-    xnames = _programs_used(extra)
-    for name in xnames:
-        lines.append(kernel_source(extra[name], lang, f"_x_{name}", "_stack", zero_out=zero_out, fence=fence))
-        lines += ["", ""]
-    lines.append("KERNELS = {" + ", ".join([f"'{k}': _{k}" for k in names] + [f"'x_{k}': _x_{k}" for k in xnames]) + "}")
-    lines.append("KERNEL_ARGS = {" + ", ".join([f"'{k}': {kernel_args(programs[k])!r}" for k in names]
-                                               + [f"'x_{k}': {kernel_args(extra[k])!r}" for k in xnames]) + "}")
-    lines.append(f"REVOLUTE = ({''.join(('True' if r else 'False') + ', ' for r in revolute)})")
-    return xnames
-
-
-def _programs_used(programs: dict) -> list[str]:
-    """Kernel names in a stable order: the known ones first."""
-    known = [k for k in ("kin", "g", "M", "gk", "C", "tau", "friction") if k in programs]
-    return known + sorted(k for k in programs if k not in known)
 
 
 def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
@@ -582,19 +419,7 @@ class JaxModel:
 
     # ---- task space and derivatives (as the NumericModel's methods of the same names)
     def _link(self, fn, link, default):
-        n = self.n
-        if link is None:
-            return default
-        if isinstance(link, str):
-            if link == "tool":
-                return n + 1
-            raise StateError(f"{fn}: link: no frame {python_text(link[:60])!r}: expected an integer 1..{n} or 'tool'")
-        if isinstance(link, (bool, float)) or not hasattr(link, "__index__"):
-            raise StateError(f"{fn}: link: expected an integer 1..{n} or 'tool'")
-        v = link.__index__()
-        if not 1 <= v <= n:
-            raise StateError(f"{fn}: link: {v} is out of range: expected 1..{n} or 'tool'")
-        return v
+        return frame_index(fn, link, default, self.n)
 
     def _task(self, fn, names, values, params, **static):
         import functools
@@ -628,21 +453,6 @@ class JaxModel:
     def qdd_derivatives(self, q, qd, tau, *, params=None):
         """(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹), each (n, n), by Cholesky solves."""
         return self._task("qdd_derivatives", ("q", "qd", "tau"), (q, qd, tau), params)
-
-
-def revolute_flags(robot) -> tuple[bool, ...]:
-    """Per joint, whether it is revolute."""
-    from ..robot import JointType
-    return tuple(link.joint is JointType.REVOLUTE for link in robot.links)
-
-
-def _doc_programs():
-    """Programs of the planar 2R arm (for the doctests)."""
-    import krondyn
-    from .prepare import prepare
-    from .spatial import spatial_programs
-    prepared = prepare(krondyn.load("planar2r"), None, options="doc")
-    return spatial_programs(prepared.robot, prepared.free)
 
 
 def export_files(programs, n, m, ident, header, has_friction, *, prepared, version) -> dict:

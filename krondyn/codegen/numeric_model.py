@@ -6,6 +6,7 @@ import inspect
 import numpy as np
 
 from ..errors import KrondynError, StateError
+from .backend import build_part
 
 __all__ = ["NumericModel", "method_docs"]
 
@@ -48,7 +49,8 @@ class NumericModel:
 
     (A batch adds a leading axis N to every result.) The task-space and
     derivative methods are generated and compiled on their first call
-    (:mod:`krondyn.codegen.extras`), and cached like the model.
+    (the part ``"extra"``, :mod:`krondyn.codegen.extras`), through the same build and cache path
+    as the model (:func:`krondyn.codegen.backend.build_part`).
 
     Attributes
     ----------
@@ -139,10 +141,11 @@ class NumericModel:
             if self._extra_request is None:
                 raise KrondynError("this model was made without its generation request; "
                                    "use krondyn.compile for fk, Jacobians and derivatives")
-            from .extras import load_extra
-            factory = load_extra(self._extra_request)
+            req = self._extra_request
+            module = build_part(req)[0]
             values = np.array(self._kernel.params, dtype=float)
-            self._extra = factory(values, threads=self._kernel.threads) if self.backend == "c" else factory(values)
+            threads = {"threads": self._kernel.threads} if req.backend.threaded else {}
+            self._extra = req.backend.kernel(module, "extra", values, **threads)
             if self.backend == "c":
                 for name in _EXTRA:
                     setattr(self, name, getattr(self._extra, name))

@@ -14,18 +14,16 @@ Both are printed from the same CSE'd :class:`~krondyn.codegen.program.Program`.
 """
 from __future__ import annotations
 
-import importlib.machinery
-import importlib.util
-
 import numpy as np
 
 from ..errors import StateError
-from .c_backend import PART_KERNELS, check_source_size, kernel_args
 from .escape import python_string, python_text
+from .front import frame_index
+from .limits import check_source_size
 from .printers import NUMPY, PYTHON_SCALAR, to_source
-from .program import Program, upper_index
+from .program import PART_KERNELS, Program, kernel_args, upper_index, used_symbols, vector_symbols
 
-__all__ = ["generate_module", "load_module", "NumpyKernel"]
+__all__ = ["generate_module", "NumpyKernel", "NumpyExtraKernel"]
 
 #: states per vectorised call (bounds the memory of the temporaries: ~ CHUNK × 8 B each)
 CHUNK = 4096
@@ -40,23 +38,6 @@ def _spell_scalar(prog: Program):
     return sym
 
 
-def _vector_symbols(prog: Program) -> set:
-    vec = {s for s, (arr, _) in prog.symbols.items() if arr in ("q", "qd", "qdd", "k")}
-    for s, e in prog.temps:
-        if e.free_symbols & vec:
-            vec.add(s)
-    return vec
-
-
-def _used_symbols(prog: Program) -> set:
-    used = set()
-    for _, e in prog.temps:
-        used |= e.free_symbols
-    for e in prog.outputs:
-        used |= e.free_symbols
-    return used
-
-
 def _unpack(prog: Program, arr: str, size: int, used: set) -> str | None:
     """``q0, q1, ... = q`` (or single items) for the entries the program reads."""
     idx = sorted({i for s, (a, i) in prog.symbols.items() if a == arr and s in used})
@@ -69,19 +50,19 @@ def _unpack(prog: Program, arr: str, size: int, used: set) -> str | None:
 
 
 def _emit(prog: Program, sizes: dict, vector: bool) -> str:
-    args = kernel_args(prog.name)
+    args = kernel_args(prog)
     name = f"{prog.name}_{'N' if vector else '1'}"
     if not vector:
         from .emit import scalar_kernel
         return scalar_kernel(prog, name, args, "python", sizes=sizes)
     sym = _spell_scalar(prog)
     lines = [f"def {name}({', '.join(args)}):"]
-    used = _used_symbols(prog)
+    used = used_symbols(prog)
     for a in args:
         u = _unpack(prog, a, sizes[a], used)
         if u:
             lines.append(u)
-    vsyms = _vector_symbols(prog)
+    vsyms = vector_symbols(prog)
     first = next((a for a in args if a != "p"), None)
     lines.append(f"    _out = _np.empty(({len(prog.outputs)}, {first}.shape[1]))" if first else
                  f"    _out = _np.empty(({len(prog.outputs)}, 1))")
@@ -130,39 +111,13 @@ def generate_module(programs: dict[str, Program], *, n: int, m: int, robot_name:
     return text
 
 
-class _VerifiedSourceLoader(importlib.machinery.SourceFileLoader):
-    """Import a module from source bytes already read and verified (no
-    bytecode cache, so nothing unverified is ever executed)."""
-
-    def __init__(self, fullname, path, data: bytes):
-        super().__init__(fullname, path)
-        self._data = data
-
-    def get_data(self, path):
-        if path == self.path:
-            return self._data
-        raise OSError(f"{path}: not read by this loader")
-
-    def get_code(self, fullname):
-        return self.source_to_code(self._data, self.path)
-
-
-def load_module(name: str, path: str, data: bytes):
-    """Import the generated module at *path* whose verified content is *data*."""
-    loader = _VerifiedSourceLoader(name, path, data)
-    spec = importlib.util.spec_from_file_location(name, path, loader=loader)
-    module = importlib.util.module_from_spec(spec)
-    loader.exec_module(module)
-    return module
-
-
 class NumpyKernel:
     """The NumPy backend with the interface of the compiled ``Kernel``.
 
     Parameters
     ----------
     module : module
-        From :func:`load_module`.
+        From :func:`krondyn.codegen.backend.load_module`.
     params : array_like, shape (m,)
         Default values of the runtime parameters (NaN: none).
     """
@@ -384,19 +339,7 @@ class NumpyExtraKernel(NumpyKernel):
         self._rev = np.array(module.REVOLUTE, dtype=bool)
 
     def _link(self, fn, link, default):
-        n = self.n
-        if link is None:
-            return default
-        if isinstance(link, str):
-            if link == "tool":
-                return n + 1
-            raise StateError(f"{fn}: link: no frame {link[:60]!r}: expected an integer 1..{n} or 'tool'")
-        if isinstance(link, (bool, float, np.floating, np.bool_)) or not hasattr(link, "__index__"):
-            raise StateError(f"{fn}: link: expected an integer 1..{n} or 'tool'")
-        v = link.__index__()
-        if not 1 <= v <= n:
-            raise StateError(f"{fn}: link: {v} is out of range: expected 1..{n} or 'tool'")
-        return v
+        return frame_index(fn, link, default, self.n)
 
     def _run(self, kernel, pl, *states):
         """The kernel over a batch: states (N, n) each → (N, size)."""

@@ -24,8 +24,9 @@ from dataclasses import dataclass, replace
 
 import symengine as se
 
-from ..errors import KrondynError
+from ..errors import KrondynError, OptionError
 from ..robot import COM_FIELDS, Inertial, Robot, map_expressions, parameter_name
+from ..version import __version__
 
 __all__ = ["Prepared", "prepare", "inertial_names", "description_hash"]
 
@@ -119,7 +120,7 @@ def _resolve_free(robot: Robot, free) -> tuple[Robot, tuple[str, ...]]:
     try:
         free = tuple(free)
     except TypeError:
-        raise KrondynError(f"free: expected None, 'inertial' or a sequence of names, got {free!r}") from None
+        raise OptionError(f"free: expected None, 'inertial' or a sequence of names, got {free!r}") from None
     names: list[str] = []
     if "inertial" in free:
         robot = _with_inertial_symbols(robot)
@@ -225,13 +226,9 @@ def prepare(robot: Robot, free=None, *, options: str = "") -> Prepared:
     ------
     KrondynError
         A name in *free* is not a parameter of the robot, or a parameter
-        outside *free* has no value.
-    RobotFileError
-        Once the values are folded in, an entry is not a finite real number,
-        an axis is not a unit vector, or an actuator or inertia is physically
-        impossible (see :func:`krondyn.io.robotfile.check_description`).
+        outside *free* has no value. (The entries' numbers are checked by
+        :meth:`krondyn.robot.Robot.check` when the robot is made.)
     """
-    from .. import __version__
 
     robot_hash = description_hash(robot)
     work, names = _resolve_free(robot, free)
@@ -242,10 +239,8 @@ def prepare(robot: Robot, free=None, *, options: str = "") -> Prepared:
     values = work.values
     defaults = tuple(float(values[k]) if k in values else math.nan for k in names)
     folded = _fold(work, names)
-    # the values may differ from the file's (with_parameters): every numeric entry is
-    # checked again (finite, real, unit axes, actuators, inertia); warnings were given at load
-    from ..io.robotfile import check_description
-    check_description(folded, {}, physical_warnings=False)
+    # every numeric entry was checked when the robot was made (krondyn.load) and when its values
+    # changed (Robot.with_parameters): Robot.check
     text = replace(folded, parameters=(), notes=()).canonical()
     key_src = "\n".join([f"krondyn {__version__}", f"free={list(names)}", f"options={options}", text])
     key = hashlib.sha256(key_src.encode()).hexdigest()

@@ -26,9 +26,41 @@ import symengine as se
 
 from .printers import count_ops
 
-__all__ = ["Program", "Tape", "build_program", "upper_index"]
+__all__ = ["Program", "Tape", "build_program", "upper_index", "input_symbols", "is_atom", "KERNEL_ARGS",
+           "kernel_args", "used_symbols", "vector_symbols", "PART_KERNELS", "PART_VECTOR", "needed_steps"]
 
 INPUTS = ("q", "qd", "qdd", "p")
+
+#: The kernel-signature table: the input arrays of each kernel the model programs define,
+#: in order (every backend's kernels take them so, their output after them). ``k`` is the
+#: output of the ``kin`` program (the kinematic stage that M, C, g and τ read).
+KERNEL_ARGS = {
+    "fk": ("q", "p"),
+    "fkd": ("q", "qd", "p"),
+    "dtau": ("k", "qd", "qdd", "p"),
+    "g": ("q", "p"),
+    "kin": ("q", "p"),
+    "M": ("k", "p"),
+    "gk": ("k", "p"),
+    "C": ("k", "qd", "p"),
+    "tau": ("k", "qd", "qdd", "p"),
+    "friction": ("p",),
+}
+
+#: the kernels of the main module (M, C, g, tau, qdd, …) and of the task-space and
+#: derivative module built on first use
+PART_KERNELS = {
+    "main": ("g", "kin", "M", "gk", "C", "tau", "friction"),
+    "extra": ("kin", "M", "tau", "friction", "fk", "fkd", "dtau"),
+}
+#: kernels that also get a vector version (batches), per part
+PART_VECTOR = {
+    "main": ("g", "kin", "M", "gk", "C", "tau"),
+    "extra": ("kin", "dtau"),
+}
+
+#: the order of the input arrays of a kernel outside :data:`KERNEL_ARGS`
+_ORDER = ("k", "q", "qd", "qdd", "p")
 
 
 @dataclass(frozen=True)
@@ -74,6 +106,48 @@ class Program:
         return any(names & e.free_symbols for e in [e for _, e in self.temps] + list(self.outputs))
 
 
+def kernel_args(prog: "Program") -> tuple[str, ...]:
+    """The input arrays of kernel *prog*, in order: :data:`KERNEL_ARGS` where it names the
+    kernel, else the arrays its symbols name (k, q, q̇, q̈, p; ``p`` always)."""
+    if prog.name in KERNEL_ARGS:
+        return tuple(KERNEL_ARGS[prog.name])
+    arrays = {a for a, _ in prog.symbols.values()}
+    return tuple(a for a in _ORDER if a in arrays and (a == "p" or prog.uses(a)))
+
+
+def used_symbols(prog: "Program") -> set:
+    """The symbols the program's steps and outputs read."""
+    used = set()
+    for _, e in prog.temps:
+        used |= e.free_symbols
+    for e in prog.outputs:
+        used |= e.free_symbols
+    return used
+
+
+def vector_symbols(prog: "Program") -> set:
+    """Symbols that hold one value per state in a batch kernel: the inputs other than ``p``
+    and the temporaries that depend on them (the rest is the same for every state)."""
+    vec = {s for s, (arr, _) in prog.symbols.items() if arr in ("q", "qd", "qdd", "k")}
+    for s, e in prog.temps:
+        if e.free_symbols & vec:
+            vec.add(s)
+    return vec
+
+
+def needed_steps(defined: dict, outputs) -> set:
+    """The temporaries of *defined* (symbol → expression) that *outputs* read, directly or
+    through other temporaries."""
+    needed, stack = set(), [s for e in outputs for s in se.sympify(e).free_symbols if s in defined]
+    while stack:
+        s = stack.pop()
+        if s in needed:
+            continue
+        needed.add(s)
+        stack.extend(x for x in defined[s].free_symbols if x in defined and x not in needed)
+    return needed
+
+
 def upper_index(n: int) -> list[tuple[int, int]]:
     """The (i, j), i ≤ j, of an n×n symmetric matrix, row by row."""
     return [(i, j) for i in range(n) for j in range(i, n)]
@@ -92,8 +166,10 @@ def input_symbols(n: int, m: int) -> dict:
     return out
 
 
-def _is_atom(e) -> bool:
+def is_atom(e) -> bool:
+    """A symbol or a constant (what a tape never names a temporary for)."""
     return isinstance(e, se.Symbol) or not e.free_symbols
+
 
 
 class Tape:
@@ -111,8 +187,8 @@ class Tape:
 
     def let(self, expr) -> se.Basic:
         expr = se.sympify(expr)
-        if _is_atom(expr) or (isinstance(expr, se.Mul) and len(expr.args) == 2
-                              and expr.args[0] == -1 and _is_atom(expr.args[1])):
+        if is_atom(expr) or (isinstance(expr, se.Mul) and len(expr.args) == 2
+                              and expr.args[0] == -1 and is_atom(expr.args[1])):
             return expr         # a number, a symbol, or minus a symbol: no temporary
         s = se.Symbol(f"_{self.prefix}_{len(self.temps)}")
         self.temps.append((s, expr))
@@ -153,13 +229,7 @@ def _finish(name, temps, outputs, sizes, symbols, *, cse):
         raise ValueError(f"{name}: expressions use symbols that are not inputs: "
                          f"{', '.join(sorted(map(str, stray)))}")
     # 1. dead code: keep what the outputs need
-    needed, stack = set(), [s for e in outputs for s in e.free_symbols if s in defined]
-    while stack:
-        s = stack.pop()
-        if s in needed:
-            continue
-        needed.add(s)
-        stack.extend(x for x in defined[s].free_symbols if x in defined and x not in needed)
+    needed = needed_steps(defined, outputs)
     temps = [(s, e) for s, e in temps if s in needed]
     # 2. common subexpressions across all steps
     if cse:
@@ -222,13 +292,13 @@ def _atomize_powers(nodes, outputs):
     out_nodes = []
 
     def visit(e, pending):
-        if _is_atom(e):
+        if is_atom(e):
             return e
         args = e.args
         if isinstance(e, se.Pow):
             base, ex = args
             base = visit(base, pending)
-            if ex.is_Number and float(ex) == int(float(ex)) and abs(float(ex)) >= 2 and not _is_atom(base):
+            if ex.is_Number and float(ex) == int(float(ex)) and abs(float(ex)) >= 2 and not is_atom(base):
                 s = se.Symbol(f"_b_{counter[0]}")
                 counter[0] += 1
                 pending.append((s, base))
@@ -241,9 +311,9 @@ def _atomize_powers(nodes, outputs):
         return type(e)(*[visit(a, pending) for a in args])
 
     def has_compound_power(e):
-        if _is_atom(e):
+        if is_atom(e):
             return False
-        if isinstance(e, se.Pow) and not _is_atom(e.args[0]) and e.args[1].is_Number:
+        if isinstance(e, se.Pow) and not is_atom(e.args[0]) and e.args[1].is_Number:
             return True
         return any(has_compound_power(a) for a in e.args)
 

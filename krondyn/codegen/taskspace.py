@@ -27,7 +27,10 @@ import symengine as se
 
 from ..robot import JointType, Robot
 from ..symbolic.transforms import matmul4
+from .algebra import add, compose, mat, mul_R, mul_Rv, rodrigues, scale
+from .derivatives import forward_derivatives
 from .program import Program, Tape, input_symbols
+from .spatial import joint_step, program_symbols
 
 __all__ = ["taskspace_programs", "FRAME_SIZE"]
 
@@ -49,12 +52,9 @@ def taskspace_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True)
     -------
     dict of str → Program
     """
-    from .derivatives import forward_derivatives
-    from .spatial import _add, _compose, _mat, _mul_R, _mul_Rv, _rodrigues, _scale, _symbols
-
     n, m = robot.n, len(free)
     syms = input_symbols(n, m)
-    q, qd, _, _, f = _symbols(robot, free)
+    q, qd, _, _, f = program_symbols(robot, free)
     tape = Tape("s")
     vec = tape.vec
     R_E = [[se.Integer(int(r == c)) for c in range(3)] for r in range(3)]
@@ -62,28 +62,16 @@ def taskspace_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True)
     frames, z, o = [], [], []
     K = robot.links[0].origin
     for i, link in enumerate(robot.links):
-        R_K, p_K = _mat(K, f)
-        R_W, p_W = _compose(R_E, p_E, R_K, p_K)
-        R_W = [vec(row) for row in R_W]
-        p_W = vec(p_W)
-        axis = [f(a) for a in link.axis]
-        zi = vec(_mul_Rv(R_W, axis))
-        if link.joint is JointType.REVOLUTE:
-            c, s = tape.let(se.cos(q[i])), tape.let(se.sin(q[i]))
-            R_E = [vec(row) for row in _mul_R(R_W, _rodrigues(axis, c, s))]
-            p_E = p_W
-        else:
-            R_E = R_W
-            p_E = vec(_add(p_W, _scale(zi, q[i])))
+        R_W, p_W, _, zi, R_E, p_E = joint_step(tape, f, K, link, q[i], R_E, p_E)
         z.append(zi)
         o.append(p_W)
-        R_t, p_t = _mat(link.tip, f)
-        R_i, p_i = _compose(R_E, p_E, R_t, p_t)
+        R_t, p_t = mat(link.tip, f)
+        R_i, p_i = compose(R_E, p_E, R_t, p_t)
         frames.append(([vec(row) for row in R_i], vec(p_i)))
         K = matmul4(link.tip, robot.links[i + 1].origin) if i + 1 < n else matmul4(link.tip, robot.tool)
     # the tool frame: E_n · (tip_n · tool)
-    R_K, p_K = _mat(K, f)
-    R_T, p_T = _compose(R_E, p_E, R_K, p_K)
+    R_K, p_K = mat(K, f)
+    R_T, p_T = compose(R_E, p_E, R_K, p_K)
     frames.append(([vec(row) for row in R_T], vec(p_T)))
     out_T = [e for R, p in frames for e in [x for row in R for x in row] + list(p)]
     out_z = [e for v in z for e in v]

@@ -33,7 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from ..io.files import write_atomic
-from ..errors import KrondynError
+from ..errors import KrondynError, OptionError
+from ..version import __version__
+from ..viz.draw import agg_figure
 
 __all__ = ["run", "PaperRun", "numeric_model", "save_figure", "TARGET", "PAPER_BOUND",
            "DURATION", "RTOL", "ATOL", "RK4_TIMESTEP"]
@@ -68,7 +70,9 @@ def save_figure(fig, path) -> None:
 
 
 def pyplot():
-    """matplotlib's pyplot with the Agg backend (imported on first use)."""
+    """matplotlib's pyplot with the Agg backend, for command-line programs and scripts only:
+    it switches matplotlib's backend for the whole process. Library functions draw on
+    :func:`krondyn.viz.agg_figure` instead (no global state)."""
     try:
         import matplotlib
     except ImportError:
@@ -76,6 +80,11 @@ def pyplot():
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
     return plt
+
+
+def _figure(figsize):
+    """A Figure on an Agg canvas, outside pyplot (the caller's matplotlib backend is left alone)."""
+    return agg_figure(figsize, install="matplotlib is needed for the figures; install with pip install 'krondyn[plot]'")
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,7 +170,7 @@ def experiment(*, model=None, duration: float = DURATION, rtol: float = RTOL, at
                                                            if key == "mujoco_rk4" else
                                                            "torque set once per step and held (1st order in the step)"))
         else:
-            raise KrondynError(f"plants: unknown run {key!r}")
+            raise OptionError(f"plants: unknown run {key!r}")
         if not res.success:
             raise KrondynError(f"the {key} run failed: {res.message}")
         results[key] = res
@@ -236,7 +245,6 @@ def _fmt(x: float) -> str:
 
 
 def report_markdown(run: PaperRun, forms: dict, errata: str) -> str:
-    from .. import __version__
     lines = ["# The paper's experiment: feedforward (72) along (73) on independent plants", "",
              "Le, Nguyen & Nguyen (2020), Section 5: the three-link arm of eq. (71) "
              "(`krondyn/robots/paper-3link.yaml`), driven open loop by the feedforward torques (72) "
@@ -308,9 +316,9 @@ def run_label(key: str) -> str:
 
 def figure_torques(run: PaperRun, path) -> None:
     """Figure 5: the feedforward torques (72) along (73)."""
-    plt = pyplot()
     res = run.results.get("pinocchio") or next(iter(run.results.values()))
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = _figure((7, 4))
+    ax = fig.subplots()
     for j in range(res.n):
         ax.plot(res.t, res.tau[:, j], label=f"τ{j + 1}")
     ax.set_xlabel("t (s)")
@@ -320,13 +328,12 @@ def figure_torques(run: PaperRun, path) -> None:
     ax.legend()
     fig.tight_layout()
     save_figure(fig, path)
-    plt.close(fig)
 
 
 def figure_tracking(run: PaperRun, path) -> None:
     """Figure 6: (a) references and responses, (b) tracking errors per plant."""
-    plt = pyplot()
-    fig, (ax_a, ax_b) = plt.subplots(2, 1, figsize=(7, 7.5))
+    fig = _figure((7, 7.5))
+    ax_a, ax_b = fig.subplots(2, 1)
     first = run.results.get("pinocchio") or next(iter(run.results.values()))
     q_r = run.reference.sample(first.t)[0]
     colors = ["C0", "C1", "C2", "C3", "C4", "C5"]
@@ -360,7 +367,6 @@ def figure_tracking(run: PaperRun, path) -> None:
     ax_b.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, path)
-    plt.close(fig)
 
 
 def results_json(run: PaperRun) -> dict:

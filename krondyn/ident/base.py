@@ -13,14 +13,12 @@ Y_dep = Y_indep β, so that τ = Y_b θ_b at every state (see ``docs/identificat
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
-
 import numpy as np
 
-from ..errors import KrondynError
+from ..errors import KrondynError, OptionError
 
-if TYPE_CHECKING:
-    from .regressor import Regressor
+# ``Regressor`` in the annotations is krondyn.ident.regressor.Regressor, which imports this
+# module (Regressor.base_parameters); this one reads only its attributes.
 
 __all__ = ["BaseParameters", "base_parameters", "random_state_batch", "preference_order"]
 
@@ -91,9 +89,9 @@ def base_parameters(reg: Regressor, *, samples: int = 300, seed: int = 0, rtol: 
     from scipy.linalg import qr
 
     if samples < 1:
-        raise KrondynError(f"samples: expected a positive number, got {samples}")
+        raise OptionError(f"samples: expected a positive number, got {samples}")
     if not 0 < rtol < 1:
-        raise KrondynError(f"rtol: expected a number in (0, 1), got {rtol}")
+        raise OptionError(f"rtol: expected a number in (0, 1), got {rtol}")
     W = reg.Y(*random_state_batch(reg.n, samples, seed)).reshape(-1, reg.p)
     norms = np.linalg.norm(W, axis=0)
     zero = norms <= 1e-10 * norms.max(initial=0.0)

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import KrondynError
+from ..errors import KrondynError, OptionError
 
 __all__ = ["FourierTrajectory", "Excitation", "JointLimits", "joint_limits", "excite", "fourier_trajectory",
            "condition_number", "DEFAULT_LIMITS", "BOUNDARIES"]
@@ -246,22 +246,22 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
     from .regressor import regressor
 
     if not (math.isfinite(duration) and duration > 0):
-        raise KrondynError(f"duration: must be positive, got {duration!r}")
+        raise OptionError(f"duration: must be positive, got {duration!r}")
     if int(harmonics) != harmonics or harmonics < 1:
-        raise KrondynError(f"harmonics: expected a positive whole number, got {harmonics!r}")
+        raise OptionError(f"harmonics: expected a positive whole number, got {harmonics!r}")
     if boundary not in BOUNDARIES:
-        raise KrondynError(f"boundary: expected one of {', '.join(BOUNDARIES)}, got {boundary!r}")
+        raise OptionError(f"boundary: expected one of {', '.join(BOUNDARIES)}, got {boundary!r}")
     if int(random) != random or random < 1:
-        raise KrondynError(f"random: expected a positive whole number, got {random!r}")
+        raise OptionError(f"random: expected a positive whole number, got {random!r}")
     f = 1.0 / duration if base_frequency is None else float(base_frequency)
     if not (math.isfinite(f) and f > 0):
-        raise KrondynError(f"base_frequency: must be positive, got {base_frequency!r}")
+        raise OptionError(f"base_frequency: must be positive, got {base_frequency!r}")
     periods = duration * f
     if boundary == "periodic" and abs(periods - round(periods)) > 1e-9 * max(1.0, periods):
         raise KrondynError(f"base_frequency: a periodic trajectory needs a whole number of periods in the duration "
                            f"({duration:g} s × {f:g} Hz = {periods:g}); or use boundary 'rest'")
     if not (math.isfinite(time_limit) and time_limit > 0):
-        raise KrondynError(f"time_limit: must be positive, got {time_limit!r}")
+        raise OptionError(f"time_limit: must be positive, got {time_limit!r}")
     start = time.monotonic()
     K, n = int(harmonics), robot.n
     base = regressor(robot).base_parameters() if base is None else base

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import KrondynError
+from ..errors import KrondynError, OptionError
 from ..io.runs import Run, RunFileError, check_run, read_run, write_run
 from .base import BaseParameters
 from .filtering import Filtering, prepare_run
@@ -126,7 +126,7 @@ class Identification:
             if self.consistent is None:
                 raise KrondynError("estimate: no consistent estimate was computed")
             return self.consistent
-        raise KrondynError(f"estimate: expected 'ls' or 'consistent', got {estimate!r}")
+        raise OptionError(f"estimate: expected 'ls' or 'consistent', got {estimate!r}")
 
     def errors(self, estimate: str = "ls") -> dict:
         """Parameter errors against the truth (where known).
@@ -263,9 +263,9 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     """
     reg = model if isinstance(model, Regressor) else regressor(model)
     if prior not in ("generic", "robot"):
-        raise KrondynError(f"prior: expected 'generic' or 'robot', got {prior!r}")
+        raise OptionError(f"prior: expected 'generic' or 'robot', got {prior!r}")
     if constraint not in ("pd", "density"):
-        raise KrondynError(f"constraint: expected 'pd' or 'density', got {constraint!r}")
+        raise OptionError(f"constraint: expected 'pd' or 'density', got {constraint!r}")
     raw = _load(reg, data, columns)
     run, filtering = prepare_run(raw, cutoff=cutoff, decimate=decimate)
     base = reg.base_parameters() if base is None else base
@@ -377,7 +377,7 @@ def _load(reg: Regressor, data, columns) -> Run:
         return data
     if isinstance(data, (str, os.PathLike)):
         return read_run(data, reg.robot, require=("tau",), columns=columns)
-    raise KrondynError(f"data: expected a Run or the path of a run file, got {type(data).__name__}")
+    raise OptionError(f"data: expected a Run or the path of a run file, got {type(data).__name__}")
 
 
 def _validation(ident: "Identification", run: Run) -> "Validation":

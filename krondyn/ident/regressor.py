@@ -66,6 +66,7 @@ from ..errors import KrondynError, StateError
 from ..symbolic.kinematics import kinematics, skew
 from ..symbolic.matcalc import column, matrix_derivative
 from ..robot import ACTUATOR_FIELDS, STANDARD_FIELDS, Robot, parameter_name, substitute
+from .base import base_parameters
 
 __all__ = ["Regressor", "regressor", "linear_dynamics", "parameter_names",
            "standard_parameters", "standard_from_inertial", "inertial_from_standard"]
@@ -325,7 +326,6 @@ class Regressor:
             independent when its distance from the span of the others kept is above *rtol*
             (and the rank is the number of |R_ii| > rtol |R_00| of the pivoted QR).
         """
-        from .base import base_parameters
         return base_parameters(self, samples=samples, seed=seed, rtol=rtol)
 
     # -- assembly ----------------------------------------------------------------------------

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.files import write_atomic
+from ..viz.draw import agg_figure
 
 __all__ = ["write_report", "report_markdown"]
 
@@ -98,22 +99,12 @@ def report_markdown(ident, *, robot=None, figures=("torque_fit.png", "torque_val
     return "\n".join(lines) + "\n"
 
 
-def _pyplot():
-    from ..errors import KrondynError
-    try:
-        import matplotlib
-    except ImportError:
-        raise KrondynError("matplotlib is needed for the report's plots; install with pip install 'krondyn[plot]'") from None
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def _torque_plot(path, t, measured, predicted: dict, title: str) -> None:
     import io
-    plt = _pyplot()
     n = measured.shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(7.5, 1.5 * n + 1), sharex=True, squeeze=False)
+    fig = agg_figure((7.5, 1.5 * n + 1),
+                     install="matplotlib is needed for the report's plots; install with pip install 'krondyn[plot]'")
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)
     for j in range(n):
         ax = axes[j, 0]
         ax.plot(t, measured[:, j], color="k", lw=2.0, alpha=0.35, label="measured")
@@ -127,7 +118,6 @@ def _torque_plot(path, t, measured, predicted: dict, title: str) -> None:
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
     write_atomic(path, buf.getvalue())
 
 

@@ -48,6 +48,7 @@ import symengine as se
 from ..errors import RobotFileError
 from ..robot import IDENTITY, JointType, Robot, substitute
 from .expr import ExpressionError, parse_expression
+from ..version import __version__
 
 __all__ = ["robot_to_urdf", "robot_to_mapping", "robot_to_yaml", "rpy_from_rotation", "xyz_rpy"]
 
@@ -122,7 +123,6 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
     RobotFileError
         A parameter without a value, or actuator data without *drop_actuators*.
     """
-    from .. import __version__
 
     source = robot.source
     _check_xml_names(robot)
@@ -436,7 +436,6 @@ def robot_to_yaml(robot: Robot) -> str:
     >>> robot_from_mapping(yaml.safe_load(text)).canonical() == krondyn.load("paper-3link").canonical()
     True
     """
-    from .. import __version__
 
     data = robot_to_mapping(robot)
     from ..errors import printable

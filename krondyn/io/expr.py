@@ -23,7 +23,7 @@ import re
 
 import symengine as se
 
-from ..errors import KrondynError
+from ..errors import ExpressionError, KrondynError
 
 __all__ = ["ExpressionError", "parse_expression", "to_expression", "NAME_RE", "RESERVED",
            "MAX_NODES", "MAX_DEGREE"]
@@ -45,10 +45,6 @@ MAX_NODES = 400
 #: highest polynomial degree of one field's expression, counting powers of
 #: symbolic bases: ``((a+b)**64)**64`` has degree 4096 and is refused; ``m*l**2/12`` has 3
 MAX_DEGREE = 64
-
-
-class ExpressionError(KrondynError, ValueError):
-    """The text is not an expression of the whitelisted form, or is too big (see ``docs/security.md``)."""
 
 
 def valid_name(name: str) -> bool:

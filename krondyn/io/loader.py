@@ -9,29 +9,13 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..errors import KrondynError, RobotFileError
+from ..errors import KrondynError, OverrideError, RobotFileError
 from ..robot import Robot
 from ..robots import builtin_names, builtin_path
 from .expr import ExpressionError, to_expression
 from .robotfile import check_physical, load_robot_file
 
 __all__ = ["load", "with_overrides", "OverrideError"]
-
-
-class OverrideError(KrondynError, ValueError):
-    """A parameter or gravity override names no parameter of the robot or is not a number.
-
-    Attributes
-    ----------
-    option : str
-        The argument it comes from (``"parameters"`` or ``"gravity"``, or as the caller named it).
-    detail : str
-        The message without the argument's name.
-    """
-
-    def __init__(self, option: str, detail: str):
-        self.option, self.detail = option, detail
-        super().__init__(f"{option}: {detail}")
 
 
 def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | None = None,

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import KrondynError
+from ..errors import KrondynError, RunFileError
 from .files import write_atomic
 
 __all__ = ["Run", "RunFileError", "read_run", "write_run", "parse_column_map", "MAX_ROWS", "MAX_COLUMNS",
@@ -61,10 +61,6 @@ _INFO = re.compile(r"^(q_r[1-9]\d*|e[1-9]\d*|energy)$")
 _COLUMN = re.compile(r"^(t|(q|qd|qdd|tau)([1-9]\d*))$")
 _NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
 _META = re.compile(r"^#\s*([A-Za-z_]+)\s*:\s*(.*)$")
-
-
-class RunFileError(KrondynError, ValueError):
-    """A run file is malformed or does not fit the robot (the message names file, line and column)."""
 
 
 @dataclass(frozen=True)

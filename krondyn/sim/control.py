@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import KrondynError
+from ..errors import KrondynError, OptionError
 from ..io.runs import RunFileError as ReferenceFileError  # one error class for every run file
 from .plant import DynamicsModel
 
@@ -90,9 +90,9 @@ class SineReference(Reference):
     def __post_init__(self):
         amp = tuple(float(a) for a in np.atleast_1d(np.asarray(self.amplitude, dtype=float)))
         if not amp or not all(math.isfinite(a) for a in amp):
-            raise KrondynError("amplitude: expected finite numbers, one per joint")
+            raise OptionError("amplitude: expected finite numbers, one per joint")
         if not (math.isfinite(self.frequency) and self.frequency > 0):
-            raise KrondynError(f"frequency: must be positive, got {self.frequency!r}")
+            raise OptionError(f"frequency: must be positive, got {self.frequency!r}")
         object.__setattr__(self, "amplitude", amp)
         object.__setattr__(self, "frequency", float(self.frequency))
 

@@ -39,17 +39,13 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import KrondynError, StateError
+from ..errors import KrondynError, SimulationError, StateError
 from .plant import Plant
 
 __all__ = ["simulate", "SimulationResult", "METHODS", "energies", "SimulationError"]
 
 #: integrators accepted by ``method`` (those of ``scipy.integrate.solve_ivp``)
 METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
-
-
-class SimulationError(KrondynError, ValueError):
-    """A bad argument to :func:`simulate` (the message names it)."""
 
 
 @dataclass(frozen=True, eq=False)

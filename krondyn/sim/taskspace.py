@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import KrondynError
+from ..errors import KrondynError, OptionError
 from .control import Controller, _gain, _mv
 from .plant import DynamicsModel
 
@@ -88,7 +88,7 @@ def _plane(normal) -> tuple[np.ndarray, np.ndarray]:
     nrm = _vector3(normal, "normal")
     size = float(np.linalg.norm(nrm))
     if size == 0:
-        raise KrondynError("normal: must not be zero")
+        raise OptionError("normal: must not be zero")
     nrm = nrm / size
     seed = np.array([1.0, 0.0, 0.0]) if abs(nrm[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = seed - nrm * float(seed @ nrm)
@@ -123,7 +123,7 @@ class CartesianCircle(CartesianReference):
             if not (math.isfinite(value) and value > low):
                 raise KrondynError(f"{name}: must be positive, got {value!r}")
         if not (math.isfinite(self.ramp) and self.ramp >= 0):
-            raise KrondynError(f"ramp: must be ≥ 0, got {self.ramp!r}")
+            raise OptionError(f"ramp: must be ≥ 0, got {self.ramp!r}")
         for name, x in (("centre", c), ("u", u), ("v", v)):
             object.__setattr__(self, name, tuple(float(a) for a in x))
         for name in ("radius", "period", "ramp"):
@@ -219,10 +219,10 @@ class TaskSpaceInverseDynamics(Controller):
         object.__setattr__(self, "null_kp", _gain(self.null_kp, n, "null_kp"))
         posture = np.zeros(n) if self.posture is None else np.asarray(self.posture, dtype=float)
         if posture.shape != (n,) or not np.all(np.isfinite(posture)):
-            raise KrondynError(f"posture: expected {n} finite numbers, got shape {posture.shape}")
+            raise OptionError(f"posture: expected {n} finite numbers, got shape {posture.shape}")
         object.__setattr__(self, "posture", tuple(float(x) for x in posture))
         if not (math.isfinite(self.damping) and self.damping >= 0):
-            raise KrondynError(f"damping: must be ≥ 0, got {self.damping!r}")
+            raise OptionError(f"damping: must be ≥ 0, got {self.damping!r}")
 
     def task(self, t, q, qd):
         """(x, ẋ, e, ė) at one state: tool position and velocity, errors to the reference."""

@@ -305,14 +305,14 @@ class Model:
         >>> J.shape, sp.simplify(J[5, 0]), sp.simplify(J[5, 1])
         ((6, 2), 1, 1)
         """
-        from ..errors import KrondynError
+        from ..errors import OptionError
         n = self.n
         if link == "tool":
             index, T = n, _tool_frame(self.kinematics, self.work_robot)
         elif isinstance(link, int) and not isinstance(link, bool) and 1 <= link <= n:
             index, T = link, self.kinematics.T_0_i[link - 1]
         else:
-            raise KrondynError(f"link: expected an integer 1..{n} or 'tool', got {link!r}")
+            raise OptionError(f"link: expected an integer 1..{n} or 'tool', got {link!r}")
         return SymbolicMatrix(_frame_jacobian(self.kinematics, self.work_robot, T, index))
 
     def _repr_latex_(self) -> str:

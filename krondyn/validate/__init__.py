@@ -28,16 +28,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..chain import ChainNumbers, LinkNumbers, chain_numbers, link_transforms, potential_energy
-from ..errors import KrondynError
+from ..errors import KrondynError, PlantError
 
 __all__ = ["PlantError", "LinkNumbers", "ChainNumbers", "chain_numbers", "potential_energy",
            "link_transforms", "pinocchio_plant", "mujoco_plant", "require"]
 
 INSTALL_HINT = "install with pip install 'krondyn[validate]'"
-
-
-class PlantError(KrondynError, ValueError):
-    """An engine cannot take the robot as it is (the message says which link and why)."""
 
 
 def require(module: str, package: str):

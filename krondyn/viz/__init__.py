@@ -17,7 +17,13 @@ own backend is left alone.
 """
 from __future__ import annotations
 
+from ..robot import Robot
 from .animate import animate_result
-from .draw import Pose, draw_pose, draw_robot, figure_bytes, robot_pose, save_figure_file
+from .draw import Pose, agg_figure, draw_pose, draw_robot, figure_bytes, robot_pose, robot_png, save_figure_file
 
-__all__ = ["Pose", "robot_pose", "draw_pose", "draw_robot", "figure_bytes", "save_figure_file", "animate_result"]
+__all__ = ["Pose", "robot_pose", "draw_pose", "draw_robot", "figure_bytes", "save_figure_file", "animate_result",
+           "agg_figure", "robot_png"]
+
+# Jupyter shows a Robot as its picture at q = 0. The hook is set here, on krondyn's own class,
+# so that the description (robot.py) never imports the drawing code.
+Robot._repr_png_ = robot_png

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..chain import chain_numbers
-from ..errors import KrondynError
+from ..errors import KrondynError, OptionError
 
 __all__ = ["animate_result", "ANIMATION_FORMATS", "frame_indices"]
 
@@ -81,7 +81,7 @@ def animate_result(robot, result, path, *, model=None, max_frames: int = 120, fp
     KrondynError
         If the suffix is neither .gif nor .html, or the result has no samples.
     """
-    from .draw import _extent_points, _figure, _scale, draw_pose, robot_pose, tool_transform
+    from .draw import _extent_points, agg_figure, _scale, draw_pose, robot_pose, tool_transform
 
     path = Path(path)
     kind = ANIMATION_FORMATS.get(path.suffix.lower())
@@ -89,9 +89,9 @@ def animate_result(robot, result, path, *, model=None, max_frames: int = 120, fp
         raise KrondynError(f"{option}: {path.name}: unknown animation format {path.suffix or '(none)'!r} "
                            f"(expected {', '.join(ANIMATION_FORMATS)})")
     if not (isinstance(max_frames, int) and max_frames >= 2):
-        raise KrondynError(f"max_frames: must be an integer ≥ 2, got {max_frames!r}")
+        raise OptionError(f"max_frames: must be an integer ≥ 2, got {max_frames!r}")
     if not (np.isfinite(fps) and fps > 0):
-        raise KrondynError(f"fps: must be positive, got {fps!r}")
+        raise OptionError(f"fps: must be positive, got {fps!r}")
     t, q = np.asarray(result.t, dtype=float), np.asarray(result.q, dtype=float)
     if len(t) == 0:
         raise KrondynError(f"{option}: the run has no samples to animate")
@@ -106,7 +106,7 @@ def animate_result(robot, result, path, *, model=None, max_frames: int = 120, fp
 
     from matplotlib import animation
 
-    fig = _figure((5.0, 5.0))
+    fig = agg_figure((5.0, 5.0))
     ax = fig.add_subplot(projection="3d")
     name = title or chain.name
     _, artists = draw_pose(poses[0], ax=ax, length=length, limits=everything, title=f"{name}: t = {t[idx[0]]:.3f} s")

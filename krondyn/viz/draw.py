@@ -190,17 +190,41 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None, tool=
                 masses=_frozen([link.mass for link in chain.links]), source=source)
 
 
-def _figure(figsize):
-    """A matplotlib Figure on an Agg canvas, outside pyplot (no global state)."""
+def agg_figure(figsize, *, install: str = _INSTALL):
+    """A matplotlib Figure on an Agg canvas, outside pyplot (no global state: a Jupyter
+    session's backend is left alone; ``fig.subplots`` makes the axes).
+
+    Parameters
+    ----------
+    figsize : (float, float)
+        Width and height in inches.
+    install : str, optional
+        The one-line message of the :class:`KrondynError` raised without matplotlib.
+    """
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
         import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
     except ImportError:
-        raise KrondynError(_INSTALL) from None
+        raise KrondynError(install) from None
     fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
     return fig
+
+
+def robot_png(robot) -> bytes | None:
+    """The chain drawn at q = 0, as PNG, for Jupyter (``Robot._repr_png_``, set by
+    :mod:`krondyn.viz` on import, which ``import krondyn`` does).
+
+    None (Jupyter then shows the text repr) when a parameter has no value
+    or matplotlib is not installed.
+    """
+    if robot.free_symbols:
+        return None
+    try:
+        return figure_bytes(draw_robot(robot), "png", dpi=80)
+    except KrondynError:
+        return None
 
 
 def _scale(chain: ChainNumbers) -> float:
@@ -316,7 +340,7 @@ def draw_pose(pose: Pose, *, ax=None, length: float = 0.1, title: str | None = N
         The figure and the drawn artists (``.update(pose)`` redraws in place).
     """
     if ax is None:
-        fig = _figure((5.5, 5.5))
+        fig = agg_figure((5.5, 5.5))
         ax = fig.add_subplot(projection="3d")
     else:
         fig = ax.figure

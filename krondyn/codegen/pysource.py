@@ -1,0 +1,171 @@
+"""Kernels as Python functions of arrays, for the modules that run them as Python: the JAX
+and CasADi backends and their standalone exports (one emitter for both; the spelling of
+functions — ``_jnp.sin`` or ``_ca.sin`` — comes with the :class:`~krondyn.codegen.printers.Language`)."""
+from __future__ import annotations
+
+import math
+
+import symengine as se
+
+from ..errors import KrondynError
+from ..robot import JointType
+from .escape import python_text
+from .printers import Language, to_source
+from .program import Program, kernel_args, used_symbols
+
+__all__ = ["require", "kernel_source", "hoisted_functions", "names_literal", "floats_literal", "kernel_table",
+           "revolute_flags", "doc_programs"]
+
+
+def require(module: str, extra: str):
+    """Import *module* or raise a one-line KrondynError naming the extra to install."""
+    import importlib
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise KrondynError(f"backend={extra!r} needs the {module} package: pip install 'krondyn[{extra}]'") from None
+
+
+def kernel_source(prog: Program, lang: Language, fname: str, stack: str, *, zero_out: str | None = None,
+                  fence: str | None = None) -> str:
+    """One kernel as a Python function of arrays indexed per entry.
+
+    Parameters
+    ----------
+    prog : Program
+    lang : Language
+        How functions are spelled (``_jnp.sin``, ``_ca.sin``).
+    fname : str
+        The function's name.
+    stack : str
+        The function that turns the list of outputs into one vector.
+    zero_out : str, optional
+        What to return for a program without outputs.
+    fence : str, optional
+        The name of a function ``x -> x`` that XLA cannot fuse into its
+        consumers (JAX: ``_fence``). With it, the sines and cosines of the
+        inputs are evaluated first as two vector operations whose result
+        goes through *fence*, so that each is computed once (see
+        :func:`hoisted_functions`).
+    """
+    syms = dict(prog.symbols)
+    temps, outputs = list(prog.temps), list(prog.outputs)
+    hoisted = hoisted_functions(prog) if fence else {}
+    if hoisted:
+        table = {}
+        for j, call in enumerate(c for calls in hoisted.values() for c in calls):
+            marker = se.Symbol(f"_hoisted_{j}")
+            table[call] = marker
+            syms[marker] = ("_f", j)
+        temps = [(s, e.xreplace(table)) for s, e in temps]
+        outputs = [e.xreplace(table) for e in outputs]
+
+    def sym(s):
+        arr, i = syms[s]
+        return f"t{i}" if arr == "t" else f"_f[{i}]" if arr == "_f" else f"{arr}{i}"
+    args = kernel_args(prog)
+    used = used_symbols(prog)
+    lines = [f"def {fname}({', '.join(args)}):"]
+    for a in args:
+        for i in sorted({i for s, (arr, i) in syms.items() if arr == a and s in used}):
+            lines.append(f"    {a}{i} = {a}[{i}]")
+    if hoisted:
+        parts = [f"{lang.functions[name]}({stack}([{', '.join(to_source(c.args[0], lang, sym) for c in calls)}]))"
+                 for name, calls in hoisted.items()]
+        lines.append(f"    _f = {fence}(_jnp.concatenate([{', '.join(parts)}]))")
+    for s, e in temps:
+        lines.append(f"    {sym(s)} = {to_source(e, lang, sym)}")
+    if outputs:
+        outs = ", ".join(to_source(e, lang, sym) for e in outputs)
+        lines.append(f"    return {stack}([{outs}])")
+    else:
+        lines.append(f"    return {zero_out}")
+    return "\n".join(lines)
+
+
+def hoisted_functions(prog: Program) -> dict:
+    """The sines and cosines of *prog* whose arguments read only its inputs
+    (``sin(q1)``, ``cos(q2 + 0.5)``), per function name, in order of first use.
+
+    XLA's CPU compiler fuses a scalar program into one loop per output and
+    copies every cheap shared producer into each (the Panda's jitted M + bias
+    evaluated each of its six sines and cosines 29 times): evaluated up front
+    as vectors behind a fence, they are computed once, which matters most in
+    batches (``vmap``: 2.3x the states per second).
+
+    >>> [str(c) for c in hoisted_functions(doc_programs()["kin"])["cos"]]
+    ['cos(_q_0)', 'cos(_q_1)']
+    """
+    temps = {s for s, _ in prog.temps}
+    found = {"sin": {}, "cos": {}}
+    seen = set()
+    for e in [e for _, e in prog.temps] + list(prog.outputs):
+        stack = [e]
+        while stack:
+            x = stack.pop()
+            if x in seen or not x.free_symbols or isinstance(x, se.Symbol):
+                continue
+            seen.add(x)
+            name = type(x).__name__
+            if name in found and len(x.args) == 1 and not (x.free_symbols & temps):
+                found[name][x] = None
+                continue
+            stack.extend(reversed(x.args))
+    return {name: list(calls) for name, calls in found.items() if calls}
+
+
+def names_literal(names) -> str:
+    """A tuple literal of parameter names (identifiers only, checked)."""
+    for name in names:
+        if not str(name).isidentifier():
+            raise KrondynError(f"free: \"{python_text(name)}\" is not an identifier")
+    return "(" + "".join(f"'{name}', " for name in names) + ")"
+
+
+def floats_literal(values) -> str:
+    out = []
+    for v in values:
+        v = float(v)
+        out.append("float('nan')" if math.isnan(v) else repr(v))
+    return "(" + "".join(f"{v}, " for v in out) + ")"
+
+
+def kernel_table(lines: list, programs: dict, extra: dict | None, revolute, lang: Language, *,
+                 zero_out: str, fence: str | None = None) -> list[str]:
+    """Append to *lines* every kernel of *programs* (``_name``) and of the task-space and
+    derivative programs *extra* (``_x_name``), the tables ``KERNELS`` and ``KERNEL_ARGS``
+    and ``REVOLUTE``, for the JAX and CasADi modules alike; return the names of *extra*."""
+    names = _programs_used(programs)
+    for name in names:
+        lines.append(kernel_source(programs[name], lang, f"_{name}", "_stack", zero_out=zero_out, fence=fence))
+        lines += ["", ""]
+    extra = extra or {}
+    xnames = _programs_used(extra)
+    for name in xnames:
+        lines.append(kernel_source(extra[name], lang, f"_x_{name}", "_stack", zero_out=zero_out, fence=fence))
+        lines += ["", ""]
+    lines.append("KERNELS = {" + ", ".join([f"'{k}': _{k}" for k in names] + [f"'x_{k}': _x_{k}" for k in xnames]) + "}")
+    lines.append("KERNEL_ARGS = {" + ", ".join([f"'{k}': {kernel_args(programs[k])!r}" for k in names]
+                                               + [f"'x_{k}': {kernel_args(extra[k])!r}" for k in xnames]) + "}")
+    lines.append(f"REVOLUTE = ({''.join(('True' if r else 'False') + ', ' for r in revolute)})")
+    return xnames
+
+
+def _programs_used(programs: dict) -> list[str]:
+    """Kernel names in a stable order: the known ones first."""
+    known = [k for k in ("kin", "g", "M", "gk", "C", "tau", "friction") if k in programs]
+    return known + sorted(k for k in programs if k not in known)
+
+
+def revolute_flags(robot) -> tuple[bool, ...]:
+    """Per joint, whether it is revolute."""
+    return tuple(link.joint is JointType.REVOLUTE for link in robot.links)
+
+
+def doc_programs():
+    """Programs of the planar 2R arm (for the doctests)."""
+    import krondyn
+    from .prepare import prepare
+    from .spatial import spatial_programs
+    prepared = prepare(krondyn.load("planar2r"), None, options="doc")
+    return spatial_programs(prepared.robot, prepared.free)
