@@ -31,11 +31,7 @@ from typing import Callable, Protocol
 
 from ..errors import KrondynError
 
-__all__ = ["Backend", "Part", "PartRequest", "build_part", "load_module", "load_source", "part_key", "PART_PREFIX"]
-
-#: module-name prefix of each part (``_kd_<key[:20]>``, ``_kdx_<key[:20]>``)
-PART_PREFIX = {"main": "_kd_", "extra": "_kdx_"}
-
+__all__ = ["Backend", "Part", "PartRequest", "build_part", "load_module", "load_source", "part_key"]
 
 class Backend(Protocol):
     """What a backend is (each backend module's adapter in :data:`krondyn.codegen.BACKENDS`).
@@ -105,7 +101,7 @@ class PartRequest:
     programs: Callable
     prepared: object
     toolchain: object
-    key: str
+    key: str                  # its module is named by krondyn.codegen.cache.module_name(key, part)
     cache: bool
     cache_dir: object
     version: str
@@ -148,8 +144,8 @@ def build_part(req: PartRequest, progress=None) -> tuple[object, dict, Path, str
         stage("generating code")
         t_gen = time.perf_counter()
         programs = req.programs()
-        module = f"{PART_PREFIX[req.part]}{req.key[:20]}"
-        manifest = dict(req.manifest, module=module, ops={name: p.ops()["total"] for name, p in programs.items()},
+        module = cache_mod.module_name(req.key, req.part)
+        manifest = dict(req.manifest, module=module, part=req.part, ops={name: p.ops()["total"] for name, p in programs.items()},
                         generate_seconds=round(time.perf_counter() - t_gen, 3))
         toolchain = req.toolchain
         stage(f"compiling ({Path(toolchain.path).name})" if toolchain is not None else "writing")
