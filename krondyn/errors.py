@@ -20,19 +20,23 @@ flag) is an :class:`OptionError` wherever it is checked.
 ``PlantError``          an engine (Pinocchio, MuJoCo) cannot take the robot
 ``CompileError``        the C compiler failed
 ``CacheError``          the cache directory cannot be used
+``OutputPathError``     an output path that is not a regular file (also an ``OSError``)
 ``KrondynWarning``      the root of the warnings
 ``PhysicalWarning``     questionable inertial data that loads
 ``ParameterWarning``    a parameter no field uses
+``BuiltinNameWarning``  a file here has a built-in robot's name; the built-in was loaded
 ``CompilerWarning``     no usable C compiler: NumPy is used
 ``CacheWarning``        the cache cannot be written: built in a temporary directory
 ======================  ==============================================================
 """
 from __future__ import annotations
 
+import errno
+
 __all__ = ["KrondynError", "RobotFileError", "StateError", "OptionError", "LimitError", "NonFiniteError",
            "ExpressionError", "OverrideError", "RunFileError", "SimulationError", "PlantError", "CompileError",
-           "CacheError",
-           "KrondynWarning", "PhysicalWarning", "ParameterWarning", "CompilerWarning", "CacheWarning",
+           "CacheError", "OutputPathError",
+           "KrondynWarning", "BuiltinNameWarning", "PhysicalWarning", "ParameterWarning", "CompilerWarning", "CacheWarning",
            "warn_user", "printable"]
 
 
@@ -100,6 +104,25 @@ class PlantError(KrondynError, ValueError):
     """An engine cannot take the robot as it is (the message says which link and why)."""
 
 
+class OutputPathError(KrondynError, OSError):
+    """An output path names something that is not a regular file (a FIFO, a device, a
+    directory, a symbolic link to one of those): krondyn writes only regular files.
+
+    Also an :class:`OSError` (``errno.EINVAL``, ``filename`` the path), so that code that
+    reports a failed write by its ``strerror`` reports this too."""
+
+    def __init__(self, path, what: str, option: str | None = None):
+        super().__init__(errno.EINVAL, f"{what}, not a regular file; krondyn writes only regular files",
+                         str(path))
+        self.option = option
+
+    def __str__(self) -> str:
+        where = f"{self.option}: " if self.option else ""
+        return f"{where}{printable(self.filename)}: {self.strerror}"
+
+
+
+
 class CompileError(KrondynError):
     """The C compiler failed (the message ends with its last lines of output)."""
 
@@ -135,6 +158,13 @@ class ParameterWarning(KrondynWarning):
 
     Filter it like any warning: ``warnings.simplefilter("ignore", krondyn.ParameterWarning)``.
     """
+
+
+class BuiltinNameWarning(KrondynWarning):
+    """A file in the working directory has a built-in robot's name; the built-in was
+    loaded (a bare name always means the built-in: write ``./NAME`` for the file)."""
+
+
 
 
 class CompilerWarning(KrondynWarning):

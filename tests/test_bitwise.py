@@ -6,7 +6,8 @@ every backend (C, NumPy, JAX with float64, CasADi) — one state and a batch —
 built-in robots and on a seeded random chain with actuators, and compares with
 ``np.array_equal`` against ``tests/data/bitwise/values.npz`` (loaded with
 ``allow_pickle=False``). It also compares the text of the standalone exports (all six
-languages) and of the generated C and NumPy modules against ``tests/data/bitwise/src/``.
+languages) and of the generated C kernels and NumPy modules against ``tests/data/bitwise/src/``
+(the C module glue, ``kd_module.c``, is checked by its results only).
 
 The reference was written by the code this test guards, before a refactor::
 
@@ -179,6 +180,11 @@ def test_every_method_is_bit_identical(saved, name, backend):
             f"{prefix}{key}: not bit-identical (max |diff| {np.max(np.abs(have - want)):.3g})"
 
 
+#: generated text a restructuring may change (checked by the numbers above only): the C module
+#: glue (``templates/*.c`` in ``kd_module.c``; the kernels, ``kd.h`` and the exports stay)
+GLUE = ("c/kd_module.c",)
+
+
 @pytest.mark.parametrize("name", TEXT_ROBOTS)
 def test_generated_text_is_unchanged(tmp_path, name):
     texts = generated_texts(name, tmp_path)
@@ -186,7 +192,8 @@ def test_generated_text_is_unchanged(tmp_path, name):
              for p in (SOURCES / name).rglob("*") if p.is_file()}
     assert set(texts) == set(saved)
     for key, text in texts.items():
-        assert text == saved[key], f"{key}: generated text changed"
+        if not key.endswith(GLUE):
+            assert text == saved[key], f"{key}: generated text changed"
 
 
 def save():  # pragma: no cover - run by hand

@@ -78,8 +78,10 @@ def test_the_old_homes_still_export_the_classes():
     from krondyn.io.runs import RunFileError
     from krondyn.sim.integrate import SimulationError
     from krondyn.validate import PlantError
+    from krondyn.io.files import OutputPathError
+    from krondyn.io.loader import BuiltinNameWarning
     for cls in (CacheWarning, CompilerWarning, CompileError, CacheError, ExpressionError, OverrideError,
-                RunFileError, SimulationError, PlantError):
+                RunFileError, SimulationError, PlantError, OutputPathError, BuiltinNameWarning):
         assert getattr(errors, cls.__name__) is cls
 
 

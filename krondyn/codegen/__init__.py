@@ -26,11 +26,12 @@ from ..robot import Robot
 from .backend import PartRequest, part_key
 from .extras import extra_programs
 from .limits import check_joint_count
+from .front import CompiledModel
 from .numeric_model import NumericModel
 from .pysource import revolute_flags
 from ..version import __version__
 
-__all__ = ["compile", "CompileRequest", "NumericModel", "CompilerWarning", "CacheWarning", "BACKENDS", "METHODS"]
+__all__ = ["compile", "CompileRequest", "CompiledModel", "NumericModel", "CompilerWarning", "CacheWarning", "BACKENDS", "METHODS"]
 
 Backend = Literal["c", "numpy", "jax", "casadi"]
 Method = Literal["spatial", "closed-form"]
@@ -217,7 +218,7 @@ _FALLBACK = "numpy"   # where the C backend cannot be used
 
 def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: Method = "spatial",
             cse: bool = True, cache: bool = True, cache_dir: str | os.PathLike | None = None,
-            quiet: bool = False, threads: int | None = None) -> NumericModel:
+            quiet: bool = False, threads: int | None = None) -> CompiledModel:
     r"""A numeric model of *robot*: M, C, g, τ, q̈, Ṁ, ∂M/∂q for one state or a batch.
 
     The robot's parameter values are folded into the generated code (exact
@@ -265,7 +266,11 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
 
     Returns
     -------
-    NumericModel
+    CompiledModel
+        A :class:`~krondyn.codegen.numeric_model.NumericModel` (C, NumPy), a
+        :class:`~krondyn.codegen.jax_backend.JaxModel` or a
+        :class:`~krondyn.codegen.casadi_backend.CasadiModel`: one interface,
+        :class:`~krondyn.codegen.front.CompiledModel`.
 
     Raises
     ------
@@ -292,7 +297,7 @@ def compile(robot: Robot, backend: Backend | None = None, free=None, *, method: 
     return compile_request(request)
 
 
-def compile_request(request: CompileRequest) -> NumericModel:
+def compile_request(request: CompileRequest) -> CompiledModel:
     """Run one :class:`CompileRequest`: prepare, look up the cache, generate, build, load.
 
     Where the C backend has no compiler, or its build fails, a
@@ -322,7 +327,7 @@ def compile_request(request: CompileRequest) -> NumericModel:
             return _build_or_uncached(replace(request, backend=_FALLBACK), prepared, None, progress, t0)
 
 
-def _build_or_uncached(request: CompileRequest, prepared, toolchain, progress, t0) -> NumericModel:
+def _build_or_uncached(request: CompileRequest, prepared, toolchain, progress, t0) -> CompiledModel:
     """:func:`_build`; if the cache cannot be written (EROFS, ENOSPC, EACCES, not our
     directory), say so with a :class:`CacheWarning` and build in a temporary directory."""
     from .cache import CacheError
@@ -366,7 +371,7 @@ def _key(prepared, backend: str, toolchain) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> NumericModel:
+def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> CompiledModel:
     """Build (or load from the cache) the main part of the model; the others are built on
     first use through the same path (:func:`krondyn.codegen.backend.build_part`)."""
     from .backend import build_part
@@ -391,7 +396,7 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Numeri
 
 
 def _load(request: CompileRequest, module, manifest: dict, path: Path, prepared, status: str, seconds: float,
-          extra=None) -> NumericModel:
+          extra=None) -> CompiledModel:
     import numpy as np
 
     defaults = np.array(prepared.defaults, dtype=float)

@@ -40,7 +40,7 @@ import threading
 
 from ..errors import KrondynError, StateError
 from .escape import python_text
-from .front import frame_index
+from .front import CompiledModel
 from .pysource import floats_literal, kernel_table, names_literal, revolute_flags
 from .printers import Language
 from .program import Program, upper_index
@@ -260,7 +260,7 @@ _VECTORS = {"g", "tau", "qdd", "friction", "bias", "jacobian_dot_qd"}
 _TUPLES = {"MCg", "M_bias", "tau_derivatives", "qdd_derivatives"}
 
 
-class CasadiModel:
+class CasadiModel(CompiledModel):
     r"""M, C, g, τ, q̈, Ṁ, ∂M/∂q as CasADi functions (from ``krondyn.compile(robot, backend="casadi")``).
 
     :attr:`functions` maps a name (``M, C, g, MCg, bias, tau, qdd, Mdot,
@@ -285,34 +285,18 @@ class CasadiModel:
     def __init__(self, module, *, robot, free, params, has_friction: bool, info: dict, functions=None):
         import numpy as np
         self.module = module
-        self.robot = robot
-        self.robot_name = robot.name
-        self.free = tuple(free)
-        self.n = module.N
+        self._setup(robot=robot, free=free, has_friction=has_friction, info=info, n=module.N)
         self._defaults = np.array(params, dtype=float).reshape(-1)
-        self.has_friction = bool(has_friction)
-        self.info = dict(info)
         self.functions = functions if functions is not None else module.functions()
         self._maps: dict = {}
         self._buffers = threading.local()     # id(function) -> (function, buffer, eval, inputs, outputs), per thread
 
-    @property
-    def params(self):
-        import numpy as np
-        return np.array(self._defaults)
+    def _default_params(self):
+        return self._defaults
 
-    def with_params(self, params) -> "CasadiModel":
-        """The same functions with other default parameter values."""
-        import numpy as np
-        values = np.asarray(params, dtype=float).reshape(-1)
-        if values.shape != (len(self.free),):
-            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+    def _with_defaults(self, values) -> "CasadiModel":
         return CasadiModel(self.module, robot=self.robot, free=self.free, params=values,
                            has_friction=self.has_friction, info=self.info, functions=self.functions)
-
-    def __repr__(self):
-        free = f", free={len(self.free)}" if self.free else ""
-        return f"<CasadiModel {self.robot_name!r} n={self.n}{free}>"
 
     def _p(self, fn, params):
         import casadi as ca
@@ -416,19 +400,15 @@ class CasadiModel:
 
     # ---- the methods
     def M(self, q, *, params=None):
-        """Inertia matrix M(q), eq. (28); (n, n), (N, n, n), or a CasADi symbol."""
         return self._call("M", (q,), params)
 
     def C(self, q, qd, *, params=None):
-        """Coriolis matrix C(q, q̇), eq. (52)."""
         return self._call("C", (q, qd), params)
 
     def g(self, q, *, params=None):
-        """Gravity vector g(q), eq. (45)."""
         return self._call("g", (q,), params)
 
     def MCg(self, q, qd, *, params=None):
-        """(M, C, g) from one call."""
         return self._call("MCg", (q, qd), params)
 
     def bias(self, q, qd, *, params=None):
@@ -440,28 +420,23 @@ class CasadiModel:
         return self._call("M_bias", (q, qd), params)
 
     def tau(self, q, qd, qdd, *, params=None):
-        """Inverse dynamics τ = M q̈ + C q̇ + g (+ friction)."""
         return self._call("tau", (q, qd, qdd), params)
 
     def qdd(self, q, qd, tau, *, params=None):
-        """Forward dynamics by a Cholesky factorisation written out in SX."""
         return self._call("qdd", (q, qd, tau), params)
 
     def Mdot(self, q, qd, *, params=None):
-        """Ṁ = C + Cᵀ (eq. 55)."""
         return self._call("Mdot", (q, qd), params)
 
     def dM_dq(self, q, *, params=None):
-        """∂M/∂q in the layout of Definition 2; (n, n²)."""
         return self._call("dM_dq", (q,), params)
 
     def friction(self, qd, *, params=None):
-        """Joint friction G²B q̇ + |G|Tc±."""
         return self._call("friction", (qd,), params)
 
     # ---- task space and derivatives (as the NumericModel's methods of the same names)
     def _frame(self, fn, link, default):
-        return frame_index(fn, link, default, self.n)
+        return self._link(fn, link, default)
 
     def _task_function(self, fn, link):
         if "tau_derivatives" not in self.functions:
@@ -474,7 +449,6 @@ class CasadiModel:
         return self._maps[key][fn]
 
     def fk(self, q, link=None, *, params=None):
-        """Frames T_0_i (eq. 15): (4, 4) for one link or "tool"; link=None stacks the n link frames (n, 4, 4)."""
         import numpy as np
         if link is None:
             frames = [self.fk(q, i, params=params) for i in range(1, self.n + 1)]
@@ -485,21 +459,17 @@ class CasadiModel:
         return self._call("fk", (q,), params, f=self._task_function("fk", which))
 
     def jacobian(self, q, link="tool", *, params=None):
-        """Geometric Jacobian (eq. 23–24) of a frame's origin, rows [linear; angular]; (6, n)."""
         which = self._frame("jacobian", link, self.n + 1)
         return self._call("jacobian", (q,), params, f=self._task_function("jacobian", which))
 
     def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
-        """J̇ q̇ of a frame's origin; (6,)."""
         which = self._frame("jacobian_dot_qd", link, self.n + 1)
         return self._call("jacobian_dot_qd", (q, qd), params, f=self._task_function("jacobian_dot_qd", which))
 
     def tau_derivatives(self, q, qd, qdd, *, params=None):
-        """(∂τ/∂q, ∂τ/∂q̇), each (n, n)."""
         return self._call("tau_derivatives", (q, qd, qdd), params)
 
     def qdd_derivatives(self, q, qd, tau, *, params=None):
-        """(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹), each (n, n)."""
         return self._call("qdd_derivatives", (q, qd, tau), params)
 
 

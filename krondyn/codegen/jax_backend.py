@@ -40,7 +40,7 @@ from __future__ import annotations
 
 from ..errors import KrondynError, StateError
 from .escape import python_text
-from .front import frame_index
+from .front import CompiledModel
 from .printers import Language
 from .program import Program, upper_index
 from .pysource import floats_literal, kernel_table, names_literal, revolute_flags
@@ -277,7 +277,7 @@ def qdd_derivatives(q, qd, tau_, p=PARAMS):
 '''
 
 
-class JaxModel:
+class JaxModel(CompiledModel):
     r"""M, C, g, τ, q̈, Ṁ, ∂M/∂q as JAX functions (from ``krondyn.compile(robot, backend="jax")``).
 
     Every method takes one state, shape (n,), or a batch, shape (N, n)
@@ -310,32 +310,24 @@ class JaxModel:
     def __init__(self, module, *, robot, free, params, has_friction: bool, info: dict):
         import numpy as np
         self.module = module
-        self.robot = robot
-        self.robot_name = robot.name
-        self.free = tuple(free)
-        self.n = module.N
+        self._setup(robot=robot, free=free, has_friction=has_friction, info=info, n=module.N)
         self._defaults = np.array(params, dtype=float).reshape(-1)
-        self.has_friction = bool(has_friction)
-        self.info = dict(info)
         self.kernels = dict(module.KERNELS)
 
-    @property
-    def params(self):
-        import numpy as np
-        return np.array(self._defaults)
+    def _default_params(self):
+        return self._defaults
 
-    def with_params(self, params) -> "JaxModel":
-        """The same functions with other default parameter values."""
-        import numpy as np
-        values = np.asarray(params, dtype=float).reshape(-1)
-        if values.shape != (len(self.free),):
-            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+    def _with_defaults(self, values) -> "JaxModel":
         return JaxModel(self.module, robot=self.robot, free=self.free, params=values,
                         has_friction=self.has_friction, info=self.info)
 
-    def __repr__(self):
-        free = f", free={len(self.free)}" if self.free else ""
-        return f"<JaxModel {self.robot_name!r} n={self.n}{free}>"
+    def _linear_blocks(self, dq, dqd, minv):
+        import jax.numpy as jnp
+        n, lead = self.n, dq.shape[:-2]
+        top = jnp.broadcast_to(jnp.concatenate([jnp.zeros((n, n)), jnp.eye(n)], axis=1), lead + (n, 2 * n))
+        A = jnp.concatenate([top, jnp.concatenate([dq, dqd], axis=-1)], axis=-2)
+        B = jnp.concatenate([jnp.zeros(lead + (n, n), dtype=minv.dtype), minv], axis=-2)
+        return A, B
 
     # ---- argument handling
     def _p(self, fn, params):
@@ -382,45 +374,33 @@ class JaxModel:
 
     # ---- the methods
     def M(self, q, *, params=None):
-        """Inertia matrix M(q), eq. (28); shape (n, n) or (N, n, n)."""
         return self._call("M", ("q",), (q,), params)
 
     def C(self, q, qd, *, params=None):
-        """Coriolis/centrifugal matrix C(q, q̇), eq. (52); shape (n, n) or (N, n, n)."""
         return self._call("C", ("q", "qd"), (q, qd), params)
 
     def g(self, q, *, params=None):
-        """Gravity vector g(q), eq. (45); shape (n,) or (N, n)."""
         return self._call("g", ("q",), (q,), params)
 
     def MCg(self, q, qd, *, params=None):
-        """(M, C, g) from one call."""
         return self._call("MCg", ("q", "qd"), (q, qd), params)
 
     def tau(self, q, qd, qdd, *, params=None):
-        """Inverse dynamics τ = M q̈ + C q̇ + g (+ friction); shape (n,) or (N, n)."""
         return self._call("tau", ("q", "qd", "qdd"), (q, qd, qdd), params)
 
     def qdd(self, q, qd, tau, *, params=None):
-        """Forward dynamics by a Cholesky solve (``jax.scipy.linalg.cho_solve``); shape (n,) or (N, n)."""
         return self._call("qdd", ("q", "qd", "tau"), (q, qd, tau), params)
 
     def Mdot(self, q, qd, *, params=None):
-        """Ṁ = C + Cᵀ (eq. 55); shape (n, n) or (N, n, n)."""
         return self._call("Mdot", ("q", "qd"), (q, qd), params)
 
     def dM_dq(self, q, *, params=None):
-        """∂M/∂q in the layout of Definition 2; shape (n, n²) or (N, n, n²)."""
         return self._call("dM_dq", ("q",), (q,), params)
 
     def friction(self, qd, *, params=None):
-        """Joint friction G²B q̇ + |G|Tc±; shape (n,) or (N, n)."""
         return self._call("friction", ("qd",), (qd,), params)
 
     # ---- task space and derivatives (as the NumericModel's methods of the same names)
-    def _link(self, fn, link, default):
-        return frame_index(fn, link, default, self.n)
-
     def _task(self, fn, names, values, params, **static):
         import functools
         import jax
@@ -434,24 +414,19 @@ class JaxModel:
         return jax.vmap(lambda *a: f(*a, p=p))(*states)
 
     def fk(self, q, link=None, *, params=None):
-        """Frames T_0_i (eq. 15): (n, 4, 4) for link=None, (4, 4) for one link or "tool"; batches add a leading N."""
         return self._task("fk", ("q",), (q,), params, link=self._link("fk", link, 0))
 
     def jacobian(self, q, link="tool", *, params=None):
-        """Geometric Jacobian (eq. 23–24) of a frame's origin, rows [linear; angular] in the base frame; (6, n)."""
         return self._task("jacobian", ("q",), (q,), params, link=self._link("jacobian", link, self.n + 1))
 
     def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
-        """J̇ q̇ of a frame's origin (rows as :meth:`jacobian`); (6,)."""
         return self._task("jacobian_dot_qd", ("q", "qd"), (q, qd), params,
                           link=self._link("jacobian_dot_qd", link, self.n + 1))
 
     def tau_derivatives(self, q, qd, qdd, *, params=None):
-        """(∂τ/∂q, ∂τ/∂q̇), each (n, n), from the generated derivative program."""
         return self._task("tau_derivatives", ("q", "qd", "qdd"), (q, qd, qdd), params)
 
     def qdd_derivatives(self, q, qd, tau, *, params=None):
-        """(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹), each (n, n), by Cholesky solves."""
         return self._task("qdd_derivatives", ("q", "qd", "tau"), (q, qd, tau), params)
 
 

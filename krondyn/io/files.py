@@ -1,32 +1,14 @@
 """Reading input files with a size limit and writing output files atomically."""
 from __future__ import annotations
 
-import errno
 import os
 import stat
 import tempfile
 from pathlib import Path
 
-from ..errors import KrondynError, RobotFileError, printable
+from ..errors import KrondynError, OutputPathError, RobotFileError, printable
 
 __all__ = ["read_limited", "write_atomic", "check_output", "OutputPathError"]
-
-
-class OutputPathError(KrondynError, OSError):
-    """An output path names something that is not a regular file (a FIFO, a device, a
-    directory, a symbolic link to one of those): krondyn writes only regular files.
-
-    Also an :class:`OSError` (``errno.EINVAL``, ``filename`` the path), so that code that
-    reports a failed write by its ``strerror`` reports this too."""
-
-    def __init__(self, path, what: str, option: str | None = None):
-        super().__init__(errno.EINVAL, f"{what}, not a regular file; krondyn writes only regular files",
-                         str(path))
-        self.option = option
-
-    def __str__(self) -> str:
-        where = f"{self.option}: " if self.option else ""
-        return f"{where}{printable(self.filename)}: {self.strerror}"
 
 
 def _kind(mode: int) -> str:

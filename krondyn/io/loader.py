@@ -9,18 +9,13 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..errors import KrondynError, OverrideError, RobotFileError
+from ..errors import BuiltinNameWarning, KrondynError, OverrideError, RobotFileError
 from ..robot import Robot
 from ..robots import builtin_names, builtin_path
 from .expr import ExpressionError, to_expression
 from .robotfile import check_physical, load_robot_file
 
 __all__ = ["load", "with_overrides", "OverrideError", "BuiltinNameWarning", "is_builtin_name"]
-
-
-class BuiltinNameWarning(UserWarning):
-    """A file in the working directory has a built-in robot's name; the built-in was
-    loaded (a bare name always means the built-in: write ``./NAME`` for the file)."""
 
 
 def is_builtin_name(text: str) -> bool:

@@ -40,8 +40,8 @@ static void sym_full(const double *mu, double *M)
         for (int j = i; j < KD_N; j++, u++) { M[i * KD_N + j] = mu[u]; M[j * KD_N + i] = mu[u]; }
 }
 
-/* Cholesky solve M x = b in place (M overwritten by L). 0 on success. */
-static int chol_solve(double *M, double *b)
+/* Cholesky factor L (lower, in place) of M; 0 on success. */
+static int chol_factor(double *M)
 {
     for (int j = 0; j < KD_N; j++) {
         double d = M[j * KD_N + j];
@@ -55,6 +55,13 @@ static int chol_solve(double *M, double *b)
             M[i * KD_N + j] = s / d;
         }
     }
+    return 0;
+}
+
+/* Cholesky solve M x = b in place (M overwritten by L). 0 on success. */
+static int chol_solve(double *M, double *b)
+{
+    if (chol_factor(M) != 0) return -1;
     for (int i = 0; i < KD_N; i++) {            /* L y = b */
         double s = b[i];
         for (int k = 0; k < i; k++) s -= M[i * KD_N + k] * b[k];

@@ -119,23 +119,7 @@ static void blk_dtau(const double *const *in, double *const *out, const Job *j)
 }
 #endif
 
-/* Cholesky factor L (lower, in place) of M; 0 on success. */
-static int chol_factor(double *M)
-{
-    for (int j = 0; j < KD_N; j++) {
-        double d = M[j * KD_N + j];
-        for (int k = 0; k < j; k++) d -= M[j * KD_N + k] * M[j * KD_N + k];
-        if (!(d > 0.0)) return -1;
-        d = sqrt(d);
-        M[j * KD_N + j] = d;
-        for (int i = j + 1; i < KD_N; i++) {
-            double s = M[i * KD_N + j];
-            for (int k = 0; k < j; k++) s -= M[i * KD_N + k] * M[j * KD_N + k];
-            M[i * KD_N + j] = s / d;
-        }
-    }
-    return 0;
-}
+/* chol_factor: common.c */
 
 /* x = (L L^T)^-1 b (b and x read and written with strides bs and xs). */
 static void chol_apply(const double *L, const double *b, int bs, double *x, int xs)
