@@ -8,7 +8,8 @@ Usage::
 Each round runs one child process per tree (alternating which goes first); a child imports
 krondyn from its tree, compiles the C and NumPy models (own cache per tree) and times one
 state and a batch of 1000 states beside Pinocchio built from the same numbers in the same
-process. Reported per call: the median over rounds of each tree's time divided by Pinocchio's
+process. Reported per call: the minimum over rounds (the least disturbed by other load; each
+round's figure is already the best of five blocks) of each tree's time, of that time divided by Pinocchio's
 time for the same quantity in that child (crba + computeCoriolisMatrix +
 computeGeneralizedGravity for MCg, rnea for tau, aba for qdd, computeRNEADerivatives for
 tau_derivatives), and NEW / OLD of those ratios — load on the machine hits both the krondyn
@@ -19,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -111,7 +111,7 @@ def main(argv=None):
     for robot in args.robots.split(","):
         for key, ref in REF.items():
             def med(which, f):
-                return statistics.median(f(res[robot]) for res in ratios[which])
+                return min(f(res[robot]) for res in ratios[which])
             t_old, t_new = med("old", lambda d: d[key]), med("new", lambda d: d[key])
             r_old, r_new = med("old", lambda d: d[key] / d[ref]), med("new", lambda d: d[key] / d[ref])
             print(f"| {robot} | {key} | {t_old * 1e6:.2f} | {t_new * 1e6:.2f} | {r_old:.3f} | {r_new:.3f} "

@@ -12,7 +12,8 @@ import pytest
 
 import krondyn
 from krondyn import KrondynError, StateError
-from krondyn.codegen import METHODS, _c_load
+from krondyn.codegen import BACKENDS, METHODS
+from krondyn.codegen.backend import load_module
 from krondyn.codegen.c_backend import build_extension, find_compiler, generate_sources
 from krondyn.codegen.prepare import prepare
 
@@ -45,9 +46,9 @@ def _low_threshold_kernel(robot, tmp_path, module, free=None, part="main", **ker
                                robot_name=robot.name, param_names=prepared.free, version=__version__,
                                part=part, revolute=revolute)
     target = build_extension(sources, module, tmp_path, comp, defines={"KD_MIN_WORK": 1})
-    kernel, width = _c_load(target, {"module": module}, np.array(prepared.defaults, dtype=float),
-                            **kernel_options)
-    return kernel, width
+    loaded = load_module(tmp_path, {"module": module, "file": target.name, "backend": "c"})
+    kernel = BACKENDS["c"].kernel(loaded, part, np.array(prepared.defaults, dtype=float), **kernel_options)
+    return kernel, loaded.width
 
 
 @pytest.fixture(scope="module")
