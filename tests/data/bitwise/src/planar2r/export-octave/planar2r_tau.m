@@ -1,6 +1,6 @@
 function tau = planar2r_tau(q, qd, qdd)
   % krondyn 0.1.0: closed-form dynamics of "planar2r" (n = 2), generated; do not edit.
-  % Robot description sha256: 216b3564cc777b4cb08ef78db81c5b59dea54f6250c3827f975126a092730881
+  % Robot description sha256: 2a1b0e854bab39a08218c37dc7a0a4de0f639c6c1f6078e2ada5567deff39626
   % Source: planar2r
   %
   % tau = M(q) qdd + C(q, qd) qd + g(q)

@@ -1,6 +1,6 @@
 function M = puma560_M(q)
   % krondyn 0.1.0: closed-form dynamics of "puma560" (n = 6), generated; do not edit.
-  % Robot description sha256: ee34a2b465a9061edaf0793ab3925b3501f3b822d06e8f72831ba36610496fa0
+  % Robot description sha256: 3edf481b0623013df2a7e71c583171d4d98aefbde0e7f7d3168bd111f6df8c53
   % Source: puma560
   %
   % tau = M(q) qdd + C(q, qd) qd + g(q) + friction(qd)

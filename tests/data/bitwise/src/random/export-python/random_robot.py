@@ -1,5 +1,5 @@
 """krondyn 0.1.0: closed-form dynamics of "random" (n = 5), generated; do not edit.
-Robot description sha256: a8d7beb29af7b237646f5f74236c0f53aa7c582dbcda19de170a2c8f5cb95e24
+Robot description sha256: 9f15df10d01be36ece4b997bd2614de83f47da4a7e66bd2f837a54eddaa8bc55
 Source: <robot>
 
 tau = M(q) qdd + C(q, qd) qd + g(q) + friction(qd)
