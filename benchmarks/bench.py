@@ -28,6 +28,10 @@ the line bench.py keeps:
   compile, code size, operation count, one state against Pinocchio, fitted growth exponents,
   and the 200-link refusal.
 
+``bench_ab.py OLD NEW`` (not a section) times two source trees of krondyn against each other,
+interleaved, for a change that must not move a figure (docs/benchmarks.md, the backend-contract
+refactor).
+
 Candidates are timed in rounds; in each round every candidate runs once
 (a block of calls of about --block seconds), so that load on the machine
 hits all of them alike. Reported: the median over rounds. Ratios are
