@@ -125,6 +125,16 @@ def check_actuator(source: str, field: str, act, values: dict[str, float]) -> No
     if tc_neg is not None and tc_neg > 0:
         raise RobotFileError(source, f"{field}.coulomb[1]",
                              f"Tc- = {tc_neg:g} > 0: Coulomb friction for qd < 0 must be <= 0 ([Tc+, Tc-])")
+    if getattr(act, "sigmoid", None) is not None:
+        # phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)) has the sign of qd (it dissipates)
+        # exactly when phi1 phi2 >= 0; both >= 0 as published
+        for k, what in ((0, "phi1 (the amplitude)"), (1, "phi2 (the slope)")):
+            x = numeric(act.sigmoid[k], values, source, f"{field}.sigmoid[{k}]")
+            if x is not None and x < 0:
+                raise RobotFileError(source, f"{field}.sigmoid[{k}]",
+                                     f"{what} = {x:g} < 0: sigmoid friction [phi1, phi2, phi3] needs phi1 >= 0 "
+                                     "and phi2 >= 0 (it would add energy)")
+        numeric(act.sigmoid[2], values, source, f"{field}.sigmoid[2]")
 
 
 def check_inertial(source: str, field: str, inertial, values: dict[str, float], *,

@@ -25,8 +25,9 @@ import symengine as se
 
 from .description import check_description
 
-__all__ = ["exact_text", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
-           "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "parameter_name", "split_name"]
+__all__ = ["exact_text", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute",
+           "map_expressions", "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS",
+           "SIGMOID_FIELD", "parameter_name", "split_name"]
 
 # --- One naming scheme for per-link parameters (docs/conventions.md) ------------------------
 # The quantity, the link number, then the axes: m1, c1x, I1xx, h2y, IO3xz, Jm4. The same names
@@ -43,6 +44,9 @@ STANDARD_FIELDS = (("m", ""), ("h", "x"), ("h", "y"), ("h", "z"), ("IO", "xx"), 
                    ("IO", "xy"), ("IO", "xz"), ("IO", "yz"))
 #: The motor-side actuator parameters of link i: rotor inertia, viscous, Coulomb Tc⁺ and Tc⁻.
 ACTUATOR_FIELDS = (("Jm", ""), ("B", ""), ("Tcp", ""), ("Tcn", ""))
+#: The joint-side sigmoid friction amplitude φ1 of link i (the regressor's parameter where the
+#: actuator has a sigmoid friction; φ2, φ3 stay as given, :class:`Actuator`).
+SIGMOID_FIELD = ("Fs", "")
 
 
 def exact_text(expr) -> str:
@@ -159,14 +163,23 @@ class Inertial:
 
 @dataclass(frozen=True)
 class Actuator:
-    """A geared motor, given at the motor side as in Corke's toolbox.
+    r"""A geared motor, given at the motor side as in Corke's toolbox, and optionally a
+    joint-side sigmoid friction (Gaz et al. 2019).
 
-    Joint-side effects: G² Jm on M's diagonal; friction G² B q̇ + |G| Tc±.
+    Joint-side effects: G² Jm on M's diagonal; friction G² B q̇ + |G| Tc± and, with
+    ``sigmoid = (φ1, φ2, φ3)`` (joint side, not scaled by G: N·m or N, s/rad, rad/s),
+
+    .. math::
+       \tau_s = \frac{\varphi_1}{1 + e^{-\varphi_2(\dot q + \varphi_3)}} - \frac{\varphi_1}{1 + e^{-\varphi_2\varphi_3}}
+               = \frac{\varphi_1}{2}\Big(\tanh\frac{\varphi_2(\dot q + \varphi_3)}{2} - \tanh\frac{\varphi_2\varphi_3}{2}\Big)
+
+    (zero at rest; the tanh form, which every backend evaluates, cannot overflow).
     """
     gear_ratio: Expr
     rotor_inertia: Expr
     viscous: Expr
     coulomb: tuple[Expr, Expr]  # (Tc+, Tc-)
+    sigmoid: tuple[Expr, Expr, Expr] | None = None   # (φ1, φ2, φ3), joint side
 
 
 @dataclass(frozen=True)
@@ -260,7 +273,7 @@ class Robot:
             yield from link.inertial.inertia
             if link.actuator is not None:
                 a = link.actuator
-                yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb)
+                yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb, *(a.sigmoid or ()))
         for row in self.tool:
             yield from row
 
@@ -290,6 +303,8 @@ class Robot:
                 for key, e in (("gear_ratio", a.gear_ratio), ("rotor_inertia", a.rotor_inertia),
                                ("viscous", a.viscous), ("coulomb", a.coulomb[0]), ("coulomb", a.coulomb[1])):
                     yield f"{where}.actuator.{key}", e
+                for e in a.sigmoid or ():
+                    yield f"{where}.actuator.sigmoid", e
         for row in self.tool:
             for e in row:
                 yield "tool", e
@@ -334,10 +349,74 @@ class Robot:
                                [x(e) for e in link.inertial.inertia],
                                None if link.actuator is None else
                                [x(link.actuator.gear_ratio), x(link.actuator.rotor_inertia),
-                                x(link.actuator.viscous), [x(c) for c in link.actuator.coulomb]])))
+                                x(link.actuator.viscous), [x(c) for c in link.actuator.coulomb]]
+                               + ([] if link.actuator is None or link.actuator.sigmoid is None else
+                                  [[x(c) for c in link.actuator.sigmoid]]))))
         if self.tool != IDENTITY:
             parts.append(f"tool={[[x(e) for e in row] for row in self.tool]}")
         return "\n".join(parts)
+
+    def __repr__(self) -> str:
+        """One line: name, n, joint types, convention, parameters, source (not every expression).
+
+        >>> import krondyn
+        >>> krondyn.load("planar2r")
+        Robot('planar2r', n=2, joints='RR', standard DH, 6 parameters, source='planar2r')
+        """
+        kinds = "".join("R" if link.joint.value == "revolute" else "P" for link in self.links)
+        conv = f"{self.convention.value} DH" if self.convention is not None else "general links"
+        return (f"Robot({self.name!r}, n={self.n}, joints={kinds!r}, {conv}, {len(self.parameters)} parameter"
+                f"{'' if len(self.parameters) == 1 else 's'}, source={self.source!r})")
+
+    def _repr_latex_(self) -> str:
+        r"""The chain as a LaTeX table for Jupyter: per link the joint, its DH row with the joint
+        variable added (or its axis, for general links) and the mass; up to
+        :data:`LATEX_MAX_LINKS` links, else a one-line summary.
+
+        >>> import krondyn
+        >>> print(krondyn.load("planar2r")._repr_latex_().splitlines()[0])
+        $$\text{planar2r: } n = 2\ \text{(standard DH)}\\
+        """
+        import sympy as sp
+
+        def tex(e) -> str:
+            return sp.latex(e._sympy_()) if hasattr(e, "_sympy_") else sp.latex(e)
+        conv = f"{self.convention.value} DH" if self.convention is not None else "general links"
+        head = r"\text{" + _latex_text(self.name) + r": } n = " + str(self.n) + r"\ \text{(" + conv + ")}"
+        if self.n > LATEX_MAX_LINKS:
+            return f"${head}$"
+        dh = all(link.dh is not None for link in self.links)
+        cols = (r"i & \text{joint} & \theta_i & d_i & a_i & \alpha_i & m_i" if dh
+                else r"i & \text{joint} & \text{axis} & m_i")
+        rows = []
+        for i, link in enumerate(self.links, start=1):
+            q = se.Symbol(f"q{i}")
+            kind = r"\text{" + link.joint.value + "}"
+            if dh:
+                theta = link.dh.theta + q if link.joint.value == "revolute" else link.dh.theta
+                d = link.dh.d + q if link.joint.value == "prismatic" else link.dh.d
+                cells = [tex(theta), tex(d), tex(link.dh.a), tex(link.dh.alpha)]
+            else:
+                cells = [r"(" + ", ".join(tex(a) for a in link.axis) + ")"]
+            rows.append(" & ".join([str(i), kind, *cells, tex(link.inertial.mass)]))
+        align = "c" * (7 if dh else 4)
+        return (f"$${head}\\\\\n\\begin{{array}}{{{align}}}\n{cols} \\\\ \\hline\n"
+                + " \\\\\n".join(rows) + "\n\\end{array}$$")
+
+    def _repr_png_(self) -> bytes | None:
+        """The chain drawn at q = 0, as PNG, for Jupyter (:func:`krondyn.viz.draw_robot`).
+
+        None (Jupyter then shows the text repr) when a parameter has no value
+        or matplotlib is not installed. matplotlib is imported only here.
+        """
+        if self.free_symbols:
+            return None
+        from .errors import KrondynError
+        try:
+            from .viz.draw import draw_robot, figure_bytes
+            return figure_bytes(draw_robot(self), "png", dpi=80)
+        except KrondynError:
+            return None
 
     def with_parameters(self, **values: float) -> "Robot":
         """A copy with some parameter values replaced or added, checked like a robot file.
@@ -370,6 +449,16 @@ class Robot:
         """A copy in which *names* keep no numeric value (they stay symbolic)."""
         names = set(names)
         return _replace(self, parameters=tuple((k, v) for k, v in self.parameters if k not in names))
+
+
+#: :meth:`Robot._repr_latex_` shows the link table up to this many links, else a summary
+LATEX_MAX_LINKS = 24
+
+
+def _latex_text(name: str) -> str:
+    """A name for LaTeX's ``\\text{...}``: ASCII letters, digits and ``-. `` kept, ``_`` escaped."""
+    kept = "".join(ch for ch in name if (ch.isascii() and ch.isalnum()) or ch in "-_. ")
+    return kept.replace("_", r"\_") or "robot"
 
 
 def _replace(robot: Robot, **changes) -> Robot:
@@ -428,7 +517,8 @@ def map_expressions(robot: Robot, f, *, transform=None, parameters=None) -> Robo
                             tuple(map(f, link.inertial.inertia)))
         act = link.actuator
         if act is not None:
-            act = Actuator(f(act.gear_ratio), f(act.rotor_inertia), f(act.viscous), tuple(map(f, act.coulomb)))
+            act = Actuator(f(act.gear_ratio), f(act.rotor_inertia), f(act.viscous), tuple(map(f, act.coulomb)),
+                           None if act.sigmoid is None else tuple(map(f, act.sigmoid)))
         dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
         links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
                              inertial=inertial, actuator=act, dh=dh))

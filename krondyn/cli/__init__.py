@@ -37,6 +37,7 @@ COMMANDS = {
     "identify": "identify",
     "excite": "excite",
     "show": "show",
+    "info": "info",
 }
 
 
@@ -51,6 +52,8 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("robot options (every command that loads a robot)")
     group.add_argument("--quiet", action="store_true",
                        help="no progress display and no physical warnings (notes on what loading did still print)")
+    group.add_argument("--no-warnings", action="store_true",
+                       help="no physical warnings (the progress display still shows)")
     group.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="set_values",
                        help="give parameter NAME the value VALUE (a number or a constant expression "
                             "such as pi/2); repeatable. A URDF robot has the parameter g")
@@ -63,6 +66,8 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--base", metavar="LINK", help="URDF: the chain's base link")
     group.add_argument("--tip", metavar="LINK", help="URDF: the chain's tip link")
     group.add_argument("--massless-ok", action="store_true", help="URDF: allow moving links without <inertial>")
+    group.add_argument("--xacro", action="store_true", help="a .xacro file: expand it with xacro first (xacro "
+                       "evaluates the file's expressions as Python: only for files you trust)")
 
 
 def parse_set(items) -> dict[str, str]:
@@ -94,16 +99,17 @@ def parse_gravity(text: str | None):
 def load_robot(args):
     """Load the robot named on the command line, with the common options applied.
 
-    Physical warnings are printed once each (``--quiet``: not at all)."""
+    Physical warnings are printed once each (``--quiet``, ``--no-warnings``: not at all)."""
     from ..errors import ParameterWarning, PhysicalWarning
     from ..io.loader import OverrideError, load
     parameters, gravity = parse_set(args.set_values), parse_gravity(args.gravity)
+    hide = args.quiet or getattr(args, "no_warnings", False)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore" if args.quiet else "once", PhysicalWarning)
-        warnings.simplefilter("ignore" if args.quiet else "once", ParameterWarning)
+        warnings.simplefilter("ignore" if hide else "once", PhysicalWarning)
+        warnings.simplefilter("ignore" if hide else "once", ParameterWarning)
         try:
             robot = load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok,
-                         parameters=parameters, gravity=gravity)
+                         parameters=parameters, gravity=gravity, xacro=getattr(args, "xacro", False))
         except OverrideError as exc:
             option = {"parameters": "--set", "gravity": "--gravity"}.get(exc.option, exc.option)
             raise OverrideError(option, exc.detail) from None

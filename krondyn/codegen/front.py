@@ -276,7 +276,8 @@ class CompiledModel:
         raise NotImplementedError
 
     def friction(self, qd, *, params=None):
-        r"""Joint friction G²B q̇ + |G|Tc± (Tc+ for q̇ > 0, Tc− for q̇ < 0, 0 at rest).
+        r"""Joint friction G²B q̇ + |G|Tc± (Tc+ for q̇ > 0, Tc− for q̇ < 0, 0 at rest), plus the
+        sigmoid where an actuator has one (:class:`krondyn.robot.Actuator`).
 
         Parameters
         ----------

@@ -4,12 +4,15 @@ and ``--gravity``)."""
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import os
+import warnings
+import shlex
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..errors import BuiltinNameWarning, KrondynError, OverrideError, RobotFileError
+from ..errors import BuiltinNameWarning, KrondynError, OverrideError, PhysicalWarning, RobotFileError, warn_user
 from ..robot import Robot
 from ..robots import builtin_names, builtin_path
 from .expr import ExpressionError, to_expression
@@ -31,7 +34,7 @@ def is_builtin_name(text: str) -> bool:
 
 def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | None = None,
          tip: str | None = None, massless_ok: bool = False, parameters: Mapping | None = None,
-         gravity: Sequence | None = None) -> Robot:
+         gravity: Sequence | None = None, xacro: bool = False) -> Robot:
     """Load a robot description.
 
     Parameters
@@ -58,6 +61,11 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     gravity : sequence of 3 float or str, optional, keyword-only
         The gravity vector in the base frame (m/s²), replacing the robot's;
         entries may use the robot's parameters (``(0, 0, "-g")``).
+    xacro : bool, keyword-only
+        A ``.xacro`` file: expand it with the xacro tool first
+        (:func:`krondyn.io.xacro.expand_xacro`). xacro evaluates the file's
+        expressions as Python: use it on files you trust. Without it a
+        ``.xacro`` file is an error saying to run xacro first.
 
     Returns
     -------
@@ -82,6 +90,16 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     """
     text = os.fspath(path_or_name)
     path = Path(text)
+    if path.suffix.lower() == ".xacro":
+        if not xacro:
+            raise RobotFileError(text, "", f"a xacro file is a URDF template; run xacro first: "
+                                 f"xacro {shlex.quote(text)} > robot.urdf (or pass --xacro / xacro=True: "
+                                 "it evaluates the file's expressions, so only for files you trust)")
+        from .urdf import robot_from_urdf_string
+        from .xacro import expand_xacro
+        robot = robot_from_urdf_string(expand_xacro(path), source=text, strict=strict, base=base, tip=tip,
+                                       massless_ok=massless_ok)
+        return with_overrides(robot, parameters, gravity)
     if path.suffix.lower() == ".urdf":
         from .urdf import load_urdf
         robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
@@ -95,6 +113,9 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
                 f"{printable(text)}: loaded the built-in robot {printable(text)}, not the file ./{printable(text)} "
                 f"in the working directory (write ./{printable(text)} to load the file)"))
         robot = load_robot_file(builtin_path(text), strict=strict, display=text, check=False)
+        robot = with_overrides(robot, parameters, gravity)
+        _check_builtin(robot, text, strict=strict)
+        return robot
     elif not path.exists() and path.suffix == "" and os.sep not in text:
         close = difflib.get_close_matches(text, builtin_names(), n=1, cutoff=0.6)
         hint = f"did you mean {close[0]}? " if close else ""
@@ -104,6 +125,32 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     robot = with_overrides(robot, parameters, gravity)
     check_physical(robot, strict=strict)
     return robot
+
+
+@functools.lru_cache(maxsize=None)
+def _known_quirks(name: str) -> frozenset:
+    """The physical warnings of built-in *name* with its own values: documented in its file and
+    in docs/robots.md, so loading it does not repeat them."""
+    robot = load_robot_file(builtin_path(name), display=name, check=False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_physical(robot)
+    return frozenset(str(w.message) for w in caught if issubclass(w.category, PhysicalWarning))
+
+
+def _check_builtin(robot: Robot, name: str, *, strict: bool) -> None:
+    """:func:`check_physical` of a built-in, without its known quirks (``strict`` still refuses them);
+    a problem that overrides bring in still warns."""
+    if strict:
+        check_physical(robot, strict=True)
+        return
+    known = _known_quirks(name)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_physical(robot)
+    for w in caught:
+        if not (issubclass(w.category, PhysicalWarning) and str(w.message) in known):
+            warn_user(w.message if isinstance(w.message, Warning) else w.category(str(w.message)))
 
 
 def with_overrides(robot: Robot, parameters: Mapping | None = None, gravity: Sequence | None = None, *,

@@ -16,7 +16,8 @@ The schema (see ``docs/robot-file.md``)::
         mass: m1
         com: [0, l0 - r0, 0]
         inertia: [I1xx, I1yy, I1zz] # or [xx, yy, zz, xy, xz, yz] or a 3×3 list
-        actuator: {gear_ratio: G, rotor_inertia: Jm, viscous: B, coulomb: [Tc+, Tc-]}
+        actuator: {gear_ratio: G, rotor_inertia: Jm, viscous: B, coulomb: [Tc+, Tc-],
+                   sigmoid: [phi1, phi2, phi3]}   # sigmoid: joint-side friction (Gaz et al. 2019)
         limits: {position: [-pi, pi], velocity: 2, acceleration: 10}   # optional, numbers
       - joint: revolute             # or a general joint, as URDF has it:
         origin: {xyz: [0, 0, 0.3], rpy: [0, 0, 0]}
@@ -50,7 +51,7 @@ _TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "
 _DH_KEYS = {"theta", "d", "a", "alpha"}
 _LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis", "limits"} | _DH_KEYS
 _LIMIT_KEYS = {"position", "velocity", "acceleration"}
-_ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb"}
+_ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb", "sigmoid"}
 #: largest robot file read (bytes); a 256-link file is about 30 kB
 MAX_BYTES = 1_000_000
 #: most YAML nodes (scalars, lists, mappings) composed; a 256-link file has about 6000
@@ -360,4 +361,8 @@ def _actuator(source, field, value) -> Actuator:
     if not isinstance(coulomb, list):
         coulomb = [coulomb, -coulomb] if isinstance(coulomb, (int, float)) and not isinstance(coulomb, bool) else coulomb
     tc = _vector(source, f"{field}.coulomb", coulomb, 2)
-    return Actuator(gear_ratio=gear, rotor_inertia=jm, viscous=visc, coulomb=tc)
+    sigmoid = None
+    if "sigmoid" in value:
+        sigmoid = _vector(source, f"{field}.sigmoid", value["sigmoid"], 3)
+    return Actuator(gear_ratio=gear, rotor_inertia=jm, viscous=visc, coulomb=tc, sigmoid=sigmoid)
+
