@@ -403,21 +403,6 @@ class Robot:
         return (f"$${head}\\\\\n\\begin{{array}}{{{align}}}\n{cols} \\\\ \\hline\n"
                 + " \\\\\n".join(rows) + "\n\\end{array}$$")
 
-    def _repr_png_(self) -> bytes | None:
-        """The chain drawn at q = 0, as PNG, for Jupyter (:func:`krondyn.viz.draw_robot`).
-
-        None (Jupyter then shows the text repr) when a parameter has no value
-        or matplotlib is not installed. matplotlib is imported only here.
-        """
-        if self.free_symbols:
-            return None
-        from .errors import KrondynError
-        try:
-            from .viz.draw import draw_robot, figure_bytes
-            return figure_bytes(draw_robot(self), "png", dpi=80)
-        except KrondynError:
-            return None
-
     def with_parameters(self, **values: float) -> "Robot":
         """A copy with some parameter values replaced or added, checked like a robot file.
 

@@ -243,6 +243,23 @@ KD_HIDDEN void kv_C(const kd_v *restrict k, const kd_v *restrict qd, const doubl
 }
 #endif
 
+KD_HIDDEN void kd_friction(const double *restrict p, double *restrict out)
+{
+    (void)p;
+    out[0] = 0.0;
+    out[1] = 0.0;
+    out[2] = 0.0;
+    out[3] = 0.0;
+    out[4] = 0.0;
+    out[5] = 0.0;
+    out[6] = 0.0;
+    out[7] = 0.0;
+    out[8] = 0.0;
+    out[9] = 0.0;
+    out[10] = 0.0;
+    out[11] = 0.0;
+}
+
 #if KD_W > 1
 KD_HIDDEN void kv_gk(const kd_v *restrict k, const double *restrict p, kd_v *restrict out)
 {
@@ -283,15 +300,4 @@ KD_HIDDEN void kd_M(const double *restrict k, const double *restrict p, double *
     out[0] = k[9];
     out[1] = k[11];
     out[2] = t0;
-}
-
-KD_HIDDEN void kd_friction(const double *restrict p, double *restrict out)
-{
-    (void)p;
-    out[0] = 0.0;
-    out[1] = 0.0;
-    out[2] = 0.0;
-    out[3] = 0.0;
-    out[4] = 0.0;
-    out[5] = 0.0;
 }

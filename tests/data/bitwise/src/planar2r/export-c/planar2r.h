@@ -14,12 +14,13 @@
  *
  * Arrays are row-major: M[i*2 + j] = M_ij (0-based).
  * Functions:
- * Build: cc -std=c99 -O2 -c planar2r.c; link the program with -lm (the kernels call sin, cos
- * and sqrt from the C math library), e.g. cc main.c planar2r.o -lm.
  *   void planar2r_M(const double *q, double *M);  -- M: 2x2, row-major
  *   void planar2r_C(const double *q, const double *qd, double *C);  -- C: 2x2, row-major
  *   void planar2r_g(const double *q, double *g);  -- g: 2
  *   void planar2r_tau(const double *q, const double *qd, const double *qdd, double *tau);  -- tau: 2
+ *
+ * Build: cc -std=c99 -O2 -c planar2r.c; link the program with -lm (the kernels call sin, cos
+ * and sqrt from the C math library), e.g. cc main.c planar2r.o -lm.
  */
 #ifndef KRONDYN_PLANAR2R_H
 #define KRONDYN_PLANAR2R_H

@@ -153,7 +153,7 @@ def _tau(k, qd, qdd, p):
 
 
 def _friction(p):
-    return _stack([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    return _stack([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_kin(q, p):
@@ -226,7 +226,7 @@ def _x_tau(k, qd, qdd, p):
 
 
 def _x_friction(p):
-    return _stack([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    return _stack([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_dtau(k, qd, qdd, p):
@@ -362,8 +362,17 @@ def _friction_of(qd, p):
     fr = _friction(p)
     if not HAS_FRICTION or fr.numel() == 0:
         return _ca.SX.zeros(N, 1)
-    visc, cpos, cneg = fr[0:N], fr[N:2 * N], fr[2 * N:3 * N]
-    return visc * qd + cpos * (qd > 0) + cneg * (qd < 0)
+    visc, cpos, cneg, p1, p2, p3 = (fr[r * N:(r + 1) * N] for r in range(6))
+    # the sigmoid p1/(1 + exp(-p2 (qd + p3))) - p1/(1 + exp(-p2 p3)) as tanh: it cannot overflow
+    return (visc * qd + cpos * (qd > 0) + cneg * (qd < 0)
+            + 0.5 * p1 * (_ca.tanh(0.5 * p2 * (qd + p3)) - _ca.tanh(0.5 * p2 * p3)))
+
+
+def _friction_dqd(fr, qd):
+    """d friction_i / d qd_i from the constants fr (6 N): G^2 B + p1 p2/4 (1 - tanh^2(p2 (qd + p3)/2))."""
+    visc, p1, p2, p3 = fr[0:N], fr[3 * N:4 * N], fr[4 * N:5 * N], fr[5 * N:6 * N]
+    t = _ca.tanh(0.5 * p2 * (qd + p3))
+    return visc + 0.25 * p1 * (p2 * ((1 - t) * (1 + t)))
 
 
 def _cho_solve(A, b):
@@ -493,7 +502,7 @@ def derivative_functions():
         d = _x_dtau(_x_kin(q, p), qd, qdd, p)
         dq, dqd = _mat(d[:N * N]), _mat(d[N * N:])
         if HAS_FRICTION:
-            dqd = dqd + _ca.diag(_x_friction(p)[:N])
+            dqd = dqd + _ca.diag(_friction_dqd(_x_friction(p), qd))
         return dq, dqd
     F = _ca.Function
     k = _x_kin(q, p)

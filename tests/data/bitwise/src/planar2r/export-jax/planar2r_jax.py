@@ -164,7 +164,7 @@ def _tau(k, qd, qdd, p):
 
 
 def _friction(p):
-    return _stack([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    return _stack([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_kin(q, p):
@@ -238,7 +238,7 @@ def _x_tau(k, qd, qdd, p):
 
 
 def _x_friction(p):
-    return _stack([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    return _stack([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_dtau(k, qd, qdd, p):
@@ -395,9 +395,18 @@ def MCg(q, qd, p=PARAMS):
 
 
 def friction(qd, p=PARAMS):
-    """Joint friction G^2 B qd + |G| Tc+- (0 at rest), shape (N,)."""
-    fr = _friction(_p(p)).reshape(3, N)
-    return fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
+    """Joint friction G^2 B qd + |G| Tc+- (0 at rest) + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2))
+    (the sigmoid phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)), without overflow), shape (N,)."""
+    fr = _friction(_p(p)).reshape(6, N)
+    a = 0.5 * fr[4]
+    return (fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
+            + 0.5 * fr[3] * (_jnp.tanh(a * (qd + fr[5])) - _jnp.tanh(a * fr[5])))
+
+
+def _friction_dqd(fr, qd):
+    """d friction_i / d qd_i from the constants fr (6, N): G^2 B + phi1 phi2/4 (1 - tanh^2(phi2 (qd + phi3)/2))."""
+    t = _jnp.tanh(0.5 * fr[4] * (qd + fr[5]))
+    return fr[0] + 0.25 * fr[3] * (fr[4] * ((1.0 - t) * (1.0 + t)))
 
 
 def tau(q, qd, qdd, p=PARAMS):
@@ -491,12 +500,12 @@ def jacobian_dot_qd(q, qd, link=N + 1, p=PARAMS):
 
 
 def tau_derivatives(q, qd, qdd, p=PARAMS):
-    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (viscous friction on the diagonal)."""
+    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (the friction's derivative on the diagonal)."""
     p = _p(p)
     d = _x_dtau(_x_kin(q, p), qd, qdd, p)
     dq, dqd = d[:N * N].reshape(N, N), d[N * N:].reshape(N, N)
     if HAS_FRICTION:
-        dqd = dqd + _jnp.diag(_x_friction(p)[:N])
+        dqd = dqd + _jnp.diag(_friction_dqd(_x_friction(p).reshape(6, N), qd))
     return dq, dqd
 
 

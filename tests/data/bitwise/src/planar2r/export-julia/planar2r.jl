@@ -107,7 +107,7 @@ function _kd_tau(k, qd, qdd, p)
 end
 
 function _kd_friction(p)
-    return Float64[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    return Float64[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 end
 
 """planar2r_M(q): 2×2 inertia matrix (eq. 28)."""

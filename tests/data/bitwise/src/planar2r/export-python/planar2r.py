@@ -18,7 +18,7 @@ Functions:
   g(q) -> list of 2
   tau(q, qd, qdd) -> list of 2
 """
-from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log
+from math import sin as _sin, cos as _cos, tan as _tan, sqrt as _sqrt, exp as _exp, log as _log, tanh as _tanh
 
 N = 2
 NP = 0
@@ -130,7 +130,7 @@ def _tau(k, qd, qdd, p):
 
 
 def _friction(p):
-    return [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    return [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
 
 def M(q):

@@ -883,25 +883,20 @@ KD_HIDDEN void kv_g(const kd_v *restrict q, const double *restrict p, kd_v *rest
 }
 #endif
 
-KD_HIDDEN void kd_friction(const double *restrict p, double *restrict out)
+#if KD_W > 1
+KD_HIDDEN void kv_gk(const kd_v *restrict k, const double *restrict p, kd_v *restrict out)
 {
     (void)p;
-    out[0] = 5.8018217679508;
-    out[1] = 9.496868641825001;
-    out[2] = 3.9804259903721997;
-    out[3] = 0.41164522969715195;
-    out[4] = 0.42728302093540005;
-    out[5] = 0.2158232532732;
-    out[6] = 24.7313845;
-    out[7] = 13.58469;
-    out[8] = 7.0892316;
-    out[9] = 0.85160768;
-    out[10] = 0.6660069799999999;
-    out[11] = 0.30367656000000004;
-    out[12] = -27.2358285;
-    out[13] = -7.654864999999999;
-    out[14] = -5.639161499999999;
-    out[15] = -1.28501516;
-    out[16] = -1.0428835;
-    out[17] = -0.8052030000000001;
+    const kd_v t0 = 9.81*k[60];
+    const kd_v t1 = -(-59.350500000000004*k[9] - 9.81*k[70]);
+    const kd_v t2 = -(-12.262500000000001*k[12] - 9.81*k[0]*k[80]);
+    const kd_v t3 = -(9.81*k[3]*k[88] - 4.218300000000001*k[15] - 9.81*k[2]*k[89]);
+    const kd_v t4 = -(9.81*k[51]*k[6] - 0.8829*k[18] - 9.81*k[5]*k[52]);
+    out[0] = kv_splat(0.0);
+    out[1] = t0;
+    out[2] = t1;
+    out[3] = t2;
+    out[4] = t3;
+    out[5] = t4;
 }
+#endif

@@ -983,6 +983,24 @@ static void kd_friction(const double *restrict p, double *restrict out)
     out[15] = -1.28501516;
     out[16] = -1.0428835;
     out[17] = -0.8052030000000001;
+    out[18] = 0.0;
+    out[19] = 0.0;
+    out[20] = 0.0;
+    out[21] = 0.0;
+    out[22] = 0.0;
+    out[23] = 0.0;
+    out[24] = 0.0;
+    out[25] = 0.0;
+    out[26] = 0.0;
+    out[27] = 0.0;
+    out[28] = 0.0;
+    out[29] = 0.0;
+    out[30] = 0.0;
+    out[31] = 0.0;
+    out[32] = 0.0;
+    out[33] = 0.0;
+    out[34] = 0.0;
+    out[35] = 0.0;
 }
 
 void puma560_M(const double *q, double *M)
@@ -1012,8 +1030,10 @@ void puma560_tau(const double *q, const double *qd, const double *qdd, double *t
     double k[125];
     kd_kin(q, 0, k);
     kd_tau(k, qd, qdd, 0, tau);
-    double fr[18];
+    double fr[36];
     kd_friction(0, fr);
     for (int i = 0; i < 6; i++)
-        tau[i] += fr[i] * qd[i] + (qd[i] > 0 ? fr[6 + i] : (qd[i] < 0 ? fr[12 + i] : 0.0));
+        tau[i] += fr[i] * qd[i] + (qd[i] > 0 ? fr[6 + i] : (qd[i] < 0 ? fr[12 + i] : 0.0))
+                  + 0.5 * fr[18 + i] * (tanh(0.5 * fr[24 + i] * (qd[i] + fr[30 + i]))
+                                           - tanh(0.5 * fr[24 + i] * fr[30 + i]));
 }

@@ -8,7 +8,9 @@ tau = M(q) qdd + C(q, qd) qd + g(q) + friction(qd)
   M: inertia matrix (Le, Nguyen & Nguyen 2020, eq. 28), symmetric, incl. rotor inertia G^2 Jm
   C: Coriolis/centrifugal matrix by the Kronecker formula (eq. 52), Mdot - 2C skew-symmetric
   g: gravity vector (eq. 45)
-  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest
+  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,
+    + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction
+    phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow
 
 Joint order and units (SI):
   q1: revolute (rad, rad/s, rad/s^2; torque N m)
@@ -1046,7 +1048,7 @@ def _tau(k, qd, qdd, p):
 
 
 def _friction(p):
-    return _stack([5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001])
+    return _stack([5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_kin(q, p):
@@ -1586,7 +1588,7 @@ def _x_tau(k, qd, qdd, p):
 
 
 def _x_friction(p):
-    return _stack([5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001])
+    return _stack([5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_dtau(k, qd, qdd, p):
@@ -2649,8 +2651,17 @@ def _friction_of(qd, p):
     fr = _friction(p)
     if not HAS_FRICTION or fr.numel() == 0:
         return _ca.SX.zeros(N, 1)
-    visc, cpos, cneg = fr[0:N], fr[N:2 * N], fr[2 * N:3 * N]
-    return visc * qd + cpos * (qd > 0) + cneg * (qd < 0)
+    visc, cpos, cneg, p1, p2, p3 = (fr[r * N:(r + 1) * N] for r in range(6))
+    # the sigmoid p1/(1 + exp(-p2 (qd + p3))) - p1/(1 + exp(-p2 p3)) as tanh: it cannot overflow
+    return (visc * qd + cpos * (qd > 0) + cneg * (qd < 0)
+            + 0.5 * p1 * (_ca.tanh(0.5 * p2 * (qd + p3)) - _ca.tanh(0.5 * p2 * p3)))
+
+
+def _friction_dqd(fr, qd):
+    """d friction_i / d qd_i from the constants fr (6 N): G^2 B + p1 p2/4 (1 - tanh^2(p2 (qd + p3)/2))."""
+    visc, p1, p2, p3 = fr[0:N], fr[3 * N:4 * N], fr[4 * N:5 * N], fr[5 * N:6 * N]
+    t = _ca.tanh(0.5 * p2 * (qd + p3))
+    return visc + 0.25 * p1 * (p2 * ((1 - t) * (1 + t)))
 
 
 def _cho_solve(A, b):
@@ -2780,7 +2791,7 @@ def derivative_functions():
         d = _x_dtau(_x_kin(q, p), qd, qdd, p)
         dq, dqd = _mat(d[:N * N]), _mat(d[N * N:])
         if HAS_FRICTION:
-            dqd = dqd + _ca.diag(_x_friction(p)[:N])
+            dqd = dqd + _ca.diag(_friction_dqd(_x_friction(p), qd))
         return dq, dqd
     F = _ca.Function
     k = _x_kin(q, p)

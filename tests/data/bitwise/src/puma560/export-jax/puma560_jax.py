@@ -8,7 +8,9 @@ tau = M(q) qdd + C(q, qd) qd + g(q) + friction(qd)
   M: inertia matrix (Le, Nguyen & Nguyen 2020, eq. 28), symmetric, incl. rotor inertia G^2 Jm
   C: Coriolis/centrifugal matrix by the Kronecker formula (eq. 52), Mdot - 2C skew-symmetric
   g: gravity vector (eq. 45)
-  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest
+  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,
+    + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction
+    phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow
 
 Joint order and units (SI):
   q1: revolute (rad, rad/s, rad/s^2; torque N m)
@@ -1057,7 +1059,7 @@ def _tau(k, qd, qdd, p):
 
 
 def _friction(p):
-    return _stack([5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001])
+    return _stack([5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_kin(q, p):
@@ -1598,7 +1600,7 @@ def _x_tau(k, qd, qdd, p):
 
 
 def _x_friction(p):
-    return _stack([5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001])
+    return _stack([5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_dtau(k, qd, qdd, p):
@@ -2682,9 +2684,18 @@ def MCg(q, qd, p=PARAMS):
 
 
 def friction(qd, p=PARAMS):
-    """Joint friction G^2 B qd + |G| Tc+- (0 at rest), shape (N,)."""
-    fr = _friction(_p(p)).reshape(3, N)
-    return fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
+    """Joint friction G^2 B qd + |G| Tc+- (0 at rest) + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2))
+    (the sigmoid phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)), without overflow), shape (N,)."""
+    fr = _friction(_p(p)).reshape(6, N)
+    a = 0.5 * fr[4]
+    return (fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
+            + 0.5 * fr[3] * (_jnp.tanh(a * (qd + fr[5])) - _jnp.tanh(a * fr[5])))
+
+
+def _friction_dqd(fr, qd):
+    """d friction_i / d qd_i from the constants fr (6, N): G^2 B + phi1 phi2/4 (1 - tanh^2(phi2 (qd + phi3)/2))."""
+    t = _jnp.tanh(0.5 * fr[4] * (qd + fr[5]))
+    return fr[0] + 0.25 * fr[3] * (fr[4] * ((1.0 - t) * (1.0 + t)))
 
 
 def tau(q, qd, qdd, p=PARAMS):
@@ -2778,12 +2789,12 @@ def jacobian_dot_qd(q, qd, link=N + 1, p=PARAMS):
 
 
 def tau_derivatives(q, qd, qdd, p=PARAMS):
-    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (viscous friction on the diagonal)."""
+    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (the friction's derivative on the diagonal)."""
     p = _p(p)
     d = _x_dtau(_x_kin(q, p), qd, qdd, p)
     dq, dqd = d[:N * N].reshape(N, N), d[N * N:].reshape(N, N)
     if HAS_FRICTION:
-        dqd = dqd + _jnp.diag(_x_friction(p)[:N])
+        dqd = dqd + _jnp.diag(_friction_dqd(_x_friction(p).reshape(6, N), qd))
     return dq, dqd
 
 

@@ -7,7 +7,9 @@ tau = M(q) qdd + C(q, qd) qd + g(q) + friction(qd)
   M: inertia matrix (Le, Nguyen & Nguyen 2020, eq. 28), symmetric, incl. rotor inertia G^2 Jm
   C: Coriolis/centrifugal matrix by the Kronecker formula (eq. 52), Mdot - 2C skew-symmetric
   g: gravity vector (eq. 45)
-  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest
+  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,
+    + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction
+    phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow
 
 Joint order and units (SI):
   q1: revolute (rad, rad/s, rad/s^2; torque N m)
@@ -781,7 +783,7 @@ function _kd_tau(k, qd, qdd, p)
 end
 
 function _kd_friction(p)
-    return Float64[5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001]
+    return Float64[5.8018217679508, 9.496868641825001, 3.9804259903721997, 0.41164522969715195, 0.42728302093540005, 0.2158232532732, 24.7313845, 13.58469, 7.0892316, 0.85160768, 0.6660069799999999, 0.30367656000000004, -27.2358285, -7.654864999999999, -5.639161499999999, -1.28501516, -1.0428835, -0.8052030000000001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 end
 
 """puma560_M(q): 6×6 inertia matrix (eq. 28)."""
@@ -829,7 +831,8 @@ function puma560_tau(q, qd, qdd)
     fr = _kd_friction(Float64[])
     for i in 1:6
         c = qd[i] > 0 ? fr[6 + i] : (qd[i] < 0 ? fr[12 + i] : 0.0)
-        t[i] += fr[i] * qd[i] + c
+        a, o = 0.5 * fr[24 + i], fr[30 + i]
+        t[i] += fr[i] * qd[i] + c + 0.5 * fr[18 + i] * (tanh(a * (qd[i] + o)) - tanh(a * o))
     end
     return t
 end

@@ -7,7 +7,9 @@ function tau = puma560_tau(q, qd, qdd)
   %   M: inertia matrix (Le, Nguyen & Nguyen 2020, eq. 28), symmetric, incl. rotor inertia G^2 Jm
   %   C: Coriolis/centrifugal matrix by the Kronecker formula (eq. 52), Mdot - 2C skew-symmetric
   %   g: gravity vector (eq. 45)
-  %   friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest
+  %   friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,
+  %     + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction
+  %     phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow
   %
   % Joint order and units (SI):
   %   q1: revolute (rad, rad/s, rad/s^2; torque N m)
@@ -24,7 +26,9 @@ function tau = puma560_tau(q, qd, qdd)
   fr = kd_friction([]);
   qd = qd(:);
   coul = fr(7:12) .* (qd > 0) + fr(13:18) .* (qd < 0);
-  tau = tau + fr(1:6) .* qd + coul;
+  a = 0.5 * fr(25:30); o = fr(31:36);
+  sig = 0.5 * fr(19:24) .* (tanh(a .* (qd + o)) - tanh(a .* o));
+  tau = tau + fr(1:6) .* qd + coul + sig;
 end
 
 function out = kd_kin(q, p)
@@ -551,7 +555,7 @@ function out = kd_tau(k, qd, qdd, p)
 end
 
 function out = kd_friction(p)
-  out = zeros(18, 1);
+  out = zeros(36, 1);
   out(1) = 5.8018217679508;
   out(2) = 9.496868641825001;
   out(3) = 3.9804259903721997;
@@ -570,4 +574,22 @@ function out = kd_friction(p)
   out(16) = -1.28501516;
   out(17) = -1.0428835;
   out(18) = -0.8052030000000001;
+  out(19) = 0.0;
+  out(20) = 0.0;
+  out(21) = 0.0;
+  out(22) = 0.0;
+  out(23) = 0.0;
+  out(24) = 0.0;
+  out(25) = 0.0;
+  out(26) = 0.0;
+  out(27) = 0.0;
+  out(28) = 0.0;
+  out(29) = 0.0;
+  out(30) = 0.0;
+  out(31) = 0.0;
+  out(32) = 0.0;
+  out(33) = 0.0;
+  out(34) = 0.0;
+  out(35) = 0.0;
+  out(36) = 0.0;
 end

@@ -839,4 +839,19 @@ KD_HIDDEN void kd_friction(const double *restrict p, double *restrict out)
     out[12] = -32.41705818699849;
     out[13] = -14.233679290725428;
     out[14] = -3.015523431695074;
+    out[15] = 0.0;
+    out[16] = 0.0;
+    out[17] = 0.0;
+    out[18] = 0.0;
+    out[19] = 0.0;
+    out[20] = 0.0;
+    out[21] = 0.0;
+    out[22] = 0.0;
+    out[23] = 0.0;
+    out[24] = 0.0;
+    out[25] = 0.0;
+    out[26] = 0.0;
+    out[27] = 0.0;
+    out[28] = 0.0;
+    out[29] = 0.0;
 }

@@ -8,27 +8,47 @@
 
 static PyObject *StateError = NULL;
 static const char *const param_names[KD_NPA] = {0};
+/* the friction constants (kd_friction): rows viscous, Tc+, Tc-, phi1, phi2, phi3, each KD_N */
+#define KD_NFR (6 * KD_N)
 
 typedef struct {
     PyObject_HEAD
     double p[KD_NPA];
-    double fr[3 * KD_N];
+    double fr[KD_NFR];
     int complete;            /* every default parameter value is a number */
     int threads;             /* threads for batches: 0 = every processor */
 } Kernel;
 
-/* ---- friction: viscous*qd + (Tc+ if qd > 0, Tc- if qd < 0, 0 at rest) */
+/* ---- friction: viscous*qd + (Tc+ if qd > 0, Tc- if qd < 0, 0 at rest)
+   + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid
+   phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow */
 static void friction_one(const double *fr, const double *qd, double *out)
 {
     for (int i = 0; i < KD_N; i++) {
         double c = qd[i] > 0 ? fr[KD_N + i] : (qd[i] < 0 ? fr[2 * KD_N + i] : 0.0);
         out[i] = fr[i] * qd[i] + c;
+        if (fr[3 * KD_N + i] != 0.0) {
+            const double a = 0.5 * fr[4 * KD_N + i];
+            out[i] += 0.5 * fr[3 * KD_N + i] * (tanh(a * (qd[i] + fr[5 * KD_N + i])) - tanh(a * fr[5 * KD_N + i]));
+        }
     }
+}
+
+/* d friction_i / d qd_i: viscous + phi1 phi2/4 (1 - tanh^2(phi2 (qd + phi3)/2)) (the Coulomb term is
+   piecewise constant in qd: its derivative, 0, is taken at qd = 0 too) */
+static double friction_dqd(const double *fr, const double *qd, int i)
+{
+    double d = fr[i];
+    if (fr[3 * KD_N + i] != 0.0) {
+        const double t = tanh(0.5 * fr[4 * KD_N + i] * (qd[i] + fr[5 * KD_N + i]));
+        d += 0.25 * fr[3 * KD_N + i] * (fr[4 * KD_N + i] * ((1.0 - t) * (1.0 + t)));
+    }
+    return d;
 }
 
 static int has_friction(const double *fr)
 {
-    for (int i = 0; i < 3 * KD_N; i++)
+    for (int i = 0; i < KD_NFR; i++)
         if (fr[i] != 0.0) return 1;
     return 0;
 }
@@ -600,7 +620,7 @@ static PyObject *run(Kernel *self, const char *fn, PyObject *const *args, Py_ssi
     PyObject *slots[5];
     In in[3] = {{0}};
     PyArrayObject *out[3] = {0};
-    double pbuf[KD_NPA], frbuf[3 * KD_N];
+    double pbuf[KD_NPA], frbuf[KD_NFR];
     Job job;
     int ndim = 0, threads = 1;
     npy_intp N = 0;

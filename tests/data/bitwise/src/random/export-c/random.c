@@ -884,6 +884,21 @@ static void kd_friction(const double *restrict p, double *restrict out)
     out[12] = -32.41705818699849;
     out[13] = -14.233679290725428;
     out[14] = -3.015523431695074;
+    out[15] = 0.0;
+    out[16] = 0.0;
+    out[17] = 0.0;
+    out[18] = 0.0;
+    out[19] = 0.0;
+    out[20] = 0.0;
+    out[21] = 0.0;
+    out[22] = 0.0;
+    out[23] = 0.0;
+    out[24] = 0.0;
+    out[25] = 0.0;
+    out[26] = 0.0;
+    out[27] = 0.0;
+    out[28] = 0.0;
+    out[29] = 0.0;
 }
 
 void random_M(const double *q, double *M)
@@ -913,8 +928,10 @@ void random_tau(const double *q, const double *qd, const double *qdd, double *ta
     double k[109];
     kd_kin(q, 0, k);
     kd_tau(k, qd, qdd, 0, tau);
-    double fr[15];
+    double fr[30];
     kd_friction(0, fr);
     for (int i = 0; i < 5; i++)
-        tau[i] += fr[i] * qd[i] + (qd[i] > 0 ? fr[5 + i] : (qd[i] < 0 ? fr[10 + i] : 0.0));
+        tau[i] += fr[i] * qd[i] + (qd[i] > 0 ? fr[5 + i] : (qd[i] < 0 ? fr[10 + i] : 0.0))
+                  + 0.5 * fr[15 + i] * (tanh(0.5 * fr[20 + i] * (qd[i] + fr[25 + i]))
+                                           - tanh(0.5 * fr[20 + i] * fr[25 + i]));
 }

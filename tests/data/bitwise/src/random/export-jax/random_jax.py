@@ -8,7 +8,9 @@ tau = M(q) qdd + C(q, qd) qd + g(q) + friction(qd)
   M: inertia matrix (Le, Nguyen & Nguyen 2020, eq. 28), symmetric, incl. rotor inertia G^2 Jm
   C: Coriolis/centrifugal matrix by the Kronecker formula (eq. 52), Mdot - 2C skew-symmetric
   g: gravity vector (eq. 45)
-  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest
+  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,
+    + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction
+    phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow
 
 Joint order and units (SI):
   q1: revolute (rad, rad/s, rad/s^2; torque N m)
@@ -952,7 +954,7 @@ def _tau(k, qd, qdd, p):
 
 
 def _friction(p):
-    return _stack([0.08643789375105691, 0.0, 6.203275577505881, 3.2363054932441995, 4.766376837166693, 23.718108971777063, 0.0, 7.183486777702169, 1.7525438820090675, 2.732004426509224, -32.07323933275614, 0.0, -32.41705818699849, -14.233679290725428, -3.015523431695074])
+    return _stack([0.08643789375105691, 0.0, 6.203275577505881, 3.2363054932441995, 4.766376837166693, 23.718108971777063, 0.0, 7.183486777702169, 1.7525438820090675, 2.732004426509224, -32.07323933275614, 0.0, -32.41705818699849, -14.233679290725428, -3.015523431695074, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_kin(q, p):
@@ -1424,7 +1426,7 @@ def _x_tau(k, qd, qdd, p):
 
 
 def _x_friction(p):
-    return _stack([0.08643789375105691, 0.0, 6.203275577505881, 3.2363054932441995, 4.766376837166693, 23.718108971777063, 0.0, 7.183486777702169, 1.7525438820090675, 2.732004426509224, -32.07323933275614, 0.0, -32.41705818699849, -14.233679290725428, -3.015523431695074])
+    return _stack([0.08643789375105691, 0.0, 6.203275577505881, 3.2363054932441995, 4.766376837166693, 23.718108971777063, 0.0, 7.183486777702169, 1.7525438820090675, 2.732004426509224, -32.07323933275614, 0.0, -32.41705818699849, -14.233679290725428, -3.015523431695074, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _x_dtau(k, qd, qdd, p):
@@ -2336,9 +2338,18 @@ def MCg(q, qd, p=PARAMS):
 
 
 def friction(qd, p=PARAMS):
-    """Joint friction G^2 B qd + |G| Tc+- (0 at rest), shape (N,)."""
-    fr = _friction(_p(p)).reshape(3, N)
-    return fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
+    """Joint friction G^2 B qd + |G| Tc+- (0 at rest) + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2))
+    (the sigmoid phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)), without overflow), shape (N,)."""
+    fr = _friction(_p(p)).reshape(6, N)
+    a = 0.5 * fr[4]
+    return (fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
+            + 0.5 * fr[3] * (_jnp.tanh(a * (qd + fr[5])) - _jnp.tanh(a * fr[5])))
+
+
+def _friction_dqd(fr, qd):
+    """d friction_i / d qd_i from the constants fr (6, N): G^2 B + phi1 phi2/4 (1 - tanh^2(phi2 (qd + phi3)/2))."""
+    t = _jnp.tanh(0.5 * fr[4] * (qd + fr[5]))
+    return fr[0] + 0.25 * fr[3] * (fr[4] * ((1.0 - t) * (1.0 + t)))
 
 
 def tau(q, qd, qdd, p=PARAMS):
@@ -2432,12 +2443,12 @@ def jacobian_dot_qd(q, qd, link=N + 1, p=PARAMS):
 
 
 def tau_derivatives(q, qd, qdd, p=PARAMS):
-    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (viscous friction on the diagonal)."""
+    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (the friction's derivative on the diagonal)."""
     p = _p(p)
     d = _x_dtau(_x_kin(q, p), qd, qdd, p)
     dq, dqd = d[:N * N].reshape(N, N), d[N * N:].reshape(N, N)
     if HAS_FRICTION:
-        dqd = dqd + _jnp.diag(_x_friction(p)[:N])
+        dqd = dqd + _jnp.diag(_friction_dqd(_x_friction(p).reshape(6, N), qd))
     return dq, dqd
 
 

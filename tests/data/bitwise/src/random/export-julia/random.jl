@@ -7,7 +7,9 @@ tau = M(q) qdd + C(q, qd) qd + g(q) + friction(qd)
   M: inertia matrix (Le, Nguyen & Nguyen 2020, eq. 28), symmetric, incl. rotor inertia G^2 Jm
   C: Coriolis/centrifugal matrix by the Kronecker formula (eq. 52), Mdot - 2C skew-symmetric
   g: gravity vector (eq. 45)
-  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest
+  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,
+    + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction
+    phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow
 
 Joint order and units (SI):
   q1: revolute (rad, rad/s, rad/s^2; torque N m)
@@ -719,7 +721,7 @@ function _kd_tau(k, qd, qdd, p)
 end
 
 function _kd_friction(p)
-    return Float64[0.08643789375105691, 0.0, 6.203275577505881, 3.2363054932441995, 4.766376837166693, 23.718108971777063, 0.0, 7.183486777702169, 1.7525438820090675, 2.732004426509224, -32.07323933275614, 0.0, -32.41705818699849, -14.233679290725428, -3.015523431695074]
+    return Float64[0.08643789375105691, 0.0, 6.203275577505881, 3.2363054932441995, 4.766376837166693, 23.718108971777063, 0.0, 7.183486777702169, 1.7525438820090675, 2.732004426509224, -32.07323933275614, 0.0, -32.41705818699849, -14.233679290725428, -3.015523431695074, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 end
 
 """random_M(q): 5×5 inertia matrix (eq. 28)."""
@@ -761,7 +763,8 @@ function random_tau(q, qd, qdd)
     fr = _kd_friction(Float64[])
     for i in 1:5
         c = qd[i] > 0 ? fr[5 + i] : (qd[i] < 0 ? fr[10 + i] : 0.0)
-        t[i] += fr[i] * qd[i] + c
+        a, o = 0.5 * fr[20 + i], fr[25 + i]
+        t[i] += fr[i] * qd[i] + c + 0.5 * fr[15 + i] * (tanh(a * (qd[i] + o)) - tanh(a * o))
     end
     return t
 end

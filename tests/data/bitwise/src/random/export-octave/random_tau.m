@@ -7,7 +7,9 @@ function tau = random_tau(q, qd, qdd)
   %   M: inertia matrix (Le, Nguyen & Nguyen 2020, eq. 28), symmetric, incl. rotor inertia G^2 Jm
   %   C: Coriolis/centrifugal matrix by the Kronecker formula (eq. 52), Mdot - 2C skew-symmetric
   %   g: gravity vector (eq. 45)
-  %   friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest
+  %   friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,
+  %     + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction
+  %     phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow
   %
   % Joint order and units (SI):
   %   q1: revolute (rad, rad/s, rad/s^2; torque N m)
@@ -23,7 +25,9 @@ function tau = random_tau(q, qd, qdd)
   fr = kd_friction([]);
   qd = qd(:);
   coul = fr(6:10) .* (qd > 0) + fr(11:15) .* (qd < 0);
-  tau = tau + fr(1:5) .* qd + coul;
+  a = 0.5 * fr(21:25); o = fr(26:30);
+  sig = 0.5 * fr(16:20) .* (tanh(a .* (qd + o)) - tanh(a .* o));
+  tau = tau + fr(1:5) .* qd + coul + sig;
 end
 
 function out = kd_kin(q, p)
@@ -497,7 +501,7 @@ function out = kd_tau(k, qd, qdd, p)
 end
 
 function out = kd_friction(p)
-  out = zeros(15, 1);
+  out = zeros(30, 1);
   out(1) = 0.08643789375105691;
   out(2) = 0.0;
   out(3) = 6.203275577505881;
@@ -513,4 +517,19 @@ function out = kd_friction(p)
   out(13) = -32.41705818699849;
   out(14) = -14.233679290725428;
   out(15) = -3.015523431695074;
+  out(16) = 0.0;
+  out(17) = 0.0;
+  out(18) = 0.0;
+  out(19) = 0.0;
+  out(20) = 0.0;
+  out(21) = 0.0;
+  out(22) = 0.0;
+  out(23) = 0.0;
+  out(24) = 0.0;
+  out(25) = 0.0;
+  out(26) = 0.0;
+  out(27) = 0.0;
+  out(28) = 0.0;
+  out(29) = 0.0;
+  out(30) = 0.0;
 end
