@@ -16,3 +16,7 @@ def _route_mujoco_warnings():
 
 
 _route_mujoco_warnings()
+
+
+# tests/data holds saved generated sources (tests/test_bitwise.py): text to compare, not modules
+collect_ignore_glob = ["data/*"]

@@ -12,7 +12,8 @@ import pytest
 
 import krondyn
 from krondyn import KrondynError, StateError
-from krondyn.codegen import METHODS, _c_load
+from krondyn.codegen import BACKENDS, METHODS
+from krondyn.codegen.backend import load_module
 from krondyn.codegen.c_backend import build_extension, find_compiler, generate_sources
 from krondyn.codegen.prepare import prepare
 
@@ -45,9 +46,9 @@ def _low_threshold_kernel(robot, tmp_path, module, free=None, part="main", **ker
                                robot_name=robot.name, param_names=prepared.free, version=__version__,
                                part=part, revolute=revolute)
     target = build_extension(sources, module, tmp_path, comp, defines={"KD_MIN_WORK": 1})
-    kernel, width = _c_load(target, {"module": module}, np.array(prepared.defaults, dtype=float),
-                            **kernel_options)
-    return kernel, width
+    loaded = load_module(tmp_path, {"module": module, "file": target.name, "backend": "c"})
+    kernel = BACKENDS["c"].kernel(loaded, part, np.array(prepared.defaults, dtype=float), **kernel_options)
+    return kernel, loaded.width
 
 
 @pytest.fixture(scope="module")
@@ -215,12 +216,12 @@ def test_threads_follow_the_work_of_each_method(tmp_path):
     the idle machine (docs/benchmarks.md, bench_threads.py): two threads lose on 512 Panda
     states of MCg, break even at 1 024 and win from 2 048; τ loses at 1 024 and wins at 2 048;
     g wins from 4 096."""
-    from krondyn.codegen.spatial import spatial_programs
+    from krondyn.codegen.derivatives import spatial_derivative_programs
     robot = _load("panda")
     model = krondyn.compile(robot, cache_dir=tmp_path, quiet=True)
     mod = _module_of(model._kernel)
     prepared = prepare(robot)
-    progs = spatial_programs(prepared.robot, prepared.free, derivatives=True)
+    progs = spatial_derivative_programs(prepared.robot, prepared.free)
 
     def work(name):
         ops = progs[name].ops()

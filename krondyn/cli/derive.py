@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import re
 
-from ..errors import KrondynError, LimitError, printable
+from ..errors import KrondynError, LimitError, OptionError, printable
 
 from . import robot_arguments
 
@@ -202,11 +202,11 @@ def run(args):
     include = {s.strip() for s in args.include.split(",") if s.strip()}
     unknown = include - set(EXTRAS)
     if unknown:
-        raise KrondynError(f"--include: unknown item {sorted(unknown)[0]!r} (allowed: {', '.join(EXTRAS)})")
+        raise OptionError(f"--include: unknown item {sorted(unknown)[0]!r} (allowed: {', '.join(EXTRAS)})")
     if args.standalone and args.format != "latex":
-        raise KrondynError("--standalone: only with --format latex")
+        raise OptionError("--standalone: only with --format latex")
     if args.simplify and args.cse:
-        raise KrondynError("--cse: cannot be combined with --simplify (which prints the full form)")
+        raise OptionError("--cse: cannot be combined with --simplify (which prints the full form)")
     robot = load_robot(args)
     entries = parse_entries(args.entries, robot.n) if args.entries is not None else \
         [("M", None), ("C", None), ("g", None)]

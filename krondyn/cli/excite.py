@@ -1,7 +1,7 @@
 """``krondyn excite ROBOT --duration T --harmonics K --output traj.csv``: an optimised excitation trajectory."""
 from __future__ import annotations
 
-from ..errors import printable
+from ..errors import OptionError, printable
 
 from . import robot_arguments
 

@@ -16,11 +16,11 @@ def add_parser(sub, name):
 def run(args):
     import math
 
-    from ..errors import KrondynError
+    from ..errors import KrondynError, OptionError
     from ..experiments.paper import TARGET, run as run_paper
 
     if not (math.isfinite(args.duration) and args.duration > 0):
-        raise KrondynError(f"--duration: must be positive, got {args.duration}")
+        raise OptionError(f"--duration: must be positive, got {args.duration}")
     import sys
 
     from ..viz.optional import have_matplotlib, skipped_plots_message

@@ -9,7 +9,7 @@ matplotlib the plots are skipped with a warning (``--no-plots``: skipped without
 """
 from __future__ import annotations
 
-from ..errors import printable
+from ..errors import OptionError, printable
 from ..text import plot_text
 
 from . import robot_arguments
@@ -105,7 +105,7 @@ def run(args):
         if not (math.isfinite(value) and value > 0):
             raise KrondynError(f"{option}: must be positive, got {value}")
     if args.method not in METHODS:
-        raise KrondynError(f"--method: {args.method!r} is not one of {', '.join(METHODS)}")
+        raise OptionError(f"--method: {args.method!r} is not one of {', '.join(METHODS)}")
     if args.duration / args.sample > MAX_SAMPLES:
         raise KrondynError(f"--sample: {args.duration:g} s / {args.sample:g} s is more than {MAX_SAMPLES} samples "
                            "(take a larger --sample)")

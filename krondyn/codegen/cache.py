@@ -47,7 +47,7 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import KrondynError
+from ..errors import CacheError, KrondynError
 
 __all__ = ["CacheError", "default_root", "open_root", "Entry", "lookup", "publish", "new_build_dir",
            "entries", "clear", "FORMAT", "PARTS", "module_name", "valid_module_name"]
@@ -87,10 +87,6 @@ def valid_module_name(name: object, key: str | None = None, part: str | None = N
     if key is not None and part is not None:
         return _KEY_RE.fullmatch(key) is not None and part in PARTS and name == module_name(key, part)
     return True
-
-
-class CacheError(KrondynError):
-    """The cache directory cannot be used (owned by someone else, not a directory, …)."""
 
 
 def default_root() -> Path:

@@ -12,18 +12,13 @@ import shlex
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..errors import KrondynError, PhysicalWarning, RobotFileError, warn_user
+from ..errors import BuiltinNameWarning, KrondynError, OverrideError, PhysicalWarning, RobotFileError, warn_user
 from ..robot import Robot
 from ..robots import builtin_names, builtin_path
 from .expr import ExpressionError, to_expression
 from .robotfile import check_physical, load_robot_file
 
 __all__ = ["load", "require_robot", "with_overrides", "OverrideError", "BuiltinNameWarning", "is_builtin_name"]
-
-
-class BuiltinNameWarning(UserWarning):
-    """A file in the working directory has a built-in robot's name; the built-in was
-    loaded (a bare name always means the built-in: write ``./NAME`` for the file)."""
 
 
 def is_builtin_name(text: str) -> bool:
@@ -35,22 +30,6 @@ def is_builtin_name(text: str) -> bool:
     """
     seps = [s for s in (os.sep, os.altsep) if s]
     return builtin_path(text) is not None and not any(s in text for s in seps)
-
-
-class OverrideError(KrondynError, ValueError):
-    """A parameter or gravity override names no parameter of the robot or is not a number.
-
-    Attributes
-    ----------
-    option : str
-        The argument it comes from (``"parameters"`` or ``"gravity"``, or as the caller named it).
-    detail : str
-        The message without the argument's name.
-    """
-
-    def __init__(self, option: str, detail: str):
-        self.option, self.detail = option, detail
-        super().__init__(f"{option}: {detail}")
 
 
 def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | None = None,

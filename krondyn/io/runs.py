@@ -45,7 +45,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import KrondynError
+from ..errors import KrondynError, RunFileError
 from .files import write_atomic
 from .numbers import NUMBER_RE
 
@@ -69,10 +69,6 @@ _INFO = re.compile(r"^(q_r[1-9]\d*|e[1-9]\d*|energy)$")
 _COLUMN = re.compile(r"^(t|(q|qd|qdd|tau)([1-9]\d*))$")
 _NUMBER = NUMBER_RE          # ASCII digits only (io/numbers.py)
 _META = re.compile(r"^#\s*([A-Za-z_]+)\s*:\s*(.*)$")
-
-
-class RunFileError(KrondynError, ValueError):
-    """A run file is malformed or does not fit the robot (the message names file, line and column)."""
 
 
 @dataclass(frozen=True)
