@@ -1,9 +1,13 @@
-"""The robot description: a serial chain of links (frozen dataclasses).
+"""The robot description: a kinematic tree of links (frozen dataclasses).
 
 Conventions (see ``docs/conventions.md``):
 
-* Link frame i is ``T_0_i = T_0_{i-1} · origin_i · motion_i(q_i) · tip_i``
-  (paper eq. 15), where ``motion_i`` is a rotation about (revolute) or a
+* Each link has a parent: ``Link.parent`` is the index of the parent link (None: the
+  base), by default the previous link, so that a serial chain needs no parents at all.
+  Parents come before their children (depth-first order, as Pinocchio orders a
+  URDF's joints).
+* Link frame i is ``T_0_i = T_0_{λ(i)} · origin_i · motion_i(q_i) · tip_i``
+  (paper eq. 15, with λ(i) the parent; i − 1 on a chain), where ``motion_i`` is a rotation about (revolute) or a
   translation along (prismatic) the unit vector ``axis_i`` of the frame after
   ``origin_i``. Standard DH puts the DH transform in ``tip``, modified DH in
   ``origin``, URDF the joint's ``<origin>`` in ``origin``.
@@ -23,8 +27,10 @@ from functools import cached_property
 
 import symengine as se
 
-__all__ = ["exact_text", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
-           "Transform", "IDENTITY", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "parameter_name", "split_name"]
+from .errors import KrondynError
+
+__all__ = ["exact_text", "PREVIOUS", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot", "substitute", "map_expressions",
+           "Transform", "IDENTITY", "TreeError", "COM_FIELDS", "STANDARD_FIELDS", "ACTUATOR_FIELDS", "parameter_name", "split_name"]
 
 # --- One naming scheme for per-link parameters (docs/conventions.md) ------------------------
 # The quantity, the link number, then the axes: m1, c1x, I1xx, h2y, IO3xz, Jm4. The same names
@@ -176,9 +182,26 @@ class Limits:
     acceleration: float | None = None
 
 
+class _Previous(enum.Enum):
+    PREVIOUS = "the previous link"
+
+    def __repr__(self) -> str:
+        return "PREVIOUS"
+
+
+#: The default of :attr:`Link.parent`: the link before it in the robot (the base for the first
+#: link). :class:`Robot` replaces it by that index (or None), so a chain's links compare equal
+#: however their parents were given.
+PREVIOUS = _Previous.PREVIOUS
+
+
 @dataclass(frozen=True)
 class Link:
-    """One link and the joint that moves it (*limits*: the joint's, where known)."""
+    """One link and the joint that moves it (*limits*: the joint's, where known).
+
+    *parent* is the 0-based index of the parent link in :attr:`Robot.links` (None: the link
+    hangs from the base), by default :data:`PREVIOUS`, the link before it.
+    """
     name: str
     joint: JointType
     origin: Transform
@@ -188,13 +211,25 @@ class Link:
     dh: DH | None = None
     actuator: Actuator | None = None
     limits: Limits | None = None
+    parent: int | None | _Previous = PREVIOUS
+
+
+class TreeError(KrondynError, ValueError):
+    """The links' parents do not form a tree ordered parents first."""
 
 
 @dataclass(frozen=True)
 class Robot:
-    """A serial chain of ``n`` links, gravity and parameter values.
+    """A kinematic tree of ``n`` links (a serial chain by default), gravity and parameter
+    values.
 
-    Build one with :func:`krondyn.load`; it never changes after that.
+    Build one with :func:`krondyn.load`; it never changes after that. Each link's
+    :attr:`Link.parent` is checked: an index of an earlier link, or None (the base).
+
+    Raises
+    ------
+    TreeError
+        A parent that is not an earlier link's index (this also rules out cycles).
     """
     name: str
     links: tuple[Link, ...]
@@ -205,6 +240,61 @@ class Robot:
     #: T_n_tool, the tool frame: a fixed transform from link frame n (default identity)
     tool: Transform = IDENTITY
     notes: tuple[str, ...] = field(default=(), compare=False)
+
+    def __post_init__(self):
+        from dataclasses import replace
+        links = list(self.links)
+        changed = False
+        for i, link in enumerate(links):
+            p = link.parent
+            if p is PREVIOUS:
+                links[i] = replace(link, parent=None if i == 0 else i - 1)
+                changed = True
+            elif p is not None and (isinstance(p, bool) or not isinstance(p, int) or not 0 <= p < i):
+                raise TreeError(f"{self.source}: links[{i + 1}] ({link.name}): parent must be the index of an "
+                                f"earlier link (0..{i - 1}) or None (the base), got {p!r}"
+                                if i else f"{self.source}: links[1] ({link.name}): the first link's parent "
+                                f"must be None (the base), got {p!r}")
+        if changed:
+            object.__setattr__(self, "links", tuple(links))
+
+    @cached_property
+    def parents(self) -> tuple[int | None, ...]:
+        """λ(i) for every link: the 0-based index of its parent, None for the base."""
+        return tuple(link.parent for link in self.links)
+
+    @cached_property
+    def is_chain(self) -> bool:
+        """Whether every link's parent is the link before it (a serial chain)."""
+        return all(p == (None if i == 0 else i - 1) for i, p in enumerate(self.parents))
+
+    def children(self, i: int | None) -> tuple[int, ...]:
+        """The links whose parent is link *i* (0-based; None: the links on the base), in order.
+
+        >>> import krondyn
+        >>> krondyn.load("planar2r").children(0), krondyn.load("planar2r").children(None)
+        ((1,), (0,))
+        """
+        return tuple(k for k, p in enumerate(self.parents) if p == i)
+
+    def ancestors(self, i: int) -> tuple[int, ...]:
+        """The links strictly above link *i* (0-based), from the base down."""
+        out = []
+        p = self.parents[i]
+        while p is not None:
+            out.append(p)
+            p = self.parents[p]
+        return tuple(reversed(out))
+
+    def support(self, i: int) -> tuple[int, ...]:
+        """κ(i): the joints that move link *i* — its ancestors and i itself, base first. The
+        columns of J_T_i, J_R_i that can be non-zero (paper eqs 23–25 on a tree).
+
+        >>> import krondyn
+        >>> krondyn.load("paper-3link").support(2)
+        (0, 1, 2)
+        """
+        return (*self.ancestors(i), i)
 
     @property
     def n(self) -> int:
@@ -333,6 +423,8 @@ class Robot:
                                 x(link.actuator.viscous), [x(c) for c in link.actuator.coulomb]])))
         if self.tool != IDENTITY:
             parts.append(f"tool={[[x(e) for e in row] for row in self.tool]}")
+        if not self.is_chain:           # a chain's text is as before trees existed
+            parts.append(f"parents={list(self.parents)}")
         return "\n".join(parts)
 
     def _repr_png_(self) -> bytes | None:

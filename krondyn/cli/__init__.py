@@ -44,7 +44,7 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
 
     ROBOT, ``--quiet`` (no progress display, no physical warnings), ``--set NAME=VALUE``
     (repeatable), ``--gravity X,Y,Z``, ``--strict``, and for URDF ``--base``, ``--tip``,
-    ``--massless-ok``. :func:`load_robot` applies them.
+    ``--massless-ok``, ``--tree``. :func:`load_robot` applies them.
     """
     parser.add_argument("robot", metavar="ROBOT", help="a robot file (YAML or URDF) or a built-in's name")
     group = parser.add_argument_group("robot options (every command that loads a robot)")
@@ -62,6 +62,9 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--base", metavar="LINK", help="URDF: the chain's base link")
     group.add_argument("--tip", metavar="LINK", help="URDF: the chain's tip link")
     group.add_argument("--massless-ok", action="store_true", help="URDF: allow moving links without <inertial>")
+    group.add_argument("--tree", action="store_true",
+                       help="URDF: read the whole kinematic tree, joints in Pinocchio's order (derive and "
+                            "check only: compiled trees are not available yet)")
 
 
 def parse_set(items) -> dict[str, str]:
@@ -102,7 +105,7 @@ def load_robot(args):
         warnings.simplefilter("ignore" if args.quiet else "once", ParameterWarning)
         try:
             robot = load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok,
-                         parameters=parameters, gravity=gravity)
+                         parameters=parameters, gravity=gravity, tree=getattr(args, "tree", False))
         except OverrideError as exc:
             option = {"parameters": "--set", "gravity": "--gravity"}.get(exc.option, exc.option)
             raise OverrideError(option, exc.detail) from None

@@ -224,7 +224,8 @@ def prepare(robot: Robot, free=None, *, options: str = "") -> Prepared:
     Raises
     ------
     KrondynError
-        A name in *free* is not a parameter of the robot, or a parameter
+        *robot* is not a serial chain (compiled trees are not available yet), a name in *free*
+        is not a parameter of the robot, or a parameter
         outside *free* has no value.
     RobotFileError
         Once the values are folded in, an entry is not a finite real number,
@@ -233,6 +234,9 @@ def prepare(robot: Robot, free=None, *, options: str = "") -> Prepared:
     """
     from .. import __version__
 
+    if not robot.is_chain:
+        raise KrondynError(f"{robot.source}: kinematic trees are derived symbolically (krondyn.derive); "
+                           "compiled trees are not available yet")
     robot_hash = description_hash(robot)
     work, names = _resolve_free(robot, free)
     missing = [s for s in work.free_symbols if s not in names]

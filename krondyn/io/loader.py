@@ -52,7 +52,7 @@ class OverrideError(KrondynError, ValueError):
 
 def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | None = None,
          tip: str | None = None, massless_ok: bool = False, parameters: Mapping | None = None,
-         gravity: Sequence | None = None) -> Robot:
+         gravity: Sequence | None = None, tree: bool = False) -> Robot:
     """Load a robot description.
 
     Parameters
@@ -70,6 +70,10 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         URDF only: the chain's first and last link.
     massless_ok : bool, keyword-only
         URDF only: allow moving links without ``<inertial>``.
+    tree : bool, keyword-only
+        URDF only: read the whole kinematic tree (every moving joint, in Pinocchio's
+        order; not with *tip*) instead of one chain. Trees are derived symbolically
+        (:func:`krondyn.derive`); compiled trees are not available yet.
     parameters : mapping of str to float or str, optional, keyword-only
         New values for the robot's parameters (a number, or a constant
         expression such as ``"pi/2"`` read by the whitelist parser), applied
@@ -105,10 +109,13 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     path = Path(text)
     if path.suffix.lower() == ".urdf":
         from .urdf import load_urdf
-        robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
+        robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok, tree=tree)
         return with_overrides(robot, parameters, gravity)
     if base is not None or tip is not None:
         raise RobotFileError(text, "--base/--tip", "only URDF files take a base or tip link")
+    if tree:
+        raise RobotFileError(text, "--tree", "only URDF files take --tree (a robot file gives its "
+                             "tree by the links' parent: keys)")
     if is_builtin_name(text):
         if os.path.lexists(text):
             from ..errors import printable, warn_user

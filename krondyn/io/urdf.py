@@ -162,8 +162,8 @@ class URDFTree:
 # public entry points
 
 def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None = None,
-              tip: str | None = None, massless_ok: bool = False) -> Robot:
-    """Read a URDF file into a serial-chain :class:`~krondyn.robot.Robot`.
+              tip: str | None = None, massless_ok: bool = False, tree: bool = False) -> Robot:
+    """Read a URDF file into a serial-chain (or with *tree*, a tree) :class:`~krondyn.robot.Robot`.
 
     Parameters
     ----------
@@ -181,6 +181,12 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
     massless_ok : bool, keyword-only
         Let a moving link without any ``<inertial>`` be massless instead of
         an error.
+    tree : bool, keyword-only
+        Read every moving joint below *base* (not with *tip*): the links in
+        Pinocchio's joint order (depth-first; the joints below one link in byte
+        order of their names, as urdfdom sorts them), each
+        with its :attr:`~krondyn.robot.Link.parent`. Such a robot is derived
+        symbolically (:func:`krondyn.derive`); compiled trees are not available yet.
 
     Returns
     -------
@@ -196,15 +202,19 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
     source = str(path)
     raw = read_limited(path, source, "URDF file", MAX_BYTES)
     return robot_from_urdf_string(raw, source=source, strict=strict, base=base, tip=tip,
-                                  massless_ok=massless_ok)
+                                  massless_ok=massless_ok, tree=tree)
 
 
 def robot_from_urdf_string(text: str | bytes, *, source: str = "<string>", strict: bool = False,
                            base: str | None = None, tip: str | None = None,
-                           massless_ok: bool = False) -> Robot:
+                           massless_ok: bool = False, tree: bool = False) -> Robot:
     """Like :func:`load_urdf`, from the URDF text itself (*source* names it in messages)."""
-    tree = read_urdf_tree(text, source=source)
-    return _reduce(tree, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
+    parsed = read_urdf_tree(text, source=source)
+    if tree:
+        if tip is not None:
+            raise RobotFileError(source, "--tip", "a tip link cuts out one chain; it cannot be given with --tree")
+        return _whole_tree(parsed, strict=strict, base=base, massless_ok=massless_ok)
+    return _reduce(parsed, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
 
 
 def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
@@ -243,7 +253,7 @@ def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
             raise RobotFileError(source, f"joint '{joint.name}'", "defined twice")
         joints[joint.name] = joint
     if len(root.findall("loop_joint")) or len(root.findall("loop")):
-        raise RobotFileError(source, "<loop_joint>", "closed kinematic loops are not supported (serial chains only)")
+        raise RobotFileError(source, "<loop_joint>", "closed kinematic loops are not supported (open trees only)")
     root_link = _check_tree(source, links, joints)
     # urdfdom requires a name; it is harmless to lack one, so use the file's
     name = (root.get("name") or "").strip() or (os.path.splitext(os.path.basename(source))[0] or "robot")
@@ -397,6 +407,7 @@ def _limits(source, field, el, kind) -> Limits | None:
 
 def _check_tree(source, links, joints) -> str:
     parent_of: dict[str, URDFJoint] = {}
+    second: list[tuple[URDFJoint, URDFJoint]] = []
     for j in joints.values():
         for end, link in (("parent", j.parent), ("child", j.child)):
             if link not in links:
@@ -404,10 +415,14 @@ def _check_tree(source, links, joints) -> str:
         if j.parent == j.child:
             raise RobotFileError(source, f"joint '{j.name}'", f"link '{j.child}' is its own parent (a cycle)")
         if j.child in parent_of:
-            raise RobotFileError(source, f"link '{j.child}'",
-                                 f"is the child of two joints, '{parent_of[j.child].name}' and '{j.name}' "
-                                 "(a closed loop; krondyn handles serial chains only)")
+            second.append((parent_of[j.child], j))
+            continue
         parent_of[j.child] = j
+    if second:
+        first, other = second[0]
+        raise RobotFileError(source, f"link '{first.child}'",
+                             f"is the child of two joints, '{first.name}' and '{other.name}' (a closed loop: "
+                             f"{_loop_text(parent_of, first, other, len(links))}; krondyn handles open trees only)")
     # every link must reach a root by following parents; a repeat is a cycle.
     # Linear in the number of links: a link known to reach a root is not walked again.
     reaches_root: set[str] = set()
@@ -430,6 +445,31 @@ def _check_tree(source, links, joints) -> str:
         raise RobotFileError(source, "<robot>", f"more than one root link ({_listing(roots)}): "
                              "every link but one must be the child of a joint")
     return roots[0]
+
+
+def _loop_text(parent_of, first: URDFJoint, other: URDFJoint, bound: int) -> str:
+    """The closed loop through the two joints *first* and *other* that share a child:
+    ``'c' <-j1- 'a' <- 'base' -> 'b' -j2-> 'c'`` (up from each joint's parent to the first
+    link both reach; at most *bound* steps each)."""
+    def up(link):
+        path = [link]
+        while link in parent_of and len(path) <= bound:
+            link = parent_of[link].parent
+            path.append(link)
+        return path
+
+    a, b = up(first.parent), up(other.parent)
+    in_b = set(b)
+    k = next((i for i, link in enumerate(a) if link in in_b), None)
+    if k is None:        # two separate roots: show both ways up
+        left, right = a, b
+    else:
+        left, right = a[:k + 1], b[:b.index(a[k])]
+    down = " -> ".join(f"'{x}'" for x in reversed(right))
+    text = f"'{first.child}' <-{first.name}- " + " <- ".join(f"'{x}'" for x in left)
+    if k is None:
+        text += " | "
+    return text + (" -> " if down and k is not None else "") + down + f" -{other.name}-> '{first.child}'"
 
 
 def _listing(names) -> str:
@@ -540,15 +580,7 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
     chain_names = {j.name for j in chain}
 
     # gravity: (0, 0, -g) in the root link's frame, expressed in the base link's frame
-    g = se.Symbol("g")
-    gravity = (se.Integer(0), se.Integer(0), -g)
-    if base != tree.root:
-        T = IDENTITY
-        for j in _path(tree, tree.root, base):
-            T = _compose(T, _transform(j))
-        gravity = tuple(-g * T[2][c] for c in range(3))
-        notes.append(f"the links above the base link '{base}' are fixed to the world and left out; "
-                     "gravity is (0, 0, -g) in the root link's frame, turned into the base link's frame")
+    gravity = _gravity_below(tree, base, notes)
 
     held: list[str] = []
 
@@ -614,6 +646,72 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
     return Robot(name=tree.name, links=tuple(links), gravity=gravity,
                  parameters=(("g", STANDARD_GRAVITY if tree.gravity is None else tree.gravity),), convention=None, source=source, tool=X,
                  notes=tuple(notes))
+
+
+def _gravity_below(tree: URDFTree, base: str, notes: list[str]):
+    """(0, 0, -g) in the root link's frame, expressed in the frame of link *base*."""
+    g = se.Symbol("g")
+    gravity = (se.Integer(0), se.Integer(0), -g)
+    if base != tree.root:
+        T = IDENTITY
+        for j in _path(tree, tree.root, base):
+            T = _compose(T, _transform(j))
+        gravity = tuple(-g * T[2][c] for c in range(3))
+        notes.append(f"the links above the base link '{base}' are fixed to the world and left out; "
+                     "gravity is (0, 0, -g) in the root link's frame, turned into the base link's frame")
+    return gravity
+
+
+def _whole_tree(tree: URDFTree, *, strict: bool, base: str | None, massless_ok: bool) -> Robot:
+    """Every moving joint below *base* (default the root), as a tree: depth-first, the joints
+    below a link in byte order of their names (Pinocchio's joint order: urdfdom keeps joints in a
+    std::map), fixed joints merged into their parent body."""
+    source = tree.source
+    notes: list[str] = []
+    if base is None:
+        base = tree.root
+    elif base not in tree.links:
+        raise RobotFileError(source, "--base", f"no link named '{base}' (links: {_listing(tree.links)})")
+    gravity = _gravity_below(tree, base, notes)
+    # pre-order walk: (URDF link, index of the body it is fixed to (None: the world), transform
+    # from that body's frame to the link's frame)
+    moving: list[tuple[URDFJoint, int | None, tuple]] = []     # joint, parent body, origin
+    members: list[list[tuple[str, tuple]]] = []                # per body: (URDF link, transform)
+    stack: list[tuple[URDFJoint | None, str, int | None, tuple]] = [(None, base, None, IDENTITY)]
+    while stack:
+        joint, link, body, X = stack.pop()
+        if joint is not None and joint.type != "fixed":       # a new body, numbered when reached
+            if len(moving) >= MAX_LINKS:
+                raise RobotFileError(source, "<robot>", f"the tree has more than {MAX_LINKS} moving joints "
+                                     "(the limit of robot files too; see docs/security.md)")
+            moving.append((joint, body, X))
+            members.append([])
+            body, X = len(moving) - 1, IDENTITY
+        if body is not None:
+            members[body].append((link, X))
+        todo = []
+        # children by joint name, as Pinocchio takes them from urdfdom (a std::map of joints)
+        for j in sorted(tree.children(link), key=lambda j: j.name.encode()):
+            if j.type in ("floating", "planar"):
+                raise RobotFileError(source, f"joint '{j.name}'",
+                                     f"{j.type} joints are not supported (one degree of freedom per joint)")
+            if j.mimic is not None and j.type != "fixed":
+                raise RobotFileError(source, f"joint '{j.name}' <mimic>",
+                                     f"mimic joints are not supported in a tree yet (it follows joint "
+                                     f"'{j.mimic}'); remove the <mimic> element to model it as an "
+                                     "independent joint, or cut out one chain with --tip")
+            todo.append((j, j.child, body, _compose(X, _transform(j))))
+        stack.extend(reversed(todo))
+    if not moving:
+        raise RobotFileError(source, "<robot>", f"no moving joint below the base link '{base}'")
+    links = []
+    for (j, parent, origin), parts in zip(moving, members):
+        inertial = _body_inertial(source, tree, j, parts, strict=strict, massless_ok=massless_ok, notes=notes)
+        links.append(Link(name=j.child, joint=_MOVING[j.type], origin=origin, axis=_axis(source, j, strict),
+                          tip=IDENTITY, inertial=inertial, limits=j.limits, parent=parent))
+    return Robot(name=tree.name, links=tuple(links), gravity=gravity,
+                 parameters=(("g", STANDARD_GRAVITY if tree.gravity is None else tree.gravity),), convention=None,
+                 source=source, notes=tuple(notes))
 
 
 def _axis(source, j: URDFJoint, strict: bool):

@@ -1,7 +1,11 @@
 r"""The dynamic model τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (paper §4, eqs 28–55).
 
 * ``M`` — generalized inertia matrix, eq. (28):
-  :math:`\mathbf M = \sum_i m_i (\mathbf J^0_{T_i})^T\mathbf J^0_{T_i} + \mathbf J_{R_i}^T\mathbf I_i\mathbf J_{R_i}`
+  :math:`\mathbf M = \sum_i m_i (\mathbf J^0_{T_i})^T\mathbf J^0_{T_i} + \mathbf J_{R_i}^T\mathbf I_i\mathbf J_{R_i}`;
+  on a tree link i adds only to the rows and columns of its support κ(i)
+  (:meth:`~krondyn.robot.Robot.support`), so :math:`M_{jk}` of two joints on sibling branches
+  (neither supports the other) is the exact zero, never built; C (52) and g (45) follow
+  from M and P unchanged, and C's entries between sibling joints are exactly zero as well
 * ``dM_dq`` — ∂M/∂q in the layout of Definition 2, n × n² (eq. 31)
 * ``U``, ``V`` — eq. (53): :math:`\mathbf U = \frac{\partial\mathbf M}{\partial\mathbf q}(\mathbf 1_n\otimes\dot{\mathbf q})`,
   :math:`\mathbf V = \frac{\partial\mathbf M}{\partial\mathbf q}(\dot{\mathbf q}\otimes\mathbf 1_n)`; U = Ṁ (eq. 40)
@@ -65,7 +69,18 @@ def inertia_matrix(kin: Kinematics, *, mirror: bool = True) -> se.DenseMatrix:
         m = link.inertial.mass
         I = se.DenseMatrix(link.inertial.tensor)
         JT, JR = se.DenseMatrix(kin.J_T0_i[i]), se.DenseMatrix(kin.J_R_i[i])
-        M = M + (JT.T * JT) * m + JR.T * I * JR
+        if robot.is_chain:
+            M = M + (JT.T * JT) * m + JR.T * I * JR
+        else:
+            # (28) over the tree: link i adds to the block of its support κ(i) only, so an
+            # entry between joints on sibling branches is never built (it stays the zero).
+            S = robot.support(i)
+            JTs = se.DenseMatrix(3, len(S), [JT[r, c] for r in range(3) for c in S])
+            JRs = se.DenseMatrix(3, len(S), [JR[r, c] for r in range(3) for c in S])
+            block = (JTs.T * JTs) * m + JRs.T * I * JRs
+            for a, ra in enumerate(S):
+                for b, cb in enumerate(S):
+                    M[ra, cb] = M[ra, cb] + block[a, b]
         if link.actuator is not None:
             M[i, i] = M[i, i] + link.actuator.gear_ratio**2 * link.actuator.rotor_inertia
     if mirror:

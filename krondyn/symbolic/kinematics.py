@@ -1,14 +1,19 @@
 r"""Link kinematics: transforms, centroids, angular velocities and Jacobians
 (paper §2–3, eqs 10–26).
 
-For link i with joint transform ``A_i = origin_i · motion_i(q_i) · tip_i``:
+For link i with joint transform ``A_i = origin_i · motion_i(q_i) · tip_i`` and parent λ(i)
+(:attr:`~krondyn.robot.Link.parent`; i − 1 on a chain):
 
-* ``T_0_i = A_1 A_2 … A_i`` (eq. 15), ``R_0_i`` its rotation, ``p_0_i`` its origin;
+* ``T_0_i = T_0_λ(i) A_i`` (eq. 15; ``A_1 A_2 … A_i`` on a chain), ``R_0_i`` its rotation,
+  ``p_0_i`` its origin;
 * ``p_C0_i`` from :math:`[\mathbf p^0_{C_i}; 1] = \mathbf T^0_i [\mathbf r_{C_i}; 1]` (eq. 14);
 * ``omega_i`` from :math:`\mathbf S(\boldsymbol\omega_i) = (\mathbf R^0_i)^T\dot{\mathbf R}^0_i`
   (eq. 10) and ``omega0_i`` from :math:`\mathbf S(\boldsymbol\omega^0_i) = \dot{\mathbf R}^0_i(\mathbf R^0_i)^T`
   (eq. 12), i.e. :math:`\boldsymbol\omega^0_i = \mathbf R^0_i\boldsymbol\omega_i` (eq. 21);
 * ``J_T0_i`` = ∂p_C0_i/∂q (eq. 24), ``J_R_i`` = ∂ω_i/∂q̇ (eq. 25), ``J_R0_i`` = ∂ω⁰_i/∂q̇ (eq. 23).
+  On a tree, p_C0_i and ω_i depend only on the coordinates of κ(i), link i and its ancestors
+  (:meth:`~krondyn.robot.Robot.support`), so every other column is exactly zero (the derivative
+  of an expression free of that symbol).
 
 How eq. 10 is evaluated. With :math:`\mathbf R^0_i = \mathbf R^0_{i-1}\mathbf A_i`, the product rule
 turns eq. 10 into :math:`\mathbf S(\boldsymbol\omega_i) = \mathbf A_i^T\mathbf S(\boldsymbol\omega_{i-1})\mathbf A_i
@@ -16,7 +21,7 @@ turns eq. 10 into :math:`\mathbf S(\boldsymbol\omega_i) = \mathbf A_i^T\mathbf S
 is used, and :math:`\mathbf A_i^T\dot{\mathbf A}_i = \mathbf S(\mathbf P_i^T\mathbf a_i)\dot q_i` for a revolute
 joint with axis a_i and fixed rotation P_i after the motion (zero for a prismatic one). So
 :math:`\boldsymbol\omega_i = \mathbf A_i^T\boldsymbol\omega_{i-1} + \mathbf P_i^T\mathbf a_i\dot q_i`.
-This is eq. 10 with orthogonality applied exactly instead of being left for a
+On a tree, i − 1 reads λ(i), the parent of link i. This is eq. 10 with orthogonality applied exactly instead of being left for a
 simplifier (SymEngine would otherwise carry unsimplified c² + s² factors through
 every later stage). ``method="definition"`` evaluates eq. 10 literally — R^T Ṙ
 with Ṙ = Σ_k ∂R/∂q_k q̇_k (Theorem 2) — and the tests check both agree.
@@ -96,10 +101,12 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
     if method not in ("recursive", "definition"):
         raise OptionError(f"method: expected 'recursive' or 'definition', got {method!r}")
     q, qd = robot.q, robot.qd
-    T = se.eye(4)
     Ts, Rs, ps, pcs, ws, w0s, JTs, JRs, JR0s = ([] for _ in range(9))
-    w_prev = column([0, 0, 0])
+    T_lin, w_lin = [], []       # T_0_i and omega_i as DenseMatrix, for the children
     for i, link in enumerate(robot.links):
+        parent = robot.parents[i]
+        T = se.eye(4) if parent is None else T_lin[parent]               # T_0_λ(i)
+        w_prev = column([0, 0, 0]) if parent is None else w_lin[parent]  # omega_λ(i)
         origin, tip = to_matrix(link.origin), to_matrix(link.tip)
         if link.joint is JointType.REVOLUTE:
             motion = to_matrix(axis_rotation(link.axis, q[i]))
@@ -107,6 +114,7 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
             motion = to_matrix(trans(*(a * q[i] for a in link.axis)))
         A = origin * motion * tip
         T = T * A
+        T_lin.append(T)
         R = _rot(T)
         Ts.append(Matrix(T))
         Rs.append(Matrix(R))
@@ -121,13 +129,14 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
             w = A_R.T * w_prev
             if link.joint is JointType.REVOLUTE:
                 w = w + P.T * column(list(link.axis)) * qd[i]
-            w_prev = w
         else:
+            support = robot.support(i)                                 # κ(i): R_0_i depends on these only
             Rdot = se.zeros(3, 3)
-            for k in range(i + 1):
+            for k in support:
                 Rdot = Rdot + R.diff(q[k]) * qd[k]                     # Theorem 2
             S = (R.T * Rdot).expand()                                  # (10)
-            w = vee(S).applyfunc(_trig_reduce(q[: i + 1]))
+            w = vee(S).applyfunc(_trig_reduce([q[k] for k in support]))
+        w_lin.append(w)
         ws.append(Matrix(w))
         w0 = R * w                                                     # (21)
         w0s.append(Matrix(w0))

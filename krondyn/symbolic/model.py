@@ -289,7 +289,8 @@ class Model:
 
         Rows [linear; angular] (Pinocchio's LOCAL_WORLD_ALIGNED), column j:
         :math:`[z_j \times (p - o_j);\ z_j]` for a revolute joint, :math:`[z_j;\ 0]`
-        for a prismatic one, 0 for j after the frame's link; z_j is joint j's
+        for a prismatic one, 0 for j not moving the frame's link (after it on a chain, not
+        its ancestor on a tree); z_j is joint j's
         axis and o_j a point on it, both in the base frame (eq. 23–24 for a
         frame origin instead of a centre of mass).
 
@@ -363,11 +364,13 @@ def _frame_jacobian(kin, robot, T, index):
     n = robot.n
     p = [T[r, 3] for r in range(3)]
     J = se.zeros(6, n)
-    prev = se.eye(4)
+    support = set(robot.support(index - 1))      # the joints that move the frame's link (κ)
     for j, link in enumerate(robot.links):
+        parent = robot.parents[j]
+        prev = se.eye(4) if parent is None else se.DenseMatrix(kin.T_0_i[parent])
         W = prev * se.DenseMatrix(4, 4, [e for row in link.origin for e in row])   # the frame joint j moves in
         z = [sum((W[r, c] * link.axis[c] for c in range(3)), se.Integer(0)) for r in range(3)]
-        if j < index:
+        if j in support:
             if link.joint is JointType.REVOLUTE:
                 d = [p[r] - W[r, 3] for r in range(3)]
                 lin = [z[1] * d[2] - z[2] * d[1], z[2] * d[0] - z[0] * d[2], z[0] * d[1] - z[1] * d[0]]
@@ -376,7 +379,6 @@ def _frame_jacobian(kin, robot, T, index):
             else:
                 for r in range(3):
                     J[r, j] = z[r]
-        prev = se.DenseMatrix(kin.T_0_i[j])
     return se.ImmutableMatrix(J)
 
 
