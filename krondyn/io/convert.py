@@ -30,6 +30,13 @@ links stay DH rows with their expressions; other links (from a URDF) become
 general links ``origin: {xyz, rpy}`` + ``axis``, with the origin transform's
 numbers. Inertial data, gravity and parameters keep their expressions.
 
+**Trees** (:attr:`Robot.is_chain` false): the robot file gets ``parent: NAME`` on each link
+whose parent is not the link before it (``null``: the base); the URDF's joints hang from their
+parent links and are named ``joint01``, ``joint02``, … so that a URDF reader's joint order
+(depth-first, the joints below a link in byte order of their names) is the links' order; a tree
+whose links are not in that depth-first order is refused. ``krondyn.load(path, tree=True)``
+reads it back exactly.
+
 >>> import krondyn
 >>> text = robot_to_urdf(krondyn.load("planar2r"))
 >>> "<joint name=\"joint1\" type=\"continuous\">" in text
@@ -166,8 +173,19 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
         out.append(f"  <link name={quoteattr(world)}/>")
         out += _joint("world_to_base", "fixed", world, base, _origin_attrs(_xyz_rpy_of(R_world)), None)
     out.append(f"  <link name={quoteattr(base)}/>")
+    if not robot.is_chain and not _depth_first(robot):
+        raise RobotFileError(source, "links", "the links of this tree are not in depth-first order (each "
+                             "link's subtree right after it); a URDF reader would number its joints "
+                             "differently, so reorder the links first")
+    # a tree's joints are named so that their byte order is the links' order (URDF readers
+    # take the joints below a link in that order); a chain's as they always were
+    width = len(str(robot.n))
+    frames: list[str] = []
     parent = base
     for i, (link, nlink) in enumerate(zip(robot.links, num.links), start=1):
+        if not robot.is_chain:
+            p = robot.parents[i - 1]
+            parent = base if p is None else frames[p]
         field = f"links[{i}] ({link.name})"
         xyz, rpy = xyz_rpy(nlink.origin, source=source, field=f"{field}.origin")
         axis = [_float(source, f"{field}.axis", a) for a in nlink.axis]
@@ -176,7 +194,8 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
             kind = "revolute" if lim is not None and lim.position is not None else "continuous"
         else:
             kind = "prismatic"
-        out += _joint(f"joint{i}", kind, parent, link.name, _origin_attrs((xyz, rpy)), axis, lim)
+        jname = f"joint{i}" if robot.is_chain else f"joint{i:0{width}d}"
+        out += _joint(jname, kind, parent, link.name, _origin_attrs((xyz, rpy)), axis, lim)
         inertial = _inertial(source, field, nlink)
         frame = link.name                      # the link frame i of the robot
         if not _is_identity(nlink.tip):
@@ -187,7 +206,9 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
         out.append(f"  <link name={quoteattr(frame)}>")
         out += inertial
         out.append("  </link>")
+        frames.append(frame)
         parent = frame
+    parent = frames[-1]
     if not _is_identity(num.tool):
         txyz, trpy = xyz_rpy(num.tool, source=source, field="tool")
         tool = unique("tool")
@@ -195,6 +216,17 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
         out.append(f"  <link name={quoteattr(tool)}/>")
     out.append("</robot>")
     return "\n".join(out) + "\n"
+
+
+def _depth_first(robot: Robot) -> bool:
+    """Whether the links are in depth-first order with children in index order: the order in
+    which a URDF reader numbers the joints of the tree :func:`robot_to_urdf` writes."""
+    order, stack = [], list(reversed(robot.children(None)))
+    while stack:
+        i = stack.pop()
+        order.append(i)
+        stack.extend(reversed(robot.children(i)))
+    return order == list(range(robot.n))
 
 
 def _comment(text: str) -> str:
@@ -417,6 +449,9 @@ def robot_to_mapping(robot: Robot) -> dict:
                     limits[key] = float(getattr(lim, key))
             if limits:
                 item["limits"] = limits
+        p = robot.parents[i - 1]
+        if p != (None if i == 1 else i - 2):          # a tree: written where not the previous link
+            item["parent"] = None if p is None else robot.links[p].name
         links.append(item)
     data["links"] = links
     if not _is_identity(robot.tool):
@@ -445,7 +480,7 @@ def robot_to_yaml(robot: Robot) -> str:
     out = [f"# Written by krondyn {__version__} from {printable(robot.source)}."]
     if any(link.dh is None for link in robot.links):
         out.append("# General links: link frame i = frame i-1 · origin (xyz, then R = Rz(yaw) Ry(pitch) Rx(roll))"
-                   " · motion about/along axis.")
+                   " · motion about/along axis" + (" (frame i-1: the parent link's)." if not robot.is_chain else "."))
     out += [f"# {printable(note, limit=2000)}" for note in robot.notes]
     out.append(f"name: {_y(data['name'])}")
     for key in ("convention", "source"):
@@ -474,6 +509,8 @@ def _y(value) -> str:
     """YAML flow text for a scalar, list or mapping of numbers and strings."""
     if isinstance(value, bool):  # pragma: no cover - never produced
         return "true" if value else "false"
+    if value is None:
+        return "null"
     if isinstance(value, int):
         return str(value)
     if isinstance(value, float):

@@ -21,6 +21,8 @@ The schema (see ``docs/robot-file.md``)::
       - joint: revolute             # or a general joint, as URDF has it:
         origin: {xyz: [0, 0, 0.3], rpy: [0, 0, 0]}
         axis: [0, 0, 1]
+        parent: link1               # a tree: the name of an earlier link, null for the base;
+                                    # default the link before it (a chain)
 
 The file is read with a :class:`yaml.SafeLoader` that refuses anchors and
 aliases (``&x`` / ``*x``: "billion laughs" expansion) and stops after
@@ -49,7 +51,8 @@ __all__ = ["load_robot_file", "robot_from_mapping", "check_inertial", "check_phy
 
 _TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes", "tool"}
 _DH_KEYS = {"theta", "d", "a", "alpha"}
-_LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis", "limits"} | _DH_KEYS
+_LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis", "limits",
+              "parent"} | _DH_KEYS
 _LIMIT_KEYS = {"position", "velocity", "acceleration"}
 _ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb"}
 #: largest robot file read (bytes); a 256-link file is about 30 kB
@@ -164,6 +167,7 @@ def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False, c
     names = [link.name for link in links]
     if len(set(names)) != len(names):
         raise RobotFileError(source, "links", "link names are not unique")
+    links = _parents(source, links, links_data)
     notes = data.get("notes", ())
     notes = tuple(str(n) for n in notes) if isinstance(notes, list) else ((str(notes),) if notes else ())
     tool = _origin(source, "tool", data["tool"]) if "tool" in data else IDENTITY
@@ -237,6 +241,33 @@ def _parameters(source, value) -> tuple[tuple[str, float], ...]:
             raise RobotFileError(source, field, f"non-finite value {number}")
         out.append((key, number))
     return tuple(sorted(out))
+
+
+def _parents(source, links, items) -> tuple[Link, ...]:
+    """Each link's ``parent:`` (the name of an earlier link, or null for the base; default the
+    link before it) as an index (:attr:`Link.parent`)."""
+    from dataclasses import replace
+    index = {link.name: i for i, link in enumerate(links)}
+    out = []
+    for i, (link, item) in enumerate(zip(links, items)):
+        if "parent" in item:
+            value = item["parent"]
+            field = f"links[{i + 1}].parent"
+            if value is None:
+                parent = None
+            elif not isinstance(value, str):
+                raise RobotFileError(source, field, f"expected the name of an earlier link or null (the base), "
+                                     f"got {value!r}")
+            elif value not in index:
+                raise RobotFileError(source, field, f"no link named {value!r}")
+            elif index[value] >= i:
+                raise RobotFileError(source, field, f"link {value!r} comes at or after this link; a parent "
+                                     "must come before its children")
+            else:
+                parent = index[value]
+            link = replace(link, parent=parent)
+        out.append(link)
+    return tuple(out)
 
 
 def _link(source, i, item, convention) -> Link:

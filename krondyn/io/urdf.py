@@ -709,9 +709,14 @@ def _whole_tree(tree: URDFTree, *, strict: bool, base: str | None, massless_ok: 
         inertial = _body_inertial(source, tree, j, parts, strict=strict, massless_ok=massless_ok, notes=notes)
         links.append(Link(name=j.child, joint=_MOVING[j.type], origin=origin, axis=_axis(source, j, strict),
                           tip=IDENTITY, inertial=inertial, limits=j.limits, parent=parent))
+    # the tool frame, as for a chain: the end of an unbranched run of fixed joints below link n
+    tool, kids = IDENTITY, tree.children(links[-1].name)
+    while len(kids) == 1 and kids[0].type == "fixed":
+        tool = _compose(tool, _transform(kids[0]))
+        kids = tree.children(kids[0].child)
     return Robot(name=tree.name, links=tuple(links), gravity=gravity,
                  parameters=(("g", STANDARD_GRAVITY if tree.gravity is None else tree.gravity),), convention=None,
-                 source=source, notes=tuple(notes))
+                 source=source, tool=tool, notes=tuple(notes))
 
 
 def _axis(source, j: URDFJoint, strict: bool):
