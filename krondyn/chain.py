@@ -62,10 +62,14 @@ def chain_numbers(robot) -> ChainNumbers:
     Raises
     ------
     KrondynError
-        If a parameter has no value or a value is not finite.
+        If the robot is a tree (not a serial chain), a parameter has no value or a value is
+        not finite.
     """
     from .robot import substitute
 
+    if not robot.is_chain:
+        raise KrondynError(f"{robot.source}: the numeric chain (plants, compiled models) takes serial chains "
+                           "only; kinematic trees are derived symbolically (krondyn.derive)")
     work = substitute(robot)
 
     def num(e, where):

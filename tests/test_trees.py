@@ -453,3 +453,26 @@ def test_cli_convert_tree_urdf_to_yaml(tmp_path, capsys):
     assert main(["convert", str(path), "--tree", "--to", "yaml", "-o", str(out)]) == 0
     robot = krondyn.load(out)
     assert robot.parents == krondyn.load(path, tree=True).parents
+
+
+@pytest.mark.parametrize("seed", [0, 4])
+def test_regressor_on_a_tree_against_rnea(tmp_path, seed):
+    """τ = Y(q, q̇, q̈) θ (the regressor is built from the tree's kinematics) against Pinocchio's rnea."""
+    text, n = random_tree_urdf(seed)
+    path = _write(tmp_path, "t.urdf", text)
+    robot = krondyn.load(path, tree=True)
+    reg = krondyn.regressor(robot)
+    model = pinocchio_model(path)
+    data = model.createData()
+    theta = np.array(reg.theta)
+    for q, qd, qdd in random_states(n, 4, seed=seed):
+        tau = pin.rnea(model, data, pin_config(model, q), qd, qdd)
+        assert_close(reg.Y(q, qd, qdd) @ theta, tau, what="Y theta")
+
+
+def test_numeric_plants_refuse_a_tree(tmp_path):
+    text, _ = random_tree_urdf(0)
+    robot = krondyn.load(_write(tmp_path, "t.urdf", text), tree=True)
+    from krondyn.validate import pinocchio_plant
+    with pytest.raises(KrondynError, match=r"the numeric chain \(plants, compiled models\) takes serial chains only"):
+        pinocchio_plant(robot)
