@@ -44,6 +44,9 @@ class ChainNumbers:
     name: str
     links: tuple[LinkNumbers, ...]
     gravity: np.ndarray       # (3,), base frame
+    #: each link's parent index (None: the base); empty for a serial chain. Only
+    #: ``chain_numbers(robot, tree=True)`` fills it, for the consumers that handle trees.
+    parents: tuple = ()
 
     @property
     def n(self) -> int:
@@ -56,18 +59,21 @@ def _frozen(a) -> np.ndarray:
     return a
 
 
-def chain_numbers(robot) -> ChainNumbers:
+def chain_numbers(robot, *, tree: bool = False) -> ChainNumbers:
     """Evaluate *robot*'s description (its parameter values folded in) as floats.
+
+    *tree*: accept a kinematic tree (its parents in :attr:`ChainNumbers.parents`), for a
+    consumer that handles trees (the Pinocchio plant).
 
     Raises
     ------
     KrondynError
-        If the robot is a tree (not a serial chain), a parameter has no value or a value is
-        not finite.
+        If the robot is a tree (not a serial chain) and *tree* is false, a parameter has no
+        value or a value is not finite.
     """
     from .robot import substitute
 
-    if not robot.is_chain:
+    if not robot.is_chain and not tree:
         raise KrondynError(f"{robot.source}: the numeric chain (plants, compiled models) takes serial chains "
                            "only; kinematic trees are derived symbolically (krondyn.derive)")
     work = substitute(robot)
@@ -99,7 +105,8 @@ def chain_numbers(robot) -> ChainNumbers:
             com=_frozen([num(e, f"{where}.com") for e in link.inertial.com]),
             inertia=_frozen([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]), armature=arm))
     gravity = _frozen([num(e, "gravity") for e in work.gravity])
-    return ChainNumbers(name=robot.name, links=tuple(links), gravity=gravity)
+    return ChainNumbers(name=robot.name, links=tuple(links), gravity=gravity,
+                        parents=() if robot.is_chain else robot.parents)
 
 
 def _motion(link: LinkNumbers, q: float) -> np.ndarray:

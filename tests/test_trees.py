@@ -470,9 +470,24 @@ def test_regressor_on_a_tree_against_rnea(tmp_path, seed):
         assert_close(reg.Y(q, qd, qdd) @ theta, tau, what="Y theta")
 
 
-def test_numeric_plants_refuse_a_tree(tmp_path):
-    text, _ = random_tree_urdf(0)
-    robot = krondyn.load(_write(tmp_path, "t.urdf", text), tree=True)
-    from krondyn.validate import pinocchio_plant
+def test_numeric_plants_on_a_tree(tmp_path, capsys):
+    """The Pinocchio plant builds the tree from krondyn's description (and agrees with Pinocchio's
+    own URDF parser); the MuJoCo plant refuses it; ``krondyn check --tree`` checks against Pinocchio."""
+    text, n = random_tree_urdf(0)
+    path = _write(tmp_path, "t.urdf", text)
+    robot = krondyn.load(path, tree=True)
+    from krondyn.validate import mujoco_plant, pinocchio_plant
+    plant = pinocchio_plant(robot)
+    ref = pinocchio_model(path)
+    data = ref.createData()
+    for q, qd, qdd in random_states(n, 3, seed=5):
+        qp = pin_config(ref, q)
+        assert_close(plant.tau(q, qd, qdd), pin.rnea(ref, data, qp, qd, qdd), what="plant tau")
+        assert_close(plant.M(q), np.triu(pin.crba(ref, data, qp)) + np.triu(pin.crba(ref, data, qp), 1).T,
+                     what="plant M")
     with pytest.raises(KrondynError, match=r"the numeric chain \(plants, compiled models\) takes serial chains only"):
-        pinocchio_plant(robot)
+        mujoco_plant(robot)
+    from krondyn.cli import main
+    assert main(["check", str(path), "--tree", "--states", "5"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"agreement with Pinocchio \(M, C qd, g\): [0-9.e+-]+ \(ok\)", out), out

@@ -1,7 +1,8 @@
 """The robot as a Pinocchio model (an independent plant).
 
 Built from the generic description (see :mod:`krondyn.validate`): joint i is
-placed at ``tip_{i-1} · origin_i``, moves about / along ``axis_i``
+placed at ``tip_{i-1} · origin_i`` (on a tree, ``tip_λ(i) · origin_i`` in the frame of its
+parent's joint λ(i)), moves about / along ``axis_i``
 (``JointModelRX/RY/RZ`` or ``RevoluteUnaligned``, likewise prismatic), and
 carries ``SE3(tip_i).act(Inertia(m_i, r_Ci, I_i))``; ``G² Jm`` goes into
 ``model.armature``. Forward dynamics is Pinocchio's ABA.
@@ -30,6 +31,10 @@ def build_model(chain):
     parent = 0
     for i, link in enumerate(chain.links):
         placement = joint_placement(chain, i)
+        if chain.parents:                      # a tree: joint i hangs from its parent's joint
+            p = chain.parents[i]
+            parent = 0 if p is None else p + 1
+            placement = (np.eye(4) if p is None else chain.links[p].tip) @ link.origin
         key = tuple(float(a) for a in link.axis)
         letter = _AXES.get(key)
         if link.kind == "revolute":
@@ -65,7 +70,7 @@ class PinocchioPlant:
     def __init__(self, robot):
         self.pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
         self.robot = robot
-        self.chain = chain_numbers(robot)
+        self.chain = chain_numbers(robot, tree=True)
         self.n = self.chain.n
         self.model = build_model(self.chain)
         self.data = self.model.createData()
