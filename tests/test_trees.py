@@ -491,3 +491,42 @@ def test_numeric_plants_on_a_tree(tmp_path, capsys):
     assert main(["check", str(path), "--tree", "--states", "5"]) == 0
     out = capsys.readouterr().out
     assert re.search(r"agreement with Pinocchio \(M, C qd, g\): [0-9.e+-]+ \(ok\)", out), out
+
+
+@pytest.mark.parametrize("which", ["ur5", "testarm"])
+def test_tree_reading_of_a_chain_file_is_the_chain(which):
+    from test_urdf import DATA
+    path = (example_robot_data("ur_description/urdf/ur5_robot.urdf") if which == "ur5"
+            else DATA / "testarm.urdf")
+    chain = krondyn.load(path)
+    tree = krondyn.load(path, tree=True)
+    assert tree.is_chain and tree == chain and tree.canonical() == chain.canonical()
+
+
+SMALL_TREE = """
+name: vee
+gravity: [0, 0, -g]
+parameters: {g: 9.81}
+convention: standard
+links:
+  - {name: hub, joint: revolute, d: 0, a: l1, mass: m1, com: [c1 - l1, 0, 0], inertia: [0, 0, I1]}
+  - {name: left, joint: revolute, a: l2, mass: m2, com: [c2 - l2, 0, 0], inertia: [0, 0, I2]}
+  - {name: right, parent: hub, joint: revolute, a: l3, mass: m3, com: [c3 - l3, 0, 0], inertia: [0, 0, I3]}
+"""
+
+
+def test_cli_derive_simplify_on_a_symbolic_tree(tmp_path, capsys):
+    """A planar V (a hub with two one-link branches), symbolic: --simplify gives the textbook
+    entries; M[2,3] (between the two branches) is 0 without simplification."""
+    path = _write(tmp_path, "vee.yaml", SMALL_TREE)
+    robot = krondyn.load(path)
+    dyn = krondyn.derive(robot).dynamics
+    assert dyn.M[1, 2] == 0 and isinstance(dyn.M[1, 2], se.Integer)
+    import sympy as sp
+    q2, l1, c2, m2, I2 = sp.symbols("q2 l1 c2 m2 I2")
+    # M[1,2] of a planar two-link chain (hub + left): I2 + m2 (c2² + l1 c2 cos q2)
+    assert sp.simplify(sp.sympify(str(dyn.M[0, 1])) - (I2 + m2 * (c2**2 + l1 * c2 * sp.cos(q2)))) == 0
+    from krondyn.cli import main
+    assert main(["derive", str(path), "--simplify"]) == 0
+    out = capsys.readouterr().out
+    assert "M[2,3] = 0" in out
