@@ -13,6 +13,10 @@ What the reader does to the URDF tree:
   meshes, ``<gazebo>`` and ``<transmission>`` elements are ignored.
 * the chain runs from *base* (default: the root link) to *tip*; without
   *tip* the tree must be a single chain once fixed joints are merged.
+  With ``tree=True`` every moving joint below *base* is read, as a tree
+  (:attr:`~krondyn.robot.Link.parent`), numbered as Pinocchio numbers them:
+  depth-first, the joints below one link in the byte order of their names
+  (urdfdom keeps joints in a ``std::map``); not with *tip*.
 * a ``fixed`` joint's child is merged into its parent: the child's inertial
   data is carried into the parent's link frame exactly (com by the fixed
   transform, tensor rotated :math:`R I R^T`, then the parallel-axis theorem
