@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import krondyn
-from engines import assert_close, random_states
+from engines import assert_close, friction_slope, random_states
 from test_dynamics import random_chain
 
 import pinocchio as pin  # a test dependency (pyproject [test]): never skipped
@@ -42,8 +42,9 @@ def check_with_pinocchio(robot, fast, states, rtol=1e-10):
         dq, dqd = fast.tau_derivatives(q, qd, qdd)
         pin.computeRNEADerivatives(model, data, q, qd, qdd)
         fr = fast.friction(qd)
-        # Pinocchio has no joint friction: add d(friction)/dqd = G^2 B (viscous; Coulomb is piecewise constant)
-        visc = np.diag(fast.friction(np.ones(n)) - fast.friction(np.zeros(n)) - _coulomb(fast, np.ones(n)))
+        # Pinocchio has no joint friction: add d(friction)/dqd (viscous G^2 B, the sigmoid's slope; Coulomb
+        # is piecewise constant), by hand from the description
+        visc = np.diag(friction_slope(robot, qd))
         m_scale = float(np.abs(fast.M(q)).max())
         floor_q = m_scale * (np.abs(qdd).max() + np.abs(qd).max() ** 2) + _g_scale(robot)
         floor_qd = m_scale * np.abs(qd).max()
@@ -59,12 +60,6 @@ def check_with_pinocchio(robot, fast, states, rtol=1e-10):
                      floor=float(np.abs(Minv).max()) * floor_q)
         assert_close(b, data.ddq_dv - Minv @ visc, rtol=rtol, what=f"{robot.name} dqdd_dqd",
                      floor=float(np.abs(Minv).max()) * floor_qd)
-
-
-def _coulomb(fast, qd):
-    """The Coulomb part of friction(qd) for qd > 0 (friction(qd) − viscous·qd)."""
-    two = fast.friction(2 * qd) - fast.friction(qd)      # = viscous · qd
-    return fast.friction(qd) - two
 
 
 def _g_scale(robot):
@@ -121,8 +116,8 @@ def test_analytic_program_equals_forward_mode_differentiation(name):
     f = _python_function(prog)
     fast = krondyn.compile(robot, quiet=True)
     n = robot.n
-    visc = np.diag(fast.friction(np.ones(n)) - fast.friction(np.zeros(n)) - _coulomb(fast, np.ones(n)))
     for q, qd, qdd in random_states(n, 4, seed=4):
+        visc = np.diag(friction_slope(robot, qd))
         out = np.array(f(q, qd, qdd))
         dq, dqd = fast.tau_derivatives(q, qd, qdd)
         assert_close(dq, out[:n * n].reshape(n, n), rtol=1e-12, floor=1.0)

@@ -32,6 +32,9 @@ def add_parser(sub, name):
     p.add_argument("--output", "-o", metavar="DIR",
                    help="write DIR/report.md (estimates, standard deviations, torque plots, residuals, the base "
                         "parameters' expressions) and DIR/report.json")
+    p.add_argument("--no-plots", action="store_true",
+                   help="with --output: no torque plots (report.md and report.json only; without matplotlib "
+                        "they are skipped with a warning)")
     p.add_argument("--unweighted", action="store_true",
                    help="ordinary least squares (default: weighted by each joint's estimated noise level)")
     p.add_argument("--no-consistent", action="store_true", help="skip the physically consistent estimate")
@@ -68,12 +71,14 @@ def report(robot, ident, data=None, validation=None) -> dict:
            "weighted": ident.weighted, "noise_std": _list(ident.noise_std), "condition": _num(ident.condition),
            "ls": _list(ident.ls), "ls_std": _list(ident.ls_std), "relative_std": _list(ident.relative_std),
            "residual_rms": _list(ident.residual_rms),
+           "regressor_noise": None if ident.regressor_noise is None else _list(ident.regressor_noise),
            "filtering": None if ident.filtering is None else {
                "cutoff_hz": ident.filtering.cutoff, "cutoff_from": ident.filtering.cutoff_from,
                "bandwidth_hz": ident.filtering.bandwidth, "rate_hz": ident.filtering.rate,
                "order": ident.filtering.order, "decimation": ident.filtering.decimation,
                "trimmed": ident.filtering.trimmed, "estimated": list(ident.filtering.estimated),
-               "samples_in": ident.filtering.samples_in},
+               "samples_in": ident.filtering.samples_in, "stages": ident.filtering.stages,
+               "doubts": list(ident.filtering.doubts)},
            "friction": [{"joint": f.joint, "identified": list(f.identified), "viscous": _num(f.viscous),
                          "viscous_std": _num(f.viscous_std), "coulomb": _num(f.coulomb),
                          "coulomb_std": _num(f.coulomb_std), "offset": _num(f.offset),
@@ -123,6 +128,12 @@ def text(rep: dict) -> str:
         lines.append(f"filtered: zero-phase Butterworth at {f['cutoff_hz']:.4g} Hz ({f['cutoff_from']}); estimated "
                      f"{', '.join(f['estimated']) or 'nothing'}; every {f['decimation']}. sample of "
                      f"{f['samples_in']} at {f['rate_hz']:.6g} Hz")
+        lines += [f"warning: the cut-off is doubtful: {d}" for d in f["doubts"]]
+    for j, share in enumerate(rep.get("regressor_noise") or [], start=1):
+        if share is not None and share > 0.5:
+            lines.append(f"warning: joint {j}: {100 * share:.0f} % of the residual noise looks like position noise "
+                         "through q̈ (errors in variables): the standard deviations are conservative and the noise "
+                         "std overstates the torque noise (a lower --cutoff or a finer encoder helps)")
     for fr in rep["friction"]:
         lines.append(f"friction joint {fr['joint']}: identified {', '.join(fr['identified']) or 'none'}"
                      + "".join(f"; {k} {fr[k]:.4g} ± {fr[k + '_std']:.2g}" for k in ("viscous", "coulomb", "offset")
@@ -176,6 +187,7 @@ def run(args):
     from . import load_robot
     from .regressor import base_of
 
+    from ..viz.optional import have_matplotlib, skipped_plots_message
     columns = parse_column_map(args.columns)
     robot = load_robot(args)
     reg = regressor(robot)
@@ -196,11 +208,17 @@ def run(args):
             raise KrondynError(f"--output: cannot create {out}: {exc.strerror or exc}") from None
         if not out.is_dir():
             raise KrondynError(f"--output: {out} is not a directory")
+        plots = not args.no_plots and have_matplotlib()
         try:
-            write_report(ident, out, robot=robot)
+            written = write_report(ident, out, robot=robot, plots=plots)
             write_atomic(out / "report.json", json.dumps(rep, indent=1) + "\n")
         except OSError as exc:
             raise KrondynError(f"--output: cannot write into {out}: {exc.strerror or exc}") from None
+        import sys
+        if not plots and not args.no_plots:
+            names = ["torque_fit.png"] + (["torque_validation.png"] if ident.validation is not None else [])
+            print(f"krondyn: warning: {skipped_plots_message(names)}", file=sys.stderr)
+        print(f"wrote {out}/report.md, report.json" + "".join(f", {p.name}" for p in written[1:]), file=sys.stderr)
     if ident.consistent is not None and not ident.fit.get("success", False):
         import sys
         print(f"krondyn: error: the physically consistent fit failed: {ident.fit.get('message')}", file=sys.stderr)
