@@ -457,11 +457,12 @@ def test_cli_convert_tree_urdf_to_yaml(tmp_path, capsys):
 
 @pytest.mark.parametrize("seed", [0, 4])
 def test_regressor_on_a_tree_against_rnea(tmp_path, seed):
-    """τ = Y(q, q̇, q̈) θ (the regressor is built from the tree's kinematics) against Pinocchio's rnea."""
+    """τ = Y(q, q̇, q̈) θ (the symbolic regressor is built from the tree's kinematics) against
+    Pinocchio's rnea."""
     text, n = random_tree_urdf(seed)
     path = _write(tmp_path, "t.urdf", text)
     robot = krondyn.load(path, tree=True)
-    reg = krondyn.regressor(robot)
+    reg = krondyn.regressor(robot, method="symbolic")     # "compiled" takes chains only
     model = pinocchio_model(path)
     data = model.createData()
     theta = np.array(reg.theta)
