@@ -17,6 +17,7 @@ flag) is an :class:`OptionError` wherever it is checked.
 ``SimulationError``     a bad argument to ``krondyn.simulate`` (an ``OptionError``)
 ``NonFiniteError``      a result that overflows
 ``LimitError``          an input over the documented work bounds (``docs/security.md``)
+``TreeError``           the links' parents do not form a tree ordered parents first
 ``PlantError``          an engine (Pinocchio, MuJoCo) cannot take the robot
 ``CompileError``        the C compiler failed
 ``CacheError``          the cache directory cannot be used
@@ -35,7 +36,7 @@ import errno
 
 __all__ = ["KrondynError", "RobotFileError", "StateError", "OptionError", "LimitError", "NonFiniteError",
            "ExpressionError", "OverrideError", "RunFileError", "SimulationError", "PlantError", "CompileError",
-           "CacheError", "OutputPathError",
+           "CacheError", "OutputPathError", "TreeError",
            "KrondynWarning", "BuiltinNameWarning", "PhysicalWarning", "ParameterWarning", "CompilerWarning", "CacheWarning",
            "warn_user", "printable"]
 
@@ -98,6 +99,10 @@ class OverrideError(OptionError):
 
 class SimulationError(OptionError):
     """A bad argument to :func:`krondyn.simulate` (the message names it)."""
+
+
+class TreeError(KrondynError, ValueError):
+    """The links' parents do not form a tree ordered parents first (robot.py, the readers)."""
 
 
 class PlantError(KrondynError, ValueError):

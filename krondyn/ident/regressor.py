@@ -508,8 +508,8 @@ def regressor(robot: Robot, *, method: str = "auto") -> Regressor:
         From :func:`krondyn.load`. Geometry, gravity and gear ratios must have values; inertial and friction values
         are optional (they only give :attr:`Regressor.theta`).
     method : {"auto", "compiled", "symbolic"}, keyword-only
-        ``"auto"`` (default): ``"symbolic"`` up to :data:`AUTO_SYMBOLIC_JOINTS` joints, else
-        ``"compiled"``. ``"compiled"``: the columns from the compiled model's τ (any chain up to
+        ``"auto"`` (default): ``"symbolic"`` up to :data:`AUTO_SYMBOLIC_JOINTS` joints (and for
+        a kinematic tree), else ``"compiled"``. ``"compiled"``: the columns from the compiled model's τ (any chain up to
         :data:`MAX_REGRESSOR_JOINTS` joints); ``"symbolic"``: from the symbolic link
         kinematics (up to :data:`MAX_SYMBOLIC_JOINTS` joints). Both give the same Y to round-off.
 
@@ -539,7 +539,8 @@ def regressor(robot: Robot, *, method: str = "auto") -> Regressor:
     if method not in ("auto", "compiled", "symbolic"):
         raise KrondynError(f"method: expected 'auto', 'compiled' or 'symbolic', got {method!r}")
     if method == "auto":
-        method = "symbolic" if robot.n <= AUTO_SYMBOLIC_JOINTS else "compiled"
+        # compiled trees are not available yet: a tree takes the symbolic path
+        method = "symbolic" if robot.n <= AUTO_SYMBOLIC_JOINTS or not robot.is_chain else "compiled"
     limit = MAX_SYMBOLIC_JOINTS if method == "symbolic" else MAX_REGRESSOR_JOINTS
     if robot.n > limit:
         raise LimitError(f"{robot.source}: the {method} regressor takes at most {limit} joints, the robot has "
