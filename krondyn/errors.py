@@ -18,6 +18,7 @@ flag) is an :class:`OptionError` wherever it is checked.
 ``NonFiniteError``      a result that overflows
 ``LimitError``          an input over the documented work bounds (``docs/security.md``)
 ``TreeError``           the links' parents do not form a tree ordered parents first
+``MeshPathError``       a mesh path outside the robot's package directories (``krondyn view``)
 ``PlantError``          an engine (Pinocchio, MuJoCo) cannot take the robot
 ``CompileError``        the C compiler failed
 ``CacheError``          the cache directory cannot be used
@@ -26,6 +27,7 @@ flag) is an :class:`OptionError` wherever it is checked.
 ``PhysicalWarning``     questionable inertial data that loads
 ``ParameterWarning``    a parameter no field uses
 ``BuiltinNameWarning``  a file here has a built-in robot's name; the built-in was loaded
+``MeshWarning``         a mesh that cannot be read: the 3-D view draws a primitive
 ``CompilerWarning``     no usable C compiler: NumPy is used
 ``CacheWarning``        the cache cannot be written: built in a temporary directory
 ======================  ==============================================================
@@ -36,8 +38,8 @@ import errno
 
 __all__ = ["KrondynError", "RobotFileError", "StateError", "OptionError", "LimitError", "NonFiniteError",
            "ExpressionError", "OverrideError", "RunFileError", "SimulationError", "PlantError", "CompileError",
-           "CacheError", "OutputPathError", "TreeError",
-           "KrondynWarning", "BuiltinNameWarning", "PhysicalWarning", "ParameterWarning", "CompilerWarning", "CacheWarning",
+           "CacheError", "OutputPathError", "TreeError", "MeshPathError",
+           "KrondynWarning", "BuiltinNameWarning", "MeshWarning", "PhysicalWarning", "ParameterWarning", "CompilerWarning", "CacheWarning",
            "warn_user", "printable"]
 
 
@@ -105,6 +107,10 @@ class TreeError(KrondynError, ValueError):
     """The links' parents do not form a tree ordered parents first (robot.py, the readers)."""
 
 
+class MeshPathError(KrondynError, ValueError):
+    """A mesh filename that names no file inside the robot's package directories (the 3-D view)."""
+
+
 class PlantError(KrondynError, ValueError):
     """An engine cannot take the robot as it is (the message says which link and why)."""
 
@@ -170,6 +176,10 @@ class BuiltinNameWarning(KrondynWarning):
     loaded (a bare name always means the built-in: write ``./NAME`` for the file)."""
 
 
+
+
+class MeshWarning(KrondynWarning):
+    """A URDF mesh that cannot be found or read: the 3-D view draws a primitive instead."""
 
 
 class CompilerWarning(KrondynWarning):

@@ -22,6 +22,7 @@ gives numbers for any subset of the names.
 from __future__ import annotations
 
 import enum
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -32,7 +33,7 @@ from .errors import KrondynError, TreeError
 
 __all__ = ["exact_text", "PREVIOUS", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot",
            "substitute", "map_expressions", "Transform", "IDENTITY", "TreeError", "COM_FIELDS", "STANDARD_FIELDS",
-           "ACTUATOR_FIELDS", "SIGMOID_FIELD", "parameter_name", "split_name"]
+           "ACTUATOR_FIELDS", "SIGMOID_FIELD", "parameter_name", "split_name", "require_robot"]
 
 # --- One naming scheme for per-link parameters (docs/conventions.md) ------------------------
 # The quantity, the link number, then the axes: m1, c1x, I1xx, h2y, IO3xz, Jm4. The same names
@@ -559,7 +560,6 @@ def substitute(robot: Robot, values: dict[str, float] | None = None, *, keep=())
     ``cos(-pi/2)`` is 0 and not 6e-17.
     """
     if not isinstance(robot, Robot):
-        from .io.loader import require_robot
         robot = require_robot(robot)
     values = robot.values if values is None else dict(values)
     keep = set(keep)
@@ -599,3 +599,32 @@ def map_expressions(robot: Robot, f, *, transform=None, parameters=None) -> Robo
                              inertial=inertial, actuator=act, dh=dh))
     return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)), tool=ft(robot.tool),
                    parameters=robot.parameters if parameters is None else parameters)
+
+
+def require_robot(value, argument: str = "robot") -> Robot:
+    """*value* if it is a :class:`Robot`; otherwise the one error every function of the
+    public API that takes a robot raises (``derive``, ``kinematics``, ``substitute``,
+    ``compile``, ``regressor``, ``identify``, ``excite``): a
+    :class:`~krondyn.errors.KrondynError` naming *argument*, saying what was given and
+    how to get a Robot (``krondyn.load`` for a name or path, ``.robot`` of a model).
+
+    >>> require_robot("planar2r")
+    Traceback (most recent call last):
+    ...
+    krondyn.errors.KrondynError: robot: expected a krondyn Robot (from krondyn.load), got a str: load it first, krondyn.load('planar2r')
+    """
+    if isinstance(value, Robot):
+        return value
+    hint = ""
+    if isinstance(value, (str, os.PathLike)) and not isinstance(value, bytes):
+        hint = f": load it first, krondyn.load({os.fspath(value)[:200]!r})"
+    elif isinstance(getattr(value, "robot", None), Robot):
+        hint = f": this {type(value).__name__} has one, pass its .robot"
+    raise KrondynError(f"{argument}: expected a krondyn Robot (from krondyn.load), got {_kind(value)}{hint}")
+
+
+def _kind(value) -> str:
+    if value is None:
+        return "None"
+    name = type(value).__name__
+    return f"{'an' if name[:1].lower() in 'aeiou' else 'a'} {name}"

@@ -29,6 +29,23 @@ MAX_GAIN = 1e9
 #: below 100 eps to 100 eps, with a warning)
 RTOL_RANGE = (1e-13, 1.0)
 ATOL_RANGE = (1e-16, 1e6)
+#: largest |value| of an initial state of ``krondyn simulate`` (``--q0``, ``--qd0``; rad, m and
+#: per s): beyond it the energies and errors written to summary.json overflow
+MAX_INITIAL_STATE = 1e6
+
+
+def initial_state(text: str, n: int, option: str):
+    """An initial state from the command line: :func:`krondyn.io.state.parse_state`, each value
+    at most :data:`MAX_INITIAL_STATE` in magnitude (a one-line :class:`~krondyn.errors.StateError`)."""
+    import numpy as np
+
+    from ..errors import StateError
+    from ..io.state import parse_state
+    values = parse_state(text, n, option)
+    big = np.flatnonzero(np.abs(values) > MAX_INITIAL_STATE)
+    if big.size:
+        raise StateError(f"{option}: value {big[0] + 1} ({values[big[0]]:g}) is beyond +-{MAX_INITIAL_STATE:g}")
+    return values
 
 
 def int_in(lo: int, hi: int):

@@ -13,7 +13,7 @@ from ..errors import OptionError, printable
 from ..text import plot_text
 
 from . import robot_arguments
-from .bounds import ATOL_RANGE, MAX_GAIN, MAX_SAMPLES, RTOL_RANGE, SIMULATE_SECONDS, float_in
+from .bounds import ATOL_RANGE, MAX_GAIN, MAX_SAMPLES, RTOL_RANGE, SIMULATE_SECONDS, float_in, initial_state
 
 PLANTS = ("krondyn", "pinocchio", "mujoco")
 
@@ -93,11 +93,10 @@ def run(args):
 
     from ..sim.control import CONTROLLERS, SineReference, read_reference_csv
     from ..errors import KrondynError
-    from ..io.files import write_atomic
+    from ..io.files import json_text, write_atomic
     from ..experiments.paper import numeric_model
     from ..progress import Progress
     from ..sim.integrate import METHODS, simulate
-    from ..io.state import parse_state
     from . import load_robot
 
     for option, value in (("--duration", args.duration), ("--rtol", args.rtol), ("--atol", args.atol),
@@ -169,8 +168,8 @@ def run(args):
         else:
             controller = cls(model, reference, friction=friction)
         q_r0, qd_r0, _ = reference(0.0)
-        q0 = q_r0 if args.q0 is None else parse_state(args.q0, n, "--q0")
-        qd0 = qd_r0 if args.qd0 is None else parse_state(args.qd0, n, "--qd0")
+        q0 = q_r0 if args.q0 is None else initial_state(args.q0, n, "--q0")
+        qd0 = qd_r0 if args.qd0 is None else initial_state(args.qd0, n, "--qd0")
         steps = int(math.floor(args.duration / args.sample + 1e-9))
         t_eval = np.append(args.sample * np.arange(steps + 1), [] if steps * args.sample >= args.duration - 1e-12
                            else [args.duration])
@@ -199,7 +198,7 @@ def run(args):
         }
         if getattr(plant, "regularization", ()):
             summary["regularization_effect"] = plant.regularization_effect()
-        write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+        write_atomic(out / "summary.json", json_text(summary, str(out / "summary.json")))
         if len(res.t) and plots:
             _plots(res, q_r, e, robot, args, out)
         if args.animate and len(res.t):
@@ -298,8 +297,7 @@ def _task_space(args, robot, model, plant, friction, out, progress, plots=True):
     import numpy as np
 
     from ..errors import KrondynError
-    from ..io.files import write_atomic
-    from ..io.state import parse_state
+    from ..io.files import json_text, write_atomic
     from ..sim.control import SineReference
     from ..sim.integrate import simulate
     from ..sim.taskspace import CartesianCircle, TaskSpaceInverseDynamics, tool_positions
@@ -318,8 +316,8 @@ def _task_space(args, robot, model, plant, friction, out, progress, plots=True):
         q0 = np.array([sum(link.limits.position) / 2 if link.limits is not None and link.limits.position
                        else a for link, a in zip(robot.links, amp)])
     else:
-        q0 = parse_state(args.q0, n, "--q0")
-    qd0 = parse_state(args.qd0, n, "--qd0")
+        q0 = initial_state(args.q0, n, "--q0")
+    qd0 = np.zeros(n) if args.qd0 is None else initial_state(args.qd0, n, "--qd0")
     x0 = tool_positions(model, q0)[0]
     ramp = min(0.5, args.period / 4)
     reference = CartesianCircle.through(x0, radius=args.radius, period=args.period, ramp=ramp)
@@ -364,7 +362,7 @@ def _task_space(args, robot, model, plant, friction, out, progress, plots=True):
         "units": "m; N m or N",
         "controller_friction_compensation": friction,
     }
-    write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    write_atomic(out / "summary.json", json_text(summary, str(out / "summary.json")))
     if len(res.t) and plots:
         _task_plots(res, x_d, x, norm, robot, args, out)
     if args.animate and len(res.t):

@@ -75,7 +75,7 @@ class CompileRequest:
 
     def __post_init__(self):
         if not isinstance(self.robot, Robot):
-            from ..io.loader import require_robot
+            from ..robot import require_robot
             require_robot(self.robot)                       # the API's one error for what is not a Robot
         if self.backend not in BACKENDS:
             raise OptionError(f"backend: expected one of {', '.join(map(repr, BACKENDS))}, got {self.backend!r}")

@@ -60,7 +60,7 @@ class CompiledModel:
     r"""The interface of a compiled model: M, C, g, τ, forward dynamics, Ṁ, ∂M/∂q, friction,
     forward kinematics, Jacobians, the derivatives of the dynamics and the linearisation of
     one robot, for one state (n,) or a batch (N, n), with the keyword ``params`` (the runtime
-    parameters named in :attr:`free`, shape (m,), default :attr:`params`).
+    parameters named in ``free``, shape (m,), default :attr:`params`).
 
     A backend's class sets the attributes below and implements the evaluation; the docstrings
     of the methods are this class's (a subclass's method without one inherits it).
@@ -163,7 +163,7 @@ class CompiledModel:
         ----------
         q : array_like, shape (n,) or (N, n)
         params : array_like, shape (m,), optional, keyword-only
-            Runtime parameters named in :attr:`free` (default :attr:`params`).
+            Runtime parameters named in ``free`` (default :attr:`params`).
 
         Returns
         -------

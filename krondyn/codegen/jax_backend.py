@@ -18,7 +18,7 @@ scalar program and copies every cheap shared producer into each of them. The
 kernels therefore first evaluate the sines and cosines of the inputs as two
 vector operations passed through ``_fence`` (an identity scatter, which XLA
 cannot fuse into its consumers), so that they are computed once
-(:func:`hoisted_functions`). A jitted call of one state is still dominated by
+(:func:`krondyn.codegen.pysource.hoisted_functions`). A jitted call of one state is still dominated by
 the number of fusions XLA makes (about 0.65 µs each on the CPU's thunk
 runtime, ~30 for the Panda's M + bias); a ``vmap`` batch by the arithmetic.
 
@@ -291,7 +291,7 @@ class JaxModel(CompiledModel):
 
     Every method takes one state, shape (n,), or a batch, shape (N, n)
     (mapped with ``jax.vmap``), and the keyword ``params`` (the runtime
-    parameters named in :attr:`free`, shape (m,), default :attr:`params`),
+    parameters named in ``free``, shape (m,), default :attr:`params`),
     and returns JAX arrays. The methods are traceable: wrap them in
     ``jax.jit``, ``jax.grad`` (also with respect to ``params``),
     ``jax.jacfwd``, ``jax.lax.scan``. Results are float64 when

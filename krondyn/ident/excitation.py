@@ -301,7 +301,7 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
     """
     from scipy.optimize import minimize
 
-    from ..io.loader import require_robot
+    from ..robot import require_robot
     from .regressor import regressor
 
     robot = require_robot(robot)

@@ -280,7 +280,7 @@ def identify(model, data, *, validate=None, base: BaseParameters | None = None, 
     True
     """
     if not isinstance(model, Regressor):
-        from ..io.loader import require_robot
+        from ..robot import require_robot
         reg = regressor(require_robot(model, "model"))
     else:
         reg = model

@@ -533,7 +533,7 @@ def regressor(robot: Robot, *, method: str = "auto") -> Regressor:
     >>> Y.shape
     (2, 20)
     """
-    from ..io.loader import require_robot
+    from ..robot import require_robot
     robot = require_robot(robot)
     from ..errors import LimitError
     if method not in ("auto", "compiled", "symbolic"):

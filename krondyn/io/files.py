@@ -6,9 +6,9 @@ import stat
 import tempfile
 from pathlib import Path
 
-from ..errors import KrondynError, OutputPathError, RobotFileError, printable
+from ..errors import KrondynError, NonFiniteError, OutputPathError, RobotFileError, printable
 
-__all__ = ["read_limited", "write_atomic", "check_output", "OutputPathError"]
+__all__ = ["read_limited", "write_atomic", "check_output", "json_text", "OutputPathError"]
 
 
 def _kind(mode: int) -> str:
@@ -128,3 +128,24 @@ def write_atomic(path, data: str | bytes) -> None:
         except OSError:
             pass
         raise
+
+
+def json_text(obj, what: str) -> str:
+    """*obj* as strict JSON text (indented, newline-terminated) for the file *what*.
+
+    A number that overflowed (inf, nan) is a :class:`~krondyn.errors.NonFiniteError`
+    naming *what*, never the non-standard ``Infinity`` / ``NaN`` that strict JSON readers refuse.
+
+    >>> json_text({"x": 1.5}, "summary.json")
+    '{\n "x": 1.5\n}\n'
+    >>> json_text({"x": float("inf")}, "summary.json")
+    Traceback (most recent call last):
+    ...
+    krondyn.errors.NonFiniteError: summary.json: a result is not finite (an overflow: the state or the parameters are too large)
+    """
+    import json
+    try:
+        return json.dumps(obj, indent=1, allow_nan=False) + "\n"
+    except ValueError:
+        raise NonFiniteError(f"{what}: a result is not finite (an overflow: the state or the parameters are "
+                             "too large)") from None

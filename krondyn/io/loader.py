@@ -18,6 +18,8 @@ from ..robots import builtin_names, builtin_path
 from .expr import ExpressionError, to_expression
 from .robotfile import check_physical, load_robot_file
 
+from ..robot import require_robot  # noqa: F401  (re-exported: its old home)
+
 __all__ = ["load", "require_robot", "with_overrides", "OverrideError", "BuiltinNameWarning", "is_builtin_name"]
 
 
@@ -139,28 +141,6 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     robot = with_overrides(robot, parameters, gravity)
     check_physical(robot, strict=strict)
     return robot
-
-
-def require_robot(value, argument: str = "robot") -> Robot:
-    """*value* if it is a :class:`Robot`; otherwise the one error every function of the
-    public API that takes a robot raises (``derive``, ``kinematics``, ``substitute``,
-    ``compile``, ``regressor``, ``identify``, ``excite``): a
-    :class:`~krondyn.errors.KrondynError` naming *argument*, saying what was given and
-    how to get a Robot (``krondyn.load`` for a name or path, ``.robot`` of a model).
-
-    >>> require_robot("planar2r")
-    Traceback (most recent call last):
-    ...
-    krondyn.errors.KrondynError: robot: expected a krondyn Robot (from krondyn.load), got a str: load it first, krondyn.load('planar2r')
-    """
-    if isinstance(value, Robot):
-        return value
-    hint = ""
-    if isinstance(value, (str, os.PathLike)) and not isinstance(value, bytes):
-        hint = f": load it first, krondyn.load({os.fspath(value)[:200]!r})"
-    elif isinstance(getattr(value, "robot", None), Robot):
-        hint = f": this {type(value).__name__} has one, pass its .robot"
-    raise KrondynError(f"{argument}: expected a krondyn Robot (from krondyn.load), got {_kind(value)}{hint}")
 
 
 def _kind(value) -> str:

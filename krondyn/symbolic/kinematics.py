@@ -99,7 +99,7 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
     [0, -qd1, 0]
     <BLANKLINE>
     """
-    from ..io.loader import require_robot
+    from ..robot import require_robot
     robot = require_robot(robot)
     if method not in ("recursive", "definition"):
         raise OptionError(f"method: expected 'recursive' or 'definition', got {method!r}")

@@ -442,7 +442,7 @@ def derive(robot: Robot, *, numeric: bool = False, keep=()) -> Model:
     >>> model.g[0]
     0
     """
-    from ..io.loader import require_robot
+    from ..robot import require_robot
     robot = require_robot(robot)
     work = substitute(robot, keep=keep) if numeric else robot
     dyn = dynamics(kinematics(work))

@@ -45,7 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from ..chain import ChainNumbers, chain_numbers, link_transforms
-from ..errors import KrondynError, StateError
+from ..errors import KrondynError, MeshPathError, MeshWarning, StateError
 from .draw import tool_transform
 
 __all__ = ["Shape", "Scene", "MeshWarning", "MeshPathError", "build_scene", "resolve_mesh_path", "load_mesh",
@@ -68,14 +68,6 @@ _PACKAGE_LEVELS = 8
 _LINK_RGBA = (0.15, 0.38, 0.8, 1.0)
 _JOINT_RGBA = (0.93, 0.55, 0.18, 1.0)
 _MISSING_RGBA = (0.85, 0.25, 0.25, 1.0)
-
-
-class MeshWarning(UserWarning):
-    """A URDF mesh that cannot be found or read: drawn as a primitive instead."""
-
-
-class MeshPathError(KrondynError, ValueError):
-    """A mesh filename that names no file inside the robot's package directories."""
 
 
 def _frozen(a, dtype=float) -> np.ndarray:
