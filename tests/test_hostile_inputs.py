@@ -7,6 +7,7 @@ CommonMark renderer (markdown-it-py) and from matplotlib itself.
 """
 import contextlib
 import io
+import json
 import math
 import time
 import warnings
@@ -125,6 +126,9 @@ def test_excite_refuses_a_trajectory_that_excites_nothing(tmp_path):
     (["--sample", "1e-6", "--duration", "1"], "more than 100000 samples"),
     (["--max-seconds", "0"], "--max-seconds"),
     (["--duration", "٢"], "ASCII digits"),
+    # found by the options fuzz: a start this far out overflowed the errors in summary.json (Infinity)
+    (["--q0", "0,-4.45956e+248"], "--q0: value 2 (-4.45956e+248) is beyond +-1e+06"),
+    (["--qd0", "1e7,0"], "--qd0: value 1 (1e+07) is beyond +-1e+06"),
 ])
 def test_simulate_options_are_bounded_before_any_work(tmp_path, options, needle):
     t0 = time.monotonic()
@@ -132,6 +136,15 @@ def test_simulate_options_are_bounded_before_any_work(tmp_path, options, needle)
                         "--quiet", *options])
     one_line_error(rc, err, needle)
     assert time.monotonic() - t0 < 5
+    assert not (tmp_path / "s").exists() or not any((tmp_path / "s").iterdir())
+
+
+def test_summary_json_refuses_an_overflow():
+    from krondyn.io.files import json_text
+    assert json.loads(json_text({"e": [1.5, -2.0]}, "s.json")) == {"e": [1.5, -2.0]}
+    for bad in (math.inf, -math.inf, math.nan):
+        with pytest.raises(NonFiniteError, match="s.json: a result is not finite"):
+            json_text({"e": [0.0, bad]}, "s.json")
 
 
 def test_simulate_stops_at_its_wall_time_budget(tmp_path):
