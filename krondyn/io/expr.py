@@ -13,7 +13,7 @@ l0 - r0
 >>> parse_expression("__import__('os')")
 Traceback (most recent call last):
 ...
-krondyn.io.expr.ExpressionError: function '__import__' is not allowed (allowed: cos, sin, sqrt)
+krondyn.errors.ExpressionError: function '__import__' is not allowed (allowed: cos, sin, sqrt)
 """
 from __future__ import annotations
 
@@ -109,7 +109,7 @@ def check_size(expr: se.Basic) -> None:
     >>> check_size(se.Symbol("a")**60 * se.Symbol("b")**10)
     Traceback (most recent call last):
     ...
-    krondyn.io.expr.ExpressionError: expression of polynomial degree 70, more than 64 (see docs/security.md)
+    krondyn.errors.ExpressionError: expression of polynomial degree 70, more than 64 (see docs/security.md)
     """
     nodes = 0
     stack = [expr]
