@@ -136,8 +136,10 @@ def json_text(obj, what: str) -> str:
     A number that overflowed (inf, nan) is a :class:`~krondyn.errors.NonFiniteError`
     naming *what*, never the non-standard ``Infinity`` / ``NaN`` that strict JSON readers refuse.
 
-    >>> json_text({"x": 1.5}, "summary.json")
-    '{\n "x": 1.5\n}\n'
+    >>> print(json_text({"x": 1.5}, "summary.json"), end="")
+    {
+     "x": 1.5
+    }
     >>> json_text({"x": float("inf")}, "summary.json")
     Traceback (most recent call last):
     ...
