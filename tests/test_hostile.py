@@ -541,9 +541,15 @@ def test_simulate_massless_tip_on_pinocchio_and_radau_overflow_report_failure(tm
     assert main(["simulate", str(path), "--controller", "pd-gravity", "--plant", "pinocchio", "--duration", "0.1",
                  "--output", str(tmp_path / "o1"), "--quiet"]) == 1
     assert "simulation stopped" in capsys.readouterr().err
+    # the command line now refuses such a start before any work (|q0| <= 1e6, cli/bounds.py); the
+    # integrator's overflow is still reported as a stopped run through the Python API
     assert main(["simulate", "planar2r", "--controller", "computed-torque", "--method", "Radau", "--q0",
-                 "1e200,0", "--duration", "0.1", "--output", str(tmp_path / "o2"), "--quiet"]) == 1
-    assert "simulation stopped" in capsys.readouterr().err
+                 "1e200,0", "--duration", "0.1", "--output", str(tmp_path / "o2"), "--quiet"]) == 2
+    assert "--q0: value 1 (1e+200) is beyond +-1e+06" in capsys.readouterr().err
+    model = krondyn.compile(krondyn.load("planar2r"), quiet=True)
+    res = krondyn.simulate(model, lambda t, q, qd: -400.0 * q - 40.0 * qd, (0, 0.1), [1e200, 0], [0, 0],
+                           method="Radau")
+    assert not res.success and res.message.startswith("simulation stopped")
 
 
 @pytest.mark.parametrize("argv", [
