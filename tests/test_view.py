@@ -473,19 +473,28 @@ def _screenshot(url: str, out: Path) -> np.ndarray:
     """A headless Chromium picture of the page, retaken with a longer virtual-time budget while
     the scene has not settled (a loaded machine may be slow to connect and fade it in)."""
     from PIL import Image
+    hung = 0
     for budget in (8000, 20000, 40000):
-        with tempfile.TemporaryDirectory() as profile:
+        out.unlink(missing_ok=True)
+        with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
             cmd = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
                    f"--user-data-dir={profile}", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
                    "--hide-scrollbars", f"--screenshot={out}", f"--window-size={SIZE[0]},{SIZE[1]}",
                    f"--virtual-time-budget={budget}", url]
-            r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+            try:
+                r = subprocess.run(cmd, capture_output=True, text=True, timeout=150)
+            except subprocess.TimeoutExpired:
+                # a headless Chromium that hangs (seen once in 20 runs, on a loaded machine) is the
+                # browser's failure, not the page's: a fresh browser takes the next picture
+                hung += 1
+                continue
         assert out.is_file(), r.stderr[-2000:]
         img = np.asarray(Image.open(out).convert("RGB"), dtype=int)
         if _settled(img):
             return img
-    pytest.fail(f"the page at {url} did not draw its scene within {budget} ms of virtual time ({out})")
+    pytest.fail(f"the page at {url} did not draw its scene within {budget} ms of virtual time ({out}; "
+                f"{hung} of the browsers hung)")
 
 
 def _project(camera, points) -> np.ndarray:
