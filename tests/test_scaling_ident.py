@@ -77,7 +77,10 @@ def test_compiled_regressor_equals_the_symbolic_one(name, tmp_path, monkeypatch)
     Ya, Yb = a.Y(Q, QD, QDD), b.Y(Q, QD, QDD)
     assert_close(Ya, Yb, rtol=1e-12, floor=float(np.abs(Yb).max()), what=f"{name}: compiled vs symbolic Y")
     # and the base parameters they give
-    assert a.base_parameters().expressions == b.base_parameters().expressions
+    ba, bb = a.base_parameters(), b.base_parameters()
+    assert ba.independent == bb.independent and ba.dependent == bb.dependent
+    assert_close(ba.K, bb.K, rtol=1e-10, floor=1.0, what=f"{name}: compiled vs symbolic K")
+    assert ba.expressions == bb.expressions
 
 
 def test_a_14_joint_urdf_chain_regressor_matches_pinocchio(tmp_path, monkeypatch):

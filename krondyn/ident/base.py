@@ -169,8 +169,18 @@ def _snap(beta: np.ndarray) -> np.ndarray:
 
 
 def _coefficient(x: float) -> str:
+    """The shortest decimal within 1e-11 (relative) of *x*: the least-squares coefficients carry
+    about that much round-off, which must not show (``0.00041209``, not ``0.000412090000001``).
+
+    >>> _coefficient(0.000412090000001), _coefficient(3920.15), _coefficient(1 / 3)
+    ('0.00041209', '3920.15', '0.333333333333')
+    """
     if x == int(x) and abs(x) < 1e15:
         return str(int(x))
+    for digits in range(1, 13):
+        text = f"{x:.{digits}g}"
+        if abs(float(text) - x) <= 1e-11 * abs(x):
+            return text
     return f"{x:.12g}"
 
 

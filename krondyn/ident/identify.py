@@ -677,7 +677,6 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
     A = Lw @ base.K
     b = Lw @ theta_ls
     Dw = PRIOR_WEIGHT / scale ** 2
-    AtA, Atb = A.T @ A, A.T @ b
 
     # a strictly feasible start: the generic link values, motor parameters at their typical size
     x, _ = _generic_prior(reg)
@@ -715,7 +714,6 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
         return val, g, H
 
     degree = sum(basis.shape[1] for _, basis in blocks) + len(bounds)
-    Hf = AtA + np.diag(Dw)                            # f is quadratic: its Hessian is constant
     t, newton, stalled = 1.0, 0, False
     while True:
         for _ in range(200):                          # Newton on t f + barrier
@@ -723,15 +721,11 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
             if gb is None:                              # x left the feasible set (round-off)
                 stalled = True
                 break
-            gf = AtA @ x - Atb + Dw * (x - theta0)
+            r = A @ x - b
+            gf = A.T @ r + Dw * (x - theta0)
             grad = t * gf + gb
-            H = t * Hf + Hb
-            d = 1.0 / np.sqrt(np.diag(H))             # symmetric diagonal scaling, for round-off
-            try:
-                step = -d * np.linalg.solve(H * np.outer(d, d), d * grad)
-            except np.linalg.LinAlgError:
-                step = -d * np.linalg.lstsq(H * np.outer(d, d), d * grad, rcond=None)[0]
-            if not np.all(np.isfinite(step)):
+            step = _newton_step(math.sqrt(t) * A, math.sqrt(t) * r, t * Dw, t * Dw * (x - theta0) + gb, Hb)
+            if step is None or not np.all(np.isfinite(step)):
                 stalled = True
                 break
             dec = -grad @ step                          # Newton decrement²
@@ -740,7 +734,8 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
                 break
             # backtracking; the change of t f is exact (f quadratic), so that round-off in the
             # large value t f cannot hide the decrease
-            gs, sHs = gf @ step, step @ Hf @ step
+            As = A @ step
+            gs, sHs = r @ As + (Dw * (x - theta0)) @ step, As @ As + Dw @ step ** 2
             alpha = 1.0
             while True:
                 trial = x + alpha * step
@@ -765,6 +760,32 @@ def _consistent(reg: Regressor, base: BaseParameters, Lw, theta_ls, prior: str, 
                "message": f"interior point ({constraint}): gap bound {degree / t:.1e}"
                           + (f" (FAILED: {'; '.join(problems)})" if problems else ""),
                "newton_steps": newton, "misfit": misfit, "seconds": time.monotonic() - t_start}
+
+
+def _newton_step(A, r, D, gd, Hb):
+    """The Newton step s solving (AᵀA + diag(D) + Hb) s = −(Aᵀr + gd).
+
+    First as the least-squares problem min ‖[A; R] s + [r; R⁻ᵀ gd]‖ with RᵀR = diag(D) + Hb (QR
+    of the stacked factor): its condition number is the square root of the normal matrix's, so
+    the step keeps its precision where forming AᵀA would lose it (t ≥ 1e7 on noise-free logs).
+    Where round-off leaves diag(D) + Hb without a Cholesky factor (a barrier Hessian near the
+    boundary), the diagonally scaled normal equations. None when neither gives a step."""
+    M = Hb + np.diag(D)
+    if not np.all(np.diag(M) > 0) or not np.all(np.isfinite(M)):
+        return None
+    d = 1.0 / np.sqrt(np.diag(M))                    # symmetric diagonal scaling, for round-off
+    try:
+        L = np.linalg.cholesky(M * np.outer(d, d))    # M = diag(1/d) L Lᵀ diag(1/d)
+    except np.linalg.LinAlgError:
+        H = A.T @ A + M
+        h = 1.0 / np.sqrt(np.diag(H))
+        try:
+            return -h * np.linalg.solve(H * np.outer(h, h), h * (A.T @ r + gd))
+        except np.linalg.LinAlgError:
+            return None
+    R = L.T / d[None, :]                              # RᵀR = M
+    c = np.linalg.solve(L, d * gd)                    # R⁻ᵀ gd
+    return -np.linalg.lstsq(np.vstack([A, R]), np.concatenate([r, c]), rcond=None)[0]
 
 
 def _violations(reg: Regressor, blocks, bounds, x) -> list[str]:
