@@ -181,7 +181,9 @@ def test_cli_refuses_long_chains_in_one_line(tmp_path, command):
 def test_check_model_is_refused_past_its_limit_before_deriving():
     from krondyn.symbolic.checks import MAX_CHECK_JOINTS, check_model
     robot = random_dh_chain(MAX_CHECK_JOINTS + 1, seed=5)
-    t0 = time.monotonic()
+    model = krondyn.derive(robot)
     with pytest.raises(LimitError, match=rf"at most {MAX_CHECK_JOINTS} joints; the robot has {MAX_CHECK_JOINTS + 1}"):
-        check_model(krondyn.derive(robot))
-    assert time.monotonic() - t0 < 2.0
+        check_model(model)
+    # refused before any of check's symbolic work: none of M, C, g, ∂M/∂q, U was built
+    built = sorted({"M", "C", "g", "dM_dq", "U"} & set(vars(model)))
+    assert built == []

@@ -168,18 +168,20 @@ def _snap(beta: np.ndarray) -> np.ndarray:
     return np.where(near, r, beta)
 
 
-def _coefficient(x: float) -> str:
-    """The shortest decimal within 1e-11 (relative) of *x*: the least-squares coefficients carry
-    about that much round-off, which must not show (``0.00041209``, not ``0.000412090000001``).
+def _coefficient(x: float, tol: float) -> str:
+    """The shortest decimal (at most 12 significant digits) within *tol* of *x*: the
+    least-squares coefficients carry round-off of about 1e-15 of their row's largest entry,
+    which must not show (``0.00041209``, not ``0.000412090000001``), while every digit the
+    coefficient really has does (a gear ratio squared, ``3920.14984321``).
 
-    >>> _coefficient(0.000412090000001), _coefficient(3920.15), _coefficient(1 / 3)
-    ('0.00041209', '3920.15', '0.333333333333')
+    >>> _coefficient(0.000412090000001, 1e-12), _coefficient(3920.14984321, 3.9e-9)
+    ('0.00041209', '3920.14984321')
     """
     if x == int(x) and abs(x) < 1e15:
         return str(int(x))
     for digits in range(1, 13):
         text = f"{x:.{digits}g}"
-        if abs(float(text) - x) <= 1e-11 * abs(x):
+        if abs(float(text) - x) <= tol:
             return text
     return f"{x:.12g}"
 
@@ -192,6 +194,6 @@ def _expression(row: np.ndarray, lead: int, names) -> str:
             continue
         c = float(row[k])
         sign = "-" if c < 0 else "+"
-        mag = _coefficient(abs(c))
+        mag = _coefficient(abs(c), 1e-12 * float(np.abs(row).max()))
         text += f" {sign} {names[k]}" if mag == "1" else f" {sign} {mag}*{names[k]}"
     return text
