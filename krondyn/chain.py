@@ -74,8 +74,8 @@ def chain_numbers(robot, *, tree: bool = False) -> ChainNumbers:
     from .robot import substitute
 
     if not robot.is_chain and not tree:
-        raise KrondynError(f"{robot.source}: the numeric chain (plants, compiled models) takes serial chains "
-                           "only; kinematic trees are derived symbolically (krondyn.derive)")
+        raise KrondynError(f"{robot.source}: the numeric chain (the MuJoCo plant, the 3-D view) takes serial "
+                           "chains only; kinematic trees take the compiled models and the Pinocchio plant")
     work = substitute(robot)
 
     def num(e, where):
@@ -124,12 +124,13 @@ def _motion(link: LinkNumbers, q: float) -> np.ndarray:
 
 
 def link_transforms(chain: ChainNumbers, q) -> list[np.ndarray]:
-    """T_0_i of every link at one numeric q (paper eq. 15), as 4×4 arrays."""
-    T = np.eye(4)
+    """T_0_i of every link at one numeric q (paper eq. 15; on a tree
+    T_0_i = T_0_{λ(i)} · origin_i · motion_i · tip_i), as 4×4 arrays."""
     out = []
-    for link, qi in zip(chain.links, np.asarray(q, dtype=float)):
-        T = T @ link.origin @ _motion(link, float(qi)) @ link.tip
-        out.append(T)
+    for i, (link, qi) in enumerate(zip(chain.links, np.asarray(q, dtype=float))):
+        p = chain.parents[i] if chain.parents else (i - 1 if i else None)
+        T = np.eye(4) if p is None else out[p]
+        out.append(T @ link.origin @ _motion(link, float(qi)) @ link.tip)
     return out
 
 

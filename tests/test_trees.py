@@ -240,7 +240,8 @@ def test_real_trees_load_in_pinocchio_order(rel):
 def test_tree_with_a_mimic_joint_is_refused_clearly():
     path = example_robot_data("panda_description/urdf/panda.urdf")
     with pytest.raises(RobotFileError, match=r"joint 'panda_finger_joint2' <mimic>: mimic joints are not "
-                                             r"supported in a tree yet .*remove the <mimic> element"):
+                                             r"supported \(it follows joint 'panda_finger_joint1'\); remove the "
+                                             r"<mimic> element"):
         krondyn.load(path, tree=True)
 
 
@@ -310,17 +311,25 @@ def test_robot_parents_are_checked_and_helpers():
         Robot("t", (_link("a", 0),), g)
 
 
-def test_compile_refuses_a_tree(tmp_path, capsys):
+def test_compile_and_eval_on_a_tree(tmp_path, capsys):
+    """A tree compiles (tests/test_trees_compiled.py checks every quantity): krondyn.load reads the
+    whole tree by default (tree=True gives the same robot), and eval prints Pinocchio's M."""
+    import json
     text, n = random_tree_urdf(1)
     path = _write(tmp_path, "t.urdf", text)
-    robot = krondyn.load(path, tree=True)
-    message = "kinematic trees are derived symbolically (krondyn.derive); compiled trees are not available yet"
-    with pytest.raises(KrondynError, match=re.escape(message)):
-        krondyn.compile(robot, "numpy")
+    robot = krondyn.load(path)
+    assert robot == krondyn.load(path, tree=True) and not robot.is_chain
+    model = pinocchio_model(path)
+    q = np.linspace(-0.3, 0.6, n)
+    M = pin.crba(model, model.createData(), pin_config(model, q))
+    assert_close(krondyn.compile(robot, "numpy", quiet=True, cache_dir=tmp_path).M(q), np.triu(M) + np.triu(M, 1).T,
+                 what="compiled M of a tree")
     from krondyn.cli import main
-    assert main(["eval", str(path), "--tree", "--backend", "numpy", "--q", ",".join(["0"] * n)]) == 2
-    err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
+    for extra in ([], ["--tree"]):
+        assert main(["eval", str(path), *extra, "--backend", "numpy", "--q", ",".join(repr(float(x)) for x in q), "--format", "json",
+                     "--quiet"]) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert_close(np.array(out["M"]), np.triu(M) + np.triu(M, 1).T, what="eval M of a tree")
 
 
 def test_cli_derive_tree_json(tmp_path, capsys):
@@ -462,7 +471,7 @@ def test_regressor_on_a_tree_against_rnea(tmp_path, seed):
     text, n = random_tree_urdf(seed)
     path = _write(tmp_path, "t.urdf", text)
     robot = krondyn.load(path, tree=True)
-    reg = krondyn.regressor(robot, method="symbolic")     # "compiled" takes chains only
+    reg = krondyn.regressor(robot, method="symbolic")     # "compiled": tests/test_trees_compiled.py
     model = pinocchio_model(path)
     data = model.createData()
     theta = np.array(reg.theta)
@@ -486,7 +495,8 @@ def test_numeric_plants_on_a_tree(tmp_path, capsys):
         assert_close(plant.tau(q, qd, qdd), pin.rnea(ref, data, qp, qd, qdd), what="plant tau")
         assert_close(plant.M(q), np.triu(pin.crba(ref, data, qp)) + np.triu(pin.crba(ref, data, qp), 1).T,
                      what="plant M")
-    with pytest.raises(KrondynError, match=r"the numeric chain \(plants, compiled models\) takes serial chains only"):
+    with pytest.raises(KrondynError, match=r"the numeric chain \(the MuJoCo plant, the 3-D view\) takes serial chains "
+                                           r"only; kinematic trees take the compiled models and the Pinocchio plant"):
         mujoco_plant(robot)
     from krondyn.cli import main
     assert main(["check", str(path), "--tree", "--states", "5"]) == 0

@@ -180,7 +180,7 @@ def test_panda_fingers_held_and_said():
 def test_panda_without_tip_lists_candidate_tips():
     path = example_robot_data("panda_description/urdf/panda.urdf")
     with pytest.raises(krondyn.RobotFileError) as err:
-        krondyn.load(path)
+        krondyn.load(path, tree=False)                   # one chain asked for without --tip
     msg = str(err.value)
     assert "not a single chain" in msg and "at link 'panda_hand'" in msg
     assert "'panda_finger_joint1', 'panda_finger_joint2'" in msg
@@ -261,9 +261,9 @@ def test_testarm_merged_inertia_by_hand():
     np.testing.assert_allclose(T, I, rtol=1e-13, atol=1e-17)
 
 
-def test_branched_needs_a_tip():
+def test_branched_needs_a_tip_for_one_chain():
     with pytest.raises(krondyn.RobotFileError) as err:
-        krondyn.load(DATA / "branched.urdf")
+        krondyn.load(DATA / "branched.urdf", tree=False)
     assert "at link 'turret' the joints 'j2a', 'j2b' branch" in err.value.message
     assert "Candidate tips: 'a_tip', 'b_finger_link'" in err.value.message
 
@@ -403,9 +403,20 @@ def test_cli_says_which_joints_were_held(capsys):
     assert '"M"' in out
 
 
-def test_cli_errors_on_a_tree_without_tip(capsys):
+def test_cli_reads_the_whole_tree_without_tip(tmp_path, capsys):
+    """Without --tip the command line reads the whole tree (here branched.urdf with its <mimic>
+    removed, so that both arms move independently); Pinocchio agrees with it."""
+    import json
+    import re
     from krondyn.cli import main
-    code = main(["derive", str(DATA / "branched.urdf"), "--quiet"])
-    _, err = capsys.readouterr()
-    assert code == 2
-    assert err.startswith("krondyn: error: ") and "Candidate tips: 'a_tip', 'b_finger_link'" in err
+    text, count = re.subn(r"<mimic[^>]*/>", "", (DATA / "branched.urdf").read_text())
+    assert count == 1
+    path = tmp_path / "branched_free.urdf"
+    path.write_text(text)
+    code = main(["derive", str(path), "--quiet", "--numeric", "--format", "json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    robot = load_quiet(path)
+    model = pinocchio_model(path)
+    assert robot.n == model.nv == 5 and not robot.is_chain and len(json.loads(out)["M"]) == 5
+    compare_with_pinocchio(robot, model, seed=6)

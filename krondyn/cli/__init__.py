@@ -67,9 +67,9 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--base", metavar="LINK", help="URDF: the chain's base link")
     group.add_argument("--tip", metavar="LINK", help="URDF: the chain's tip link")
     group.add_argument("--massless-ok", action="store_true", help="URDF: allow moving links without <inertial>")
-    group.add_argument("--tree", action="store_true",
-                       help="URDF: read the whole kinematic tree, joints in Pinocchio's order (derive and "
-                            "check only: compiled trees are not available yet)")
+    group.add_argument("--tree", action="store_const", const=True, default=None,
+                       help="URDF: read the whole kinematic tree, joints in Pinocchio's order (the default "
+                            "without --tip; --tip cuts out one chain)")
     group.add_argument("--xacro", action="store_true", help="a .xacro file: expand it with xacro first (xacro "
                        "evaluates the file's expressions as Python: only for files you trust)")
 
@@ -114,7 +114,7 @@ def load_robot(args):
         try:
             robot = load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok,
                          parameters=parameters, gravity=gravity, xacro=getattr(args, "xacro", False),
-                         tree=getattr(args, "tree", False))
+                         tree=getattr(args, "tree", None))
         except OverrideError as exc:
             option = {"parameters": "--set", "gravity": "--gravity"}.get(exc.option, exc.option)
             raise OverrideError(option, exc.detail) from None

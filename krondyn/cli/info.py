@@ -47,7 +47,8 @@ def chain_rows(robot, joint_names=None) -> list[str]:
     rows = [("coordinate", "joint", "type", "axis", "link = frame i", "parent frame", "position limits",
              "velocity limit")]
     for i, (link, joint) in enumerate(zip(robot.links, names), start=1):
-        parent = "0 (base)" if i == 1 else f"{i - 1} ({robot.links[i - 2].name})"
+        p = robot.parents[i - 1]
+        parent = "0 (base)" if p is None else f"{p + 1} ({robot.links[p].name})"
         rows.append((f"q{i}", joint, link.joint.value, " ".join(_num(a) for a in link.axis),
                      f"{i} ({link.name})", parent, *_limits(link)))
     rows = [tuple(printable(c, limit=80) for c in r) for r in rows]
@@ -69,12 +70,17 @@ def _tool_line(robot, tool_link=None) -> str:
 
 
 def _builtin_tree(robot) -> list[str]:
+    """The links drawn by depth (a chain: one indent per link), the tool below link n."""
     lines = ["base (frame 0)"]
+
+    def pad(depth):
+        return "    " * depth if depth <= MAX_INDENT else f"[depth {depth + 1}] "
+    depth = [0] * robot.n
     for i, link in enumerate(robot.links, start=1):
-        pad = "    " * min(i - 1, MAX_INDENT) if i - 1 <= MAX_INDENT else f"[depth {i}] "
-        lines.append(f"{pad}└── joint {i} [{link.joint.value}] → {printable(link.name)}   q{i}")
-    pad = "    " * min(robot.n, MAX_INDENT) if robot.n <= MAX_INDENT else f"[depth {robot.n + 1}] "
-    lines.append(f"{pad}└── [fixed] → tool")
+        p = robot.parents[i - 1]
+        depth[i - 1] = 0 if p is None else depth[p] + 1
+        lines.append(f"{pad(depth[i - 1])}└── joint {i} [{link.joint.value}] → {printable(link.name)}   q{i}")
+    lines.append(f"{pad(depth[-1] + 1)}└── [fixed] → tool")
     return lines
 
 
@@ -164,7 +170,9 @@ def run(args):
     try:
         robot = load_robot(args)
     except RobotFileError as exc:
-        if not (is_urdf and args.tip is None and exc.field == "--tip"):
+        # without --tip, what keeps the whole tree from being modelled (today: a mimic joint) is
+        # said below the drawing
+        if not (is_urdf and args.tip is None and (exc.field == "--tip" or exc.field.endswith("<mimic>"))):
             raise
         reason = exc.message
     out = []

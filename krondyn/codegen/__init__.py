@@ -28,7 +28,7 @@ from .extras import extra_programs
 from .limits import check_joint_count
 from .front import CompiledModel
 from .numeric_model import NumericModel
-from .pysource import revolute_flags
+from .pysource import revolute_flags, support_flags
 from ..version import __version__
 
 __all__ = ["compile", "CompileRequest", "CompiledModel", "NumericModel", "CompilerWarning", "CacheWarning", "BACKENDS", "METHODS"]
@@ -116,8 +116,9 @@ def _sources_of(part):
     """What a C or NumPy module of *part* is printed from: n, m, names, the joints' kinds."""
     robot = part.prepared.robot
     revolute = revolute_flags(robot) if part.name == "extra" else ()
+    support = support_flags(robot) if part.name == "extra" else ()
     return dict(n=robot.n, m=len(part.prepared.free), robot_name=robot.name, param_names=part.prepared.free,
-                version=part.version, part=part.name, revolute=revolute)
+                version=part.version, part=part.name, revolute=revolute, support=support)
 
 
 class _CBackend:
@@ -198,7 +199,8 @@ class _TracedBackend(_PythonModule):
         robot = part.prepared.robot
         return write(part.programs, n=robot.n, m=len(part.prepared.free), robot_name=robot.name,
                      version=part.version, param_names=part.prepared.free, has_friction=_has_friction(robot),
-                     extra=extra_programs(part.prepared), revolute=revolute_flags(robot))
+                     extra=extra_programs(part.prepared), revolute=revolute_flags(robot),
+                     support=support_flags(robot))
 
     def model(self, module, **kwargs):
         if self.name == "jax":

@@ -304,22 +304,33 @@ def _prototype(name: str, kernel: str, vector: bool) -> str:
 _TEMPLATES = {"main": "module.c", "extra": "extra.c"}
 
 
+def _support_c(support, n: int) -> str:
+    """The rows of ``support[KD_N + 1][KD_N]`` (extra.c): per frame, per joint, 1 where the joint
+    moves the frame; empty *support*: a chain's (j < frame)."""
+    if not support:
+        support = [[j < min(f, n) for j in range(n)] for f in range(1, n + 2)]
+    return ", ".join("{" + ", ".join("1" if x else "0" for x in row) + "}" for row in support) or "{0}"
+
+
 def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: str, robot_name: str,
                      param_names: tuple[str, ...], version: str, part: str = "main",
-                     docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = ()) -> dict[str, str]:
+                     docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = (),
+                     support=()) -> dict[str, str]:
     """The C sources of the extension module ``module`` (file name → text).
 
     *part* is ``"main"`` (M, C, g, τ, q̈, Ṁ, ∂M/∂q, friction) or ``"extra"``
-    (fk, Jacobians, derivatives; needs *revolute*, one flag per joint); *docs*
+    (fk, Jacobians, derivatives; needs *revolute*, one flag per joint, and *support*, per frame
+    the joints that move it — :func:`krondyn.codegen.taskspace.support_table`, empty for a
+    chain's); *docs*
     gives the docstring of each method (``help()`` shows it).
     """
     return dict(iter_sources(programs, n=n, m=m, module=module, robot_name=robot_name, param_names=param_names,
-                             version=version, part=part, docs=docs, revolute=revolute))
+                             version=version, part=part, docs=docs, revolute=revolute, support=support))
 
 
 def iter_sources(programs: dict[str, Program], *, n: int, m: int, module: str, robot_name: str,
                  param_names: tuple[str, ...], version: str, part: str = "main",
-                 docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = ()):
+                 docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = (), support=()):
     """The (file name, text) pairs of :func:`generate_sources`, ``kd.h`` first, each unit as soon
     as it is printed: :func:`build_extension` compiles the first units of a long chain while the
     others are printed (the printing of a 50-joint chain takes 0.6 s)."""
@@ -359,7 +370,8 @@ def iter_sources(programs: dict[str, Program], *, n: int, m: int, module: str, r
     text = re.sub(r"@DOC:(\w+)@", lambda mo: _c_string(docs.get(mo.group(1), mo.group(1))), text)
     yield "kd_module.c", text.replace("@MODULE@", module).replace("@PARAM_NAMES@", names) \
         .replace("@ROBOT@", _c_string(robot_name)).replace("@VERSION@", version) \
-        .replace("@REVOLUTE@", ", ".join("1" if r else "0" for r in revolute) or "0")
+        .replace("@REVOLUTE@", ", ".join("1" if r else "0" for r in revolute) or "0") \
+        .replace("@SUPPORT@", _support_c(support, n))
     # Kernels packed into translation units of about equal size, so that the
     # compiler runs in parallel on a big robot and starts few processes on a small one;
     # kernels over SPLIT_ABOVE statements are cut into parts (c_split.py) that go into

@@ -41,7 +41,7 @@ import threading
 from ..errors import KrondynError, StateError
 from .escape import python_text
 from .front import CompiledModel
-from .pysource import floats_literal, kernel_table, names_literal, revolute_flags
+from .pysource import floats_literal, kernel_table, names_literal, revolute_flags, support_flags
 from .printers import Language
 from .program import Program, upper_index
 
@@ -53,7 +53,7 @@ CASADI = Language("casadi", {"sin": "_ca.sin", "cos": "_ca.cos", "tan": "_ca.tan
 
 def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
                   param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
-                  header: list[str] | None = None, extra: dict | None = None, revolute=()) -> str:
+                  header: list[str] | None = None, extra: dict | None = None, revolute=(), support=()) -> str:
     """The source of the CasADi module of a model (arguments as
     :func:`krondyn.codegen.jax_backend.jax_source`)."""
     nk = dict(programs["kin"].groups)["k"]
@@ -81,7 +81,7 @@ def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: s
              "def _stack(xs):",
              "    return _ca.vertcat(*xs)",
              "", ""]
-    xnames = kernel_table(lines, programs, extra, revolute, CASADI, zero_out="_ca.SX(0, 1)")
+    xnames = kernel_table(lines, programs, extra, revolute, CASADI, support=support, zero_out="_ca.SX(0, 1)")
     lines.append(f"HAS_TASK = {({'fk', 'fkd', 'dtau', 'kin', 'M', 'tau'} <= set(xnames))}")
     lines += ["", "", _FUNCTIONS, "", _TASK]
     return "\n".join(lines) + "\n"
@@ -200,7 +200,7 @@ _TASK = '''def _jac(buf, link):
     last = min(link, N)
     cols = []
     for j in range(N):
-        if j >= last:
+        if not SUPPORT[link - 1][j]:
             cols.append(_ca.SX.zeros(6, 1))
         elif REVOLUTE[j]:
             cols.append(_ca.vertcat(_ca.cross(z[j], pos - o[j]), z[j]))
@@ -225,6 +225,8 @@ def task_functions(link):
     pd = _ca.mtimes(Jd[:3, :], qd)
     acc = _ca.SX.zeros(6, 1)
     for k in range(last):
+        if not SUPPORT[link - 1][k]:
+            continue
         if REVOLUTE[k]:
             acc = acc + _ca.vertcat(_ca.cross(zd[k], pos - o[k]) + _ca.cross(z[k], pd - od[k]), zd[k]) * qd[k]
         else:
@@ -498,5 +500,6 @@ def export_files(programs, n, m, ident, header, has_friction, *, prepared, versi
     from .extras import extra_programs
     text = casadi_source(programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
                          params=prepared.defaults, has_friction=has_friction, header=header,
-                         extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot))
+                         extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot),
+                      support=support_flags(prepared.robot))
     return {f"{ident}_casadi.py": text}

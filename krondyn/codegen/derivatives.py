@@ -27,7 +27,7 @@ from ..robot import Robot
 from .algebra import SpatialInertia, add, crf, crm, cross, dot, omega_cross, scale, sym_full
 from .program import Program, Tape, input_symbols, needed_steps
 from .spatial import (ChainValues, NewtonEuler, Velocities, chain_kinematics, coriolis_matrix, inverse_dynamics,
-                      newton_euler, program_symbols, rotor_inertias, spatial_recursion, velocities)
+                      newton_euler, program_symbols, rotor_inertias, spatial_recursion, subtree_sums, velocities)
 
 __all__ = ["forward_derivatives", "derivative_programs", "rnea_derivatives", "spatial_derivative_programs"]
 
@@ -196,33 +196,33 @@ def rnea_derivatives(ch: ChainValues, v: Velocities, ne: NewtonEuler, let, vec) 
     from the chain *ch*, the velocities *v* and τ's forward pass *ne*
     (:func:`krondyn.codegen.spatial.newton_euler`, the function τ's program is built with).
 
-    In the coordinates of frame E_1 the motion of joint j moves links j … n
-    rigidly with the twist S_j, so that ∂X/∂q_j = S_j ⋆ X for their axes,
+    In the coordinates of frame E_1 the motion of joint j moves links j … n (on a tree: the
+    subtree of j) rigidly with the twist S_j, so that ∂X/∂q_j = S_j ⋆ X for their axes,
     inertias and composite forces, except where velocities and accelerations
-    of the parent link λ = j − 1 enter. Writing
+    of the parent link λ = λ(j) (j − 1 on a chain) enter. Writing
 
-    * :math:`w_j = S_j 	imes v_{\lambda}`,
-      :math:`lpha_j = -S_j 	imes a_{\lambda} + w_j 	imes v_{\lambda}`
+    * :math:`w_j = S_j \times v_{\lambda}`,
+      :math:`\alpha_j = -S_j \times a_{\lambda} + w_j \times v_{\lambda}`
       (a_0 = [0; −g], so q_1 acts only through gravity),
-    * :math:`\dot I_l = v_l	imes^* I_l - I_l\, v_l	imes` (the rate of the
-      inertia: ḣ = ω × h + m ν, :math:`\dot{ar J} = \omega	imesar J - ar J\,\omega	imes + 2(h\cdot
-u)1 - 
-u h^T - h
-u^T`),
+    * :math:`\dot I_l = v_l\times^* I_l - I_l\, v_l\times` (the rate of the
+      inertia: ḣ = ω × h + m ν, :math:`\dot{\bar J} = \omega\times\bar J - \bar J\,\omega\times + 2(h\cdot\nu)1 - \nu h^T - h\nu^T`),
       and composites :math:`\dot I^c_i`, :math:`h^c_i = \sum_{l\ge i} I_l v_l`, the
-      Newton–Euler forces :math:`F_i = \sum_{l\ge i} f_l`,
+      Newton–Euler forces :math:`F_i = \sum_{l\ge i} f_l` (on a tree, sums over the subtree of i),
 
     the derivative of τ_i = S_i · F_i is, the rigid parts cancelling
-    (:math:`(S_j	imes S_i)\cdot F + S_i\cdot(S_j	imes^* F) = 0`),
+    (:math:`(S_j\times S_i)\cdot F + S_i\cdot(S_j\times^* F) = 0`),
 
     .. math::
-        rac{\partial	au_i}{\partial q_j} = (I^c_i S_i)\cdotlpha_j + Y_i\cdot w_j \ (i \ge j),
+        \frac{\partial\tau_i}{\partial q_j} = (I^c_i S_i)\cdot\alpha_j + Y_i\cdot w_j \ (i \ge j),
         \qquad S_i\cdot G_j \ (i < j),
 
-    with :math:`Y_i = -\dot I^c_i S_i + S_i	imes^* h^c_i` and
-    :math:`G_j = S_j	imes^* F_j + I^c_jlpha_j - \dot I^c_j w_j - w_j	imes^* h^c_j`;
+    (on a tree: the first where j ∈ κ(i), the second where i ∈ κ(j), and 0 between sibling
+    branches, where q_j moves neither S_i nor the forces below link i),
+
+    with :math:`Y_i = -\dot I^c_i S_i + S_i\times^* h^c_i` and
+    :math:`G_j = S_j\times^* F_j + I^c_j\alpha_j - \dot I^c_j w_j - w_j\times^* h^c_j`;
     and, the Christoffel symbols being symmetric,
-    :math:`\partial	au/\partial\dot q = 2\,C(q,\dot q)` (C of eq. 52). The
+    :math:`\partial\tau/\partial\dot q = 2\,C(q,\dot q)` (C of eq. 52). The
     tests check both against Pinocchio's ``computeRNEADerivatives`` and
     against the forward-mode program (``method="forward"``).
     """
@@ -241,21 +241,18 @@ u^T`),
         Jd = vec([X[r][c] + X[c][r] + 2 * uh * int(r == c) - L.h[r] * u[c] - u[r] * L.h[c]
                   for r, c in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))])
         rates.append(SpatialInertia(_ZERO, hd, Jd))
-    # composites from the tip: F_i, h^c_i, İ^c_i
-    Fc, hc, Ic_dot = [None] * n, [None] * n, [None] * n
-    accF = acch = accI = None
-    for i in reversed(range(n)):
-        if accF is None:
-            accF, acch, accI = forces[i], mom[i], rates[i]
-        else:
-            accF = (vec(add(accF[0], forces[i][0])), vec(add(accF[1], forces[i][1])))
-            acch = (vec(add(acch[0], mom[i][0])), vec(add(acch[1], mom[i][1])))
-            accI = SpatialInertia(_ZERO, vec(add(accI.h, rates[i].h)), vec(add(accI.J, rates[i].J)))
-        Fc[i], hc[i], Ic_dot[i] = accF, acch, accI
+    # composites over each subtree (from the tip on a chain): F_i, h^c_i, İ^c_i
+    def combine(acc, own):
+        (aF, ah, aI), (oF, oh, oI) = acc, own
+        return ((vec(add(aF[0], oF[0])), vec(add(aF[1], oF[1]))), (vec(add(ah[0], oh[0])), vec(add(ah[1], oh[1]))),
+                SpatialInertia(_ZERO, vec(add(aI.h, oI.h)), vec(add(aI.J, oI.J))))
+    sums = subtree_sums(list(zip(forces, mom, rates)), ch.parents, combine)
+    Fc, hc, Ic_dot = [x[0] for x in sums], [x[1] for x in sums], [x[2] for x in sums]
     # per joint j: w_j, α_j, G_j; per i: Y_i
     W, A, G, Y = [], [], [], []
     for j in range(n):
-        vw, vu = (v.om[j - 1], v.nu[j - 1]) if j else (zero3, zero3)
+        lam = ch.parent(j)
+        vw, vu = (v.om[lam], v.nu[lam]) if lam is not None else (zero3, zero3)
         pw, pu = a_par[j]
         ww, wu = crm(S[j][0], S[j][1], vw, vu)
         ww, wu = vec(ww), vec(wu)
@@ -274,13 +271,16 @@ u^T`),
         y2 = crf(S[j][0], S[j][1], hc[j][0], hc[j][1])
         Y.append((vec([y2[0][r] - y1[0][r] for r in range(3)]), vec([y2[1][r] - y1[1][r] for r in range(3)])))
     dq = []
+    support = [ch.support(i) for i in range(n)]
     for i in range(n):
         FM = ch.FM[i]
         for j in range(n):
-            if i >= j:
+            if j in support[i]:
                 e = dot(FM, A[j][0] + A[j][1]) + dot(Y[i][0] + Y[i][1], W[j][0] + W[j][1])
-            else:
+            elif i in support[j]:
                 e = dot(G[j][0] + G[j][1], S[i][0] + S[i][1])
+            else:                       # sibling branches: q_j moves neither S_i nor the forces below i
+                e = _ZERO
             dq.append(let(e))
     dqd = [let(2 * c) for c in coriolis_matrix(ch, v, let, vec)]
     return dq, dqd

@@ -43,7 +43,7 @@ from .escape import python_text
 from .front import CompiledModel
 from .printers import Language
 from .program import Program, upper_index
-from .pysource import floats_literal, kernel_table, names_literal, revolute_flags
+from .pysource import floats_literal, kernel_table, names_literal, revolute_flags, support_flags
 
 __all__ = ["jax_source", "JaxModel", "export_files"]
 
@@ -53,7 +53,7 @@ JAX = Language("jax", {"sin": "_jnp.sin", "cos": "_jnp.cos", "tan": "_jnp.tan", 
 
 def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
                param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
-               header: list[str] | None = None, extra: dict | None = None, revolute=()) -> str:
+               header: list[str] | None = None, extra: dict | None = None, revolute=(), support=()) -> str:
     """The source of the JAX module of a model.
 
     Parameters
@@ -76,6 +76,9 @@ def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str,
         ``jacobian_dot_qd``, ``tau_derivatives`` and ``qdd_derivatives``.
     revolute : sequence of bool
         Per joint, whether it is revolute (the Jacobian's columns).
+    support : sequence of sequence of bool
+        Per frame, per joint, whether the joint moves the frame (the Jacobian's non-zero
+        columns; :func:`krondyn.codegen.taskspace.support_table`); empty: a chain's.
     """
     nk = dict(programs["kin"].groups)["k"]
     title = f"krondyn {python_text(version)}: JAX dynamics of \"{python_text(robot_name)}\" (n = {n}); generated, do not edit."
@@ -113,7 +116,7 @@ def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str,
              '    """x, computed once: XLA cannot fuse a scatter\'s operand into its consumers."""',
              "    return x.at[0].set(x[0])",
              "", ""]
-    xnames = kernel_table(lines, programs, extra, revolute, JAX, zero_out="_jnp.zeros(0)", fence="_fence")
+    xnames = kernel_table(lines, programs, extra, revolute, JAX, support=support, zero_out="_jnp.zeros(0)", fence="_fence")
     lines += ["", "", _METHODS]
     if {"fk", "fkd", "dtau", "kin", "M", "tau"} <= set(xnames):
         lines += ["", _TASK_METHODS]
@@ -230,7 +233,7 @@ def _jac(buf, link):
     zero = _jnp.zeros(3, dtype=buf.dtype)
     cols = []
     for j in range(N):
-        if j >= last:
+        if not SUPPORT[link - 1][j]:
             cols.append(_jnp.zeros(6, dtype=buf.dtype))
         elif REVOLUTE[j]:
             cols.append(_jnp.concatenate([_jnp.cross(z[j], pos - o[j]), z[j]]))
@@ -254,6 +257,8 @@ def jacobian_dot_qd(q, qd, link=N + 1, p=PARAMS):
     pd = J[:3] @ qd
     out = _jnp.zeros(6, dtype=buf.dtype)
     for k in range(last):
+        if not SUPPORT[link - 1][k]:
+            continue
         if REVOLUTE[k]:
             lin = _jnp.cross(zd[k], pos - o[k]) + _jnp.cross(z[k], pd - od[k])
             out = out + _jnp.concatenate([lin, zd[k]]) * qd[k]
@@ -445,5 +450,6 @@ def export_files(programs, n, m, ident, header, has_friction, *, prepared, versi
     from .extras import extra_programs
     text = jax_source(programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
                       params=prepared.defaults, has_friction=has_friction, header=header,
-                      extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot))
+                      extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot),
+                      support=support_flags(prepared.robot))
     return {f"{ident}_jax.py": text}

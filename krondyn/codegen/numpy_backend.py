@@ -22,6 +22,7 @@ from .front import frame_index
 from .limits import check_source_size
 from .printers import NUMPY, PYTHON_SCALAR, to_source
 from .program import PART_KERNELS, Program, kernel_args, upper_index, used_symbols, vector_symbols
+from .pysource import support_literal
 
 __all__ = ["generate_module", "NumpyKernel", "NumpyExtraKernel"]
 
@@ -77,7 +78,8 @@ def _emit(prog: Program, sizes: dict, vector: bool) -> str:
 
 
 def generate_module(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
-                    param_names: tuple[str, ...], part: str = "main", revolute: tuple[bool, ...] = ()) -> str:
+                    param_names: tuple[str, ...], part: str = "main", revolute: tuple[bool, ...] = (),
+                    support=()) -> str:
     """The Python source of the NumPy backend's module (*part* as for
     :func:`krondyn.codegen.c_backend.generate_sources`).
 
@@ -97,6 +99,7 @@ def generate_module(programs: dict[str, Program], *, n: int, m: int, robot_name:
         f"NK = {nk}",
         f"PARAM_NAMES = ({''.join(python_string(s) + ', ' for s in param_names)})",
         f"REVOLUTE = ({''.join(('True' if r else 'False') + ', ' for r in revolute)})",
+        f"SUPPORT = {support_literal(support, len(revolute))}",
         "",
     ]
     body = []
@@ -352,6 +355,7 @@ class NumpyExtraKernel(NumpyKernel):
     def __init__(self, module, params=()):
         super().__init__(module, params)
         self._rev = np.array(module.REVOLUTE, dtype=bool)
+        self._support = module.SUPPORT
 
     def _link(self, fn, link, default):
         return frame_index(fn, link, default, self.n)
@@ -375,6 +379,8 @@ class NumpyExtraKernel(NumpyKernel):
         last = min(link, n)
         J = np.zeros((N, 6, n))
         for j in range(last):
+            if not self._support[link - 1][j]:
+                continue
             if self._rev[j]:
                 J[:, :3, j] = np.cross(z[:, j], p - o[:, j])
                 J[:, 3:, j] = z[:, j]
@@ -419,6 +425,8 @@ class NumpyExtraKernel(NumpyKernel):
         pd = np.einsum("Nak,Nk->Na", J[:, :3], QD)
         out = np.zeros((N, 6))
         for k in range(last):
+            if not self._support[which - 1][k]:
+                continue
             w = QD[:, k:k + 1]
             if self._rev[k]:
                 out[:, :3] += (np.cross(zd[:, k], pos - o[:, k]) + np.cross(z[:, k], pd - od[:, k])) * w

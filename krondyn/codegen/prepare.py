@@ -238,15 +238,11 @@ def prepare(robot: Robot, free=None, *, options: str = "") -> Prepared:
     Raises
     ------
     KrondynError
-        *robot* is not a serial chain (compiled trees are not available yet), a name in
-        *free* is not a parameter of the robot, or a parameter outside *free* has no value.
+        A name in *free* is not a parameter of the robot, or a parameter outside *free* has no value.
         (The entries' numbers are checked by :meth:`krondyn.robot.Robot.check` when the robot
         is made.)
     """
 
-    if not robot.is_chain:
-        raise KrondynError(f"{robot.source}: kinematic trees are derived symbolically (krondyn.derive); "
-                           "compiled trees are not available yet")
     robot_hash = description_hash(robot)
     work, names = _resolve_free(robot, free)
     missing = [s for s in work.free_symbols if s not in names]

@@ -14,7 +14,7 @@ from .printers import Language, to_source
 from .program import Program, kernel_args, used_symbols
 
 __all__ = ["require", "kernel_source", "hoisted_functions", "names_literal", "floats_literal", "kernel_table",
-           "revolute_flags", "doc_programs"]
+           "revolute_flags", "support_flags", "support_literal", "doc_programs"]
 
 
 def require(module: str, extra: str):
@@ -131,10 +131,11 @@ def floats_literal(values) -> str:
 
 
 def kernel_table(lines: list, programs: dict, extra: dict | None, revolute, lang: Language, *,
-                 zero_out: str, fence: str | None = None) -> list[str]:
+                 zero_out: str, fence: str | None = None, support=()) -> list[str]:
     """Append to *lines* every kernel of *programs* (``_name``) and of the task-space and
     derivative programs *extra* (``_x_name``), the tables ``KERNELS`` and ``KERNEL_ARGS``
-    and ``REVOLUTE``, for the JAX and CasADi modules alike; return the names of *extra*."""
+    and ``REVOLUTE`` and ``SUPPORT`` (:func:`support_literal`), for the JAX and CasADi modules
+    alike; return the names of *extra*."""
     names = _programs_used(programs)
     for name in names:
         lines.append(kernel_source(programs[name], lang, f"_{name}", "_stack", zero_out=zero_out, fence=fence))
@@ -148,13 +149,29 @@ def kernel_table(lines: list, programs: dict, extra: dict | None, revolute, lang
     lines.append("KERNEL_ARGS = {" + ", ".join([f"'{k}': {kernel_args(programs[k])!r}" for k in names]
                                                + [f"'x_{k}': {kernel_args(extra[k])!r}" for k in xnames]) + "}")
     lines.append(f"REVOLUTE = ({''.join(('True' if r else 'False') + ', ' for r in revolute)})")
+    lines.append(f"SUPPORT = {support_literal(support, len(revolute))}")
     return xnames
+
+
+def support_literal(support, n: int) -> str:
+    """``SUPPORT[f - 1][j]`` as Python source: whether joint j moves frame f (1 … n the links,
+    n + 1 the tool; :func:`krondyn.codegen.taskspace.support_table`); empty *support*: a chain's
+    (j < f)."""
+    if not support:
+        support = [[j < min(f, n) for j in range(n)] for f in range(1, n + 2)] if n else []
+    return "(" + "".join("(" + "".join(("True" if x else "False") + ", " for x in row) + "), " for row in support) + ")"
 
 
 def _programs_used(programs: dict) -> list[str]:
     """Kernel names in a stable order: the known ones first."""
     known = [k for k in ("kin", "g", "M", "gk", "C", "tau", "friction") if k in programs]
     return known + sorted(k for k in programs if k not in known)
+
+
+def support_flags(robot) -> tuple[tuple[bool, ...], ...]:
+    """The Jacobian's non-zero columns per frame (:func:`krondyn.codegen.taskspace.support_table`)."""
+    from .taskspace import support_table
+    return support_table(robot)
 
 
 def revolute_flags(robot) -> tuple[bool, ...]:

@@ -1,4 +1,4 @@
-r"""The kernels written out along the chain, in 6-D (Plücker) form.
+r"""The kernels written out along the chain or the kinematic tree, in 6-D (Plücker) form.
 
 This is how the compiled models evaluate M (28), C (52) and g (45): the same
 matrices, computed link by link instead of from the expanded closed-form
@@ -41,10 +41,25 @@ for :math:`v = [\omega; \nu]`, so that
 
 The tests check every entry against the symbolic (52) to 1e-12.
 
+**Trees** (:attr:`krondyn.robot.Link.parent`, λ(i) the parent of link i, κ(i) the
+support: the ancestors of i and i itself, :meth:`krondyn.robot.Robot.support`). The
+forward passes run over λ(i) instead of i − 1 (v_i = v_{λ(i)} + S_i q̇_i,
+a_i = a_{λ(i)} + Ṡ_i q̇_i + S_i q̈_i), the composites sum over the subtree of k
+(:math:`I^c_k = \sum_{l:\,k\in\kappa(l)} I_l`, accumulated into the parent) and
+J_l has the columns S_k for k ∈ κ(l) only. Then M_ij = S_i^T I^c_j S_j when i ∈ κ(j)
+and 0 between sibling branches (neither i ∈ κ(j) nor j ∈ κ(i)) — those entries are the
+constant 0 of the program, no work; C's two cases become i ∈ κ(j) and j ∈ κ(i) (the sum
+over l of the chain formulas runs over the links whose support holds both i and j, the
+subtree of the lower one); τ's backward pass adds each link's force into its parent. A
+chain (λ(i) = i − 1) gives exactly the steps above. Where the recursion starts —
+the coordinates and the parent values of the links on the base — is one function,
+:func:`root_frame`.
+
 ``tau`` is the recursive Newton–Euler form of the same model (spatial
 accelerations and forces in the same coordinates),
-:math:`\tau_i = S_i^T \sum_{l\ge i} (I_l a_l + v_l\times^* I_l v_l)` with
-:math:`a_l = a_{l-1} + \dot S_l \dot q_l + S_l \ddot q_l`, :math:`a_0 = [0; -g^0]`,
+:math:`\tau_i = S_i^T \sum_{l\ge i} (I_l a_l + v_l\times^* I_l v_l)` (on a tree the sum
+over the subtree of i) with
+:math:`a_l = a_{\lambda(l)} + \dot S_l \dot q_l + S_l \ddot q_l`, :math:`a_0 = [0; -g^0]`,
 which equals M q̈ + C q̇ + g exactly (plus G²Jm q̈ for the rotors).
 """
 from __future__ import annotations
@@ -60,7 +75,7 @@ from .algebra import (SpatialInertia, add, compose, crf, crm, cross, dot, mat, m
 from .program import Program, Tape, input_symbols, is_atom, upper_index
 
 __all__ = ["spatial_programs", "spatial_recursion", "Recursion", "ChainValues", "Velocities", "NewtonEuler",
-           "program_symbols", "joint_step", "chain_kinematics", "composite_inertias", "kin_stage", "gravity_vector", "mass_matrix",
+           "program_symbols", "root_frame", "RootFrame", "subtree_sums", "joint_origin", "joint_step", "chain_kinematics", "composite_inertias", "kin_stage", "gravity_vector", "mass_matrix",
            "velocities", "coriolis_matrix", "newton_euler", "inverse_dynamics", "rotor_inertias", "friction_exprs"]
 
 
@@ -75,6 +90,21 @@ class ChainValues:
     comp: list
     FM: list
     g0: list
+    #: λ(i) per link (None: the base), the robot's :attr:`~krondyn.robot.Robot.parents`
+    parents: tuple = ()
+
+    def support(self, i: int) -> frozenset:
+        """κ(i): link *i* and its ancestors (0-based)."""
+        out = set()
+        k = i
+        while k is not None:
+            out.add(k)
+            k = self.parents[k] if self.parents else (k - 1 if k else None)
+        return frozenset(out)
+
+    def parent(self, i: int):
+        """λ(i) (None: the base)."""
+        return self.parents[i] if self.parents else (i - 1 if i else None)
 
 
 def program_symbols(robot: Robot, free):
@@ -117,32 +147,68 @@ def joint_step(tape: Tape, f, K, link, q_i, R_E, p_E):
     return R_W, p_W, axis, zi, R_E, p_E
 
 
-def chain_kinematics(robot: Robot, f, q, tape: Tape) -> ChainValues:
-    """Stage 1 (q → world-frame axes and inertias, in E_1 coordinates).
+@dataclass(frozen=True)
+class RootFrame:
+    """Where the recursion starts (:func:`root_frame`).
 
-    W_i = E_{i-1} K_{i-1} is the frame the joint moves in, E_i = W_i motion_i
-    the frame after the motion, link frame i = E_i tip_i.
+    Attributes
+    ----------
+    moved : bool
+        Whether the coordinates are those of frame E_1 (after the first joint's motion; the
+        robot has a single link on the base) rather than the base frame's.
+    """
+    moved: bool
+
+
+def root_frame(robot: Robot) -> RootFrame:
+    """The coordinates of the recursion: frame E_1 (after the first joint's motion) when link 1
+    is the only link on the base — every other link descends from it, so its data and axis are
+    constants and gravity is turned into E_1 — else the base frame (a tree with several links on
+    the base: their joint frames are constants there). The one place that knows the base: a
+    floating root joint would be added here."""
+    return RootFrame(moved=robot.children(None) == (0,))
+
+
+def joint_origin(robot: Robot, i: int):
+    """K_i, the fixed transform from the frame of λ(i) after its motion to the frame joint i
+    moves in: tip_{λ(i)} · origin_i (origin_i for a link on the base)."""
+    p = robot.parents[i]
+    link = robot.links[i]
+    return link.origin if p is None else matmul4(robot.links[p].tip, link.origin)
+
+
+def _identity():
+    return [[se.Integer(int(r == c)) for c in range(3)] for r in range(3)], [se.Integer(0)] * 3
+
+
+def chain_kinematics(robot: Robot, f, q, tape: Tape) -> ChainValues:
+    """Stage 1 (q → world-frame axes and inertias, in the coordinates of :func:`root_frame`).
+
+    W_i = E_{λ(i)} K_i is the frame the joint moves in (:func:`joint_origin`), E_i = W_i motion_i
+    the frame after the motion, link frame i = E_i tip_i; each link's frame is computed once,
+    whatever number of descendants read it.
     """
     n = robot.n
     let, vec = tape.let, tape.vec
     S_w, S_u, links = [], [], []
-    R_E = [[se.Integer(int(r == c)) for c in range(3)] for r in range(3)]
-    p_E = [se.Integer(0)] * 3
-    K = robot.links[0].origin
-    g_F = None
+    root = root_frame(robot)
+    frames = [None] * n                       # (R_E, p_E) per link
+    g_F = vec([f(x) for x in robot.gravity]) if not root.moved else None
     for i, link in enumerate(robot.links):
-        R_W, p_W, axis, zi, R_E, p_E = joint_step(tape, f, K, link, q[i], R_E, p_E)
-        if i == 0:
+        p = robot.parents[i]
+        R_P, p_P = _identity() if p is None else frames[p]
+        R_W, p_W, axis, zi, R_E, p_E = joint_step(tape, f, joint_origin(robot, i), link, q[i], R_P, p_P)
+        if i == 0 and root.moved:
             # Coordinates: from here on every vector is written in frame E_1 (after
             # the first joint's motion) instead of the base frame. M, C, g and tau
             # are built from dot and cross products of (Plücker) vectors, which a
             # change of coordinates leaves unchanged, and link 1's data become
             # constants. Only gravity has to be turned into E_1: g_F = R_E1^T g0.
             g_F = vec(mul_Rv([list(r) for r in zip(*R_E)], [f(x) for x in robot.gravity]))
-            R_E = [[se.Integer(int(r == c_)) for c_ in range(3)] for r in range(3)]
-            p_E = [se.Integer(0)] * 3
+            R_E, p_E = _identity()
             zi = list(axis)          # the axis is fixed by its own rotation
             p_W = [se.Integer(0)] * 3 if link.joint is JointType.REVOLUTE else scale(axis, -q[i])
+        frames[i] = (R_E, p_E)
         if link.joint is JointType.REVOLUTE:
             S_w.append(zi)
             S_u.append(vec(cross(p_W, zi)))
@@ -166,27 +232,41 @@ def chain_kinematics(robot: Robot, f, q, tape: Tape) -> ChainValues:
         JO = vec([JC[0] + hc - h[0] * com[0], JC[1] + hc - h[1] * com[1], JC[2] + hc - h[2] * com[2],
                   JC[3] - h[0] * com[1], JC[4] - h[0] * com[2], JC[5] - h[1] * com[2]])
         links.append(SpatialInertia(mass, h, JO))
-        if i + 1 < n:
-            K = matmul4(link.tip, robot.links[i + 1].origin)
-    comp = composite_inertias(links, tape)
+    comp = composite_inertias(links, tape, robot.parents)
     # I^c_j S_j, used by M and C
     FM = []
     for j in range(n):
         nn, ff = comp[j].apply(S_w[j], S_u[j])
         FM.append(vec(nn) + vec(ff))
-    return ChainValues(S_w, S_u, links, comp, FM, g_F)
+    return ChainValues(S_w, S_u, links, comp, FM, g_F, tuple(robot.parents))
 
 
-def composite_inertias(links, tape: Tape) -> list:
-    """Composite inertias I^c_k = Σ_{l ≥ k} I_l, from the tip."""
-    comp = [None] * len(links)
-    acc = None
-    for i in reversed(range(len(links))):
-        L = links[i]
-        acc = L if acc is None else SpatialInertia(tape.let(acc.m + L.m), tape.vec(add(acc.h, L.h)),
-                                             tape.vec(add(acc.J, L.J)))
-        comp[i] = acc
-    return comp
+def subtree_sums(own: list, parents, combine, done=None) -> list:
+    """out[i] = combine(Σ out[c] over the children c of i, own[i]) (own[i] for a leaf): the sum of
+    *own* over the subtree of every link, from the last link (parents come before their
+    children). On a chain (empty *parents* or λ(i) = i − 1), out[i] = combine(out[i + 1], own[i]).
+    *done(i, out[i])*, if given, is called as soon as out[i] is complete (so that the steps
+    recorded on a tape come in the chain's order)."""
+    n = len(own)
+    if not parents:
+        parents = tuple(None if i == 0 else i - 1 for i in range(n))
+    kids = [None] * n
+    out = [None] * n
+    for i in reversed(range(n)):
+        out[i] = own[i] if kids[i] is None else combine(kids[i], own[i])
+        if done is not None:
+            done(i, out[i])
+        p = parents[i]
+        if p is not None:
+            kids[p] = out[i] if kids[p] is None else combine(kids[p], out[i])
+    return out
+
+
+def composite_inertias(links, tape: Tape, parents=()) -> list:
+    """Composite inertias I^c_k = Σ I_l over the subtree of k (l ≥ k on a chain), from the tip."""
+    def combine(acc, L):
+        return SpatialInertia(tape.let(acc.m + L.m), tape.vec(add(acc.h, L.h)), tape.vec(add(acc.J, L.J)))
+    return subtree_sums(list(links), parents, combine)
 
 
 def kin_stage(ch: ChainValues, params_set) -> tuple[ChainValues, list]:
@@ -206,7 +286,7 @@ def kin_stage(ch: ChainValues, params_set) -> tuple[ChainValues, list]:
         return SpatialInertia(keep(L.m), [keep(x) for x in L.h], [keep(x) for x in L.J])
     out = ChainValues([[keep(x) for x in v] for v in ch.S_w], [[keep(x) for x in v] for v in ch.S_u],
                  [inertia(L) for L in ch.links], [inertia(L) for L in ch.comp],
-                 [[keep(x) for x in v] for v in ch.FM], [keep(x) for x in ch.g0])
+                 [[keep(x) for x in v] for v in ch.FM], [keep(x) for x in ch.g0], ch.parents)
     return out, kin_values
 
 
@@ -217,9 +297,14 @@ def gravity_vector(ch: ChainValues, g0, let) -> list:
 
 
 def mass_matrix(ch: ChainValues, rotor, let) -> list:
-    """The unique entries of M (28), row by row: M_ij = S_i · (I^c_j S_j) (+ G²Jm on the diagonal)."""
+    """The unique entries of M (28), row by row: M_ij = S_i · (I^c_j S_j) (+ G²Jm on the diagonal)
+    for i ∈ κ(j); the exact 0 between sibling branches (no work)."""
     out = []
+    support = [ch.support(j) for j in range(len(ch.S_w))]
     for i, j in upper_index(len(ch.S_w)):
+        if i not in support[j]:
+            out.append(se.Integer(0))
+            continue
         e = dot(ch.S_w[i] + ch.S_u[i], ch.FM[j])
         out.append(let(e + rotor[i] if i == j else e))
     return out
@@ -235,10 +320,11 @@ class Velocities:
 
 
 def velocities(ch: ChainValues, qd, vec) -> Velocities:
-    """v_i = v_{i-1} + S_i q̇_i, Ṡ_i = v_i × S_i."""
+    """v_i = v_{λ(i)} + S_i q̇_i (v = 0 on the base), Ṡ_i = v_i × S_i."""
     om, nu, Sd_w, Sd_u = [], [], [], []
-    w_prev, u_prev = [se.Integer(0)] * 3, [se.Integer(0)] * 3
     for i in range(len(ch.S_w)):
+        p = ch.parent(i)
+        w_prev, u_prev = ([se.Integer(0)] * 3, [se.Integer(0)] * 3) if p is None else (om[p], nu[p])
         w_i = vec(add(w_prev, scale(ch.S_w[i], qd[i])))
         u_i = vec(add(u_prev, scale(ch.S_u[i], qd[i])))
         om.append(w_i)
@@ -246,7 +332,6 @@ def velocities(ch: ChainValues, qd, vec) -> Velocities:
         a, b = crm(w_i, u_i, ch.S_w[i], ch.S_u[i])
         Sd_w.append(vec(a))
         Sd_u.append(vec(b))
-        w_prev, u_prev = w_i, u_i
     return Velocities(om, nu, Sd_w, Sd_u)
 
 
@@ -267,15 +352,11 @@ def coriolis_matrix(ch: ChainValues, v: Velocities, let, vec) -> list:
               for c in range(3)] for r in range(3)]
         B11.append(B)
         fl.append(f_l)
-    Bc, fc = [None] * n, [None] * n
-    accB, accf = None, None
-    for l in reversed(range(n)):
-        if accB is None:
-            accB, accf = B11[l], fl[l]
-        else:
-            accB = [[let(accB[r][c] + B11[l][r][c]) for c in range(3)] for r in range(3)]
-            accf = vec(add(accf, fl[l]))
-        Bc[l], fc[l] = accB, accf
+    def combine(acc, own):
+        return ([[let(acc[0][r][c] + own[0][r][c]) for c in range(3)] for r in range(3)],
+                vec(add(acc[1], own[1])))
+    sums = subtree_sums(list(zip(B11, fl)), ch.parents, combine)
+    Bc, fc = [b for b, _ in sums], [x for _, x in sums]
     FC, H = [], []
     for j in range(n):
         a, b = ch.comp[j].apply(v.Sd_w[j], v.Sd_u[j])
@@ -285,12 +366,15 @@ def coriolis_matrix(ch: ChainValues, v: Velocities, let, vec) -> list:
         BcT = [list(r) for r in zip(*Bc[j])]
         H.append(vec(add(mul_Rv(BcT, S_w[j]), cross(fc[j], S_u[j]))))
     out = []
+    support = [ch.support(j) for j in range(n)]
     for i in range(n):
         for j in range(n):
-            if i <= j:
+            if i in support[j]:
                 e = dot(S_w[i] + S_u[i], FC[j])
-            else:
+            elif j in support[i]:
                 e = dot(ch.FM[i], v.Sd_w[j] + v.Sd_u[j]) + dot(H[i], S_w[j])
+            else:                       # sibling branches: the exact 0
+                e = se.Integer(0)
             out.append(let(e))
     return out
 
@@ -306,14 +390,17 @@ class NewtonEuler:
 
 
 def newton_euler(ch: ChainValues, v: Velocities, qd, qdd, vec) -> NewtonEuler:
-    """The forward pass: a_i = a_{i−1} + Ṡ_i q̇_i + S_i q̈_i, the link forces and momenta."""
+    """The forward pass: a_i = a_{λ(i)} + Ṡ_i q̇_i + S_i q̈_i, the link forces and momenta."""
     n = len(ch.S_w)
-    acc_w, acc_u = [se.Integer(0)] * 3, [-x for x in ch.g0]
-    a_par, forces, mom = [], [], []
+    a_base = ([se.Integer(0)] * 3, [-x for x in ch.g0])
+    a_par, acc, forces, mom = [], [], [], []
     for i in range(n):
+        p = ch.parent(i)
+        acc_w, acc_u = a_base if p is None else acc[p]
         a_par.append((acc_w, acc_u))
         acc_w = vec(add(add(acc_w, scale(v.Sd_w[i], qd[i])), scale(ch.S_w[i], qdd[i])))
         acc_u = vec(add(add(acc_u, scale(v.Sd_u[i], qd[i])), scale(ch.S_u[i], qdd[i])))
+        acc.append((acc_w, acc_u))
         L = ch.links[i]
         n1, f1 = L.apply(acc_w, acc_u)
         n2, f2 = L.apply(v.om[i], v.nu[i])
@@ -326,18 +413,14 @@ def newton_euler(ch: ChainValues, v: Velocities, qd, qdd, vec) -> NewtonEuler:
 
 def inverse_dynamics(ch: ChainValues, ne: NewtonEuler, qdd, rotor, let, vec) -> list:
     """τ by recursive Newton–Euler in the world frame (without friction): the backward
-    pass τ_i = S_i · Σ_{l ≥ i} f_l (+ G²Jm q̈_i) over the forward pass *ne*."""
-    n = len(ch.S_w)
-    forces = ne.forces
-    out = [None] * n
-    accn = accf = None
-    for i in reversed(range(n)):
-        if accn is None:
-            accn, accf = forces[i]
-        else:
-            accn = vec(add(accn, forces[i][0]))
-            accf = vec(add(accf, forces[i][1]))
-        out[i] = let(dot(ch.S_w[i], accn) + dot(ch.S_u[i], accf) + rotor[i] * qdd[i])
+    pass τ_i = S_i · Σ f_l over the subtree of i (l ≥ i on a chain; each force added into the
+    parent's) (+ G²Jm q̈_i) over the forward pass *ne*."""
+    out = [None] * len(ch.S_w)
+
+    def tau_i(i, F):
+        out[i] = let(dot(ch.S_w[i], F[0]) + dot(ch.S_u[i], F[1]) + rotor[i] * qdd[i])
+    subtree_sums(list(ne.forces), ch.parents, lambda acc, own: (vec(add(acc[0], own[0])), vec(add(acc[1], own[1]))),
+                 tau_i)
     return out
 
 

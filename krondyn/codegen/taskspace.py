@@ -2,9 +2,11 @@ r"""Task-space programs: forward kinematics, joint axes and their rates, in the 
 
 ``fk`` (q, p → …) writes, in this order:
 
-* the link frames T_0_i, i = 1 … n (paper eq. 15), then the tool frame
-  T_0_tool = T_0_n · T_n_tool (:attr:`krondyn.robot.Robot.tool`): 12 numbers
-  each, the rotation row-major then the origin;
+* the link frames T_0_i, i = 1 … n (paper eq. 15; on a tree
+  T_0_i = T_0_{λ(i)} · origin_i · motion_i · tip_i, each computed once), then the tool frame
+  T_0_tool = T_0_n · T_n_tool (:attr:`krondyn.robot.Robot.tool`, on link n — on a tree the
+  last link in depth-first order, so ``"tool"`` names a frame there only as the robot declares
+  it; name the link otherwise): 12 numbers each, the rotation row-major then the origin;
 * the joint axes z_j (unit vectors, 3 each) and a point o_j on each axis (3
   each), j = 1 … n, in the base frame.
 
@@ -13,7 +15,8 @@ the derivatives along q̇ by :func:`krondyn.codegen.derivatives.forward_derivati
 
 The backends assemble from these the geometric Jacobian of the origin of a
 frame at p on link i (eq. 23–24 in the base frame, Pinocchio's
-LOCAL_WORLD_ALIGNED, rows [linear; angular]), columns j ≤ i:
+LOCAL_WORLD_ALIGNED, rows [linear; angular]), columns j ∈ κ(i) (the joints that support
+link i, :func:`support_table`; j ≤ i on a chain), the others 0:
 
 .. math:: J_j = \begin{bmatrix} z_j \times (p - o_j) \\ z_j \end{bmatrix}
    \text{ (revolute)}, \qquad \begin{bmatrix} z_j \\ 0 \end{bmatrix} \text{ (prismatic)},
@@ -30,12 +33,25 @@ from ..symbolic.transforms import matmul4
 from .algebra import add, compose, mat, mul_R, mul_Rv, rodrigues, scale
 from .derivatives import forward_derivatives
 from .program import Program, Tape, input_symbols
-from .spatial import joint_step, program_symbols
+from .spatial import _identity, joint_origin, joint_step, program_symbols
 
-__all__ = ["taskspace_programs", "FRAME_SIZE"]
+__all__ = ["taskspace_programs", "FRAME_SIZE", "support_table"]
 
 #: numbers per frame in the output of ``fk``: rotation (row-major) then origin
 FRAME_SIZE = 12
+
+
+def support_table(robot: Robot) -> tuple[tuple[bool, ...], ...]:
+    """Per frame f = 1 … n + 1 (the links, then the tool on link n), per joint j: whether joint
+    j moves frame f (j ∈ κ(f)) — the Jacobian's columns that are not 0. The backends read it as
+    ``SUPPORT[f - 1][j]``.
+
+    >>> import krondyn
+    >>> support_table(krondyn.load("planar2r"))
+    ((True, False), (True, True), (True, True))
+    """
+    rows = [tuple(j in robot.support(i) for j in range(robot.n)) for i in range(robot.n)]
+    return tuple(rows + [rows[-1]])
 
 
 def taskspace_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:
@@ -57,21 +73,21 @@ def taskspace_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True)
     q, qd, _, _, f = program_symbols(robot, free)
     tape = Tape("s")
     vec = tape.vec
-    R_E = [[se.Integer(int(r == c)) for c in range(3)] for r in range(3)]
-    p_E = [se.Integer(0)] * 3
-    frames, z, o = [], [], []
-    K = robot.links[0].origin
+    frames, z, o, E = [], [], [], []
     for i, link in enumerate(robot.links):
-        R_W, p_W, _, zi, R_E, p_E = joint_step(tape, f, K, link, q[i], R_E, p_E)
+        p = robot.parents[i]
+        R_P, p_P = _identity() if p is None else E[p]
+        R_W, p_W, _, zi, R_E, p_E = joint_step(tape, f, joint_origin(robot, i), link, q[i], R_P, p_P)
+        E.append((R_E, p_E))
         z.append(zi)
         o.append(p_W)
         R_t, p_t = mat(link.tip, f)
         R_i, p_i = compose(R_E, p_E, R_t, p_t)
         frames.append(([vec(row) for row in R_i], vec(p_i)))
-        K = matmul4(link.tip, robot.links[i + 1].origin) if i + 1 < n else matmul4(link.tip, robot.tool)
-    # the tool frame: E_n · (tip_n · tool)
-    R_K, p_K = mat(K, f)
-    R_T, p_T = compose(R_E, p_E, R_K, p_K)
+    # the tool frame: E_n · (tip_n · tool), on link n (the last link; on a tree the last in
+    # depth-first order)
+    R_K, p_K = mat(matmul4(robot.links[-1].tip, robot.tool), f)
+    R_T, p_T = compose(*E[-1], R_K, p_K)
     frames.append(([vec(row) for row in R_T], vec(p_T)))
     out_T = [e for R, p in frames for e in [x for row in R for x in row] + list(p)]
     out_z = [e for v in z for e in v]

@@ -539,8 +539,7 @@ def regressor(robot: Robot, *, method: str = "auto") -> Regressor:
     if method not in ("auto", "compiled", "symbolic"):
         raise KrondynError(f"method: expected 'auto', 'compiled' or 'symbolic', got {method!r}")
     if method == "auto":
-        # compiled trees are not available yet: a tree takes the symbolic path
-        method = "symbolic" if robot.n <= AUTO_SYMBOLIC_JOINTS or not robot.is_chain else "compiled"
+        method = "symbolic" if robot.n <= AUTO_SYMBOLIC_JOINTS else "compiled"
     limit = MAX_SYMBOLIC_JOINTS if method == "symbolic" else MAX_REGRESSOR_JOINTS
     if robot.n > limit:
         raise LimitError(f"{robot.source}: the {method} regressor takes at most {limit} joints, the robot has "

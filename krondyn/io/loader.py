@@ -36,7 +36,7 @@ def is_builtin_name(text: str) -> bool:
 
 def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | None = None,
          tip: str | None = None, massless_ok: bool = False, parameters: Mapping | None = None,
-         gravity: Sequence | None = None, xacro: bool = False, tree: bool = False) -> Robot:
+         gravity: Sequence | None = None, xacro: bool = False, tree: bool | None = None) -> Robot:
     """Load a robot description.
 
     Parameters
@@ -51,13 +51,15 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         Make the physical warnings (zero mass, semi-definite inertia, broken
         triangle inequality) errors.
     base, tip : str, optional, keyword-only
-        URDF only: the chain's first and last link.
+        URDF only: the base link (default the root) and the tip link of one chain cut out
+        of the tree (without *tip*: the whole tree below *base*).
     massless_ok : bool, keyword-only
         URDF only: allow moving links without ``<inertial>``.
-    tree : bool, keyword-only
-        URDF only: read the whole kinematic tree (every moving joint, in Pinocchio's
-        order; not with *tip*) instead of one chain. Trees are derived symbolically
-        (:func:`krondyn.derive`); compiled trees are not available yet.
+    tree : bool or None, keyword-only
+        URDF only. None (the default): the whole kinematic tree (every moving joint, in
+        Pinocchio's order, ``docs/urdf.md``) without *tip*, one chain with it; True: the
+        whole tree (not with *tip*); False without *tip*: one chain, so the file must be
+        a single chain once fixed joints are merged (the error lists candidate tips).
     parameters : mapping of str to float or str, optional, keyword-only
         New values for the robot's parameters (a number, or a constant
         expression such as ``"pi/2"`` read by the whitelist parser), applied

@@ -11,12 +11,13 @@ What the reader does to the URDF tree:
 * ``revolute`` and ``continuous`` joints become revolute links, ``prismatic``
   joints prismatic links; ``<limit>`` lower, upper and velocity become the link's ``limits``; ``<dynamics>``, visuals, collisions,
   meshes, ``<gazebo>`` and ``<transmission>`` elements are ignored.
-* the chain runs from *base* (default: the root link) to *tip*; without
-  *tip* the tree must be a single chain once fixed joints are merged.
-  With ``tree=True`` every moving joint below *base* is read, as a tree
-  (:attr:`~krondyn.robot.Link.parent`), numbered as Pinocchio numbers them:
-  depth-first, the joints below one link in the byte order of their names
-  (urdfdom keeps joints in a ``std::map``); not with *tip*.
+* without *tip* (the default, ``tree=None``) every moving joint below *base* (default:
+  the root link) is read, as a tree (:attr:`~krondyn.robot.Link.parent`; a chain file
+  gives the same chain), numbered as Pinocchio numbers them: depth-first, the joints
+  below one link in the byte order of their names (urdfdom keeps joints in a
+  ``std::map``). With *tip* one chain runs from *base* to *tip*; ``tree=False`` without
+  *tip* asks for one chain too, so the tree must be a single chain once fixed joints are
+  merged (the error lists the candidate tips).
 * a ``fixed`` joint's child is merged into its parent: the child's inertial
   data is carried into the parent's link frame exactly (com by the fixed
   transform, tensor rotated :math:`R I R^T`, then the parallel-axis theorem
@@ -234,8 +235,8 @@ class URDFTree:
 # public entry points
 
 def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None = None,
-              tip: str | None = None, massless_ok: bool = False, tree: bool = False) -> Robot:
-    """Read a URDF file into a serial-chain (or with *tree*, a tree) :class:`~krondyn.robot.Robot`.
+              tip: str | None = None, massless_ok: bool = False, tree: bool | None = None) -> Robot:
+    """Read a URDF file into a :class:`~krondyn.robot.Robot`: the whole tree, or with *tip* one chain.
 
     Parameters
     ----------
@@ -247,18 +248,19 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
     base : str, optional, keyword-only
         The link the chain starts from (frame 0); default the root link.
     tip : str, optional, keyword-only
-        The link the chain ends at. Moving joints off the base→tip chain are
-        held at zero and their links merged. Without it the tree must be a
-        single chain once fixed joints are merged.
+        The link one chain ends at. Moving joints off the base→tip chain are
+        held at zero and their links merged (as Pinocchio's ``buildReducedModel``).
+        Without it the whole tree is read (unless ``tree=False``).
     massless_ok : bool, keyword-only
         Let a moving link without any ``<inertial>`` be massless instead of
         an error.
-    tree : bool, keyword-only
-        Read every moving joint below *base* (not with *tip*): the links in
-        Pinocchio's joint order (depth-first; the joints below one link in byte
-        order of their names, as urdfdom sorts them), each
-        with its :attr:`~krondyn.robot.Link.parent`. Such a robot is derived
-        symbolically (:func:`krondyn.derive`); compiled trees are not available yet.
+    tree : bool or None, keyword-only
+        None (the default): the whole tree without *tip*, one chain with it. True:
+        every moving joint below *base* (not with *tip*): the links in Pinocchio's joint
+        order (depth-first; the joints below one link in byte order of their names, as
+        urdfdom sorts them), each with its :attr:`~krondyn.robot.Link.parent`. False
+        without *tip*: one chain, so the file must be a single chain once fixed joints are
+        merged (the error lists the candidate tips).
 
     Returns
     -------
@@ -279,9 +281,11 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
 
 def robot_from_urdf_string(text: str | bytes, *, source: str = "<string>", strict: bool = False,
                            base: str | None = None, tip: str | None = None,
-                           massless_ok: bool = False, tree: bool = False) -> Robot:
+                           massless_ok: bool = False, tree: bool | None = None) -> Robot:
     """Like :func:`load_urdf`, from the URDF text itself (*source* names it in messages)."""
     parsed = read_urdf_tree(text, source=source)
+    if tree is None:
+        tree = tip is None
     if tree:
         if tip is not None:
             raise RobotFileError(source, "--tip", "a tip link cuts out one chain; it cannot be given with --tree")
@@ -786,7 +790,7 @@ def _whole_tree(tree: URDFTree, *, strict: bool, base: str | None, massless_ok: 
                                      f"{j.type} joints are not supported (one degree of freedom per joint)")
             if j.mimic is not None and j.type != "fixed":
                 raise RobotFileError(source, f"joint '{j.name}' <mimic>",
-                                     f"mimic joints are not supported in a tree yet (it follows joint "
+                                     f"mimic joints are not supported (it follows joint "
                                      f"'{j.mimic}'); remove the <mimic> element to model it as an "
                                      "independent joint, or cut out one chain with --tip")
             todo.append((j, j.child, body, _compose(X, _transform(j))))

@@ -100,7 +100,7 @@ def _potential(model, q) -> np.ndarray:
     from ..chain import chain_numbers, potential_energy
     chain = getattr(model, "_krondyn_chain", None)
     if chain is None:
-        chain = chain_numbers(robot)
+        chain = chain_numbers(robot, tree=True)
         try:
             model._krondyn_chain = chain
         except (AttributeError, TypeError):

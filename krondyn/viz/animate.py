@@ -96,7 +96,7 @@ def animate_result(robot, result, path, *, model=None, max_frames: int = 120, fp
     t, q = np.asarray(result.t, dtype=float), np.asarray(result.q, dtype=float)
     if len(t) == 0:
         raise KrondynError(f"{option}: the run has no samples to animate")
-    chain = chain_numbers(robot)
+    chain = chain_numbers(robot, tree=True)
     idx = frame_indices(t, max_frames)
     tool = tool_transform(robot)
     poses = [robot_pose(chain, q[k], model=model, chain=chain, tool=tool) for k in idx]

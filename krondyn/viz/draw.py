@@ -74,6 +74,8 @@ class Pose:
     kinds : tuple of "revolute" | "prismatic"
     masses : (n,) the links' masses (a massless link's centre of mass is not drawn)
     source : str, where T_0_i came from ("compiled fk" or "krondyn.chain")
+    parents : tuple, λ(i) per link (None: the base) of a kinematic tree; empty for a chain
+    names : tuple of str, the links' names (a tree's frames are labelled with them)
     """
     q: np.ndarray
     T_0_i: np.ndarray
@@ -84,10 +86,28 @@ class Pose:
     kinds: tuple[str, ...]
     masses: np.ndarray
     source: str
+    parents: tuple = ()
+    names: tuple = ()
 
     @property
     def n(self) -> int:
         return len(self.kinds)
+
+    @property
+    def polyline(self) -> np.ndarray:
+        """The links as drawn: :attr:`points` for a chain; for a tree one piece per link —
+        the parent's frame (or the base), joint i, frame i — the pieces apart by a row of NaN
+        (matplotlib breaks the line there), then frame n → tool."""
+        if not self.parents:
+            return self.points
+        gap = np.full(3, np.nan)
+        pts = []
+        for i, (J, T) in enumerate(zip(self.joint_frames, self.T_0_i)):
+            p = self.parents[i]
+            pts += [np.zeros(3) if p is None else self.T_0_i[p][:3, 3], J[:3, 3], T[:3, 3], gap]
+        if self.tool is not None:
+            pts += [self.T_0_i[-1][:3, 3], self.tool[:3, 3]]
+        return np.array(pts)
 
     @property
     def points(self) -> np.ndarray:
@@ -101,7 +121,7 @@ class Pose:
 
 
 def _chain(robot) -> ChainNumbers:
-    return robot if isinstance(robot, ChainNumbers) else chain_numbers(robot)
+    return robot if isinstance(robot, ChainNumbers) else chain_numbers(robot, tree=True)
 
 
 def tool_transform(robot) -> np.ndarray | None:
@@ -188,7 +208,8 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None, tool=
     return Pose(q=_frozen(q), T_0_i=_frozen(T), joint_frames=_frozen(joints), joint_axes=_frozen(axes),
                 p_C0_i=_frozen(coms), tool=None if tool is None else _frozen(tool),
                 kinds=tuple(link.kind for link in chain.links),
-                masses=_frozen([link.mass for link in chain.links]), source=source)
+                masses=_frozen([link.mass for link in chain.links]), source=source,
+                parents=tuple(chain.parents), names=tuple(link.name for link in chain.links))
 
 
 def agg_figure(figsize, *, install: str = _INSTALL):
@@ -268,12 +289,18 @@ class _Artists:
                                      label="tool frame" if letter == "x" else None)
                 ax.add_collection3d(c, autolim=False)
                 self.tool.append(c)
+        # a tree's link frames are labelled (number and link name): which branch is which
+        self.labels = [ax.text(*T[:3, 3], f" {i + 1} {plot_text(name)}", fontsize=6, color="0.2",
+                               gid=f"label {i + 1}") for i, (T, name) in enumerate(zip(pose.T_0_i, pose.names))] \
+            if pose.parents else []
         self.update(pose)
 
     def update(self, pose: Pose):
         L = self.length
-        pts = pose.points
+        pts = pose.polyline
         self.links.set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
+        for label, T in zip(self.labels, pose.T_0_i):
+            label.set_position_3d(T[:3, 3])
         o = pose.T_0_i[:, :3, 3]
         self.frames.set_data_3d(o[:, 0], o[:, 1], o[:, 2])
         j = pose.joint_frames[:, :3, 3]
@@ -294,7 +321,7 @@ class _Artists:
             for k, coll in enumerate(self.tool):
                 coll.set_segments([[T[:3, 3], T[:3, 3] + 1.6 * L * T[:3, k]]])
         return [self.links, self.frames, self.joints, self.coms, *self.triads, self.axes_rev, self.axes_pri,
-                *self.tool]
+                *self.tool, *self.labels]
 
 
 def _limits(ax, points: np.ndarray, margin: float):

@@ -4,6 +4,8 @@
 #define KD_FK (12 * KD_NF + 6 * KD_N)
 #define KD_FKD (12 * KD_NF + 12 * KD_N)
 static const int revolute[KD_N] = {@REVOLUTE@};
+/* support[f - 1][j]: whether joint j moves frame f (its Jacobian's non-zero columns; on a chain j < f) */
+static const unsigned char support[KD_NF][KD_N] = {@SUPPORT@};
 
 static void frame44(const double *f, double *T)
 {
@@ -29,6 +31,7 @@ static void jac_from(const double *buf, int link, double *J)
     int last = link > KD_N ? KD_N : link;
     memset(J, 0, 6 * KD_N * sizeof(double));
     for (int j = 0; j < last; j++) {
+        if (!support[link - 1][j]) continue;
         const double *zj = z + 3 * j;
         if (revolute[j]) {
             double r[3] = {p[0] - o[3 * j], p[1] - o[3 * j + 1], p[2] - o[3 * j + 2]}, c[3];
@@ -71,6 +74,7 @@ static void one_jdot(const double *const *in, double *const *out, const Job *j)
     double *r = out[0];
     for (int a = 0; a < 6; a++) r[a] = 0.0;
     for (int k = 0; k < last; k++) {
+        if (!support[j->link - 1][k]) continue;
         const double *zk = z + 3 * k, *zdk = zd + 3 * k;
         if (revolute[k]) {
             double d[3] = {p[0] - o[3 * k], p[1] - o[3 * k + 1], p[2] - o[3 * k + 2]};

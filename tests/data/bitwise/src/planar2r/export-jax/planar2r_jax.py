@@ -356,6 +356,7 @@ def _x_fkd(q, qd, p):
 KERNELS = {'kin': _kin, 'g': _g, 'M': _M, 'gk': _gk, 'C': _C, 'tau': _tau, 'friction': _friction, 'x_kin': _x_kin, 'x_M': _x_M, 'x_tau': _x_tau, 'x_friction': _x_friction, 'x_dtau': _x_dtau, 'x_fk': _x_fk, 'x_fkd': _x_fkd}
 KERNEL_ARGS = {'kin': ('q', 'p'), 'g': ('q', 'p'), 'M': ('k', 'p'), 'gk': ('k', 'p'), 'C': ('k', 'qd', 'p'), 'tau': ('k', 'qd', 'qdd', 'p'), 'friction': ('p',), 'x_kin': ('q', 'p'), 'x_M': ('k', 'p'), 'x_tau': ('k', 'qd', 'qdd', 'p'), 'x_friction': ('p',), 'x_dtau': ('k', 'qd', 'qdd', 'p'), 'x_fk': ('q', 'p'), 'x_fkd': ('q', 'qd', 'p')}
 REVOLUTE = (True, True, )
+SUPPORT = ((True, False, ), (True, True, ), (True, True, ), )
 
 
 def _p(p):
@@ -467,7 +468,7 @@ def _jac(buf, link):
     zero = _jnp.zeros(3, dtype=buf.dtype)
     cols = []
     for j in range(N):
-        if j >= last:
+        if not SUPPORT[link - 1][j]:
             cols.append(_jnp.zeros(6, dtype=buf.dtype))
         elif REVOLUTE[j]:
             cols.append(_jnp.concatenate([_jnp.cross(z[j], pos - o[j]), z[j]]))
@@ -491,6 +492,8 @@ def jacobian_dot_qd(q, qd, link=N + 1, p=PARAMS):
     pd = J[:3] @ qd
     out = _jnp.zeros(6, dtype=buf.dtype)
     for k in range(last):
+        if not SUPPORT[link - 1][k]:
+            continue
         if REVOLUTE[k]:
             lin = _jnp.cross(zd[k], pos - o[k]) + _jnp.cross(z[k], pd - od[k])
             out = out + _jnp.concatenate([lin, zd[k]]) * qd[k]

@@ -2285,6 +2285,7 @@ def _x_fkd(q, qd, p):
 KERNELS = {'kin': _kin, 'g': _g, 'M': _M, 'gk': _gk, 'C': _C, 'tau': _tau, 'friction': _friction, 'x_kin': _x_kin, 'x_M': _x_M, 'x_tau': _x_tau, 'x_friction': _x_friction, 'x_dtau': _x_dtau, 'x_fk': _x_fk, 'x_fkd': _x_fkd}
 KERNEL_ARGS = {'kin': ('q', 'p'), 'g': ('q', 'p'), 'M': ('k', 'p'), 'gk': ('k', 'p'), 'C': ('k', 'qd', 'p'), 'tau': ('k', 'qd', 'qdd', 'p'), 'friction': ('p',), 'x_kin': ('q', 'p'), 'x_M': ('k', 'p'), 'x_tau': ('k', 'qd', 'qdd', 'p'), 'x_friction': ('p',), 'x_dtau': ('k', 'qd', 'qdd', 'p'), 'x_fk': ('q', 'p'), 'x_fkd': ('q', 'qd', 'p')}
 REVOLUTE = (True, True, False, True, True, )
+SUPPORT = ((True, False, False, False, False, ), (True, True, False, False, False, ), (True, True, True, False, False, ), (True, True, True, True, False, ), (True, True, True, True, True, ), (True, True, True, True, True, ), )
 HAS_TASK = True
 
 
@@ -2401,7 +2402,7 @@ def _jac(buf, link):
     last = min(link, N)
     cols = []
     for j in range(N):
-        if j >= last:
+        if not SUPPORT[link - 1][j]:
             cols.append(_ca.SX.zeros(6, 1))
         elif REVOLUTE[j]:
             cols.append(_ca.vertcat(_ca.cross(z[j], pos - o[j]), z[j]))
@@ -2426,6 +2427,8 @@ def task_functions(link):
     pd = _ca.mtimes(Jd[:3, :], qd)
     acc = _ca.SX.zeros(6, 1)
     for k in range(last):
+        if not SUPPORT[link - 1][k]:
+            continue
         if REVOLUTE[k]:
             acc = acc + _ca.vertcat(_ca.cross(zd[k], pos - o[k]) + _ca.cross(z[k], pd - od[k]), zd[k]) * qd[k]
         else:

@@ -7,6 +7,7 @@ NP = 0
 NK = 109
 PARAM_NAMES = ()
 REVOLUTE = ()
+SUPPORT = ()
 
 
 def g_1(q, p):
