@@ -320,7 +320,7 @@ def test_exports_of_a_tree(tmp_path, monkeypatch, test):
         warnings.simplefilter("ignore", krondyn.PhysicalWarning)
         robot = krondyn.load(path)
     monkeypatch.setattr(test_export, "_load", lambda name: robot)
-    getattr(test_export, test)(tmp_path / "out", tmp_path / "cache", "tree", None)
+    getattr(test_export, test)(tmp_path / "out", tmp_path / "cache", robot.name, None)
 
 
 @pytest.mark.slow
@@ -357,8 +357,16 @@ def test_jax_and_casadi_exports_of_a_tree(tmp_path):
 # ---------------------------------------------------------------------------
 # real robots (example-robot-data), fixed base, whole trees
 
-def _load_real(rel):
+MIMIC = re.compile(r"<mimic\b[^>]*/>|<mimic\b[^>]*>.*?</mimic>", re.S)
+
+
+def _load_real(rel, tmp_path):
+    """The robot file with any <mimic> element removed (its joints then independent, as
+    Pinocchio's default mimic=False reads them; the mimic reading is not this file's subject)."""
     path = example_robot_data(rel)
+    text, count = MIMIC.subn("", path.read_text())
+    if count:
+        path = _write(tmp_path, path.name, text)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", krondyn.PhysicalWarning)
         robot = krondyn.load(path, massless_ok=True)
@@ -378,7 +386,7 @@ REAL = [
 @pytest.mark.slow
 @pytest.mark.parametrize("rel, joints", REAL, ids=[r[0].split("/")[0] for r in REAL])
 def test_real_tree_against_pinocchio(tmp_path, rel, joints):
-    path, robot = _load_real(rel)
+    path, robot = _load_real(rel, tmp_path)
     pmodel = pin.buildModelFromUrdf(str(path))
     pmodel.gravity.linear = np.array([0.0, 0.0, -krondyn.io.urdf.STANDARD_GRAVITY])
     assert robot.n == pmodel.nv and (joints is None or robot.n == joints) and not robot.is_chain
