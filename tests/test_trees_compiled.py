@@ -152,6 +152,13 @@ def test_random_tree_compiled_matches_pinocchio(tmp_path, seed):
         ours = model.qdd_derivatives(q, qd, tau)
         for what, a, b in zip(("dqdd/dq", "dqdd/dqd", "dqdd/dtau"), ours, ref.dqdd(q, qd, tau)):
             assert_close(a, b, rtol=1e-8, what=what, floor=float(np.abs(b).max()) + 1.0)
+    # a batch gives the single states' results
+    states = list(random_states(n, 3, seed=seed + 11))
+    Q, QD, QDD = (np.array([s[k] for s in states]) for k in range(3))
+    for k in range(len(states)):
+        assert np.allclose(model.MCg(Q, QD)[1][k], model.C(Q[k], QD[k]), rtol=1e-14, atol=1e-14)
+        assert np.allclose(model.tau(Q, QD, QDD)[k], model.tau(Q[k], QD[k], QDD[k]), rtol=1e-14, atol=1e-14)
+        assert np.allclose(model.jacobian(Q, n)[k], model.jacobian(Q[k], n), rtol=1e-14, atol=1e-14)
 
 
 @pytest.mark.parametrize("seed", SEEDS[:3])

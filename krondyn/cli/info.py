@@ -189,7 +189,7 @@ def run(args):
         out += ["", f"URDF tree ({len(tree.links)} links, {len(tree.joints)} joints, {moving} moving):"]
         out += urdf_tree_lines(tree, robot, base=args.base or tree.root)
     else:
-        out += ["", "chain:"] + _builtin_tree(robot)
+        out += ["", "chain:" if robot.is_chain else "tree:"] + _builtin_tree(robot)
     if robot is None:
         out += ["", f"no chain is modelled: {printable(reason, limit=400)}"]
     else:
