@@ -11,10 +11,12 @@ same file (``pin.buildModelFromUrdf``).
    ``tau`` against ``rnea``, ``qdd`` against ``aba``, ``tau_derivatives`` against
    ``computeRNEADerivatives``.
 2. A batch of 10⁵ states: ``MCg`` in one call against a Python loop over the three Pinocchio
-   calls (median of rounds, µs per state).
+   calls, without and with the results stored (median of rounds, µs per state); and a batch of
+   100 states, whose outputs stay in the cache, for the kernels' own cost (M and C are written
+   dense: 8 (2n² + n) bytes per state, 5.9 KB for Baxter, 16.6 KB for Talos).
 3. The cold compile of Talos (a new process, an empty cache): ``krondyn.compile`` (M, C, g,
    τ, q̈, …) and the first ``tau_derivatives`` call (the part built on first use: fk,
-   Jacobians, derivatives).
+   Jacobians, derivatives), wall time and the CPU time of the process and of the compilers.
 4. Operation counts of the generated kernels (after CSE) with the branch sparsity (sibling
    entries of M, C and ∂τ/∂q are the constant 0, no work) and without it (the same tree
    recursion made to compute every entry i ≤ j of M, every C_ij and ∂τ_i/∂q_j as a chain would:
@@ -116,13 +118,27 @@ def batch(robot, path, N, rounds, cache_dir):
     rng = np.random.default_rng(2)
     Q, QD = rng.uniform(-1, 1, (N, n)), rng.uniform(-1, 1, (N, n))
     QP = np.array([pin_config(pm, q) for q in Q])
+    Mo, Co, go = np.empty((N, n, n)), np.empty((N, n, n)), np.empty((N, n))
+    small = 100
+    Qs, QDs = Q[:small].copy(), QD[:small].copy()
 
     def loop():
         for i in range(N):
             pin.crba(pm, pd, QP[i])
             pin.computeCoriolisMatrix(pm, pd, QP[i], QD[i])
             pin.computeGeneralizedGravity(pm, pd, QP[i])
-    cands = {"krondyn MCg (one call)": lambda: model.MCg(Q, QD), "pinocchio loop crba+C+g": loop}
+
+    def loop_store():
+        for i in range(N):
+            Mo[i] = pin.crba(pm, pd, QP[i])
+            Co[i] = pin.computeCoriolisMatrix(pm, pd, QP[i], QD[i])
+            go[i] = pin.computeGeneralizedGravity(pm, pd, QP[i])
+
+    def small_batches():
+        for _ in range(N // small):
+            model.MCg(Qs, QDs)
+    cands = {"krondyn MCg (one call)": lambda: model.MCg(Q, QD), "pinocchio loop crba+C+g": loop,
+             "pinocchio loop crba+C+g, results stored": loop_store, "krondyn MCg, batches of 100": small_batches}
     samples = {k: [] for k in cands}
     for _ in range(rounds):
         for k, fn in cands.items():
@@ -140,13 +156,21 @@ import krondyn
 path, cache = sys.argv[1], sys.argv[2]
 robot = krondyn.load(path, massless_ok=True)
 t0 = time.perf_counter()
+c0 = time.process_time()
 model = krondyn.compile(robot, "c", cache_dir=cache, quiet=True)
 main = time.perf_counter() - t0
+cpu = time.process_time() - c0
+import resource
+cc = resource.getrusage(resource.RUSAGE_CHILDREN)
+cc = cc.ru_utime + cc.ru_stime
 z = np.zeros(robot.n)
 t0 = time.perf_counter()
 model.tau_derivatives(z, z, z)
 extra = time.perf_counter() - t0
-print(json.dumps({"compile (s)": main, "first tau_derivatives (s)": extra, "n": robot.n}))
+cc2 = resource.getrusage(resource.RUSAGE_CHILDREN)
+cc2 = cc2.ru_utime + cc2.ru_stime - cc
+print(json.dumps({"compile (s)": main, "first tau_derivatives (s)": extra, "n": robot.n, "compile: process CPU (s)": cpu,
+                  "compile: compilers CPU (s)": cc, "derivatives: compilers CPU (s)": cc2}))
 """
 
 
@@ -200,11 +224,13 @@ def report(results: dict, meta: dict) -> str:
             cells += [f"{s[a]:.2f}", f"{s[b]:.2f}", f"{s[a] / s[b]:.2f}"]
         L.append(f"| {name} | {r['n']} | " + " | ".join(cells) + " |")
     L += ["", f"### A batch of {meta['N']} states (µs per state, median)", "",
-          "| robot | krondyn MCg (one call) | Pinocchio loop crba + C + g | speed-up |", "|---|---|---|---|"]
+          "| robot | krondyn MCg (one call) | Pinocchio loop crba + C + g | speed-up | same loop, results stored "
+          "| speed-up | krondyn MCg, batches of 100 | speed-up (loop / it) |", "|---|---|---|---|---|---|---|---|"]
     for name, r in results.items():
         b = r["batch"]
         a, p = b["krondyn MCg (one call)"], b["pinocchio loop crba+C+g"]
-        L.append(f"| {name} | {a:.2f} | {p:.2f} | {p / a:.1f}x |")
+        ps, sm = b["pinocchio loop crba+C+g, results stored"], b["krondyn MCg, batches of 100"]
+        L.append(f"| {name} | {a:.2f} | {p:.2f} | {p / a:.1f}x | {ps:.2f} | {ps / a:.1f}x | {sm:.2f} | {p / sm:.1f}x |")
     L += ["", "### Operation counts of the kernels (after CSE; mul + add + div + functions)", "",
           "| robot | sibling pairs / pairs | M | C | M, C, g | tau | dtau |", "|---|---|---|---|---|---|---|"]
     for name, r in results.items():
@@ -215,8 +241,10 @@ def report(results: dict, meta: dict) -> str:
     if "cold" in meta:
         c = meta["cold"]
         L += ["", f"### Cold compile of Talos (fixed base, {c['n']} joints; a new process, an empty cache)", "",
-              f"`krondyn.compile(robot, 'c')`: {c['compile (s)']:.1f} s; the first `tau_derivatives` call "
-              f"(fk, Jacobians, derivatives built on first use): {c['first tau_derivatives (s)']:.1f} s."]
+              f"`krondyn.compile(robot, 'c')`: {c['compile (s)']:.1f} s wall (the process {c['compile: process CPU (s)']:.1f} s "
+              f"of CPU, the C compilers {c['compile: compilers CPU (s)']:.1f} s of CPU on 2 cores); the first "
+              f"`tau_derivatives` call (fk, Jacobians, derivatives built on first use): "
+              f"{c['first tau_derivatives (s)']:.1f} s wall (the compilers {c['derivatives: compilers CPU (s)']:.1f} s of CPU)."]
     return "\n".join(L)
 
 

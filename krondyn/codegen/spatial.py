@@ -75,7 +75,8 @@ from .algebra import (SpatialInertia, add, compose, crf, crm, cross, dot, mat, m
 from .program import Program, Tape, input_symbols, is_atom, upper_index
 
 __all__ = ["spatial_programs", "spatial_recursion", "Recursion", "ChainValues", "Velocities", "NewtonEuler",
-           "program_symbols", "root_frame", "RootFrame", "subtree_sums", "joint_origin", "joint_step", "chain_kinematics", "composite_inertias", "kin_stage", "gravity_vector", "mass_matrix",
+           "program_symbols", "root_frame", "RootFrame", "subtree_sums", "joint_origin", "joint_step",
+           "chain_kinematics", "composite_inertias", "kin_stage", "gravity_vector", "mass_matrix",
            "velocities", "coriolis_matrix", "newton_euler", "inverse_dynamics", "rotor_inertias", "friction_exprs"]
 
 
