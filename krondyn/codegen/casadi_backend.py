@@ -31,17 +31,18 @@ The module is a real ``.py`` file (the cache, or ``krondyn export --lang
 casadi``) imported with importlib, and needs only CasADi.
 
 >>> from krondyn.codegen.pysource import doc_programs
->>> "def functions():" in casadi_source(doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
+>>> text = casadi_source(doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
+>>> "class CasadiMethods:" in text and "functions = _methods.functions" in text
 True
 """
 from __future__ import annotations
 
 import threading
 
-from ..errors import KrondynError, StateError
+from ..errors import KrondynError
 from .escape import python_text
-from .front import CompiledModel
-from .pysource import floats_literal, kernel_table, names_literal, revolute_flags
+from .front import CompiledModel, check_params, check_states
+from .pysource import bound_methods, floats_literal, kernel_table, names_literal, revolute_flags
 from .printers import Language
 from .program import Program, upper_index
 
@@ -55,7 +56,8 @@ def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: s
                   param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
                   header: list[str] | None = None, extra: dict | None = None, revolute=()) -> str:
     """The source of the CasADi module of a model (arguments as
-    :func:`krondyn.codegen.jax_backend.jax_source`)."""
+    :func:`krondyn.codegen.jax_backend.jax_source`): its kernels and the functions of
+    :class:`~krondyn.codegen.casadi_methods.CasadiMethods` bound to them."""
     nk = dict(programs["kin"].groups)["k"]
     title = (f"krondyn {python_text(version)}: CasADi dynamics of \"{python_text(robot_name)}\" (n = {n}); "
              "generated, do not edit.")
@@ -83,181 +85,10 @@ def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: s
              "", ""]
     xnames = kernel_table(lines, programs, extra, revolute, CASADI, zero_out="_ca.SX(0, 1)")
     lines.append(f"HAS_TASK = {({'fk', 'fkd', 'dtau', 'kin', 'M', 'tau'} <= set(xnames))}")
-    lines += ["", "", _FUNCTIONS, "", _TASK]
+    lines += ["", ""] + bound_methods("casadi_methods", "CasadiMethods",
+                                      ("expressions", "functions", "task_functions", "derivative_functions"))
     return "\n".join(lines) + "\n"
 
-
-_FUNCTIONS = '''def _sym(mu):
-    out = _ca.SX(N, N)
-    for u, (i, j) in enumerate(_UPPER):
-        out[i, j] = mu[u]
-        out[j, i] = mu[u]
-    return out
-
-
-def _mat(c):
-    """Row-major N*N entries as an N x N matrix."""
-    return _ca.reshape(c, N, N).T
-
-
-def _friction_of(qd, p):
-    fr = _friction(p)
-    if not HAS_FRICTION or fr.numel() == 0:
-        return _ca.SX.zeros(N, 1)
-    visc, cpos, cneg, p1, p2, p3 = (fr[r * N:(r + 1) * N] for r in range(6))
-    # the sigmoid p1/(1 + exp(-p2 (qd + p3))) - p1/(1 + exp(-p2 p3)) as tanh: it cannot overflow
-    return (visc * qd + cpos * (qd > 0) + cneg * (qd < 0)
-            + 0.5 * p1 * (_ca.tanh(0.5 * p2 * (qd + p3)) - _ca.tanh(0.5 * p2 * p3)))
-
-
-def _friction_dqd(fr, qd):
-    """d friction_i / d qd_i from the constants fr (6 N): G^2 B + p1 p2/4 (1 - tanh^2(p2 (qd + p3)/2))."""
-    visc, p1, p2, p3 = fr[0:N], fr[3 * N:4 * N], fr[4 * N:5 * N], fr[5 * N:6 * N]
-    t = _ca.tanh(0.5 * p2 * (qd + p3))
-    return visc + 0.25 * p1 * (p2 * ((1 - t) * (1 + t)))
-
-
-def _cho_solve(A, b):
-    """Solve A x = b, A symmetric positive definite, by A = L L^T."""
-    L = [[None] * N for _ in range(N)]
-    for j in range(N):
-        s = A[j, j]
-        for k in range(j):
-            s = s - L[j][k] * L[j][k]
-        L[j][j] = _ca.sqrt(s)
-        for i in range(j + 1, N):
-            s = A[i, j]
-            for k in range(j):
-                s = s - L[i][k] * L[j][k]
-            L[i][j] = s / L[j][j]
-    y = [None] * N
-    for i in range(N):
-        s = b[i]
-        for k in range(i):
-            s = s - L[i][k] * y[k]
-        y[i] = s / L[i][i]
-    x = [None] * N
-    for i in reversed(range(N)):
-        s = y[i]
-        for k in range(i + 1, N):
-            s = s - L[k][i] * x[k]
-        x[i] = s / L[i][i]
-    return _ca.vertcat(*x)
-
-
-def expressions(q, qd, qdd, tau, p):
-    """SX expressions of every output, from SX symbols (column vectors)."""
-    k = _kin(q, p)
-    M = _sym(_M(k, p))
-    C = _mat(_C(k, qd, p))
-    g = _gk(k, p)
-    fr = _friction_of(qd, p)
-    bias = _tau(k, qd, _ca.SX.zeros(N, 1), p)
-    cols = []
-    for c in range(N):
-        e = _ca.DM.zeros(N, 1)
-        e[c] = 1.0
-        Cc = _mat(_C(k, e, p))
-        cols.append(Cc + Cc.T)
-    dM = _ca.SX(N, N * N)
-    for j in range(N):
-        for c in range(N):
-            dM[:, j * N + c] = cols[c][:, j]
-    return {"M": M, "C": C, "g": g, "bias": bias, "tau": _tau(k, qd, qdd, p) + fr,
-            "qdd": _cho_solve(M, tau - bias - fr), "Mdot": C + C.T, "dM_dq": dM, "friction": fr}
-
-
-def functions():
-    """A dict of casadi.Function: M, C, g, MCg, bias, tau, qdd, Mdot, dM_dq, friction."""
-    q, qd, qdd, tau = (_ca.SX.sym(s, N) for s in ("q", "qd", "qdd", "tau"))
-    p = _ca.SX.sym("p", NP)
-    e = expressions(q, qd, qdd, tau, p)
-    F = _ca.Function
-    out = {
-        "M": F("M", [q, p], [e["M"]], ["q", "p"], ["M"]),
-        "C": F("C", [q, qd, p], [e["C"]], ["q", "qd", "p"], ["C"]),
-        "g": F("g", [q, p], [e["g"]], ["q", "p"], ["g"]),
-        "MCg": F("MCg", [q, qd, p], [e["M"], e["C"], e["g"]], ["q", "qd", "p"], ["M", "C", "g"]),
-        "bias": F("bias", [q, qd, p], [e["bias"]], ["q", "qd", "p"], ["bias"]),
-        "M_bias": F("M_bias", [q, qd, p], [e["M"], e["bias"]], ["q", "qd", "p"], ["M", "bias"]),
-        "tau": F("tau", [q, qd, qdd, p], [e["tau"]], ["q", "qd", "qdd", "p"], ["tau"]),
-        "qdd": F("qdd", [q, qd, tau, p], [e["qdd"]], ["q", "qd", "tau", "p"], ["qdd"]),
-        "Mdot": F("Mdot", [q, qd, p], [e["Mdot"]], ["q", "qd", "p"], ["Mdot"]),
-        "dM_dq": F("dM_dq", [q, p], [e["dM_dq"]], ["q", "p"], ["dM_dq"]),
-        "friction": F("friction", [qd, p], [e["friction"]], ["qd", "p"], ["friction"]),
-    }
-    if HAS_TASK:
-        out.update(task_functions(N + 1))
-        out.update(derivative_functions())
-    return out
-'''
-
-_TASK = '''def _jac(buf, link):
-    base = 12 * (N + 1)
-    pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
-    z = [buf[base + 3 * j:base + 3 * j + 3] for j in range(N)]
-    o = [buf[base + 3 * N + 3 * j:base + 3 * N + 3 * j + 3] for j in range(N)]
-    last = min(link, N)
-    cols = []
-    for j in range(N):
-        if j >= last:
-            cols.append(_ca.SX.zeros(6, 1))
-        elif REVOLUTE[j]:
-            cols.append(_ca.vertcat(_ca.cross(z[j], pos - o[j]), z[j]))
-        else:
-            cols.append(_ca.vertcat(z[j], _ca.SX.zeros(3, 1)))
-    return _ca.horzcat(*cols), pos, z, o, last
-
-
-def task_functions(link):
-    """fk (the 4 x 4 T_0_link), jacobian (6 x N) and jacobian_dot_qd (6) of frame *link* (1..N, N + 1 the tool)."""
-    q, qd = _ca.SX.sym("q", N), _ca.SX.sym("qd", N)
-    p = _ca.SX.sym("p", NP)
-    buf = _x_fk(q, p)
-    a = 12 * (link - 1)
-    T = _ca.vertcat(_ca.horzcat(_ca.reshape(buf[a:a + 9], 3, 3).T, buf[a + 9:a + 12]), _ca.DM([[0, 0, 0, 1]]))
-    J = _jac(buf, link)[0]
-    bufd = _x_fkd(q, qd, p)
-    Jd, pos, z, o, last = _jac(bufd, link)
-    base = 12 * (N + 1) + 6 * N
-    zd = [bufd[base + 3 * j:base + 3 * j + 3] for j in range(N)]
-    od = [bufd[base + 3 * N + 3 * j:base + 3 * N + 3 * j + 3] for j in range(N)]
-    pd = _ca.mtimes(Jd[:3, :], qd)
-    acc = _ca.SX.zeros(6, 1)
-    for k in range(last):
-        if REVOLUTE[k]:
-            acc = acc + _ca.vertcat(_ca.cross(zd[k], pos - o[k]) + _ca.cross(z[k], pd - od[k]), zd[k]) * qd[k]
-        else:
-            acc = acc + _ca.vertcat(zd[k], _ca.SX.zeros(3, 1)) * qd[k]
-    F = _ca.Function
-    return {"fk": F("fk", [q, p], [T], ["q", "p"], ["T"]),
-            "jacobian": F("jacobian", [q, p], [J], ["q", "p"], ["J"]),
-            "jacobian_dot_qd": F("jacobian_dot_qd", [q, qd, p], [acc], ["q", "qd", "p"], ["Jdot_qd"])}
-
-
-def derivative_functions():
-    """tau_derivatives (dtau/dq, dtau/dqd) and qdd_derivatives (dqdd/dq, dqdd/dqd, dqdd/dtau)."""
-    q, qd, qdd, tau = (_ca.SX.sym(s, N) for s in ("q", "qd", "qdd", "tau"))
-    p = _ca.SX.sym("p", NP)
-
-    def dtau(q, qd, qdd):
-        d = _x_dtau(_x_kin(q, p), qd, qdd, p)
-        dq, dqd = _mat(d[:N * N]), _mat(d[N * N:])
-        if HAS_FRICTION:
-            dqd = dqd + _ca.diag(_friction_dqd(_x_friction(p), qd))
-        return dq, dqd
-    F = _ca.Function
-    k = _x_kin(q, p)
-    M = _sym(_x_M(k, p))
-    b = _x_tau(k, qd, _ca.SX.zeros(N, 1), p) + _friction_of(qd, p)
-    a = _cho_solve(M, tau - b)
-    dq, dqd = dtau(q, qd, a)
-    sol = lambda B: _ca.horzcat(*[_cho_solve(M, B[:, c]) for c in range(N)])
-    return {"tau_derivatives": F("tau_derivatives", [q, qd, qdd, p], list(dtau(q, qd, qdd)),
-                                 ["q", "qd", "qdd", "p"], ["dtau_dq", "dtau_dqd"]),
-            "qdd_derivatives": F("qdd_derivatives", [q, qd, tau, p], [sol(-dq), sol(-dqd), sol(_ca.SX.eye(N))],
-                                 ["q", "qd", "tau", "p"], ["dqdd_dq", "dqdd_dqd", "dqdd_dtau"])}
-'''
 
 #: method → (state argument names, number of outputs)
 _SIGNATURES = {"M": ("q",), "C": ("q", "qd"), "g": ("q",), "MCg": ("q", "qd"), "tau": ("q", "qd", "qdd"),
@@ -296,7 +127,9 @@ class CasadiModel(CompiledModel):
         self.module = module
         self._setup(robot=robot, free=free, has_friction=has_friction, info=info, n=module.N)
         self._defaults = np.array(params, dtype=float).reshape(-1)
-        self.functions = functions if functions is not None else module.functions()
+        from .casadi_methods import CasadiMethods
+        self._methods = CasadiMethods(module)
+        self.functions = functions if functions is not None else self._methods.functions()
         self._maps: dict = {}
         self._buffers = threading.local()     # id(function) -> (function, buffer, eval, inputs, outputs), per thread
 
@@ -307,46 +140,15 @@ class CasadiModel(CompiledModel):
         return CasadiModel(self.module, robot=self.robot, free=self.free, params=values,
                            has_friction=self.has_friction, info=self.info, functions=self.functions)
 
-    def _p(self, fn, params):
-        import casadi as ca
-        import numpy as np
-        if params is None:
-            if np.isnan(self._defaults).any():
-                missing = [nm for nm, v in zip(self.free, self._defaults) if np.isnan(v)]
-                raise StateError(f"{fn}: params: no value for {missing[0]}: pass params=")
-            return self._defaults
-        if isinstance(params, (ca.SX, ca.MX)):
-            return params
-        p = np.asarray(params, dtype=float)
-        if p.shape != (len(self.free),):
-            raise StateError(f"{fn}: params: expected {len(self.free)} values (the names in free)")
-        bad = np.flatnonzero(~np.isfinite(p))
-        if bad.size:
-            raise StateError(f"{fn}: params: {self.free[bad[0]]} is not finite")
-        return p
-
     def _call(self, fn, values, params, f=None):
         import casadi as ca
         import numpy as np
         f = f if f is not None else self.functions[fn]
-        p = self._p(fn, params)
-        if any(isinstance(v, (ca.SX, ca.MX)) for v in values) or isinstance(p, (ca.SX, ca.MX)):
-            out = f(*values, p)
-            return out
-        n = self.n
-        arrays = []
-        for name, v in zip(_SIGNATURES[fn], values):
-            a = np.asarray(v, dtype=float)
-            if a.ndim not in (1, 2) or a.shape[-1] != n:
-                raise StateError(f"{fn}: {name}: expected shape ({n},) or (N, {n}), got {a.shape}")
-            if arrays and a.shape != arrays[0].shape:
-                raise StateError(f"{fn}: {name}: expected shape {arrays[0].shape} like the first argument")
-            finite = np.isfinite(a)
-            if not finite.all():             # as the C backend says it
-                where = np.argwhere(~finite)[0]
-                at = f"{where[0]}" if a.ndim == 1 else f"[{where[0]}, {where[1]}]"
-                raise StateError(f"{fn}: {name}: entry {at} is not finite")
-            arrays.append(a)
+        symbolic = (ca.SX, ca.MX)
+        p = params if isinstance(params, symbolic) else check_params(fn, params, self._defaults, self.free)
+        if any(isinstance(v, symbolic) for v in values) or isinstance(p, symbolic):
+            return f(*values, p)
+        arrays = check_states(fn, _SIGNATURES[fn], values, self.n, asarray=lambda x: np.asarray(x, dtype=float))
         if arrays[0].ndim == 1:
             outs = self._evaluate(f, arrays, p)
             res = tuple(self._shape(fn, o, None, k) for k, o in enumerate(outs))
@@ -454,7 +256,7 @@ class CasadiModel(CompiledModel):
             return self.functions[fn]
         key = ("task", link)
         if key not in self._maps:
-            self._maps[key] = self.module.task_functions(link)
+            self._maps[key] = self._methods.task_functions(link)
         return self._maps[key][fn]
 
     def fk(self, q, link=None, *, params=None):

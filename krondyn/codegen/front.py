@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import StateError
 from .escape import python_text
 
-__all__ = ["CompiledModel", "frame_index", "METHODS", "EXTRA_METHODS"]
+__all__ = ["CompiledModel", "frame_index", "check_states", "check_params", "METHODS", "EXTRA_METHODS"]
 
 #: methods of the main part (built by compile)
 METHODS = ("M", "C", "g", "MCg", "tau", "qdd", "Mdot", "dM_dq", "friction")
@@ -54,6 +54,111 @@ def frame_index(fn: str, link, default: int, n: int) -> int:
     if not 1 <= v <= n:
         raise StateError(f"{fn}: link: {v} is out of range: expected 1..{n} or 'tool'")
     return v
+
+
+def _shape_text(shape) -> str:
+    return "(" + ", ".join(str(d) for d in shape) + ("," if len(shape) == 1 else "") + ")"
+
+
+def check_states(fn: str, names, values, n: int, *, asarray=np.asarray, finite: bool = True) -> list:
+    """The state arguments of method *fn* as arrays, checked as the C backend checks them.
+
+    The one state check of the NumPy, JAX and CasADi models (the C extension does the same in
+    ``templates/common.c``, with the same messages).
+
+    Parameters
+    ----------
+    fn : str
+        The method, for the message.
+    names : sequence of str
+        The arguments' names (``q``, ``qd``, …).
+    values : sequence of array_like
+        Each of shape (n,) or (N, n), all of one shape.
+    n : int
+    asarray : callable, optional
+        Turns a value into a float array (``numpy.asarray`` or ``jax.numpy.asarray``).
+    finite : bool, optional
+        Check that every entry is finite (not possible on traced JAX values).
+
+    Returns
+    -------
+    list of arrays, each of shape (n,) or (N, n)
+
+    Raises
+    ------
+    StateError
+        A missing argument, one that is not an array of numbers, of the wrong shape, of another
+        shape than the first, or with an entry that is not finite.
+    """
+    out, shape = [], None
+    for name, x in zip(names, values):
+        if x is None:
+            raise StateError(f"{fn}: {name}: missing")
+        try:
+            a = asarray(x)
+            if a.dtype.kind not in "fc":
+                a = a.astype(float)
+        except (TypeError, ValueError):
+            raise StateError(f"{fn}: {name}: not an array of numbers") from None
+        if a.dtype.kind == "c":
+            raise StateError(f"{fn}: {name}: not an array of numbers")
+        if a.ndim not in (1, 2) or a.shape[-1] != n:
+            raise StateError(f"{fn}: {name}: expected shape ({n},) or (N, {n}), got {_shape_text(a.shape)}")
+        if shape is None:
+            shape = a.shape
+        elif a.shape != shape:
+            raise StateError(f"{fn}: {name}: expected shape {_shape_text(shape)} like the first argument")
+        if finite:
+            bad = np.argwhere(~np.isfinite(np.asarray(a)))
+            if bad.size:
+                at = f"{bad[0][0]}" if a.ndim == 1 else f"[{bad[0][0]}, {bad[0][1]}]"
+                raise StateError(f"{fn}: {name}: entry {at} is not finite")
+        out.append(a)
+    return out
+
+
+def check_params(fn: str, params, defaults, names, *, asarray=np.asarray, finite: bool = True):
+    """The runtime parameters of a call: *defaults* for None (every one must have a value),
+    else *params* checked: shape (m,), finite.
+
+    Parameters
+    ----------
+    fn : str
+    params : None or array_like, shape (m,)
+    defaults : ndarray, shape (m,)
+        NaN where the robot file gives no value.
+    names : tuple of str
+        The names in ``free``.
+    asarray : callable, optional
+    finite : bool, optional
+
+    Returns
+    -------
+    array, shape (m,)
+
+    Raises
+    ------
+    StateError
+    """
+    m = len(names)
+    if params is None:
+        missing = [nm for nm, v in zip(names, defaults) if np.isnan(v)]
+        if missing:
+            raise StateError(f"{fn}: params: no value for {missing[0]}: pass params=")
+        return asarray(defaults)
+    try:
+        p = asarray(params)
+        if p.dtype.kind not in "fc":
+            p = p.astype(float)
+    except (TypeError, ValueError):
+        raise StateError(f"{fn}: params: not an array of numbers") from None
+    if p.shape != (m,):
+        raise StateError(f"{fn}: params: expected {m} values (the names in free)")
+    if finite:
+        bad = np.flatnonzero(~np.isfinite(np.asarray(p)))
+        if bad.size:
+            raise StateError(f"{fn}: params: {names[bad[0]]} is not finite")
+    return p
 
 
 class CompiledModel:

@@ -33,17 +33,18 @@ batch (N, n) (through ``jax.vmap``), the keyword ``params=``.
 
 >>> from krondyn.codegen.jax_backend import jax_source
 >>> from krondyn.codegen.pysource import doc_programs
->>> "def M(q, p=PARAMS):" in jax_source(doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
+>>> text = jax_source(doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
+>>> "def _M(k, p):" in text and "M = _methods.M" in text
 True
 """
 from __future__ import annotations
 
-from ..errors import KrondynError, StateError
+from ..errors import KrondynError
 from .escape import python_text
-from .front import CompiledModel
+from .front import CompiledModel, check_params, check_states
 from .printers import Language
 from .program import Program, upper_index
-from .pysource import floats_literal, kernel_table, names_literal, revolute_flags
+from .pysource import bound_methods, floats_literal, kernel_table, names_literal, revolute_flags
 
 __all__ = ["jax_source", "JaxModel", "export_files"]
 
@@ -54,7 +55,7 @@ JAX = Language("jax", {"sin": "_jnp.sin", "cos": "_jnp.cos", "tan": "_jnp.tan", 
 def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
                param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
                header: list[str] | None = None, extra: dict | None = None, revolute=()) -> str:
-    """The source of the JAX module of a model.
+    """The source of the JAX module of a model: its kernels and its methods.
 
     Parameters
     ----------
@@ -76,6 +77,10 @@ def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str,
         ``jacobian_dot_qd``, ``tau_derivatives`` and ``qdd_derivatives``.
     revolute : sequence of bool
         Per joint, whether it is revolute (the Jacobian's columns).
+
+    The methods are :class:`~krondyn.codegen.jax_methods.JaxMethods`, printed from its source
+    and bound to the module's kernels, so that the module needs nothing but JAX (the
+    export); :class:`JaxModel` runs krondyn's own class over the same kernels.
     """
     nk = dict(programs["kin"].groups)["k"]
     title = f"krondyn {python_text(version)}: JAX dynamics of \"{python_text(robot_name)}\" (n = {n}); generated, do not edit."
@@ -114,176 +119,21 @@ def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str,
              "    return x.at[0].set(x[0])",
              "", ""]
     xnames = kernel_table(lines, programs, extra, revolute, JAX, zero_out="_jnp.zeros(0)", fence="_fence")
-    lines += ["", "", _METHODS]
-    if {"fk", "fkd", "dtau", "kin", "M", "tau"} <= set(xnames):
-        lines += ["", _TASK_METHODS]
+    task = {"fk", "fkd", "dtau", "kin", "M", "tau"} <= set(xnames)
+    lines += ["", ""] + bound_methods("jax_methods", "JaxMethods", _METHOD_NAMES + (_TASK_NAMES if task else ()))
     return "\n".join(lines) + "\n"
 
 
-_METHODS = '''def _p(p):
-    if p is None:
-        if NP:
-            raise ValueError("p: this model has runtime parameters " + ", ".join(PARAM_NAMES) + ": pass p")
-        return _jnp.zeros(0)
-    return _jnp.asarray(p)
+#: the functions of a standalone module (the methods of :class:`~krondyn.codegen.jax_methods.JaxMethods`)
+_METHOD_NAMES = ("M", "C", "g", "MCg", "friction", "tau", "qdd", "Mdot", "dM_dq")
+_TASK_NAMES = ("fk", "jacobian", "jacobian_dot_qd", "tau_derivatives", "qdd_derivatives")
 
 
-def _sym(mu):
-    return mu[_jnp.asarray(_SYM)].reshape(N, N)
-
-
-def M(q, p=PARAMS):
-    """Inertia matrix M(q) (eq. 28), shape (N, N)."""
-    p = _p(p)
-    return _sym(_M(_kin(q, p), p))
-
-
-def C(q, qd, p=PARAMS):
-    """Coriolis matrix C(q, qd) (eq. 52), shape (N, N)."""
-    p = _p(p)
-    return _C(_kin(q, p), qd, p).reshape(N, N)
-
-
-def g(q, p=PARAMS):
-    """Gravity vector g(q) (eq. 45), shape (N,)."""
-    return _g(q, _p(p))
-
-
-def MCg(q, qd, p=PARAMS):
-    """(M, C, g) sharing the kinematic stage."""
-    p = _p(p)
-    k = _kin(q, p)
-    return _sym(_M(k, p)), _C(k, qd, p).reshape(N, N), _gk(k, p)
-
-
-def friction(qd, p=PARAMS):
-    """Joint friction G^2 B qd + |G| Tc+- (0 at rest) + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2))
-    (the sigmoid phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)), without overflow), shape (N,)."""
-    fr = _friction(_p(p)).reshape(6, N)
-    a = 0.5 * fr[4]
-    return (fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
-            + 0.5 * fr[3] * (_jnp.tanh(a * (qd + fr[5])) - _jnp.tanh(a * fr[5])))
-
-
-def _friction_dqd(fr, qd):
-    """d friction_i / d qd_i from the constants fr (6, N): G^2 B + phi1 phi2/4 (1 - tanh^2(phi2 (qd + phi3)/2))."""
-    t = _jnp.tanh(0.5 * fr[4] * (qd + fr[5]))
-    return fr[0] + 0.25 * fr[3] * (fr[4] * ((1.0 - t) * (1.0 + t)))
-
-
-def tau(q, qd, qdd, p=PARAMS):
-    """Inverse dynamics M qdd + C qd + g (+ friction), shape (N,)."""
-    p = _p(p)
-    t = _tau(_kin(q, p), qd, qdd, p)
-    if HAS_FRICTION:
-        t = t + friction(qd, p)
-    return t
-
-
-def qdd(q, qd, tau_, p=PARAMS):
-    """Forward dynamics: M qdd = tau - C qd - g - friction, by a Cholesky solve."""
-    p = _p(p)
-    k = _kin(q, p)
-    b = tau_ - _tau(k, qd, _jnp.zeros_like(qd), p)
-    if HAS_FRICTION:
-        b = b - friction(qd, p)
-    return _jsl.cho_solve(_jsl.cho_factor(_sym(_M(k, p)), lower=True), b)
-
-
-def Mdot(q, qd, p=PARAMS):
-    """Mdot = C + C^T (eq. 55), shape (N, N)."""
-    c = C(q, qd, p)
-    return c + c.T
-
-
-def dM_dq(q, p=PARAMS):
-    """dM/dq in the layout of Definition 2: column j N + k holds dM[:, j]/dq_k; shape (N, N*N)."""
-    p = _p(p)
-    k = _kin(q, p)
-    cs = _jax.vmap(lambda e: _C(k, e, p).reshape(N, N))(_jnp.eye(N, dtype=_jnp.result_type(q, float)))
-    d = cs + _jnp.swapaxes(cs, 1, 2)
-    return _jnp.transpose(d, (1, 2, 0)).reshape(N, N * N)
-'''
-
-
-_TASK_METHODS = '''
-def _frames(buf):
-    """Rotations (N+1, 3, 3) and origins (N+1, 3) of the link frames 1..N and the tool."""
-    t = buf[:12 * (N + 1)].reshape(N + 1, 12)
-    return t[:, :9].reshape(N + 1, 3, 3), t[:, 9:]
-
-
-def fk(q, link=0, p=PARAMS):
-    """T_0_i (eq. 15): link=0 every link frame (N, 4, 4); 1..N that link's; N + 1 the tool frame (4, 4)."""
-    R, o = _frames(_x_fk(q, _p(p)))
-    T = _jnp.concatenate([_jnp.concatenate([R, o[:, :, None]], axis=2),
-                          _jnp.broadcast_to(_jnp.asarray([0.0, 0.0, 0.0, 1.0], dtype=R.dtype), (N + 1, 1, 4))], axis=1)
-    return T[:N] if link == 0 else T[link - 1]
-
-
-def _jac(buf, link):
-    base = 12 * (N + 1)
-    z = buf[base:base + 3 * N].reshape(N, 3)
-    o = buf[base + 3 * N:base + 6 * N].reshape(N, 3)
-    pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
-    last = min(link, N)
-    zero = _jnp.zeros(3, dtype=buf.dtype)
-    cols = []
-    for j in range(N):
-        if j >= last:
-            cols.append(_jnp.zeros(6, dtype=buf.dtype))
-        elif REVOLUTE[j]:
-            cols.append(_jnp.concatenate([_jnp.cross(z[j], pos - o[j]), z[j]]))
-        else:
-            cols.append(_jnp.concatenate([z[j], zero]))
-    return _jnp.stack(cols, axis=1), pos, z, o, last
-
-
-def jacobian(q, link=N + 1, p=PARAMS):
-    """Geometric Jacobian (eq. 23-24) of frame *link* (1..N, N + 1 the tool), rows [linear; angular], (6, N)."""
-    return _jac(_x_fk(q, _p(p)), link)[0]
-
-
-def jacobian_dot_qd(q, qd, link=N + 1, p=PARAMS):
-    """Jdot qd of frame *link*: its origin's classical acceleration at qdd = 0, (6,)."""
-    buf = _x_fkd(q, qd, _p(p))
-    J, pos, z, o, last = _jac(buf, link)
-    base = 12 * (N + 1) + 6 * N
-    zd = buf[base:base + 3 * N].reshape(N, 3)
-    od = buf[base + 3 * N:base + 6 * N].reshape(N, 3)
-    pd = J[:3] @ qd
-    out = _jnp.zeros(6, dtype=buf.dtype)
-    for k in range(last):
-        if REVOLUTE[k]:
-            lin = _jnp.cross(zd[k], pos - o[k]) + _jnp.cross(z[k], pd - od[k])
-            out = out + _jnp.concatenate([lin, zd[k]]) * qd[k]
-        else:
-            out = out + _jnp.concatenate([zd[k], _jnp.zeros(3, dtype=buf.dtype)]) * qd[k]
-    return out
-
-
-def tau_derivatives(q, qd, qdd, p=PARAMS):
-    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (the friction's derivative on the diagonal)."""
-    p = _p(p)
-    d = _x_dtau(_x_kin(q, p), qd, qdd, p)
-    dq, dqd = d[:N * N].reshape(N, N), d[N * N:].reshape(N, N)
-    if HAS_FRICTION:
-        dqd = dqd + _jnp.diag(_friction_dqd(_x_friction(p).reshape(6, N), qd))
-    return dq, dqd
-
-
-def qdd_derivatives(q, qd, tau_, p=PARAMS):
-    """(dqdd/dq, dqdd/dqd, dqdd/dtau = M^-1), each (N, N), by solves with the Cholesky factor of M."""
-    p = _p(p)
-    k = _x_kin(q, p)
-    c = _jsl.cho_factor(_sym(_x_M(k, p)), lower=True)
-    b = _x_tau(k, qd, _jnp.zeros_like(qd), p)
-    if HAS_FRICTION:
-        b = b + friction(qd, p)
-    a = _jsl.cho_solve(c, tau_ - b)
-    dq, dqd = tau_derivatives(q, qd, a, p)
-    return _jsl.cho_solve(c, -dq), _jsl.cho_solve(c, -dqd), _jsl.cho_solve(c, _jnp.eye(N, dtype=a.dtype))
-'''
+def _jax_array(x):
+    """*x* as a JAX array; integers become JAX's default float."""
+    import jax.numpy as jnp
+    a = jnp.asarray(x)
+    return a if jnp.issubdtype(a.dtype, jnp.floating) else a.astype(jnp.result_type(float))
 
 
 class JaxModel(CompiledModel):
@@ -322,6 +172,8 @@ class JaxModel(CompiledModel):
         self._setup(robot=robot, free=free, has_friction=has_friction, info=info, n=module.N)
         self._defaults = np.array(params, dtype=float).reshape(-1)
         self.kernels = dict(module.KERNELS)
+        from .jax_methods import JaxMethods
+        self._methods = JaxMethods(module)
 
     def _default_params(self):
         return self._defaults
@@ -338,47 +190,20 @@ class JaxModel(CompiledModel):
         B = jnp.concatenate([jnp.zeros(lead + (n, n), dtype=minv.dtype), minv], axis=-2)
         return A, B
 
-    # ---- argument handling
-    def _p(self, fn, params):
-        import jax.numpy as jnp
-        import numpy as np
-        m = len(self.free)
-        if params is None:
-            if np.isnan(self._defaults).any():
-                missing = [nm for nm, v in zip(self.free, self._defaults) if np.isnan(v)]
-                raise StateError(f"{fn}: params: no value for {missing[0]}: pass params=")
-            return jnp.asarray(self._defaults)
-        p = jnp.asarray(params)
-        if p.shape != (m,):
-            raise StateError(f"{fn}: params: expected {m} values (the names in free), got shape {p.shape}")
-        return p
-
-    def _states(self, fn, names, values):
-        import jax.numpy as jnp
-        out, shape = [], None
-        for name, x in zip(names, values):
-            try:
-                a = jnp.asarray(x)
-            except TypeError:
-                raise StateError(f"{fn}: {name}: not an array of numbers") from None
-            if a.ndim not in (1, 2) or a.shape[-1] != self.n:
-                raise StateError(f"{fn}: {name}: expected shape ({self.n},) or (N, {self.n}), got {a.shape}")
-            if shape is None:
-                shape = a.shape
-            elif a.shape != shape:
-                raise StateError(f"{fn}: {name}: expected shape {shape} like the first argument")
-            if not jnp.issubdtype(a.dtype, jnp.floating):
-                a = a.astype(jnp.result_type(float))
-            out.append(a)
-        return out
-
-    def _call(self, fn, names, values, params):
+    # ---- argument handling (the front's checks; no finiteness test on traced values)
+    def _call(self, fn, names, values, params, **static):
+        import functools
         import jax
-        states = self._states(fn, names, values)
-        p = self._p(fn, params)
-        f = getattr(self.module, fn)
+        import jax.numpy as jnp
+        f = getattr(self._methods, fn)
+        if static:
+            f = functools.partial(f, **static)
+        states = check_states(fn, names, values, self.n, asarray=_jax_array, finite=False)
+        p = check_params(fn, params, self._defaults, self.free, asarray=jnp.asarray, finite=False)
         if states[0].ndim == 1:
-            return f(*states, p)
+            return f(*states, p=p)
+        if fn in _TASK_NAMES:
+            return jax.vmap(lambda *a: f(*a, p=p))(*states)
         return jax.vmap(f, in_axes=(0,) * len(states) + (None,))(*states, p)
 
     # ---- the methods
@@ -411,16 +236,9 @@ class JaxModel(CompiledModel):
 
     # ---- task space and derivatives (as the NumericModel's methods of the same names)
     def _task(self, fn, names, values, params, **static):
-        import functools
-        import jax
-        if not hasattr(self.module, fn):
+        if not hasattr(self.module, "_x_fk"):
             raise KrondynError(f"{fn}: this JAX module was generated without the task-space programs")
-        states = self._states(fn, names, values)
-        p = self._p(fn, params)
-        f = functools.partial(getattr(self.module, fn), **static)
-        if states[0].ndim == 1:
-            return f(*states, p=p)
-        return jax.vmap(lambda *a: f(*a, p=p))(*states)
+        return self._call(fn, names, values, params, **static)
 
     def fk(self, q, link=None, *, params=None):
         return self._task("fk", ("q",), (q,), params, link=self._link("fk", link, 0))

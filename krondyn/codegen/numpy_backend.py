@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import StateError
 from .escape import python_string, python_text
-from .front import frame_index
+from .front import check_params, check_states, frame_index
 from .limits import check_source_size
 from .printers import NUMPY, PYTHON_SCALAR, to_source
 from .program import PART_KERNELS, Program, kernel_args, upper_index, used_symbols, vector_symbols
@@ -111,6 +111,10 @@ def generate_module(programs: dict[str, Program], *, n: int, m: int, robot_name:
     return text
 
 
+def _float_array(x):
+    return np.asarray(x, dtype=float)
+
+
 class NumpyKernel:
     """The NumPy backend with the interface of the compiled ``Kernel``.
 
@@ -143,42 +147,14 @@ class NumpyKernel:
     def params(self):
         return self._p.copy()
 
-    # ---- argument handling (mirrors the C module's messages)
+    # ---- argument handling (the front's checks, the C module's messages)
     def _states(self, fn, names, values):
-        n = self.n
-        out, shape = [], None
-        for name, x in zip(names, values):
-            if x is None:
-                raise StateError(f"{fn}: {name}: missing")
-            try:
-                a = np.asarray(x, dtype=float)
-            except (TypeError, ValueError):
-                raise StateError(f"{fn}: {name}: not an array of numbers") from None
-            if a.ndim not in (1, 2) or a.shape[-1] != n:
-                raise StateError(f"{fn}: {name}: expected shape ({n},) or (N, {n}), got {a.shape}")
-            if shape is None:
-                shape = a.shape
-            elif a.shape != shape:
-                raise StateError(f"{fn}: {name}: expected shape {shape} like the first argument")
-            if not np.all(np.isfinite(a)):
-                raise StateError(f"{fn}: {name}: contains non-finite values")
-            out.append(a)
-        return out
+        return check_states(fn, names, values, self.n, asarray=_float_array)
 
     def _params(self, fn, params):
-        if params is None:
-            if np.isnan(self._p).any():
-                missing = [nm for nm, v in zip(self._names, self._p) if np.isnan(v)]
-                raise StateError(f"{fn}: params: no value for {missing[0]}: pass params=")
+        if params is None and not np.isnan(self._p).any():
             return self._p, self._fr
-        try:
-            p = np.asarray(params, dtype=float)
-        except (TypeError, ValueError):
-            raise StateError(f"{fn}: params: not an array of numbers") from None
-        if p.shape != (self._np,):
-            raise StateError(f"{fn}: params: expected {self._np} values (the names in free)")
-        if not np.all(np.isfinite(p)):
-            raise StateError(f"{fn}: params: contains non-finite values")
+        p = check_params(fn, params, self._p, self._names, asarray=_float_array)
         return p, self._friction_constants(p)
 
     def _friction_constants(self, p):

@@ -14,7 +14,7 @@ from .printers import Language, to_source
 from .program import Program, kernel_args, used_symbols
 
 __all__ = ["require", "kernel_source", "hoisted_functions", "names_literal", "floats_literal", "kernel_table",
-           "revolute_flags", "doc_programs"]
+           "revolute_flags", "doc_programs", "class_source", "bound_methods"]
 
 
 def require(module: str, extra: str):
@@ -155,6 +155,30 @@ def _programs_used(programs: dict) -> list[str]:
     """Kernel names in a stable order: the known ones first."""
     known = [k for k in ("kin", "g", "M", "gk", "C", "tau", "friction") if k in programs]
     return known + sorted(k for k in programs if k not in known)
+
+
+def class_source(module: str, name: str) -> str:
+    """The source text of class *name* of ``krondyn/codegen/<module>.py``, read from the file
+    (the module is not imported: exporting needs no JAX or CasADi)."""
+    import ast
+    from pathlib import Path
+    text = (Path(__file__).parent / f"{module}.py").read_text(encoding="utf-8")
+    for node in ast.parse(text).body:
+        if isinstance(node, ast.ClassDef) and node.name == name:
+            return ast.get_source_segment(text, node)
+    raise KrondynError(f"{module}.py has no class {name}")     # pragma: no cover (a broken install)
+
+
+def bound_methods(module: str, cls: str, names) -> list[str]:
+    """The lines that end a standalone module: the methods' class *cls* (its source, from
+    ``krondyn/codegen/<module>.py``), an instance over the module's kernels, and the functions
+    *names* bound to it — so that the exported module and the compiled model run the same code."""
+    lines = [f"# The methods: krondyn's {cls} (codegen/{module}.py), over this module's kernels.",
+             "import types as _types", "", "",
+             class_source(module, cls), "", "",
+             f"_methods = {cls}(_types.SimpleNamespace(**globals()))"]
+    lines += [f"{name} = _methods.{name}" for name in names]
+    return lines
 
 
 def revolute_flags(robot) -> tuple[bool, ...]:

@@ -2647,166 +2647,187 @@ KERNEL_ARGS = {'kin': ('q', 'p'), 'g': ('q', 'p'), 'M': ('k', 'p'), 'gk': ('k', 
 REVOLUTE = (True, True, True, True, True, True, )
 
 
-def _p(p):
-    if p is None:
-        if NP:
-            raise ValueError("p: this model has runtime parameters " + ", ".join(PARAM_NAMES) + ": pass p")
-        return _jnp.zeros(0)
-    return _jnp.asarray(p)
+# The methods: krondyn's JaxMethods (codegen/jax_methods.py), over this module's kernels.
+import types as _types
 
 
-def _sym(mu):
-    return mu[_jnp.asarray(_SYM)].reshape(N, N)
+class JaxMethods:
+    """The methods of one JAX kernel module *k* (see the module's documentation)."""
+
+    def __init__(self, k):
+        self.k = k
+        self.n = k.N
+
+    def _p(self, p):
+        k = self.k
+        if p is None:
+            p = k.PARAMS
+        if p is None:
+            if k.NP:
+                raise ValueError("p: this model has runtime parameters " + ", ".join(k.PARAM_NAMES) + ": pass p")
+            return _jnp.zeros(0)
+        return _jnp.asarray(p)
+
+    def _sym(self, mu):
+        n = self.n
+        return mu[_jnp.asarray(self.k._SYM)].reshape(n, n)
+
+    def M(self, q, p=None):
+        """Inertia matrix M(q) (eq. 28), shape (N, N)."""
+        p = self._p(p)
+        return self._sym(self.k._M(self.k._kin(q, p), p))
+
+    def C(self, q, qd, p=None):
+        """Coriolis matrix C(q, qd) (eq. 52), shape (N, N)."""
+        p = self._p(p)
+        return self.k._C(self.k._kin(q, p), qd, p).reshape(self.n, self.n)
+
+    def g(self, q, p=None):
+        """Gravity vector g(q) (eq. 45), shape (N,)."""
+        return self.k._g(q, self._p(p))
+
+    def MCg(self, q, qd, p=None):
+        """(M, C, g) sharing the kinematic stage."""
+        k, p = self.k, self._p(p)
+        kin = k._kin(q, p)
+        return self._sym(k._M(kin, p)), k._C(kin, qd, p).reshape(self.n, self.n), k._gk(kin, p)
+
+    def friction(self, qd, p=None):
+        """Joint friction G^2 B qd + |G| Tc+- (0 at rest) + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2))
+        (the sigmoid phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)), without overflow), shape (N,)."""
+        fr = self.k._friction(self._p(p)).reshape(6, self.n)
+        a = 0.5 * fr[4]
+        return (fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
+                + 0.5 * fr[3] * (_jnp.tanh(a * (qd + fr[5])) - _jnp.tanh(a * fr[5])))
+
+    @staticmethod
+    def _friction_dqd(fr, qd):
+        """d friction_i / d qd_i from the constants fr (6, N): G^2 B + phi1 phi2/4 (1 - tanh^2(phi2 (qd + phi3)/2))."""
+        t = _jnp.tanh(0.5 * fr[4] * (qd + fr[5]))
+        return fr[0] + 0.25 * fr[3] * (fr[4] * ((1.0 - t) * (1.0 + t)))
+
+    def tau(self, q, qd, qdd, p=None):
+        """Inverse dynamics M qdd + C qd + g (+ friction), shape (N,)."""
+        p = self._p(p)
+        t = self.k._tau(self.k._kin(q, p), qd, qdd, p)
+        if self.k.HAS_FRICTION:
+            t = t + self.friction(qd, p)
+        return t
+
+    def qdd(self, q, qd, tau_, p=None):
+        """Forward dynamics: M qdd = tau - C qd - g - friction, by a Cholesky solve."""
+        k, p = self.k, self._p(p)
+        kin = k._kin(q, p)
+        b = tau_ - k._tau(kin, qd, _jnp.zeros_like(qd), p)
+        if k.HAS_FRICTION:
+            b = b - self.friction(qd, p)
+        return _jsl.cho_solve(_jsl.cho_factor(self._sym(k._M(kin, p)), lower=True), b)
+
+    def Mdot(self, q, qd, p=None):
+        """Mdot = C + C^T (eq. 55), shape (N, N)."""
+        c = self.C(q, qd, p)
+        return c + c.T
+
+    def dM_dq(self, q, p=None):
+        """dM/dq in the layout of Definition 2: column j N + k holds dM[:, j]/dq_k; shape (N, N*N)."""
+        k, p, n = self.k, self._p(p), self.n
+        kin = k._kin(q, p)
+        cs = _jax.vmap(lambda e: k._C(kin, e, p).reshape(n, n))(_jnp.eye(n, dtype=_jnp.result_type(q, float)))
+        d = cs + _jnp.swapaxes(cs, 1, 2)
+        return _jnp.transpose(d, (1, 2, 0)).reshape(n, n * n)
+
+    # ---- task space and derivatives (the kernels _x_*)
+    def _frames(self, buf):
+        """Rotations (N+1, 3, 3) and origins (N+1, 3) of the link frames 1..N and the tool."""
+        n = self.n
+        t = buf[:12 * (n + 1)].reshape(n + 1, 12)
+        return t[:, :9].reshape(n + 1, 3, 3), t[:, 9:]
+
+    def fk(self, q, link=0, p=None):
+        """T_0_i (eq. 15): link=0 every link frame (N, 4, 4); 1..N that link's; N + 1 the tool frame (4, 4)."""
+        n = self.n
+        R, o = self._frames(self.k._x_fk(q, self._p(p)))
+        T = _jnp.concatenate([_jnp.concatenate([R, o[:, :, None]], axis=2),
+                              _jnp.broadcast_to(_jnp.asarray([0.0, 0.0, 0.0, 1.0], dtype=R.dtype), (n + 1, 1, 4))],
+                             axis=1)
+        return T[:n] if link == 0 else T[link - 1]
+
+    def _jac(self, buf, link):
+        n, rev = self.n, self.k.REVOLUTE
+        base = 12 * (n + 1)
+        z = buf[base:base + 3 * n].reshape(n, 3)
+        o = buf[base + 3 * n:base + 6 * n].reshape(n, 3)
+        pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
+        last = min(link, n)
+        zero = _jnp.zeros(3, dtype=buf.dtype)
+        cols = []
+        for j in range(n):
+            if j >= last:
+                cols.append(_jnp.zeros(6, dtype=buf.dtype))
+            elif rev[j]:
+                cols.append(_jnp.concatenate([_jnp.cross(z[j], pos - o[j]), z[j]]))
+            else:
+                cols.append(_jnp.concatenate([z[j], zero]))
+        return _jnp.stack(cols, axis=1), pos, z, o, last
+
+    def jacobian(self, q, link=None, p=None):
+        """Geometric Jacobian (eq. 23-24) of frame *link* (1..N, N + 1 the tool, the default), rows [linear; angular], (6, N)."""
+        link = self.n + 1 if link is None else link
+        return self._jac(self.k._x_fk(q, self._p(p)), link)[0]
+
+    def jacobian_dot_qd(self, q, qd, link=None, p=None):
+        """Jdot qd of frame *link* (default the tool): its origin's classical acceleration at qdd = 0, (6,)."""
+        n, rev = self.n, self.k.REVOLUTE
+        link = n + 1 if link is None else link
+        buf = self.k._x_fkd(q, qd, self._p(p))
+        J, pos, z, o, last = self._jac(buf, link)
+        base = 12 * (n + 1) + 6 * n
+        zd = buf[base:base + 3 * n].reshape(n, 3)
+        od = buf[base + 3 * n:base + 6 * n].reshape(n, 3)
+        pd = J[:3] @ qd
+        out = _jnp.zeros(6, dtype=buf.dtype)
+        for k in range(last):
+            if rev[k]:
+                lin = _jnp.cross(zd[k], pos - o[k]) + _jnp.cross(z[k], pd - od[k])
+                out = out + _jnp.concatenate([lin, zd[k]]) * qd[k]
+            else:
+                out = out + _jnp.concatenate([zd[k], _jnp.zeros(3, dtype=buf.dtype)]) * qd[k]
+        return out
+
+    def tau_derivatives(self, q, qd, qdd, p=None):
+        """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (the friction's derivative on the diagonal)."""
+        k, p, n = self.k, self._p(p), self.n
+        d = k._x_dtau(k._x_kin(q, p), qd, qdd, p)
+        dq, dqd = d[:n * n].reshape(n, n), d[n * n:].reshape(n, n)
+        if k.HAS_FRICTION:
+            dqd = dqd + _jnp.diag(self._friction_dqd(k._x_friction(p).reshape(6, n), qd))
+        return dq, dqd
+
+    def qdd_derivatives(self, q, qd, tau_, p=None):
+        """(dqdd/dq, dqdd/dqd, dqdd/dtau = M^-1), each (N, N), by solves with the Cholesky factor of M."""
+        k, p = self.k, self._p(p)
+        kin = k._x_kin(q, p)
+        c = _jsl.cho_factor(self._sym(k._x_M(kin, p)), lower=True)
+        b = k._x_tau(kin, qd, _jnp.zeros_like(qd), p)
+        if k.HAS_FRICTION:
+            b = b + self.friction(qd, p)
+        a = _jsl.cho_solve(c, tau_ - b)
+        dq, dqd = self.tau_derivatives(q, qd, a, p)
+        return _jsl.cho_solve(c, -dq), _jsl.cho_solve(c, -dqd), _jsl.cho_solve(c, _jnp.eye(self.n, dtype=a.dtype))
 
 
-def M(q, p=PARAMS):
-    """Inertia matrix M(q) (eq. 28), shape (N, N)."""
-    p = _p(p)
-    return _sym(_M(_kin(q, p), p))
-
-
-def C(q, qd, p=PARAMS):
-    """Coriolis matrix C(q, qd) (eq. 52), shape (N, N)."""
-    p = _p(p)
-    return _C(_kin(q, p), qd, p).reshape(N, N)
-
-
-def g(q, p=PARAMS):
-    """Gravity vector g(q) (eq. 45), shape (N,)."""
-    return _g(q, _p(p))
-
-
-def MCg(q, qd, p=PARAMS):
-    """(M, C, g) sharing the kinematic stage."""
-    p = _p(p)
-    k = _kin(q, p)
-    return _sym(_M(k, p)), _C(k, qd, p).reshape(N, N), _gk(k, p)
-
-
-def friction(qd, p=PARAMS):
-    """Joint friction G^2 B qd + |G| Tc+- (0 at rest) + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2))
-    (the sigmoid phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)), without overflow), shape (N,)."""
-    fr = _friction(_p(p)).reshape(6, N)
-    a = 0.5 * fr[4]
-    return (fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
-            + 0.5 * fr[3] * (_jnp.tanh(a * (qd + fr[5])) - _jnp.tanh(a * fr[5])))
-
-
-def _friction_dqd(fr, qd):
-    """d friction_i / d qd_i from the constants fr (6, N): G^2 B + phi1 phi2/4 (1 - tanh^2(phi2 (qd + phi3)/2))."""
-    t = _jnp.tanh(0.5 * fr[4] * (qd + fr[5]))
-    return fr[0] + 0.25 * fr[3] * (fr[4] * ((1.0 - t) * (1.0 + t)))
-
-
-def tau(q, qd, qdd, p=PARAMS):
-    """Inverse dynamics M qdd + C qd + g (+ friction), shape (N,)."""
-    p = _p(p)
-    t = _tau(_kin(q, p), qd, qdd, p)
-    if HAS_FRICTION:
-        t = t + friction(qd, p)
-    return t
-
-
-def qdd(q, qd, tau_, p=PARAMS):
-    """Forward dynamics: M qdd = tau - C qd - g - friction, by a Cholesky solve."""
-    p = _p(p)
-    k = _kin(q, p)
-    b = tau_ - _tau(k, qd, _jnp.zeros_like(qd), p)
-    if HAS_FRICTION:
-        b = b - friction(qd, p)
-    return _jsl.cho_solve(_jsl.cho_factor(_sym(_M(k, p)), lower=True), b)
-
-
-def Mdot(q, qd, p=PARAMS):
-    """Mdot = C + C^T (eq. 55), shape (N, N)."""
-    c = C(q, qd, p)
-    return c + c.T
-
-
-def dM_dq(q, p=PARAMS):
-    """dM/dq in the layout of Definition 2: column j N + k holds dM[:, j]/dq_k; shape (N, N*N)."""
-    p = _p(p)
-    k = _kin(q, p)
-    cs = _jax.vmap(lambda e: _C(k, e, p).reshape(N, N))(_jnp.eye(N, dtype=_jnp.result_type(q, float)))
-    d = cs + _jnp.swapaxes(cs, 1, 2)
-    return _jnp.transpose(d, (1, 2, 0)).reshape(N, N * N)
-
-
-
-def _frames(buf):
-    """Rotations (N+1, 3, 3) and origins (N+1, 3) of the link frames 1..N and the tool."""
-    t = buf[:12 * (N + 1)].reshape(N + 1, 12)
-    return t[:, :9].reshape(N + 1, 3, 3), t[:, 9:]
-
-
-def fk(q, link=0, p=PARAMS):
-    """T_0_i (eq. 15): link=0 every link frame (N, 4, 4); 1..N that link's; N + 1 the tool frame (4, 4)."""
-    R, o = _frames(_x_fk(q, _p(p)))
-    T = _jnp.concatenate([_jnp.concatenate([R, o[:, :, None]], axis=2),
-                          _jnp.broadcast_to(_jnp.asarray([0.0, 0.0, 0.0, 1.0], dtype=R.dtype), (N + 1, 1, 4))], axis=1)
-    return T[:N] if link == 0 else T[link - 1]
-
-
-def _jac(buf, link):
-    base = 12 * (N + 1)
-    z = buf[base:base + 3 * N].reshape(N, 3)
-    o = buf[base + 3 * N:base + 6 * N].reshape(N, 3)
-    pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
-    last = min(link, N)
-    zero = _jnp.zeros(3, dtype=buf.dtype)
-    cols = []
-    for j in range(N):
-        if j >= last:
-            cols.append(_jnp.zeros(6, dtype=buf.dtype))
-        elif REVOLUTE[j]:
-            cols.append(_jnp.concatenate([_jnp.cross(z[j], pos - o[j]), z[j]]))
-        else:
-            cols.append(_jnp.concatenate([z[j], zero]))
-    return _jnp.stack(cols, axis=1), pos, z, o, last
-
-
-def jacobian(q, link=N + 1, p=PARAMS):
-    """Geometric Jacobian (eq. 23-24) of frame *link* (1..N, N + 1 the tool), rows [linear; angular], (6, N)."""
-    return _jac(_x_fk(q, _p(p)), link)[0]
-
-
-def jacobian_dot_qd(q, qd, link=N + 1, p=PARAMS):
-    """Jdot qd of frame *link*: its origin's classical acceleration at qdd = 0, (6,)."""
-    buf = _x_fkd(q, qd, _p(p))
-    J, pos, z, o, last = _jac(buf, link)
-    base = 12 * (N + 1) + 6 * N
-    zd = buf[base:base + 3 * N].reshape(N, 3)
-    od = buf[base + 3 * N:base + 6 * N].reshape(N, 3)
-    pd = J[:3] @ qd
-    out = _jnp.zeros(6, dtype=buf.dtype)
-    for k in range(last):
-        if REVOLUTE[k]:
-            lin = _jnp.cross(zd[k], pos - o[k]) + _jnp.cross(z[k], pd - od[k])
-            out = out + _jnp.concatenate([lin, zd[k]]) * qd[k]
-        else:
-            out = out + _jnp.concatenate([zd[k], _jnp.zeros(3, dtype=buf.dtype)]) * qd[k]
-    return out
-
-
-def tau_derivatives(q, qd, qdd, p=PARAMS):
-    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (the friction's derivative on the diagonal)."""
-    p = _p(p)
-    d = _x_dtau(_x_kin(q, p), qd, qdd, p)
-    dq, dqd = d[:N * N].reshape(N, N), d[N * N:].reshape(N, N)
-    if HAS_FRICTION:
-        dqd = dqd + _jnp.diag(_friction_dqd(_x_friction(p).reshape(6, N), qd))
-    return dq, dqd
-
-
-def qdd_derivatives(q, qd, tau_, p=PARAMS):
-    """(dqdd/dq, dqdd/dqd, dqdd/dtau = M^-1), each (N, N), by solves with the Cholesky factor of M."""
-    p = _p(p)
-    k = _x_kin(q, p)
-    c = _jsl.cho_factor(_sym(_x_M(k, p)), lower=True)
-    b = _x_tau(k, qd, _jnp.zeros_like(qd), p)
-    if HAS_FRICTION:
-        b = b + friction(qd, p)
-    a = _jsl.cho_solve(c, tau_ - b)
-    dq, dqd = tau_derivatives(q, qd, a, p)
-    return _jsl.cho_solve(c, -dq), _jsl.cho_solve(c, -dqd), _jsl.cho_solve(c, _jnp.eye(N, dtype=a.dtype))
-
+_methods = JaxMethods(_types.SimpleNamespace(**globals()))
+M = _methods.M
+C = _methods.C
+g = _methods.g
+MCg = _methods.MCg
+friction = _methods.friction
+tau = _methods.tau
+qdd = _methods.qdd
+Mdot = _methods.Mdot
+dM_dq = _methods.dM_dq
+fk = _methods.fk
+jacobian = _methods.jacobian
+jacobian_dot_qd = _methods.jacobian_dot_qd
+tau_derivatives = _methods.tau_derivatives
+qdd_derivatives = _methods.qdd_derivatives
