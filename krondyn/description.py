@@ -102,6 +102,10 @@ def check_description(robot, values: dict[str, float], *, strict: bool = False,
             for row in robot.tool:
                 for e in row:
                     numeric(e, values, source, "tool")
+            for k, fr in enumerate(getattr(robot, "frames", ())):
+                for row in fr.transform:
+                    for e in row:
+                        numeric(e, values, source, f"frames[{k + 1}] ({fr.name})")
         if physical_warnings:
             check_inertial(source, where, link.inertial, values, strict=strict)
         else:

@@ -31,7 +31,7 @@ import symengine as se
 from .description import check_description
 from .errors import KrondynError, TreeError
 
-__all__ = ["exact_text", "PREVIOUS", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot",
+__all__ = ["exact_text", "PREVIOUS", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Frame", "Robot",
            "substitute", "map_expressions", "Transform", "IDENTITY", "TreeError", "COM_FIELDS", "STANDARD_FIELDS",
            "ACTUATOR_FIELDS", "SIGMOID_FIELD", "parameter_name", "split_name", "require_robot"]
 
@@ -230,6 +230,21 @@ class Link:
 
 
 @dataclass(frozen=True)
+class Frame:
+    """A named frame fixed to a link: ``T_0_frame = T_0_link · transform``.
+
+    *link* is the 0-based index of the link in :attr:`Robot.links` (None: the base, frame 0);
+    *transform* the fixed 4×4 transform from that link's frame. A URDF link merged through
+    fixed joints (a hand, a flange, a sensor, a foot) is one; so is each entry of a robot
+    file's ``frames:`` key. The tool frame is the frame ``"tool"`` (link n, :attr:`Robot.tool`),
+    which :meth:`Robot.frame` resolves too.
+    """
+    name: str
+    link: int | None
+    transform: Transform
+
+
+@dataclass(frozen=True)
 class Robot:
     """A kinematic tree of ``n`` links (a serial chain by default), gravity and parameter
     values.
@@ -253,9 +268,13 @@ class Robot:
     #: T_n_tool, the tool frame: a fixed transform from link frame n (default identity)
     tool: Transform = IDENTITY
     notes: tuple[str, ...] = field(default=(), compare=False)
+    #: named frames fixed to links (URDF links merged through fixed joints, ``frames:``); the
+    #: tool frame is not among them (it is ``tool``, named ``"tool"``)
+    frames: tuple[Frame, ...] = ()
 
     def __post_init__(self):
         from dataclasses import replace
+        self._check_frames()
         links = list(self.links)
         changed = False
         for i, link in enumerate(links):
@@ -270,6 +289,47 @@ class Robot:
                                 f"must be None (the base), got {p!r}")
         if changed:
             object.__setattr__(self, "links", tuple(links))
+
+    def _check_frames(self) -> None:
+        """Frame names unique, none a link's name or ``"tool"``; each on a link of the robot."""
+        names = {link.name for link in self.links}
+        seen = set()
+        for k, fr in enumerate(self.frames):
+            where = f"{self.source}: frames[{k + 1}] ({fr.name})"
+            if fr.name in seen or fr.name == "tool":
+                raise TreeError(f"{where}: the name is used twice (or is 'tool', the tool frame)")
+            if fr.name in names:
+                raise TreeError(f"{where}: a link has this name; a frame needs a name of its own")
+            if fr.link is not None and (isinstance(fr.link, bool) or not isinstance(fr.link, int)
+                                        or not 0 <= fr.link < len(self.links)):
+                raise TreeError(f"{where}: link must be a link's index 0..{len(self.links) - 1} or None "
+                                f"(the base), got {fr.link!r}")
+            seen.add(fr.name)
+
+    def frame(self, name: str) -> Frame:
+        """The frame named *name*: a link's frame (identity transform), ``"tool"`` or one of
+        :attr:`frames`.
+
+        Raises
+        ------
+        KrondynError
+            No link or frame has that name.
+
+        Examples
+        --------
+        >>> import krondyn
+        >>> krondyn.load("planar2r").frame("tool").link
+        1
+        """
+        if name == "tool":
+            return Frame("tool", len(self.links) - 1, self.tool)
+        for i, link in enumerate(self.links):
+            if link.name == name:
+                return Frame(name, i, IDENTITY)
+        for fr in self.frames:
+            if fr.name == name:
+                return fr
+        raise KrondynError(f"{self.source}: no link or frame named {name[:60]!r}")
 
     @cached_property
     def parents(self) -> tuple[int | None, ...]:
@@ -440,6 +500,8 @@ class Robot:
                                   [[x(c) for c in link.actuator.sigmoid]]))))
         if self.tool != IDENTITY:
             parts.append(f"tool={[[x(e) for e in row] for row in self.tool]}")
+        for fr in self.frames:
+            parts.append(f"frame={fr.name!r},{fr.link},{[[x(e) for e in row] for row in fr.transform]}")
         if not self.is_chain:           # a chain's text is as before trees existed
             parts.append(f"parents={list(self.parents)}")
         return "\n".join(parts)
@@ -597,8 +659,9 @@ def map_expressions(robot: Robot, f, *, transform=None, parameters=None) -> Robo
         dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
         links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
                              inertial=inertial, actuator=act, dh=dh))
+    frames = tuple(replace(fr, transform=ft(fr.transform)) for fr in robot.frames)
     return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)), tool=ft(robot.tool),
-                   parameters=robot.parameters if parameters is None else parameters)
+                   frames=frames, parameters=robot.parameters if parameters is None else parameters)
 
 
 def require_robot(value, argument: str = "robot") -> Robot:

@@ -182,7 +182,7 @@ def run(args):
     from ..ident.identify import identify
     from ..ident.regressor import regressor
     from ..ident.report import write_report
-    from ..io.files import write_atomic
+    from ..io.files import output_directory, write_atomic
     from ..io.runs import parse_column_map
     from . import load_robot
     from .regressor import base_of
@@ -200,14 +200,7 @@ def run(args):
     print(body)
     if args.output:
         out = Path(args.output)
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except FileExistsError:
-            raise KrondynError(f"--output: {out} exists and is not a directory") from None
-        except OSError as exc:
-            raise KrondynError(f"--output: cannot create {out}: {exc.strerror or exc}") from None
-        if not out.is_dir():
-            raise KrondynError(f"--output: {out} is not a directory")
+        output_directory(out)
         plots = not args.no_plots and have_matplotlib()
         try:
             written = write_report(ident, out, robot=robot, plots=plots)

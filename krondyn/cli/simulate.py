@@ -93,7 +93,7 @@ def run(args):
 
     from ..sim.control import CONTROLLERS, SineReference, read_reference_csv
     from ..errors import KrondynError
-    from ..io.files import json_text, write_atomic
+    from ..io.files import json_text, output_directory, write_atomic
     from ..experiments.paper import numeric_model
     from ..progress import Progress
     from ..sim.integrate import METHODS, simulate
@@ -124,14 +124,7 @@ def run(args):
             raise KrondynError(f"--duration: the reference {args.reference} covers t = {reference.t[0]:g} … "
                                f"{reference.t_end:g} s, not 0 … {args.duration:g} s")
     out = Path(args.output)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise KrondynError(f"--output: {out} exists and is not a directory") from None
-    except OSError as exc:
-        raise KrondynError(f"--output: cannot create {out}: {exc.strerror or exc}") from None
-    if not out.is_dir():
-        raise KrondynError(f"--output: {out} is not a directory")
+    output_directory(out)
     if not os.access(out, os.W_OK):
         raise KrondynError(f"--output: cannot write into {out} (permission denied)")
     from ..io.files import check_output

@@ -31,8 +31,7 @@ The module is a real ``.py`` file (the cache, or ``krondyn export --lang
 casadi``) imported with importlib, and needs only CasADi.
 
 >>> from krondyn.codegen.pysource import doc_programs
->>> text = casadi_source(doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
->>> "class CasadiMethods:" in text and "functions = _methods.functions" in text
+>>> "functions = _methods.functions" in casadi_source(doc_programs(), n=2, m=0, robot_name="planar2r", version="0")
 True
 """
 from __future__ import annotations
@@ -40,54 +39,39 @@ from __future__ import annotations
 import threading
 
 from ..errors import KrondynError
-from .escape import python_text
 from .front import CompiledModel, check_params, check_states
-from .pysource import bound_methods, floats_literal, kernel_table, names_literal, revolute_flags
-from .printers import Language
+from .pysource import CASADI, TASK_KERNELS, ModuleKind, bound_methods, export_module, module_source
 from .program import Program, upper_index
 
 __all__ = ["casadi_source", "CasadiModel", "export_files"]
 
-CASADI = Language("casadi", {"sin": "_ca.sin", "cos": "_ca.cos", "tan": "_ca.tan", "exp": "_ca.exp",
-                             "log": "_ca.log", "Abs": "_ca.fabs", "sqrt": "_ca.sqrt"}, power="**")
 
 
-def casadi_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
-                  param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
-                  header: list[str] | None = None, extra: dict | None = None, revolute=()) -> str:
-    """The source of the CasADi module of a model (arguments as
-    :func:`krondyn.codegen.jax_backend.jax_source`): its kernels and the functions of
+def _upper_table(n: int) -> list[str]:
+    return [f"_UPPER = {tuple(upper_index(n))!r}"]
+
+
+def _functions_tail(xnames) -> list[str]:
+    return [f"HAS_TASK = {TASK_KERNELS <= set(xnames)}", "", ""] + bound_methods(
+        "casadi_methods", "CasadiMethods", ("expressions", "functions", "task_functions", "derivative_functions"))
+
+
+CASADI_MODULE = ModuleKind(
+    lang=CASADI, title="CasADi", suffix="casadi",
+    doc=("functions() returns a dict of casadi.Function (SX), each with inputs named q, qd, qdd, tau, p:",
+         "  M(q, p); C(q, qd, p); g(q, p); MCg(q, qd, p); bias(q, qd, p) = C qd + g; M_bias(q, qd, p);",
+         "  tau(q, qd, qdd, p); qdd(q, qd, tau, p) (Cholesky); Mdot(q, qd, p); dM_dq(q, p) (n x n*n);",
+         "  friction(qd, p). p holds the runtime parameters (PARAM_NAMES), size NP."),
+    imports=("import casadi as _ca",), tables=_upper_table,
+    prelude=("", "", "def _stack(xs):", "    return _ca.vertcat(*xs)", "", ""),
+    zero_out="_ca.SX(0, 1)", fence=None, tail=_functions_tail)
+
+
+def casadi_source(programs: dict[str, Program], **kwargs) -> str:
+    """The source of the CasADi module of a model (the arguments of
+    :func:`krondyn.codegen.pysource.module_source`): its kernels and the functions of
     :class:`~krondyn.codegen.casadi_methods.CasadiMethods` bound to them."""
-    nk = dict(programs["kin"].groups)["k"]
-    title = (f"krondyn {python_text(version)}: CasADi dynamics of \"{python_text(robot_name)}\" (n = {n}); "
-             "generated, do not edit.")
-    doc = [title, ""] + list(header or []) + [
-        "functions() returns a dict of casadi.Function (SX), each with inputs named q, qd, qdd, tau, p:",
-        "  M(q, p); C(q, qd, p); g(q, p); MCg(q, qd, p); bias(q, qd, p) = C qd + g; M_bias(q, qd, p);",
-        "  tau(q, qd, qdd, p); qdd(q, qd, tau, p) (Cholesky); Mdot(q, qd, p); dM_dq(q, p) (n x n*n);",
-        "  friction(qd, p). p holds the runtime parameters (PARAM_NAMES), size NP.",
-    ]
-    up = upper_index(n)
-    lines = ['"""' + "\n".join(doc) + '\n"""',
-             "import casadi as _ca",
-             "",
-             f"N = {n}",
-             f"NP = {m}",
-             f"NK = {nk}",
-             f"PARAM_NAMES = {names_literal(param_names)}",
-             f"PARAMS = {floats_literal(params) if params is not None else None}",
-             f"HAS_FRICTION = {bool(has_friction)}",
-             f"_UPPER = {tuple(up)!r}",
-             "",
-             "",
-             "def _stack(xs):",
-             "    return _ca.vertcat(*xs)",
-             "", ""]
-    xnames = kernel_table(lines, programs, extra, revolute, CASADI, zero_out="_ca.SX(0, 1)")
-    lines.append(f"HAS_TASK = {({'fk', 'fkd', 'dtau', 'kin', 'M', 'tau'} <= set(xnames))}")
-    lines += ["", ""] + bound_methods("casadi_methods", "CasadiMethods",
-                                      ("expressions", "functions", "task_functions", "derivative_functions"))
-    return "\n".join(lines) + "\n"
+    return module_source(CASADI_MODULE, programs, **kwargs)
 
 
 #: method → (state argument names, number of outputs)
@@ -259,21 +243,21 @@ class CasadiModel(CompiledModel):
             self._maps[key] = self._methods.task_functions(link)
         return self._maps[key][fn]
 
-    def fk(self, q, link=None, *, params=None):
+    def _fk(self, q, link=None, *, params=None):
         import numpy as np
         if link is None:
-            frames = [self.fk(q, i, params=params) for i in range(1, self.n + 1)]
+            frames = [self._fk(q, i, params=params) for i in range(1, self.n + 1)]
             if any(not isinstance(f, np.ndarray) for f in frames):
                 return frames
             return np.stack(frames, axis=-3)
         which = self._frame("fk", link, self.n + 1)
         return self._call("fk", (q,), params, f=self._task_function("fk", which))
 
-    def jacobian(self, q, link="tool", *, params=None):
+    def _jacobian(self, q, link="tool", *, params=None):
         which = self._frame("jacobian", link, self.n + 1)
         return self._call("jacobian", (q,), params, f=self._task_function("jacobian", which))
 
-    def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
+    def _jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
         which = self._frame("jacobian_dot_qd", link, self.n + 1)
         return self._call("jacobian_dot_qd", (q, qd), params, f=self._task_function("jacobian_dot_qd", which))
 
@@ -297,8 +281,5 @@ def _densified(f):
 def export_files(programs, n, m, ident, header, has_friction, *, prepared, version) -> dict:
     """``krondyn export --lang casadi``: ``<ident>_casadi.py``, the module
     (``functions()``) with the robot's parameter values as ``PARAMS``."""
-    from .extras import extra_programs
-    text = casadi_source(programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
-                         params=prepared.defaults, has_friction=has_friction, header=header,
-                         extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot))
-    return {f"{ident}_casadi.py": text}
+    return export_module(CASADI_MODULE, programs, n, m, ident, header, has_friction, prepared=prepared,
+                         version=version)

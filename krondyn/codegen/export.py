@@ -201,16 +201,9 @@ def _write_files(out: Path, files: dict[str, str]) -> list[Path]:
     An OS error (a file where the folder should be, no permission, a full
     disk) becomes a one-line :class:`KrondynError` naming the path.
     """
-    from ..io.files import write_atomic
+    from ..io.files import output_directory, write_atomic
 
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise KrondynError(f"--output: {out} exists and is not a directory") from None
-    except OSError as exc:
-        raise KrondynError(f"--output: cannot create the directory {out}: {exc.strerror or exc}") from None
-    if not out.is_dir():
-        raise KrondynError(f"--output: {out} is not a directory")
+    output_directory(out)
     written = []
     for fname, text in files.items():
         path = out / fname

@@ -11,9 +11,12 @@ frame, with the same one-line errors everywhere) and :meth:`~CompiledModel.linea
 """
 from __future__ import annotations
 
-import numpy as np
+import textwrap
 
-from ..errors import StateError
+import numpy as np
+import symengine as se
+
+from ..errors import KrondynError, StateError
 from .escape import python_text
 
 __all__ = ["CompiledModel", "frame_index", "check_states", "check_params", "METHODS", "EXTRA_METHODS"]
@@ -22,6 +25,8 @@ __all__ = ["CompiledModel", "frame_index", "check_states", "check_params", "METH
 METHODS = ("M", "C", "g", "MCg", "tau", "qdd", "Mdot", "dM_dq", "friction")
 #: methods of the part built on first use (codegen/extras.py)
 EXTRA_METHODS = ("fk", "jacobian", "jacobian_dot_qd", "tau_derivatives", "qdd_derivatives")
+#: quantities composed in the front from the methods above (the centre of mass)
+FRONT_METHODS = ("com", "com_jacobian", "mass")
 
 
 def frame_index(fn: str, link, default: int, n: int) -> int:
@@ -47,13 +52,28 @@ def frame_index(fn: str, link, default: int, n: int) -> int:
     if isinstance(link, str):
         if link == "tool":
             return n + 1
-        raise StateError(f"{fn}: link: no frame {python_text(link[:60])!r}: expected an integer 1..{n} or 'tool'")
+        raise StateError(f"{fn}: link: no frame {python_text(link[:60])!r}: expected an integer 1..{n}, 'tool' "
+                         "or the name of a link or a frame (robot.links, robot.frames)")
     if isinstance(link, (bool, float)) or not hasattr(link, "__index__"):
         raise StateError(f"{fn}: link: expected an integer 1..{n} or 'tool'")
     v = link.__index__()
     if not 1 <= v <= n:
         raise StateError(f"{fn}: link: {v} is out of range: expected 1..{n} or 'tool'")
     return v
+
+
+def _cross(a, b, xp):
+    """a × b over the last axis (NumPy or jax.numpy)."""
+    return xp.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def _cross_columns(W, r, xp):
+    """Each column of W (..., 3, n) crossed with r (..., 3): (..., 3, n)."""
+    r = r[..., :, None]
+    return xp.stack([W[..., 1, :] * r[..., 2, :] - W[..., 2, :] * r[..., 1, :],
+                     W[..., 2, :] * r[..., 0, :] - W[..., 0, :] * r[..., 2, :],
+                     W[..., 0, :] * r[..., 1, :] - W[..., 1, :] * r[..., 0, :]], axis=-2)
 
 
 def _shape_text(shape) -> str:
@@ -161,6 +181,32 @@ def check_params(fn: str, params, defaults, names, *, asarray=np.asarray, finite
     return p
 
 
+def _sections(states: str, returns: str, *, link: str | None = None, raises: str | None = None):
+    """Give a method of :class:`CompiledModel` its Parameters, Returns (and Raises) sections:
+    the states *states* (``"q, qd"``), the frame argument *link* (its description) and
+    ``params``, written once for every method."""
+    arrays = "array_like, shape (n,) or (N, n)"
+    link = f"link : None, int or str, optional\n{textwrap.indent(link, '    ')}\n" if link else ""
+    text = (f"\n\nParameters\n----------\n{states} : {arrays}\n{link}"
+            "params : array_like, shape (m,), optional, keyword-only\n"
+            "    Runtime parameters named in ``free`` (default :attr:`params`).\n"
+            f"\nReturns\n-------\n{returns}\n")
+    if raises:
+        text += f"\nRaises\n------\n{raises}\n"
+
+    def document(f):
+        f.__doc__ = f.__doc__.rstrip() + textwrap.indent(text, " " * 8) + " " * 8
+        return f
+    return document
+
+
+#: what a frame argument names (fk, jacobian, jacobian_dot_qd)
+_FRAME = ("An integer 1..n: link frame i (the paper's numbering); a name: a link's\n"
+          "(``robot.links[i - 1].name``) or a frame's of :attr:`Robot.frames <krondyn.robot.Robot.frames>`\n"
+          "(``\"tool\"``, a URDF link merged through a fixed joint, a ``frames:`` entry).")
+_FRAME_ERRORS = "StateError\n    A frame out of range or unknown, a state of the wrong shape."
+
+
 class CompiledModel:
     r"""The interface of a compiled model: M, C, g, τ, forward dynamics, Ṁ, ∂M/∂q, friction,
     forward kinematics, Jacobians, the derivatives of the dynamics and the linearisation of
@@ -261,201 +307,102 @@ class CompiledModel:
         return ""
 
     # ---- the methods (implemented by each backend)
+    @_sections("q", "ndarray, shape (n, n) or (N, n, n)")
     def M(self, q, *, params=None):
-        r"""Inertia matrix M(q), eq. (28) (with the rotor inertias G²Jm on the diagonal).
-
-        Parameters
-        ----------
-        q : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-            Runtime parameters named in ``free`` (default :attr:`params`).
-
-        Returns
-        -------
-        ndarray, shape (n, n) or (N, n, n)
-        """
+        r"""Inertia matrix M(q), eq. (28) (with the rotor inertias G²Jm on the diagonal)."""
         raise NotImplementedError
 
+    @_sections("q, qd", "ndarray, shape (n, n) or (N, n, n)")
     def C(self, q, qd, *, params=None):
-        r"""Coriolis/centrifugal matrix C(q, q̇), eq. (52) (Ṁ − 2C skew-symmetric).
-
-        Parameters
-        ----------
-        q, qd : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        ndarray, shape (n, n) or (N, n, n)
-        """
+        r"""Coriolis/centrifugal matrix C(q, q̇), eq. (52) (Ṁ − 2C skew-symmetric)."""
         raise NotImplementedError
 
+    @_sections("q", "ndarray, shape (n,) or (N, n)")
     def g(self, q, *, params=None):
-        r"""Gravity vector g(q), eq. (45).
-
-        Parameters
-        ----------
-        q : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        ndarray, shape (n,) or (N, n)
-        """
+        r"""Gravity vector g(q), eq. (45)."""
         raise NotImplementedError
 
+    @_sections("q, qd", "tuple of ndarray\n    M (n, n), C (n, n), g (n,); with a leading axis N for a batch.")
     def MCg(self, q, qd, *, params=None):
-        r"""(M, C, g) from one call (one kinematic pass).
-
-        Parameters
-        ----------
-        q, qd : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        tuple of ndarray
-            M (n, n), C (n, n), g (n,); with a leading axis N for a batch.
-        """
+        r"""(M, C, g) from one call (one kinematic pass)."""
         raise NotImplementedError
 
+    @_sections("q, qd, qdd", "ndarray, shape (n,) or (N, n)")
     def tau(self, q, qd, qdd, *, params=None):
-        r"""Inverse dynamics τ = M q̈ + C q̇ + g (+ friction, eq. 46, with actuators).
-
-        Parameters
-        ----------
-        q, qd, qdd : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        ndarray, shape (n,) or (N, n)
-        """
+        r"""Inverse dynamics τ = M q̈ + C q̇ + g (+ friction, eq. 46, with actuators)."""
         raise NotImplementedError
 
+    @_sections("q, qd, tau", "ndarray, shape (n,) or (N, n)", raises="StateError\n    M(q) is not positive definite.")
     def qdd(self, q, qd, tau, *, params=None):
-        r"""Forward dynamics: q̈ solving M q̈ = τ − C q̇ − g − τ_f (Cholesky; no inverse).
-
-        Parameters
-        ----------
-        q, qd, tau : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        ndarray, shape (n,) or (N, n)
-
-        Raises
-        ------
-        StateError
-            M(q) is not positive definite.
-        """
+        r"""Forward dynamics: q̈ solving M q̈ = τ − C q̇ − g − τ_f (Cholesky; no inverse)."""
         raise NotImplementedError
 
+    @_sections("q, qd", "ndarray, shape (n, n) or (N, n, n)")
     def Mdot(self, q, qd, *, params=None):
-        r"""Ṁ(q, q̇) = C + Cᵀ (eq. 55).
-
-        Parameters
-        ----------
-        q, qd : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        ndarray, shape (n, n) or (N, n, n)
-        """
+        r"""Ṁ(q, q̇) = C + Cᵀ (eq. 55)."""
         raise NotImplementedError
 
+    @_sections("q", "ndarray, shape (n, n²) or (N, n, n²)")
     def dM_dq(self, q, *, params=None):
-        r"""∂M/∂q in the layout of Definition 2: column j n + k holds ∂M[:, j]/∂q_k.
-
-        Parameters
-        ----------
-        q : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        ndarray, shape (n, n²) or (N, n, n²)
-        """
+        r"""∂M/∂q in the layout of Definition 2: column j n + k holds ∂M[:, j]/∂q_k."""
         raise NotImplementedError
 
+    @_sections("qd", "ndarray, shape (n,) or (N, n)\n    Zero without actuators.")
     def friction(self, qd, *, params=None):
         r"""Joint friction G²B q̇ + |G|Tc± (Tc+ for q̇ > 0, Tc− for q̇ < 0, 0 at rest), plus the
-        sigmoid where an actuator has one (:class:`krondyn.robot.Actuator`).
-
-        Parameters
-        ----------
-        qd : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        ndarray, shape (n,) or (N, n)
-            Zero without actuators.
-        """
+        sigmoid where an actuator has one (:class:`krondyn.robot.Actuator`)."""
         raise NotImplementedError
 
+    @_sections("q", "ndarray\n    (n, 4, 4) or (N, n, 4, 4) for ``link=None``; (4, 4) or (N, 4, 4) for one frame.",
+               link="None (the default): every link frame i = 1..n. " + _FRAME, raises=_FRAME_ERRORS)
     def fk(self, q, link=None, *, params=None):
-        r"""Forward kinematics: the frames T_0_i (eq. 15) in the base frame.
+        r"""Forward kinematics: the frames T_0_i (eq. 15) in the base frame (of a named frame
+        T_0_i · X, X its fixed transform from its link's frame)."""
+        which, frame = self._resolve("fk", link)
+        if frame is None:
+            return self._fk(q, which, params=params)
+        T, X = self._on_link(q, frame, params)
+        if frame.link is None:
+            return self._xp.broadcast_to(X, T.shape)
+        return T @ X
 
-        Parameters
-        ----------
-        q : array_like, shape (n,) or (N, n)
-        link : None, int or "tool", optional
-            None: every link frame i = 1..n; an integer i in 1..n (the
-            paper's numbering): link frame i; ``"tool"``: the tool frame
-            (the robot's ``tool`` transform from frame n).
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        ndarray
-            (n, 4, 4) or (N, n, 4, 4) for ``link=None``; (4, 4) or (N, 4, 4) for one frame.
-
-        Raises
-        ------
-        StateError
-            A link out of range or unknown, a state of the wrong shape.
-        """
-        raise NotImplementedError
-
+    @_sections("q", "ndarray, shape (6, n) or (N, 6, n)", link='``"tool"`` (the default) or ' + _FRAME,
+               raises=_FRAME_ERRORS)
     def jacobian(self, q, link="tool", *, params=None):
         r"""The geometric Jacobian of a frame's origin (eq. 23–24), in the base frame.
 
         Rows [linear velocity of the origin; angular velocity], both expressed in
         the base frame (Pinocchio's LOCAL_WORLD_ALIGNED): column j is
         [z_j × (p − o_j); z_j] for a revolute joint, [z_j; 0] for a prismatic one,
-        0 for joints after the frame's link.
+        0 for joints that do not move the frame's link."""
+        which, frame = self._resolve("jacobian", link)
+        if frame is None:
+            return self._jacobian(q, which, params=params)
+        J, r = self._point_jacobian(q, frame, params)
+        return J
 
-        Parameters
-        ----------
-        q : array_like, shape (n,) or (N, n)
-        link : int or "tool", optional
-            The frame (1..n or ``"tool"``, the default).
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        ndarray, shape (6, n) or (N, 6, n)
-        """
-        raise NotImplementedError
-
+    @_sections("q, qd", "ndarray, shape (6,) or (N, 6)", link='As :meth:`jacobian`.', raises=_FRAME_ERRORS)
     def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
         r"""J̇ q̇: the frame origin's classical acceleration at q̈ = 0 (rows as :meth:`jacobian`).
 
-        Parameters
-        ----------
-        q, qd : array_like, shape (n,) or (N, n)
-        link : int or "tool", optional
-        params : array_like, shape (m,), optional, keyword-only
+        Of a named frame at r = R_0_i p from the origin of its link i (p its fixed offset):
+        a = a_i + α × r + ω × (ω × r), α = J̇_R q̇ and ω = J_R q̇ of link i."""
+        which, frame = self._resolve("jacobian_dot_qd", link)
+        if frame is None:
+            return self._jacobian_dot_qd(q, qd, which, params=params)
+        xp = self._xp
+        J, r = self._point_jacobian(q, frame, params, origin=True)
+        a = self._jacobian_dot_qd(q, qd, 1 if frame.link is None else frame.link + 1, params=params)
+        if frame.link is None:
+            return xp.zeros_like(a)
+        qd = xp.asarray(qd, dtype=a.dtype)
+        w = xp.einsum("...an,...n->...a", J[..., 3:, :], qd)
+        alpha = a[..., 3:]
+        lin = a[..., :3] + _cross(alpha, r, xp) + _cross(w, _cross(w, r, xp), xp)
+        return xp.concatenate([lin, alpha], axis=-1)
 
-        Returns
-        -------
-        ndarray, shape (6,) or (N, 6)
-        """
-        raise NotImplementedError
-
+    @_sections("q, qd, qdd", "(dtau_dq, dtau_dqd) : ndarrays, shape (n, n) or (N, n, n)\n"
+                             "    Entry [i, j] is ∂τ_i/∂q_j (∂τ_i/∂q̇_j).")
     def tau_derivatives(self, q, qd, qdd, *, params=None):
         r"""∂τ/∂q and ∂τ/∂q̇ of :meth:`tau` (∂τ/∂q̈ is M), exact.
 
@@ -463,37 +410,126 @@ class CompiledModel:
         (``docs/codegen.md``). Friction is included as in ``tau``: the viscous
         G²B on ∂τ/∂q̇'s diagonal; the Coulomb term is piecewise constant in q̇,
         so its derivative is taken as 0 everywhere (also at q̇ = 0, where it
-        jumps).
-
-        Parameters
-        ----------
-        q, qd, qdd : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        (dtau_dq, dtau_dqd) : ndarrays, shape (n, n) or (N, n, n)
-            Entry [i, j] is ∂τ_i/∂q_j (∂τ_i/∂q̇_j).
-        """
+        jumps)."""
         raise NotImplementedError
 
+    @_sections("q, qd, tau", "(dqdd_dq, dqdd_dqd, dqdd_dtau) : ndarrays, shape (n, n) or (N, n, n)")
     def qdd_derivatives(self, q, qd, tau, *, params=None):
         r"""∂q̈/∂q, ∂q̈/∂q̇ and ∂q̈/∂τ of :meth:`qdd`, exact.
 
         With q̈ = qdd(q, q̇, τ): ∂q̈/∂x = −M⁻¹ ∂τ/∂x at (q, q̇, q̈) and ∂q̈/∂τ =
         M⁻¹, each by solves with the Cholesky factor of M (friction as in
-        :meth:`tau_derivatives`).
-
-        Parameters
-        ----------
-        q, qd, tau : array_like, shape (n,) or (N, n)
-        params : array_like, shape (m,), optional, keyword-only
-
-        Returns
-        -------
-        (dqdd_dq, dqdd_dqd, dqdd_dtau) : ndarrays, shape (n, n) or (N, n, n)
-        """
+        :meth:`tau_derivatives`)."""
         raise NotImplementedError
+
+    # ---- named frames: resolved and composed here, once, for every backend (which evaluate link
+    # frames 1..n and the tool, n + 1)
+    _xp = np
+
+    def _resolve(self, fn, link):
+        """(what the backend takes, None) for None, an integer, ``"tool"`` or a link's name;
+        (None, Frame) for a named frame of :attr:`Robot.frames`."""
+        if not isinstance(link, str) or link == "tool":
+            return link, None
+        names = self.__dict__.get("_names")
+        if names is None:
+            names = {lk.name: i + 1 for i, lk in enumerate(self.robot.links)}
+            names.update({fr.name: fr for fr in self.robot.frames})
+            self.__dict__["_names"] = names
+        hit = names.get(link)
+        if hit is None:
+            frame_index(fn, link, 0, self.n)        # the one message for an unknown name
+        return (hit, None) if isinstance(hit, int) else (None, hit)
+
+    def _numbers(self, exprs, params, what: str) -> np.ndarray:
+        """The float values of description expressions *exprs* (a nested list) with the runtime
+        parameters *params* (default :attr:`params`)."""
+        values = dict(self.robot.values)
+        p = self._default_params() if params is None else params
+        values.update(zip(self.free, (float(x) for x in np.asarray(p, dtype=float).reshape(-1))))
+        sub = {se.Symbol(k): v for k, v in values.items()}
+        try:
+            out = np.array([[float(e.subs(sub) if e.free_symbols else e) for e in row] for row in exprs])
+        except (RuntimeError, TypeError):
+            raise StateError(f"{what}: a parameter has no value: pass params=") from None
+        if not np.isfinite(out).all():
+            raise StateError(f"{what}: not finite with these parameters")
+        return out
+
+    def _on_link(self, q, frame, params):
+        """(T_0_i of the frame's link (of link 1 for the base, for the shape), the frame's X)."""
+        X = self.__dict__.setdefault("_X", {}).get(frame.name) if params is None else None
+        if X is None:
+            X = self._numbers(frame.transform, params, f"frame {frame.name}")
+            if params is None:
+                self.__dict__["_X"][frame.name] = X
+        T = self._fk(q, 1 if frame.link is None else frame.link + 1, params=params)
+        if not hasattr(T, "dtype"):
+            raise KrondynError(f"frame {python_text(frame.name[:60])!r}: a named frame takes numbers, not symbols; "
+                               "on CasADi symbols take its link's frame and compose")
+        return T, self._xp.asarray(X, dtype=T.dtype)
+
+    def _point_jacobian(self, q, frame, params, origin=False):
+        """(the Jacobian (6, n) of the frame's origin, r = its offset from its link's origin in
+        the base frame): [J_T + J_R × r; J_R] of the link."""
+        xp = self._xp
+        T, X = self._on_link(q, frame, params)
+        J = self._jacobian(q, 1 if frame.link is None else frame.link + 1, params=params)
+        if frame.link is None:
+            return xp.zeros_like(J), None
+        r = xp.einsum("...ab,b->...a", T[..., :3, :3], X[:3, 3])
+        lin = J[..., :3, :] + _cross_columns(J[..., 3:, :], r, xp)
+        return xp.concatenate([lin, J[..., 3:, :]], axis=-2), r
+
+    # ---- the centre of mass: composed here from fk and the Jacobians of points on the links
+    def mass(self, *, params=None) -> float:
+        r"""The total mass Σ m_i of the links (with runtime parameters *params*).
+
+        Examples
+        --------
+        >>> import krondyn
+        >>> model = krondyn.compile(krondyn.load("planar2r"), backend="numpy", cache=False)
+        >>> float(model.mass()) == sum(model.robot.values[f"m{i}"] for i in (1, 2))
+        True
+        """
+        return float(self._link_masses(params)[0].sum())
+
+    def _link_masses(self, params):
+        """(m_i (n,), r_Ci (n, 3) in link frame i) as floats."""
+        key = "_mc"
+        if params is None and key in self.__dict__:
+            return self.__dict__[key]
+        rows = [[lk.inertial.mass, *lk.inertial.com] for lk in self.robot.links]
+        mc = self._numbers(rows, params, "com")
+        out = (mc[:, 0], mc[:, 1:])
+        if params is None:
+            self.__dict__[key] = out
+        return out
+
+    @_sections("q", "ndarray, shape (3,) or (N, 3)")
+    def com(self, q, *, params=None):
+        r"""The centre of mass of the robot in the base frame, Σ m_i p_Ci / Σ m_i (p_Ci = T_0_i r_Ci,
+        eqs. 15, 17), as Pinocchio's ``centerOfMass``."""
+        xp = self._xp
+        m, c = self._link_masses(params)
+        T = self._fk(q, None, params=params)                     # (..., n, 4, 4)
+        p = T[..., :3, 3] + xp.einsum("...iab,ib->...ia", T[..., :3, :3], xp.asarray(c, dtype=T.dtype))
+        return xp.einsum("i,...ia->...a", xp.asarray(m / m.sum(), dtype=T.dtype), p)
+
+    @_sections("q", "ndarray, shape (3, n) or (N, 3, n)")
+    def com_jacobian(self, q, *, params=None):
+        r"""∂com/∂q = Σ m_i J_T(p_Ci) / Σ m_i, J_T(p_Ci) the linear rows of the Jacobian (eq. 23) of
+        link i's centre of mass, as Pinocchio's ``jacobianCenterOfMass``."""
+        xp = self._xp
+        m, c = self._link_masses(params)
+        T = self._fk(q, None, params=params)
+        w = m / m.sum()
+        out = 0.0
+        for i in range(self.n):
+            J = self._jacobian(q, i + 1, params=params)
+            r = xp.einsum("...ab,b->...a", T[..., i, :3, :3], xp.asarray(c[i], dtype=T.dtype))
+            out = out + w[i] * (J[..., :3, :] + _cross_columns(J[..., 3:, :], r, xp))
+        return out
 
     def linearize(self, q, qd, tau, *, params=None):
         r"""The continuous-time linearisation of ẋ = f(x, u), x = (q, q̇), u = τ.

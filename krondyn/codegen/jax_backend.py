@@ -40,93 +40,57 @@ True
 from __future__ import annotations
 
 from ..errors import KrondynError
-from .escape import python_text
 from .front import CompiledModel, check_params, check_states
-from .printers import Language
 from .program import Program, upper_index
-from .pysource import bound_methods, floats_literal, kernel_table, names_literal, revolute_flags
+from .pysource import JAX, TASK_KERNELS, ModuleKind, bound_methods, export_module, module_source
 
 __all__ = ["jax_source", "JaxModel", "export_files"]
 
-JAX = Language("jax", {"sin": "_jnp.sin", "cos": "_jnp.cos", "tan": "_jnp.tan", "exp": "_jnp.exp",
-                       "log": "_jnp.log", "Abs": "_jnp.abs", "sqrt": "_jnp.sqrt"}, power="**")
+
+#: the functions of the module (the methods of :class:`~krondyn.codegen.jax_methods.JaxMethods`)
+_METHOD_NAMES = ("M", "C", "g", "MCg", "friction", "tau", "qdd", "Mdot", "dM_dq")
+_TASK_NAMES = ("fk", "jacobian", "jacobian_dot_qd", "tau_derivatives", "qdd_derivatives")
 
 
-def jax_source(programs: dict[str, Program], *, n: int, m: int, robot_name: str, version: str,
-               param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
-               header: list[str] | None = None, extra: dict | None = None, revolute=()) -> str:
-    """The source of the JAX module of a model: its kernels and its methods.
+def _sym_table(n: int) -> list[str]:
+    """``_SYM``: entry i n + j of M is entry ``_SYM[i n + j]`` of its upper triangle."""
+    sym_idx = [0] * (n * n)
+    for u, (i, j) in enumerate(upper_index(n)):
+        sym_idx[i * n + j] = u
+        sym_idx[j * n + i] = u
+    return [f"_SYM = {tuple(sym_idx)!r}"]
 
-    Parameters
-    ----------
-    programs : dict of str → Program
-        From :func:`krondyn.codegen.spatial.spatial_programs` (every program
-        of the dict becomes a kernel ``_<name>``, listed in ``KERNELS``).
-    n, m : int
-        Joints and runtime parameters.
-    params : sequence of float, optional
-        Default values of the runtime parameters written into the module as
-        ``PARAMS`` (standalone export); None leaves ``PARAMS = None`` and
-        every call passes ``p``.
-    header : list of str, optional
-        Extra docstring lines, already escaped (:func:`krondyn.codegen.escape.python_text`).
-    extra : dict of str → Program, optional
-        The task-space and derivative programs
-        (:func:`krondyn.codegen.extras.extra_programs`), written as kernels
-        ``_x_<name>``; with them the module has ``fk``, ``jacobian``,
-        ``jacobian_dot_qd``, ``tau_derivatives`` and ``qdd_derivatives``.
-    revolute : sequence of bool
-        Per joint, whether it is revolute (the Jacobian's columns).
+
+def _methods_tail(xnames) -> list[str]:
+    task = TASK_KERNELS <= set(xnames)
+    return ["", ""] + bound_methods("jax_methods", "JaxMethods", _METHOD_NAMES + (_TASK_NAMES if task else ()))
+
+
+JAX_MODULE = ModuleKind(
+    lang=JAX, title="JAX", suffix="jax",
+    doc=("Pure jax.numpy: jit, vmap, grad, jacfwd and lax.scan work on every function.",
+         "Enable float64 with jax.config.update('jax_enable_x64', True) (float32 otherwise).",
+         "Functions take one state (arrays of shape (n,)) and p, the runtime parameters:",
+         "  M(q, p) (n, n); C(q, qd, p) (n, n); g(q, p) (n,); MCg(q, qd, p); tau(q, qd, qdd, p) (n,);",
+         "  qdd(q, qd, tau, p) (n,) by Cholesky; Mdot(q, qd, p) (n, n); dM_dq(q, p) (n, n*n); friction(qd, p) (n,).",
+         "Batches: jax.vmap(M, in_axes=(0, None))."),
+    imports=("import jax as _jax", "import jax.numpy as _jnp", "import jax.scipy.linalg as _jsl"),
+    tables=_sym_table,
+    prelude=("", "", "def _stack(xs):", "    return _jnp.stack([_jnp.asarray(x) for x in xs])", "", "",
+             "def _fence(x):", '    """x, computed once: XLA cannot fuse a scatter\'s operand into its consumers."""',
+             "    return x.at[0].set(x[0])", "", ""),
+    zero_out="_jnp.zeros(0)", fence="_fence", tail=_methods_tail)
+
+
+def jax_source(programs: dict[str, Program], **kwargs) -> str:
+    """The source of the JAX module of a model: its kernels and its methods (the arguments of
+    :func:`krondyn.codegen.pysource.module_source`).
 
     The methods are :class:`~krondyn.codegen.jax_methods.JaxMethods`, printed from its source
     and bound to the module's kernels, so that the module needs nothing but JAX (the
     export); :class:`JaxModel` runs krondyn's own class over the same kernels.
     """
-    nk = dict(programs["kin"].groups)["k"]
-    title = f"krondyn {python_text(version)}: JAX dynamics of \"{python_text(robot_name)}\" (n = {n}); generated, do not edit."
-    doc = [title, ""] + list(header or []) + [
-        "Pure jax.numpy: jit, vmap, grad, jacfwd and lax.scan work on every function.",
-        "Enable float64 with jax.config.update('jax_enable_x64', True) (float32 otherwise).",
-        "Functions take one state (arrays of shape (n,)) and p, the runtime parameters:",
-        "  M(q, p) (n, n); C(q, qd, p) (n, n); g(q, p) (n,); MCg(q, qd, p); tau(q, qd, qdd, p) (n,);",
-        "  qdd(q, qd, tau, p) (n,) by Cholesky; Mdot(q, qd, p) (n, n); dM_dq(q, p) (n, n*n); friction(qd, p) (n,).",
-        "Batches: jax.vmap(M, in_axes=(0, None)).",
-    ]
-    up = upper_index(n)
-    sym_idx = [0] * (n * n)
-    for u, (i, j) in enumerate(up):
-        sym_idx[i * n + j] = u
-        sym_idx[j * n + i] = u
-    lines = ['"""' + "\n".join(doc) + '\n"""',
-             "import jax as _jax",
-             "import jax.numpy as _jnp",
-             "import jax.scipy.linalg as _jsl",
-             "",
-             f"N = {n}",
-             f"NP = {m}",
-             f"NK = {nk}",
-             f"PARAM_NAMES = {names_literal(param_names)}",
-             f"PARAMS = {floats_literal(params) if params is not None else None}",
-             f"HAS_FRICTION = {bool(has_friction)}",
-             f"_SYM = {tuple(sym_idx)!r}",
-             "",
-             "",
-             "def _stack(xs):",
-             "    return _jnp.stack([_jnp.asarray(x) for x in xs])",
-             "", "",
-             "def _fence(x):",
-             '    """x, computed once: XLA cannot fuse a scatter\'s operand into its consumers."""',
-             "    return x.at[0].set(x[0])",
-             "", ""]
-    xnames = kernel_table(lines, programs, extra, revolute, JAX, zero_out="_jnp.zeros(0)", fence="_fence")
-    task = {"fk", "fkd", "dtau", "kin", "M", "tau"} <= set(xnames)
-    lines += ["", ""] + bound_methods("jax_methods", "JaxMethods", _METHOD_NAMES + (_TASK_NAMES if task else ()))
-    return "\n".join(lines) + "\n"
-
-
-#: the functions of a standalone module (the methods of :class:`~krondyn.codegen.jax_methods.JaxMethods`)
-_METHOD_NAMES = ("M", "C", "g", "MCg", "friction", "tau", "qdd", "Mdot", "dM_dq")
-_TASK_NAMES = ("fk", "jacobian", "jacobian_dot_qd", "tau_derivatives", "qdd_derivatives")
+    return module_source(JAX_MODULE, programs, **kwargs)
 
 
 def _jax_array(x):
@@ -177,6 +141,12 @@ class JaxModel(CompiledModel):
 
     def _default_params(self):
         return self._defaults
+
+    @property
+    def _xp(self):
+        """The array module of the front's compositions (named frames, the centre of mass)."""
+        import jax.numpy as jnp
+        return jnp
 
     def _with_defaults(self, values) -> "JaxModel":
         return JaxModel(self.module, robot=self.robot, free=self.free, params=values,
@@ -240,13 +210,13 @@ class JaxModel(CompiledModel):
             raise KrondynError(f"{fn}: this JAX module was generated without the task-space programs")
         return self._call(fn, names, values, params, **static)
 
-    def fk(self, q, link=None, *, params=None):
+    def _fk(self, q, link=None, *, params=None):
         return self._task("fk", ("q",), (q,), params, link=self._link("fk", link, 0))
 
-    def jacobian(self, q, link="tool", *, params=None):
+    def _jacobian(self, q, link="tool", *, params=None):
         return self._task("jacobian", ("q",), (q,), params, link=self._link("jacobian", link, self.n + 1))
 
-    def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
+    def _jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
         return self._task("jacobian_dot_qd", ("q", "qd"), (q, qd), params,
                           link=self._link("jacobian_dot_qd", link, self.n + 1))
 
@@ -260,8 +230,4 @@ class JaxModel(CompiledModel):
 def export_files(programs, n, m, ident, header, has_friction, *, prepared, version) -> dict:
     """``krondyn export --lang jax``: ``<ident>_jax.py``, the module with the
     robot's parameter values as the default ``p`` (``PARAMS``)."""
-    from .extras import extra_programs
-    text = jax_source(programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
-                      params=prepared.defaults, has_friction=has_friction, header=header,
-                      extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot))
-    return {f"{ident}_jax.py": text}
+    return export_module(JAX_MODULE, programs, n, m, ident, header, has_friction, prepared=prepared, version=version)

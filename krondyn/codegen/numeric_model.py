@@ -92,8 +92,8 @@ class NumericModel(CompiledModel):
             values = np.array(self._kernel.params, dtype=float)
             threads = {"threads": self._kernel.threads} if req.backend.threaded else {}
             self._extra = req.backend.kernel(module, "extra", values, **threads)
-            if self.backend == "c":
-                for name in _EXTRA:
+            if self.backend == "c":         # the frame methods go through the front (named frames)
+                for name in ("tau_derivatives", "qdd_derivatives"):
                     setattr(self, name, getattr(self._extra, name))
         return self._extra
 
@@ -126,13 +126,13 @@ class NumericModel(CompiledModel):
         return self._kernel.friction(qd, params=params)
 
     # ---- task space and derivatives (built on first use)
-    def fk(self, q, link=None, *, params=None):
+    def _fk(self, q, link=None, *, params=None):
         return self._extra_kernel().fk(q, link, params=params)
 
-    def jacobian(self, q, link="tool", *, params=None):
+    def _jacobian(self, q, link="tool", *, params=None):
         return self._extra_kernel().jacobian(q, link, params=params)
 
-    def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
+    def _jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
         return self._extra_kernel().jacobian_dot_qd(q, qd, link, params=params)
 
     def tau_derivatives(self, q, qd, qdd, *, params=None):

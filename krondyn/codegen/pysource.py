@@ -4,6 +4,8 @@ functions — ``_jnp.sin`` or ``_ca.sin`` — comes with the :class:`~krondyn.co
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Callable
 
 import symengine as se
 
@@ -13,7 +15,7 @@ from .escape import python_text
 from .printers import Language, to_source
 from .program import Program, kernel_args, used_symbols
 
-__all__ = ["require", "kernel_source", "hoisted_functions", "names_literal", "floats_literal", "kernel_table",
+__all__ = ["JAX", "CASADI", "ModuleKind", "module_source", "export_module", "require", "kernel_source", "hoisted_functions", "names_literal", "floats_literal", "kernel_table",
            "revolute_flags", "doc_programs", "class_source", "bound_methods"]
 
 
@@ -128,6 +130,93 @@ def floats_literal(values) -> str:
         v = float(v)
         out.append("float('nan')" if math.isnan(v) else repr(v))
     return "(" + "".join(f"{v}, " for v in out) + ")"
+
+
+#: how the JAX and the CasADi kernels spell functions
+JAX = Language("jax", {"sin": "_jnp.sin", "cos": "_jnp.cos", "tan": "_jnp.tan", "exp": "_jnp.exp",
+                       "log": "_jnp.log", "Abs": "_jnp.abs", "sqrt": "_jnp.sqrt"}, power="**")
+CASADI = Language("casadi", {"sin": "_ca.sin", "cos": "_ca.cos", "tan": "_ca.tan", "exp": "_ca.exp",
+                             "log": "_ca.log", "Abs": "_ca.fabs", "sqrt": "_ca.sqrt"}, power="**")
+
+
+@dataclass(frozen=True)
+class ModuleKind:
+    """What a Python kernel module of one backend (JAX, CasADi) writes besides its kernels:
+    ``lang``, how the kernels spell functions; ``title``, the framework's name in the first
+    line; ``doc``, the docstring's lines after the title and the header; ``imports``;
+    ``tables``, n → the module-level tables the methods read (lines); ``prelude``, the lines
+    between the constants and the kernels (``_stack``, ``_fence``); ``zero_out``, a kernel's
+    value without outputs; ``fence`` (:func:`kernel_source`); ``tail``, the names of the
+    extra kernels → the lines that end the module (the methods); ``suffix``: the export is
+    ``<ident>_<suffix>.py``."""
+
+    lang: Language
+    title: str
+    doc: tuple
+    imports: tuple
+    tables: Callable
+    prelude: tuple
+    zero_out: str
+    fence: str | None
+    tail: Callable
+    suffix: str
+
+
+def module_source(kind: ModuleKind, programs: dict[str, Program], *, n: int, m: int, robot_name: str,
+                  version: str, param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
+                  header: list[str] | None = None, extra: dict | None = None, revolute=()) -> str:
+    """The source of the Python kernel module *kind* of a model.
+
+    Parameters
+    ----------
+    kind : ModuleKind
+    programs : dict of str → Program
+        From :func:`krondyn.codegen.spatial.spatial_programs` (every program
+        of the dict becomes a kernel ``_<name>``, listed in ``KERNELS``).
+    n, m : int
+        Joints and runtime parameters.
+    params : sequence of float, optional
+        Default values of the runtime parameters written into the module as
+        ``PARAMS`` (standalone export); None leaves ``PARAMS = None`` and
+        every call passes ``p``.
+    header : list of str, optional
+        Extra docstring lines, already escaped (:func:`krondyn.codegen.escape.python_text`).
+    extra : dict of str → Program, optional
+        The task-space and derivative programs
+        (:func:`krondyn.codegen.extras.extra_programs`), written as kernels
+        ``_x_<name>``; with them the module has the task-space methods.
+    revolute : sequence of bool
+        Per joint, whether it is revolute (the Jacobian's columns).
+    """
+    nk = dict(programs["kin"].groups)["k"]
+    title = (f"krondyn {python_text(version)}: {kind.title} dynamics of \"{python_text(robot_name)}\" (n = {n}); "
+             "generated, do not edit.")
+    doc = [title, ""] + list(header or []) + list(kind.doc)
+    lines = ['"""' + "\n".join(doc) + '\n"""', *kind.imports, "",
+             f"N = {n}",
+             f"NP = {m}",
+             f"NK = {nk}",
+             f"PARAM_NAMES = {names_literal(param_names)}",
+             f"PARAMS = {floats_literal(params) if params is not None else None}",
+             f"HAS_FRICTION = {bool(has_friction)}",
+             *kind.tables(n), *kind.prelude]
+    xnames = kernel_table(lines, programs, extra, revolute, kind.lang, zero_out=kind.zero_out, fence=kind.fence)
+    lines += kind.tail(xnames)
+    return "\n".join(lines) + "\n"
+
+
+def export_module(kind: ModuleKind, programs, n, m, ident, header, has_friction, *, prepared, version) -> dict:
+    """``krondyn export --lang jax`` / ``casadi``: ``<ident>_<suffix>.py``, the module with the
+    robot's parameter values as the default ``p`` (``PARAMS``)."""
+    from .extras import extra_programs
+    text = module_source(kind, programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
+                         params=prepared.defaults, has_friction=has_friction, header=header,
+                         extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot))
+    return {f"{ident}_{kind.suffix}.py": text}
+
+
+#: the extra kernels with which a module has the task-space and derivative methods
+TASK_KERNELS = frozenset({"fk", "fkd", "dtau", "kin", "M", "tau"})
 
 
 def kernel_table(lines: list, programs: dict, extra: dict | None, revolute, lang: Language, *,

@@ -72,6 +72,24 @@ def check_output(path, option: str | None = None) -> None:
     raise OutputPathError(path, "a chain of too many symbolic links", option)
 
 
+def output_directory(out: Path, option: str = "--output") -> None:
+    """Create the directory *out* (and its parents) if needed, with one-line errors naming *option*.
+
+    Raises
+    ------
+    KrondynError
+        *out* exists and is not a directory, or cannot be created.
+    """
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise KrondynError(f"{option}: {out} exists and is not a directory") from None
+    except OSError as exc:
+        raise KrondynError(f"{option}: cannot create the directory {out}: {exc.strerror or exc}") from None
+    if not out.is_dir():
+        raise KrondynError(f"{option}: {out} is not a directory")
+
+
 def read_limited(path, source: str, kind: str, max_bytes: int) -> bytes:
     """The bytes of *path*, at most *max_bytes*; one-line :class:`RobotFileError` otherwise.
 

@@ -8,6 +8,8 @@ The schema (see ``docs/robot-file.md``)::
     parameters: {g: 9.807, l0: 0.294}
     source: "where the numbers come from"
     tool: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}   # tool frame from link frame n (default identity)
+    frames:                         # named frames: a link's name (null: the base) and (xyz, rpy)
+      flange: {link: link3, xyz: [0, 0, 0.05], rpy: [0, 0, 0]}
     links:
       - joint: revolute             # revolute | prismatic
         theta: 0                    # DH row: theta, d, a, alpha (default 0)
@@ -41,7 +43,7 @@ import yaml
 
 from ..description import axis_norm, check_description, check_inertial
 from ..errors import ParameterWarning, RobotFileError, warn_user
-from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Limits, Link, Robot
+from ..robot import DH, IDENTITY, Actuator, Convention, Frame, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
 from .files import read_limited
@@ -49,7 +51,8 @@ from .files import read_limited
 __all__ = ["load_robot_file", "robot_from_mapping", "check_inertial", "check_physical", "check_description",
            "axis_norm"]
 
-_TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes", "tool"}
+_TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes", "tool",
+             "frames"}
 _DH_KEYS = {"theta", "d", "a", "alpha"}
 _LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis", "limits",
               "parent"} | _DH_KEYS
@@ -61,6 +64,8 @@ MAX_BYTES = 1_000_000
 MAX_NODES = 50_000
 #: at most this many links (URDF chains: the same; see docs/security.md)
 MAX_LINKS = 256
+#: named frames of a robot file (``frames:``)
+MAX_FRAMES = 1024
 DEFAULT_GRAVITY = (0, 0, -9.80665)
 
 
@@ -184,8 +189,9 @@ def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False, c
     notes = data.get("notes", ())
     notes = tuple(str(n) for n in notes) if isinstance(notes, list) else ((str(notes),) if notes else ())
     tool = _origin(source, "tool", data["tool"]) if "tool" in data else IDENTITY
+    frames = _frames(source, data["frames"], links) if "frames" in data else ()
     robot = Robot(name=name.strip(), links=links, gravity=gravity, parameters=params,
-                  convention=convention, source=source, tool=tool, notes=notes)
+                  convention=convention, source=source, tool=tool, notes=notes, frames=frames)
     if check:
         check_physical(robot, strict=strict)
     return robot
@@ -276,6 +282,34 @@ def _parents(source, links, items) -> tuple[Link, ...]:
                 parent = index[value]
             link = replace(link, parent=parent)
         out.append(link)
+    return tuple(out)
+
+
+def _frames(source, value, links) -> tuple[Frame, ...]:
+    """``frames: {NAME: {link: LINK, xyz: [...], rpy: [...]}}``: named frames fixed to a link
+    (its name, or null for the base), at the transform (xyz, rpy) from that link's frame."""
+    if not isinstance(value, dict):
+        raise RobotFileError(source, "frames", "expected a mapping: name → {link, xyz, rpy}")
+    if len(value) > MAX_FRAMES:
+        raise RobotFileError(source, "frames", f"more than {MAX_FRAMES} frames")
+    index = {link.name: i for i, link in enumerate(links)}
+    out = []
+    for name, item in value.items():
+        field = f"frames.{str(name)[:60]}"
+        if not isinstance(name, str) or not name or len(name) > 200:
+            raise RobotFileError(source, field, "a frame's name must be a string of 1 to 200 characters")
+        if name == "tool" or name in index:
+            raise RobotFileError(source, field, "the name of the tool frame or of a link; a frame needs its own")
+        if not isinstance(item, dict):
+            raise RobotFileError(source, field, "expected a mapping with link, xyz and rpy")
+        _no_unknown(source, field, item, {"link", "xyz", "rpy"})
+        if "link" not in item:
+            raise RobotFileError(source, f"{field}.link", "missing (a link's name, or null for the base)")
+        link = item["link"]
+        if link is not None and (not isinstance(link, str) or link not in index):
+            raise RobotFileError(source, f"{field}.link", f"no link named {str(link)[:60]!r}")
+        X = _origin(source, field, {k: v for k, v in item.items() if k != "link"})
+        out.append(Frame(name, None if link is None else index[link], X))
     return tuple(out)
 
 

@@ -63,7 +63,7 @@ import numpy as np
 import symengine as se
 
 from ..errors import PhysicalWarning, RobotFileError, warn_user
-from ..robot import IDENTITY, Inertial, JointType, Limits, Link, Robot
+from ..robot import IDENTITY, Frame, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
 from .numbers import NUMBER_RE
@@ -687,9 +687,10 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
     # composition of fixed transforms along the path from each body's link to the next moving joint
     links: list[Link] = []
     X = IDENTITY
-    members(base)                            # world-fixed: only to record held joints
+    world = members(base)                    # world-fixed: their frames, and the held joints
     world_held = list(held)
     body_of: dict[str, str] = {}
+    bodies: list[list[tuple[str, tuple]]] = []
     for j in path:
         if j.type == "fixed":
             X = _compose(X, _transform(j))
@@ -698,6 +699,7 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
         kind = _MOVING[j.type]
         axis = _axis(source, j, strict)
         parts = members(j.child)
+        bodies.append(parts)
         for name, _ in parts:
             body_of[name] = j.child
         inertial = _body_inertial(source, tree, j, parts, strict=strict, massless_ok=massless_ok, notes=notes)
@@ -734,7 +736,19 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
                                  "mimic joints are not supported")
     return Robot(name=tree.name, links=tuple(links), gravity=gravity,
                  parameters=(("g", STANDARD_GRAVITY if tree.gravity is None else tree.gravity),), convention=None, source=source, tool=X,
-                 notes=tuple(notes))
+                 notes=tuple(notes), frames=_merged_frames(world, bodies))
+
+
+def _merged_frames(world, bodies) -> tuple[Frame, ...]:
+    """The frames of the URDF links merged into a body through fixed (or held) joints:
+    *world* the links fixed to the base (their transforms from the base link's frame),
+    *bodies* per link of the robot its members, (URDF link, transform from the body's frame),
+    the body's own link first. A link named ``tool`` is left out: that name is the tool
+    frame's (which ``krondyn convert`` writes as such a link)."""
+    out = [Frame(name, None, X) for name, X in world if name != "tool"]
+    for i, parts in enumerate(bodies):
+        out += [Frame(name, i, X) for name, X in parts[1:] if name != "tool"]
+    return tuple(out)
 
 
 def _gravity_below(tree: URDFTree, base: str, notes: list[str]):
@@ -766,6 +780,7 @@ def _whole_tree(tree: URDFTree, *, strict: bool, base: str | None, massless_ok: 
     # from that body's frame to the link's frame)
     moving: list[tuple[URDFJoint, int | None, tuple]] = []     # joint, parent body, origin
     members: list[list[tuple[str, tuple]]] = []                # per body: (URDF link, transform)
+    world: list[tuple[str, tuple]] = []                        # fixed to the base: (URDF link, transform)
     stack: list[tuple[URDFJoint | None, str, int | None, tuple]] = [(None, base, None, IDENTITY)]
     while stack:
         joint, link, body, X = stack.pop()
@@ -778,6 +793,8 @@ def _whole_tree(tree: URDFTree, *, strict: bool, base: str | None, massless_ok: 
             body, X = len(moving) - 1, IDENTITY
         if body is not None:
             members[body].append((link, X))
+        else:
+            world.append((link, X))
         todo = []
         # children by joint name, as Pinocchio takes them from urdfdom (a std::map of joints)
         for j in sorted(tree.children(link), key=lambda j: j.name.encode()):
@@ -805,7 +822,7 @@ def _whole_tree(tree: URDFTree, *, strict: bool, base: str | None, massless_ok: 
         kids = tree.children(kids[0].child)
     return Robot(name=tree.name, links=tuple(links), gravity=gravity,
                  parameters=(("g", STANDARD_GRAVITY if tree.gravity is None else tree.gravity),), convention=None,
-                 source=source, tool=tool, notes=tuple(notes))
+                 source=source, tool=tool, notes=tuple(notes), frames=_merged_frames(world, members))
 
 
 def _axis(source, j: URDFJoint, strict: bool):
