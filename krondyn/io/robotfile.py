@@ -248,14 +248,19 @@ def _parameters(source, value) -> tuple[tuple[str, float], ...]:
         field = f"parameters.{key}"
         if not isinstance(key, str) or not valid_name(key):
             raise RobotFileError(source, field, "invalid or reserved parameter name")
-        expr = _expr(source, field, raw)
-        if expr.free_symbols:
-            raise RobotFileError(source, field, "a parameter value must be a number, not use other names")
-        number = float(expr)
-        if not math.isfinite(number):
-            raise RobotFileError(source, field, f"non-finite value {number}")
-        out.append((key, number))
+        out.append((key, _constant(source, field, raw, "a parameter value must be a number, not use other names")))
     return tuple(sorted(out))
+
+
+def _constant(source, field, raw, message: str) -> float:
+    """*raw* as a finite number: an expression without names (``pi/2``); else *message*."""
+    expr = _expr(source, field, raw)
+    if expr.free_symbols:
+        raise RobotFileError(source, field, message)
+    number = float(expr)
+    if not math.isfinite(number):
+        raise RobotFileError(source, field, f"non-finite value {number}")
+    return number
 
 
 def _parents(source, links, items) -> tuple[Link, ...]:
@@ -402,13 +407,7 @@ def _limits(source, field, value) -> Limits:
     _no_unknown(source, field, value, _LIMIT_KEYS)
 
     def number(f, v):
-        e = _expr(source, f, v)
-        if e.free_symbols:
-            raise RobotFileError(source, f, "a limit must be a number (or a constant such as pi/2)")
-        x = float(e)
-        if not math.isfinite(x):
-            raise RobotFileError(source, f, f"non-finite value {x}")
-        return x
+        return _constant(source, f, v, "a limit must be a number (or a constant such as pi/2)")
 
     position = None
     if "position" in value:

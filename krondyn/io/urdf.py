@@ -635,14 +635,20 @@ def _single_chain(tree: URDFTree, base: str) -> list[URDFJoint]:
         link = joint.child
 
 
+def _base_link(tree: URDFTree, base: str | None) -> str:
+    """The base link: *base* (``--base``), checked, or the tree's root."""
+    if base is None:
+        return tree.root
+    if base not in tree.links:
+        raise RobotFileError(tree.source, "--base", f"no link named '{base}' (links: {_listing(tree.links)})")
+    return base
+
+
 def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
             massless_ok: bool) -> Robot:
     source = tree.source
     notes: list[str] = []
-    if base is None:
-        base = tree.root
-    elif base not in tree.links:
-        raise RobotFileError(source, "--base", f"no link named '{base}' (links: {_listing(tree.links)})")
+    base = _base_link(tree, base)
     if tip is not None and tip not in tree.links:
         raise RobotFileError(source, "--tip", f"no link named '{tip}' (links: {_listing(tree.links)})")
     path = _single_chain(tree, base) if tip is None else _path(tree, base, tip)
@@ -771,10 +777,7 @@ def _whole_tree(tree: URDFTree, *, strict: bool, base: str | None, massless_ok: 
     std::map), fixed joints merged into their parent body."""
     source = tree.source
     notes: list[str] = []
-    if base is None:
-        base = tree.root
-    elif base not in tree.links:
-        raise RobotFileError(source, "--base", f"no link named '{base}' (links: {_listing(tree.links)})")
+    base = _base_link(tree, base)
     gravity = _gravity_below(tree, base, notes)
     # pre-order walk: (URDF link, index of the body it is fixed to (None: the world), transform
     # from that body's frame to the link's frame)
