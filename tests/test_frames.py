@@ -261,3 +261,16 @@ def test_unknown_frame_names_are_refused_alike(backend, tmp_path_factory):
         model.jacobian_dot_qd(np.zeros(3), np.zeros(3), link="hand")
     with pytest.raises(krondyn.StateError, match=r"fk: q: expected shape \(3,\)"):
         model.fk(np.zeros(2), link="elbow_cam")
+
+
+def test_jax_frames_and_centre_of_mass_trace(tmp_path_factory):
+    """The front's compositions run in jax.numpy: jit traces them, and jax.jacfwd of the traced
+    com and frame position gives com_jacobian and the frame Jacobian's linear rows."""
+    import jax
+    model = compiled(robot_from_urdf_string(CHAIN_URDF, source="flanged.urdf"), "jax", tmp_path_factory)
+    q = np.array([0.3, -0.2, 0.1])
+    np.testing.assert_allclose(np.asarray(jax.jacfwd(jax.jit(model.com))(q)), np.asarray(model.com_jacobian(q)),
+                               rtol=0, atol=1e-14)
+    position = jax.jit(lambda x: model.fk(x, link="sensor")[:3, 3])
+    np.testing.assert_allclose(np.asarray(jax.jacfwd(position)(q)), np.asarray(model.jacobian(q, link="sensor"))[:3],
+                               rtol=0, atol=1e-14)
