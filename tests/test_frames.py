@@ -274,3 +274,24 @@ def test_jax_frames_and_centre_of_mass_trace(tmp_path_factory):
     position = jax.jit(lambda x: model.fk(x, link="sensor")[:3, 3])
     np.testing.assert_allclose(np.asarray(jax.jacfwd(position)(q)), np.asarray(model.jacobian(q, link="sensor"))[:3],
                                rtol=0, atol=1e-14)
+
+
+def test_frames_survive_convert_both_ways():
+    """robot file → YAML → robot file, and → URDF → robot, give the same frames: names, links,
+    transforms to 1e-15 (written as xyz, rpy like the tool frame, so the rotation may move by an
+    ulp); the URDF's own helper links (its base) are frames too."""
+    import yaml
+    from krondyn.io.convert import robot_to_urdf, robot_to_yaml
+    robot = _robot_file()
+    again = robot_from_mapping(yaml.safe_load(robot_to_yaml(robot)), source=robot.source)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.PhysicalWarning)
+        back = robot_from_urdf_string(robot_to_urdf(robot), source="back.urdf")
+    assert [fr.name for fr in again.frames] == ["elbow_cam", "floor_mark"]
+    for other in (again, back):
+        got = {fr.name: fr for fr in other.frames}
+        for fr in robot.frames:
+            assert got[fr.name].link == fr.link, fr.name
+            want = np.array([[float(e) for e in row] for row in fr.transform])
+            have = np.array([[float(e) for e in row] for row in got[fr.name].transform])
+            np.testing.assert_allclose(have, want, rtol=0, atol=1e-15, err_msg=fr.name)

@@ -1,7 +1,9 @@
 r"""The numeric model returned by :func:`krondyn.compile`."""
 from __future__ import annotations
 
+import functools
 import inspect
+import weakref
 
 import numpy as np
 
@@ -92,8 +94,9 @@ class NumericModel(CompiledModel):
             values = np.array(self._kernel.params, dtype=float)
             threads = {"threads": self._kernel.threads} if req.backend.threaded else {}
             self._extra = req.backend.kernel(module, "extra", values, **threads)
-            if self.backend == "c":         # the frame methods go through the front (named frames)
-                for name in ("tau_derivatives", "qdd_derivatives"):
+            if self.backend == "c":         # names other than "tool" come back to the front
+                self._extra._set_front(functools.partial(_front_call, weakref.ref(self)))
+                for name in _EXTRA:
                     setattr(self, name, getattr(self._extra, name))
         return self._extra
 
@@ -140,6 +143,16 @@ class NumericModel(CompiledModel):
 
     def qdd_derivatives(self, q, qd, tau, *, params=None):
         return self._extra_kernel().qdd_derivatives(q, qd, tau, params=params)
+
+
+def _front_call(model_ref, fn: str, args: tuple, kwargs: dict):
+    """A C extra kernel's call with a named frame, through the front's method (which resolves
+    and composes it, then calls the kernel with link frames only); ``threads`` is the kernel's."""
+    model = model_ref()
+    if model is None:                # pragma: no cover (the model owns the kernel)
+        raise KrondynError(f"{fn}: the model of this kernel is gone")
+    kwargs.pop("threads", None)
+    return getattr(CompiledModel, fn)(model, *args, **kwargs)
 
 
 def method_docs() -> dict:

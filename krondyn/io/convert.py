@@ -153,6 +153,7 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
 
     for link in robot.links:
         used_links.add(link.name)
+    used_links.update(fr.name for fr in robot.frames)
     gravity = [_float(source, "gravity", e) for e in num.gravity]
     g_norm = math.sqrt(sum(x * x for x in gravity))
     out = ['<?xml version="1.0"?>',
@@ -214,6 +215,11 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
         tool = unique("tool")
         out += _joint("tool_joint", "fixed", parent, tool, _origin_attrs((txyz, trpy)), None)
         out.append(f"  <link name={quoteattr(tool)}/>")
+    for k, fr in enumerate(num.frames):           # named frames: fixed joints to links of their own
+        X = xyz_rpy(fr.transform, source=source, field=f"frames[{k + 1}] ({fr.name})")
+        out += _joint(unique(f"{fr.name}_joint"), "fixed", base if fr.link is None else frames[fr.link], fr.name,
+                      _origin_attrs(X), None)
+        out.append(f"  <link name={quoteattr(fr.name)}/>")
     out.append("</robot>")
     return "\n".join(out) + "\n"
 
@@ -460,6 +466,13 @@ def robot_to_mapping(robot: Robot) -> dict:
         num = num or substitute(robot)
         xyz, rpy = xyz_rpy(num.tool, source=source, field="tool")
         data["tool"] = {"xyz": [_plain(x) for x in xyz], "rpy": [_plain(x) for x in rpy]}
+    if robot.frames:
+        num = num or substitute(robot)
+        data["frames"] = {}
+        for k, fr in enumerate(num.frames):
+            xyz, rpy = xyz_rpy(fr.transform, source=source, field=f"frames[{k + 1}] ({fr.name})")
+            data["frames"][fr.name] = {"link": None if fr.link is None else robot.links[fr.link].name,
+                                       "xyz": [_plain(x) for x in xyz], "rpy": [_plain(x) for x in rpy]}
     return data
 
 
@@ -490,6 +503,9 @@ def robot_to_yaml(robot: Robot) -> str:
     out.append(f"gravity: {_y(data['gravity'])}")
     if "tool" in data:
         out.append(f"tool: {_y(data['tool'])}")
+    if "frames" in data:
+        out.append("frames:")
+        out += [f"  {_y(k)}: {_y(v)}" for k, v in data["frames"].items()]
     if "parameters" in data:
         out.append("parameters:")
         out += [f"  {_y(k)}: {_y(v)}" for k, v in data["parameters"].items()]

@@ -17,6 +17,7 @@ typedef struct {
     double fr[KD_NFR];
     int complete;            /* every default parameter value is a number */
     int threads;             /* threads for batches: 0 = every processor */
+    PyObject *front;         /* extra part: the Python front that resolves named frames, or NULL */
 } Kernel;
 
 /* ---- friction: viscous*qd + (Tc+ if qd > 0, Tc- if qd < 0, 0 at rest)

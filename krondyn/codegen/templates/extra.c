@@ -199,14 +199,16 @@ static void one_dqdd(const double *const *in, double *const *out, Job *j, npy_in
         }
 }
 
-/* link: None (dflt), an integer 1..KD_N, or "tool" (KD_N + 1) */
-static int get_link(const char *fn, PyObject *obj, int dflt, int *link)
+/* link: None (dflt), an integer 1..KD_N, or "tool" (KD_N + 1); another name: 1 (the Python front
+   resolves it, when the kernel has one) */
+static int get_link(const char *fn, PyObject *obj, int dflt, int *link, int front)
 {
     if (obj == NULL || obj == Py_None) { *link = dflt; return 0; }
     if (PyUnicode_Check(obj)) {
         const char *s = PyUnicode_AsUTF8(obj);
         if (s == NULL) { PyErr_Clear(); s = "?"; }
         if (strcmp(s, "tool") == 0) { *link = KD_N + 1; return 0; }
+        if (front) return 1;
         return fail(fn, "link", "no frame '%.60s': expected an integer 1..%d or 'tool'", s, KD_N);
     }
     if (PyBool_Check(obj) || PyFloat_Check(obj))
@@ -219,6 +221,30 @@ static int get_link(const char *fn, PyObject *obj, int dflt, int *link)
     if (v < 1 || v > KD_N) return fail(fn, "link", "%ld is out of range: expected 1..%d or 'tool'", v, KD_N);
     *link = (int)v;
     return 0;
+}
+
+/* a named frame: the call as it came, to the Python front, front(fn, args, kwargs) */
+static PyObject *delegate(Kernel *self, const char *fn, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames)
+{
+    Py_ssize_t nk = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+    PyObject *a = PyTuple_New(nargs), *k = PyDict_New(), *r = NULL;
+    if (a == NULL || k == NULL) goto out;
+    for (Py_ssize_t i = 0; i < nargs; i++) { Py_INCREF(args[i]); PyTuple_SET_ITEM(a, i, args[i]); }
+    for (Py_ssize_t i = 0; i < nk; i++)
+        if (PyDict_SetItem(k, PyTuple_GET_ITEM(kwnames, i), args[nargs + i]) < 0) goto out;
+    r = PyObject_CallFunction(self->front, "sOO", fn, a, k);
+out:
+    Py_XDECREF(a);
+    Py_XDECREF(k);
+    return r;
+}
+
+/* _set_front(f): f(fn, args, kwargs) evaluates a call whose link is a name other than "tool" */
+static PyObject *m_set_front(PyObject *s, PyObject *f)
+{
+    Kernel *self = (Kernel *)s;
+    Py_XSETREF(self->front, f == Py_None ? NULL : (Py_INCREF(f), f));
+    Py_RETURN_NONE;
 }
 
 typedef void (*x_fn)(const double *const *, double *const *, Job *, npy_intp);
@@ -244,7 +270,11 @@ static PyObject *run_x(Kernel *self, const char *fn, PyObject *const *args, Py_s
     if (get_threads(self->threads, fn, slots[nn + 1], &threads) < 0) return NULL;
     for (int i = 0; i < nin; i++)
         if (get_state(fn, names[i], slots[i], &ndim, &N, &in[i]) < 0) goto done;
-    if (has_link && get_link(fn, slots[nin], dflt_link, &link) < 0) goto done;
+    if (has_link) {
+        int r = get_link(fn, slots[nin], dflt_link, &link, self->front != NULL);
+        if (r < 0) goto done;
+        if (r == 1) { result = delegate(self, fn, args, nargs, kwnames); goto done; }
+    }
     if (get_params(self, fn, slots[nn], pbuf, frbuf, &job) < 0) goto done;
     job.bad = -1;
     job.link = link;
@@ -315,5 +345,6 @@ static PyMethodDef kernel_methods[] = {
     {"jacobian_dot_qd", (PyCFunction)(void (*)(void))m_jdot, METH_FASTCALL | METH_KEYWORDS, @DOC:jacobian_dot_qd@},
     {"tau_derivatives", (PyCFunction)(void (*)(void))m_dtau, METH_FASTCALL | METH_KEYWORDS, @DOC:tau_derivatives@},
     {"qdd_derivatives", (PyCFunction)(void (*)(void))m_dqdd, METH_FASTCALL | METH_KEYWORDS, @DOC:qdd_derivatives@},
+    {"_set_front", m_set_front, METH_O, "_set_front(f): the Python front of named frames (f(fn, args, kwargs))"},
     {NULL, NULL, 0, NULL}
 };

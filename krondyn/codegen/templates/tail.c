@@ -1,7 +1,14 @@
+static void kernel_dealloc(Kernel *self)
+{
+    Py_CLEAR(self->front);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
 static PyTypeObject KernelType = {
     PyVarObject_HEAD_INIT(NULL, 0)
     .tp_name = "@MODULE@.Kernel",
     .tp_basicsize = sizeof(Kernel),
+    .tp_dealloc = (destructor)kernel_dealloc,
     .tp_flags = Py_TPFLAGS_DEFAULT,
     .tp_doc = "Compiled kernels of one robot (krondyn); see krondyn.codegen.NumericModel.",
     .tp_methods = kernel_methods,
