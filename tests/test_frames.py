@@ -295,3 +295,27 @@ def test_frames_survive_convert_both_ways():
             want = np.array([[float(e) for e in row] for row in fr.transform])
             have = np.array([[float(e) for e in row] for row in got[fr.name].transform])
             np.testing.assert_allclose(have, want, rtol=0, atol=1e-15, err_msg=fr.name)
+
+
+def test_centre_of_mass_of_the_planar_arm_in_closed_form_with_a_runtime_mass():
+    """planar2r (standard DH, centres of mass at the middle of each link): with m1 a runtime
+    parameter, com = (m1 l1/2 (c1, s1) + m2 (l1 (c1, s1) + l2/2 (c12, s12))) / (m1 + m2) and its
+    Jacobian by hand."""
+    robot = krondyn.load("planar2r")
+    v = robot.values
+    l1, l2, m2 = v["l1"], v["l2"], v["m2"]
+    model = krondyn.compile(robot, "numpy", free=["m1"], cache=False, quiet=True)
+    q = np.array([0.4, -1.1])
+    for m1 in (1.0, 3.5):
+        c1, s1, c12, s12 = np.cos(q[0]), np.sin(q[0]), np.cos(q.sum()), np.sin(q.sum())
+        M = m1 + m2
+        want = np.array([m1 * l1 / 2 * c1 + m2 * (l1 * c1 + l2 / 2 * c12),
+                         m1 * l1 / 2 * s1 + m2 * (l1 * s1 + l2 / 2 * s12), 0.0]) / M
+        J = np.array([[-(m1 * l1 / 2 + m2 * l1) * s1 - m2 * l2 / 2 * s12, -m2 * l2 / 2 * s12],
+                      [(m1 * l1 / 2 + m2 * l1) * c1 + m2 * l2 / 2 * c12, m2 * l2 / 2 * c12],
+                      [0.0, 0.0]]) / M
+        np.testing.assert_allclose(model.com(q, params=[m1]), want, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(model.com_jacobian(q, params=[m1]), J, rtol=0, atol=1e-15)
+        assert model.mass(params=[m1]) == pytest.approx(M, rel=1e-15)
+    with pytest.raises(krondyn.StateError, match=r"com: params: expected 1 values"):
+        model.com(q, params=[1.0, 2.0])

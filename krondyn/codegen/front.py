@@ -445,8 +445,8 @@ class CompiledModel:
         """The float values of description expressions *exprs* (a nested list) with the runtime
         parameters *params* (default :attr:`params`)."""
         values = dict(self.robot.values)
-        p = self._default_params() if params is None else params
-        values.update(zip(self.free, (float(x) for x in np.asarray(p, dtype=float).reshape(-1))))
+        p = check_params(what, params, np.asarray(self._default_params(), dtype=float), self.free)
+        values.update(zip(self.free, (float(x) for x in p)))
         sub = {se.Symbol(k): v for k, v in values.items()}
         try:
             out = np.array([[float(e.subs(sub) if e.free_symbols else e) for e in row] for row in exprs])
@@ -460,7 +460,7 @@ class CompiledModel:
         """(T_0_i of the frame's link (of link 1 for the base, for the shape), the frame's X)."""
         X = self.__dict__.setdefault("_X", {}).get(frame.name) if params is None else None
         if X is None:
-            X = self._numbers(frame.transform, params, f"frame {frame.name}")
+            X = self._numbers(frame.transform, params, f"frame {python_text(frame.name[:60])!r}")
             if params is None:
                 self.__dict__["_X"][frame.name] = X
         T = self._fk(q, 1 if frame.link is None else frame.link + 1, params=params)
