@@ -128,11 +128,10 @@ def check_states(fn: str, names, values, n: int, *, asarray=np.asarray, finite: 
             shape = a.shape
         elif a.shape != shape:
             raise StateError(f"{fn}: {name}: expected shape {_shape_text(shape)} like the first argument")
-        if finite:
-            bad = np.argwhere(~np.isfinite(np.asarray(a)))
-            if bad.size:
-                at = f"{bad[0][0]}" if a.ndim == 1 else f"[{bad[0][0]}, {bad[0][1]}]"
-                raise StateError(f"{fn}: {name}: entry {at} is not finite")
+        if finite and not np.isfinite(a).all():
+            bad = np.argwhere(~np.isfinite(a))[0]
+            at = f"{bad[0]}" if a.ndim == 1 else f"[{bad[0]}, {bad[1]}]"
+            raise StateError(f"{fn}: {name}: entry {at} is not finite")
         out.append(a)
     return out
 
@@ -174,10 +173,8 @@ def check_params(fn: str, params, defaults, names, *, asarray=np.asarray, finite
         raise StateError(f"{fn}: params: not an array of numbers") from None
     if p.shape != (m,):
         raise StateError(f"{fn}: params: expected {m} values (the names in free)")
-    if finite:
-        bad = np.flatnonzero(~np.isfinite(np.asarray(p)))
-        if bad.size:
-            raise StateError(f"{fn}: params: {names[bad[0]]} is not finite")
+    if finite and not np.isfinite(p).all():
+        raise StateError(f"{fn}: params: {names[np.flatnonzero(~np.isfinite(p))[0]]} is not finite")
     return p
 
 
