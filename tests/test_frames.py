@@ -319,3 +319,23 @@ def test_centre_of_mass_of_the_planar_arm_in_closed_form_with_a_runtime_mass():
         assert model.mass(params=[m1]) == pytest.approx(M, rel=1e-15)
     with pytest.raises(krondyn.StateError, match=r"com: params: expected 1 values"):
         model.com(q, params=[1.0, 2.0])
+
+
+def test_casadi_named_frames_take_symbols(tmp_path_factory, tmp_path):
+    """On CasADi symbols a named frame's quantities are symbols (casadi.Function of q, qd), whose
+    values are Pinocchio's."""
+    import casadi as ca
+    model = compiled(robot_from_urdf_string(CHAIN_URDF, source="flanged.urdf"), "casadi", tmp_path_factory)
+    path = tmp_path / "flanged.urdf"
+    path.write_text(CHAIN_URDF)
+    pmodel = pin.buildModelFromUrdf(str(path))
+    q, qd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3)
+    for name in ("sensor", "camera"):
+        f = ca.Function("f", [q, qd], [model.fk(q, link=name), model.jacobian(q, link=name),
+                                       model.jacobian_dot_qd(q, qd, link=name)])
+        x, v = np.array([0.7, -0.3, 0.25]), np.array([0.4, 1.1, -0.6])
+        T, J, A = pinocchio_frames(pmodel, pmodel.createData(), x, v, name)
+        got = [np.asarray(o) for o in f(x, v)]
+        np.testing.assert_allclose(got[0], T, rtol=0, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(got[1], J, rtol=0, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(got[2].reshape(-1), A, rtol=0, atol=1e-11, err_msg=name)

@@ -358,6 +358,8 @@ class CompiledModel:
         which, frame = self._resolve("fk", link)
         if frame is None:
             return self._fk(q, which, params=params)
+        if self._named_frames is not None:
+            return self._named_frames("fk", frame, (q,), params)
         T, X = self._on_link(q, frame, params)
         if frame.link is None:
             return self._xp.broadcast_to(X, T.shape)
@@ -375,6 +377,8 @@ class CompiledModel:
         which, frame = self._resolve("jacobian", link)
         if frame is None:
             return self._jacobian(q, which, params=params)
+        if self._named_frames is not None:
+            return self._named_frames("jacobian", frame, (q,), params)
         J, r = self._point_jacobian(q, frame, params)
         return J
 
@@ -387,6 +391,8 @@ class CompiledModel:
         which, frame = self._resolve("jacobian_dot_qd", link)
         if frame is None:
             return self._jacobian_dot_qd(q, qd, which, params=params)
+        if self._named_frames is not None:
+            return self._named_frames("jacobian_dot_qd", frame, (q, qd), params)
         xp = self._xp
         J, r = self._point_jacobian(q, frame, params, origin=True)
         a = self._jacobian_dot_qd(q, qd, 1 if frame.link is None else frame.link + 1, params=params)
@@ -422,6 +428,9 @@ class CompiledModel:
     # ---- named frames: resolved and composed here, once, for every backend (which evaluate link
     # frames 1..n and the tool, n + 1)
     _xp = np
+    #: a backend that composes named frames itself (CasADi: as functions of symbols) sets this to
+    #: its method (fn, frame, states, params) → result
+    _named_frames = None
 
     def _resolve(self, fn, link):
         """(what the backend takes, None) for None, an integer, ``"tool"`` or a link's name;

@@ -2471,9 +2471,33 @@ class CasadiMethods:
                 "qdd_derivatives": F("qdd_derivatives", [q, qd, tau, p], [sol(-dq), sol(-dqd), sol(_ca.SX.eye(n))],
                                      ["q", "qd", "tau", "p"], ["dqdd_dq", "dqdd_dqd", "dqdd_dtau"])}
 
+    def frame_functions(self, link, X):
+        """fk (4 x 4), jacobian (6 x N) and jacobian_dot_qd (6) of a frame at the fixed transform X
+        (4 x 4 numbers) from link frame *link* (1..N; 0: the base): T_link X, [J_T + J_R x r; J_R]
+        and [a + alpha x r + w x (w x r); alpha] with r = R_link X[:3, 3], w = J_R qd."""
+        n = self.n
+        q, qd = _ca.SX.sym("q", n), _ca.SX.sym("qd", n)
+        p = _ca.SX.sym("p", self.k.NP)
+        Xd = _ca.DM(X)
+        if link == 0:
+            T, J, acc = Xd, _ca.SX.zeros(6, n), _ca.SX.zeros(6, 1)
+        else:
+            F = self.task_functions(link)
+            T_l, J_l, a_l = F["fk"](q, p), F["jacobian"](q, p), F["jacobian_dot_qd"](q, qd, p)
+            T = _ca.mtimes(T_l, Xd)
+            r = _ca.mtimes(T_l[:3, :3], Xd[:3, 3])
+            J = _ca.vertcat(J_l[:3, :] + _ca.horzcat(*[_ca.cross(J_l[3:, j], r) for j in range(n)]), J_l[3:, :])
+            w, alpha = _ca.mtimes(J_l[3:, :], qd), a_l[3:]
+            acc = _ca.vertcat(a_l[:3] + _ca.cross(alpha, r) + _ca.cross(w, _ca.cross(w, r)), alpha)
+        F = _ca.Function
+        return {"fk": F("fk", [q, p], [T], ["q", "p"], ["T"]),
+                "jacobian": F("jacobian", [q, p], [J], ["q", "p"], ["J"]),
+                "jacobian_dot_qd": F("jacobian_dot_qd", [q, qd, p], [acc], ["q", "qd", "p"], ["Jdot_qd"])}
+
 
 _methods = CasadiMethods(_types.SimpleNamespace(**globals()))
 expressions = _methods.expressions
 functions = _methods.functions
 task_functions = _methods.task_functions
 derivative_functions = _methods.derivative_functions
+frame_functions = _methods.frame_functions
