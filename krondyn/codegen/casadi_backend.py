@@ -246,7 +246,7 @@ class CasadiModel(CompiledModel):
 
     def _named_frames(self, fn, frame, states, params):
         """A named frame's fk / jacobian / jacobian_dot_qd as CasADi functions (on numbers and on
-        symbols alike; :meth:`CasadiMethods.frame_functions`), built once per frame."""
+        symbols alike; ``CasadiMethods.frame_functions``), built once per frame."""
         import casadi as ca
         if "tau_derivatives" not in self.functions:
             raise KrondynError(f"{fn}: this CasADi module was generated without the task-space programs")
