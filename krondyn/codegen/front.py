@@ -80,6 +80,19 @@ def _shape_text(shape) -> str:
     return "(" + ", ".join(str(d) for d in shape) + ("," if len(shape) == 1 else "") + ")"
 
 
+def _real_array(fn: str, name: str, x, asarray):
+    """*x* as a real float array (integers converted), or the one-line error naming *name*."""
+    try:
+        a = asarray(x)
+        if a.dtype.kind not in "fc":
+            a = a.astype(float)
+    except (TypeError, ValueError):
+        raise StateError(f"{fn}: {name}: not an array of numbers") from None
+    if a.dtype.kind == "c":
+        raise StateError(f"{fn}: {name}: not an array of numbers")
+    return a
+
+
 def check_states(fn: str, names, values, n: int, *, asarray=np.asarray, finite: bool = True) -> list:
     """The state arguments of method *fn* as arrays, checked as the C backend checks them.
 
@@ -114,14 +127,7 @@ def check_states(fn: str, names, values, n: int, *, asarray=np.asarray, finite: 
     for name, x in zip(names, values):
         if x is None:
             raise StateError(f"{fn}: {name}: missing")
-        try:
-            a = asarray(x)
-            if a.dtype.kind not in "fc":
-                a = a.astype(float)
-        except (TypeError, ValueError):
-            raise StateError(f"{fn}: {name}: not an array of numbers") from None
-        if a.dtype.kind == "c":
-            raise StateError(f"{fn}: {name}: not an array of numbers")
+        a = _real_array(fn, name, x, asarray)
         if a.ndim not in (1, 2) or a.shape[-1] != n:
             raise StateError(f"{fn}: {name}: expected shape ({n},) or (N, {n}), got {_shape_text(a.shape)}")
         if shape is None:
@@ -165,12 +171,7 @@ def check_params(fn: str, params, defaults, names, *, asarray=np.asarray, finite
         if missing:
             raise StateError(f"{fn}: params: no value for {missing[0]}: pass params=")
         return asarray(defaults)
-    try:
-        p = asarray(params)
-        if p.dtype.kind not in "fc":
-            p = p.astype(float)
-    except (TypeError, ValueError):
-        raise StateError(f"{fn}: params: not an array of numbers") from None
+    p = _real_array(fn, "params", params, asarray)
     if p.shape != (m,):
         raise StateError(f"{fn}: params: expected {m} values (the names in free)")
     if finite and not np.isfinite(p).all():
