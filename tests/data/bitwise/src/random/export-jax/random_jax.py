@@ -1,7 +1,7 @@
 """krondyn 0.1.0: JAX dynamics of "random" (n = 5); generated, do not edit.
 
 krondyn 0.1.0: closed-form dynamics of "random" (n = 5), generated; do not edit.
-Robot description sha256: 9f15df10d01be36ece4b997bd2614de83f47da4a7e66bd2f837a54eddaa8bc55
+Robot description sha256: accc7fff797634f83d1bfcce799af879da09be5b08c170ed248de8051a46f2a0
 Source: <robot>
 
 tau = M(q) qdd + C(q, qd) qd + g(q) + friction(qd)
@@ -81,22 +81,22 @@ def _kin(q, p):
     t21 = 0.3179905050449148*t19 - 0.6062655045502345*t20
     t22 = 0.39733100353539097*t21
     t23 = t17*t18
-    t24 = 0.1800833088002948*t16 + 0.602301719792207*t13
-    t25 = 0.1800833088002948*t13 + 0.6954411593674952*t16
+    t24 = 0.18008330880029488*t16 + 0.6023017197922071*t13
+    t25 = 0.18008330880029488*t13 + 0.6954411593674955*t16
     t26 = t13*t24 + t16*t25
     t27 = t21*t22
     t28 = 0.1019892481818214 + t27 + t23
     t29 = t26 + t28 - t23
-    t30 = 0.6960436484243886 + t28
-    t31 = 0.1800833088002948*t20 + 0.602301719792207*t19
-    t32 = 0.1800833088002948*t19 + 0.6954411593674952*t20
+    t30 = 0.6960436484243887 + t28
+    t31 = 0.18008330880029488*t20 + 0.6023017197922071*t19
+    t32 = 0.18008330880029488*t19 + 0.6954411593674955*t20
     t33 = t19*t31 + t20*t32
     t34 = t33 + t28 - t27
-    t35 = 0.18608786284274847*t16 - 0.04499338061795184*t13
+    t35 = 0.18608786284274872*t16 - 0.0449933806179517*t13
     t36 = -0.5066417418159783*t18 - t35
     t37 = t19*t24 + t20*t25
     t38 = t37 - t21*t18
-    t39 = 0.04499338061795184*t19 - 0.18608786284274847*t20
+    t39 = 0.0449933806179517*t19 - 0.18608786284274872*t20
     t40 = t39 - 0.20130447170866111*t21
     t41 = 0.5374263681302144*t16 + 0.7555142569239994*t13
     t42 = -0.5718865883176731*t16
@@ -161,22 +161,22 @@ def _kin(q, p):
     t101 = (0.5427076884949533*t43 + t80) - (0.24949571691307404*t99 + 0.5094750396015295*t100)
     t102 = 7.987176133693143*t101
     t103 = t92*t91
-    t104 = 0.22554024770937728*t89 - 0.004538890361969777*t90 - 0.034346853826207474*t41
-    t105 = 0.22467131081118613*t90 - 0.004538890361969777*t89 - 0.014160830159360878*t41
-    t106 = 0.014160830159360878*t90 + 0.034346853826207474*t89 - 0.2652750764519158*t41
+    t104 = 0.22554024770937728*t89 - 0.004538890361969777*t90 - 0.03434685382620748*t41
+    t105 = 0.22467131081118613*t90 - 0.004538890361969777*t89 - 0.014160830159360876*t41
+    t106 = 0.014160830159360876*t90 + 0.03434685382620748*t89 - 0.2652750764519158*t41
     t107 = t89*t104 + t90*t105 - t41*t106
     t108 = t102*t101
     t109 = t96*t95
     t110 = t103 + t108 + t109
     t111 = t107 + t110 - t103
-    t112 = 0.012868437671159014 + 0.22554024770937728*t93 - 0.004538890361969777*t94
-    t113 = 0.005305515352284175 + 0.22467131081118613*t94 - 0.004538890361969777*t93
-    t114 = 0.014160830159360878*t94 + 0.034346853826207474*t93 + 0.09938831091506564
+    t112 = 0.012868437671159015 + 0.22554024770937728*t93 - 0.004538890361969777*t94
+    t113 = 0.005305515352284174 + 0.22467131081118613*t94 - 0.004538890361969777*t93
+    t114 = 0.014160830159360876*t94 + 0.03434685382620748*t93 + 0.09938831091506564
     t115 = 0.3746613222938075*t114 + t93*t112 + t94*t113
     t116 = t115 + t110 - t109
-    t117 = 0.22554024770937728*t99 - 0.004538890361969777*t100 - 0.034346853826207474*t43
-    t118 = 0.22467131081118613*t100 - 0.004538890361969777*t99 - 0.014160830159360878*t43
-    t119 = 0.014160830159360878*t100 + 0.034346853826207474*t99 - 0.2652750764519158*t43
+    t117 = 0.22554024770937728*t99 - 0.004538890361969777*t100 - 0.03434685382620748*t43
+    t118 = 0.22467131081118613*t100 - 0.004538890361969777*t99 - 0.014160830159360876*t43
+    t119 = 0.014160830159360876*t100 + 0.03434685382620748*t99 - 0.2652750764519158*t43
     t120 = t99*t117 + t118*t100 - t119*t43
     t121 = t120 + t110 - t108
     t122 = 0.3746613222938075*t106 + t93*t104 + t94*t105
@@ -215,22 +215,22 @@ def _kin(q, p):
     t155 = (0.2888405961152729*t153 + 0.5956014275982071*t154) + (0.9894991687049968*t130 + t132)
     t156 = 5.9720608235870944*t155
     t157 = t143*t144
-    t158 = 0.025909778253793654*t142 + 0.08580845099709758*t128 + 0.7077150897562112*t141
-    t159 = 0.025909778253793654*t141 + 0.28289141643001914*t128 + 0.717252952480432*t142
-    t160 = 0.08580845099709758*t141 + 0.28289141643001914*t142 + 0.6772313284214456*t128
+    t158 = 0.02590977825379373*t142 + 0.08580845099709757*t128 + 0.7077150897562112*t141
+    t159 = 0.02590977825379373*t141 + 0.2828914164300191*t128 + 0.717252952480432*t142
+    t160 = 0.08580845099709757*t141 + 0.2828914164300191*t142 + 0.6772313284214454*t128
     t161 = t141*t158 + t142*t159 + t128*t160
     t162 = t155*t156
     t163 = t149*t150
     t164 = t162 + t163 + t157
     t165 = t161 + t164 - t157
-    t166 = 0.025909778253793654*t148 + 0.08580845099709758*t129 + 0.7077150897562112*t147
-    t167 = 0.025909778253793654*t147 + 0.28289141643001914*t129 + 0.717252952480432*t148
-    t168 = 0.08580845099709758*t147 + 0.28289141643001914*t148 + 0.6772313284214456*t129
+    t166 = 0.02590977825379373*t148 + 0.08580845099709757*t129 + 0.7077150897562112*t147
+    t167 = 0.02590977825379373*t147 + 0.2828914164300191*t129 + 0.717252952480432*t148
+    t168 = 0.08580845099709757*t147 + 0.2828914164300191*t148 + 0.6772313284214454*t129
     t169 = t147*t166 + t148*t167 + t129*t168
     t170 = t169 + t164 - t163
-    t171 = 0.025909778253793654*t154 + 0.08580845099709758*t130 + 0.7077150897562112*t153
-    t172 = 0.025909778253793654*t153 + 0.28289141643001914*t130 + 0.717252952480432*t154
-    t173 = 0.08580845099709758*t153 + 0.28289141643001914*t154 + 0.6772313284214456*t130
+    t171 = 0.02590977825379373*t154 + 0.08580845099709757*t130 + 0.7077150897562112*t153
+    t172 = 0.02590977825379373*t153 + 0.2828914164300191*t130 + 0.717252952480432*t154
+    t173 = 0.08580845099709757*t153 + 0.2828914164300191*t154 + 0.6772313284214454*t130
     t174 = t153*t171 + t154*t172 + t130*t173
     t175 = t174 + t164 - t162
     t176 = t147*t158 + t148*t159 + t129*t160
@@ -271,10 +271,10 @@ def _kin(q, p):
     t211 = 0.0174378293605413 + t202
     t212 = 1.3184574057508511 + t203
     t213 = 0.6233223065144872 + t204
-    t214 = 1.2485107481425584 + t205
+    t214 = 1.2485107481425586 + t205
     t215 = 0.2822538436112932 + t206
-    t216 = t207 - 0.03245147823521834
-    t217 = t208 - 0.33203124200422995
+    t216 = t207 - 0.03245147823521838
+    t217 = t208 - 0.33203124200423
     t218 = -0.003368737546860956*t201 - t206
     t219 = 0.003368737546860956*t200 - t204
     t220 = t200 - 0.07309940985834691
@@ -943,7 +943,7 @@ def _tau(k, qd, qdd, p):
     t100 = (0.20130447170866111*t14 + 0.39733100353539097*t39) + (k13*qdd1 + qd1*t94)
     t101 = t100 + t91
     t102 = -0.003368737546860956*t101 - t99
-    t103 = 0.2676606045747131*k108 + 0.5873696479933292*k107 + 1.2485107481425584*qdd0
+    t103 = 0.2676606045747131*k108 + 0.5873696479933292*k107 + 1.2485107481425586*qdd0
     t104 = ((k17*qdd0) + (k19*t14 + qd1*t93)) - ((0.20130447170866111*t52) + (k108*k13 + k20*qdd1))
     t105 = ((k21*t33 + k26*qdd0) + (k28*t14 + qd1*t96)) + ((t27*t83 - k22*t53) - (k29*qdd1 + t4*t87))
     t106 = t105 + t75
@@ -988,22 +988,22 @@ def _x_kin(q, p):
     t21 = 0.3179905050449148*t19 - 0.6062655045502345*t20
     t22 = 0.39733100353539097*t21
     t23 = t17*t18
-    t24 = 0.1800833088002948*t16 + 0.602301719792207*t13
-    t25 = 0.1800833088002948*t13 + 0.6954411593674952*t16
+    t24 = 0.18008330880029488*t16 + 0.6023017197922071*t13
+    t25 = 0.18008330880029488*t13 + 0.6954411593674955*t16
     t26 = t13*t24 + t16*t25
     t27 = t21*t22
     t28 = 0.1019892481818214 + t27 + t23
     t29 = t26 + t28 - t23
-    t30 = 0.6960436484243886 + t28
-    t31 = 0.1800833088002948*t20 + 0.602301719792207*t19
-    t32 = 0.1800833088002948*t19 + 0.6954411593674952*t20
+    t30 = 0.6960436484243887 + t28
+    t31 = 0.18008330880029488*t20 + 0.6023017197922071*t19
+    t32 = 0.18008330880029488*t19 + 0.6954411593674955*t20
     t33 = t19*t31 + t20*t32
     t34 = t33 + t28 - t27
-    t35 = 0.18608786284274847*t16 - 0.04499338061795184*t13
+    t35 = 0.18608786284274872*t16 - 0.0449933806179517*t13
     t36 = -0.5066417418159783*t18 - t35
     t37 = t19*t24 + t20*t25
     t38 = t37 - t21*t18
-    t39 = 0.04499338061795184*t19 - 0.18608786284274847*t20
+    t39 = 0.0449933806179517*t19 - 0.18608786284274872*t20
     t40 = t39 - 0.20130447170866111*t21
     t41 = 0.5374263681302144*t16 + 0.7555142569239994*t13
     t42 = -0.5718865883176731*t16
@@ -1068,22 +1068,22 @@ def _x_kin(q, p):
     t101 = (0.5427076884949533*t43 + t80) - (0.24949571691307404*t99 + 0.5094750396015295*t100)
     t102 = 7.987176133693143*t101
     t103 = t92*t91
-    t104 = 0.22554024770937728*t89 - 0.004538890361969777*t90 - 0.034346853826207474*t41
-    t105 = 0.22467131081118613*t90 - 0.004538890361969777*t89 - 0.014160830159360878*t41
-    t106 = 0.014160830159360878*t90 + 0.034346853826207474*t89 - 0.2652750764519158*t41
+    t104 = 0.22554024770937728*t89 - 0.004538890361969777*t90 - 0.03434685382620748*t41
+    t105 = 0.22467131081118613*t90 - 0.004538890361969777*t89 - 0.014160830159360876*t41
+    t106 = 0.014160830159360876*t90 + 0.03434685382620748*t89 - 0.2652750764519158*t41
     t107 = t89*t104 + t90*t105 - t41*t106
     t108 = t102*t101
     t109 = t96*t95
     t110 = t103 + t108 + t109
     t111 = t107 + t110 - t103
-    t112 = 0.012868437671159014 + 0.22554024770937728*t93 - 0.004538890361969777*t94
-    t113 = 0.005305515352284175 + 0.22467131081118613*t94 - 0.004538890361969777*t93
-    t114 = 0.014160830159360878*t94 + 0.034346853826207474*t93 + 0.09938831091506564
+    t112 = 0.012868437671159015 + 0.22554024770937728*t93 - 0.004538890361969777*t94
+    t113 = 0.005305515352284174 + 0.22467131081118613*t94 - 0.004538890361969777*t93
+    t114 = 0.014160830159360876*t94 + 0.03434685382620748*t93 + 0.09938831091506564
     t115 = 0.3746613222938075*t114 + t93*t112 + t94*t113
     t116 = t115 + t110 - t109
-    t117 = 0.22554024770937728*t99 - 0.004538890361969777*t100 - 0.034346853826207474*t43
-    t118 = 0.22467131081118613*t100 - 0.004538890361969777*t99 - 0.014160830159360878*t43
-    t119 = 0.014160830159360878*t100 + 0.034346853826207474*t99 - 0.2652750764519158*t43
+    t117 = 0.22554024770937728*t99 - 0.004538890361969777*t100 - 0.03434685382620748*t43
+    t118 = 0.22467131081118613*t100 - 0.004538890361969777*t99 - 0.014160830159360876*t43
+    t119 = 0.014160830159360876*t100 + 0.03434685382620748*t99 - 0.2652750764519158*t43
     t120 = t99*t117 + t118*t100 - t119*t43
     t121 = t120 + t110 - t108
     t122 = 0.3746613222938075*t106 + t93*t104 + t94*t105
@@ -1122,22 +1122,22 @@ def _x_kin(q, p):
     t155 = (0.2888405961152729*t153 + 0.5956014275982071*t154) + (0.9894991687049968*t130 + t132)
     t156 = 5.9720608235870944*t155
     t157 = t143*t144
-    t158 = 0.025909778253793654*t142 + 0.08580845099709758*t128 + 0.7077150897562112*t141
-    t159 = 0.025909778253793654*t141 + 0.28289141643001914*t128 + 0.717252952480432*t142
-    t160 = 0.08580845099709758*t141 + 0.28289141643001914*t142 + 0.6772313284214456*t128
+    t158 = 0.02590977825379373*t142 + 0.08580845099709757*t128 + 0.7077150897562112*t141
+    t159 = 0.02590977825379373*t141 + 0.2828914164300191*t128 + 0.717252952480432*t142
+    t160 = 0.08580845099709757*t141 + 0.2828914164300191*t142 + 0.6772313284214454*t128
     t161 = t141*t158 + t142*t159 + t128*t160
     t162 = t155*t156
     t163 = t149*t150
     t164 = t162 + t163 + t157
     t165 = t161 + t164 - t157
-    t166 = 0.025909778253793654*t148 + 0.08580845099709758*t129 + 0.7077150897562112*t147
-    t167 = 0.025909778253793654*t147 + 0.28289141643001914*t129 + 0.717252952480432*t148
-    t168 = 0.08580845099709758*t147 + 0.28289141643001914*t148 + 0.6772313284214456*t129
+    t166 = 0.02590977825379373*t148 + 0.08580845099709757*t129 + 0.7077150897562112*t147
+    t167 = 0.02590977825379373*t147 + 0.2828914164300191*t129 + 0.717252952480432*t148
+    t168 = 0.08580845099709757*t147 + 0.2828914164300191*t148 + 0.6772313284214454*t129
     t169 = t147*t166 + t148*t167 + t129*t168
     t170 = t169 + t164 - t163
-    t171 = 0.025909778253793654*t154 + 0.08580845099709758*t130 + 0.7077150897562112*t153
-    t172 = 0.025909778253793654*t153 + 0.28289141643001914*t130 + 0.717252952480432*t154
-    t173 = 0.08580845099709758*t153 + 0.28289141643001914*t154 + 0.6772313284214456*t130
+    t171 = 0.02590977825379373*t154 + 0.08580845099709757*t130 + 0.7077150897562112*t153
+    t172 = 0.02590977825379373*t153 + 0.2828914164300191*t130 + 0.717252952480432*t154
+    t173 = 0.08580845099709757*t153 + 0.2828914164300191*t154 + 0.6772313284214454*t130
     t174 = t153*t171 + t154*t172 + t130*t173
     t175 = t174 + t164 - t162
     t176 = t147*t158 + t148*t159 + t129*t160
@@ -1178,10 +1178,10 @@ def _x_kin(q, p):
     t211 = 0.0174378293605413 + t202
     t212 = 1.3184574057508511 + t203
     t213 = 0.6233223065144872 + t204
-    t214 = 1.2485107481425584 + t205
+    t214 = 1.2485107481425586 + t205
     t215 = 0.2822538436112932 + t206
-    t216 = t207 - 0.03245147823521834
-    t217 = t208 - 0.33203124200422995
+    t216 = t207 - 0.03245147823521838
+    t217 = t208 - 0.33203124200423
     t218 = -0.003368737546860956*t201 - t206
     t219 = 0.003368737546860956*t200 - t204
     t220 = t200 - 0.07309940985834691
@@ -1415,7 +1415,7 @@ def _x_tau(k, qd, qdd, p):
     t100 = (0.20130447170866111*t14 + 0.39733100353539097*t39) + (k13*qdd1 + qd1*t94)
     t101 = t100 + t91
     t102 = -0.003368737546860956*t101 - t99
-    t103 = 0.2676606045747131*k108 + 0.5873696479933292*k107 + 1.2485107481425584*qdd0
+    t103 = 0.2676606045747131*k108 + 0.5873696479933292*k107 + 1.2485107481425586*qdd0
     t104 = ((k17*qdd0) + (k19*t14 + qd1*t93)) - ((0.20130447170866111*t52) + (k108*k13 + k20*qdd1))
     t105 = ((k21*t33 + k26*qdd0) + (k28*t14 + qd1*t96)) + ((t27*t83 - k22*t53) - (k29*qdd1 + t4*t87))
     t106 = t105 + t75
@@ -2302,168 +2302,189 @@ REVOLUTE = (True, True, False, True, True, )
 SUPPORT = ((True, False, False, False, False, ), (True, True, False, False, False, ), (True, True, True, False, False, ), (True, True, True, True, False, ), (True, True, True, True, True, ), (True, True, True, True, True, ), )
 
 
-def _p(p):
-    if p is None:
-        if NP:
-            raise ValueError("p: this model has runtime parameters " + ", ".join(PARAM_NAMES) + ": pass p")
-        return _jnp.zeros(0)
-    return _jnp.asarray(p)
+# The methods: krondyn's JaxMethods (codegen/jax_methods.py), over this module's kernels.
+import types as _types
 
 
-def _sym(mu):
-    return mu[_jnp.asarray(_SYM)].reshape(N, N)
+class JaxMethods:
+    """The methods of one JAX kernel module *k* (see the module's documentation)."""
+
+    def __init__(self, k):
+        self.k = k
+        self.n = k.N
+
+    def _p(self, p):
+        k = self.k
+        if p is None:
+            p = k.PARAMS
+        if p is None:
+            if k.NP:
+                raise ValueError("p: this model has runtime parameters " + ", ".join(k.PARAM_NAMES) + ": pass p")
+            return _jnp.zeros(0)
+        return _jnp.asarray(p)
+
+    def _sym(self, mu):
+        n = self.n
+        return mu[_jnp.asarray(self.k._SYM)].reshape(n, n)
+
+    def M(self, q, p=None):
+        """Inertia matrix M(q) (eq. 28), shape (N, N)."""
+        p = self._p(p)
+        return self._sym(self.k._M(self.k._kin(q, p), p))
+
+    def C(self, q, qd, p=None):
+        """Coriolis matrix C(q, qd) (eq. 52), shape (N, N)."""
+        p = self._p(p)
+        return self.k._C(self.k._kin(q, p), qd, p).reshape(self.n, self.n)
+
+    def g(self, q, p=None):
+        """Gravity vector g(q) (eq. 45), shape (N,)."""
+        return self.k._g(q, self._p(p))
+
+    def MCg(self, q, qd, p=None):
+        """(M, C, g) sharing the kinematic stage."""
+        k, p = self.k, self._p(p)
+        kin = k._kin(q, p)
+        return self._sym(k._M(kin, p)), k._C(kin, qd, p).reshape(self.n, self.n), k._gk(kin, p)
+
+    def friction(self, qd, p=None):
+        """Joint friction G^2 B qd + |G| Tc+- (0 at rest) + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2))
+        (the sigmoid phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)), without overflow), shape (N,)."""
+        fr = self.k._friction(self._p(p)).reshape(6, self.n)
+        a = 0.5 * fr[4]
+        return (fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
+                + 0.5 * fr[3] * (_jnp.tanh(a * (qd + fr[5])) - _jnp.tanh(a * fr[5])))
+
+    @staticmethod
+    def _friction_dqd(fr, qd):
+        """d friction_i / d qd_i from the constants fr (6, N): G^2 B + phi1 phi2/4 (1 - tanh^2(phi2 (qd + phi3)/2))."""
+        t = _jnp.tanh(0.5 * fr[4] * (qd + fr[5]))
+        return fr[0] + 0.25 * fr[3] * (fr[4] * ((1.0 - t) * (1.0 + t)))
+
+    def tau(self, q, qd, qdd, p=None):
+        """Inverse dynamics M qdd + C qd + g (+ friction), shape (N,)."""
+        p = self._p(p)
+        t = self.k._tau(self.k._kin(q, p), qd, qdd, p)
+        if self.k.HAS_FRICTION:
+            t = t + self.friction(qd, p)
+        return t
+
+    def qdd(self, q, qd, tau_, p=None):
+        """Forward dynamics: M qdd = tau - C qd - g - friction, by a Cholesky solve."""
+        k, p = self.k, self._p(p)
+        kin = k._kin(q, p)
+        b = tau_ - k._tau(kin, qd, _jnp.zeros_like(qd), p)
+        if k.HAS_FRICTION:
+            b = b - self.friction(qd, p)
+        return _jsl.cho_solve(_jsl.cho_factor(self._sym(k._M(kin, p)), lower=True), b)
+
+    def Mdot(self, q, qd, p=None):
+        """Mdot = C + C^T (eq. 55), shape (N, N)."""
+        c = self.C(q, qd, p)
+        return c + c.T
+
+    def dM_dq(self, q, p=None):
+        """dM/dq in the layout of Definition 2: column j N + k holds dM[:, j]/dq_k; shape (N, N*N)."""
+        k, p, n = self.k, self._p(p), self.n
+        kin = k._kin(q, p)
+        cs = _jax.vmap(lambda e: k._C(kin, e, p).reshape(n, n))(_jnp.eye(n, dtype=_jnp.result_type(q, float)))
+        d = cs + _jnp.swapaxes(cs, 1, 2)
+        return _jnp.transpose(d, (1, 2, 0)).reshape(n, n * n)
+
+    # ---- task space and derivatives (the kernels _x_*)
+    def _frames(self, buf):
+        """Rotations (N+1, 3, 3) and origins (N+1, 3) of the link frames 1..N and the tool."""
+        n = self.n
+        t = buf[:12 * (n + 1)].reshape(n + 1, 12)
+        return t[:, :9].reshape(n + 1, 3, 3), t[:, 9:]
+
+    def fk(self, q, link=0, p=None):
+        """T_0_i (eq. 15): link=0 every link frame (N, 4, 4); 1..N that link's; N + 1 the tool frame (4, 4)."""
+        n = self.n
+        R, o = self._frames(self.k._x_fk(q, self._p(p)))
+        T = _jnp.concatenate([_jnp.concatenate([R, o[:, :, None]], axis=2),
+                              _jnp.broadcast_to(_jnp.asarray([0.0, 0.0, 0.0, 1.0], dtype=R.dtype), (n + 1, 1, 4))],
+                             axis=1)
+        return T[:n] if link == 0 else T[link - 1]
+
+    def _jac(self, buf, link):
+        n, rev = self.n, self.k.REVOLUTE
+        base = 12 * (n + 1)
+        z = buf[base:base + 3 * n].reshape(n, 3)
+        o = buf[base + 3 * n:base + 6 * n].reshape(n, 3)
+        pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
+        last = min(link, n)
+        zero = _jnp.zeros(3, dtype=buf.dtype)
+        cols = []
+        for j in range(n):
+            if not self.k.SUPPORT[link - 1][j]:
+                cols.append(_jnp.zeros(6, dtype=buf.dtype))
+            elif rev[j]:
+                cols.append(_jnp.concatenate([_jnp.cross(z[j], pos - o[j]), z[j]]))
+            else:
+                cols.append(_jnp.concatenate([z[j], zero]))
+        return _jnp.stack(cols, axis=1), pos, z, o, last
+
+    def jacobian(self, q, link=None, p=None):
+        """Geometric Jacobian (eq. 23-24) of frame *link* (1..N, N + 1 the tool, the default), rows [linear; angular], (6, N)."""
+        link = self.n + 1 if link is None else link
+        return self._jac(self.k._x_fk(q, self._p(p)), link)[0]
+
+    def jacobian_dot_qd(self, q, qd, link=None, p=None):
+        """Jdot qd of frame *link* (default the tool): its origin's classical acceleration at qdd = 0, (6,)."""
+        n, rev = self.n, self.k.REVOLUTE
+        link = n + 1 if link is None else link
+        buf = self.k._x_fkd(q, qd, self._p(p))
+        J, pos, z, o, last = self._jac(buf, link)
+        base = 12 * (n + 1) + 6 * n
+        zd = buf[base:base + 3 * n].reshape(n, 3)
+        od = buf[base + 3 * n:base + 6 * n].reshape(n, 3)
+        pd = J[:3] @ qd
+        out = _jnp.zeros(6, dtype=buf.dtype)
+        for k in range(last):
+            if not self.k.SUPPORT[link - 1][k]:
+                continue
+            if rev[k]:
+                lin = _jnp.cross(zd[k], pos - o[k]) + _jnp.cross(z[k], pd - od[k])
+                out = out + _jnp.concatenate([lin, zd[k]]) * qd[k]
+            else:
+                out = out + _jnp.concatenate([zd[k], _jnp.zeros(3, dtype=buf.dtype)]) * qd[k]
+        return out
+
+    def tau_derivatives(self, q, qd, qdd, p=None):
+        """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (the friction's derivative on the diagonal)."""
+        k, p, n = self.k, self._p(p), self.n
+        d = k._x_dtau(k._x_kin(q, p), qd, qdd, p)
+        dq, dqd = d[:n * n].reshape(n, n), d[n * n:].reshape(n, n)
+        if k.HAS_FRICTION:
+            dqd = dqd + _jnp.diag(self._friction_dqd(k._x_friction(p).reshape(6, n), qd))
+        return dq, dqd
+
+    def qdd_derivatives(self, q, qd, tau_, p=None):
+        """(dqdd/dq, dqdd/dqd, dqdd/dtau = M^-1), each (N, N), by solves with the Cholesky factor of M."""
+        k, p = self.k, self._p(p)
+        kin = k._x_kin(q, p)
+        c = _jsl.cho_factor(self._sym(k._x_M(kin, p)), lower=True)
+        b = k._x_tau(kin, qd, _jnp.zeros_like(qd), p)
+        if k.HAS_FRICTION:
+            b = b + self.friction(qd, p)
+        a = _jsl.cho_solve(c, tau_ - b)
+        dq, dqd = self.tau_derivatives(q, qd, a, p)
+        return _jsl.cho_solve(c, -dq), _jsl.cho_solve(c, -dqd), _jsl.cho_solve(c, _jnp.eye(self.n, dtype=a.dtype))
 
 
-def M(q, p=PARAMS):
-    """Inertia matrix M(q) (eq. 28), shape (N, N)."""
-    p = _p(p)
-    return _sym(_M(_kin(q, p), p))
-
-
-def C(q, qd, p=PARAMS):
-    """Coriolis matrix C(q, qd) (eq. 52), shape (N, N)."""
-    p = _p(p)
-    return _C(_kin(q, p), qd, p).reshape(N, N)
-
-
-def g(q, p=PARAMS):
-    """Gravity vector g(q) (eq. 45), shape (N,)."""
-    return _g(q, _p(p))
-
-
-def MCg(q, qd, p=PARAMS):
-    """(M, C, g) sharing the kinematic stage."""
-    p = _p(p)
-    k = _kin(q, p)
-    return _sym(_M(k, p)), _C(k, qd, p).reshape(N, N), _gk(k, p)
-
-
-def friction(qd, p=PARAMS):
-    """Joint friction G^2 B qd + |G| Tc+- (0 at rest) + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2))
-    (the sigmoid phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)), without overflow), shape (N,)."""
-    fr = _friction(_p(p)).reshape(6, N)
-    a = 0.5 * fr[4]
-    return (fr[0] * qd + _jnp.where(qd > 0, fr[1], _jnp.where(qd < 0, fr[2], 0.0))
-            + 0.5 * fr[3] * (_jnp.tanh(a * (qd + fr[5])) - _jnp.tanh(a * fr[5])))
-
-
-def _friction_dqd(fr, qd):
-    """d friction_i / d qd_i from the constants fr (6, N): G^2 B + phi1 phi2/4 (1 - tanh^2(phi2 (qd + phi3)/2))."""
-    t = _jnp.tanh(0.5 * fr[4] * (qd + fr[5]))
-    return fr[0] + 0.25 * fr[3] * (fr[4] * ((1.0 - t) * (1.0 + t)))
-
-
-def tau(q, qd, qdd, p=PARAMS):
-    """Inverse dynamics M qdd + C qd + g (+ friction), shape (N,)."""
-    p = _p(p)
-    t = _tau(_kin(q, p), qd, qdd, p)
-    if HAS_FRICTION:
-        t = t + friction(qd, p)
-    return t
-
-
-def qdd(q, qd, tau_, p=PARAMS):
-    """Forward dynamics: M qdd = tau - C qd - g - friction, by a Cholesky solve."""
-    p = _p(p)
-    k = _kin(q, p)
-    b = tau_ - _tau(k, qd, _jnp.zeros_like(qd), p)
-    if HAS_FRICTION:
-        b = b - friction(qd, p)
-    return _jsl.cho_solve(_jsl.cho_factor(_sym(_M(k, p)), lower=True), b)
-
-
-def Mdot(q, qd, p=PARAMS):
-    """Mdot = C + C^T (eq. 55), shape (N, N)."""
-    c = C(q, qd, p)
-    return c + c.T
-
-
-def dM_dq(q, p=PARAMS):
-    """dM/dq in the layout of Definition 2: column j N + k holds dM[:, j]/dq_k; shape (N, N*N)."""
-    p = _p(p)
-    k = _kin(q, p)
-    cs = _jax.vmap(lambda e: _C(k, e, p).reshape(N, N))(_jnp.eye(N, dtype=_jnp.result_type(q, float)))
-    d = cs + _jnp.swapaxes(cs, 1, 2)
-    return _jnp.transpose(d, (1, 2, 0)).reshape(N, N * N)
-
-
-
-def _frames(buf):
-    """Rotations (N+1, 3, 3) and origins (N+1, 3) of the link frames 1..N and the tool."""
-    t = buf[:12 * (N + 1)].reshape(N + 1, 12)
-    return t[:, :9].reshape(N + 1, 3, 3), t[:, 9:]
-
-
-def fk(q, link=0, p=PARAMS):
-    """T_0_i (eq. 15): link=0 every link frame (N, 4, 4); 1..N that link's; N + 1 the tool frame (4, 4)."""
-    R, o = _frames(_x_fk(q, _p(p)))
-    T = _jnp.concatenate([_jnp.concatenate([R, o[:, :, None]], axis=2),
-                          _jnp.broadcast_to(_jnp.asarray([0.0, 0.0, 0.0, 1.0], dtype=R.dtype), (N + 1, 1, 4))], axis=1)
-    return T[:N] if link == 0 else T[link - 1]
-
-
-def _jac(buf, link):
-    base = 12 * (N + 1)
-    z = buf[base:base + 3 * N].reshape(N, 3)
-    o = buf[base + 3 * N:base + 6 * N].reshape(N, 3)
-    pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
-    last = min(link, N)
-    zero = _jnp.zeros(3, dtype=buf.dtype)
-    cols = []
-    for j in range(N):
-        if not SUPPORT[link - 1][j]:
-            cols.append(_jnp.zeros(6, dtype=buf.dtype))
-        elif REVOLUTE[j]:
-            cols.append(_jnp.concatenate([_jnp.cross(z[j], pos - o[j]), z[j]]))
-        else:
-            cols.append(_jnp.concatenate([z[j], zero]))
-    return _jnp.stack(cols, axis=1), pos, z, o, last
-
-
-def jacobian(q, link=N + 1, p=PARAMS):
-    """Geometric Jacobian (eq. 23-24) of frame *link* (1..N, N + 1 the tool), rows [linear; angular], (6, N)."""
-    return _jac(_x_fk(q, _p(p)), link)[0]
-
-
-def jacobian_dot_qd(q, qd, link=N + 1, p=PARAMS):
-    """Jdot qd of frame *link*: its origin's classical acceleration at qdd = 0, (6,)."""
-    buf = _x_fkd(q, qd, _p(p))
-    J, pos, z, o, last = _jac(buf, link)
-    base = 12 * (N + 1) + 6 * N
-    zd = buf[base:base + 3 * N].reshape(N, 3)
-    od = buf[base + 3 * N:base + 6 * N].reshape(N, 3)
-    pd = J[:3] @ qd
-    out = _jnp.zeros(6, dtype=buf.dtype)
-    for k in range(last):
-        if not SUPPORT[link - 1][k]:
-            continue
-        if REVOLUTE[k]:
-            lin = _jnp.cross(zd[k], pos - o[k]) + _jnp.cross(z[k], pd - od[k])
-            out = out + _jnp.concatenate([lin, zd[k]]) * qd[k]
-        else:
-            out = out + _jnp.concatenate([zd[k], _jnp.zeros(3, dtype=buf.dtype)]) * qd[k]
-    return out
-
-
-def tau_derivatives(q, qd, qdd, p=PARAMS):
-    """(dtau/dq, dtau/dqd), each (N, N), from the generated forward-mode program (the friction's derivative on the diagonal)."""
-    p = _p(p)
-    d = _x_dtau(_x_kin(q, p), qd, qdd, p)
-    dq, dqd = d[:N * N].reshape(N, N), d[N * N:].reshape(N, N)
-    if HAS_FRICTION:
-        dqd = dqd + _jnp.diag(_friction_dqd(_x_friction(p).reshape(6, N), qd))
-    return dq, dqd
-
-
-def qdd_derivatives(q, qd, tau_, p=PARAMS):
-    """(dqdd/dq, dqdd/dqd, dqdd/dtau = M^-1), each (N, N), by solves with the Cholesky factor of M."""
-    p = _p(p)
-    k = _x_kin(q, p)
-    c = _jsl.cho_factor(_sym(_x_M(k, p)), lower=True)
-    b = _x_tau(k, qd, _jnp.zeros_like(qd), p)
-    if HAS_FRICTION:
-        b = b + friction(qd, p)
-    a = _jsl.cho_solve(c, tau_ - b)
-    dq, dqd = tau_derivatives(q, qd, a, p)
-    return _jsl.cho_solve(c, -dq), _jsl.cho_solve(c, -dqd), _jsl.cho_solve(c, _jnp.eye(N, dtype=a.dtype))
-
+_methods = JaxMethods(_types.SimpleNamespace(**globals()))
+M = _methods.M
+C = _methods.C
+g = _methods.g
+MCg = _methods.MCg
+friction = _methods.friction
+tau = _methods.tau
+qdd = _methods.qdd
+Mdot = _methods.Mdot
+dM_dq = _methods.dM_dq
+fk = _methods.fk
+jacobian = _methods.jacobian
+jacobian_dot_qd = _methods.jacobian_dot_qd
+tau_derivatives = _methods.tau_derivatives
+qdd_derivatives = _methods.qdd_derivatives
