@@ -9,6 +9,17 @@ built-in robots and on a seeded random chain with actuators, and compares with
 languages) and of the generated C kernels and NumPy modules against ``tests/data/bitwise/src/``
 (the C module glue, ``kd_module.c``, is checked by its results only).
 
+Bit for bit holds on the machine and library versions that wrote the reference
+(``tests/data/bitwise/machine.json``: the CPU as the C backend's cache key sees it, the C
+compiler, glibc, NumPy, JAX, CasADi, SymEngine). Elsewhere the last bits move with the platform,
+not with krondyn: ``-march=native`` code and glibc's libm variants are chosen per CPU (found
+when a reference written on one CPU met another: 6 of 1 152 arrays differed, all in the C
+backend's C/Ṁ of the Puma 560, by 2.2e-19 in entries of size 1e-18 — an exact cancellation
+rounded differently). On another machine the values must agree to
+``FOREIGN_RTOL`` × the array's largest entry (at least 1) — thousands of times the platform's
+round-off, and millions of times smaller than any change of a formula — and the generated
+text, which depends on no CPU, stays exact.
+
 The reference was written by the code this test guards, before a refactor::
 
     python tests/test_bitwise.py --save
@@ -18,6 +29,9 @@ so in the commit).
 """
 from __future__ import annotations
 
+import json
+import platform
+import subprocess
 import sys
 import warnings
 from pathlib import Path
@@ -29,6 +43,9 @@ import krondyn
 
 DATA = Path(__file__).parent / "data" / "bitwise"
 VALUES = DATA / "values.npz"
+MACHINE = DATA / "machine.json"
+#: agreement asked of a machine other than the reference's (relative to the array's scale)
+FOREIGN_RTOL = 1e-12
 SOURCES = DATA / "src"
 
 BACKENDS = ("c", "numpy", "jax", "casadi")
@@ -150,6 +167,24 @@ def generated_texts(name, tmp: Path) -> dict:
     return texts
 
 
+def machine() -> dict:
+    """What the last bits of the results depend on besides krondyn's code."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from krondyn.codegen.c_backend import _cpu_identity, find_compiler
+    out = {"cpu": _cpu_identity(), "libc": " ".join(platform.libc_ver())}
+    compiler = find_compiler()
+    if compiler is not None:
+        res = subprocess.run([compiler.path, "--version"], capture_output=True, text=True, timeout=30)
+        out["cc"] = res.stdout.splitlines()[0] if res.stdout else ""
+    for package in ("numpy", "jax", "jaxlib", "casadi", "symengine"):
+        try:
+            out[package] = version(package)
+        except PackageNotFoundError:
+            out[package] = None
+    return out
+
+
 def _saved_values():
     with np.load(VALUES, allow_pickle=False) as data:
         return {k: data[k] for k in data.files}
@@ -160,10 +195,19 @@ def saved():
     return _saved_values()
 
 
+@pytest.fixture(scope="module")
+def same_machine():
+    """Whether this is the machine (and library versions) that wrote the reference."""
+    try:
+        return json.loads(MACHINE.read_text(encoding="utf-8")) == machine()
+    except (OSError, ValueError):
+        return False
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("name", ROBOTS)
-def test_every_method_is_bit_identical(saved, name, backend):
+def test_every_method_is_bit_identical(saved, same_machine, name, backend):
     model = compiled(name, backend)
     if backend == "c" and model.backend != "c":
         pytest.fail("no C compiler: the C backend cannot be checked")
@@ -176,8 +220,14 @@ def test_every_method_is_bit_identical(saved, name, backend):
     for key, want in expected.items():
         have = got[key]
         assert have.shape == want.shape and have.dtype == want.dtype, f"{prefix}{key}: {have.shape} vs {want.shape}"
-        assert np.array_equal(have, want), \
-            f"{prefix}{key}: not bit-identical (max |diff| {np.max(np.abs(have - want)):.3g})"
+        if same_machine:
+            assert np.array_equal(have, want), \
+                f"{prefix}{key}: not bit-identical (max |diff| {np.max(np.abs(have - want)):.3g})"
+        else:
+            bound = FOREIGN_RTOL * max(1.0, float(np.max(np.abs(want), initial=0.0)))
+            diff = float(np.max(np.abs(have - want), initial=0.0))
+            assert np.all(np.isfinite(have) == np.isfinite(want)) and diff <= bound, \
+                f"{prefix}{key}: differs by {diff:.3g} > {bound:.3g} (another machine than {MACHINE.name}'s)"
 
 
 #: generated text a restructuring may change (checked by the numbers above only): the C module
@@ -208,6 +258,7 @@ def save():  # pragma: no cover - run by hand
             print(name, backend, file=sys.stderr)
     DATA.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(VALUES, **arrays)
+    MACHINE.write_text(json.dumps(machine(), indent=1, sort_keys=True) + "\n", encoding="utf-8")
     with tempfile.TemporaryDirectory() as tmp:
         for name in TEXT_ROBOTS:
             for key, text in generated_texts(name, Path(tmp)).items():

@@ -60,8 +60,8 @@ static void sym_full(const double *mu, double *M)
         for (int j = i; j < KD_N; j++, u++) { M[i * KD_N + j] = mu[u]; M[j * KD_N + i] = mu[u]; }
 }
 
-/* Cholesky solve M x = b in place (M overwritten by L). 0 on success. */
-static int chol_solve(double *M, double *b)
+/* Cholesky factor L (lower, in place) of M; 0 on success. */
+static int chol_factor(double *M)
 {
     for (int j = 0; j < KD_N; j++) {
         double d = M[j * KD_N + j];
@@ -75,6 +75,13 @@ static int chol_solve(double *M, double *b)
             M[i * KD_N + j] = s / d;
         }
     }
+    return 0;
+}
+
+/* Cholesky solve M x = b in place (M overwritten by L). 0 on success. */
+static int chol_solve(double *M, double *b)
+{
+    if (chol_factor(M) != 0) return -1;
     for (int i = 0; i < KD_N; i++) {            /* L y = b */
         double s = b[i];
         for (int k = 0; k < i; k++) s -= M[i * KD_N + k] * b[k];
@@ -699,7 +706,7 @@ static PyObject *m_friction(PyObject *s, PyObject *const *a, Py_ssize_t n, PyObj
 { int sz[1] = {N1}, nd[1] = {1}; return run((Kernel *)s, "friction", a, n, k, 1, A_qd, 1, sz, nd, S_n, one_friction, NULL, NULL, NULL, COST_friction); }
 
 static PyMethodDef kernel_methods[] = {
-    {"M", (PyCFunction)(void (*)(void))m_M, METH_FASTCALL | METH_KEYWORDS, "M($self, q, \052, params=None)\012--\012\012Inertia matrix M(q), eq. (28) (with the rotor inertias G\302\262Jm on the diagonal).\012\012Parameters\012----------\012q : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012    Runtime parameters named in :attr:\140free\140 (default :attr:\140params\140).\012\012Returns\012-------\012ndarray, shape (n, n) or (N, n, n)"},
+    {"M", (PyCFunction)(void (*)(void))m_M, METH_FASTCALL | METH_KEYWORDS, "M($self, q, \052, params=None)\012--\012\012Inertia matrix M(q), eq. (28) (with the rotor inertias G\302\262Jm on the diagonal).\012\012Parameters\012----------\012q : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012    Runtime parameters named in \140\140free\140\140 (default :attr:\140params\140).\012\012Returns\012-------\012ndarray, shape (n, n) or (N, n, n)"},
     {"C", (PyCFunction)(void (*)(void))m_C, METH_FASTCALL | METH_KEYWORDS, "C($self, q, qd, \052, params=None)\012--\012\012Coriolis/centrifugal matrix C(q, q\314\207), eq. (52) (\341\271\200 \342\210\222 2C skew-symmetric).\012\012Parameters\012----------\012q, qd : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012\012Returns\012-------\012ndarray, shape (n, n) or (N, n, n)"},
     {"g", (PyCFunction)(void (*)(void))m_g, METH_FASTCALL | METH_KEYWORDS, "g($self, q, \052, params=None)\012--\012\012Gravity vector g(q), eq. (45).\012\012Parameters\012----------\012q : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012\012Returns\012-------\012ndarray, shape (n,) or (N, n)"},
     {"MCg", (PyCFunction)(void (*)(void))m_MCg, METH_FASTCALL | METH_KEYWORDS, "MCg($self, q, qd, \052, params=None)\012--\012\012(M, C, g) from one call (one kinematic pass).\012\012Parameters\012----------\012q, qd : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012\012Returns\012-------\012tuple of ndarray\012    M (n, n), C (n, n), g (n,); with a leading axis N for a batch."},
@@ -707,7 +714,7 @@ static PyMethodDef kernel_methods[] = {
     {"qdd", (PyCFunction)(void (*)(void))m_qdd, METH_FASTCALL | METH_KEYWORDS, "qdd($self, q, qd, tau, \052, params=None)\012--\012\012Forward dynamics: q\314\210 solving M q\314\210 = \317\204 \342\210\222 C q\314\207 \342\210\222 g \342\210\222 \317\204_f (Cholesky; no inverse).\012\012Parameters\012----------\012q, qd, tau : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012\012Returns\012-------\012ndarray, shape (n,) or (N, n)\012\012Raises\012------\012StateError\012    M(q) is not positive definite."},
     {"Mdot", (PyCFunction)(void (*)(void))m_Mdot, METH_FASTCALL | METH_KEYWORDS, "Mdot($self, q, qd, \052, params=None)\012--\012\012\341\271\200(q, q\314\207) = C + C\341\265\200 (eq. 55).\012\012Parameters\012----------\012q, qd : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012\012Returns\012-------\012ndarray, shape (n, n) or (N, n, n)"},
     {"dM_dq", (PyCFunction)(void (*)(void))m_dM, METH_FASTCALL | METH_KEYWORDS, "dM_dq($self, q, \052, params=None)\012--\012\012\342\210\202M/\342\210\202q in the layout of Definition 2: column j n + k holds \342\210\202M[:, j]/\342\210\202q_k.\012\012Parameters\012----------\012q : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012\012Returns\012-------\012ndarray, shape (n, n\302\262) or (N, n, n\302\262)"},
-    {"friction", (PyCFunction)(void (*)(void))m_friction, METH_FASTCALL | METH_KEYWORDS, "friction($self, qd, \052, params=None)\012--\012\012Joint friction G\302\262B q\314\207 + |G|Tc\302\261 (Tc+ for q\314\207 > 0, Tc\342\210\222 for q\314\207 < 0, 0 at rest).\012\012Parameters\012----------\012qd : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012\012Returns\012-------\012ndarray, shape (n,) or (N, n)\012    Zero without actuators."},
+    {"friction", (PyCFunction)(void (*)(void))m_friction, METH_FASTCALL | METH_KEYWORDS, "friction($self, qd, \052, params=None)\012--\012\012Joint friction G\302\262B q\314\207 + |G|Tc\302\261 (Tc+ for q\314\207 > 0, Tc\342\210\222 for q\314\207 < 0, 0 at rest), plus the\012sigmoid where an actuator has one (:class:\140krondyn.robot.Actuator\140).\012\012Parameters\012----------\012qd : array_like, shape (n,) or (N, n)\012params : array_like, shape (m,), optional, keyword-only\012\012Returns\012-------\012ndarray, shape (n,) or (N, n)\012    Zero without actuators."},
     {NULL, NULL, 0, NULL}
 };
 
