@@ -603,7 +603,7 @@ KD_HIDDEN void kd_tau(const double *restrict k, const double *restrict qd, const
     const double t100 = (0.20130447170866111*t14 + 0.39733100353539097*t39) + (k[13]*qdd[1] + qd[1]*t94);
     const double t101 = t100 + t91;
     const double t102 = -0.003368737546860956*t101 - t99;
-    const double t103 = 0.2676606045747131*k[108] + 0.5873696479933292*k[107] + 1.2485107481425586*qdd[0];
+    const double t103 = 0.2676606045747131*k[108] + 0.5873696479933292*k[107] + 1.2485107481425584*qdd[0];
     const double t104 = ((k[17]*qdd[0]) + (k[19]*t14 + qd[1]*t93)) - ((0.20130447170866111*t52) + (k[108]*k[13] + k[20]*qdd[1]));
     const double t105 = ((k[21]*t33 + k[26]*qdd[0]) + (k[28]*t14 + qd[1]*t96)) + ((t27*t83 - k[22]*t53) - (k[29]*qdd[1] + t4*t87));
     const double t106 = t105 + t75;
@@ -724,7 +724,7 @@ KD_HIDDEN void kv_tau(const kd_v *restrict k, const kd_v *restrict qd, const kd_
     const kd_v t100 = (0.20130447170866111*t14 + 0.39733100353539097*t39) + (k[13]*qdd[1] + qd[1]*t94);
     const kd_v t101 = t100 + t91;
     const kd_v t102 = -0.003368737546860956*t101 - t99;
-    const kd_v t103 = 0.2676606045747131*k[108] + 0.5873696479933292*k[107] + 1.2485107481425586*qdd[0];
+    const kd_v t103 = 0.2676606045747131*k[108] + 0.5873696479933292*k[107] + 1.2485107481425584*qdd[0];
     const kd_v t104 = ((k[17]*qdd[0]) + (k[19]*t14 + qd[1]*t93)) - ((0.20130447170866111*t52) + (k[108]*k[13] + k[20]*qdd[1]));
     const kd_v t105 = ((k[21]*t33 + k[26]*qdd[0]) + (k[28]*t14 + qd[1]*t96)) + ((t27*t83 - k[22]*t53) - (k[29]*qdd[1] + t4*t87));
     const kd_v t106 = t105 + t75;

@@ -1,6 +1,6 @@
 /*
  * krondyn 0.1.0: closed-form dynamics of "random" (n = 5), generated; do not edit.
- * Robot description sha256: accc7fff797634f83d1bfcce799af879da09be5b08c170ed248de8051a46f2a0
+ * Robot description sha256: 9f15df10d01be36ece4b997bd2614de83f47da4a7e66bd2f837a54eddaa8bc55
  * Source: <robot>
  *
  * tau = M(q) qdd + C(q, qd) qd + g(q) + friction(qd)
