@@ -31,7 +31,7 @@ import symengine as se
 from .description import check_description
 from .errors import KrondynError, TreeError
 
-__all__ = ["exact_text", "PREVIOUS", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot",
+__all__ = ["exact_text", "PREVIOUS", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Mimic", "Link", "Robot",
            "substitute", "map_expressions", "Transform", "IDENTITY", "TreeError", "COM_FIELDS", "STANDARD_FIELDS",
            "ACTUATOR_FIELDS", "SIGMOID_FIELD", "parameter_name", "split_name", "require_robot"]
 
@@ -197,6 +197,22 @@ class Limits:
     acceleration: float | None = None
 
 
+@dataclass(frozen=True)
+class Mimic:
+    """A mimic joint: this link's joint variable follows another's, q = a·q_leader + b.
+
+    *leader* is the 0-based index of the leading link in :attr:`Robot.links` (any other link
+    whose joint is not a mimic joint itself), *multiplier* a and *offset* b finite numbers
+    (a ≠ 0; rad/rad, m/m, rad/m or m/rad as the two joints' kinds make it; b in the
+    follower's unit). A mimic joint has no coordinate of its own: the model's coordinates are
+    the independent joints, and the full joint vector is q_full = G q + b
+    (:meth:`Robot.mimic_map`, ``docs/architecture.md`` "Mimic joints").
+    """
+    leader: int
+    multiplier: float = 1.0
+    offset: float = 0.0
+
+
 class _Previous(enum.Enum):
     PREVIOUS = "the previous link"
 
@@ -215,7 +231,8 @@ class Link:
     """One link and the joint that moves it (*limits*: the joint's, where known).
 
     *parent* is the 0-based index of the parent link in :attr:`Robot.links` (None: the link
-    hangs from the base), by default :data:`PREVIOUS`, the link before it.
+    hangs from the base), by default :data:`PREVIOUS`, the link before it. *mimic*, where
+    given, makes the joint follow another link's joint (:class:`Mimic`).
     """
     name: str
     joint: JointType
@@ -227,6 +244,7 @@ class Link:
     actuator: Actuator | None = None
     limits: Limits | None = None
     parent: int | None | _Previous = PREVIOUS
+    mimic: Mimic | None = None
 
 
 @dataclass(frozen=True)
@@ -270,6 +288,9 @@ class Robot:
                                 f"must be None (the base), got {p!r}")
         if changed:
             object.__setattr__(self, "links", tuple(links))
+        for i, link in enumerate(links):
+            if link.mimic is not None:
+                _check_mimic(self, i, link)
 
     @cached_property
     def parents(self) -> tuple[int | None, ...]:
@@ -311,8 +332,69 @@ class Robot:
 
     @property
     def n(self) -> int:
-        """Number of joints."""
-        return len(self.links)
+        """Number of coordinates: the joints, less the mimic joints (which follow a leader)."""
+        return len(self.links) - sum(link.mimic is not None for link in self.links)
+
+    @cached_property
+    def has_mimic(self) -> bool:
+        """Whether a link's joint is a mimic joint (:class:`Mimic`)."""
+        return any(link.mimic is not None for link in self.links)
+
+    @cached_property
+    def coordinate_of(self) -> tuple[int, ...]:
+        """For every link (0-based), the index of the coordinate that moves it: its own, or
+        its leader's for a mimic joint. Without mimic joints, ``(0, 1, …, n − 1)``.
+
+        >>> import krondyn
+        >>> krondyn.load("planar2r").coordinate_of
+        (0, 1)
+        """
+        own: dict[int, int] = {}
+        for i, link in enumerate(self.links):
+            if link.mimic is None:
+                own[i] = len(own)
+        return tuple(own[i] if link.mimic is None else own[link.mimic.leader] for i, link in enumerate(self.links))
+
+    def joint_variable(self, i: int, q=None):
+        """The joint variable of link *i* (0-based) as an expression of the coordinates *q*
+        (default :attr:`q`): q_c, or a·q_c + b for a mimic joint (:class:`Mimic`)."""
+        q = self.q if q is None else q
+        link, c = self.links[i], self.coordinate_of[i]
+        if link.mimic is None:
+            return q[c]
+        return _mimic_number(link.mimic.multiplier) * q[c] + _mimic_number(link.mimic.offset)
+
+    def joint_rate(self, i: int, qd=None):
+        """The rate of link *i*'s joint (0-based) from the coordinate rates *qd* (default
+        :attr:`qd`): q̇_c, or a·q̇_c for a mimic joint (also the form of accelerations)."""
+        qd = self.qd if qd is None else qd
+        link, c = self.links[i], self.coordinate_of[i]
+        return qd[c] if link.mimic is None else _mimic_number(link.mimic.multiplier) * qd[c]
+
+    def mimic_map(self) -> tuple[tuple[tuple[float, ...], ...], tuple[float, ...]]:
+        """(G, b) of q_full = G q + b: G (one row per link, one column per coordinate, constant)
+        and b (one entry per link), as tuples of floats. q̇_full = G q̇, q̈_full = G q̈, and the
+        model is M = Gᵀ M_full G, C = Gᵀ C_full G, g = Gᵀ g_full, τ = Gᵀ τ_full (virtual work).
+
+        >>> import krondyn
+        >>> krondyn.load("planar2r").mimic_map()
+        (((1.0, 0.0), (0.0, 1.0)), (0.0, 0.0))
+        """
+        G, b = [], []
+        for i, link in enumerate(self.links):
+            row = [0.0] * self.n
+            row[self.coordinate_of[i]] = 1.0 if link.mimic is None else float(link.mimic.multiplier)
+            G.append(tuple(row))
+            b.append(0.0 if link.mimic is None else float(link.mimic.offset))
+        return tuple(G), tuple(b)
+
+    def without_mimic(self) -> "Robot":
+        """A copy whose mimic joints are independent joints (every link a coordinate): the full
+        description the mimic projection starts from, and what ``mimic=False`` loads."""
+        if not self.has_mimic:
+            return self
+        from dataclasses import replace
+        return replace(self, links=tuple(replace(link, mimic=None) for link in self.links))
 
     @cached_property
     def q(self) -> tuple[se.Symbol, ...]:
@@ -442,6 +524,10 @@ class Robot:
             parts.append(f"tool={[[x(e) for e in row] for row in self.tool]}")
         if not self.is_chain:           # a chain's text is as before trees existed
             parts.append(f"parents={list(self.parents)}")
+        if self.has_mimic:              # so is a robot's without mimic joints
+            parts.append("mimic=" + repr([None if link.mimic is None else
+                                          (link.mimic.leader, float(link.mimic.multiplier).hex(),
+                                           float(link.mimic.offset).hex()) for link in self.links]))
         return "\n".join(parts)
 
     def __repr__(self) -> str:
@@ -478,7 +564,7 @@ class Robot:
                 else r"i & \text{joint} & \text{axis} & m_i")
         rows = []
         for i, link in enumerate(self.links, start=1):
-            q = se.Symbol(f"q{i}")
+            q = self.joint_variable(i - 1)
             kind = r"\text{" + link.joint.value + "}"
             if dh:
                 theta = link.dh.theta + q if link.joint.value == "revolute" else link.dh.theta
@@ -522,6 +608,39 @@ class Robot:
         """A copy in which *names* keep no numeric value (they stay symbolic)."""
         names = set(names)
         return _replace(self, parameters=tuple((k, v) for k, v in self.parameters if k not in names))
+
+
+def _mimic_number(x: float):
+    """A multiplier or offset as an exact SymEngine number where it is an integer."""
+    x = float(x)
+    return se.Integer(int(x)) if x.is_integer() and abs(x) < 2**53 else se.RealDouble(x)
+
+
+def _check_mimic(robot: "Robot", i: int, link: Link) -> None:
+    """The one-line errors of a bad :class:`Mimic` on link *i* (a TreeError naming the link)."""
+    import math
+    m = link.mimic
+    where = f"{robot.source}: links[{i + 1}] ({link.name}): mimic"
+    if not isinstance(m, Mimic):
+        raise TreeError(f"{where}: expected a krondyn.robot.Mimic, got {type(m).__name__}")
+    k = m.leader
+    if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < len(robot.links) or k == i:
+        raise TreeError(f"{where}: the leader must be the index of another link (0..{len(robot.links) - 1}), "
+                        f"got {k!r}")
+    for name in ("multiplier", "offset"):
+        v = getattr(m, name)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise TreeError(f"{where}: {name} must be a finite number, got {v!r}")
+    if m.multiplier == 0:
+        raise TreeError(f"{where}: multiplier 0 makes the joint fixed; make it a fixed joint instead")
+    leader = robot.links[k]
+    if leader.mimic is not None:
+        raise TreeError(f"{where}: it follows '{leader.name}', which is itself a mimic joint (of "
+                        f"'{robot.links[leader.mimic.leader].name}'); a mimic chain is not supported: "
+                        "make both follow the same independent joint")
+    if link.actuator is not None and link.actuator.sigmoid is not None:
+        raise TreeError(f"{where}: a mimic joint's actuator cannot have a sigmoid friction (its rate is "
+                        "a multiple of the leader's, and the projected sigmoid is not of that form)")
 
 
 #: :meth:`Robot._repr_latex_` shows the link table up to this many links, else a summary

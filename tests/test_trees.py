@@ -237,11 +237,14 @@ def test_real_trees_load_in_pinocchio_order(rel):
     assert [(link.name, p) for link, p in zip(robot.links, robot.parents)] == pinocchio_order(model)
 
 
-def test_tree_with_a_mimic_joint_is_refused_clearly():
+def test_tree_with_a_mimic_joint_has_the_independent_coordinates():
+    """The Panda's second finger mimics the first: 8 coordinates as Pinocchio's mimic=True
+    (the model itself: tests/test_mimic.py)."""
     path = example_robot_data("panda_description/urdf/panda.urdf")
-    with pytest.raises(RobotFileError, match=r"joint 'panda_finger_joint2' <mimic>: mimic joints are not "
-                                             r"supported in a tree yet .*remove the <mimic> element"):
-        krondyn.load(path, tree=True)
+    robot = krondyn.load(path, tree=True)
+    model = pin.buildModelFromUrdf(str(path), mimic=True)
+    assert robot.n == model.nv == 8 and len(robot.links) == 9
+    assert robot.links[8].mimic is not None and robot.links[8].mimic.leader == 7
 
 
 # ---------------------------------------------------------------------------

@@ -194,7 +194,9 @@ def test_panda_finger_as_tip_is_a_mimic_error():
     with pytest.raises(krondyn.RobotFileError) as err:
         krondyn.load(path, tip="panda_rightfinger")
     assert err.value.field == "joint 'panda_finger_joint2' <mimic>"
-    assert "mimic joints are not supported (it follows joint 'panda_finger_joint1')" in err.value.message
+    assert "follows joint 'panda_finger_joint1', which is not on the loaded chain" in err.value.message
+    # (with mimic=False the right finger is an independent joint, and the chain loads)
+    assert krondyn.load(path, tip="panda_rightfinger", mimic=False).n == 8
     # ... and held while the left finger moves it would contradict the file: an error too
     with pytest.raises(krondyn.RobotFileError, match="follows joint 'panda_finger_joint1' on the chain"):
         krondyn.load(path, tip="panda_leftfinger")
@@ -308,7 +310,8 @@ BAD = [
     ("bad_no_inertial.urdf", "link 'l2' <inertial>", "no inertial data; pass --massless-ok"),
     ("bad_floating.urdf", "joint 'free'", "floating joints are not supported"),
     ("bad_planar.urdf", "joint 'slide'", "planar joints are not supported"),
-    ("bad_mimic.urdf", "joint 'j2' <mimic>", "mimic joints are not supported (it follows joint 'j1')"),
+    ("bad_mimic.urdf", "joint 'j3' <mimic>", "follows joint 'j2', which is itself a mimic joint (of 'j1'); "
+                                            "a mimic chain is not supported"),
     ("bad_number.urdf", "joint 'j2' <origin>", "xyz: 'abc' is not a number"),
     ("bad_xacro.urdf", "<xacro:property>", "run xacro"),
     ("bad_negative_mass.urdf", "link 'l1' <inertial>.mass", "negative mass -1.5"),

@@ -43,16 +43,29 @@ def _limits(link) -> tuple[str, str]:
 def chain_rows(robot, joint_names=None) -> list[str]:
     """The chain as a table in coordinate order: q_i, joint, type, axis, link (frame i), parent frame,
     position and velocity limits."""
-    names = joint_names or [f"joint {i}" for i in range(1, robot.n + 1)]
+    names = joint_names or [f"joint {i}" for i in range(1, len(robot.links) + 1)]
     rows = [("coordinate", "joint", "type", "axis", "link = frame i", "parent frame", "position limits",
              "velocity limit")]
     for i, (link, joint) in enumerate(zip(robot.links, names), start=1):
         parent = "0 (base)" if i == 1 else f"{i - 1} ({robot.links[i - 2].name})"
-        rows.append((f"q{i}", joint, link.joint.value, " ".join(_num(a) for a in link.axis),
+        rows.append((coordinate_text(robot, i - 1), joint, link.joint.value, " ".join(_num(a) for a in link.axis),
                      f"{i} ({link.name})", parent, *_limits(link)))
     rows = [tuple(printable(c, limit=80) for c in r) for r in rows]
     widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
     return ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
+
+
+def coordinate_text(robot, i: int) -> str:
+    """What moves link *i* (0-based): ``q3``, or for a mimic joint ``-0.7·q1 + 0.2 (mimics NAME)``."""
+    c = robot.coordinate_of[i]
+    m = robot.links[i].mimic
+    if m is None:
+        return f"q{c + 1}"
+    a, b = float(m.multiplier), float(m.offset)
+    text = ("" if a == 1 else "-" if a == -1 else f"{a:.6g}·") + f"q{c + 1}"
+    if b:
+        text += f" {'+' if b > 0 else '-'} {abs(b):.6g}"
+    return f"{text} (mimics {robot.links[m.leader].name})"
 
 
 def _tool_line(robot, tool_link=None) -> str:
@@ -65,7 +78,7 @@ def _tool_line(robot, tool_link=None) -> str:
     except (TypeError, RuntimeError, ValueError):
         offset = "offset symbolic"
     where = f" ({printable(tool_link)})" if tool_link else ""
-    return f"tool frame{where}: fixed to frame {robot.n} ({printable(robot.links[-1].name)}), {offset}"
+    return f"tool frame{where}: fixed to frame {len(robot.links)} ({printable(robot.links[-1].name)}), {offset}"
 
 
 def _builtin_tree(robot) -> list[str]:
@@ -87,7 +100,7 @@ def urdf_tree_lines(tree, robot=None, base=None) -> list[str]:
         for i, link in enumerate(robot.links, start=1):
             j = tree.parent_joint(link.name)
             if j is not None:
-                chain[j.name] = i
+                chain[j.name] = coordinate_text(robot, i - 1).split(" (")[0]
     above = set()
     if base is not None and base != tree.root:
         link = base
@@ -119,7 +132,7 @@ def urdf_tree_lines(tree, robot=None, base=None) -> list[str]:
         joint, depth, prefix, last = stack.pop()
         marks = []
         if joint.name in chain:
-            marks.append(f"◀ q{chain[joint.name]}")
+            marks.append(f"◀ {chain[joint.name]}")
         elif joint.type != "fixed" and robot is not None:
             if joint.name in above:
                 marks.append("fixed to the world (above the base)")
@@ -170,7 +183,10 @@ def run(args):
     out = []
     if robot is not None:
         kinds = "".join("R" if link.joint.value == "revolute" else "P" for link in robot.links)
-        out.append(f"{printable(robot.name)}: {robot.n} joints ({kinds}), "
+        mimics = len(robot.links) - robot.n
+        count = (f"{robot.n} joints" if not mimics else
+                 f"{len(robot.links)} joints, {mimics} of them mimic joints: {robot.n} coordinates")
+        out.append(f"{printable(robot.name)}: {count} ({kinds}), "
                    f"{robot.convention.value + ' DH' if robot.convention else 'general links'}; "
                    f"from {printable(robot.source, limit=200)}")
     else:

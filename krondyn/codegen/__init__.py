@@ -26,6 +26,7 @@ from ..robot import Robot
 from .backend import PartRequest, part_key
 from .extras import extra_programs
 from .limits import check_joint_count
+from .mimic import mimic_programs
 from .front import CompiledModel
 from .numeric_model import NumericModel
 from .pysource import revolute_flags
@@ -344,6 +345,20 @@ def _build_or_uncached(request: CompileRequest, prepared, toolchain, progress, t
         return _build(replace(request, cache=False), prepared, toolchain, progress, t0)
 
 
+def _refuse_task_space(model) -> None:
+    """A JAX or CasADi model of a robot with mimic joints: fk, jacobian and jacobian_dot_qd are
+    not available yet (the C and NumPy models have them); a one-line error says so."""
+    from ..errors import KrondynError
+
+    def refuse(name):
+        def method(*args, **kwargs):
+            raise KrondynError(f"{name}: the {model.backend} model of a robot with mimic joints has no task-space "
+                               "methods yet; use backend='c' or 'numpy' (or load with mimic=False)")
+        return method
+    for name in ("fk", "jacobian", "jacobian_dot_qd"):
+        setattr(model, name, refuse(name))
+
+
 @functools.lru_cache(maxsize=None)
 def generator_hash() -> str:
     """sha256 of the code generator's own sources (``krondyn/codegen/*.py``, its C templates and the
@@ -383,7 +398,9 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Compil
     check_joint_count(robot.n, robot.name)
     base = {"krondyn": __version__, "backend": backend.name, "robot": robot.name,
             "robot_hash": prepared.robot_hash, "n": robot.n, "free": list(prepared.free)}
-    main = PartRequest(backend, "main", lambda: METHODS[request.method](robot, prepared.free, cse=request.cse),
+    # mimic joints: the programs of the full robot, projected onto the coordinates (codegen/mimic.py)
+    main = PartRequest(backend, "main", lambda: mimic_programs(
+                           robot, lambda r: METHODS[request.method](r, prepared.free, cse=request.cse)),
                        prepared, toolchain, key, request.cache, request.cache_dir, __version__,
                        dict(base, method=request.method, cse=request.cse))
     module, manifest, path, status = build_part(main, progress)
@@ -408,9 +425,15 @@ def _load(request: CompileRequest, module, manifest: dict, path: Path, prepared,
             "compiler": manifest.get("compiler"), "n": manifest["n"], "build_id": manifest.get("build_id"),
             "robot_hash": prepared.robot_hash}
     if hasattr(backend, "model"):
-        return backend.model(module, robot=request.robot, free=prepared.free, params=defaults,
-                             has_friction=has_friction, info=info)
+        model = backend.model(module, robot=request.robot, free=prepared.free, params=defaults,
+                              has_friction=has_friction, info=info)
+        if request.robot.has_mimic:
+            _refuse_task_space(model)
+        return model
     threads = {"threads": request.threads} if backend.threaded else {}
     kernel = backend.kernel(module, "main", defaults, **threads)
+    full = None
+    if request.robot.has_mimic:     # fk, jacobian, jacobian_dot_qd: the full robot's model, J = J_full G
+        full = functools.partial(compile_request, replace(request, robot=request.robot.without_mimic(), quiet=True))
     return NumericModel(kernel, backend=backend.name, robot=request.robot,
-                        free=prepared.free, has_friction=has_friction, info=info, extra=extra)
+                        free=prepared.free, has_friction=has_friction, info=info, extra=extra, full=full)

@@ -103,7 +103,12 @@ def _units(robot: Robot) -> list[str]:
     out = []
     for i, k in enumerate(kinds, 1):
         u = "rad, rad/s, rad/s^2; torque N m" if k == "revolute" else "m, m/s, m/s^2; force N"
-        out.append(f"q{i}: {k} ({u})")
+        m = robot.links[i - 1].mimic
+        if m is None:
+            out.append(f"q{robot.coordinate_of[i - 1] + 1}: {k} ({u})")
+        else:                # a mimic joint: no coordinate of its own
+            out.append(f"joint {i}: {k}, a mimic joint: {float(m.multiplier)!r} q{robot.coordinate_of[i - 1] + 1}"
+                       f" + {float(m.offset)!r}, its torque mapped onto q{robot.coordinate_of[i - 1] + 1}")
     return out
 
 
@@ -175,6 +180,7 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
     """
     from ..progress import Progress
     from .prepare import prepare
+    from .mimic import mimic_programs
     from .spatial import spatial_programs
 
     if lang not in LANGUAGES:
@@ -185,7 +191,8 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
         progress.stage("preparing")
         prepared = prepare(robot, free, options="export")
         progress.stage("generating code")
-        programs = spatial_programs(prepared.robot, prepared.free)
+        # mimic joints: the full robot's programs, projected onto the coordinates (codegen/mimic.py)
+        programs = mimic_programs(prepared.robot, lambda r: spatial_programs(r, prepared.free))
         has_friction = any(link.actuator is not None for link in robot.links)
         header = _header_lines(robot, prepared, __version__, lang, has_friction)
         writer = {"c": _c, "python": _python, "octave": _octave, "julia": _julia}.get(lang) \

@@ -22,8 +22,12 @@ __all__ = ["extra_programs"]
 def extra_programs(prepared, *, cse: bool = True) -> dict:
     """The programs of the extra module (name → Program): ``kin``, ``M``,
     ``tau``, ``friction``, ``dtau`` (:func:`~krondyn.codegen.derivatives.spatial_derivative_programs`), ``fk``, ``fkd`` (:mod:`krondyn.codegen.taskspace`)."""
+    from .mimic import mimic_programs
     robot, free = prepared.robot, prepared.free
-    programs = {k: v for k, v in spatial_derivative_programs(robot, free, cse=cse).items()
-                if k in ("kin", "M", "tau", "friction", "dtau")}
-    programs.update(taskspace_programs(robot, free, cse=cse))
-    return programs
+
+    def build(r):
+        programs = {k: v for k, v in spatial_derivative_programs(r, free, cse=cse).items()
+                    if k in ("kin", "M", "tau", "friction", "dtau")}
+        programs.update(taskspace_programs(r, free, cse=cse))
+        return programs
+    return mimic_programs(robot, build)           # mimic joints: projected (codegen/mimic.py)

@@ -13,6 +13,9 @@ from .front import CompiledModel
 
 __all__ = ["NumericModel", "method_docs"]
 
+#: the task-space methods a model with mimic joints answers from the full robot's model
+_TASK = ("fk", "jacobian", "jacobian_dot_qd")
+
 
 class NumericModel(CompiledModel):
     r"""The :class:`~krondyn.codegen.front.CompiledModel` of the C and NumPy backends (every
@@ -50,13 +53,16 @@ class NumericModel(CompiledModel):
     """
 
     def __init__(self, kernel, *, backend: str, robot, free: tuple[str, ...], has_friction: bool,
-                 info: dict, extra=None):
+                 info: dict, extra=None, full=None):
         self._kernel = kernel
         self.backend = backend
         self._setup(robot=robot, free=free, has_friction=has_friction, info=info,
                     n=kernel.n if hasattr(kernel, "n") else info["n"])
         self._extra_request = extra
         self._extra = None
+        # mimic joints: fk, jacobian, jacobian_dot_qd of the full robot's model (made on first use)
+        self._full_request = full
+        self._full = None
         # Fast path: the compiled kernel's methods (which carry these methods'
         # signatures and docstrings) become instance attributes, so that a call
         # costs one C call with no Python frame in between.
@@ -76,7 +82,8 @@ class NumericModel(CompiledModel):
         kernel = type(self._kernel)(self._kernel._m, values) if self.backend == "numpy" \
             else type(self._kernel)(values, threads=self._kernel.threads)
         return NumericModel(kernel, backend=self.backend, robot=self.robot, free=self.free,
-                            has_friction=self.has_friction, info=self.info, extra=self._extra_request)
+                            has_friction=self.has_friction, info=self.info, extra=self._extra_request,
+                            full=self._full_request)
 
     def _repr_backend(self) -> str:
         return f" backend={self.backend!r}"
@@ -94,7 +101,8 @@ class NumericModel(CompiledModel):
             self._extra = req.backend.kernel(module, "extra", values, **threads)
             if self.backend == "c":
                 for name in _EXTRA:
-                    setattr(self, name, getattr(self._extra, name))
+                    if self._full_request is None or name not in _TASK:
+                        setattr(self, name, getattr(self._extra, name))
         return self._extra
 
     # ---- the main kernel (instances of the C backend use the kernel's methods directly)
@@ -127,13 +135,36 @@ class NumericModel(CompiledModel):
 
     # ---- task space and derivatives (built on first use)
     def fk(self, q, link=None, *, params=None):
+        if self._full_request is not None:
+            return self._full_model().fk(self._expand(q, "q"), link, params=params)
         return self._extra_kernel().fk(q, link, params=params)
 
     def jacobian(self, q, link="tool", *, params=None):
+        if self._full_request is not None:
+            J = self._full_model().jacobian(self._expand(q, "q"), link, params=params)
+            return J @ np.array(self.robot.mimic_map()[0])
         return self._extra_kernel().jacobian(q, link, params=params)
 
     def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
+        if self._full_request is not None:
+            return self._full_model().jacobian_dot_qd(self._expand(q, "q"), self._expand(qd, "qd", offset=False),
+                                                      link, params=params)
         return self._extra_kernel().jacobian_dot_qd(q, qd, link, params=params)
+
+    # ---- mimic joints: the frames of every link, from the full robot's model
+    def _full_model(self):
+        """The model of the robot with its mimic joints independent (built or loaded on first use)."""
+        if self._full is None:
+            self._full = self._full_request()
+        return self._full
+
+    def _expand(self, x, name: str, *, offset: bool = True):
+        """q_full = G q + b (or G q̇ with *offset* False) for a state of shape (n,) or (N, n)."""
+        from ..io.state import as_state
+        G, b = (np.array(a) for a in self.robot.mimic_map())
+        x = as_state(x, self.n, name)
+        out = x @ G.T
+        return out + b if offset else out
 
     def tau_derivatives(self, q, qd, qdd, *, params=None):
         return self._extra_kernel().tau_derivatives(q, qd, qdd, params=params)

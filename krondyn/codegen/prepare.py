@@ -65,7 +65,7 @@ def inertial_names(robot: Robot) -> tuple[str, ...]:
     """The names ``free="inertial"`` gives: 10 per link, link by link."""
     taken = _outside_inertial_symbols(robot)
     out = []
-    for i in range(1, robot.n + 1):
+    for i in range(1, len(robot.links) + 1):      # every link (a mimic joint's too)
         for quantity, axes in COM_FIELDS:
             name = parameter_name(quantity, i, axes)
             while name in taken:

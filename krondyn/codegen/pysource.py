@@ -158,8 +158,9 @@ def _programs_used(programs: dict) -> list[str]:
 
 
 def revolute_flags(robot) -> tuple[bool, ...]:
-    """Per joint, whether it is revolute."""
-    return tuple(link.joint is JointType.REVOLUTE for link in robot.links)
+    """Per coordinate, whether its joint is revolute (a mimic joint has no coordinate: the
+    flags of a robot with mimic joints are its independent joints')."""
+    return tuple(link.joint is JointType.REVOLUTE for link in robot.links if link.mimic is None)
 
 
 def doc_programs():

@@ -150,7 +150,7 @@ def preference_order(reg: Regressor) -> list[int]:
     with, as in the classical regrouping (e.g. ZZ1R = ZZ1 + Ia1 + …)."""
     rank = {"IO": 0, "h": 1, "m": 2, "Jm": 3, "B": 3, "Tcp": 3, "Tcn": 3, "Fs": 3}
     order = []
-    for i in range(reg.n):
+    for i in range(len(reg.robot.links)):               # every link (a mimic joint's too)
         idx = [k for k in range(reg.p) if reg.link_of[k] == i]
         order += sorted(idx, key=lambda k: (rank[_kind(reg.names[k])], k))
     return order

@@ -308,6 +308,9 @@ class Regressor:
     _kin: object = field(repr=False, compare=False)
     #: "compiled" or "symbolic" (see the module docstring)
     method: str = "compiled"
+    #: mimic joints: the regressor of the full robot (every joint independent), whose
+    #: Y_full(G q + b, G q̇, G q̈) is projected, Y = Gᵀ Y_full (None without mimic joints)
+    full: "Regressor | None" = field(default=None, repr=False, compare=False)
 
     @property
     def n(self) -> int:
@@ -376,6 +379,10 @@ class Regressor:
 
     # -- assembly ----------------------------------------------------------------------------
     def _batch(self, q, qd, qdd) -> np.ndarray:
+        if self.full is not None:                   # mimic joints: Y = Gᵀ Y_full (virtual work)
+            G, b = (np.array(a) for a in self.robot.mimic_map())
+            Y = self.full._batch(q @ G.T + b, qd @ G.T, qdd @ G.T)
+            return np.einsum("ic,Nip->Ncp", G, Y)
         if self.method == "compiled":
             return self._batch_compiled(q, qd, qdd)
         return self._batch_symbolic(q, qd, qdd)
@@ -538,6 +545,12 @@ def regressor(robot: Robot, *, method: str = "auto") -> Regressor:
     from ..errors import LimitError
     if method not in ("auto", "compiled", "symbolic"):
         raise KrondynError(f"method: expected 'auto', 'compiled' or 'symbolic', got {method!r}")
+    if robot.has_mimic:
+        # τ = Gᵀ τ_full(G q + b, G q̇, G q̈) = Gᵀ Y_full θ: the same θ (every link's, a mimic
+        # joint's link and actuator too), Y projected
+        from dataclasses import replace
+        full = regressor(robot.without_mimic(), method=method)
+        return replace(full, robot=robot, full=full)
     if method == "auto":
         # compiled trees are not available yet: a tree takes the symbolic path
         method = "symbolic" if robot.n <= AUTO_SYMBOLIC_JOINTS or not robot.is_chain else "compiled"

@@ -179,7 +179,8 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
                              "differently, so reorder the links first")
     # a tree's joints are named so that their byte order is the links' order (URDF readers
     # take the joints below a link in that order); a chain's as they always were
-    width = len(str(robot.n))
+    width = len(str(len(robot.links)))
+    jnames = [f"joint{i}" if robot.is_chain else f"joint{i:0{width}d}" for i in range(1, len(robot.links) + 1)]
     frames: list[str] = []
     parent = base
     for i, (link, nlink) in enumerate(zip(robot.links, num.links), start=1):
@@ -194,8 +195,9 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
             kind = "revolute" if lim is not None and lim.position is not None else "continuous"
         else:
             kind = "prismatic"
-        jname = f"joint{i}" if robot.is_chain else f"joint{i:0{width}d}"
-        out += _joint(jname, kind, parent, link.name, _origin_attrs((xyz, rpy)), axis, lim)
+        jname = jnames[i - 1]
+        out += _joint(jname, kind, parent, link.name, _origin_attrs((xyz, rpy)), axis, lim,
+                      _mimic_line(link.mimic, jnames))
         inertial = _inertial(source, field, nlink)
         frame = link.name                      # the link frame i of the robot
         if not _is_identity(nlink.tip):
@@ -294,7 +296,15 @@ def _origin_attrs(xyz_rpy_pair) -> str:
     return f'    <origin xyz="{" ".join(map(_fmt, xyz))}" rpy="{" ".join(map(_fmt, rpy))}"/>'
 
 
-def _joint(name, kind, parent, child, origin, axis, limits=None) -> list[str]:
+def _mimic_line(mimic, jnames) -> list[str]:
+    """The ``<mimic joint= multiplier= offset=>`` of a mimic joint (none for an independent one)."""
+    if mimic is None:
+        return []
+    return [f"    <mimic joint={quoteattr(jnames[mimic.leader])} multiplier=\"{_fmt(mimic.multiplier)}\" "
+            f"offset=\"{_fmt(mimic.offset)}\"/>"]
+
+
+def _joint(name, kind, parent, child, origin, axis, limits=None, extra=()) -> list[str]:
     lines = [f"  <joint name={quoteattr(name)} type=\"{kind}\">",
              f"    <parent link={quoteattr(parent)}/>",
              f"    <child link={quoteattr(child)}/>"]
@@ -303,6 +313,7 @@ def _joint(name, kind, parent, child, origin, axis, limits=None) -> list[str]:
     if axis is not None:
         lines.append(f'    <axis xyz="{" ".join(map(_fmt, axis))}"/>')
     lines += _limit_lines(kind, limits)
+    lines += extra
     lines.append("  </joint>")
     return lines
 
@@ -454,6 +465,9 @@ def robot_to_mapping(robot: Robot) -> dict:
         p = robot.parents[i - 1]
         if p != (None if i == 1 else i - 2):          # a tree: written where not the previous link
             item["parent"] = None if p is None else robot.links[p].name
+        if link.mimic is not None:
+            item["mimic"] = {"joint": robot.links[link.mimic.leader].name,
+                             "multiplier": float(link.mimic.multiplier), "offset": float(link.mimic.offset)}
         links.append(item)
     data["links"] = links
     if not _is_identity(robot.tool):

@@ -36,7 +36,7 @@ def is_builtin_name(text: str) -> bool:
 
 def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | None = None,
          tip: str | None = None, massless_ok: bool = False, parameters: Mapping | None = None,
-         gravity: Sequence | None = None, xacro: bool = False, tree: bool = False) -> Robot:
+         gravity: Sequence | None = None, xacro: bool = False, tree: bool = False, mimic: bool = True) -> Robot:
     """Load a robot description.
 
     Parameters
@@ -58,6 +58,10 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         URDF only: read the whole kinematic tree (every moving joint, in Pinocchio's
         order; not with *tip*) instead of one chain. Trees are derived symbolically
         (:func:`krondyn.derive`); compiled trees are not available yet.
+    mimic : bool, keyword-only
+        Honour mimic joints (default): a URDF ``<mimic>`` or a robot file's ``mimic:`` makes a
+        joint follow its leader, q = a·q_leader + b, with no coordinate of its own
+        (:class:`~krondyn.robot.Mimic`, ``docs/urdf.md``). False: they are independent joints.
     parameters : mapping of str to float or str, optional, keyword-only
         New values for the robot's parameters (a number, or a constant
         expression such as ``"pi/2"`` read by the whitelist parser), applied
@@ -94,6 +98,9 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     >>> krondyn.load("planar2r", parameters={"g": 9.80665, "m2": "2*0.4"}).values["m2"]
     0.8
     """
+    if not isinstance(mimic, bool):
+        from ..errors import OptionError
+        raise OptionError(f"mimic: expected True or False, got {_kind(mimic)}")
     if not isinstance(path_or_name, (str, os.PathLike)) or isinstance(path_or_name, bytes):
         raise KrondynError(f"path_or_name: expected a robot file's path or a built-in's name (a str or path), "
                            f"got {_kind(path_or_name)}")
@@ -111,11 +118,11 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         from .urdf import robot_from_urdf_string
         from .xacro import expand_xacro
         robot = robot_from_urdf_string(expand_xacro(path), source=text, strict=strict, base=base, tip=tip,
-                                       massless_ok=massless_ok, tree=tree)
+                                       massless_ok=massless_ok, tree=tree, mimic=mimic)
         return with_overrides(robot, parameters, gravity)
     if path.suffix.lower() == ".urdf":
         from .urdf import load_urdf
-        robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok, tree=tree)
+        robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok, tree=tree, mimic=mimic)
         return with_overrides(robot, parameters, gravity)
     if base is not None or tip is not None:
         raise RobotFileError(text, "--base/--tip", "only URDF files take a base or tip link")
@@ -129,7 +136,7 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
                 f"{printable(text)}: loaded the built-in robot {printable(text)}, not the file ./{printable(text)} "
                 f"in the working directory (write ./{printable(text)} to load the file)"))
         robot = load_robot_file(builtin_path(text), strict=strict, display=text, check=False)
-        robot = with_overrides(robot, parameters, gravity)
+        robot = with_overrides(robot if mimic else robot.without_mimic(), parameters, gravity)
         _check_builtin(robot, text, strict=strict)
         return robot
     elif not path.exists() and path.suffix == "" and os.sep not in text:
@@ -138,7 +145,7 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         raise RobotFileError(text, "", f"no such file or built-in robot ({hint}built-ins: {', '.join(builtin_names())})")
     else:
         robot = load_robot_file(path, strict=strict, check=False)
-    robot = with_overrides(robot, parameters, gravity)
+    robot = with_overrides(robot if mimic else robot.without_mimic(), parameters, gravity)
     check_physical(robot, strict=strict)
     return robot
 

@@ -24,6 +24,7 @@ The schema (see ``docs/robot-file.md``)::
         axis: [0, 0, 1]
         parent: link1               # a tree: the name of an earlier link, null for the base;
                                     # default the link before it (a chain)
+        mimic: {joint: link1, multiplier: 1, offset: 0}   # optional: q = a q_link1 + b, no coordinate of its own
 
 The file is read with a :class:`yaml.SafeLoader` that refuses anchors and
 aliases (``&x`` / ``*x``: "billion laughs" expansion) and stops after
@@ -41,7 +42,7 @@ import yaml
 
 from ..description import axis_norm, check_description, check_inertial
 from ..errors import ParameterWarning, RobotFileError, warn_user
-from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Limits, Link, Robot
+from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Limits, Link, Mimic, Robot
 from ..symbolic.transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
 from .files import read_limited
@@ -52,7 +53,8 @@ __all__ = ["load_robot_file", "robot_from_mapping", "check_inertial", "check_phy
 _TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes", "tool"}
 _DH_KEYS = {"theta", "d", "a", "alpha"}
 _LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis", "limits",
-              "parent"} | _DH_KEYS
+              "parent", "mimic"} | _DH_KEYS
+_MIMIC_KEYS = {"joint", "multiplier", "offset"}
 _LIMIT_KEYS = {"position", "velocity", "acceleration"}
 _ACTUATOR_KEYS = {"gear_ratio", "rotor_inertia", "viscous", "coulomb", "sigmoid"}
 #: largest robot file read (bytes); a 256-link file is about 30 kB
@@ -181,6 +183,7 @@ def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False, c
     if len(set(names)) != len(names):
         raise RobotFileError(source, "links", "link names are not unique")
     links = _parents(source, links, links_data)
+    links = _mimics(source, links, links_data)
     notes = data.get("notes", ())
     notes = tuple(str(n) for n in notes) if isinstance(notes, list) else ((str(notes),) if notes else ())
     tool = _origin(source, "tool", data["tool"]) if "tool" in data else IDENTITY
@@ -276,6 +279,51 @@ def _parents(source, links, items) -> tuple[Link, ...]:
                 parent = index[value]
             link = replace(link, parent=parent)
         out.append(link)
+    return tuple(out)
+
+
+def _mimics(source, links, items) -> tuple[Link, ...]:
+    """Each link's ``mimic: {joint: NAME, multiplier: a, offset: b}`` (NAME another link's name;
+    a, b numbers or constant expressions, default 1 and 0) as a :class:`~krondyn.robot.Mimic`."""
+    from dataclasses import replace
+    index = {link.name: i for i, link in enumerate(links)}
+    out = list(links)
+    for i, item in enumerate(items):
+        if "mimic" not in item:
+            continue
+        value, field = item["mimic"], f"links[{i + 1}].mimic"
+        if not isinstance(value, dict):
+            raise RobotFileError(source, field, "expected a mapping {joint: NAME, multiplier: a, offset: b}")
+        _no_unknown(source, field, value, _MIMIC_KEYS)
+        leader = value.get("joint")
+        if not isinstance(leader, str) or leader not in index:
+            raise RobotFileError(source, f"{field}.joint",
+                                 "missing" if leader is None else f"no link named {str(leader)[:80]!r}")
+        k = index[leader]
+        if k == i:
+            raise RobotFileError(source, f"{field}.joint", "a joint cannot mimic itself")
+        if "mimic" in items[k]:
+            raise RobotFileError(source, f"{field}.joint", f"link {leader!r} is itself a mimic joint; a mimic "
+                                 "chain is not supported: make both follow the same independent joint")
+        numbers = {}
+        for key, default in (("multiplier", 1.0), ("offset", 0.0)):
+            raw = value.get(key, default)
+            expr = _expr(source, f"{field}.{key}", raw)
+            if expr.free_symbols:
+                raise RobotFileError(source, f"{field}.{key}", "must be a number, not use parameter names")
+            try:
+                number = float(expr)
+            except (TypeError, ValueError, RuntimeError, OverflowError):
+                raise RobotFileError(source, f"{field}.{key}", "not a real number") from None
+            if not math.isfinite(number):
+                raise RobotFileError(source, f"{field}.{key}", f"non-finite value {number}")
+            numbers[key] = number
+        if numbers["multiplier"] == 0:
+            raise RobotFileError(source, f"{field}.multiplier", "0 makes the joint fixed; make it a fixed joint")
+        a = out[i].actuator
+        if a is not None and a.sigmoid is not None:
+            raise RobotFileError(source, field, "a mimic joint's actuator cannot have a sigmoid friction")
+        out[i] = replace(out[i], mimic=Mimic(k, numbers["multiplier"], numbers["offset"]))
     return tuple(out)
 
 

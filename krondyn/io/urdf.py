@@ -63,7 +63,7 @@ import numpy as np
 import symengine as se
 
 from ..errors import PhysicalWarning, RobotFileError, warn_user
-from ..robot import IDENTITY, Inertial, JointType, Limits, Link, Robot
+from ..robot import Mimic, IDENTITY, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
 from .numbers import NUMBER_RE
@@ -120,6 +120,9 @@ class URDFJoint:
     axis: tuple[float, float, float]
     mimic: str | None = None
     limits: Limits | None = None
+    #: the ``<mimic multiplier= offset=>`` of a mimic joint: q = multiplier · q_mimic + offset
+    mimic_multiplier: float = 1.0
+    mimic_offset: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -234,7 +237,8 @@ class URDFTree:
 # public entry points
 
 def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None = None,
-              tip: str | None = None, massless_ok: bool = False, tree: bool = False) -> Robot:
+              tip: str | None = None, massless_ok: bool = False, tree: bool = False,
+              mimic: bool = True) -> Robot:
     """Read a URDF file into a serial-chain (or with *tree*, a tree) :class:`~krondyn.robot.Robot`.
 
     Parameters
@@ -259,6 +263,12 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
         order of their names, as urdfdom sorts them), each
         with its :attr:`~krondyn.robot.Link.parent`. Such a robot is derived
         symbolically (:func:`krondyn.derive`); compiled trees are not available yet.
+    mimic : bool, keyword-only
+        Honour ``<mimic joint= multiplier= offset=>`` (default): the joint follows its leader,
+        q = multiplier · q_leader + offset, and has no coordinate of its own
+        (:class:`~krondyn.robot.Mimic`; Pinocchio's ``mimic=True``). False: every mimic joint is
+        an independent joint. The leader must be a moving joint of the loaded chain or tree and
+        not a mimic joint itself.
 
     Returns
     -------
@@ -274,19 +284,55 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
     source = str(path)
     raw = read_limited(path, source, "URDF file", MAX_BYTES)
     return robot_from_urdf_string(raw, source=source, strict=strict, base=base, tip=tip,
-                                  massless_ok=massless_ok, tree=tree)
+                                  massless_ok=massless_ok, tree=tree, mimic=mimic)
 
 
 def robot_from_urdf_string(text: str | bytes, *, source: str = "<string>", strict: bool = False,
                            base: str | None = None, tip: str | None = None,
-                           massless_ok: bool = False, tree: bool = False) -> Robot:
+                           massless_ok: bool = False, tree: bool = False, mimic: bool = True) -> Robot:
     """Like :func:`load_urdf`, from the URDF text itself (*source* names it in messages)."""
     parsed = read_urdf_tree(text, source=source)
     if tree:
         if tip is not None:
             raise RobotFileError(source, "--tip", "a tip link cuts out one chain; it cannot be given with --tree")
-        return _whole_tree(parsed, strict=strict, base=base, massless_ok=massless_ok)
-    return _reduce(parsed, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
+        robot = _whole_tree(parsed, strict=strict, base=base, massless_ok=massless_ok)
+    else:
+        robot = _reduce(parsed, strict=strict, base=base, tip=tip, massless_ok=massless_ok, mimic=mimic)
+    return _with_mimics(parsed, robot) if mimic else robot
+
+
+def _with_mimics(tree: URDFTree, robot: Robot) -> Robot:
+    """*robot* with each link moved by a ``<mimic>`` joint following its leader
+    (:class:`~krondyn.robot.Mimic`), or a one-line error naming the joint: a leader that is
+    not in the file, not a moving joint of the loaded chain or tree (held at zero, fixed, or
+    cut off by --base/--tip), or a mimic joint itself (a mimic chain)."""
+    from dataclasses import replace
+    index = {}                                   # URDF joint name → link index
+    for i, link in enumerate(robot.links):
+        index[tree.parent_joint(link.name).name] = i
+    links = list(robot.links)
+    for i, link in enumerate(robot.links):
+        j = tree.parent_joint(link.name)
+        if j.mimic is None:
+            continue
+        field = f"joint '{j.name}' <mimic>"
+        leader = tree.joints.get(j.mimic)
+        if leader is None:
+            raise RobotFileError(tree.source, field, f"joint={j.mimic!r}: no joint of that name")
+        if leader.type == "fixed":
+            raise RobotFileError(tree.source, field, f"follows joint '{leader.name}', a fixed joint")
+        if leader.name not in index:
+            raise RobotFileError(tree.source, field, f"follows joint '{leader.name}', which is not on the loaded "
+                                 "chain or tree (held at zero or cut off by --base/--tip); choose a chain that "
+                                 "holds both, or load with --no-mimic (mimic=False)")
+        if leader.mimic is not None:
+            raise RobotFileError(tree.source, field, f"follows joint '{leader.name}', which is itself a mimic "
+                                 f"joint (of '{leader.mimic}'); a mimic chain is not supported: make both "
+                                 "follow the same independent joint")
+        if j.mimic_multiplier == 0:
+            raise RobotFileError(tree.source, field, "multiplier 0 makes the joint fixed; make it a fixed joint")
+        links[i] = replace(link, mimic=Mimic(index[leader.name], j.mimic_multiplier, j.mimic_offset))
+    return replace(robot, links=tuple(links))
 
 
 def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
@@ -454,11 +500,13 @@ def _read_joint(source, el) -> URDFJoint:
     axis_el = _single(source, field, el, "axis")
     axis = _numbers(source, f"{field} <axis>", axis_el, "xyz", 3, (1.0, 0.0, 0.0))
     mimic_el = _single(source, field, el, "mimic")
-    mimic = None
+    mimic, factor, offset = None, 1.0, 0.0
     if mimic_el is not None:
         mimic = (mimic_el.get("joint") or "").strip() or "?"
+        factor = _numbers(source, f"{field} <mimic>", mimic_el, "multiplier", 1, (1.0,))[0]
+        offset = _numbers(source, f"{field} <mimic>", mimic_el, "offset", 1, (0.0,))[0]
     return URDFJoint(name, kind, ends["parent"], ends["child"], xyz, rpy, axis, mimic,
-                     _limits(source, field, _single(source, field, el, "limit"), kind))
+                     _limits(source, field, _single(source, field, el, "limit"), kind), factor, offset)
 
 
 def _limits(source, field, el, kind) -> Limits | None:
@@ -636,7 +684,7 @@ def _single_chain(tree: URDFTree, base: str) -> list[URDFJoint]:
 
 
 def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
-            massless_ok: bool) -> Robot:
+            massless_ok: bool, mimic: bool = True) -> Robot:
     source = tree.source
     notes: list[str] = []
     if base is None:
@@ -652,10 +700,6 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
             hint = f"; start the chain after it with --base {j.child}" if j is chain[0] else ""
             raise RobotFileError(source, f"joint '{j.name}'",
                                  f"{j.type} joints are not supported (one degree of freedom per joint){hint}")
-        if j.mimic is not None:
-            raise RobotFileError(source, f"joint '{j.name}' <mimic>",
-                                 f"mimic joints are not supported (it follows joint '{j.mimic}'); "
-                                 "end the chain before it with --tip")
     if len(chain) > MAX_LINKS:
         raise RobotFileError(source, "<robot>", f"the chain has {len(chain)} moving joints, more than "
                              f"{MAX_LINKS} (the limit of robot files too; see docs/security.md)")
@@ -728,10 +772,11 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
         notes.append(text + "; ".join(parts))
     for k in held:
         jt = tree.joints[k]
-        if jt.mimic is not None and jt.mimic in chain_names:
+        if mimic and jt.mimic is not None and jt.mimic in chain_names:
             raise RobotFileError(source, f"joint '{k}' <mimic>",
                                  f"follows joint '{jt.mimic}' on the chain, so it cannot be held at zero; "
-                                 "mimic joints are not supported")
+                                 "choose a chain that holds it too (--tip), or cut the chain before "
+                                 f"'{jt.mimic}'")
     return Robot(name=tree.name, links=tuple(links), gravity=gravity,
                  parameters=(("g", STANDARD_GRAVITY if tree.gravity is None else tree.gravity),), convention=None, source=source, tool=X,
                  notes=tuple(notes))
@@ -784,11 +829,6 @@ def _whole_tree(tree: URDFTree, *, strict: bool, base: str | None, massless_ok: 
             if j.type in ("floating", "planar"):
                 raise RobotFileError(source, f"joint '{j.name}'",
                                      f"{j.type} joints are not supported (one degree of freedom per joint)")
-            if j.mimic is not None and j.type != "fixed":
-                raise RobotFileError(source, f"joint '{j.name}' <mimic>",
-                                     f"mimic joints are not supported in a tree yet (it follows joint "
-                                     f"'{j.mimic}'); remove the <mimic> element to model it as an "
-                                     "independent joint, or cut out one chain with --tip")
             todo.append((j, j.child, body, _compose(X, _transform(j))))
         stack.extend(reversed(todo))
     if not moving:

@@ -75,6 +75,14 @@ class Dynamics:
         return Matrix(out)
 
 
+def _multiplier(link):
+    """The mimic multiplier a of *link* as an exact number (1 for an independent joint)."""
+    if link.mimic is None:
+        return se.Integer(1)
+    x = float(link.mimic.multiplier)
+    return se.Integer(int(x)) if x.is_integer() and abs(x) < 2**53 else se.RealDouble(x)
+
+
 def inertia_matrix(kin: Kinematics, *, mirror: bool = True) -> se.DenseMatrix:
     """M of eq. (28), built symmetric (upper triangle mirrored); ``mirror=False``: the
     sum of eq. (28) as computed, both triangles (for checking its symmetry)."""
@@ -90,7 +98,7 @@ def inertia_matrix(kin: Kinematics, *, mirror: bool = True) -> se.DenseMatrix:
         else:
             # (28) over the tree: link i adds to the block of its support κ(i) only, so an
             # entry between joints on sibling branches is never built (it stays the zero).
-            S = robot.support(i)
+            S = sorted({robot.coordinate_of[k] for k in robot.support(i)})   # κ(i)'s coordinates
             JTs = se.DenseMatrix(3, len(S), [JT[r, c] for r in range(3) for c in S])
             JRs = se.DenseMatrix(3, len(S), [JR[r, c] for r in range(3) for c in S])
             block = (JTs.T * JTs) * m + JRs.T * I * JRs
@@ -98,7 +106,8 @@ def inertia_matrix(kin: Kinematics, *, mirror: bool = True) -> se.DenseMatrix:
                 for b, cb in enumerate(S):
                     M[ra, cb] = M[ra, cb] + block[a, b]
         if link.actuator is not None:
-            M[i, i] = M[i, i] + link.actuator.gear_ratio**2 * link.actuator.rotor_inertia
+            c, a = robot.coordinate_of[i], _multiplier(link)        # a mimic joint's rotor: a² G² Jm on its leader's
+            M[c, c] = M[c, c] + a**2 * link.actuator.gear_ratio**2 * link.actuator.rotor_inertia
     if mirror:
         for r in range(n):
             for c in range(r + 1, n):
@@ -146,11 +155,17 @@ def dynamics(kin: Kinematics) -> Dynamics:
     for i, link in enumerate(robot.links):
         a = link.actuator
         if a is not None:
-            viscous[i, 0] = a.gear_ratio**2 * a.viscous
-            coulomb[i, 0] = se.Abs(a.gear_ratio) * a.coulomb[0]
-            coulomb[i, 1] = se.Abs(a.gear_ratio) * a.coulomb[1]
-            for k, e in enumerate(a.sigmoid or ()):
-                sigmoid[i, k] = e
+            # a mimic joint's friction, at q̇_f = a q̇_l, mapped onto its leader by virtual work:
+            # a² G²B viscous, a |G|Tc± on the leader's Tc± (a > 0) or Tc∓ (a < 0); no sigmoid
+            c, k = robot.coordinate_of[i], _multiplier(link)
+            viscous[c, 0] = viscous[c, 0] + k**2 * a.gear_ratio**2 * a.viscous
+            pos, neg = se.Abs(a.gear_ratio) * a.coulomb[0], se.Abs(a.gear_ratio) * a.coulomb[1]
+            if float(k) < 0:
+                pos, neg = neg, pos
+            coulomb[c, 0] = coulomb[c, 0] + k * pos
+            coulomb[c, 1] = coulomb[c, 1] + k * neg
+            for j, e in enumerate(a.sigmoid or ()):
+                sigmoid[c, j] = e
     return Dynamics(robot, kin, Matrix(M), Matrix(dM), Matrix(U), Matrix(V), Matrix(C),
                     Matrix(Cc), Matrix(Cf), Matrix(g), P, K, Matrix(viscous), Matrix(coulomb),
                     Matrix(sigmoid))

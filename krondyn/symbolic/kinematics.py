@@ -14,6 +14,11 @@ For link i with joint transform ``A_i = origin_i · motion_i(q_i) · tip_i`` and
   On a tree, p_C0_i and ω_i depend only on the coordinates of κ(i), link i and its ancestors
   (:meth:`~krondyn.robot.Robot.support`), so every other column is exactly zero (the derivative
   of an expression free of that symbol).
+* A mimic joint (:class:`~krondyn.robot.Mimic`) has the joint variable a·q_l + b and the rate a·q̇_l
+  of its leader's coordinate l (:meth:`~krondyn.robot.Robot.joint_variable`): the Jacobians are
+  then those of the n independent coordinates, J = J_full G (q_full = G q + b), and every later
+  stage — M (28), C (52), g (45) — is the projected model Gᵀ M_full G, Gᵀ C_full G, Gᵀ g_full
+  without further change.
 
 How eq. 10 is evaluated. With :math:`\mathbf R^0_i = \mathbf R^0_{i-1}\mathbf A_i`, the product rule
 turns eq. 10 into :math:`\mathbf S(\boldsymbol\omega_i) = \mathbf A_i^T\mathbf S(\boldsymbol\omega_{i-1})\mathbf A_i
@@ -111,10 +116,11 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
         T = se.eye(4) if parent is None else T_lin[parent]               # T_0_λ(i)
         w_prev = column([0, 0, 0]) if parent is None else w_lin[parent]  # omega_λ(i)
         origin, tip = to_matrix(link.origin), to_matrix(link.tip)
+        qi = robot.joint_variable(i)                                   # q_i, or a q_l + b (a mimic joint)
         if link.joint is JointType.REVOLUTE:
-            motion = to_matrix(axis_rotation(link.axis, q[i]))
+            motion = to_matrix(axis_rotation(link.axis, qi))
         else:
-            motion = to_matrix(trans(*(a * q[i] for a in link.axis)))
+            motion = to_matrix(trans(*(a * qi for a in link.axis)))
         A = origin * motion * tip
         T = T * A
         T_lin.append(T)
@@ -131,9 +137,9 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
             P = _rot(tip)
             w = A_R.T * w_prev
             if link.joint is JointType.REVOLUTE:
-                w = w + P.T * column(list(link.axis)) * qd[i]
+                w = w + P.T * column(list(link.axis)) * robot.joint_rate(i)
         else:
-            support = robot.support(i)                                 # κ(i): R_0_i depends on these only
+            support = sorted({robot.coordinate_of[k] for k in robot.support(i)})   # κ(i)'s coordinates
             Rdot = se.zeros(3, 3)
             for k in support:
                 Rdot = Rdot + R.diff(q[k]) * qd[k]                     # Theorem 2

@@ -1,0 +1,186 @@
+r"""Mimic joints in the compiled programs: one projection stage, for every backend.
+
+A robot with mimic joints (:class:`~krondyn.robot.Mimic`) has n independent coordinates q
+and n_f ≥ n joints, q_full = G q + b with G constant (:meth:`~krondyn.robot.Robot.mimic_map`).
+The programs are written for the full robot (every joint independent,
+:meth:`~krondyn.robot.Robot.without_mimic`) and then projected here, at the program level, so
+that the C, NumPy, JAX and CasADi backends and every export language get the projected model
+without knowing about mimic joints:
+
+* **inputs**: each full joint's q, q̇, q̈ becomes a temporary of the independent inputs,
+  q_f = a q_l + b, q̇_f = a q̇_l, q̈_f = a q̈_l (the k of ``kin`` keeps its layout);
+* **outputs**, by virtual work (δW = τ_fullᵀ δq_full = τᵀ δq for δq_full = G δq):
+
+  .. math::
+     M = G^T M_{full} G,\quad C = G^T C_{full} G,\quad g = G^T g_{full},\quad
+     \tau = G^T \tau_{full}(G q + b, G\dot q, G\ddot q),\quad
+     \frac{\partial\tau}{\partial q} = G^T \frac{\partial\tau_{full}}{\partial q_{full}} G,\quad
+     \frac{\partial\tau}{\partial\dot q} = G^T \frac{\partial\tau_{full}}{\partial\dot q_{full}} G.
+
+  G constant keeps Ṁ − 2C skew (Ṁ = Gᵀ Ṁ_full G). The rotor inertias are in M_full and τ_full,
+  so they are projected with them (a² G²Jm on the leader).
+* **friction** constants, per joint in the full model, are mapped onto the leader: the viscous
+  a² G²B, the Coulomb a |G|Tc± on the leader's Tc± (a > 0) or Tc∓ (a < 0) — exactly
+  Gᵀ τ_f,full(G q̇). A mimic joint's actuator has no sigmoid friction
+  (:class:`~krondyn.robot.Robot` refuses it).
+
+The task-space programs ``fk`` and ``fkd`` keep the full robot's frames and are not used by
+the projected model: the C and NumPy models answer ``fk``, ``jacobian`` and
+``jacobian_dot_qd`` from the full robot's model (J = J_full G,
+:class:`~krondyn.codegen.numeric_model.NumericModel`); in the projected part they are
+placeholders of the n-joint layout.
+"""
+from __future__ import annotations
+
+import symengine as se
+
+from ..robot import Robot
+from .program import Program, _finish, input_symbols, upper_index
+from .spatial import FRICTION_ROWS
+
+__all__ = ["mimic_programs", "project_program"]
+
+#: output groups of n_f entries (one per joint), projected by Gᵀ
+_VECTORS = ("g", "tau")
+#: output groups of n_f × n_f entries (row-major), projected as Gᵀ X G
+_SQUARES = ("C", "dtau_dq", "dtau_dqd")
+#: output groups left as they are (the kinematic stage, read by the other programs)
+_KEPT = ("k",)
+#: the task-space programs (placeholders of the n-joint layout in a projected part)
+_TASKSPACE = ("fk", "fkd")
+
+
+def mimic_programs(robot: Robot, build) -> dict:
+    """The programs of *robot* for its independent coordinates.
+
+    Parameters
+    ----------
+    robot : Robot
+        Folded (:func:`krondyn.codegen.prepare.prepare`), with or without mimic joints.
+    build : callable
+        ``build(full_robot) → {name: Program}``: the programs of a robot without mimic joints.
+
+    Returns
+    -------
+    dict of str → Program
+        ``build(robot)`` itself when *robot* has no mimic joints (the code is unchanged, bit
+        for bit); else every program projected (:func:`project_program`).
+    """
+    if not robot.has_mimic:
+        return build(robot)
+    full = build(robot.without_mimic())
+    G, b = robot.mimic_map()
+    rows = _friction_map(robot)
+    return {name: project_program(prog, G, b, friction=rows) for name, prog in full.items()}
+
+
+def _number(x: float):
+    x = float(x)
+    return se.Integer(int(x)) if x.is_integer() and abs(x) < 2**53 else se.RealDouble(x)
+
+
+def _friction_map(robot: Robot):
+    """Per full joint: (its index, its multiplier a (1 for an independent joint), its coordinate)."""
+    return [(i, float(link.mimic.multiplier) if link.mimic is not None else 1.0, c)
+            for i, (link, c) in enumerate(zip(robot.links, robot.coordinate_of))]
+
+
+def project_program(prog: Program, G, b, *, friction=None) -> Program:
+    """*prog* (written for the n_f full joints) as a program of the n independent coordinates.
+
+    Parameters
+    ----------
+    prog : Program
+    G : sequence of sequence of float, shape (n_f, n)
+        q_full = G q + b.
+    b : sequence of float, shape (n_f,)
+    friction : list of (int, float, int), optional
+        Per full joint: its index, multiplier and coordinate (for the friction rows).
+
+    Returns
+    -------
+    Program
+        The same name; inputs q, q̇, q̈ of n entries (k and p as before); outputs projected by
+        group (see the module text).
+    """
+    nf, n = len(G), len(G[0])
+    Gs = [[_number(x) for x in row] for row in G]
+    old_inputs = {s: v for s, v in prog.symbols.items() if v[0] in ("q", "qd", "qdd")}
+    symbols = {s: v for s, v in prog.symbols.items() if v[0] in ("k", "p")}
+    m = sum(1 for v in symbols.values() if v[0] == "p")
+    new = input_symbols(n, m)
+    symbols.update({s: v for s, v in new.items() if v[0] != "p"})
+    by_key = {v: s for s, v in new.items()}
+    # 1. the full joints' inputs as temporaries of the independent ones
+    rename, temps = {}, []
+    for s, (arr, k) in sorted(old_inputs.items(), key=lambda kv: (kv[1][0], kv[1][1])):
+        fresh = se.Symbol(f"_mimic_{arr}_{k}")
+        rename[s] = fresh
+        c = next(j for j in range(n) if G[k][j] != 0)
+        expr = Gs[k][c] * by_key[(arr, c)]
+        if arr == "q" and b[k] != 0:
+            expr = expr + _number(b[k])
+        temps.append((fresh, expr))
+
+    def ren(e):
+        return e.xreplace(rename) if rename and e.free_symbols else e
+    temps += [(s, ren(e)) for s, e in prog.temps]
+    # 2. the old outputs as temporaries, the new ones their projections
+    outs = []
+    for k, e in enumerate(prog.outputs):
+        s = se.Symbol(f"_mimic_out_{k}")
+        temps.append((s, ren(e)))
+        outs.append(s)
+    blocks, at = {}, 0
+    for name, size in prog.groups:
+        blocks[name] = outs[at:at + size]
+        at += size
+    fric = None
+    if all(row in blocks and len(blocks[row]) == nf for row in FRICTION_ROWS):
+        fric = _project_friction(blocks, friction or [(i, 1.0, i) for i in range(nf)], n)
+    groups, outputs = [], []
+    for name, size in prog.groups:
+        block = blocks[name]
+        if fric is not None and name in fric:
+            out = fric[name]
+        elif prog.name in _TASKSPACE:
+            size_n = {"T": 12 * (n + 1)}.get(name, 3 * n)
+            out = [se.Integer(0)] * size_n
+        elif name in _KEPT:
+            out = block
+        elif name in _VECTORS and size == nf:
+            out = [_sum(Gs[i][c] * block[i] for i in range(nf)) for c in range(n)]
+        elif name == "M" and size == nf * (nf + 1) // 2:
+            full = {}
+            for (i, j), e in zip(upper_index(nf), block):
+                full[i, j] = full[j, i] = e
+            out = [_sum(Gs[i][a] * Gs[j][c] * full[i, j] for i in range(nf) for j in range(nf))
+                   for a, c in upper_index(n)]
+        elif name in _SQUARES and size == nf * nf:
+            out = [_sum(Gs[i][a] * Gs[j][c] * block[i * nf + j] for i in range(nf) for j in range(nf))
+                   for a in range(n) for c in range(n)]
+        else:
+            raise ValueError(f"{prog.name}: output group {name!r} ({size} entries) has no mimic projection")
+        groups.append((name, len(out)))
+        outputs.extend(out)
+    return _finish(prog.name, temps, outputs, tuple(groups), symbols, cse=False)
+
+
+def _sum(terms):
+    terms = [t for t in terms if t != 0]
+    return se.Add(*terms) if terms else se.Integer(0)
+
+
+def _project_friction(blocks: dict, friction, n) -> dict:
+    """The friction rows of n coordinates from the n_f joints' (virtual work; module text):
+    viscous a² G²B, Coulomb a |G|Tc± onto Tc± (a > 0) or Tc∓ (a < 0); the sigmoid rows are the
+    independent joint's own (a mimic joint has none, so their sum over the joints is it)."""
+    out = {row: [[] for _ in range(n)] for row in FRICTION_ROWS}
+    swap = {"coulomb_pos": "coulomb_neg", "coulomb_neg": "coulomb_pos"}
+    for i, a, c in friction:
+        out["viscous"][c].append(_number(a * a) * blocks["viscous"][i])
+        for row in swap:
+            out[row if a > 0 else swap[row]][c].append(_number(a) * blocks[row][i])
+        for row in FRICTION_ROWS[3:]:
+            out[row][c].append(blocks[row][i])
+    return {row: [_sum(t) for t in terms] for row, terms in out.items()}
