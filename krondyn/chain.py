@@ -47,10 +47,22 @@ class ChainNumbers:
     #: each link's parent index (None: the base); empty for a serial chain. Only
     #: ``chain_numbers(robot, tree=True)`` fills it, for the consumers that handle trees.
     parents: tuple = ()
+    #: mimic joints: (G, b) of q_full = G q + b (:meth:`krondyn.robot.Robot.mimic_map`); empty without
+    mimic: tuple = ()
 
     @property
     def n(self) -> int:
+        """Number of links (joints); with mimic joints more than the coordinates."""
         return len(self.links)
+
+    def full_q(self, q) -> np.ndarray:
+        """Every joint's value from the coordinates q (shape (n_coordinates,) or (N, ·)): G q + b
+        with mimic joints, q itself without."""
+        q = np.asarray(q, dtype=float)
+        if not self.mimic:
+            return q
+        G, b = self.mimic
+        return q @ G.T + b
 
 
 def _frozen(a) -> np.ndarray:
@@ -105,8 +117,12 @@ def chain_numbers(robot, *, tree: bool = False) -> ChainNumbers:
             com=_frozen([num(e, f"{where}.com") for e in link.inertial.com]),
             inertia=_frozen([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]), armature=arm))
     gravity = _frozen([num(e, "gravity") for e in work.gravity])
+    mimic = ()
+    if robot.has_mimic:
+        G, b = robot.mimic_map()
+        mimic = (_frozen(G), _frozen(b))
     return ChainNumbers(name=robot.name, links=tuple(links), gravity=gravity,
-                        parents=() if robot.is_chain else robot.parents)
+                        parents=() if robot.is_chain else robot.parents, mimic=mimic)
 
 
 def _motion(link: LinkNumbers, q: float) -> np.ndarray:
@@ -124,10 +140,12 @@ def _motion(link: LinkNumbers, q: float) -> np.ndarray:
 
 
 def link_transforms(chain: ChainNumbers, q) -> list[np.ndarray]:
-    """T_0_i of every link at one numeric q (paper eq. 15), as 4×4 arrays."""
+    """T_0_i of every link at one numeric q (paper eq. 15), as 4×4 arrays (q: the coordinates;
+    a mimic joint's value is a·q_l + b, :meth:`ChainNumbers.full_q`)."""
     T = np.eye(4)
     out = []
-    for link, qi in zip(chain.links, np.asarray(q, dtype=float)):
+    q = chain.full_q(q)
+    for link, qi in zip(chain.links, q):
         T = T @ link.origin @ _motion(link, float(qi)) @ link.tip
         out.append(T)
     return out

@@ -355,6 +355,12 @@ class Robot:
                 own[i] = len(own)
         return tuple(own[i] if link.mimic is None else own[link.mimic.leader] for i, link in enumerate(self.links))
 
+    @cached_property
+    def coordinate_links(self) -> tuple[Link, ...]:
+        """The links that own a coordinate (every link but the mimic joints'), in coordinate
+        order: what per-coordinate consumers (limits, units, run-file joint names) read."""
+        return tuple(link for link in self.links if link.mimic is None)
+
     def joint_variable(self, i: int, q=None):
         """The joint variable of link *i* (0-based) as an expression of the coordinates *q*
         (default :attr:`q`): q_c, or a·q_c + b for a mimic joint (:class:`Mimic`)."""

@@ -525,3 +525,61 @@ def test_panda_with_fingers_compiled_matches_pinocchio_mimic():
         tau = np.linspace(-1, 1, 8)
         nle = pin.rnea(ref, fresh(ref), q, qd, np.zeros(8))
         close(model.qdd(q, qd, tau), np.linalg.solve(pin.crba(ref, fresh(ref), q), tau - nle), 1e-9)
+
+
+# ---------------------------------------------------------------------------
+# the plants and simulation
+
+def test_pinocchio_plant_of_a_mimic_robot(chain_file):
+    """The plant is built from the description (not the URDF) and projected: it must agree
+    with Pinocchio's own parser of the file, mimic=True."""
+    from krondyn.errors import PlantError
+    from krondyn.validate import mujoco_plant, pinocchio_plant
+    robot = load(chain_file)
+    plant = pinocchio_plant(robot)
+    ref = pin_model(chain_file, mimic=True)
+    assert plant.n == 2
+    for q, qd, qdd in states(2):
+        close(plant.M(q), pin.crba(ref, fresh(ref), q))
+        close(plant.g(q), pin.computeGeneralizedGravity(ref, fresh(ref), q))
+        close(plant.tau(q, qd, qdd), pin.rnea(ref, fresh(ref), q, qd, qdd))
+        tau = pin.rnea(ref, fresh(ref), q, qd, qdd)
+        close(plant.qdd(q, qd, tau), qdd, 1e-10)
+    with pytest.raises(PlantError, match="the MuJoCo plant does not take mimic joints"):
+        mujoco_plant(robot)
+
+
+def test_simulation_of_a_mimic_robot_conserves_energy(chain_file):
+    """Unforced, frictionless: the energy ½ q̇ᵀ M q̇ + P (P from every link's frame, the mimic
+    joints' included) stays constant, and the compiled model follows the Pinocchio plant."""
+    from krondyn.validate import pinocchio_plant
+    robot = load(chain_file)
+    model = krondyn.compile(robot, backend="c", quiet=True)
+    q0, qd0 = np.array([0.3, 0.1]), np.array([0.5, -0.2])
+    res = krondyn.simulate(model, lambda t, q, qd: np.zeros(2), (0, 0.5), q0, qd0, rtol=1e-11, atol=1e-11)
+    assert res.success
+    assert np.ptp(res.energy) <= 1e-8 * max(1.0, float(np.abs(res.energy).max()))
+    ref = krondyn.simulate(pinocchio_plant(robot), lambda t, q, qd: np.zeros(2), (0, 0.5), q0, qd0,
+                           rtol=1e-11, atol=1e-11)
+    assert np.abs(res.q - ref.q).max() <= 1e-8
+
+
+def test_identification_of_a_mimic_robot(chain_file):
+    """Torques from Pinocchio's mimic=True model along a smooth trajectory: the least-squares base
+    parameters are the robot's own (noise-free data), and Y θ reproduces the torques."""
+    from krondyn.io.runs import run_for
+    robot = load(chain_file)
+    ref = pin_model(chain_file, mimic=True)
+    t = np.linspace(0, 6, 600)
+    w = np.array([[0.7, 1.3], [1.1, 0.4]])
+    q = np.column_stack([0.8 * np.sin(w[0, 0] * t) + 0.3 * np.cos(w[1, 0] * t),
+                         0.5 * np.sin(w[0, 1] * t) + 0.4 * np.cos(w[1, 1] * t)])
+    qd = np.column_stack([0.8 * w[0, 0] * np.cos(w[0, 0] * t) - 0.3 * w[1, 0] * np.sin(w[1, 0] * t),
+                          0.5 * w[0, 1] * np.cos(w[0, 1] * t) - 0.4 * w[1, 1] * np.sin(w[1, 1] * t)])
+    qdd = np.column_stack([-0.8 * w[0, 0]**2 * np.sin(w[0, 0] * t) - 0.3 * w[1, 0]**2 * np.cos(w[1, 0] * t),
+                           -0.5 * w[0, 1]**2 * np.sin(w[0, 1] * t) - 0.4 * w[1, 1]**2 * np.cos(w[1, 1] * t)])
+    tau = np.array([pin.rnea(ref, fresh(ref), *s) for s in zip(q, qd, qdd)])
+    result = krondyn.identify(robot, run_for(robot, t, q, qd, qdd, tau), consistent=False)
+    close(result.ls, result.truth, 1e-7)
+    reg = krondyn.regressor(robot)
+    close(reg.tau(q, qd, qdd), tau, 1e-11)

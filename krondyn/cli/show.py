@@ -30,7 +30,7 @@ def middle_pose(robot):
     limits (q = 0 is outside some, e.g. the Panda's joint 4, -3.07 … -0.07 rad)."""
     import numpy as np
     return np.array([sum(link.limits.position) / 2 if link.limits is not None and link.limits.position else 0.0
-                     for link in robot.links])
+                     for link in robot.coordinate_links])
 
 
 def run(args):

@@ -246,7 +246,7 @@ def _bar(fraction: float, width: int = 24) -> str:
 def units(robot) -> tuple[list[str], str]:
     """Per-joint position units ("rad" or "m") and the unit of a torque axis
     ("N m", "N", or "N m or N" for a robot with both joint types)."""
-    q_units = ["rad" if link.joint.value == "revolute" else "m" for link in robot.links]
+    q_units = ["rad" if link.joint.value == "revolute" else "m" for link in robot.coordinate_links]
     kinds = set(q_units)
     tau_unit = "N m" if kinds == {"rad"} else "N" if kinds == {"m"} else "N m or N"
     return q_units, tau_unit
@@ -314,7 +314,7 @@ def _task_space(args, robot, model, plant, friction, out, progress, plots=True):
     if args.q0 is None:     # the middle of each joint's range where the robot file gives one, else a_i of --reference sin
         amp = SineReference.default(robot).amplitude
         q0 = np.array([sum(link.limits.position) / 2 if link.limits is not None and link.limits.position
-                       else a for link, a in zip(robot.links, amp)])
+                       else a for link, a in zip(robot.coordinate_links, amp)])
     else:
         q0 = initial_state(args.q0, n, "--q0")
     qd0 = np.zeros(n) if args.qd0 is None else initial_state(args.qd0, n, "--qd0")

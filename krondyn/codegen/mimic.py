@@ -105,6 +105,8 @@ def project_program(prog: Program, G, b, *, friction=None) -> Program:
     """
     nf, n = len(G), len(G[0])
     Gs = [[_number(x) for x in row] for row in G]
+    col = [next(j for j in range(n) if G[i][j] != 0) for i in range(nf)]     # one entry per row of G
+    a_of = [Gs[i][col[i]] for i in range(nf)]
     old_inputs = {s: v for s, v in prog.symbols.items() if v[0] in ("q", "qd", "qdd")}
     symbols = {s: v for s, v in prog.symbols.items() if v[0] in ("k", "p")}
     m = sum(1 for v in symbols.values() if v[0] == "p")
@@ -116,8 +118,8 @@ def project_program(prog: Program, G, b, *, friction=None) -> Program:
     for s, (arr, k) in sorted(old_inputs.items(), key=lambda kv: (kv[1][0], kv[1][1])):
         fresh = se.Symbol(f"_mimic_{arr}_{k}")
         rename[s] = fresh
-        c = next(j for j in range(n) if G[k][j] != 0)
-        expr = Gs[k][c] * by_key[(arr, c)]
+        c = col[k]
+        expr = a_of[k] * by_key[(arr, c)]
         if arr == "q" and b[k] != 0:
             expr = expr + _number(b[k])
         temps.append((fresh, expr))
@@ -149,16 +151,25 @@ def project_program(prog: Program, G, b, *, friction=None) -> Program:
         elif name in _KEPT:
             out = block
         elif name in _VECTORS and size == nf:
-            out = [_sum(Gs[i][c] * block[i] for i in range(nf)) for c in range(n)]
+            acc = [[] for _ in range(n)]
+            for i in range(nf):
+                acc[col[i]].append(a_of[i] * block[i])
+            out = [_sum(t) for t in acc]
         elif name == "M" and size == nf * (nf + 1) // 2:
-            full = {}
+            # G has one entry per row (joint i → coordinate col[i], factor a_of[i]): each full entry
+            # adds to one projected entry, O(n_f²) work
+            acc = {}
             for (i, j), e in zip(upper_index(nf), block):
-                full[i, j] = full[j, i] = e
-            out = [_sum(Gs[i][a] * Gs[j][c] * full[i, j] for i in range(nf) for j in range(nf))
-                   for a, c in upper_index(n)]
+                for r, c in ((i, j), (j, i)) if i != j else ((i, j),):
+                    if col[r] <= col[c]:
+                        acc.setdefault((col[r], col[c]), []).append(a_of[r] * a_of[c] * e)
+            out = [_sum(acc.get(key, ())) for key in upper_index(n)]
         elif name in _SQUARES and size == nf * nf:
-            out = [_sum(Gs[i][a] * Gs[j][c] * block[i * nf + j] for i in range(nf) for j in range(nf))
-                   for a in range(n) for c in range(n)]
+            acc = {}
+            for i in range(nf):
+                for j in range(nf):
+                    acc.setdefault((col[i], col[j]), []).append(a_of[i] * a_of[j] * block[i * nf + j])
+            out = [_sum(acc.get((r, c), ())) for r in range(n) for c in range(n)]
         else:
             raise ValueError(f"{prog.name}: output group {name!r} ({size} entries) has no mimic projection")
         groups.append((name, len(out)))

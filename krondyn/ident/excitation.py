@@ -111,7 +111,7 @@ class JointLimits:
 def joint_limits(robot) -> JointLimits:
     """The limits of *robot*'s joints, :data:`DEFAULT_LIMITS` where a value is missing."""
     lo, hi, vel, acc, defaulted = [], [], [], [], []
-    for i, link in enumerate(robot.links, 1):
+    for i, link in enumerate(robot.coordinate_links, 1):     # a mimic joint's limits: not yet (docs/urdf.md)
         pos_d, vel_d, acc_d = DEFAULT_LIMITS[link.joint.value]
         lim = link.limits
         pos = lim.position if lim is not None and lim.position is not None else None

@@ -313,7 +313,7 @@ def _check_header(name, lineno, header, columns, n, robot=None):
     if nq == 0:
         raise RunFileError(f"{name}: line {lineno}: the header names no q1..qn columns")
     if n is not None and nq != n:
-        who = (f"robot {robot.name} has {n} ({', '.join(link.name for link in robot.links)})" if robot is not None
+        who = (f"robot {robot.name} has {n} ({', '.join(link.name for link in robot.coordinate_links)})" if robot is not None
                else f"the robot has {n}")
         raise RunFileError(f"{name}: line {lineno}: {nq} joints in the run (q1..q{nq}), {who}")
     for prefix in ("q",) + BLOCKS:
@@ -330,7 +330,7 @@ def _check_header(name, lineno, header, columns, n, robot=None):
 def check_run(run: Run, robot, *, lines=None) -> None:
     """Raise :class:`RunFileError` if *run* was not recorded on *robot* (joint count, robot and joint names)."""
     lines = lines or {}
-    names = tuple(link.name for link in robot.links)
+    names = tuple(link.name for link in robot.coordinate_links)
     if run.n != robot.n:
         raise RunFileError(f"{run.source}: {run.n} joints in the run, robot {robot.name} has {robot.n} "
                            f"({', '.join(names)})")
@@ -384,4 +384,4 @@ def run_for(robot, t, q, qd=None, qdd=None, tau=None, *, bandwidth=None) -> Run:
     """A :class:`Run` of *robot* (its name and link names in the header)."""
     arr = [None if x is None else np.asarray(x, dtype=float) for x in (q, qd, qdd, tau)]
     return Run(t=np.asarray(t, dtype=float), q=arr[0], qd=arr[1], qdd=arr[2], tau=arr[3], robot=robot.name,
-               joints=tuple(link.name for link in robot.links), bandwidth=bandwidth)
+               joints=tuple(link.name for link in robot.coordinate_links), bandwidth=bandwidth)

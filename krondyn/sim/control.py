@@ -110,7 +110,7 @@ class SineReference(Reference):
         """The pattern of eq. (73) for any robot: revolute joints 1, 0.75, 0.5, 0.5, … rad,
         prismatic joints a tenth of that in m, at 1 Hz."""
         amps = []
-        for i, link in enumerate(robot.links):
+        for i, link in enumerate(robot.coordinate_links):
             a = (1.0, 0.75)[i] if i < 2 else 0.5
             amps.append(a if link.joint.value == "revolute" else a / 10)
         return cls(tuple(amps), 1.0)

@@ -187,6 +187,10 @@ class MujocoPlant:
     def __init__(self, robot, *, timestep: float = 1e-4, regularize: bool | float = False):
         self.mujoco = _mujoco()
         self.robot = robot
+        if robot.has_mimic:
+            raise PlantError(f"{robot.source}: the MuJoCo plant does not take mimic joints (MuJoCo couples joints "
+                             "by soft equality constraints, not exactly); use the Pinocchio plant, or load "
+                             "with --no-mimic (mimic=False)")
         self.original_chain = chain_numbers(robot)
         problems = inertia_problems(self.original_chain)
         self.regularization: tuple[str, ...] = ()

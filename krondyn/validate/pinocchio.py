@@ -5,7 +5,9 @@ placed at ``tip_{i-1} · origin_i`` (on a tree, ``tip_λ(i) · origin_i`` in the
 parent's joint λ(i)), moves about / along ``axis_i``
 (``JointModelRX/RY/RZ`` or ``RevoluteUnaligned``, likewise prismatic), and
 carries ``SE3(tip_i).act(Inertia(m_i, r_Ci, I_i))``; ``G² Jm`` goes into
-``model.armature``. Forward dynamics is Pinocchio's ABA.
+``model.armature``. Forward dynamics is Pinocchio's ABA. Mimic joints: the full robot's
+model projected onto the coordinates (q_full = G q + b, M = Gᵀ M_full G, τ = Gᵀ τ_full, q̈ by
+a solve with the projected M).
 
 >>> import krondyn, numpy as np
 >>> from krondyn.validate import pinocchio_plant
@@ -51,6 +53,40 @@ def build_model(chain):
     return model
 
 
+def _project(plant) -> None:
+    """Replace *plant*'s methods by their projections onto the coordinates (mimic joints)."""
+    G, b = plant.chain.mimic
+    full = {name: getattr(plant, name) for name in ("M", "C", "g", "Cqd", "tau", "Mdot", "potential")}
+
+    def sandwich(X):
+        return G.T @ X @ G
+
+    def expand(q):
+        return np.asarray(q, dtype=float) @ G.T + b
+
+    def rate(v):
+        return np.asarray(v, dtype=float) @ G.T
+
+    def project(v):
+        return np.asarray(v) @ G
+
+    plant.M = lambda q: sandwich(full["M"](expand(q)))
+    plant.C = lambda q, qd: sandwich(full["C"](expand(q), rate(qd)))
+    plant.Mdot = lambda q, qd: sandwich(full["Mdot"](expand(q), rate(qd)))
+    plant.g = lambda q: project(full["g"](expand(q)))
+    plant.Cqd = lambda q, qd: project(full["Cqd"](expand(q), rate(qd)))
+    plant.tau = lambda q, qd, qdd: project(full["tau"](expand(q), rate(qd), rate(qdd)))
+    plant.potential = lambda q: full["potential"](expand(q))
+
+    def qdd(q, qd, tau):
+        """Forward dynamics: M q̈ = τ − Gᵀ τ_full(G q + b, G q̇, 0) (Cholesky)."""
+        q, qd, tau = (np.asarray(a, dtype=float) for a in (q, qd, tau))
+        M = plant.M(q)
+        h = plant.tau(q, qd, np.zeros_like(qd))
+        return np.linalg.solve(M, (tau - h)[..., None])[..., 0]
+    plant.qdd = qdd
+
+
 class PinocchioPlant:
     """M, C, g, τ and forward dynamics (ABA) of a robot, computed by Pinocchio.
 
@@ -71,9 +107,14 @@ class PinocchioPlant:
         self.pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
         self.robot = robot
         self.chain = chain_numbers(robot, tree=True)
-        self.n = self.chain.n
         self.model = build_model(self.chain)
         self.data = self.model.createData()
+        self.n = robot.n
+        if self.chain.mimic:
+            # mimic joints: Pinocchio's model of the full robot (every joint independent), projected
+            # by q_full = G q + b (virtual work: M = Gᵀ M_full G, τ = Gᵀ τ_full, …) — exact, where
+            # Pinocchio's own mimic models lack ABA (and its Coriolis matrix is not Gᵀ C_full G)
+            _project(self)
 
     @_batch
     def M(self, q):
@@ -94,7 +135,7 @@ class PinocchioPlant:
     @_batch
     def Cqd(self, q, qd):
         """C(q, q̇) q̇ = RNEA(q, q̇, 0) − g(q)."""
-        z = np.zeros(self.n)
+        z = np.zeros(self.model.nv)
         return self.pin.rnea(self.model, self.data, q, qd, z) - self.pin.computeGeneralizedGravity(
             self.model, self.data, q)
 

@@ -164,8 +164,9 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None, tool=
         q = np.asarray(q, dtype=float)
     except (TypeError, ValueError):
         raise StateError("q: not an array of numbers") from None
-    if q.shape != (n,):
-        raise StateError(f"q: expected shape ({n},), got {q.shape}")
+    nq = chain.mimic[0].shape[1] if chain.mimic else n       # mimic joints: q holds the coordinates
+    if q.shape != (nq,):
+        raise StateError(f"q: expected shape ({nq},), got {q.shape}")
     if not np.all(np.isfinite(q)):
         raise StateError("q: contains non-finite values")
     fk = getattr(model, "fk", None)
@@ -185,7 +186,7 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None, tool=
     joints = np.array([Ti @ np.linalg.inv(link.tip) for Ti, link in zip(T, chain.links)]).reshape(n, 4, 4)
     axes = np.array([J[:3, :3] @ link.axis for J, link in zip(joints, chain.links)]).reshape(n, 3)
     coms = np.array([Ti[:3, :3] @ link.com + Ti[:3, 3] for Ti, link in zip(T, chain.links)]).reshape(n, 3)
-    return Pose(q=_frozen(q), T_0_i=_frozen(T), joint_frames=_frozen(joints), joint_axes=_frozen(axes),
+    return Pose(q=_frozen(chain.full_q(q)), T_0_i=_frozen(T), joint_frames=_frozen(joints), joint_axes=_frozen(axes),
                 p_C0_i=_frozen(coms), tool=None if tool is None else _frozen(tool),
                 kinds=tuple(link.kind for link in chain.links),
                 masses=_frozen([link.mass for link in chain.links]), source=source)
