@@ -31,7 +31,7 @@ import symengine as se
 from .description import check_description
 from .errors import KrondynError, TreeError
 
-__all__ = ["exact_text", "PREVIOUS", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Mimic", "Link", "Robot",
+__all__ = ["exact_text", "PREVIOUS", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Mimic", "MAX_MIMIC", "Link", "Robot",
            "substitute", "map_expressions", "Transform", "IDENTITY", "TreeError", "COM_FIELDS", "STANDARD_FIELDS",
            "ACTUATOR_FIELDS", "SIGMOID_FIELD", "parameter_name", "split_name", "require_robot"]
 
@@ -616,6 +616,11 @@ class Robot:
         return _replace(self, parameters=tuple((k, v) for k, v in self.parameters if k not in names))
 
 
+#: the largest |multiplier| and |offset| of a mimic joint (docs/security.md): M grows with a², so
+#: a bound keeps the projected model as far from overflow as the description's own numbers
+MAX_MIMIC = 1e6
+
+
 def _mimic_number(x: float):
     """A multiplier or offset as an exact SymEngine number where it is an integer."""
     x = float(x)
@@ -637,6 +642,8 @@ def _check_mimic(robot: "Robot", i: int, link: Link) -> None:
         v = getattr(m, name)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise TreeError(f"{where}: {name} must be a finite number, got {v!r}")
+        if abs(v) > MAX_MIMIC:
+            raise TreeError(f"{where}: {name} {v!r} is larger than {MAX_MIMIC:g} in magnitude (docs/security.md)")
     if m.multiplier == 0:
         raise TreeError(f"{where}: multiplier 0 makes the joint fixed; make it a fixed joint instead")
     leader = robot.links[k]

@@ -174,6 +174,20 @@ def test_symbolic_model_matches_pinocchio_mimic(chain_file):
         close(C @ qd + g, pin.rnea(mimic, fresh(mimic), q, qd, np.zeros(2)))
         S = U - 2 * C                                    # Ṁ − 2C skew (U = Ṁ, eq. 40)
         close(S + S.T, np.zeros((2, 2)), 1e-13)
+    # the frames of every link and the tool Jacobian J_full G
+    model = krondyn.derive(robot, numeric=True)
+    q = np.array([0.4, -0.3])
+    qf = G @ q + b
+    d = fresh(full)
+    pin.forwardKinematics(full, d, qf)
+    pin.updateFramePlacements(full, d)
+    assert len(model.fk) == 4
+    for i, link in enumerate(robot.links):
+        close(_numeric(model.fk[i].se, q), d.oMf[full.getFrameId(link.name)].homogeneous)
+    J = pin.computeFrameJacobian(full, d, qf, full.getFrameId("l4"), pin.LOCAL_WORLD_ALIGNED)
+    close(_numeric(model.jacobian("tool").se, q), J @ G)
+    close(_numeric(model.jacobian(2).se, q),
+          pin.computeFrameJacobian(full, d, qf, full.getFrameId("l2"), pin.LOCAL_WORLD_ALIGNED) @ G)
 
 
 # ---------------------------------------------------------------------------
@@ -423,6 +437,9 @@ def _urdf_with(mimic_line: str, *, j1="revolute") -> str:
     ('<mimic joint="j1" multiplier="nan"/>', "revolute", "multiplier"),
     ('<mimic joint="j1" multiplier="inf"/>', "revolute", "multiplier"),
     ('<mimic joint="j1" multiplier="0"/>', "revolute", "multiplier 0 makes the joint fixed"),
+    ('<mimic joint="j1" multiplier="-1e7"/>', "revolute", "multiplier -1e+07: expected a finite number of magnitude "
+                                                          "at most 1e+06"),
+    ('<mimic joint="j1" offset="2e6"/>', "revolute", "offset 2e+06"),
     ('<mimic joint="j1" offset="1 2"/>', "revolute", "offset"),
     ('<mimic joint="j2"/>', "revolute", "itself"),
 ])
@@ -447,6 +464,7 @@ def test_mimic_of_a_joint_outside_the_chain(gripper_file):
     ("{joint: link2, multiplier: .inf}", "links[3].mimic.multiplier", "non-finite"),
     ("{joint: link2, offset: m1}", "links[3].mimic.offset", "not use parameter names"),
     ("{joint: link2, multiplier: 0}", "links[3].mimic.multiplier", "fixed"),
+    ("{joint: link2, multiplier: 1e7}", "links[3].mimic.multiplier", "larger than 1e+06"),
     ("{joint: link2, gain: 2}", "links[3].mimic.gain", "unknown key"),
     ("link2", "links[3].mimic", "expected a mapping"),
 ])
@@ -476,7 +494,9 @@ def test_robot_constructor_checks_the_mimic():
     from dataclasses import replace
     for mimic, message in ((Mimic(5), "the leader must be the index of another link"),
                            (Mimic(1), "the leader must be the index of another link"),
-                           (Mimic(0, float("nan")), "multiplier must be a finite number")):
+                           (Mimic(0, float("nan")), "multiplier must be a finite number"),
+                           (Mimic(0, 1.0, 1e9), "offset 1000000000.0 is larger than 1e"),
+                           (Mimic(0, 0.0), "multiplier 0 makes the joint fixed")):
         with pytest.raises(TreeError, match=message):
             replace(robot, links=(robot.links[0], replace(robot.links[1], mimic=mimic)))
     with pytest.raises(KrondynError, match="mimic: expected True or False"):
@@ -583,3 +603,19 @@ def test_identification_of_a_mimic_robot(chain_file):
     close(result.ls, result.truth, 1e-7)
     reg = krondyn.regressor(robot)
     close(reg.tau(q, qd, qdd), tau, 1e-11)
+
+
+@pytest.mark.parametrize("options", [{"method": "closed-form"}, {"free": "inertial"}])
+def test_compiled_variants_of_a_mimic_robot(chain_file, options):
+    """The closed-form kernels (52) and runtime inertial parameters (10 per link, the followers'
+    links too) are projected the same way."""
+    robot = load(chain_file)
+    model = krondyn.compile(robot, backend="numpy", cache=False, quiet=True, **options)
+    if "free" in options:
+        assert len(model.free) == 40
+    ref, full = pin_model(chain_file, mimic=True), pin_model(chain_file, mimic=False)
+    G, b = GB(robot)
+    for q, qd, qdd in states(2, 2):
+        close(model.tau(q, qd, qdd), pin.rnea(ref, fresh(ref), q, qd, qdd))
+        close(model.M(q), pin.crba(ref, fresh(ref), q))
+        close(model.C(q, qd), G.T @ pin.computeCoriolisMatrix(full, fresh(full), G @ q + b, G @ qd) @ G)

@@ -100,7 +100,7 @@ def parse_entries(text: str, n: int) -> list[tuple[str, tuple | None]]:
 def _extras(model, include):
     """The ``--include`` extras as an ordered dict name → SymbolicMatrix (or, for P, a SymPy expression)."""
     out = {}
-    n = model.n
+    n = len(model.robot.links)         # per link (with mimic joints more links than coordinates)
     if "dM_dq" in include:
         out["dM_dq"] = model.dM_dq
     if "J_T" in include:

@@ -42,7 +42,7 @@ import yaml
 
 from ..description import axis_norm, check_description, check_inertial
 from ..errors import ParameterWarning, RobotFileError, warn_user
-from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Limits, Link, Mimic, Robot
+from ..robot import DH, IDENTITY, MAX_MIMIC, Actuator, Convention, Inertial, JointType, Limits, Link, Mimic, Robot
 from ..symbolic.transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
 from .files import read_limited
@@ -317,6 +317,9 @@ def _mimics(source, links, items) -> tuple[Link, ...]:
                 raise RobotFileError(source, f"{field}.{key}", "not a real number") from None
             if not math.isfinite(number):
                 raise RobotFileError(source, f"{field}.{key}", f"non-finite value {number}")
+            if abs(number) > MAX_MIMIC:
+                raise RobotFileError(source, f"{field}.{key}", f"{number:g} is larger than {MAX_MIMIC:g} in "
+                                     "magnitude (docs/security.md)")
             numbers[key] = number
         if numbers["multiplier"] == 0:
             raise RobotFileError(source, f"{field}.multiplier", "0 makes the joint fixed; make it a fixed joint")

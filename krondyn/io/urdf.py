@@ -63,7 +63,7 @@ import numpy as np
 import symengine as se
 
 from ..errors import PhysicalWarning, RobotFileError, warn_user
-from ..robot import Mimic, IDENTITY, Inertial, JointType, Limits, Link, Robot
+from ..robot import MAX_MIMIC, Mimic, IDENTITY, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
 from .numbers import NUMBER_RE
@@ -331,6 +331,10 @@ def _with_mimics(tree: URDFTree, robot: Robot) -> Robot:
                                  "follow the same independent joint")
         if j.mimic_multiplier == 0:
             raise RobotFileError(tree.source, field, "multiplier 0 makes the joint fixed; make it a fixed joint")
+        for what, v in (("multiplier", j.mimic_multiplier), ("offset", j.mimic_offset)):
+            if not math.isfinite(v) or abs(v) > MAX_MIMIC:
+                raise RobotFileError(tree.source, field, f"{what} {v:g}: expected a finite number of magnitude "
+                                     f"at most {MAX_MIMIC:g} (docs/security.md)")
         links[i] = replace(link, mimic=Mimic(index[leader.name], j.mimic_multiplier, j.mimic_offset))
     return replace(robot, links=tuple(links))
 

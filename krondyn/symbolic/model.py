@@ -297,7 +297,9 @@ class Model:
         Parameters
         ----------
         link : int or "tool"
-            The frame: 1 … n (link frame i) or ``"tool"``.
+            The frame: 1 … n (link frame i) or ``"tool"``. With mimic joints the frames are
+            every link's (1 … the number of links) and the columns the n coordinates':
+            J = J_full G.
 
         Examples
         --------
@@ -307,7 +309,7 @@ class Model:
         ((6, 2), 1, 1)
         """
         from ..errors import OptionError
-        n = self.n
+        n = len(self.robot.links)                 # the frames: every link's (a mimic joint's too)
         if link == "tool":
             index, T = n, _tool_frame(self.kinematics, self.work_robot)
         elif isinstance(link, int) and not isinstance(link, bool) and 1 <= link <= n:
@@ -394,14 +396,18 @@ def _frame_jacobian(kin, robot, T, index):
         W = prev * se.DenseMatrix(4, 4, [e for row in link.origin for e in row])   # the frame joint j moves in
         z = [sum((W[r, c] * link.axis[c] for c in range(3)), se.Integer(0)) for r in range(3)]
         if j in support:
+            # joint j's column; a mimic joint's goes, times its multiplier, to its leader's
+            # coordinate (J = J_full G)
+            c = robot.coordinate_of[j]
+            k = robot.joint_rate(j, [se.Integer(1)] * n)            # 1, or the exact multiplier a
             if link.joint is JointType.REVOLUTE:
                 d = [p[r] - W[r, 3] for r in range(3)]
                 lin = [z[1] * d[2] - z[2] * d[1], z[2] * d[0] - z[0] * d[2], z[0] * d[1] - z[1] * d[0]]
                 for r in range(3):
-                    J[r, j], J[3 + r, j] = lin[r], z[r]
+                    J[r, c], J[3 + r, c] = J[r, c] + k * lin[r], J[3 + r, c] + k * z[r]
             else:
                 for r in range(3):
-                    J[r, j] = z[r]
+                    J[r, c] = J[r, c] + k * z[r]
     return se.ImmutableMatrix(J)
 
 
