@@ -254,8 +254,19 @@ def test_traced_backends_give_the_projected_model(chain_file, backend):
         close(np.asarray(model.tau(q, qd, qdd)), pin.rnea(mimic, fresh(mimic), q, qd, qdd))
         close(np.asarray(model.C(q, qd)), ref.C(q, qd))
         close(np.asarray(model.tau_derivatives(q, qd, qdd)[0]), ref.tau_derivatives(q, qd, qdd)[0])
-    with pytest.raises(KrondynError, match="fk: the .* model of a robot with mimic joints has no task-space"):
-        model.fk(np.zeros(2))
+        # the task space from the full robot's model of the same backend: frames of every link, J_full G
+        close(np.asarray(model.fk(q)), ref.fk(q), 1e-12)
+        close(np.asarray(model.jacobian(q, 4)), ref.jacobian(q, 4), 1e-12)
+        close(np.asarray(model.jacobian_dot_qd(q, qd, "tool")), ref.jacobian_dot_qd(q, qd, "tool"), 1e-12)
+    q = states(2, 1)[0][0]
+    if backend == "jax":                                   # traced: jit goes through the projection
+        import jax
+        close(np.asarray(jax.jit(lambda x: model.jacobian(x, 4))(q)), ref.jacobian(q, 4), 1e-12)
+    else:                                                  # CasADi symbols go through it too
+        import casadi as ca
+        x = ca.SX.sym("q", 2)
+        f = ca.Function("J", [x], [model.jacobian(x, 4)])
+        close(np.array(f(q)), ref.jacobian(q, 4), 1e-12)
 
 
 def test_export_runs_the_projected_model(chain_file, tmp_path):

@@ -345,18 +345,48 @@ def _build_or_uncached(request: CompileRequest, prepared, toolchain, progress, t
         return _build(replace(request, cache=False), prepared, toolchain, progress, t0)
 
 
-def _refuse_task_space(model) -> None:
-    """A JAX or CasADi model of a robot with mimic joints: fk, jacobian and jacobian_dot_qd are
-    not available yet (the C and NumPy models have them); a one-line error says so."""
-    from ..errors import KrondynError
+def _mimic_task_space(model, request: CompileRequest) -> None:
+    """Give a JAX or CasADi model of a robot with mimic joints its ``fk``, ``jacobian`` and
+    ``jacobian_dot_qd`` from the full robot's model of the same backend (made on first use):
+    every link's frame at q_full = G q + b, J = J_full G, J̇ q̇ = J̇_full G q̇ — written with the
+    array's own operations, so that ``jax.jit`` / ``vmap`` and CasADi's symbols go through."""
+    import numpy as np
+    G, b = (np.array(a) for a in request.robot.mimic_map())
+    made = {}
 
-    def refuse(name):
-        def method(*args, **kwargs):
-            raise KrondynError(f"{name}: the {model.backend} model of a robot with mimic joints has no task-space "
-                               "methods yet; use backend='c' or 'numpy' (or load with mimic=False)")
-        return method
-    for name in ("fk", "jacobian", "jacobian_dot_qd"):
-        setattr(model, name, refuse(name))
+    def full():
+        if "model" not in made:
+            made["model"] = compile_request(replace(request, robot=request.robot.without_mimic(), quiet=True))
+        return made["model"]
+
+    def symbolic(x) -> bool:
+        return type(x).__module__.startswith("casadi")
+
+    def expand(x, offset=True):
+        if symbolic(x):
+            import casadi as ca
+            out = ca.mtimes(ca.DM(G), x)
+            return out + ca.DM(b) if offset else out
+        x = x if hasattr(x, "__matmul__") else np.asarray(x, dtype=float)
+        return x @ G.T + b if offset else x @ G.T
+
+    def times_G(J):
+        if symbolic(J):
+            import casadi as ca
+            return ca.mtimes(J, ca.DM(G))
+        return J @ G
+
+    def fk(q, link=None, *, params=None):
+        return full().fk(expand(q), link, params=params)
+
+    def jacobian(q, link="tool", *, params=None):
+        return times_G(full().jacobian(expand(q), link, params=params))
+
+    def jacobian_dot_qd(q, qd, link="tool", *, params=None):
+        return full().jacobian_dot_qd(expand(q), expand(qd, offset=False), link, params=params)
+    for f in (fk, jacobian, jacobian_dot_qd):
+        f.__doc__ = getattr(CompiledModel, f.__name__).__doc__
+        setattr(model, f.__name__, f)
 
 
 @functools.lru_cache(maxsize=None)
@@ -428,7 +458,7 @@ def _load(request: CompileRequest, module, manifest: dict, path: Path, prepared,
         model = backend.model(module, robot=request.robot, free=prepared.free, params=defaults,
                               has_friction=has_friction, info=info)
         if request.robot.has_mimic:
-            _refuse_task_space(model)
+            _mimic_task_space(model, request)
         return model
     threads = {"threads": request.threads} if backend.threaded else {}
     kernel = backend.kernel(module, "main", defaults, **threads)

@@ -24,11 +24,11 @@ without knowing about mimic joints:
   Gᵀ τ_f,full(G q̇). A mimic joint's actuator has no sigmoid friction
   (:class:`~krondyn.robot.Robot` refuses it).
 
-The task-space programs ``fk`` and ``fkd`` keep the full robot's frames and are not used by
-the projected model: the C and NumPy models answer ``fk``, ``jacobian`` and
-``jacobian_dot_qd`` from the full robot's model (J = J_full G,
-:class:`~krondyn.codegen.numeric_model.NumericModel`); in the projected part they are
-placeholders of the n-joint layout.
+The task-space programs ``fk`` and ``fkd`` are not used by the projected model: every model
+answers ``fk``, ``jacobian`` and ``jacobian_dot_qd`` from the full robot's model of its backend
+(every link's frame, J = J_full G; :class:`~krondyn.codegen.numeric_model.NumericModel`, and
+``_mimic_task_space`` in :mod:`krondyn.codegen` for JAX and CasADi); in the projected part
+they are placeholders of the n-joint layout (zeros, never called).
 """
 from __future__ import annotations
 
