@@ -132,6 +132,12 @@ def robot_file(draw):
                                 "viscous": _pick(draw, wild_mode, st.floats(0, 1e-2), wild),
                                 "coulomb": [_pick(draw, wild_mode, st.floats(0, 0.5), wild),
                                             -draw(st.floats(0, 0.5))]}
+        if i > 0 and draw(st.integers(0, 4)) == 0:          # a mimic joint: tame, or any leader and numbers
+            link["mimic"] = {"joint": _pick(draw, wild_mode, st.sampled_from([f"link{k + 1}" for k in range(i)]),
+                                            st.one_of(names, st.sampled_from([f"link{i + 1}", "link9"]))),
+                             "multiplier": _pick(draw, wild_mode, st.floats(-3, 3).filter(lambda x: abs(x) > 0.1),
+                                                 wild),
+                             "offset": _pick(draw, wild_mode, st.floats(-1, 1), wild)}
         links.append(link)
     doc = {"name": draw(names), "links": links, "source": draw(hostile),
            "notes": draw(st.lists(hostile, max_size=2)), "parameters": dict(PARAMS)}
@@ -173,14 +179,23 @@ def urdf(draw):
         parts.append(f"<link name={quoteattr(name)}><inertial><origin xyz=\"{_num(draw(number))} 0 "
                      f"{_num(draw(number))}\"/><mass value={quoteattr(_num(draw(positive)))}/>"
                      f"<inertia {inertia}/></inertial></link>")
+    joint_names = []
     for k in range(1, n + 1):
         kind = draw(st.sampled_from(["revolute", "continuous", "prismatic", "fixed", "revolute"]
                                     + (["floating", "planar", "weird"] if wild_mode else [])))
         axis = " ".join(_num(draw(number)) for _ in range(3)) if wild_mode else \
             draw(st.sampled_from(["0 0 1", "1 0 0", "0 1 1", "0 0 -2"]))
-        parts.append(f"<joint name={quoteattr(xml_name(f'J{k}'))} type=\"{kind}\"><parent link={quoteattr(link_names[k - 1])}/>"
+        name = xml_name(f'J{k}')
+        joint_names.append(name)
+        mimic = ""
+        if k > 1 and draw(st.integers(0, 4)) == 0:          # a mimic joint: an earlier joint, or any name
+            leader = draw(st.sampled_from(joint_names[:-1])) if not wild_mode else \
+                draw(st.one_of(st.sampled_from(joint_names), names))
+            mimic = (f"<mimic joint={quoteattr(leader)} multiplier={quoteattr(_num(draw(number)))} "
+                     f"offset={quoteattr(_num(draw(number)))}/>")
+        parts.append(f"<joint name={quoteattr(name)} type=\"{kind}\"><parent link={quoteattr(link_names[k - 1])}/>"
                      f"<child link={quoteattr(link_names[k])}/><origin xyz=\"0 0 {_num(draw(number))}\" "
-                     f"rpy=\"{_num(draw(number))} 0 0\"/><axis xyz=\"{axis}\"/></joint>")
+                     f"rpy=\"{_num(draw(number))} 0 0\"/><axis xyz=\"{axis}\"/>{mimic}</joint>")
     parts.append("</robot>")
     text = "".join(parts)
     if wild_mode and draw(st.integers(0, 6)) == 0:

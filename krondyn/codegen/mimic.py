@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import symengine as se
 
+from ..errors import KrondynError
 from ..robot import Robot
 from .program import Program, _finish, input_symbols, upper_index
 from .spatial import FRICTION_ROWS
@@ -171,7 +172,8 @@ def project_program(prog: Program, G, b, *, friction=None) -> Program:
                     acc.setdefault((col[i], col[j]), []).append(a_of[i] * a_of[j] * block[i * nf + j])
             out = [_sum(acc.get((r, c), ())) for r in range(n) for c in range(n)]
         else:
-            raise ValueError(f"{prog.name}: output group {name!r} ({size} entries) has no mimic projection")
+            raise KrondynError(f"{prog.name}: output group {name!r} ({size} entries) has no mimic projection "
+                               "(a program layout this stage does not know: codegen/mimic.py)")
         groups.append((name, len(out)))
         outputs.extend(out)
     return _finish(prog.name, temps, outputs, tuple(groups), symbols, cse=False)
