@@ -26,6 +26,7 @@ from ..robot import Robot
 from .backend import PartRequest, part_key
 from .extras import extra_programs
 from .limits import check_joint_count
+from .mimic import mimic_programs
 from .front import CompiledModel
 from .numeric_model import NumericModel
 from .pysource import revolute_flags, support_flags
@@ -346,6 +347,21 @@ def _build_or_uncached(request: CompileRequest, prepared, toolchain, progress, t
         return _build(replace(request, cache=False), prepared, toolchain, progress, t0)
 
 
+def _with_mimic(model, request: CompileRequest):
+    """A model of a robot with mimic joints answers fk, jacobian and jacobian_dot_qd of every
+    frame from the model of its full robot, same backend, made on first use
+    (:meth:`CompiledModel._mimic_frames`)."""
+    if request.robot.has_mimic:
+        made = []
+
+        def full():
+            if not made:
+                made.append(compile_request(replace(request, robot=request.robot.without_mimic(), quiet=True)))
+            return made[0]
+        model._mimic = full
+    return model
+
+
 @functools.lru_cache(maxsize=None)
 def generator_hash() -> str:
     """sha256 of the code generator's own sources (``krondyn/codegen/*.py``, its C templates and the
@@ -385,7 +401,9 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Compil
     check_joint_count(robot.n, robot.name)
     base = {"krondyn": __version__, "backend": backend.name, "robot": robot.name,
             "robot_hash": prepared.robot_hash, "n": robot.n, "free": list(prepared.free)}
-    main = PartRequest(backend, "main", lambda: METHODS[request.method](robot, prepared.free, cse=request.cse),
+    # mimic joints: the programs of the full robot, projected onto the coordinates (codegen/mimic.py)
+    main = PartRequest(backend, "main", lambda: mimic_programs(
+                           robot, lambda r: METHODS[request.method](r, prepared.free, cse=request.cse)),
                        prepared, toolchain, key, request.cache, request.cache_dir, __version__,
                        dict(base, method=request.method, cse=request.cse))
     module, manifest, path, status = build_part(main, progress)
@@ -410,9 +428,9 @@ def _load(request: CompileRequest, module, manifest: dict, path: Path, prepared,
             "compiler": manifest.get("compiler"), "n": manifest["n"], "build_id": manifest.get("build_id"),
             "robot_hash": prepared.robot_hash}
     if hasattr(backend, "model"):
-        return backend.model(module, robot=request.robot, free=prepared.free, params=defaults,
-                             has_friction=has_friction, info=info)
+        return _with_mimic(backend.model(module, robot=request.robot, free=prepared.free, params=defaults,
+                                         has_friction=has_friction, info=info), request)
     threads = {"threads": request.threads} if backend.threaded else {}
     kernel = backend.kernel(module, "main", defaults, **threads)
-    return NumericModel(kernel, backend=backend.name, robot=request.robot,
-                        free=prepared.free, has_friction=has_friction, info=info, extra=extra)
+    return _with_mimic(NumericModel(kernel, backend=backend.name, robot=request.robot, free=prepared.free,
+                                    has_friction=has_friction, info=info, extra=extra), request)

@@ -62,6 +62,19 @@ def frame_index(fn: str, link, default: int, n: int) -> int:
     return v
 
 
+def _mimic_expand(fn: str, x, G, b, n: int, name: str):
+    """G x (+ b): a state of the n coordinates as the full robot's (numbers, JAX arrays, CasADi)."""
+    module = type(x).__module__
+    if module.startswith("casadi"):
+        import casadi as ca
+        out = ca.mtimes(ca.DM(G), x)
+        return out if b is None else out + ca.DM(b)
+    if not module.startswith("jax"):
+        x = check_states(fn, (name,), (x,), n)[0]
+    out = x @ G.T
+    return out if b is None else out + b
+
+
 def _cross(a, b, xp):
     """a × b over the last axis (NumPy or jax.numpy)."""
     return xp.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
@@ -289,7 +302,10 @@ class CompiledModel:
         values = np.asarray(params, dtype=float).reshape(-1)
         if values.shape != (len(self.free),):
             raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
-        return self._with_defaults(values)
+        out = self._with_defaults(values)
+        if self._mimic is not None:
+            out._mimic = self._mimic
+        return out
 
     def _with_defaults(self, values: np.ndarray) -> "CompiledModel":
         raise NotImplementedError
@@ -356,6 +372,8 @@ class CompiledModel:
     def fk(self, q, link=None, *, params=None):
         r"""Forward kinematics: the frames T_0_i (eq. 15) in the base frame (of a named frame
         T_0_i · X, X its fixed transform from its link's frame)."""
+        if self._mimic is not None:
+            return self._mimic_frames("fk", (q,), link, params)
         which, frame = self._resolve("fk", link)
         if frame is None:
             return self._fk(q, which, params=params)
@@ -375,6 +393,8 @@ class CompiledModel:
         the base frame (Pinocchio's LOCAL_WORLD_ALIGNED): column j is
         [z_j × (p − o_j); z_j] for a revolute joint, [z_j; 0] for a prismatic one,
         0 for joints that do not move the frame's link."""
+        if self._mimic is not None:
+            return self._mimic_frames("jacobian", (q,), link, params)
         which, frame = self._resolve("jacobian", link)
         if frame is None:
             return self._jacobian(q, which, params=params)
@@ -389,6 +409,8 @@ class CompiledModel:
 
         Of a named frame at r = R_0_i p from the origin of its link i (p its fixed offset):
         a = a_i + α × r + ω × (ω × r), α = J̇_R q̇ and ω = J_R q̇ of link i."""
+        if self._mimic is not None:
+            return self._mimic_frames("jacobian_dot_qd", (q, qd), link, params)
         which, frame = self._resolve("jacobian_dot_qd", link)
         if frame is None:
             return self._jacobian_dot_qd(q, qd, which, params=params)
@@ -425,6 +447,30 @@ class CompiledModel:
         M⁻¹, each by solves with the Cholesky factor of M (friction as in
         :meth:`tau_derivatives`)."""
         raise NotImplementedError
+
+    # ---- mimic joints (codegen/mimic.py): every frame from the model of the full robot
+    #: of a robot with mimic joints: () → the model of the same backend of its full robot (every
+    #: joint independent, :meth:`Robot.without_mimic`), made on first use and shared by
+    #: :meth:`with_params`' models
+    _mimic = None
+
+    def _mimic_frames(self, fn: str, states, link, params):
+        """fk / jacobian / jacobian_dot_qd of any frame at q_full = G q + b, q̇_full = G q̇:
+        J = J_full G, J̇ q̇ = J̇_full q̇_full — with the array's own operations, so that
+        ``jax.jit`` / ``vmap`` and CasADi's symbols go through."""
+        G, b = self.__dict__.get("_mimic_map") or self.__dict__.setdefault(
+            "_mimic_map", tuple(np.array(a, dtype=float) for a in self.robot.mimic_map()))
+        full = self._mimic()
+        p = self._default_params() if params is None else params
+        names = ("q", "qd")
+        expanded = [_mimic_expand(fn, x, G, b if k == 0 else None, self.n, names[k]) for k, x in enumerate(states)]
+        out = getattr(full, fn)(*expanded, link, params=p)
+        if fn != "jacobian":
+            return out
+        if type(out).__module__.startswith("casadi"):
+            import casadi as ca
+            return ca.mtimes(out, ca.DM(G))
+        return out @ G
 
     # ---- named frames: resolved and composed here, once, for every backend (which evaluate link
     # frames 1..n and the tool, n + 1)

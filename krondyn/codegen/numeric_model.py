@@ -15,6 +15,9 @@ from .front import CompiledModel
 
 __all__ = ["NumericModel", "method_docs"]
 
+#: the task-space methods a model with mimic joints answers from the full robot's model
+_TASK = ("fk", "jacobian", "jacobian_dot_qd")
+
 
 class NumericModel(CompiledModel):
     r"""The :class:`~krondyn.codegen.front.CompiledModel` of the C and NumPy backends (every
@@ -97,7 +100,8 @@ class NumericModel(CompiledModel):
             if self.backend == "c":         # names other than "tool" come back to the front
                 self._extra._set_front(functools.partial(_front_call, weakref.ref(self)))
                 for name in _EXTRA:
-                    setattr(self, name, getattr(self._extra, name))
+                    if self._mimic is None or name not in _TASK:     # mimic: the front's
+                        setattr(self, name, getattr(self._extra, name))
         return self._extra
 
     # ---- the main kernel (instances of the C backend use the kernel's methods directly)

@@ -294,8 +294,9 @@ def support_flags(robot) -> tuple[tuple[bool, ...], ...]:
 
 
 def revolute_flags(robot) -> tuple[bool, ...]:
-    """Per joint, whether it is revolute."""
-    return tuple(link.joint is JointType.REVOLUTE for link in robot.links)
+    """Per coordinate, whether its joint is revolute (a mimic joint has no coordinate: the
+    flags of a robot with mimic joints are its independent joints')."""
+    return tuple(link.joint is JointType.REVOLUTE for link in robot.links if link.mimic is None)
 
 
 def doc_programs():
