@@ -28,7 +28,8 @@ case "${1:-}" in
     ;;
   test)
     shift
-    .venv/bin/python -m pytest -q "$@"
+    # two workers, one test file each (the machine has two cores; files share module fixtures)
+    .venv/bin/python -m pytest -q -n 2 --dist loadfile "$@"
     ;;
   docs)
     shift
