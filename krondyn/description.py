@@ -108,6 +108,14 @@ def check_description(robot, values: dict[str, float], *, strict: bool = False,
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", PhysicalWarning)
                 check_inertial(source, where, link.inertial, values, strict=False)
+    inertial = getattr(getattr(robot, "base", None), "inertial", None)
+    if inertial is not None:                  # a floating base body: checked as a link is
+        if physical_warnings:
+            check_inertial(source, "base", inertial, values, strict=strict)
+        else:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PhysicalWarning)
+                check_inertial(source, "base", inertial, values, strict=False)
 
 
 def check_actuator(source: str, field: str, act, values: dict[str, float]) -> None:

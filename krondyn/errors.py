@@ -18,6 +18,7 @@ flag) is an :class:`OptionError` wherever it is checked.
 ``NonFiniteError``      a result that overflows
 ``LimitError``          an input over the documented work bounds (``docs/security.md``)
 ``TreeError``           the links' parents do not form a tree ordered parents first
+``FloatingBaseError``   a stage that does not take a floating base yet (the dynamics)
 ``MeshPathError``       a mesh path outside the robot's package directories (``krondyn view``)
 ``PlantError``          an engine (Pinocchio, MuJoCo) cannot take the robot
 ``CompileError``        the C compiler failed
@@ -38,7 +39,7 @@ import errno
 
 __all__ = ["KrondynError", "RobotFileError", "StateError", "OptionError", "LimitError", "NonFiniteError",
            "ExpressionError", "OverrideError", "RunFileError", "SimulationError", "PlantError", "CompileError",
-           "CacheError", "OutputPathError", "TreeError", "MeshPathError",
+           "CacheError", "OutputPathError", "TreeError", "FloatingBaseError", "MeshPathError",
            "KrondynWarning", "BuiltinNameWarning", "MeshWarning", "PhysicalWarning", "ParameterWarning", "CompilerWarning", "CacheWarning",
            "warn_user", "printable"]
 
@@ -105,6 +106,11 @@ class SimulationError(OptionError):
 
 class TreeError(KrondynError, ValueError):
     """The links' parents do not form a tree ordered parents first (robot.py, the readers)."""
+
+
+class FloatingBaseError(KrondynError, ValueError):
+    """A stage that does not take a floating base yet: the dynamics of a floating robot are not
+    compiled or derived (its description and configuration space are)."""
 
 
 class MeshPathError(KrondynError, ValueError):

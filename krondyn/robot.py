@@ -14,7 +14,10 @@ Conventions (see ``docs/conventions.md``):
 * ``Inertial.com`` is r_Ci, the centre of mass in link frame i; the inertia
   tensor I_i is about the centre of mass with axes parallel to frame i
   (paper eq. 19), stored as its entries (xx, yy, zz, xy, xz, yz).
-* ``gravity`` is the vector g^0 in the base frame (paper eq. 17).
+* ``gravity`` is the vector g^0 in the base frame (paper eq. 17); on a floating base
+  (:class:`Base`) in the world frame.
+* ``base`` says whether the base is fixed to the world or floats (Pinocchio's free-flyer
+  convention: ``docs/conventions.md``, "Floating bases").
 
 Every entry is a SymEngine expression over named parameters; ``parameters``
 gives numbers for any subset of the names.
@@ -33,7 +36,8 @@ from .errors import KrondynError, TreeError
 
 __all__ = ["exact_text", "PREVIOUS", "JointType", "Convention", "DH", "Inertial", "Actuator", "Limits", "Link", "Robot",
            "substitute", "map_expressions", "Transform", "IDENTITY", "TreeError", "COM_FIELDS", "STANDARD_FIELDS",
-           "ACTUATOR_FIELDS", "SIGMOID_FIELD", "parameter_name", "split_name", "require_robot"]
+           "ACTUATOR_FIELDS", "SIGMOID_FIELD", "parameter_name", "split_name", "require_robot", "BaseType", "Base",
+           "FIXED_BASE", "require_fixed_base"]
 
 # --- One naming scheme for per-link parameters (docs/conventions.md) ------------------------
 # The quantity, the link number, then the axes: m1, c1x, I1xx, h2y, IO3xz, Jm4. The same names
@@ -197,6 +201,50 @@ class Limits:
     acceleration: float | None = None
 
 
+class BaseType(str, enum.Enum):
+    """How the base moves: fixed to the world, or floating (a free 6-DoF root joint)."""
+    FIXED = "fixed"
+    FLOATING = "floating"
+
+
+@dataclass(frozen=True)
+class Base:
+    """The base of a robot: fixed to the world, or a free rigid body (Pinocchio's free-flyer).
+
+    On a floating base the configuration is q = [p_WB, quaternion (x, y, z, w), joints]
+    (nq = n + 7) and the velocity v = [linear velocity of the base origin in the base frame,
+    angular velocity in the base frame, joint rates] (nv = n + 6); the gravity vector is
+    given in the world frame (``docs/conventions.md``, "Floating bases").
+
+    Attributes
+    ----------
+    type : BaseType
+    name : str
+        The base body's name (a URDF's root link; frame 0 of the links).
+    inertial : Inertial or None
+        Floating bases only: the base body's mass, centre of mass and inertia in the base
+        frame (the links a URDF fixes to the root are merged into it); None: massless.
+    """
+    type: BaseType = BaseType.FIXED
+    name: str = "base"
+    inertial: Inertial | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.type, BaseType):
+            raise KrondynError(f"base.type: expected a BaseType (fixed or floating), got {self.type!r}")
+        if self.inertial is not None and self.type is BaseType.FIXED:
+            raise KrondynError("base.inertial: a fixed base has no inertial data (it does not move)")
+
+    @property
+    def floating(self) -> bool:
+        """Whether the base floats."""
+        return self.type is BaseType.FLOATING
+
+
+#: The default :attr:`Robot.base`: fixed to the world.
+FIXED_BASE = Base()
+
+
 class _Previous(enum.Enum):
     PREVIOUS = "the previous link"
 
@@ -253,6 +301,8 @@ class Robot:
     #: T_n_tool, the tool frame: a fixed transform from link frame n (default identity)
     tool: Transform = IDENTITY
     notes: tuple[str, ...] = field(default=(), compare=False)
+    #: fixed to the world (default) or floating (:class:`Base`)
+    base: Base = FIXED_BASE
 
     def __post_init__(self):
         from dataclasses import replace
@@ -314,6 +364,26 @@ class Robot:
         """Number of joints."""
         return len(self.links)
 
+    @property
+    def floating(self) -> bool:
+        """Whether the base floats (:class:`Base`)."""
+        return self.base.floating
+
+    @property
+    def nq(self) -> int:
+        """Size of the configuration q: n, or n + 7 on a floating base (position, quaternion x, y, z, w).
+
+        >>> import krondyn
+        >>> krondyn.load("planar2r").nq
+        2
+        """
+        return self.n + (7 if self.floating else 0)
+
+    @property
+    def nv(self) -> int:
+        """Size of the velocity v: n, or n + 6 on a floating base (linear, angular in the base frame)."""
+        return self.n + (6 if self.floating else 0)
+
     @cached_property
     def q(self) -> tuple[se.Symbol, ...]:
         """Joint variables q1..qn."""
@@ -362,6 +432,11 @@ class Robot:
                 yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb, *(a.sigmoid or ()))
         for row in self.tool:
             yield from row
+        if self.base.inertial is not None:
+            b = self.base.inertial
+            yield b.mass
+            yield from b.com
+            yield from b.inertia
 
     def fields(self):
         """Yield ``(field, expression)`` for every expression of the description, with the
@@ -394,6 +469,13 @@ class Robot:
         for row in self.tool:
             for e in row:
                 yield "tool", e
+        if self.base.inertial is not None:
+            b = self.base.inertial
+            yield "base.mass", b.mass
+            for e in b.com:
+                yield "base.com", e
+            for e in b.inertia:
+                yield "base.inertia", e
 
     def where_used(self, name: str) -> tuple[str, ...]:
         """The fields whose expressions use the parameter *name*, in file order, each once.
@@ -442,6 +524,10 @@ class Robot:
             parts.append(f"tool={[[x(e) for e in row] for row in self.tool]}")
         if not self.is_chain:           # a chain's text is as before trees existed
             parts.append(f"parents={list(self.parents)}")
+        if self.floating:               # a fixed base's text is as before floating bases existed
+            b = self.base.inertial
+            parts.append(f"base={self.base.type.value!r}, {self.base.name!r}, " + (
+                "None" if b is None else repr([x(b.mass), [x(e) for e in b.com], [x(e) for e in b.inertia]])))
         return "\n".join(parts)
 
     def __repr__(self) -> str:
@@ -453,6 +539,8 @@ class Robot:
         """
         kinds = "".join("R" if link.joint.value == "revolute" else "P" for link in self.links)
         conv = f"{self.convention.value} DH" if self.convention is not None else "general links"
+        if self.floating:
+            conv += ", floating base"
         return (f"Robot({self.name!r}, n={self.n}, joints={kinds!r}, {conv}, {len(self.parameters)} parameter"
                 f"{'' if len(self.parameters) == 1 else 's'}, source={self.source!r})")
 
@@ -597,8 +685,12 @@ def map_expressions(robot: Robot, f, *, transform=None, parameters=None) -> Robo
         dh = None if link.dh is None else DH(f(link.dh.theta), f(link.dh.d), f(link.dh.a), f(link.dh.alpha))
         links.append(replace(link, origin=ft(link.origin), axis=tuple(map(f, link.axis)), tip=ft(link.tip),
                              inertial=inertial, actuator=act, dh=dh))
+    base = robot.base
+    if base.inertial is not None:
+        b = base.inertial
+        base = replace(base, inertial=Inertial(f(b.mass), tuple(map(f, b.com)), tuple(map(f, b.inertia))))
     return replace(robot, links=tuple(links), gravity=tuple(map(f, robot.gravity)), tool=ft(robot.tool),
-                   parameters=robot.parameters if parameters is None else parameters)
+                   parameters=robot.parameters if parameters is None else parameters, base=base)
 
 
 def require_robot(value, argument: str = "robot") -> Robot:
@@ -621,6 +713,24 @@ def require_robot(value, argument: str = "robot") -> Robot:
     elif isinstance(getattr(value, "robot", None), Robot):
         hint = f": this {type(value).__name__} has one, pass its .robot"
     raise KrondynError(f"{argument}: expected a krondyn Robot (from krondyn.load), got {_kind(value)}{hint}")
+
+
+def require_fixed_base(robot: Robot, what: str) -> Robot:
+    """*robot* if its base is fixed; on a floating base the one error of every stage that does
+    not take one yet (:class:`~krondyn.errors.FloatingBaseError`, naming *what*, e.g.
+    ``"krondyn.compile"``).
+
+    >>> import dataclasses, krondyn
+    >>> robot = krondyn.load("planar2r")
+    >>> require_fixed_base(robot, "krondyn.compile") is robot
+    True
+    """
+    if robot.floating:
+        from .errors import FloatingBaseError
+        raise FloatingBaseError(f"{robot.source}: base: floating bases: {what}: the dynamics are not yet compiled "
+                                "(the description, the configuration space and the MuJoCo/Pinocchio "
+                                "conversions are; docs/conventions.md, 'Floating bases')")
+    return robot
 
 
 def _kind(value) -> str:

@@ -47,7 +47,7 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
 
     ROBOT, ``--quiet`` (no progress display, no physical warnings), ``--set NAME=VALUE``
     (repeatable), ``--gravity X,Y,Z``, ``--strict``, and for URDF ``--base``, ``--tip``,
-    ``--massless-ok``, ``--tree``. :func:`load_robot` applies them.
+    ``--massless-ok``, ``--tree``, ``--floating``. :func:`load_robot` applies them.
     """
     parser.add_argument("robot", metavar="ROBOT", help="a robot file (YAML or URDF) or a built-in's name")
     group = parser.add_argument_group("robot options (every command that loads a robot)")
@@ -70,6 +70,10 @@ def robot_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--tree", action="store_true",
                        help="URDF: read the whole kinematic tree, joints in Pinocchio's order (derive and "
                             "check only: compiled trees are not available yet)")
+    group.add_argument("--floating", action="store_true",
+                       help="URDF: a floating base at the root link (Pinocchio's free-flyer: q = [position, "
+                            "quaternion x,y,z,w, joints], v = [linear, angular in the base frame, joint rates]); "
+                            "a robot file says base: floating itself")
     group.add_argument("--xacro", action="store_true", help="a .xacro file: expand it with xacro first (xacro "
                        "evaluates the file's expressions as Python: only for files you trust)")
 
@@ -114,7 +118,7 @@ def load_robot(args):
         try:
             robot = load(args.robot, strict=args.strict, base=args.base, tip=args.tip, massless_ok=args.massless_ok,
                          parameters=parameters, gravity=gravity, xacro=getattr(args, "xacro", False),
-                         tree=getattr(args, "tree", False))
+                         tree=getattr(args, "tree", False), floating=getattr(args, "floating", False))
         except OverrideError as exc:
             option = {"parameters": "--set", "gravity": "--gravity"}.get(exc.option, exc.option)
             raise OverrideError(option, exc.detail) from None

@@ -68,6 +68,23 @@ def _tool_line(robot, tool_link=None) -> str:
     return f"tool frame{where}: fixed to frame {robot.n} ({printable(robot.links[-1].name)}), {offset}"
 
 
+def base_line(robot) -> str:
+    """What the base is: fixed to the world, or floating (its body's mass, nq, nv and the order of q, v)."""
+    if not robot.floating:
+        return "base: fixed to the world (frame 0)"
+    inertial = robot.base.inertial
+    mass = "massless" if inertial is None else f"mass {_num(inertial.mass.subs(_values(robot)))} kg"
+    return (f"base: floating ({printable(robot.base.name, limit=120)}, {mass}; Pinocchio's free-flyer): "
+            f"nq = {robot.nq}, nv = {robot.nv}; q = (x, y, z, qx, qy, qz, qw, q1..q{robot.n}) with the "
+            f"position and quaternion of the base in the world, v = (vx, vy, vz, wx, wy, wz, qd1..qd{robot.n}) "
+            "with the base's velocities in the base frame; gravity in the world frame")
+
+
+def _values(robot):
+    import symengine as se
+    return {se.Symbol(k): v for k, v in robot.values.items()}
+
+
 def _builtin_tree(robot) -> list[str]:
     lines = ["base (frame 0)"]
     for i, link in enumerate(robot.links, start=1):
@@ -125,8 +142,9 @@ def urdf_tree_lines(tree, robot=None, base=None) -> list[str]:
                 marks.append("fixed to the world (above the base)")
             else:
                 body = body_of(joint.parent)
-                marks.append("held at 0, " + ("fixed to the world with the base" if body is None
-                                              else f"merged into {printable(body, limit=120)}"))
+                world = ("merged into the floating base" if getattr(robot, "floating", False)
+                         else "fixed to the world with the base")
+                marks.append("held at 0, " + (world if body is None else f"merged into {printable(body, limit=120)}"))
         if joint.mimic:
             marks.append(f"mimics {printable(joint.mimic, limit=80)}")
         if robot is not None and joint.child == base and base != tree.root:
@@ -173,6 +191,7 @@ def run(args):
         out.append(f"{printable(robot.name)}: {robot.n} joints ({kinds}), "
                    f"{robot.convention.value + ' DH' if robot.convention else 'general links'}; "
                    f"from {printable(robot.source, limit=200)}")
+        out.append(base_line(robot))
     else:
         out.append(f"{printable(tree.name)}: {len(tree.links)} links, {len(tree.joints)} joints; "
                    f"from {printable(tree.source, limit=200)}")

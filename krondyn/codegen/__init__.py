@@ -77,6 +77,8 @@ class CompileRequest:
         if not isinstance(self.robot, Robot):
             from ..robot import require_robot
             require_robot(self.robot)                       # the API's one error for what is not a Robot
+        from ..robot import require_fixed_base
+        require_fixed_base(self.robot, "krondyn.compile")
         if self.backend not in BACKENDS:
             raise OptionError(f"backend: expected one of {', '.join(map(repr, BACKENDS))}, got {self.backend!r}")
         if self.method not in METHODS:

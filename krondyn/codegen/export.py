@@ -177,8 +177,10 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
     from .prepare import prepare
     from .spatial import spatial_programs
 
+    from ..robot import require_fixed_base
     if lang not in LANGUAGES:
         raise OptionError(f"--lang: expected one of {', '.join(LANGUAGES)}, got {lang!r}")
+    require_fixed_base(robot, "krondyn export")
     ident = export_identifier(robot.name, lang, name)
     out = Path(output)
     with Progress(quiet=quiet) as progress:

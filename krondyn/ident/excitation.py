@@ -305,6 +305,8 @@ def excite(robot, *, duration: float, harmonics: int = 5, base_frequency: float 
     from .regressor import regressor
 
     robot = require_robot(robot)
+    from ..robot import require_fixed_base
+    require_fixed_base(robot, "krondyn.excite")
     duration = check_option("duration", duration)
     harmonics = check_option("harmonics", harmonics, integer=True)
     if boundary not in BOUNDARIES:

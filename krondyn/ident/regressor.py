@@ -533,8 +533,8 @@ def regressor(robot: Robot, *, method: str = "auto") -> Regressor:
     >>> Y.shape
     (2, 20)
     """
-    from ..robot import require_robot
-    robot = require_robot(robot)
+    from ..robot import require_fixed_base, require_robot
+    robot = require_fixed_base(require_robot(robot), "krondyn.regressor")
     from ..errors import LimitError
     if method not in ("auto", "compiled", "symbolic"):
         raise KrondynError(f"method: expected 'auto', 'compiled' or 'symbolic', got {method!r}")

@@ -168,11 +168,24 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
                                "(they use their own default, often 9.81)"))
     out.append(f'  <krondyn:gravity g="{_fmt(g_norm)}"/>')
     R_world = _gravity_rotation(gravity) if g_norm else None
+    if robot.floating and R_world is not None:
+        raise RobotFileError(source, "gravity", "a floating robot's gravity (in the world frame) must point along "
+                             "-z to be written as URDF, which has no gravity direction")
+    if robot.floating:
+        out.append("  " + _comment("a floating base: load this file with floating=True (krondyn --floating; "
+                                   "Pinocchio: JointModelFreeFlyer()); the root link is the base body"))
     if R_world is not None:
         world = unique("world")
         out.append(f"  <link name={quoteattr(world)}/>")
         out += _joint("world_to_base", "fixed", world, base, _origin_attrs(_xyz_rpy_of(R_world)), None)
-    out.append(f"  <link name={quoteattr(base)}/>")
+    if robot.floating and robot.base.inertial is not None:
+        from dataclasses import replace as _replace_link
+        body = _replace_link(num.links[0], inertial=num.base.inertial)
+        out.append(f"  <link name={quoteattr(base)}>")
+        out += _inertial(source, "base", body)
+        out.append("  </link>")
+    else:
+        out.append(f"  <link name={quoteattr(base)}/>")
     if not robot.is_chain and not _depth_first(robot):
         raise RobotFileError(source, "links", "the links of this tree are not in depth-first order (each "
                              "link's subtree right after it); a URDF reader would number its joints "
@@ -456,6 +469,12 @@ def robot_to_mapping(robot: Robot) -> dict:
             item["parent"] = None if p is None else robot.links[p].name
         links.append(item)
     data["links"] = links
+    if robot.floating:
+        base: dict = {"type": "floating", "name": robot.base.name}
+        if robot.base.inertial is not None:
+            b = robot.base.inertial
+            base.update(mass=_text(b.mass), com=[_text(c) for c in b.com], inertia=[_text(e) for e in b.inertia])
+        data["base"] = base
     if not _is_identity(robot.tool):
         num = num or substitute(robot)
         xyz, rpy = xyz_rpy(num.tool, source=source, field="tool")
@@ -488,6 +507,8 @@ def robot_to_yaml(robot: Robot) -> str:
         if key in data:
             out.append(f"{key}: {_y(data[key])}")
     out.append(f"gravity: {_y(data['gravity'])}")
+    if "base" in data:
+        out.append(f"base: {_y(data['base'])}")
     if "tool" in data:
         out.append(f"tool: {_y(data['tool'])}")
     if "parameters" in data:

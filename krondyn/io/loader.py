@@ -36,7 +36,8 @@ def is_builtin_name(text: str) -> bool:
 
 def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | None = None,
          tip: str | None = None, massless_ok: bool = False, parameters: Mapping | None = None,
-         gravity: Sequence | None = None, xacro: bool = False, tree: bool = False) -> Robot:
+         gravity: Sequence | None = None, xacro: bool = False, tree: bool = False,
+         floating: bool = False) -> Robot:
     """Load a robot description.
 
     Parameters
@@ -58,6 +59,11 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         URDF only: read the whole kinematic tree (every moving joint, in Pinocchio's
         order; not with *tip*) instead of one chain. Trees are derived symbolically
         (:func:`krondyn.derive`); compiled trees are not available yet.
+    floating : bool, keyword-only
+        URDF: a floating base at the root link (Pinocchio's free-flyer; the root link and the
+        links fixed to it form the base body, :class:`~krondyn.robot.Base`). A robot file says
+        ``base: floating`` itself; there *floating* only confirms it (an error on a fixed-base
+        file). Conventions: ``docs/conventions.md``, "Floating bases".
     parameters : mapping of str to float or str, optional, keyword-only
         New values for the robot's parameters (a number, or a constant
         expression such as ``"pi/2"`` read by the whitelist parser), applied
@@ -111,11 +117,12 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         from .urdf import robot_from_urdf_string
         from .xacro import expand_xacro
         robot = robot_from_urdf_string(expand_xacro(path), source=text, strict=strict, base=base, tip=tip,
-                                       massless_ok=massless_ok, tree=tree)
+                                       massless_ok=massless_ok, tree=tree, floating=floating)
         return with_overrides(robot, parameters, gravity)
     if path.suffix.lower() == ".urdf":
         from .urdf import load_urdf
-        robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok, tree=tree)
+        robot = load_urdf(path, strict=strict, base=base, tip=tip, massless_ok=massless_ok, tree=tree,
+                          floating=floating)
         return with_overrides(robot, parameters, gravity)
     if base is not None or tip is not None:
         raise RobotFileError(text, "--base/--tip", "only URDF files take a base or tip link")
@@ -129,6 +136,7 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
                 f"{printable(text)}: loaded the built-in robot {printable(text)}, not the file ./{printable(text)} "
                 f"in the working directory (write ./{printable(text)} to load the file)"))
         robot = load_robot_file(builtin_path(text), strict=strict, display=text, check=False)
+        _check_floating(robot, floating)
         robot = with_overrides(robot, parameters, gravity)
         _check_builtin(robot, text, strict=strict)
         return robot
@@ -138,9 +146,19 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
         raise RobotFileError(text, "", f"no such file or built-in robot ({hint}built-ins: {', '.join(builtin_names())})")
     else:
         robot = load_robot_file(path, strict=strict, check=False)
+    _check_floating(robot, floating)
     robot = with_overrides(robot, parameters, gravity)
     check_physical(robot, strict=strict)
     return robot
+
+
+def _check_floating(robot: Robot, floating: bool) -> None:
+    """``floating=True`` (``--floating``) on a robot file: it must say ``base: floating`` itself (the
+    base body's inertial data has no other place in a robot file)."""
+    if floating and not robot.floating:
+        raise RobotFileError(robot.source, "--floating", "a robot file gives its base itself: write "
+                             "'base: floating' (or base: {type: floating, mass: ..., com: ..., inertia: ...}) "
+                             "in the file; --floating is for URDF files")
 
 
 def _kind(value) -> str:

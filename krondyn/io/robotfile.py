@@ -4,7 +4,9 @@ The schema (see ``docs/robot-file.md``)::
 
     name: paper-3link
     convention: standard            # standard | modified (needed by DH links)
-    gravity: [0, 0, -g]             # base frame; default [0, 0, -9.80665]
+    gravity: [0, 0, -g]             # base frame (world frame on a floating base); default [0, 0, -9.80665]
+    base: fixed                     # fixed (default) | floating | a mapping, the floating base body:
+                                    # {type: floating, name: trunk, mass: 5, com: [..], inertia: [..]}
     parameters: {g: 9.807, l0: 0.294}
     source: "where the numbers come from"
     tool: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}   # tool frame from link frame n (default identity)
@@ -41,7 +43,7 @@ import yaml
 
 from ..description import axis_norm, check_description, check_inertial
 from ..errors import ParameterWarning, RobotFileError, warn_user
-from ..robot import DH, IDENTITY, Actuator, Convention, Inertial, JointType, Limits, Link, Robot
+from ..robot import DH, FIXED_BASE, IDENTITY, Actuator, Base, BaseType, Convention, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import dh_modified, dh_standard, rpy_transform
 from .expr import ExpressionError, to_expression, valid_name
 from .files import read_limited
@@ -49,7 +51,8 @@ from .files import read_limited
 __all__ = ["load_robot_file", "robot_from_mapping", "check_inertial", "check_physical", "check_description",
            "axis_norm"]
 
-_TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes", "tool"}
+_TOP_KEYS = {"name", "convention", "gravity", "parameters", "links", "source", "description", "notes", "tool", "base"}
+_BASE_KEYS = {"type", "name", "mass", "com", "inertia"}
 _DH_KEYS = {"theta", "d", "a", "alpha"}
 _LINK_KEYS = {"name", "joint", "mass", "com", "inertia", "actuator", "origin", "axis", "limits",
               "parent"} | _DH_KEYS
@@ -184,8 +187,9 @@ def robot_from_mapping(data, *, source: str = "<robot>", strict: bool = False, c
     notes = data.get("notes", ())
     notes = tuple(str(n) for n in notes) if isinstance(notes, list) else ((str(notes),) if notes else ())
     tool = _origin(source, "tool", data["tool"]) if "tool" in data else IDENTITY
+    base = _base(source, data["base"]) if "base" in data else FIXED_BASE
     robot = Robot(name=name.strip(), links=links, gravity=gravity, parameters=params,
-                  convention=convention, source=source, tool=tool, notes=notes)
+                  convention=convention, source=source, tool=tool, notes=notes, base=base)
     if check:
         check_physical(robot, strict=strict)
     return robot
@@ -322,6 +326,40 @@ def _link(source, i, item, convention) -> Link:
         origin, tip = dh_modified(dh.alpha, dh.a, dh.theta, dh.d), IDENTITY
     return Link(name=name, joint=joint, origin=origin, axis=z, tip=tip, inertial=inertial,
                 dh=dh, actuator=actuator, limits=limits)
+
+
+def _base(source, value) -> Base:
+    """``base: fixed`` (the default), ``base: floating`` (a massless base body) or a mapping
+    ``{type: floating, name: trunk, mass: m, com: [..], inertia: [..]}`` (the base body's
+    inertial data in the base frame, as a link's)."""
+    kinds = ", ".join(t.value for t in BaseType)
+    text = isinstance(value, str) or value is None
+    if text:
+        value = {"type": value}
+    if not isinstance(value, dict):
+        raise RobotFileError(source, "base", f"expected {kinds} or a mapping with type, name, mass, com, inertia")
+    _no_unknown(source, "base", value, _BASE_KEYS)
+    try:
+        kind = BaseType(value.get("type"))
+    except (ValueError, TypeError):
+        raise RobotFileError(source, "base.type" if "type" in value and not text else "base",
+                             f"unknown base type {value.get('type')!r} ({kinds})") from None
+    name = value.get("name", "base")
+    if not isinstance(name, str) or not name.strip():
+        raise RobotFileError(source, "base.name", "not a string")
+    has_inertial = bool({"mass", "com", "inertia"} & value.keys())
+    if kind is BaseType.FIXED:
+        if has_inertial:
+            raise RobotFileError(source, "base", "a fixed base takes no mass, com or inertia (it does not move)")
+        return Base(kind, name.strip())
+    inertial = None
+    if has_inertial:
+        if "mass" not in value:
+            raise RobotFileError(source, "base.mass", "missing (the floating base body's mass)")
+        inertial = Inertial(mass=_expr(source, "base.mass", value["mass"]),
+                            com=_vector(source, "base.com", value.get("com", [0, 0, 0]), 3),
+                            inertia=_inertia(source, "base.inertia", value.get("inertia", [0, 0, 0])))
+    return Base(kind, name.strip(), inertial)
 
 
 def _origin(source, field, value):

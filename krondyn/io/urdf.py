@@ -63,7 +63,7 @@ import numpy as np
 import symengine as se
 
 from ..errors import PhysicalWarning, RobotFileError, warn_user
-from ..robot import IDENTITY, Inertial, JointType, Limits, Link, Robot
+from ..robot import IDENTITY, Base, BaseType, Inertial, JointType, Limits, Link, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
 from .numbers import NUMBER_RE
@@ -234,7 +234,8 @@ class URDFTree:
 # public entry points
 
 def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None = None,
-              tip: str | None = None, massless_ok: bool = False, tree: bool = False) -> Robot:
+              tip: str | None = None, massless_ok: bool = False, tree: bool = False,
+              floating: bool = False) -> Robot:
     """Read a URDF file into a serial-chain (or with *tree*, a tree) :class:`~krondyn.robot.Robot`.
 
     Parameters
@@ -259,6 +260,11 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
         order of their names, as urdfdom sorts them), each
         with its :attr:`~krondyn.robot.Link.parent`. Such a robot is derived
         symbolically (:func:`krondyn.derive`); compiled trees are not available yet.
+    floating : bool, keyword-only
+        A floating base (:class:`~krondyn.robot.Base`, Pinocchio's free-flyer at the root
+        link): the root link and every link fixed to it (or held at zero on it) form the base
+        body, whose inertial data the robot keeps; gravity (0, 0, −g) is in the world frame.
+        Not with *base* other than the root link.
 
     Returns
     -------
@@ -274,19 +280,49 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
     source = str(path)
     raw = read_limited(path, source, "URDF file", MAX_BYTES)
     return robot_from_urdf_string(raw, source=source, strict=strict, base=base, tip=tip,
-                                  massless_ok=massless_ok, tree=tree)
+                                  massless_ok=massless_ok, tree=tree, floating=floating)
 
 
 def robot_from_urdf_string(text: str | bytes, *, source: str = "<string>", strict: bool = False,
                            base: str | None = None, tip: str | None = None,
-                           massless_ok: bool = False, tree: bool = False) -> Robot:
+                           massless_ok: bool = False, tree: bool = False, floating: bool = False) -> Robot:
     """Like :func:`load_urdf`, from the URDF text itself (*source* names it in messages)."""
     parsed = read_urdf_tree(text, source=source)
+    if floating and base is not None and base != parsed.root:
+        raise RobotFileError(source, "--base", f"a floating robot floats from its root link '{parsed.root}'; "
+                             f"--base '{base}' cannot be given with --floating")
     if tree:
         if tip is not None:
             raise RobotFileError(source, "--tip", "a tip link cuts out one chain; it cannot be given with --tree")
-        return _whole_tree(parsed, strict=strict, base=base, massless_ok=massless_ok)
-    return _reduce(parsed, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
+        robot = _whole_tree(parsed, strict=strict, base=base, massless_ok=massless_ok)
+    else:
+        robot = _reduce(parsed, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
+    return _floating(parsed, robot, strict=strict) if floating else robot
+
+
+def _floating(tree: URDFTree, robot: Robot, *, strict: bool) -> Robot:
+    """*robot* on a floating base at the root link: the base body is the root link with every link
+    below it up to the robot's moving joints (fixed joints, and joints held at zero), merged into
+    the root link's frame as a moving body's links are."""
+    from dataclasses import replace
+    moving = {link.name for link in robot.links}
+    parts, stack = [], [(tree.root, IDENTITY)]
+    while stack:
+        link, X = stack.pop()
+        parts.append((link, X))
+        for j in reversed(tree.children(link)):
+            if j.child not in moving:
+                stack.append((j.child, _compose(X, _transform(j))))
+    notes = [n.replace("fixed to the world with the base, so they play no part", "merged into the floating base body")
+             for n in robot.notes]
+    inertial = None
+    if any(tree.links[name].inertial is not None for name, _ in parts):
+        root = URDFJoint(name="(floating base)", type="floating", parent="", child=tree.root,
+                         xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0), axis=(0.0, 0.0, 1.0))
+        inertial = _body_inertial(tree.source, tree, root, parts, strict=strict, massless_ok=True, notes=notes)
+    else:
+        notes.append(f"the floating base body '{tree.root}' has no <inertial>: taken as massless")
+    return replace(robot, base=Base(BaseType.FLOATING, tree.root, inertial), notes=tuple(notes))
 
 
 def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:

@@ -442,8 +442,8 @@ def derive(robot: Robot, *, numeric: bool = False, keep=()) -> Model:
     >>> model.g[0]
     0
     """
-    from ..robot import require_robot
-    robot = require_robot(robot)
+    from ..robot import require_fixed_base, require_robot
+    robot = require_fixed_base(require_robot(robot), "krondyn.derive")
     work = substitute(robot, keep=keep) if numeric else robot
     dyn = dynamics(kinematics(work))
     if _largest_number(work) > SAFE_MAGNITUDE:

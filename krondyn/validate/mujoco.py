@@ -185,6 +185,8 @@ class MujocoPlant:
     description = "MuJoCo mj_forward (qacc), integrated by scipy solve_ivp"
 
     def __init__(self, robot, *, timestep: float = 1e-4, regularize: bool | float = False):
+        from ..robot import require_fixed_base
+        require_fixed_base(robot, "the MuJoCo plant (convert states with krondyn.validate.mujoco.to_mujoco)")
         self.mujoco = _mujoco()
         self.robot = robot
         self.original_chain = chain_numbers(robot)

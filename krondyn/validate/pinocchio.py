@@ -19,21 +19,31 @@ import numpy as np
 
 from . import batch as _batch, chain_numbers, joint_placement, require
 
-__all__ = ["PinocchioPlant", "build_model"]
+__all__ = ["PinocchioPlant", "build_model", "robot_model"]
 
 _AXES = {(1.0, 0.0, 0.0): "X", (0.0, 1.0, 0.0): "Y", (0.0, 0.0, 1.0): "Z"}
 
 
-def build_model(chain):
-    """A ``pinocchio.Model`` of a :class:`~krondyn.validate.ChainNumbers`."""
+def build_model(chain, *, floating_base=None):
+    """A ``pinocchio.Model`` of a :class:`~krondyn.validate.ChainNumbers`.
+
+    *floating_base*: ``(mass, com (3,), inertia (3, 3))`` of a floating base body, which becomes a
+    ``JointModelFreeFlyer`` root (named ``root_joint``, as ``buildModelFromUrdf`` names it) that
+    every link hangs from; the gravity is then in the world frame."""
     pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
     model = pin.Model()
-    parent = 0
+    root = 0
+    if floating_base is not None:
+        root = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
+        m, c, inertia = floating_base
+        model.appendBodyToJoint(root, pin.Inertia(float(m), np.array(c, dtype=float), np.array(inertia, dtype=float)),
+                                pin.SE3.Identity())
+    parent = root
     for i, link in enumerate(chain.links):
         placement = joint_placement(chain, i)
         if chain.parents:                      # a tree: joint i hangs from its parent's joint
             p = chain.parents[i]
-            parent = 0 if p is None else p + 1
+            parent = root if p is None else p + 1 + root
             placement = (np.eye(4) if p is None else chain.links[p].tip) @ link.origin
         key = tuple(float(a) for a in link.axis)
         letter = _AXES.get(key)
@@ -49,6 +59,36 @@ def build_model(chain):
         parent = jid
     model.gravity.linear = chain.gravity.copy()
     return model
+
+
+def robot_model(robot):
+    """A ``pinocchio.Model`` of *robot*, fixed or floating (a free-flyer root carrying the base body's
+    inertial data, :class:`~krondyn.robot.Base`): q, v in Pinocchio's layout, which is krondyn's
+    (``docs/conventions.md``, "Floating bases"). Every parameter must have a value.
+
+    Raises
+    ------
+    KrondynError
+        A parameter without a value, a non-finite value.
+    """
+    chain = chain_numbers(robot, tree=True)
+    floating_base = None
+    if robot.floating:
+        from ..robot import substitute
+        from ..errors import KrondynError
+        b = robot.base.inertial
+        if b is None:
+            floating_base = (0.0, np.zeros(3), np.zeros((3, 3)))
+        else:
+            work = substitute(robot).base.inertial
+            try:
+                m = float(work.mass)
+                c = np.array([float(e) for e in work.com])
+                xx, yy, zz, xy, xz, yz = (float(e) for e in work.inertia)
+            except (TypeError, RuntimeError) as exc:
+                raise KrondynError(f"{robot.source}: base: no value for a parameter of the base body ({exc})") from None
+            floating_base = (m, c, np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+    return build_model(chain, floating_base=floating_base)
 
 
 class PinocchioPlant:
@@ -68,6 +108,8 @@ class PinocchioPlant:
     description = "Pinocchio ABA, integrated by scipy solve_ivp"
 
     def __init__(self, robot):
+        from ..robot import require_fixed_base
+        require_fixed_base(robot, "the Pinocchio plant")
         self.pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
         self.robot = robot
         self.chain = chain_numbers(robot, tree=True)

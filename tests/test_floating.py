@@ -1,0 +1,306 @@
+"""Floating bases, description level: ``Base`` on ``Robot``, ``base: floating`` in robot files,
+``krondyn.load(urdf, floating=True)``, ``--floating`` on the command line, ``krondyn info``, and
+the one clear error of every stage that does not take a floating base yet.
+
+The independent source: Pinocchio 4.1 reading the same URDF with ``JointModelFreeFlyer()``
+(``buildModelFromUrdf``): nq, nv, the joint order, the base body's inertia (``model.inertias[1]``),
+and M, RNEA and g of a Pinocchio model built from krondyn's description alone
+(``krondyn.validate.pinocchio.robot_model``) on random configurations — so the description holds
+everything the floating dynamics need (base body, placements, gravity in the world frame).
+"""
+from __future__ import annotations
+
+import importlib.metadata
+import re
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import krondyn
+from krondyn.configuration import ConfigurationSpace
+from krondyn.errors import FloatingBaseError, KrondynError, RobotFileError
+from krondyn.io.robotfile import robot_from_mapping
+from krondyn.io.urdf import robot_from_urdf_string
+from krondyn.robot import Base, BaseType
+from krondyn.validate.pinocchio import robot_model
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def example_robot_data(relative: str) -> Path:
+    dist = importlib.metadata.distribution("example-robot-data")
+    for f in dist.files or ():
+        if str(f).endswith(relative):
+            return Path(dist.locate_file(f))
+    raise FileNotFoundError(f"example-robot-data does not ship {relative}")
+
+
+#: (file, joints) — the legged robots and humanoids of issue 21 item 8
+REAL = [("solo_description/robots/solo12.urdf", 12),
+        ("anymal_c_simple_description/urdf/anymal.urdf", 12),
+        ("go1_description/urdf/go1.urdf", 12),
+        ("a1_description/urdf/a1.urdf", 12),
+        ("hyq_description/robots/hyq_no_sensors.urdf", 12),
+        ("talos_data/robots/talos_reduced.urdf", 32),
+        ("talos_data/robots/talos_full_v2.urdf", 44),
+        ("g1_description/urdf/g1_29dof_rev_1_0.urdf", 29)]
+
+ARM = """<robot name="float2">
+  <link name="trunk">
+    <inertial><origin xyz="0.01 -0.02 0.03" rpy="0.1 0.2 0.3"/><mass value="3"/>
+      <inertia ixx="0.2" iyy="0.3" izz="0.4" ixy="0.01" ixz="-0.02" iyz="0.03"/></inertial>
+  </link>
+  <joint name="imu_mount" type="fixed"><parent link="trunk"/><child link="imu"/>
+    <origin xyz="0.1 0 0.05" rpy="0 0.3 0"/></joint>
+  <link name="imu">
+    <inertial><origin xyz="0 0.01 0"/><mass value="0.5"/>
+      <inertia ixx="0.01" iyy="0.02" izz="0.015" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <joint name="shoulder" type="revolute"><parent link="trunk"/><child link="upper"/>
+    <origin xyz="0.2 0.1 0" rpy="0.2 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="3"/></joint>
+  <link name="upper">
+    <inertial><origin xyz="0 0 -0.2"/><mass value="1.5"/>
+      <inertia ixx="0.02" iyy="0.02" izz="0.003" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <joint name="elbow" type="continuous"><parent link="upper"/><child link="fore"/>
+    <origin xyz="0 0 -0.4"/><axis xyz="1 0 0"/></joint>
+  <link name="fore">
+    <inertial><origin xyz="0 0 -0.15"/><mass value="0.8"/>
+      <inertia ixx="0.01" iyy="0.01" izz="0.002" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+</robot>
+"""
+
+FLOATING_FILE = {
+    "name": "hopper",
+    "gravity": [0, 0, "-g"],
+    "parameters": {"g": 9.81, "mb": 4.0},
+    "base": {"type": "floating", "name": "body", "mass": "mb", "com": [0, 0, 0.05], "inertia": [0.1, 0.2, 0.15]},
+    "links": [{"name": "thigh", "joint": "revolute", "origin": {"xyz": [0, 0.1, 0]}, "axis": [0, 1, 0],
+               "mass": 1.0, "com": [0, 0, -0.2], "inertia": [0.01, 0.01, 0.001]},
+              {"name": "shin", "joint": "prismatic", "origin": {"xyz": [0, 0, -0.4]}, "axis": [0, 0, 1],
+               "mass": 0.5, "com": [0, 0, -0.1], "inertia": [0.004, 0.004, 0.0005],
+               "limits": {"position": [-0.1, 0.1]}}],
+}
+
+
+def pinocchio_urdf_model(path_or_text, *, text=False, g=9.80665):
+    model = (pin.buildModelFromXML(path_or_text, pin.JointModelFreeFlyer()) if text
+             else pin.buildModelFromUrdf(str(path_or_text), pin.JointModelFreeFlyer()))
+    model.gravity.linear = np.array([0.0, 0.0, -g])
+    return model
+
+
+def body_names(model):
+    """The child link of each joint after the free-flyer (Pinocchio's BODY frames)."""
+    out = []
+    for j in range(2, model.njoints):
+        out.append(next(f.name for f in model.frames if f.parentJoint == j and f.type == pin.FrameType.BODY))
+    return out
+
+
+def compare_dynamics(robot, reference, states=3, seed=0, rtol=1e-10):
+    """M, RNEA and g of robot_model(robot) against *reference* on random configurations."""
+    ours = robot_model(robot)
+    d, dr = ours.createData(), reference.createData()
+    space = ConfigurationSpace.of(robot)
+    rng = np.random.default_rng(seed)
+    qs = space.random_configuration(rng, states, position_box=(-2.0, 2.0))
+    for q in qs:
+        v, a = rng.standard_normal(robot.nv), rng.standard_normal(robot.nv)
+        M, Mr = pin.crba(ours, d, q), pin.crba(reference, dr, q)
+        scale = np.abs(Mr).max()
+        np.testing.assert_allclose(M, Mr, rtol=0, atol=rtol * scale)
+        tau, taur = pin.rnea(ours, d, q, v, a), pin.rnea(reference, dr, q, v, a)
+        np.testing.assert_allclose(tau, taur, rtol=0, atol=rtol * np.abs(taur).max())
+        g, gr = (pin.computeGeneralizedGravity(m, x, q) for m, x in ((ours, d), (reference, dr)))
+        np.testing.assert_allclose(g, gr, rtol=0, atol=rtol * np.abs(gr).max())
+
+
+# --- the description ---------------------------------------------------------------------------
+
+def test_fixed_is_the_default_and_unchanged():
+    robot = krondyn.load("planar2r")
+    assert robot.base == Base() and not robot.floating
+    assert (robot.nq, robot.nv) == (2, 2)
+    assert "base=" not in robot.canonical()             # cache keys of fixed robots do not move
+
+
+def test_robot_file_floating_base():
+    robot = robot_from_mapping(FLOATING_FILE, source="hopper.yaml")
+    assert robot.floating and robot.base.type is BaseType.FLOATING and robot.base.name == "body"
+    assert (robot.n, robot.nq, robot.nv) == (2, 9, 8)
+    assert float(robot.base.inertial.mass.subs({__import__("symengine").Symbol("mb"): 4.0})) == 4.0
+    assert "floating base" in repr(robot)
+    assert "base.mass" in robot.where_used("mb")
+    changed = robot.with_parameters(mb=5.0)
+    assert changed.canonical() != robot.canonical()
+    # a Pinocchio free-flyer model built by hand from the same numbers
+    ref = pin.Model()
+    root = ref.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
+    ref.appendBodyToJoint(root, pin.Inertia(4.0, np.array([0, 0, 0.05]), np.diag([0.1, 0.2, 0.15])), pin.SE3.Identity())
+    j1 = ref.addJoint(root, pin.JointModelRY(), pin.SE3(np.eye(3), np.array([0, 0.1, 0])), "thigh")
+    ref.appendBodyToJoint(j1, pin.Inertia(1.0, np.array([0, 0, -0.2]), np.diag([0.01, 0.01, 0.001])), pin.SE3.Identity())
+    j2 = ref.addJoint(j1, pin.JointModelPZ(), pin.SE3(np.eye(3), np.array([0, 0, -0.4])), "shin")
+    ref.appendBodyToJoint(j2, pin.Inertia(0.5, np.array([0, 0, -0.1]), np.diag([0.004, 0.004, 0.0005])), pin.SE3.Identity())
+    ref.gravity.linear = np.array([0, 0, -9.81])
+    compare_dynamics(robot, ref, states=5)
+    # the YAML round trip keeps the base
+    from krondyn.io.convert import robot_to_yaml
+    import yaml
+    back = robot_from_mapping(yaml.safe_load(robot_to_yaml(robot)), source="hopper.yaml")
+    assert back.base == robot.base
+
+
+@pytest.mark.filterwarnings("ignore::krondyn.errors.ParameterWarning")
+@pytest.mark.parametrize("base, field, message", [
+    ("wobbly", "base", "unknown base type 'wobbly' (fixed, floating)"),
+    ({"type": "fixed", "mass": 1}, "base", "a fixed base takes no mass"),
+    ({"type": "floating", "com": [0, 0, 0]}, "base.mass", "missing"),
+    ({"type": "floating", "mass": -1}, "base.mass", "negative mass"),
+    ({"type": "floating", "mass": 1, "inertia": [1, 1, 1, 0, 0, 5]}, "base.inertia", "negative eigenvalue"),
+    ({"type": "floating", "colour": "red"}, "base.colour", "unknown key"),
+    ([1, 2], "base", "expected fixed, floating or a mapping"),
+])
+def test_robot_file_bad_base(base, field, message):
+    data = dict(FLOATING_FILE, base=base)
+    with pytest.raises(RobotFileError) as info:
+        robot_from_mapping(data, source="hopper.yaml")
+    assert info.value.field == field and message in info.value.message
+    assert "\n" not in str(info.value)
+
+
+def test_urdf_floating_base_body_and_joints():
+    """The root link and the link fixed to it form the base body, exactly as Pinocchio merges them."""
+    robot = robot_from_urdf_string(ARM, source="float2.urdf", floating=True)
+    ref = pinocchio_urdf_model(ARM, text=True)
+    assert (robot.nq, robot.nv) == (2 + 7, 2 + 6)
+    assert (ref.nq, ref.nv) == (10, 8)                   # the continuous elbow: nq 2 in Pinocchio
+    assert [link.name for link in robot.links] == body_names(ref)
+    b = krondyn.substitute(robot).base
+    assert b.name == "trunk"
+    ours = pin.Inertia(float(b.inertial.mass), np.array([float(e) for e in b.inertial.com]),
+                       np.array([[float(b.inertial.tensor[r][c]) for c in range(3)] for r in range(3)]))
+    np.testing.assert_allclose(ours.mass, ref.inertias[1].mass, rtol=1e-15)
+    np.testing.assert_allclose(ours.lever, ref.inertias[1].lever, atol=1e-15)
+    np.testing.assert_allclose(ours.inertia, ref.inertias[1].inertia, atol=1e-15)
+    # the fixed-base reading of the same file has no base body and the same joints
+    fixed = robot_from_urdf_string(ARM, source="float2.urdf")
+    assert not fixed.floating and [k.name for k in fixed.links] == [k.name for k in robot.links]
+    assert robot.gravity == fixed.gravity                # (0, 0, -g): the root frame is the world's
+
+
+def test_urdf_floating_dynamics_description():
+    """M, τ, g of a revolute-elbow copy of ARM (continuous → revolute: one coordinate in both)."""
+    text = ARM.replace('type="continuous"', 'type="revolute"').replace(
+        '<axis xyz="1 0 0"/></joint>', '<axis xyz="1 0 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>')
+    robot = robot_from_urdf_string(text, source="float2.urdf", floating=True)
+    compare_dynamics(robot, pinocchio_urdf_model(text, text=True), states=10)
+
+
+def test_urdf_floating_options():
+    with pytest.raises(RobotFileError, match=r"--base: a floating robot floats from its root link 'trunk'"):
+        robot_from_urdf_string(ARM, source="float2.urdf", floating=True, base="upper")
+    massless = ARM.replace('<inertial><origin xyz="0.01 -0.02 0.03" rpy="0.1 0.2 0.3"/><mass value="3"/>\n'
+                           '      <inertia ixx="0.2" iyy="0.3" izz="0.4" ixy="0.01" ixz="-0.02" iyz="0.03"/></inertial>', "")
+    massless = re.sub(r'<link name="imu">.*?</link>', '<link name="imu"/>', massless, flags=re.S)
+    robot = robot_from_urdf_string(massless, source="float2.urdf", floating=True)
+    assert robot.base.inertial is None
+    assert any("floating base body 'trunk' has no <inertial>" in n for n in robot.notes)
+
+
+def test_load_floating_flag_on_robot_files(tmp_path):
+    with pytest.raises(RobotFileError, match=r"planar2r: --floating: a robot file gives its base itself"):
+        krondyn.load("planar2r", floating=True)
+    import yaml
+    path = tmp_path / "hopper.yaml"
+    path.write_text(yaml.safe_dump(FLOATING_FILE))
+    assert krondyn.load(path, floating=True).floating and krondyn.load(path).floating
+
+
+# --- the stages that do not take a floating base yet -----------------------------------------------
+
+def test_dynamics_refuse_a_floating_robot():
+    robot = robot_from_mapping(FLOATING_FILE, source="hopper.yaml")
+    calls = [("krondyn.compile", lambda: krondyn.compile(robot, backend="numpy")),
+             ("krondyn.derive", lambda: krondyn.derive(robot)),
+             ("krondyn.kinematics", lambda: krondyn.kinematics(robot)),
+             ("krondyn.regressor", lambda: krondyn.regressor(robot)),
+             ("krondyn.excite", lambda: krondyn.excite(robot, duration=1.0)),
+             ("krondyn export", lambda: __import__("krondyn.codegen.export", fromlist=["export"]).export(
+                 robot, "c", "/nonexistent/never-written")),
+             ("the Pinocchio plant", lambda: krondyn.validate.pinocchio_plant(robot)),
+             ("the MuJoCo plant", lambda: krondyn.validate.mujoco_plant(robot))]
+    import krondyn.validate  # noqa: F401
+    for what, call in calls:
+        with pytest.raises(FloatingBaseError) as info:
+            call()
+        text = str(info.value)
+        assert text.startswith(f"hopper.yaml: base: floating bases: {what}") and "not yet compiled" in text, text
+        assert "\n" not in text and isinstance(info.value, KrondynError)
+
+
+# --- the command line -------------------------------------------------------------------------------
+
+def run_cli(*args):
+    import os
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "krondyn", *map(str, args)], capture_output=True, text=True,
+                          env=env, timeout=300)
+
+
+def test_cli_floating(tmp_path):
+    path = tmp_path / "float2.urdf"
+    path.write_text(ARM)
+    out = run_cli("info", path, "--floating")
+    assert out.returncode == 0, out.stderr
+    assert "base: floating (trunk, mass 3.5 kg; Pinocchio's free-flyer): nq = 9, nv = 8" in out.stdout
+    fixed = run_cli("info", path)
+    assert "base: fixed to the world (frame 0)" in fixed.stdout
+    for command in (["eval", path, "--floating", "--q", "0,0"], ["derive", path, "--floating"],
+                    ["export", path, "--floating", "--lang", "c", "--output", tmp_path / "x"]):
+        out = run_cli(*command)
+        assert out.returncode == 2, (command, out.stderr)
+        lines = out.stderr.strip().splitlines()
+        assert len(lines) == 1 and "floating bases:" in lines[0] and "not yet compiled" in lines[0], out.stderr
+        assert "Traceback" not in out.stderr
+    assert not (tmp_path / "x").exists()
+    out = run_cli("info", "planar2r", "--floating")
+    assert out.returncode == 2 and "--floating: a robot file gives its base itself" in out.stderr
+    out = run_cli("convert", path, "--floating", "--to", "yaml", "--output", tmp_path / "f.yaml")
+    assert out.returncode == 0, out.stderr
+    back = krondyn.load(tmp_path / "f.yaml")
+    assert back.floating and back.base.name == "trunk" and back.n == 2
+
+
+# --- real robots (example-robot-data) ---------------------------------------------------------------
+
+def load_real(relative):
+    """Load a floating robot as a whole tree; Talos's gripper <mimic> elements removed (both readers
+    then model those joints as independent ones — Pinocchio does by default)."""
+    path = example_robot_data(relative)
+    text = path.read_text()
+    text = re.sub(r"<mimic[^>]*/>", "", text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = robot_from_urdf_string(text, source=str(path), tree=True, floating=True, massless_ok=True)
+    ref = pinocchio_urdf_model(text, text=True)
+    return robot, ref
+
+
+@pytest.mark.parametrize("relative, joints", REAL, ids=[Path(r).stem for r, _ in REAL])
+def test_real_robots_floating(relative, joints):
+    robot, ref = load_real(relative)
+    assert robot.n == joints
+    assert (robot.nq, robot.nv) == (ref.nq, ref.nv) == (joints + 7, joints + 6)
+    assert ref.names[1] == "root_joint"
+    assert [link.name for link in robot.links] == body_names(ref)
+    b = robot.base.inertial
+    np.testing.assert_allclose(float(b.mass), ref.inertias[1].mass, rtol=1e-14)
+    compare_dynamics(robot, ref, states=2)
