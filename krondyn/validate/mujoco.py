@@ -8,6 +8,10 @@ the link's mass, centre of mass and inertia moved into the body frame by
 axes ``quat``, computed here with ``numpy.linalg.eigh``). Contacts are
 disabled, gravity is the robot's, the integrator is RK4.
 
+Floating bases: :func:`to_mujoco` and :func:`from_mujoco` convert states between krondyn's
+(Pinocchio's free-flyer) layout and MuJoCo's free joint (quaternion w first, linear velocity in
+the world frame; ``docs/conventions.md``, "Floating bases"); the plant itself takes fixed bases.
+
 Two ways to move it:
 
 * as a dynamics engine (:class:`MujocoPlant` has the plant protocol:
@@ -27,13 +31,14 @@ and records what it changed in ``regularization`` — it never does so unasked.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from . import PlantError, batch, chain_numbers, joint_placement, require
 
-__all__ = ["MujocoPlant", "mjcf", "inertia_problems", "regularized_chain", "MJMINVAL", "route_mujoco_warnings"]
+__all__ = ["MujocoPlant", "mjcf", "inertia_problems", "regularized_chain", "MJMINVAL", "route_mujoco_warnings",
+           "MujocoState", "FreeFlyerState", "to_mujoco", "from_mujoco"]
 
 
 def route_mujoco_warnings(report) -> None:
@@ -161,6 +166,136 @@ def mjcf(chain, *, timestep: float = 1e-4, name: str | None = None) -> str:
         lines.append(f"{indent}</body>")
     lines += ["  </worldbody>", "</mujoco>", ""]
     return "\n".join(lines)
+
+
+# --- floating bases: Pinocchio's free-flyer ⇄ MuJoCo's free joint ----------------------------------
+
+@dataclass(frozen=True)
+class MujocoState:
+    """A floating robot's state in MuJoCo's layout (a ``<freejoint/>`` first, then the joints).
+
+    qpos = [p_WB, quaternion **w, x, y, z**, joints]; qvel = [linear velocity of the body origin in
+    the **world** frame, angular velocity in the **body** frame, joint rates]; qacc their time
+    derivative; qfrc the generalized force (force in the world frame, torque in the body frame —
+    what ``qfrc_applied`` takes). None where not converted.
+    """
+    qpos: np.ndarray
+    qvel: np.ndarray | None = None
+    qacc: np.ndarray | None = None
+    qfrc: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class FreeFlyerState:
+    """The same state in krondyn's (Pinocchio's free-flyer) layout: q = [p_WB, quaternion x, y, z, w,
+    joints], v = [linear, angular velocity in the base frame, joint rates], a = dv/dt, tau the
+    generalized force (the wrench on the base in the base frame first)."""
+    q: np.ndarray
+    v: np.ndarray | None = None
+    a: np.ndarray | None = None
+    tau: np.ndarray | None = None
+
+
+def _checked(x, name, width=None):
+    from ..errors import StateError
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim not in (1, 2) or arr.shape[-1] < (width or 0):
+        raise StateError(f"{name}: expected shape (nq,) or (N, nq) with the free joint first, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise StateError(f"{name}: not finite (NaN or infinity)")
+    return arr
+
+
+def _rotation(quat_xyzw, name):
+    from ..configuration import QUATERNION_TOLERANCE
+    from ..errors import StateError
+    from ..lie import quat_to_matrix
+    norm = np.linalg.norm(quat_xyzw, axis=-1)
+    if np.any(np.abs(norm - 1) > QUATERNION_TOLERANCE):
+        raise StateError(f"{name}: the quaternion has norm {float(np.atleast_1d(norm).flat[np.argmax(np.abs(norm - 1))]):.12g}, "
+                         f"not 1 within {QUATERNION_TOLERANCE:g} (docs/conventions.md, 'Floating bases')")
+    return quat_to_matrix(quat_xyzw)
+
+
+def _pair(first, second, width, name):
+    """Both arrays checked to the same number of entries past the free joint's."""
+    second = _checked(second, name, width)
+    if second.shape[-1] != first.shape[-1] - 1:
+        from ..errors import StateError
+        raise StateError(f"{name}: expected {first.shape[-1] - 1} entries (one fewer than the configuration's), "
+                         f"got {second.shape[-1]}")
+    return second
+
+
+def to_mujoco(q, v=None, *, a=None, tau=None) -> MujocoState:
+    r"""Convert a floating robot's state from krondyn's (Pinocchio's) layout to MuJoCo's.
+
+    With R = R_WB of the base: the quaternion goes w-first; :math:`v^W = R\,v_B`,
+    :math:`\omega` unchanged; :math:`\dot v^W = R\,(a_B + \omega 	imes v_B)`; the force
+    :math:`f^W = R\,f_B`, the torque unchanged (so the power τᵀv is the same in both).
+
+    Parameters
+    ----------
+    q : array_like, shape (7 + n,) or (N, 7 + n)
+        Its quaternion of unit norm within 1e-9 (the quaternion rule).
+    v, a, tau : array_like, shape (6 + n,) or (N, 6 + n), optional, *a* and *tau* keyword-only
+
+    Returns
+    -------
+    MujocoState
+    """
+    q = _checked(q, "q", 7)
+    R = _rotation(q[..., 3:7], "q")
+    qpos = np.concatenate([q[..., :3], q[..., 6:7], q[..., 3:6], q[..., 7:]], -1)
+    qvel = qacc = qfrc = None
+    rot = lambda x: np.einsum("...ij,...j->...i", R, x)          # noqa: E731
+    if v is not None:
+        v = _pair(q, v, 6, "v")
+        qvel = np.concatenate([rot(v[..., :3]), v[..., 3:]], -1)
+    if a is not None:
+        if v is None:
+            from ..errors import StateError
+            raise StateError("a: converting an acceleration needs the velocity v")
+        a = _pair(q, a, 6, "a")
+        qacc = np.concatenate([rot(a[..., :3] + np.cross(v[..., 3:6], v[..., :3])), a[..., 3:]], -1)
+    if tau is not None:
+        tau = _pair(q, tau, 6, "tau")
+        qfrc = np.concatenate([rot(tau[..., :3]), tau[..., 3:]], -1)
+    return MujocoState(qpos, qvel, qacc, qfrc)
+
+
+def from_mujoco(qpos, qvel=None, *, qacc=None, qfrc=None) -> FreeFlyerState:
+    """Convert a floating robot's state from MuJoCo's layout to krondyn's (Pinocchio's): the
+    inverse of :func:`to_mujoco`.
+
+    Parameters
+    ----------
+    qpos : array_like, shape (7 + n,) or (N, 7 + n)
+        Its quaternion (w, x, y, z) of unit norm within 1e-9.
+    qvel, qacc, qfrc : array_like, shape (6 + n,) or (N, 6 + n), optional
+
+    Returns
+    -------
+    FreeFlyerState
+    """
+    qpos = _checked(qpos, "qpos", 7)
+    q = np.concatenate([qpos[..., :3], qpos[..., 4:7], qpos[..., 3:4], qpos[..., 7:]], -1)
+    R = _rotation(q[..., 3:7], "qpos")
+    rot_t = lambda x: np.einsum("...ji,...j->...i", R, x)        # noqa: E731
+    v = a = tau = None
+    if qvel is not None:
+        qvel = _pair(qpos, qvel, 6, "qvel")
+        v = np.concatenate([rot_t(qvel[..., :3]), qvel[..., 3:]], -1)
+    if qacc is not None:
+        if v is None:
+            from ..errors import StateError
+            raise StateError("qacc: converting an acceleration needs the velocity qvel")
+        qacc = _pair(qpos, qacc, 6, "qacc")
+        a = np.concatenate([rot_t(qacc[..., :3]) - np.cross(v[..., 3:6], v[..., :3]), qacc[..., 3:]], -1)
+    if qfrc is not None:
+        qfrc = _pair(qpos, qfrc, 6, "qfrc")
+        tau = np.concatenate([rot_t(qfrc[..., :3]), qfrc[..., 3:]], -1)
+    return FreeFlyerState(q, v, a, tau)
 
 
 class MujocoPlant:
