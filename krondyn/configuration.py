@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import OptionError, StateError
+from .errors import NonFiniteError, OptionError, StateError
 from .lie import (quat_conjugate, quat_exp, quat_log, quat_multiply, quat_to_matrix, se3_adjoint,
                   se3_exp, se3_right_jacobian, _se3_log_w)
 
@@ -49,8 +49,8 @@ __all__ = ["ConfigurationSpace", "integrate", "difference", "neutral", "random_c
 QUATERNION_TOLERANCE = 1e-9
 #: the box (m) :func:`random_configuration` draws a floating base's position from by default
 DEFAULT_POSITION_BOX = (-1.0, 1.0)
-#: most states in one batch (the same bound as the compiled models' batches, docs/security.md)
-MAX_BATCH = 10_000_000
+#: most states in one batch (as many as a run file's rows; docs/security.md)
+MAX_BATCH = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,14 @@ class ConfigurationSpace:
         :meth:`random_configuration` only.
     prismatic : tuple of bool, optional
         Which joints are prismatic (a prismatic joint without limits has no random configuration).
+
+    Raises
+    ------
+    StateError
+        A state of the wrong shape, not finite, a batch of more than :data:`MAX_BATCH` states, or a
+        base quaternion not of unit norm within :data:`QUATERNION_TOLERANCE` (the quaternion rule).
+    NonFiniteError
+        A result that overflows.
     """
     n: int
     floating: bool = False
@@ -138,11 +146,15 @@ class ConfigurationSpace:
             As ``pinocchio.integrate(model, q, v)`` with a ``JointModelFreeFlyer`` root.
         """
         q, v = self._q(q, "q"), self._v(v, "v")
+        with np.errstate(all="ignore"):          # an overflow is checked for and raised below
+            return self._integrate(q, v)
+
+    def _integrate(self, q, v):
         shape = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
         q = np.broadcast_to(q, shape + (self.nq,))
         v = np.broadcast_to(v, shape + (self.nv,))
         if not self.floating:
-            return q + v
+            return _finite(q + v, "integrate")
         p, quat = q[..., :3], q[..., 3:7]
         R = quat_to_matrix(quat)
         dR, dp = se3_exp(v[..., :6])
@@ -152,7 +164,7 @@ class ConfigurationSpace:
         flip = np.einsum("...i,...i->...", quat1, quat) < 0
         quat1 = np.where(flip[..., None], -quat1, quat1)
         quat1 = quat1 / np.linalg.norm(quat1, axis=-1, keepdims=True)
-        return np.concatenate([p1, quat1, q[..., 7:] + v[..., 6:]], -1)
+        return _finite(np.concatenate([p1, quat1, q[..., 7:] + v[..., 6:]], -1), "integrate")
 
     def difference(self, q0, q1) -> np.ndarray:
         r"""q₁ ⊖ q₀: the velocity v with q₀ ⊕ v = q₁ (the base's rotation by at most π).
@@ -170,10 +182,11 @@ class ConfigurationSpace:
         """
         q0, q1 = self._q(q0, "q0"), self._q(q1, "q1")
         q0, q1 = np.broadcast_arrays(q0, q1)
-        if not self.floating:
-            return q1 - q0
-        w, p = self._relative(q0, q1)
-        return np.concatenate([_se3_log_w(w, p), q1[..., 7:] - q0[..., 7:]], -1)
+        with np.errstate(all="ignore"):          # an overflow is checked for and raised
+            if not self.floating:
+                return _finite(q1 - q0, "difference")
+            w, p = self._relative(q0, q1)
+            return _finite(np.concatenate([_se3_log_w(w, p), q1[..., 7:] - q0[..., 7:]], -1), "difference")
 
     @staticmethod
     def _relative(q0, q1):
@@ -273,11 +286,12 @@ class ConfigurationSpace:
         dq = np.broadcast_to(np.eye(self.nv), shape + (self.nv, self.nv)).copy()
         dv = dq.copy()
         if self.floating:
-            R, p = se3_exp(v[..., :6])
-            Rt = np.swapaxes(R, -1, -2)
-            dq[..., :6, :6] = se3_adjoint(Rt, -np.einsum("...ij,...j->...i", Rt, p))
-            dv[..., :6, :6] = se3_right_jacobian(v[..., :6])
-        return dq, dv
+            with np.errstate(all="ignore"):
+                R, p = se3_exp(v[..., :6])
+                Rt = np.swapaxes(R, -1, -2)
+                dq[..., :6, :6] = se3_adjoint(Rt, -np.einsum("...ij,...j->...i", Rt, p))
+                dv[..., :6, :6] = se3_right_jacobian(v[..., :6])
+        return _finite(dq, "d_integrate"), _finite(dv, "d_integrate")
 
     def d_difference(self, q0, q1) -> tuple[np.ndarray, np.ndarray]:
         r"""The Jacobians of q₁ ⊖ q₀ in the tangent space: with respect to q₀ and to q₁, each
@@ -298,12 +312,13 @@ class ConfigurationSpace:
         d1 = eye.copy()
         d0 = -eye
         if self.floating:
-            Jinv = np.linalg.inv(se3_right_jacobian(d[..., :6]))
-            R, p = se3_exp(d[..., :6])
-            Rt = np.swapaxes(R, -1, -2)
-            d1[..., :6, :6] = Jinv
-            d0[..., :6, :6] = -Jinv @ se3_adjoint(Rt, -np.einsum("...ij,...j->...i", Rt, p))
-        return d0, d1
+            with np.errstate(all="ignore"):
+                Jinv = np.linalg.inv(se3_right_jacobian(d[..., :6]))
+                R, p = se3_exp(d[..., :6])
+                Rt = np.swapaxes(R, -1, -2)
+                d1[..., :6, :6] = Jinv
+                d0[..., :6, :6] = -Jinv @ se3_adjoint(Rt, -np.einsum("...ij,...j->...i", Rt, p))
+        return _finite(d0, "d_difference"), _finite(d1, "d_difference")
 
     def normalize(self, q) -> np.ndarray:
         """*q* with its quaternion divided by its norm (the one place krondyn normalises, and only
@@ -325,6 +340,13 @@ class ConfigurationSpace:
                 raise StateError("q: a quaternion of norm below 1e-6 cannot be normalised")
             q[..., 3:7] /= norm
         return q
+
+
+def _finite(out: np.ndarray, what: str) -> np.ndarray:
+    """*out* if every entry is finite; an overflow (|v| near 1e308) is an error, never inf or NaN."""
+    if not np.all(np.isfinite(out)):
+        raise NonFiniteError(f"{what}: the result overflows (inputs too large for float64)")
+    return out
 
 
 def _state(x, size: int, name: str, *, quaternion: bool) -> np.ndarray:

@@ -296,6 +296,13 @@ def test_quaternion_rule():
     with pytest.raises(StateError, match="not finite"):
         space.integrate(q, [np.nan, 0, 0, 0, 0, 0])
     assert issubclass(StateError, KrondynError)
+    from krondyn.errors import NonFiniteError
+    with pytest.raises(NonFiniteError, match="integrate: the result overflows"):
+        space.integrate([1.5e308, 0, 0, 0, 0, 0, 1], [1e308, 0, 0, 0, 0, 0])
+    with pytest.raises(NonFiniteError, match="difference: the result overflows"):
+        ConfigurationSpace(1).difference([-1e308], [1e308])
+    with pytest.raises(StateError, match="more than 1000000"):
+        ConfigurationSpace(1).integrate(np.zeros((1_000_001, 1)), np.zeros(1))
 
 
 def test_bad_options():
@@ -308,3 +315,5 @@ def test_bad_options():
         ConfigurationSpace(1, floating=True).random_configuration(0, position_box=(1.0, -1.0))
     with pytest.raises(OptionError, match="size"):
         ConfigurationSpace(1).random_configuration(0, size=-1)
+    with pytest.raises(OptionError, match="size"):
+        ConfigurationSpace(1).random_configuration(0, size=1_000_001)
