@@ -19,6 +19,7 @@ from .symbolic.kinematics import Kinematics, kinematics
 from .symbolic.dynamics import Dynamics, dynamics
 from .symbolic.model import Model, derive
 from .robot import Robot, substitute
+from .configuration import ConfigurationSpace
 from .robots import builtin_names
 
 
@@ -38,6 +39,6 @@ from . import viz  # noqa: F401  (sets Robot._repr_png_; matplotlib is imported 
 
 __all__ = ["__version__", "load", "derive", "compile", "kinematics", "dynamics", "substitute", "builtin_names", "simulate",
            "regressor", "identify", "excite", "view",
-           "Robot", "Kinematics", "Dynamics", "Model",
+           "Robot", "Kinematics", "Dynamics", "Model", "ConfigurationSpace",
            "KrondynError", "RobotFileError", "StateError", "OptionError",
            "KrondynWarning", "PhysicalWarning", "ParameterWarning", "CompilerWarning", "CacheWarning"]
