@@ -48,7 +48,9 @@ REAL = [("solo_description/robots/solo12.urdf", 12),
         ("hyq_description/robots/hyq_no_sensors.urdf", 12),
         ("talos_data/robots/talos_reduced.urdf", 32),
         ("talos_data/robots/talos_full_v2.urdf", 44),
-        ("g1_description/urdf/g1_29dof_rev_1_0.urdf", 29)]
+        ("g1_description/urdf/g1_29dof_rev_1_0.urdf", 29),
+        ("romeo_description/urdf/romeo.urdf", 55),
+        ("go2_description/urdf/go2.urdf", 12)]
 
 ARM = """<robot name="float2">
   <link name="trunk">
@@ -304,3 +306,48 @@ def test_real_robots_floating(relative, joints):
     b = robot.base.inertial
     np.testing.assert_allclose(float(b.mass), ref.inertias[1].mass, rtol=1e-14)
     compare_dynamics(robot, ref, states=2)
+
+
+def test_convert_round_trips_keep_the_floating_base():
+    """Robot → URDF → Robot (floating=True) and → YAML → Robot keep the base body's numbers and the
+    dynamics of the description (Pinocchio models of both agree)."""
+    from krondyn.io.convert import robot_to_urdf, robot_to_yaml
+    import yaml
+    robot = robot_from_urdf_string(ARM, source="float2.urdf", floating=True)
+    urdf = robot_to_urdf(robot)
+    assert "floating=True" in urdf
+    back = robot_from_urdf_string(urdf, source="back.urdf", floating=True)
+    again = robot_from_mapping(yaml.safe_load(robot_to_yaml(robot)), source="back.yaml")
+    for other in (back, again):
+        assert other.floating and (other.nq, other.nv) == (robot.nq, robot.nv)
+        b0, b1 = krondyn.substitute(robot).base.inertial, krondyn.substitute(other).base.inertial
+        np.testing.assert_allclose([float(b1.mass), *map(float, b1.com), *map(float, b1.inertia)],
+                                   [float(b0.mass), *map(float, b0.com), *map(float, b0.inertia)], atol=1e-15)
+        compare_dynamics(other, robot_model(robot), states=3)
+    # gravity not along -z cannot be a floating URDF (URDF readers assume -z in the world)
+    import dataclasses
+    import symengine as se
+    tilted = dataclasses.replace(robot, gravity=(se.Integer(1), se.Integer(0), -se.Symbol("g")))
+    with pytest.raises(RobotFileError, match="gravity.*must point along -z"):
+        robot_to_urdf(tilted)
+
+
+def test_base_type_checks():
+    from krondyn.robot import Inertial
+    import symengine as se
+    zero = se.Integer(0)
+    with pytest.raises(KrondynError, match="a fixed base has no inertial data"):
+        Base(BaseType.FIXED, "base", Inertial(se.Integer(1), (zero,) * 3, (zero,) * 6))
+    with pytest.raises(KrondynError, match="base.type: expected a BaseType"):
+        Base("floating")
+    assert Base(BaseType.FLOATING).floating and not Base().floating
+
+
+def test_info_of_a_floating_robot_file(tmp_path):
+    import yaml
+    path = tmp_path / "hopper.yaml"
+    path.write_text(yaml.safe_dump(FLOATING_FILE))
+    out = run_cli("info", path)
+    assert out.returncode == 0, out.stderr
+    assert "base: floating (body, mass 4 kg; Pinocchio's free-flyer): nq = 9, nv = 8" in out.stdout
+    assert "q = (x, y, z, qx, qy, qz, qw, q1..q2)" in out.stdout
