@@ -317,3 +317,33 @@ def test_bad_options():
         ConfigurationSpace(1).random_configuration(0, size=-1)
     with pytest.raises(OptionError, match="size"):
         ConfigurationSpace(1).random_configuration(0, size=1_000_001)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_finite = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
+_angle = st.one_of(st.floats(0, 1e-6), st.floats(0, np.pi - 1e-6), st.sampled_from(ANGLES[:-1]))
+_unit = st.tuples(_finite, _finite, _finite).filter(lambda a: np.linalg.norm(a) > 1e-3)
+
+
+@settings(max_examples=300, deadline=None)
+@given(p=st.tuples(_finite, _finite, _finite), axis=_unit, theta=_angle, lin=st.tuples(_finite, _finite, _finite),
+       quat=st.tuples(_finite, _finite, _finite, _finite).filter(lambda a: np.linalg.norm(a) > 1e-3),
+       joint=_finite, rate=_finite)
+def test_property_integrate_difference(p, axis, theta, lin, quat, joint, rate):
+    """q ⊕ v ⊖ q = v (rotation below π), q ⊕ v ⊕ (−v) = q (the group law), unit quaternions out,
+    and Pinocchio's integrate — for any position, orientation and twist, tiny angles included."""
+    space = ConfigurationSpace(1, floating=True)
+    quat = np.array(quat) / np.linalg.norm(quat)
+    q = np.array([*p, *quat, joint])
+    axis = np.array(axis) / np.linalg.norm(axis)
+    v = np.array([*lin, *(theta * axis), rate])
+    q1 = space.integrate(q, v)
+    assert abs(np.linalg.norm(q1[3:7]) - 1) < 4e-16
+    scale = 1 + np.abs(v).max() + np.abs(q).max()
+    np.testing.assert_allclose(space.difference(q, q1), v, rtol=0, atol=1e-9 * scale)
+    back = space.integrate(q1, -v)
+    np.testing.assert_allclose(back[:3], q[:3], rtol=0, atol=1e-13 * scale)
+    assert abs(abs(back[3:7] @ q[3:7]) - 1) < 1e-14
+    model = free_flyer_model(1)
+    np.testing.assert_allclose(q1, pin.integrate(model, q, v), rtol=0, atol=2e-14 * scale)
