@@ -152,3 +152,52 @@ def test_bad_states():
         from_mujoco(np.zeros(3))
     with pytest.raises(StateError, match="not finite"):
         from_mujoco([0, 0, 0, 1, 0, 0, np.nan, 0])
+
+
+# --- real robots: MuJoCo reads the URDF itself -------------------------------------------------------
+
+MUJOCO_REAL = ["solo_description/robots/solo12.urdf", "a1_description/urdf/a1.urdf",
+               "go2_description/urdf/go2.urdf", "g1_description/urdf/g1_29dof_rev_1_0.urdf"]
+
+
+@pytest.mark.parametrize("relative", MUJOCO_REAL, ids=lambda r: r.split("/")[-1].split(".")[0])
+def test_real_robots_through_mujocos_own_urdf_reader(relative):
+    """Three readings of one URDF: krondyn's (floating=True), Pinocchio's (JointModelFreeFlyer) and
+    MuJoCo's (MjSpec, a free joint added to the root body, visuals and collisions removed). A random
+    state in krondyn's layout, converted by to_mujoco (MuJoCo's joints matched by name), gives
+    MuJoCo's qacc under qfrc_applied = τ; converted back by from_mujoco it is Pinocchio's ABA."""
+    import re
+    import warnings
+
+    from test_floating import load_real, example_robot_data
+    robot, ref = load_real(relative)
+    ref.gravity.linear = np.array([0.0, 0.0, -9.81])
+    text = re.sub(r"<(visual|collision)>.*?</\1>", "", example_robot_data(relative).read_text(), flags=re.S)
+    spec = mujoco.MjSpec.from_string(text)
+    spec.worldbody.first_body().add_freejoint()
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    spec.option.gravity = [0.0, 0.0, -9.81]
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    assert (m.nq, m.nv) == (robot.nq, robot.nv)
+    ours = [ref.names[j] for j in range(2, ref.njoints)]
+    perm = np.array([ours.index(m.joint(k).name) for k in range(1, m.njnt)])   # MuJoCo's joint k-1 is ours perm[k-1]
+    space = ConfigurationSpace.of(robot)
+    rng = np.random.default_rng(8)
+    data = ref.createData()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        qs = space.random_configuration(rng, 4)
+    for q in qs:
+        v, tau = rng.standard_normal(robot.nv), rng.standard_normal(robot.nv)
+        mj = to_mujoco(q, v, tau=tau)
+        d.qpos[:] = np.concatenate([mj.qpos[:7], mj.qpos[7:][perm]])
+        d.qvel[:] = np.concatenate([mj.qvel[:6], mj.qvel[6:][perm]])
+        d.qfrc_applied[:] = np.concatenate([mj.qfrc[:6], mj.qfrc[6:][perm]])
+        mujoco.mj_forward(m, d)
+        assert d.nefc == 0                                  # no limit or contact constraint acts
+        unperm = lambda x, head: np.concatenate([x[:head], x[head:][np.argsort(perm)]])   # noqa: E731
+        back = from_mujoco(unperm(d.qpos, 7), unperm(d.qvel, 6), qacc=unperm(d.qacc, 6))
+        a = pin.aba(ref, data, q, v, tau)
+        np.testing.assert_allclose(back.a, a, rtol=0, atol=1e-12 * (1 + np.abs(a).max()))
+        np.testing.assert_allclose(back.q, q, rtol=0, atol=1e-15)
