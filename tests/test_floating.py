@@ -351,3 +351,24 @@ def test_info_of_a_floating_robot_file(tmp_path):
     assert out.returncode == 0, out.stderr
     assert "base: floating (body, mass 4 kg; Pinocchio's free-flyer): nq = 9, nv = 8" in out.stdout
     assert "q = (x, y, z, qx, qy, qz, qw, q1..q2)" in out.stdout
+
+
+def test_a_urdf_floating_joint_from_a_massless_world():
+    """A file that already floats (a massless ``world`` root and one ``floating`` joint): with
+    floating=True krondyn floats from the joint's child, as Pinocchio's reader makes that joint a
+    free-flyer; without it the error points to --floating."""
+    text = ARM.replace('<robot name="float2">', '<robot name="float2">\n  <link name="world"/>\n'
+                       '  <joint name="float" type="floating"><parent link="world"/><child link="trunk"/></joint>')
+    robot = robot_from_urdf_string(text, source="w.urdf", floating=True)
+    ref = pin.buildModelFromXML(text)                   # the file's own floating joint: a free-flyer
+    ref.gravity.linear = np.array([0.0, 0.0, -9.80665])
+    assert ref.joints[1].shortname() == "JointModelFreeFlyer" and robot.base.name == "trunk"
+    assert (robot.nv, robot.nq) == (ref.nv, ref.nq - 1)  # the continuous elbow: nq 2 in Pinocchio
+    assert not any("links above the base" in n for n in robot.notes)
+    same = robot_from_urdf_string(ARM, source="w.urdf", floating=True)
+    assert same.base == robot.base and same.links == robot.links and same.gravity == robot.gravity
+    with pytest.raises(RobotFileError, match=r"floating joints are not supported.*--floating"):
+        robot_from_urdf_string(text, source="w.urdf")
+    moved = text.replace('<child link="trunk"/></joint>', '<child link="trunk"/><origin xyz="0 0 1"/></joint>')
+    with pytest.raises(RobotFileError, match=r"joint 'float' <origin>: the floating joint .* identity origin"):
+        robot_from_urdf_string(moved, source="w.urdf", floating=True)

@@ -137,6 +137,8 @@ def urdf_tree_lines(tree, robot=None, base=None) -> list[str]:
         marks = []
         if joint.name in chain:
             marks.append(f"◀ q{chain[joint.name]}")
+        elif joint.type == "floating" and getattr(robot, "floating", False) and joint.child == robot.base.name:
+            marks.append("the floating base (free-flyer: q[0:7], v[0:6])")
         elif joint.type != "fixed" and robot is not None:
             if joint.name in above:
                 marks.append("fixed to the world (above the base)")
@@ -198,7 +200,8 @@ def run(args):
     if tree is not None:
         moving = sum(1 for j in tree.joints.values() if j.type != "fixed")
         out += ["", f"URDF tree ({len(tree.links)} links, {len(tree.joints)} joints, {moving} moving):"]
-        out += urdf_tree_lines(tree, robot, base=args.base or tree.root)
+        floats = robot is not None and robot.floating
+        out += urdf_tree_lines(tree, robot, base=robot.base.name if floats else args.base or tree.root)
     else:
         out += ["", "chain:"] + _builtin_tree(robot)
     if robot is None:

@@ -288,25 +288,43 @@ def robot_from_urdf_string(text: str | bytes, *, source: str = "<string>", stric
                            massless_ok: bool = False, tree: bool = False, floating: bool = False) -> Robot:
     """Like :func:`load_urdf`, from the URDF text itself (*source* names it in messages)."""
     parsed = read_urdf_tree(text, source=source)
-    if floating and base is not None and base != parsed.root:
-        raise RobotFileError(source, "--base", f"a floating robot floats from its root link '{parsed.root}'; "
+    float_link = _floating_link(parsed) if floating else None
+    if floating and base is not None and base != float_link:
+        raise RobotFileError(source, "--base", f"a floating robot floats from its root link '{float_link}'; "
                              f"--base '{base}' cannot be given with --floating")
+    if float_link is not None and float_link != parsed.root:
+        base = float_link
     if tree:
         if tip is not None:
             raise RobotFileError(source, "--tip", "a tip link cuts out one chain; it cannot be given with --tree")
         robot = _whole_tree(parsed, strict=strict, base=base, massless_ok=massless_ok)
     else:
         robot = _reduce(parsed, strict=strict, base=base, tip=tip, massless_ok=massless_ok)
-    return _floating(parsed, robot, strict=strict) if floating else robot
+    return _floating(parsed, robot, float_link, strict=strict) if floating else robot
 
 
-def _floating(tree: URDFTree, robot: Robot, *, strict: bool) -> Robot:
-    """*robot* on a floating base at the root link: the base body is the root link with every link
-    below it up to the robot's moving joints (fixed joints, and joints held at zero), merged into
-    the root link's frame as a moving body's links are."""
+def _floating_link(tree: URDFTree) -> str:
+    """The link a floating robot floats from: the root link, or — where the file already says so, a
+    massless root (``world``) whose one joint is a ``floating`` joint — that joint's child (its
+    ``<origin>`` must be the identity: q is the base's pose in the world, as Pinocchio's)."""
+    kids = tree.children(tree.root)
+    inertial = tree.links[tree.root].inertial
+    if len(kids) == 1 and kids[0].type == "floating" and (inertial is None or _is_empty(inertial)):
+        j = kids[0]
+        if any(j.xyz) or any(j.rpy):
+            raise RobotFileError(tree.source, f"joint '{j.name}' <origin>", "the floating joint of a floating "
+                                 "robot must have the identity origin (q is the base's pose in the world frame)")
+        return j.child
+    return tree.root
+
+
+def _floating(tree: URDFTree, robot: Robot, base: str, *, strict: bool) -> Robot:
+    """*robot* on a floating base at link *base* (:func:`_floating_link`): the base body is that link
+    with every link below it up to the robot's moving joints (fixed joints, and joints held at zero),
+    merged into its frame as a moving body's links are."""
     from dataclasses import replace
     moving = {link.name for link in robot.links}
-    parts, stack = [], [(tree.root, IDENTITY)]
+    parts, stack = [], [(base, IDENTITY)]
     while stack:
         link, X = stack.pop()
         parts.append((link, X))
@@ -314,15 +332,18 @@ def _floating(tree: URDFTree, robot: Robot, *, strict: bool) -> Robot:
             if j.child not in moving:
                 stack.append((j.child, _compose(X, _transform(j))))
     notes = [n.replace("fixed to the world with the base, so they play no part", "merged into the floating base body")
-             for n in robot.notes]
+             for n in robot.notes if not n.startswith("the links above the base link")]
+    if base != tree.root:
+        notes.append(f"floats from '{base}', the child of the floating joint '{tree.children(tree.root)[0].name}' "
+                     f"of the massless root link '{tree.root}'")
     inertial = None
     if any(tree.links[name].inertial is not None for name, _ in parts):
-        root = URDFJoint(name="(floating base)", type="floating", parent="", child=tree.root,
+        root = URDFJoint(name="(floating base)", type="floating", parent="", child=base,
                          xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0), axis=(0.0, 0.0, 1.0))
         inertial = _body_inertial(tree.source, tree, root, parts, strict=strict, massless_ok=True, notes=notes)
     else:
-        notes.append(f"the floating base body '{tree.root}' has no <inertial>: taken as massless")
-    return replace(robot, base=Base(BaseType.FLOATING, tree.root, inertial), notes=tuple(notes))
+        notes.append(f"the floating base body '{base}' has no <inertial>: taken as massless")
+    return replace(robot, base=Base(BaseType.FLOATING, base, inertial), notes=tuple(notes))
 
 
 def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
@@ -685,7 +706,9 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
     chain = [j for j in path if j.type != "fixed"]
     for j in chain:
         if j.type in ("floating", "planar"):
-            hint = f"; start the chain after it with --base {j.child}" if j is chain[0] else ""
+            hint = (f"; start the chain after it with --base {j.child}"
+                    + ("" if j.type != "floating" else ", or read it as a floating base with --floating")
+                    if j is chain[0] else "")
             raise RobotFileError(source, f"joint '{j.name}'",
                                  f"{j.type} joints are not supported (one degree of freedom per joint){hint}")
         if j.mimic is not None:
