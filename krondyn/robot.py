@@ -306,6 +306,8 @@ class Robot:
 
     def __post_init__(self):
         from dataclasses import replace
+        if not isinstance(self.base, Base):
+            raise KrondynError(f"{self.source}: base: expected a krondyn.robot.Base, got {type(self.base).__name__}")
         links = list(self.links)
         changed = False
         for i, link in enumerate(links):
@@ -720,7 +722,7 @@ def require_fixed_base(robot: Robot, what: str) -> Robot:
     not take one yet (:class:`~krondyn.errors.FloatingBaseError`, naming *what*, e.g.
     ``"krondyn.compile"``).
 
-    >>> import dataclasses, krondyn
+    >>> import krondyn
     >>> robot = krondyn.load("planar2r")
     >>> require_fixed_base(robot, "krondyn.compile") is robot
     True
