@@ -82,6 +82,23 @@ def _tool_line(robot, tool_link=None) -> str:
     return f"tool frame{where}: fixed to frame {len(robot.links)} ({printable(robot.links[-1].name)}), {offset}"
 
 
+def base_line(robot) -> str:
+    """What the base is: fixed to the world, or floating (its body's mass, nq, nv and the order of q, v)."""
+    if not robot.floating:
+        return "base: fixed to the world (frame 0)"
+    inertial = robot.base.inertial
+    mass = "massless" if inertial is None else f"mass {_num(inertial.mass.subs(_values(robot)))} kg"
+    return (f"base: floating ({printable(robot.base.name, limit=120)}, {mass}; Pinocchio's free-flyer): "
+            f"nq = {robot.nq}, nv = {robot.nv}; q = (x, y, z, qx, qy, qz, qw, q1..q{robot.n}) with the "
+            f"position and quaternion of the base in the world, v = (vx, vy, vz, wx, wy, wz, qd1..qd{robot.n}) "
+            "with the base's velocities in the base frame; gravity in the world frame")
+
+
+def _values(robot):
+    import symengine as se
+    return {se.Symbol(k): v for k, v in robot.values.items()}
+
+
 def _builtin_tree(robot) -> list[str]:
     """The links drawn by depth (a chain: one indent per link), the tool below link n."""
     lines = ["base (frame 0)"]
@@ -139,13 +156,16 @@ def urdf_tree_lines(tree, robot=None, base=None) -> list[str]:
         marks = []
         if joint.name in chain:
             marks.append(f"◀ {chain[joint.name]}")
+        elif joint.type == "floating" and getattr(robot, "floating", False) and joint.child == robot.base.name:
+            marks.append("the floating base (free-flyer: q[0:7], v[0:6])")
         elif joint.type != "fixed" and robot is not None:
             if joint.name in above:
                 marks.append("fixed to the world (above the base)")
             else:
                 body = body_of(joint.parent)
-                marks.append("held at 0, " + ("fixed to the world with the base" if body is None
-                                              else f"merged into {printable(body, limit=120)}"))
+                world = ("merged into the floating base" if getattr(robot, "floating", False)
+                         else "fixed to the world with the base")
+                marks.append("held at 0, " + (world if body is None else f"merged into {printable(body, limit=120)}"))
         if joint.mimic:
             marks.append(f"mimics {printable(joint.mimic, limit=80)}")
         if robot is not None and joint.child == base and base != tree.root:
@@ -197,13 +217,15 @@ def run(args):
         out.append(f"{printable(robot.name)}: {count} ({kinds}), "
                    f"{robot.convention.value + ' DH' if robot.convention else 'general links'}; "
                    f"from {printable(robot.source, limit=200)}")
+        out.append(base_line(robot))
     else:
         out.append(f"{printable(tree.name)}: {len(tree.links)} links, {len(tree.joints)} joints; "
                    f"from {printable(tree.source, limit=200)}")
     if tree is not None:
         moving = sum(1 for j in tree.joints.values() if j.type != "fixed")
         out += ["", f"URDF tree ({len(tree.links)} links, {len(tree.joints)} joints, {moving} moving):"]
-        out += urdf_tree_lines(tree, robot, base=args.base or tree.root)
+        floats = robot is not None and robot.floating
+        out += urdf_tree_lines(tree, robot, base=robot.base.name if floats else args.base or tree.root)
     else:
         out += ["", "chain:" if robot.is_chain else "tree:"] + _builtin_tree(robot)
     if robot is None:

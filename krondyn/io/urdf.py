@@ -64,7 +64,7 @@ import numpy as np
 import symengine as se
 
 from ..errors import PhysicalWarning, RobotFileError, warn_user
-from ..robot import IDENTITY, MAX_MIMIC, Frame, Inertial, JointType, Limits, Link, Mimic, Robot
+from ..robot import IDENTITY, MAX_MIMIC, Base, BaseType, Frame, Inertial, JointType, Limits, Link, Mimic, Robot
 from ..symbolic.transforms import matmul4, rpy_transform
 from .files import read_limited
 from .numbers import NUMBER_RE
@@ -239,7 +239,7 @@ class URDFTree:
 
 def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None = None,
               tip: str | None = None, massless_ok: bool = False, tree: bool | None = None,
-              mimic: bool = True) -> Robot:
+              mimic: bool = True, floating: bool = False) -> Robot:
     """Read a URDF file into a :class:`~krondyn.robot.Robot`: the whole tree, or with *tip* one chain.
 
     Parameters
@@ -271,6 +271,11 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
         (:class:`~krondyn.robot.Mimic`; Pinocchio's ``mimic=True``). False: every mimic joint is
         an independent joint. The leader must be a moving joint of the loaded chain or tree and
         not a mimic joint itself.
+    floating : bool, keyword-only
+        A floating base (:class:`~krondyn.robot.Base`, Pinocchio's free-flyer at the root
+        link): the root link and every link fixed to it (or held at zero on it) form the base
+        body, whose inertial data the robot keeps; gravity (0, 0, −g) is in the world frame.
+        Not with *base* other than the root link.
 
     Returns
     -------
@@ -286,15 +291,21 @@ def load_urdf(path: str | os.PathLike, *, strict: bool = False, base: str | None
     source = str(path)
     raw = read_limited(path, source, "URDF file", MAX_BYTES)
     return robot_from_urdf_string(raw, source=source, strict=strict, base=base, tip=tip,
-                                  massless_ok=massless_ok, tree=tree, mimic=mimic)
+                                  massless_ok=massless_ok, tree=tree, mimic=mimic, floating=floating)
 
 
 def robot_from_urdf_string(text: str | bytes, *, source: str = "<string>", strict: bool = False,
                            base: str | None = None, tip: str | None = None,
                            massless_ok: bool = False, tree: bool | None = None,
-                           mimic: bool = True) -> Robot:
+                           mimic: bool = True, floating: bool = False) -> Robot:
     """Like :func:`load_urdf`, from the URDF text itself (*source* names it in messages)."""
     parsed = read_urdf_tree(text, source=source)
+    float_link = _floating_link(parsed) if floating else None
+    if floating and base is not None and base != float_link:
+        raise RobotFileError(source, "--base", f"a floating robot floats from its root link '{float_link}'; "
+                             f"--base '{base}' cannot be given with --floating")
+    if float_link is not None and float_link != parsed.root:
+        base = float_link
     if tree is None:
         tree = tip is None
     if tree:
@@ -303,7 +314,8 @@ def robot_from_urdf_string(text: str | bytes, *, source: str = "<string>", stric
         robot = _whole_tree(parsed, strict=strict, base=base, massless_ok=massless_ok)
     else:
         robot = _reduce(parsed, strict=strict, base=base, tip=tip, massless_ok=massless_ok, mimic=mimic)
-    return _with_mimics(parsed, robot) if mimic else robot
+    robot = _with_mimics(parsed, robot) if mimic else robot
+    return _floating(parsed, robot, float_link, strict=strict) if floating else robot
 
 
 def _with_mimics(tree: URDFTree, robot: Robot) -> Robot:
@@ -342,6 +354,49 @@ def _with_mimics(tree: URDFTree, robot: Robot) -> Robot:
                                      f"at most {MAX_MIMIC:g} (docs/security.md)")
         links[i] = replace(link, mimic=Mimic(index[leader.name], j.mimic_multiplier, j.mimic_offset))
     return replace(robot, links=tuple(links))
+
+
+def _floating_link(tree: URDFTree) -> str:
+    """The link a floating robot floats from: the root link, or — where the file already says so, a
+    massless root (``world``) whose one joint is a ``floating`` joint — that joint's child (its
+    ``<origin>`` must be the identity: q is the base's pose in the world, as Pinocchio's)."""
+    kids = tree.children(tree.root)
+    inertial = tree.links[tree.root].inertial
+    if len(kids) == 1 and kids[0].type == "floating" and (inertial is None or _is_empty(inertial)):
+        j = kids[0]
+        if any(j.xyz) or any(j.rpy):
+            raise RobotFileError(tree.source, f"joint '{j.name}' <origin>", "the floating joint of a floating "
+                                 "robot must have the identity origin (q is the base's pose in the world frame)")
+        return j.child
+    return tree.root
+
+
+def _floating(tree: URDFTree, robot: Robot, base: str, *, strict: bool) -> Robot:
+    """*robot* on a floating base at link *base* (:func:`_floating_link`): the base body is that link
+    with every link below it up to the robot's moving joints (fixed joints, and joints held at zero),
+    merged into its frame as a moving body's links are."""
+    from dataclasses import replace
+    moving = {link.name for link in robot.links}
+    parts, stack = [], [(base, IDENTITY)]
+    while stack:
+        link, X = stack.pop()
+        parts.append((link, X))
+        for j in reversed(tree.children(link)):
+            if j.child not in moving:
+                stack.append((j.child, _compose(X, _transform(j))))
+    notes = [n.replace("fixed to the world with the base, so they play no part", "merged into the floating base body")
+             for n in robot.notes if not n.startswith("the links above the base link")]
+    if base != tree.root:
+        notes.append(f"floats from '{base}', the child of the floating joint '{tree.children(tree.root)[0].name}' "
+                     f"of the massless root link '{tree.root}'")
+    inertial = None
+    if any(tree.links[name].inertial is not None for name, _ in parts):
+        root = URDFJoint(name="(floating base)", type="floating", parent="", child=base,
+                         xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0), axis=(0.0, 0.0, 1.0))
+        inertial = _body_inertial(tree.source, tree, root, parts, strict=strict, massless_ok=True, notes=notes)
+    else:
+        notes.append(f"the floating base body '{base}' has no <inertial>: taken as massless")
+    return replace(robot, base=Base(BaseType.FLOATING, base, inertial), notes=tuple(notes))
 
 
 def read_urdf_tree(text: str | bytes, *, source: str = "<string>") -> URDFTree:
@@ -712,7 +767,9 @@ def _reduce(tree: URDFTree, *, strict: bool, base: str | None, tip: str | None,
     chain = [j for j in path if j.type != "fixed"]
     for j in chain:
         if j.type in ("floating", "planar"):
-            hint = f"; start the chain after it with --base {j.child}" if j is chain[0] else ""
+            hint = (f"; start the chain after it with --base {j.child}"
+                    + ("" if j.type != "floating" else ", or read it as a floating base with --floating")
+                    if j is chain[0] else "")
             raise RobotFileError(source, f"joint '{j.name}'",
                                  f"{j.type} joints are not supported (one degree of freedom per joint){hint}")
     if len(chain) > MAX_LINKS:
