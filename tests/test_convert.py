@@ -310,3 +310,18 @@ def test_placeholder_velocity_and_a_lone_acceleration_limit_are_marked():
     links = (replace(plain.links[0], limits=Limits(acceleration=3.5)),) + plain.links[1:]
     text = robot_to_urdf(replace(plain, links=links))
     assert "<limit" not in text and "acceleration limit 3.5: URDF has no such field" in text
+
+
+def test_rpy_of_a_rotation_gives_the_rotation_back_bit_for_bit():
+    """URDF -> robot file -> URDF is exact: the (roll, pitch, yaw) written for a rotation that a
+    reader built from angles rebuild it bit for bit (the closed-form angles alone do in about
+    3 of 4 cases, a round trip's last bits then move)."""
+    from krondyn.io.convert import _rotation_of_rpy, exact_rpy, rpy_from_rotation
+    rng = np.random.default_rng(20261224)
+    plain = 0
+    for _ in range(300):
+        rpy = (rng.uniform(-3, 3), rng.uniform(-1.5, 1.5), rng.uniform(-3, 3))
+        R = _rotation_of_rpy(rpy)
+        assert np.array_equal(_rotation_of_rpy(exact_rpy(R)), R)
+        plain += np.array_equal(_rotation_of_rpy(rpy_from_rotation(R)), R)
+    assert plain < 300          # the search is needed: the closed form alone is not exact

@@ -103,9 +103,41 @@ def rpy_from_rotation(R) -> tuple[float, float, float]:
 
 
 def xyz_rpy(T, *, source="<robot>", field="origin") -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """The URDF (xyz, rpy) of a numeric 4×4 transform given as a tuple of tuples."""
+    """The URDF (xyz, rpy) of a numeric 4×4 transform given as a tuple of tuples: where angles
+    within 2 ulps of :func:`rpy_from_rotation`'s give back the rotation bit for bit as the
+    readers build it (:func:`~krondyn.symbolic.transforms.rpy_transform`), those angles, so
+    that a conversion back and forth is exact."""
     F = np.array([[_float(source, field, e) for e in row] for row in T])
-    return tuple(0.0 if x == 0 else float(x) for x in F[:3, 3]), rpy_from_rotation(F[:3, :3])
+    return tuple(0.0 if x == 0 else float(x) for x in F[:3, 3]), exact_rpy(F[:3, :3])
+
+
+def _rotation_of_rpy(rpy) -> np.ndarray:
+    """R of (roll, pitch, yaw) as the URDF and robot-file readers compute it (SymEngine numbers)."""
+    from ..symbolic.transforms import rpy_transform
+
+    def number(v):
+        return se.Integer(int(v)) if v == 0 or (v.is_integer() and abs(v) < 2**53) else se.RealDouble(v)
+    T = rpy_transform((0, 0, 0), tuple(number(float(a)) for a in rpy))
+    return np.array([[float(T[i][j]) for j in range(3)] for i in range(3)])
+
+
+def exact_rpy(R) -> tuple[float, float, float]:
+    """:func:`rpy_from_rotation`, moved by up to 2 ulps per angle where that reproduces *R*
+    exactly (at most 125 trials; else the closed form's angles)."""
+    import itertools
+    R = np.asarray(R, dtype=float)
+    rpy = rpy_from_rotation(R)
+    if np.array_equal(_rotation_of_rpy(rpy), R):
+        return rpy
+    for steps in sorted(itertools.product(range(-2, 3), repeat=3), key=lambda s: sum(map(abs, s))):
+        trial = []
+        for a, k in zip(rpy, steps):
+            for _ in range(abs(k)):
+                a = math.nextafter(a, math.copysign(math.inf, k))
+            trial.append(0.0 if a == 0 else a)
+        if np.array_equal(_rotation_of_rpy(trial), R):
+            return tuple(trial)
+    return rpy
 
 
 def _is_identity(T) -> bool:
@@ -163,7 +195,10 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
         out.append(_comment(note))
     from .urdf import KRONDYN_NS
     out.append(f"<robot name={quoteattr(robot.name)} xmlns:krondyn={quoteattr(KRONDYN_NS)}>")
-    base = unique("base")
+    # the root link: the robot's frame on the base at the identity (a URDF's root link read back
+    # is one), so that URDF -> robot file -> URDF keeps its name; else "base"
+    root = next((k for k, fr in enumerate(num.frames) if fr.link is None and _is_identity(fr.transform)), None)
+    base = num.frames[root].name if root is not None else unique("base")
     out.append("  " + _comment(f"gravity {_fmt(g_norm)} m/s^2 along -z of the root link. URDF has no gravity "
                                "element: krondyn reads it from <krondyn:gravity>, which other readers ignore "
                                "(they use their own default, often 9.81)"))
@@ -216,6 +251,8 @@ def robot_to_urdf(robot: Robot, *, drop_actuators: bool = False) -> str:
         out += _joint("tool_joint", "fixed", parent, tool, _origin_attrs((txyz, trpy)), None)
         out.append(f"  <link name={quoteattr(tool)}/>")
     for k, fr in enumerate(num.frames):           # named frames: fixed joints to links of their own
+        if k == root:
+            continue
         X = xyz_rpy(fr.transform, source=source, field=f"frames[{k + 1}] ({fr.name})")
         out += _joint(unique(f"{fr.name}_joint"), "fixed", base if fr.link is None else frames[fr.link], fr.name,
                       _origin_attrs(X), None)
