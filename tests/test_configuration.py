@@ -319,7 +319,7 @@ def test_bad_options():
         ConfigurationSpace(1).random_configuration(0, size=1_000_001)
 
 
-from hypothesis import given, settings, strategies as st  # noqa: E402
+from hypothesis import example, given, settings, strategies as st  # noqa: E402
 
 _finite = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
 _angle = st.one_of(st.floats(0, 1e-6), st.floats(0, np.pi - 1e-6), st.sampled_from(ANGLES[:-1]))
@@ -330,6 +330,8 @@ _unit = st.tuples(_finite, _finite, _finite).filter(lambda a: np.linalg.norm(a) 
 @given(p=st.tuples(_finite, _finite, _finite), axis=_unit, theta=_angle, lin=st.tuples(_finite, _finite, _finite),
        quat=st.tuples(_finite, _finite, _finite, _finite).filter(lambda a: np.linalg.norm(a) > 1e-3),
        joint=_finite, rate=_finite)
+@example(p=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0), theta=0.00025, lin=(0.0, 0.0, 1.0), quat=(0.0, 0.0, 0.0, 1.0),
+         joint=0.0, rate=0.0)
 def test_property_integrate_difference(p, axis, theta, lin, quat, joint, rate):
     """q ⊕ v ⊖ q = v (rotation below π), q ⊕ v ⊕ (−v) = q (the group law), unit quaternions out,
     and Pinocchio's integrate — for any position, orientation and twist, tiny angles included."""
@@ -345,5 +347,36 @@ def test_property_integrate_difference(p, axis, theta, lin, quat, joint, rate):
     back = space.integrate(q1, -v)
     np.testing.assert_allclose(back[:3], q[:3], rtol=0, atol=1e-13 * scale)
     assert abs(abs(back[3:7] @ q[3:7]) - 1) < 1e-14
+    # the exact SE(3) exponential (40 digits): position and rotation to the rounding of doubles
+    p1, R1 = _exact_integrate(q, v)
+    np.testing.assert_allclose(q1[:3], p1, rtol=0, atol=1e-14 * scale)
+    np.testing.assert_allclose(lie.quat_to_matrix(q1[3:7]), R1, rtol=0, atol=1e-14)
+    # Pinocchio: the same to its own rounding, which in p grows as ε|v|/θ for small θ above its
+    # Taylor threshold (1 − cos θ cancels: at θ = 2.5e-4, v = (0, 0, 1) it is 1.1e-13 off the
+    # exact 1.24999999348958e-4, krondyn 0; found by this test)
     model = free_flyer_model(1)
-    np.testing.assert_allclose(q1, pin.integrate(model, q, v), rtol=0, atol=2e-14 * scale)
+    pin_error = 2e-14 * scale + (8 * np.finfo(float).eps * np.abs(lin).max() / theta if theta else 0.0)
+    np.testing.assert_allclose(q1, pin.integrate(model, q, v), rtol=0, atol=pin_error)
+
+
+def _exact_integrate(q, v):
+    """q ⊕ v of a free-flyer in 40-digit arithmetic: p + R V(ω) v, R exp(ω̂) (base frame)."""
+    import mpmath as mp
+    with mp.workdps(40):
+        x, y, z, w = (mp.mpf(float(a)) for a in q[3:7])
+        R = mp.matrix([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                       [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                       [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        a, b, c = (mp.mpf(float(e)) for e in v[3:6])
+        W = mp.matrix([[0, -c, b], [c, 0, -a], [-b, a, 0]])
+        th = mp.sqrt(a * a + b * b + c * c)
+        eye = mp.eye(3)
+        if th == 0:
+            E, V = eye, eye
+        else:
+            A, B, C = mp.sin(th) / th, (1 - mp.cos(th)) / th ** 2, (th - mp.sin(th)) / th ** 3
+            E, V = eye + A * W + B * W * W, eye + B * W + C * W * W
+        p1 = mp.matrix([mp.mpf(float(e)) for e in q[:3]]) + R * V * mp.matrix([mp.mpf(float(e)) for e in v[:3]])
+        R1 = R * E
+        return (np.array([float(p1[i]) for i in range(3)]),
+                np.array([[float(R1[i, j]) for j in range(3)] for i in range(3)]))

@@ -913,8 +913,10 @@ def _whole_tree(tree: URDFTree, *, strict: bool, base: str | None, massless_ok: 
         # children by joint name, as Pinocchio takes them from urdfdom (a std::map of joints)
         for j in sorted(tree.children(link), key=lambda j: j.name.encode()):
             if j.type in ("floating", "planar"):
+                hint = (", or read it as a floating base with --floating"
+                        if j.type == "floating" and j.parent == tree.root else "")
                 raise RobotFileError(source, f"joint '{j.name}'",
-                                     f"{j.type} joints are not supported (one degree of freedom per joint)")
+                                     f"{j.type} joints are not supported (one degree of freedom per joint){hint}")
             todo.append((j, j.child, body, _compose(X, _transform(j))))
         stack.extend(reversed(todo))
     if not moving:
