@@ -339,3 +339,75 @@ def test_casadi_named_frames_take_symbols(tmp_path_factory, tmp_path):
         np.testing.assert_allclose(got[0], T, rtol=0, atol=1e-12, err_msg=name)
         np.testing.assert_allclose(got[1], J, rtol=0, atol=1e-12, err_msg=name)
         np.testing.assert_allclose(got[2].reshape(-1), A, rtol=0, atol=1e-11, err_msg=name)
+
+
+# ---------------------------------------------------------------------------
+# several frames at once: the stacked (contact) Jacobians
+
+SOLO_FEET = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_stacked_jacobians_of_the_feet_equal_pinocchio_and_jacobian(backend, tmp_path_factory):
+    """Solo12 with a fixed base (the whole tree): the four feet (URDF links merged through fixed
+    joints), a link frame, the tool and a link's name in one call, one state and a batch — against
+    Pinocchio's frame Jacobians, and bit for bit against one ``jacobian`` call per frame."""
+    path = example_robot_data("solo_description/robots/solo12.urdf")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.PhysicalWarning)
+        robot = krondyn.load(path, massless_ok=True)
+    model = compiled(robot, backend, tmp_path_factory)
+    pmodel = pin.buildModelFromUrdf(str(path))
+    data = pmodel.createData()
+    links = SOLO_FEET + [3, "tool", robot.links[7].name]
+    rng = np.random.default_rng(12)
+    Q = rng.uniform(-1.2, 1.2, (3, robot.n))
+    J_b = np.asarray(model.jacobians(Q, links))
+    assert J_b.shape == (3, len(links), 6, robot.n)
+    for k in range(3):
+        J = np.asarray(model.jacobians(Q[k], links))
+        assert J.shape == (len(links), 6, robot.n)
+        for f, link in enumerate(links):
+            one = np.asarray(model.jacobian(Q[k], link=link))
+            assert np.array_equal(J[f], one) and np.array_equal(J_b[k, f], one), (backend, link)
+        for f, name in enumerate(SOLO_FEET):
+            _, Jp, _ = pinocchio_frames(pmodel, data, Q[k], np.zeros(robot.n), name)
+            np.testing.assert_allclose(J[f], Jp, rtol=0, atol=1e-12, err_msg=name)
+
+
+def test_stacked_jacobians_refuse_what_is_not_a_list_of_frames(tmp_path_factory):
+    model = compiled(robot_from_urdf_string(CHAIN_URDF), "numpy", tmp_path_factory)
+    q = np.zeros(model.n)
+    for links, message in [("flange", "expected a list or tuple"), ([], "0 frames"),
+                           ([1] * 4097, "4097 frames: expected 1 to 4096"), (["nowhere"], "no frame 'nowhere'"),
+                           ([0], "0 is out of range"), ([1.5], "expected an integer")]:
+        with pytest.raises(krondyn.StateError, match=message):
+            model.jacobians(q, links)
+    # a frame fixed to the base does not move: zeros, as jacobian gives
+    J = model.jacobians(q, ["camera", "sensor"])
+    assert np.array_equal(J[0], model.jacobian(q, link="camera")) and not J[0].any()
+    assert np.array_equal(J[1], model.jacobian(q, link="sensor"))
+
+
+def test_stacked_jacobians_trace_under_jax_jit(tmp_path_factory):
+    """jit traces them (XLA then fuses the arithmetic differently: the last bit may move)."""
+    import jax
+    model = compiled(robot_from_urdf_string(CHAIN_URDF), "jax", tmp_path_factory)
+    q = np.linspace(-0.5, 0.7, model.n)
+    f = jax.jit(lambda q: model.jacobians(q, ["flange", "sensor", 2]))
+    J = np.asarray(f(q))
+    assert J.shape == (3, 6, model.n)
+    np.testing.assert_allclose(J, np.asarray(model.jacobians(q, ["flange", "sensor", 2])), rtol=0, atol=1e-15)
+
+
+def test_stacked_jacobians_of_casadi_symbols(tmp_path_factory):
+    """On CasADi symbols the stack is the (6k × n) matrix, equal to the numbers' stack."""
+    import casadi as ca
+    model = compiled(robot_from_urdf_string(CHAIN_URDF), "casadi", tmp_path_factory)
+    q = ca.SX.sym("q", model.n)
+    J = model.jacobians(q, ["flange", 2])
+    assert isinstance(J, ca.SX) and J.shape == (12, model.n)
+    x = np.array([0.2, -0.4, 0.3])
+    value = np.array(ca.Function("J", [q], [J])(x))
+    np.testing.assert_allclose(value, np.asarray(model.jacobians(x, ["flange", 2])).reshape(12, model.n),
+                               rtol=0, atol=1e-15)

@@ -583,6 +583,11 @@ def test_panda_with_fingers_every_backend_and_the_finger_frames(backend):
             close(model.jacobian(q, link=frame), pin.computeFrameJacobian(ref, data, q, fid, LWA), 1e-10)
             acc = pin.getFrameClassicalAcceleration(ref, data, fid, LWA)
             close(model.jacobian_dot_qd(q, qd, link=frame), np.concatenate([acc.linear, acc.angular]), 1e-10)
+        frames = ["panda_hand", "panda_leftfinger", "panda_rightfinger"]
+        J = np.asarray(model.jacobians(q, frames))
+        assert J.shape == (3, 6, 8)
+        for f, frame in enumerate(frames):
+            assert np.array_equal(J[f], np.asarray(model.jacobian(q, link=frame))), frame
 
 
 # ---------------------------------------------------------------------------

@@ -81,6 +81,12 @@ def _cross(a, b, xp):
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
+def _rotate(R, p):
+    """R p for rotations R (..., 3, 3) and vectors p (..., 3), as three products and two sums per
+    entry in a fixed order (the same bits for one frame and for a stack of frames)."""
+    return R[..., :, 0] * p[..., None, 0] + R[..., :, 1] * p[..., None, 1] + R[..., :, 2] * p[..., None, 2]
+
+
 def _cross_columns(W, r, xp):
     """Each column of W (..., 3, n) crossed with r (..., 3): (..., 3, n)."""
     r = r[..., :, None]
@@ -427,6 +433,92 @@ class CompiledModel:
         lin = a[..., :3] + _cross(alpha, r, xp) + _cross(w, _cross(w, r, xp), xp)
         return xp.concatenate([lin, alpha], axis=-1)
 
+    #: the most frames one call of :meth:`jacobians` takes
+    MAX_JACOBIANS = 4096
+
+    def jacobians(self, q, links, *, params=None):
+        r"""The Jacobians of several frames at once, stacked: contact Jacobians of feet or fingers.
+
+        Each is :meth:`jacobian` of that frame — the same numbers, bit for bit (rows [linear
+        velocity of the origin; angular velocity], in the base frame). For one state the C,
+        NumPy and JAX models make one kinematic pass for all of them (the ``fk`` program, from
+        which the Jacobian of every link frame is read, and a named frame's from its link's),
+        where k calls of :meth:`jacobian` make k passes; a batch, for which that pass over every
+        frame costs more memory traffic than it saves, and the CasADi model (whose functions are
+        graphs, made once per frame) take them frame by frame.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+        links : list or tuple of int or str
+            1 to :attr:`MAX_JACOBIANS` frames, each as :meth:`jacobian`'s *link*: an integer
+            1..n, ``"tool"``, or the name of a link or of a frame of :attr:`Robot.frames
+            <krondyn.robot.Robot.frames>`.
+        params : array_like, shape (m,), optional, keyword-only
+            Runtime parameters named in ``free`` (default :attr:`params`).
+
+        Returns
+        -------
+        ndarray, shape (k, 6, n) or (N, k, 6, n)
+            In the order of *links*; ``J.reshape(6 * k, n)`` of one state is the stacked
+            (6k × n) contact Jacobian. CasADi symbols give the (6k × n) matrix.
+
+        Raises
+        ------
+        StateError
+            *links* not a list or tuple (one name is not), empty or too long; a frame out of
+            range or unknown; a state of the wrong shape.
+
+        Examples
+        --------
+        >>> import numpy as np, krondyn
+        >>> model = krondyn.compile(krondyn.load("planar2r"), backend="numpy", cache=False)
+        >>> J = model.jacobians(np.zeros(2), [1, "tool"])
+        >>> J.shape, bool(np.array_equal(J[1], model.jacobian(np.zeros(2))))
+        ((2, 6, 2), True)
+        """
+        if not isinstance(links, (list, tuple)):
+            raise StateError(f"jacobians: links: expected a list or tuple of frames (integers 1..{self.n}, "
+                             f"'tool' or names), got {type(links).__name__}")
+        if not 1 <= len(links) <= self.MAX_JACOBIANS:
+            raise StateError(f"jacobians: links: {len(links)} frames: expected 1 to {self.MAX_JACOBIANS}")
+        if self._mimic is not None:
+            return self._mimic_frames("jacobians", (q,), list(links), params)
+        resolved = [self._resolve("jacobians", link) for link in links]
+        every = getattr(self, "_jacobian_all", None)
+        # one pass for one state (measured: 2.3x faster than a call per frame for Solo12's feet);
+        # a batch pays for the every-frame pass in memory, so it takes a call per frame
+        # (benchmarks/bench_contacts.py, docs/benchmarks.md)
+        if every is None or type(q).__module__.startswith("casadi") or np.ndim(q) != 1:
+            Js = [self.jacobian(q, link, params=params) for link in links]
+            if any(type(J).__module__.startswith("casadi") for J in Js):
+                import casadi as ca
+                return ca.vertcat(*Js)
+            return (np if isinstance(Js[0], np.ndarray) else self._xp).stack(Js, axis=-3)
+        xp = self._xp
+        JA = every(q, params=params)                      # (..., n + 1, 6, n): links 1..n, the tool
+        # a named frame on link i: [J_T + J_R × r; J_R] of link i, r = R_0_i p (p its offset),
+        # composed for all such frames at once
+        picks, on_links, offsets = [], [], []
+        for which, frame in resolved:
+            if frame is None:
+                picks.append(("link", frame_index("jacobians", which, self.n + 1, self.n) - 1))
+            elif frame.link is None:                      # fixed to the base: it does not move
+                picks.append(("base", 0))
+            else:
+                picks.append(("named", len(on_links)))
+                on_links.append(frame.link)
+                offsets.append(self._frame_X(frame, params)[:3, 3])
+        if on_links:
+            T = self._fk(q, None, params=params)
+            r = _rotate(T[..., on_links, :3, :3], xp.asarray(np.array(offsets), dtype=T.dtype))
+            J = JA[..., on_links, :, :]
+            named = xp.concatenate([J[..., :3, :] + _cross_columns(J[..., 3:, :], r, xp), J[..., 3:, :]], axis=-2)
+        zero = xp.zeros_like(JA[..., 0, :, :])
+        out = [JA[..., i, :, :] if kind == "link" else zero if kind == "base" else named[..., i, :, :]
+               for kind, i in picks]
+        return xp.stack(out, axis=-3)
+
     @_sections("q, qd, qdd", "(dtau_dq, dtau_dqd) : ndarrays, shape (n, n) or (N, n, n)\n"
                              "    Entry [i, j] is ∂τ_i/∂q_j (∂τ_i/∂q̇_j).")
     def tau_derivatives(self, q, qd, qdd, *, params=None):
@@ -465,7 +557,7 @@ class CompiledModel:
         names = ("q", "qd")
         expanded = [_mimic_expand(fn, x, G, b if k == 0 else None, self.n, names[k]) for k, x in enumerate(states)]
         out = getattr(full, fn)(*expanded, link, params=p)
-        if fn != "jacobian":
+        if fn not in ("jacobian", "jacobians"):
             return out
         if type(out).__module__.startswith("casadi"):
             import casadi as ca
@@ -511,16 +603,22 @@ class CompiledModel:
 
     def _on_link(self, q, frame, params):
         """(T_0_i of the frame's link (of link 1 for the base, for the shape), the frame's X)."""
-        X = self.__dict__.setdefault("_X", {}).get(frame.name) if params is None else None
-        if X is None:
-            X = self._numbers(frame.transform, params, f"frame {python_text(frame.name[:60])!r}")
-            if params is None:
-                self.__dict__["_X"][frame.name] = X
+        X = self._frame_X(frame, params)
         T = self._fk(q, 1 if frame.link is None else frame.link + 1, params=params)
         if not hasattr(T, "dtype"):
             raise KrondynError(f"frame {python_text(frame.name[:60])!r}: a named frame takes numbers, not symbols; "
                                "on CasADi symbols take its link's frame and compose")
         return T, self._xp.asarray(X, dtype=T.dtype)
+
+    def _frame_X(self, frame, params) -> np.ndarray:
+        """A named frame's fixed transform X (4 × 4 numbers) with the runtime parameters (cached
+        for the defaults)."""
+        X = self.__dict__.setdefault("_X", {}).get(frame.name) if params is None else None
+        if X is None:
+            X = self._numbers(frame.transform, params, f"frame {python_text(frame.name[:60])!r}")
+            if params is None:
+                self.__dict__["_X"][frame.name] = X
+        return X
 
     def _point_jacobian(self, q, frame, params, origin=False):
         """(the Jacobian (6, n) of the frame's origin, r = its offset from its link's origin in
@@ -530,7 +628,7 @@ class CompiledModel:
         J = self._jacobian(q, 1 if frame.link is None else frame.link + 1, params=params)
         if frame.link is None:
             return xp.zeros_like(J), None
-        r = xp.einsum("...ab,b->...a", T[..., :3, :3], X[:3, 3])
+        r = _rotate(T[..., :3, :3], X[:3, 3])
         lin = J[..., :3, :] + _cross_columns(J[..., 3:, :], r, xp)
         return xp.concatenate([lin, J[..., 3:, :]], axis=-2), r
 

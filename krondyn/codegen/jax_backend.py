@@ -216,6 +216,21 @@ class JaxModel(CompiledModel):
     def _jacobian(self, q, link="tool", *, params=None):
         return self._task("jacobian", ("q",), (q,), params, link=self._link("jacobian", link, self.n + 1))
 
+    def _jacobian_all(self, q, *, params=None):
+        """The Jacobians (n + 1, 6, n) of the link frames and the tool from one ``_x_fk`` pass."""
+        import jax
+        import jax.numpy as jnp
+        if not hasattr(self.module, "_x_fk"):
+            raise KrondynError("jacobians: this JAX module was generated without the task-space programs")
+        m, n = self._methods, self.n
+
+        def every(q, p):
+            buf = m.k._x_fk(q, m._p(p))
+            return jnp.stack([m._jac(buf, f)[0] for f in range(1, n + 2)])
+        (q,) = check_states("jacobians", ("q",), (q,), n, asarray=_jax_array, finite=False)
+        p = check_params("jacobians", params, self._defaults, self.free, asarray=jnp.asarray, finite=False)
+        return every(q, p) if q.ndim == 1 else jax.vmap(lambda a: every(a, p))(q)
+
     def _jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
         return self._task("jacobian_dot_qd", ("q", "qd"), (q, qd), params,
                           link=self._link("jacobian_dot_qd", link, self.n + 1))

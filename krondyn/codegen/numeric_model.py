@@ -139,6 +139,9 @@ class NumericModel(CompiledModel):
     def _jacobian(self, q, link="tool", *, params=None):
         return self._extra_kernel().jacobian(q, link, params=params)
 
+    def _jacobian_all(self, q, *, params=None):
+        return self._extra_kernel().jacobian_all(q, params=params)
+
     def _jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
         return self._extra_kernel().jacobian_dot_qd(q, qd, link, params=params)
 

@@ -387,6 +387,14 @@ class NumpyExtraKernel(NumpyKernel):
         J = self._jac(self._run("fk", list(p), self._batch(q)), which)[0]
         return J[0] if q.ndim == 1 else J
 
+    def jacobian_all(self, q, *, params=None):
+        """The Jacobians (n + 1, 6, n) of the link frames and the tool from one kinematic pass."""
+        (q,) = self._states("jacobians", ("q",), (q,))
+        p, _ = self._params("jacobians", params)
+        buf = self._run("fk", list(p), self._batch(q))
+        J = np.stack([self._jac(buf, f)[0] for f in range(1, self.n + 2)], axis=1)
+        return J[0] if q.ndim == 1 else J
+
     def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
         q, qd = self._states("jacobian_dot_qd", ("q", "qd"), (q, qd))
         which = self._link("jacobian_dot_qd", link, self.n + 1)

@@ -60,6 +60,14 @@ static void one_jac(const double *const *in, double *const *out, const Job *j)
     jac_from(buf, j->link, out[0]);
 }
 
+/* the Jacobians of every frame 1..KD_NF (links, then the tool) from one kinematic pass */
+static void one_jall(const double *const *in, double *const *out, const Job *j)
+{
+    double buf[KD_FK];
+    kd_fk(in[0], j->p, buf);
+    for (int f = 1; f <= KD_NF; f++) jac_from(buf, f, out[0] + 6 * KD_N * (f - 1));
+}
+
 static void one_jdot(const double *const *in, double *const *out, const Job *j)
 {
     double buf[KD_FKD], J[6 * KD_N], pd[3] = {0, 0, 0};
@@ -313,6 +321,7 @@ done:
 
 static void x_fk(const double *const *in, double *const *out, Job *j, npy_intp b) { (void)b; one_fk(in, out, j); }
 static void x_jac(const double *const *in, double *const *out, Job *j, npy_intp b) { (void)b; one_jac(in, out, j); }
+static void x_jall(const double *const *in, double *const *out, Job *j, npy_intp b) { (void)b; one_jall(in, out, j); }
 static void x_jdot(const double *const *in, double *const *out, Job *j, npy_intp b) { (void)b; one_jdot(in, out, j); }
 static void x_dtau(const double *const *in, double *const *out, Job *j, npy_intp b) { (void)b; one_dtau(in, out, j); }
 
@@ -328,14 +337,17 @@ static const char *const X_ql[] = {"q", "link"}, *const X_qqdl[] = {"q", "qd", "
 #define COST_fk (KD_COST_fk + 16 * KD_N)
 #define COST_jacobian (KD_COST_fk + 12 * KD_N)
 #define COST_jacobian_dot_qd (KD_COST_fkd + 40 * KD_N)
+#define COST_jacobian_all (KD_COST_fk + 12 * KD_N * KD_NF)
 #define COST_tau_derivatives (KD_COST_kin + KD_COST_dtau)
 #define COST_qdd_derivatives (KD_COST_kin + KD_COST_M + KD_COST_tau + KD_COST_dtau + 3 * KD_N * KD_N * KD_N)
-static const MethodCost method_costs[] = {{"fk", COST_fk}, {"jacobian", COST_jacobian}, {"jacobian_dot_qd", COST_jacobian_dot_qd}, {"tau_derivatives", COST_tau_derivatives}, {"qdd_derivatives", COST_qdd_derivatives}, {NULL, 0}};
+static const MethodCost method_costs[] = {{"fk", COST_fk}, {"jacobian", COST_jacobian}, {"jacobian_dot_qd", COST_jacobian_dot_qd}, {"jacobian_all", COST_jacobian_all}, {"tau_derivatives", COST_tau_derivatives}, {"qdd_derivatives", COST_qdd_derivatives}, {NULL, 0}};
 
 static PyObject *m_fk(PyObject *s, PyObject *const *a, Py_ssize_t n, PyObject *k)
 { return run_x((Kernel *)s, "fk", a, n, k, 1, 1, 0, X_ql, 1, 3, 2, KD_N, 4, 4, x_fk, NULL, COST_fk); }
 static PyObject *m_jacobian(PyObject *s, PyObject *const *a, Py_ssize_t n, PyObject *k)
 { return run_x((Kernel *)s, "jacobian", a, n, k, 1, 1, KD_N + 1, X_ql, 1, 2, 2, 6, KD_N, 0, x_jac, NULL, COST_jacobian); }
+static PyObject *m_jall(PyObject *s, PyObject *const *a, Py_ssize_t n, PyObject *k)
+{ return run_x((Kernel *)s, "jacobians", a, n, k, 1, 0, 0, X_ql, 1, 3, 3, KD_NF, 6, KD_N, x_jall, NULL, COST_jacobian_all); }
 static PyObject *m_jdot(PyObject *s, PyObject *const *a, Py_ssize_t n, PyObject *k)
 { return run_x((Kernel *)s, "jacobian_dot_qd", a, n, k, 2, 1, KD_N + 1, X_qqdl, 1, 1, 1, 6, 0, 0, x_jdot, NULL, COST_jacobian_dot_qd); }
 static PyObject *m_dtau(PyObject *s, PyObject *const *a, Py_ssize_t n, PyObject *k)
@@ -349,6 +361,8 @@ static PyMethodDef kernel_methods[] = {
     {"jacobian_dot_qd", (PyCFunction)(void (*)(void))m_jdot, METH_FASTCALL | METH_KEYWORDS, @DOC:jacobian_dot_qd@},
     {"tau_derivatives", (PyCFunction)(void (*)(void))m_dtau, METH_FASTCALL | METH_KEYWORDS, @DOC:tau_derivatives@},
     {"qdd_derivatives", (PyCFunction)(void (*)(void))m_dqdd, METH_FASTCALL | METH_KEYWORDS, @DOC:qdd_derivatives@},
+    {"jacobian_all", (PyCFunction)(void (*)(void))m_jall, METH_FASTCALL | METH_KEYWORDS,
+     "jacobian_all(q, *, params=None, threads=None)\n--\n\nThe Jacobians (n + 1, 6, n) of the link frames 1..n and the tool frame from one kinematic pass (CompiledModel.jacobians)."},
     {"_set_front", m_set_front, METH_O, "_set_front(f): the Python front of named frames (f(fn, args, kwargs))"},
     {NULL, NULL, 0, NULL}
 };
