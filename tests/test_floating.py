@@ -10,7 +10,6 @@ everything the floating dynamics need (base body, placements, gravity in the wor
 """
 from __future__ import annotations
 
-import importlib.metadata
 import re
 import subprocess
 import sys
@@ -28,16 +27,11 @@ from krondyn.io.robotfile import robot_from_mapping
 from krondyn.io.urdf import robot_from_urdf_string
 from krondyn.robot import Base, BaseType
 from krondyn.validate.pinocchio import robot_model
+from test_urdf import example_robot_data
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def example_robot_data(relative: str) -> Path:
-    dist = importlib.metadata.distribution("example-robot-data")
-    for f in dist.files or ():
-        if str(f).endswith(relative):
-            return Path(dist.locate_file(f))
-    raise FileNotFoundError(f"example-robot-data does not ship {relative}")
 
 
 #: (file, joints) — the legged robots and humanoids of issue 21 item 8
