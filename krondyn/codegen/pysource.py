@@ -301,8 +301,8 @@ def revolute_flags(robot) -> tuple[bool, ...]:
 
 def doc_programs():
     """Programs of the planar 2R arm (for the doctests)."""
-    import krondyn
+    from ..io.loader import load
     from .prepare import prepare
     from .spatial import spatial_programs
-    prepared = prepare(krondyn.load("planar2r"), None, options="doc")
+    prepared = prepare(load("planar2r"), None, options="doc")
     return spatial_programs(prepared.robot, prepared.free)
