@@ -583,6 +583,12 @@ def test_panda_with_fingers_every_backend_and_the_finger_frames(backend):
             close(model.jacobian(q, link=frame), pin.computeFrameJacobian(ref, data, q, fid, LWA), 1e-10)
             acc = pin.getFrameClassicalAcceleration(ref, data, fid, LWA)
             close(model.jacobian_dot_qd(q, qd, link=frame), np.concatenate([acc.linear, acc.angular]), 1e-10)
+        # the centre of mass of the moving links, as Pinocchio's (its body 0, panda_link0 fixed
+        # to the world, is not in data.mass[0] nor in centerOfMass)
+        data = fresh(ref)
+        close(model.com(q), pin.centerOfMass(ref, data, q), 1e-12)
+        close(model.mass(), data.mass[0], 1e-14)
+        close(model.com_jacobian(q), pin.jacobianCenterOfMass(ref, fresh(ref), q), 1e-12)
         frames = ["panda_hand", "panda_leftfinger", "panda_rightfinger"]
         J = np.asarray(model.jacobians(q, frames))
         assert J.shape == (3, 6, 8)

@@ -546,18 +546,18 @@ class CompiledModel:
     #: :meth:`with_params`' models
     _mimic = None
 
-    def _mimic_frames(self, fn: str, states, link, params):
-        """fk / jacobian / jacobian_dot_qd of any frame at q_full = G q + b, q̇_full = G q̇:
-        J = J_full G, J̇ q̇ = J̇_full q̇_full — with the array's own operations, so that
-        ``jax.jit`` / ``vmap`` and CasADi's symbols go through."""
+    def _mimic_frames(self, fn: str, states, link, params, *, takes_link: bool = True):
+        """fk / jacobian / jacobian_dot_qd / jacobians of any frame, com / com_jacobian, at
+        q_full = G q + b, q̇_full = G q̇: J = J_full G, J̇ q̇ = J̇_full q̇_full — with the array's
+        own operations, so that ``jax.jit`` / ``vmap`` and CasADi's symbols go through."""
         G, b = self.__dict__.get("_mimic_map") or self.__dict__.setdefault(
             "_mimic_map", tuple(np.array(a, dtype=float) for a in self.robot.mimic_map()))
         full = self._mimic()
         p = self._default_params() if params is None else params
         names = ("q", "qd")
         expanded = [_mimic_expand(fn, x, G, b if k == 0 else None, self.n, names[k]) for k, x in enumerate(states)]
-        out = getattr(full, fn)(*expanded, link, params=p)
-        if fn not in ("jacobian", "jacobians"):
+        out = getattr(full, fn)(*expanded, *((link,) if takes_link else ()), params=p)
+        if fn not in ("jacobian", "jacobians", "com_jacobian"):
             return out
         if type(out).__module__.startswith("casadi"):
             import casadi as ca
@@ -661,6 +661,8 @@ class CompiledModel:
     def com(self, q, *, params=None):
         r"""The centre of mass of the robot in the base frame, Σ m_i p_Ci / Σ m_i (p_Ci = T_0_i r_Ci,
         eqs. 15, 17), as Pinocchio's ``centerOfMass``."""
+        if self._mimic is not None:
+            return self._mimic_frames("com", (q,), None, params, takes_link=False)
         xp = self._xp
         m, c = self._link_masses(params)
         T = self._fk(q, None, params=params)                     # (..., n, 4, 4)
@@ -671,6 +673,8 @@ class CompiledModel:
     def com_jacobian(self, q, *, params=None):
         r"""∂com/∂q = Σ m_i J_T(p_Ci) / Σ m_i, J_T(p_Ci) the linear rows of the Jacobian (eq. 23) of
         link i's centre of mass, as Pinocchio's ``jacobianCenterOfMass``."""
+        if self._mimic is not None:
+            return self._mimic_frames("com_jacobian", (q,), None, params, takes_link=False)
         xp = self._xp
         m, c = self._link_masses(params)
         T = self._fk(q, None, params=params)
