@@ -584,6 +584,9 @@ class Robot:
                 yield from (a.gear_ratio, a.rotor_inertia, a.viscous, *a.coulomb, *(a.sigmoid or ()))
         for row in self.tool:
             yield from row
+        for frame in self.frames:
+            for row in frame.transform:
+                yield from row
         if self.base.inertial is not None:
             b = self.base.inertial
             yield b.mass
@@ -621,6 +624,10 @@ class Robot:
         for row in self.tool:
             for e in row:
                 yield "tool", e
+        for frame in self.frames:
+            for row in frame.transform:
+                for e in row:
+                    yield f"frames.{frame.name}", e
         if self.base.inertial is not None:
             b = self.base.inertial
             yield "base.mass", b.mass

@@ -11,14 +11,15 @@ languages) and of the generated C kernels and NumPy modules against ``tests/data
 
 Bit for bit holds on the machine and library versions that wrote the reference
 (``tests/data/bitwise/machine.json``: the CPU as the C backend's cache key sees it, the C
-compiler, glibc, NumPy, JAX, CasADi, SymEngine). Elsewhere the last bits move with the platform,
-not with krondyn: ``-march=native`` code and glibc's libm variants are chosen per CPU (found
-when a reference written on one CPU met another: 6 of 1 152 arrays differed, all in the C
-backend's C/Ṁ of the Puma 560, by 2.2e-19 in entries of size 1e-18 — an exact cancellation
-rounded differently). On another machine the values must agree to
-``FOREIGN_RTOL`` × the array's largest entry (at least 1) — thousands of times the platform's
-round-off, and millions of times smaller than any change of a formula — and the generated
-text, which depends on no CPU, stays exact.
+compiler, glibc, NumPy, JAX, CasADi, SymEngine). Elsewhere the last bits may move with the
+platform, not with krondyn: the code is compiled with ``-march=native``. Once they did, and it
+was a compiler bug: on an AVX-512 machine 6 of 1 152 arrays differed from a reference written on
+another CPU (the C backend's C and Ṁ of the Puma 560, by 2.2e-19 in entries of size 1e-18) —
+GCC 12's SLP vectoriser with 512-bit vectors, which also gave Tiago's M wrong entries; with the
+vectoriser held to 256 bits (``c_backend.Compiler.flags``) the two machines agree bit for bit
+again. On another machine the values must agree to ``FOREIGN_RTOL`` × the array's largest entry
+(at least 1) — thousands of times the platform's round-off, and millions of times smaller than
+any change of a formula — and the generated text, which depends on no CPU, stays exact.
 
 The reference was written by the code this test guards, before a refactor::
 

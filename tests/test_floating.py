@@ -366,3 +366,8 @@ def test_a_urdf_floating_joint_from_a_massless_world():
     moved = text.replace('<child link="trunk"/></joint>', '<child link="trunk"/><origin xyz="0 0 1"/></joint>')
     with pytest.raises(RobotFileError, match=r"joint 'float' <origin>: the floating joint .* identity origin"):
         robot_from_urdf_string(moved, source="w.urdf", floating=True)
+
+
+def test_floating_must_be_true_or_false():
+    with pytest.raises(krondyn.OptionError, match="floating: expected True or False, got a str"):
+        krondyn.load("planar2r", floating="no")

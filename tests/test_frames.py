@@ -411,3 +411,79 @@ def test_stacked_jacobians_of_casadi_symbols(tmp_path_factory):
     value = np.array(ca.Function("J", [q], [J])(x))
     np.testing.assert_allclose(value, np.asarray(model.jacobians(x, ["flange", 2])).reshape(12, model.n),
                                rtol=0, atol=1e-15)
+
+
+# ---------------------------------------------------------------------------
+# centroidal momentum on a fixed base: A_G and Ȧ_G v
+
+def _centroidal_reference(pmodel, q, v):
+    data = pmodel.createData()
+    Ag = pin.computeCentroidalMap(pmodel, data, q).copy()
+    data = pmodel.createData()
+    dAg = pin.computeCentroidalMapTimeVariation(pmodel, data, q, v).copy()
+    return Ag, dAg @ v
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("which", ["chain", "solo12"])
+def test_centroidal_map_equals_pinocchio(backend, which, tmp_path_factory, tmp_path):
+    """A_G (h_G = A_G q̇, [linear; angular about the centre of mass]) and Ȧ_G q̇ against
+    Pinocchio's computeCentroidalMap / computeCentroidalMapTimeVariation: the flanged chain
+    (rotated inertial frames, a prismatic joint) and Solo12's tree on a fixed base; one state
+    and a batch; h_G = A_G q̇ is also the momentum of the links summed by hand."""
+    if which == "chain":
+        path = tmp_path / "flanged.urdf"
+        path.write_text(CHAIN_URDF)
+        robot = robot_from_urdf_string(CHAIN_URDF, source=str(path))
+    else:
+        path = example_robot_data("solo_description/robots/solo12.urdf")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", krondyn.PhysicalWarning)
+            robot = krondyn.load(path, massless_ok=True)
+    model = compiled(robot, backend, tmp_path_factory)
+    pmodel = pin.buildModelFromUrdf(str(path))
+    n = robot.n
+    rng = np.random.default_rng(17)
+    Q, V = rng.uniform(-1.2, 1.2, (3, n)), rng.uniform(-1.5, 1.5, (3, n))
+    A_b, a_b = np.asarray(model.centroidal_map(Q)), np.asarray(model.centroidal_map_dot_v(Q, V))
+    assert A_b.shape == (3, 6, n) and a_b.shape == (3, 6)
+    for k in range(3):
+        Ag, dAgv = _centroidal_reference(pmodel, Q[k], V[k])
+        A = np.asarray(model.centroidal_map(Q[k]))
+        np.testing.assert_allclose(A, Ag, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(np.asarray(model.centroidal_map_dot_v(Q[k], V[k])), dAgv, rtol=0, atol=1e-11)
+        np.testing.assert_allclose(A_b[k], Ag, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(a_b[k], dAgv, rtol=0, atol=1e-11)
+        # the linear rows are the total mass times the com Jacobian
+        np.testing.assert_allclose(A[:3], model.mass() * np.asarray(model.com_jacobian(Q[k])), rtol=0, atol=1e-12)
+
+
+def test_centroidal_map_dot_v_is_the_rate_of_the_map(tmp_path_factory):
+    """Ȧ_G q̇ = d/dt (A_G(q(t))) q̇ at q̈ = 0: central differences along q̇ (step 1e-5)."""
+    model = compiled(robot_from_urdf_string(CHAIN_URDF), "c", tmp_path_factory)
+    q, v, h = np.array([0.4, -0.7, 0.2]), np.array([0.9, -1.3, 0.6]), 1e-5
+    fd = (np.asarray(model.centroidal_map(q + h * v)) - np.asarray(model.centroidal_map(q - h * v))) / (2 * h) @ v
+    np.testing.assert_allclose(np.asarray(model.centroidal_map_dot_v(q, v)), fd, rtol=0, atol=1e-8)
+
+
+def test_a_parameter_used_only_by_a_frame_is_used_and_can_be_free(tmp_path, tmp_path_factory, recwarn):
+    """``frames:`` expressions count as uses of a parameter (no 'not used' warning), and a frame's
+    offset can be a runtime parameter: fk of the frame moves with it."""
+    path = tmp_path / "arm.yaml"
+    path.write_text("""
+name: framed
+parameters: {L: 0.3, P: 0.05}
+links:
+  - {name: upper, joint: revolute, origin: {xyz: [0, 0, 0.2]}, axis: [0, 0, 1], mass: 1.0, com: [0.1, 0, 0],
+     inertia: [0.01, 0.01, 0.01]}
+frames:
+  mark: {link: upper, xyz: [P, 0, L]}
+""")
+    robot = krondyn.load(path)
+    assert not [w for w in recwarn if issubclass(w.category, krondyn.ParameterWarning)]
+    assert robot.where_used("P") == ("frames.mark",)
+    model = krondyn.compile(robot, "numpy", free=("P",), quiet=True, cache_dir=tmp_path_factory.getbasetemp() / "fp")
+    q = np.array([0.4])
+    for P in (0.05, 0.2):
+        T = model.fk(q, link="mark", params=[P])
+        np.testing.assert_allclose(T[:3, 3], [P * np.cos(0.4), P * np.sin(0.4), 0.5], rtol=0, atol=1e-15)

@@ -589,6 +589,11 @@ def test_panda_with_fingers_every_backend_and_the_finger_frames(backend):
         close(model.com(q), pin.centerOfMass(ref, data, q), 1e-12)
         close(model.mass(), data.mass[0], 1e-14)
         close(model.com_jacobian(q), pin.jacobianCenterOfMass(ref, fresh(ref), q), 1e-12)
+        close(model.centroidal_map(q), pin.computeCentroidalMap(ref, fresh(ref), q), 1e-12)
+        # Ȧ_G q̇ = Ȧ_full G q̇ (G constant; Pinocchio's time variation refuses mimic models)
+        qf, vf = G @ q + b, G @ qd
+        close(model.centroidal_map_dot_v(q, qd), pin.computeCentroidalMapTimeVariation(full, fresh(full), qf, vf) @ vf,
+              1e-11)
         frames = ["panda_hand", "panda_leftfinger", "panda_rightfinger"]
         J = np.asarray(model.jacobians(q, frames))
         assert J.shape == (3, 6, 8)
@@ -668,3 +673,38 @@ def test_compiled_variants_of_a_mimic_robot(chain_file, options):
         close(model.tau(q, qd, qdd), pin.rnea(ref, fresh(ref), q, qd, qdd))
         close(model.M(q), pin.crba(ref, fresh(ref), q))
         close(model.C(q, qd), G.T @ pin.computeCoriolisMatrix(full, fresh(full), G @ q + b, G @ qd) @ G)
+
+
+def test_panda_with_fingers_round_trips_through_a_robot_file_and_urdf(tmp_path, capsys):
+    """URDF → robot file → URDF keeps the mimic finger (a tree whose coordinates are fewer than
+    its links), and ``krondyn info`` draws the robot file's tree with the follower's law."""
+    from krondyn.cli import main
+    from krondyn.io.convert import robot_to_urdf, robot_to_yaml
+    robot = load(_panda(), tree=True)
+    yml = tmp_path / "panda.yaml"
+    yml.write_text(robot_to_yaml(robot))
+    back_yaml = load(yml)
+    urdf = tmp_path / "back.urdf"
+    urdf.write_text(robot_to_urdf(back_yaml))
+    back = load(urdf)
+    assert back.n == 8 and len(back.links) == 9 and back.links[8].mimic == robot.links[8].mimic
+    assert back.parents == robot.parents
+    q = np.concatenate([np.linspace(-0.5, 0.5, 7), [0.02]])
+    for r in (back_yaml, back):
+        close(_numeric(krondyn.derive(r, numeric=True).dynamics.M, q),
+              _numeric(krondyn.derive(robot, numeric=True).dynamics.M, q), 1e-12)
+    assert main(["info", str(yml)]) == 0
+    out = capsys.readouterr().out
+    assert "q8 (mimics panda_leftfinger)" in out
+
+
+def test_a_jax_state_of_the_wrong_shape_is_a_state_error(chain_file):
+    """On a mimic model a JAX array goes through the same state check as on any model."""
+    import jax
+    import jax.numpy as jnp
+    jax.config.update("jax_enable_x64", True)
+    model = krondyn.compile(load(chain_file), "jax", quiet=True, cache=False)
+    for fn, args in (("jacobian", (jnp.zeros(4),)), ("fk", (jnp.zeros((2, 3)),)), ("com", (jnp.zeros(1),)),
+                     ("jacobian_dot_qd", (jnp.zeros(2), jnp.zeros(3)))):
+        with pytest.raises(krondyn.StateError, match=rf"{fn}: q?d?: expected shape \(2,\) or \(N, 2\)"):
+            getattr(model, fn)(*args)

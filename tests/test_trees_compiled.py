@@ -391,13 +391,19 @@ REAL = [
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("backend", ["numpy", "c"])
 @pytest.mark.parametrize("rel, joints", REAL, ids=[r[0].split("/")[0] for r in REAL])
-def test_real_tree_against_pinocchio(tmp_path, rel, joints):
+def test_real_tree_against_pinocchio(tmp_path, rel, joints, backend):
+    """Every quantity against Pinocchio; the C backend too, whose kernels of the big trees
+    (TALOS, Tiago with its hand: 48 joints) are cut into parts (c_split.py) — where GCC 12's
+    512-bit SLP vectoriser once gave Tiago's M three wrong entries (c_backend.Compiler.flags)."""
     path, robot = _load_real(rel, tmp_path)
     pmodel = pin.buildModelFromUrdf(str(path))
     pmodel.gravity.linear = np.array([0.0, 0.0, -krondyn.io.urdf.STANDARD_GRAVITY])
     assert robot.n == pmodel.nv and (joints is None or robot.n == joints) and not robot.is_chain
-    model = krondyn.compile(robot, "numpy", quiet=True, cache_dir=tmp_path / "cache")
+    model = krondyn.compile(robot, backend, quiet=True, cache_dir=tmp_path / "cache")
+    if backend == "c":
+        assert model.backend == "c", "no C compiler: the C backend cannot be checked"
     ref = Reference(pmodel)
     compare_dynamics(model, ref, robot.n, states=3, seed=robot.n)
     leaves = [i for i in range(robot.n) if not robot.children(i)]

@@ -105,11 +105,12 @@ def _builtin_tree(robot) -> list[str]:
 
     def pad(depth):
         return "    " * depth if depth <= MAX_INDENT else f"[depth {depth + 1}] "
-    depth = [0] * robot.n
+    depth = [0] * len(robot.links)          # one per joint (a mimic joint has no coordinate)
     for i, link in enumerate(robot.links, start=1):
         p = robot.parents[i - 1]
         depth[i - 1] = 0 if p is None else depth[p] + 1
-        lines.append(f"{pad(depth[i - 1])}└── joint {i} [{link.joint.value}] → {printable(link.name)}   q{i}")
+        lines.append(f"{pad(depth[i - 1])}└── joint {i} [{link.joint.value}] → {printable(link.name)}   "
+                     f"{coordinate_text(robot, i - 1)}")
     lines.append(f"{pad(depth[-1] + 1)}└── [fixed] → tool")
     return lines
 

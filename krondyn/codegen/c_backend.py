@@ -32,8 +32,9 @@ per translation unit, linked into one shared object):
     batch driver (``templates/batch.c``).
 
 Flags: ``-O2 -ffp-contract=off`` (no fused multiply-adds, so a batch gives
-the same bits as a loop over single states) and ``-march=native`` where the
-compiler accepts it (the cache key includes the CPU); -O1 for the glue and -O1
+the same bits as a loop over single states) and ``-march=native
+-mprefer-vector-width=256`` where the compiler accepts it (the cache key includes the CPU;
+the vector width: :meth:`Compiler.flags`); -O1 for the glue and -O1
 with the SLP vectoriser for the parts of cut kernels (:data:`UNIT_FLAGS`). The
 units are compiled as :func:`iter_sources` prints them, one compiler per processor.
 """
@@ -86,7 +87,13 @@ class Compiler:
         out = ["-O2", "-fPIC", "-ffp-contract=off", "-fno-math-errno", "-fvisibility=hidden",
                "-Wno-psabi"]
         if self.native:
-            out.append("-march=native")
+            # 256-bit vectors at most: GCC 12's SLP vectoriser with 512-bit AVX-512 vectors
+            # miscompiles cut kernels (the stores of a part that copies scratch values between
+            # runs of zeros: Tiago's M, 3 entries 0.3 off, reproduced outside krondyn at -O1
+            # -ftree-slp-vectorize and -O2 with -march=x86-64-v4; right with this flag, with
+            # -fno-tree-slp-vectorize or without AVX-512). Vectorising straight-line code
+            # wider gains nothing measurable here.
+            out += ["-march=native", "-mprefer-vector-width=256"]
         return out
 
 
@@ -105,7 +112,8 @@ def _cpu_identity() -> str:
 @lru_cache(maxsize=None)
 def _accepts_native(path: str) -> bool:
     try:
-        res = subprocess.run([path, "-march=native", "-E", "-x", "c", os.devnull], capture_output=True,
+        res = subprocess.run([path, "-march=native", "-mprefer-vector-width=256", "-E", "-x", "c", os.devnull],
+                             capture_output=True,
                              timeout=min(30.0, COMPILE_TIMEOUT), stdin=subprocess.DEVNULL)
     except (OSError, subprocess.SubprocessError):
         return False

@@ -26,7 +26,7 @@ METHODS = ("M", "C", "g", "MCg", "tau", "qdd", "Mdot", "dM_dq", "friction")
 #: methods of the part built on first use (codegen/extras.py)
 EXTRA_METHODS = ("fk", "jacobian", "jacobian_dot_qd", "tau_derivatives", "qdd_derivatives")
 #: quantities composed in the front from the methods above (the centre of mass)
-FRONT_METHODS = ("com", "com_jacobian", "mass")
+FRONT_METHODS = ("com", "com_jacobian", "mass", "centroidal_map", "centroidal_map_dot_v")
 
 
 def frame_index(fn: str, link, default: int, n: int) -> int:
@@ -69,7 +69,10 @@ def _mimic_expand(fn: str, x, G, b, n: int, name: str):
         import casadi as ca
         out = ca.mtimes(ca.DM(G), x)
         return out if b is None else out + ca.DM(b)
-    if not module.startswith("jax"):
+    if module.startswith("jax"):
+        import jax.numpy as jnp
+        x = check_states(fn, (name,), (x,), n, asarray=jnp.asarray, finite=False)[0]
+    else:
         x = check_states(fn, (name,), (x,), n)[0]
     out = x @ G.T
     return out if b is None else out + b
@@ -557,7 +560,7 @@ class CompiledModel:
         names = ("q", "qd")
         expanded = [_mimic_expand(fn, x, G, b if k == 0 else None, self.n, names[k]) for k, x in enumerate(states)]
         out = getattr(full, fn)(*expanded, *((link,) if takes_link else ()), params=p)
-        if fn not in ("jacobian", "jacobians", "com_jacobian"):
+        if fn not in ("jacobian", "jacobians", "com_jacobian", "centroidal_map"):
             return out
         if type(out).__module__.startswith("casadi"):
             import casadi as ca
@@ -685,6 +688,79 @@ class CompiledModel:
             r = xp.einsum("...ab,b->...a", T[..., i, :3, :3], xp.asarray(c[i], dtype=T.dtype))
             out = out + w[i] * (J[..., :3, :] + _cross_columns(J[..., 3:, :], r, xp))
         return out
+
+    def _link_inertias(self, params) -> np.ndarray:
+        """I_i about link i's centre of mass, in link frame i, (n_links, 3, 3) floats."""
+        key = "_inertias"
+        if params is None and key in self.__dict__:
+            return self.__dict__[key]
+        rows = [list(lk.inertial.inertia) for lk in self.robot.links]
+        xx, yy, zz, xy, xz, yz = self._numbers(rows, params, "centroidal_map").T
+        out = np.stack([np.stack([xx, xy, xz], -1), np.stack([xy, yy, yz], -1), np.stack([xz, yz, zz], -1)], -2)
+        if params is None:
+            self.__dict__[key] = out
+        return out
+
+    def _centroidal_terms(self, q, params):
+        """Per link i: (m_i, R_0_i, r_i = R_0_i r_Ci, c_i − c, I_i in the base frame, J_i (6, n)),
+        with c the centre of mass."""
+        xp = self._xp
+        m, rc = self._link_masses(params)
+        inertia = self._link_inertias(params)
+        T = self._fk(q, None, params=params)                     # (..., n, 4, 4)
+        w = xp.asarray(m / m.sum(), dtype=T.dtype)
+        r = [_rotate(T[..., i, :3, :3], xp.asarray(rc[i], dtype=T.dtype)) for i in range(len(m))]
+        c_i = [T[..., i, :3, 3] + r[i] for i in range(len(m))]
+        c = sum(w[i] * c_i[i] for i in range(len(m)))
+        out = []
+        for i in range(len(m)):
+            R = T[..., i, :3, :3]
+            Iw = R @ xp.asarray(inertia[i], dtype=T.dtype) @ xp.swapaxes(R, -1, -2)
+            out.append((float(m[i]), r[i], c_i[i] - c, Iw, i + 1))
+        return out
+
+    @_sections("q", "ndarray, shape (6, n) or (N, 6, n)")
+    def centroidal_map(self, q, *, params=None):
+        r"""The centroidal momentum matrix A_G: h_G = A_G q̇ is the robot's momentum, [linear;
+        angular about the centre of mass], in the base frame, as Pinocchio's
+        ``computeCentroidalMap``:
+        A_G = Σ_i [m_i J_T(c_i); R_i I_i R_iᵀ J_R_i + m_i (c_i − c) × J_T(c_i)] (c_i link i's
+        centre of mass, J_T(c_i) its Jacobian, eqs. 23–24, I_i its inertia). The linear rows are
+        :meth:`mass` times :meth:`com_jacobian`."""
+        if self._mimic is not None:
+            return self._mimic_frames("centroidal_map", (q,), None, params, takes_link=False)
+        xp = self._xp
+        lin = ang = 0.0
+        for m, r, d, Iw, link in self._centroidal_terms(q, params):
+            J = self._jacobian(q, link, params=params)
+            Jc = J[..., :3, :] + _cross_columns(J[..., 3:, :], r, xp)          # J_T(c_i)
+            lin = lin + m * Jc
+            ang = ang + Iw @ J[..., 3:, :] - m * _cross_columns(Jc, d, xp)    # d × Jc = −(Jc × d)
+        return xp.concatenate([lin, ang], axis=-2)
+
+    @_sections("q, qd", "ndarray, shape (6,) or (N, 6)")
+    def centroidal_map_dot_v(self, q, qd, *, params=None):
+        r"""Ȧ_G q̇, the rate of the centroidal momentum at q̈ = 0 (Pinocchio's
+        ``computeCentroidalMapTimeVariation`` times q̇):
+        Σ_i [m_i a_i; R_i I_i R_iᵀ α_i + ω_i × (R_i I_i R_iᵀ ω_i) + m_i (c_i − c) × a_i], with ω_i,
+        α_i link i's angular velocity and acceleration and a_i its centre of mass's
+        acceleration at q̈ = 0 (:meth:`jacobian_dot_qd` of that point; the term
+        Σ m_i (ċ_i − ċ) × ċ_i is 0)."""
+        if self._mimic is not None:
+            return self._mimic_frames("centroidal_map_dot_v", (q, qd), None, params, takes_link=False)
+        xp = self._xp
+        lin = ang = 0.0
+        for m, r, d, Iw, link in self._centroidal_terms(q, params):
+            J = self._jacobian(q, link, params=params)
+            a = self._jacobian_dot_qd(q, qd, link, params=params)          # [a_origin; α]
+            v = xp.einsum("...an,...n->...a", J, xp.asarray(qd, dtype=J.dtype))
+            w, alpha = v[..., 3:], a[..., 3:]
+            ac = a[..., :3] + _cross(alpha, r, xp) + _cross(w, _cross(w, r, xp), xp)
+            Iw_w = xp.einsum("...ab,...b->...a", Iw, w)
+            lin = lin + m * ac
+            ang = (ang + xp.einsum("...ab,...b->...a", Iw, alpha) + _cross(w, Iw_w, xp)
+                   + m * _cross(d, ac, xp))
+        return xp.concatenate([lin, ang], axis=-1)
 
     def linearize(self, q, qd, tau, *, params=None):
         r"""The continuous-time linearisation of ẋ = f(x, u), x = (q, q̇), u = τ.

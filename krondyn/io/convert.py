@@ -284,7 +284,7 @@ def _depth_first(robot: Robot) -> bool:
         i = stack.pop()
         order.append(i)
         stack.extend(reversed(robot.children(i)))
-    return order == list(range(robot.n))
+    return order == list(range(len(robot.links)))
 
 
 def _comment(text: str) -> str:

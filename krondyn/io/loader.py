@@ -106,9 +106,10 @@ def load(path_or_name: str | os.PathLike, *, strict: bool = False, base: str | N
     >>> krondyn.load("planar2r", parameters={"g": 9.80665, "m2": "2*0.4"}).values["m2"]
     0.8
     """
-    if not isinstance(mimic, bool):
-        from ..errors import OptionError
-        raise OptionError(f"mimic: expected True or False, got {_kind(mimic)}")
+    for option, value in (("mimic", mimic), ("floating", floating)):
+        if not isinstance(value, bool):
+            from ..errors import OptionError
+            raise OptionError(f"{option}: expected True or False, got {_kind(value)}")
     if not isinstance(path_or_name, (str, os.PathLike)) or isinstance(path_or_name, bytes):
         raise KrondynError(f"path_or_name: expected a robot file's path or a built-in's name (a str or path), "
                            f"got {_kind(path_or_name)}")
