@@ -481,13 +481,16 @@ class CompiledModel:
         ((2, 6, 2), True)
         """
         if not isinstance(links, (list, tuple)):
-            raise StateError(f"jacobians: links: expected a list or tuple of frames (integers 1..{self.n}, "
+            raise StateError(f"jacobians: links: expected a list or tuple of frames (integers 1..{len(self.robot.links)}, "
                              f"'tool' or names), got {type(links).__name__}")
         if not 1 <= len(links) <= self.MAX_JACOBIANS:
             raise StateError(f"jacobians: links: {len(links)} frames: expected 1 to {self.MAX_JACOBIANS}")
         if self._mimic is not None:
             return self._mimic_frames("jacobians", (q,), list(links), params)
         resolved = [self._resolve("jacobians", link) for link in links]
+        for which, frame in resolved:               # integers checked here, for every backend
+            if frame is None:
+                frame_index("jacobians", which, self.n + 1, self.n)
         every = getattr(self, "_jacobian_all", None)
         # one pass for one state (measured: 2.3x faster than a call per frame for Solo12's feet);
         # a batch pays for the every-frame pass in memory, so it takes a call per frame
