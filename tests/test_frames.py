@@ -347,15 +347,20 @@ def test_casadi_named_frames_take_symbols(tmp_path_factory, tmp_path):
 SOLO_FEET = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
 
 
+def _solo12():
+    """(path, robot) of example-robot-data's Solo12, its base fixed: the whole tree."""
+    path = example_robot_data("solo_description/robots/solo12.urdf")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.PhysicalWarning)
+        return path, krondyn.load(path, massless_ok=True)
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_stacked_jacobians_of_the_feet_equal_pinocchio_and_jacobian(backend, tmp_path_factory):
     """Solo12 with a fixed base (the whole tree): the four feet (URDF links merged through fixed
     joints), a link frame, the tool and a link's name in one call, one state and a batch — against
     Pinocchio's frame Jacobians, and bit for bit against one ``jacobian`` call per frame."""
-    path = example_robot_data("solo_description/robots/solo12.urdf")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", krondyn.PhysicalWarning)
-        robot = krondyn.load(path, massless_ok=True)
+    path, robot = _solo12()
     model = compiled(robot, backend, tmp_path_factory)
     pmodel = pin.buildModelFromUrdf(str(path))
     data = pmodel.createData()
@@ -436,10 +441,7 @@ def test_centroidal_map_equals_pinocchio(backend, which, tmp_path_factory, tmp_p
         path.write_text(CHAIN_URDF)
         robot = robot_from_urdf_string(CHAIN_URDF, source=str(path))
     else:
-        path = example_robot_data("solo_description/robots/solo12.urdf")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", krondyn.PhysicalWarning)
-            robot = krondyn.load(path, massless_ok=True)
+        path, robot = _solo12()
     model = compiled(robot, backend, tmp_path_factory)
     pmodel = pin.buildModelFromUrdf(str(path))
     n = robot.n
