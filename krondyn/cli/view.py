@@ -71,10 +71,10 @@ def run(args):
         viewer = view(robot, run_data, q=q, frames=args.frames, com=args.com, host=args.host, port=args.port,
                       package_dirs=args.package_dirs, geometry=args.geometry, quiet=True)
     with viewer:
-        print(f"krondyn: the view of {printable(viewer.scene.name, limit=80)} is at {viewer.url}"
-              + (f" (port {args.port} was busy)" if args.port not in (0, viewer.port) else "")
-              + (f" for {args.timeout:g} s" if args.timeout is not None else "; Ctrl-C stops it"), flush=True)
-        try:
+        try:        # the address is printed inside: a Ctrl-C right after it still closes the view
+            print(f"krondyn: the view of {printable(viewer.scene.name, limit=80)} is at {viewer.url}"
+                  + (f" (port {args.port} was busy)" if args.port not in (0, viewer.port) else "")
+                  + (f" for {args.timeout:g} s" if args.timeout is not None else "; Ctrl-C stops it"), flush=True)
             viewer.wait(args.timeout)
         except KeyboardInterrupt:          # the usual way to stop a view
             print("krondyn: the view is closed", flush=True)
