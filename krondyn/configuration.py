@@ -124,6 +124,11 @@ class ConfigurationSpace:
     def _q(self, q, name: str) -> np.ndarray:
         return _state(q, self.nq, name, quaternion=self.floating)
 
+    def check(self, q, name: str = "q") -> np.ndarray:
+        """*q* as a float array, checked: shape (nq,) or (N, nq), finite, a unit base quaternion
+        (the quaternion rule); a :class:`~krondyn.errors.StateError` naming *name* otherwise."""
+        return self._q(q, name)
+
     def _v(self, v, name: str) -> np.ndarray:
         return _state(v, self.nv, name, quaternion=False)
 

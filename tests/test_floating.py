@@ -371,3 +371,33 @@ def test_a_urdf_floating_joint_from_a_massless_world():
 def test_floating_must_be_true_or_false():
     with pytest.raises(krondyn.OptionError, match="floating: expected True or False, got a str"):
         krondyn.load("planar2r", floating="no")
+
+
+# --- drawing a floating robot at its base's pose -------------------------------------------------------
+
+def test_show_draws_a_floating_robot_at_its_base_pose(tmp_path):
+    """``robot_pose`` of Solo12 floating, q = [p, quaternion, joints]: every link frame equals
+    Pinocchio's (free-flyer model of the same description) in the world; ``krondyn show
+    --floating`` draws it (the default pose and a given one, whose typed quaternion is
+    normalised), a zero quaternion is a one-line error."""
+    from krondyn.viz.draw import robot_pose
+    robot, ref = load_real("solo_description/robots/solo12.urdf")
+    space = ConfigurationSpace.of(robot)
+    rng = np.random.default_rng(4)
+    data = ref.createData()
+    for q in space.random_configuration(rng, size=3):
+        pose = robot_pose(robot, q)
+        pin.forwardKinematics(ref, data, q)
+        for i in range(robot.n):
+            np.testing.assert_allclose(pose.T_0_i[i], data.oMi[i + 2].homogeneous, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(pose.origin, q[:3], rtol=0, atol=0)
+    with pytest.raises(krondyn.StateError, match="quaternion"):
+        robot_pose(robot, np.concatenate([[0, 0, 0, 0, 0, 0, 2.0], np.zeros(robot.n)]))
+    path = example_robot_data("solo_description/robots/solo12.urdf")
+    for extra in ([], ["--q", "0.5,0.2,0.3,0,0,0.3826834,0.9238795," + ",".join(["0.3"] * 12)]):
+        out = run_cli("show", path, "--floating", "--output", tmp_path / "solo.png", "--quiet", *extra)
+        assert out.returncode == 0, out.stderr
+        assert (tmp_path / "solo.png").read_bytes()[:4] == b"\x89PNG"
+    out = run_cli("show", path, "--floating", "--output", tmp_path / "bad.png", "--q", ",".join(["0"] * 19))
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1 and "quaternion" in out.stderr
+    assert not (tmp_path / "bad.png").exists()

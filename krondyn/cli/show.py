@@ -16,7 +16,8 @@ def add_parser(sub, name):
     robot_arguments(p)
     p.add_argument("--q", metavar="Q1,...,QN",
                    help="joint positions (rad or m; default: the middle of each joint's position limits, "
-                        "0 where the robot gives none)")
+                        "0 where the robot gives none); a floating robot's configuration: x,y,z,qx,qy,qz,qw "
+                        "of the base in the world, then the joints (default: the base at the origin)")
     p.add_argument("--output", "-o", required=True, metavar="FILE",
                    help="the picture: .png, .svg or .pdf")
     p.add_argument("--elev", type=float, default=25.0, help="view elevation in degrees (default 25)")
@@ -56,12 +57,22 @@ def run(args):
     robot = load_robot(args)
     if robot.free_symbols:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
-    q = parse_state(args.q, robot.n, "--q") if args.q is not None else middle_pose(robot)
+    if robot.floating:          # q = [p_WB, quaternion (x, y, z, w), joints]; default: the base at the origin
+        import numpy as np
+        from ..configuration import ConfigurationSpace
+        if args.q is None:
+            q = np.concatenate([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], middle_pose(robot)])
+        else:       # typed by hand, to a few digits: the quaternion is normalised (docs/conventions.md)
+            q = ConfigurationSpace.of(robot).normalize(parse_state(args.q, robot.nq, "--q"))
+    else:
+        q = parse_state(args.q, robot.n, "--q") if args.q is not None else middle_pose(robot)
     from ..progress import Progress
     from .. import compile as compile_model
     with Progress(quiet=args.quiet) as progress:
-        progress.stage("compiling the model")
-        model = compile_model(robot, quiet=True)          # cached: T_0_i and the tool frame from its fk
+        model = None            # a floating robot: the numeric kinematics (chain.py), at its base's pose
+        if not robot.floating:
+            progress.stage("compiling the model")
+            model = compile_model(robot, quiet=True)      # cached: T_0_i and the tool frame from its fk
         progress.stage("drawing")
         fig = draw_robot(robot, q, model=model, title=args.title, elev=args.elev, azim=args.azim)
     try:

@@ -76,6 +76,7 @@ class Pose:
     source : str, where T_0_i came from ("compiled fk" or "krondyn.chain")
     parents : tuple, λ(i) per link (None: the base) of a kinematic tree; empty for a chain
     names : tuple of str, the links' names (a tree's frames are labelled with them)
+    base : (4, 4) or None, the base frame in the world (a floating base's pose); None: the identity
     """
     q: np.ndarray
     T_0_i: np.ndarray
@@ -88,6 +89,12 @@ class Pose:
     source: str
     parents: tuple = ()
     names: tuple = ()
+    base: np.ndarray | None = None
+
+    @property
+    def origin(self) -> np.ndarray:
+        """The base frame's origin (the world's origin for a fixed base)."""
+        return np.zeros(3) if self.base is None else self.base[:3, 3]
 
     @property
     def n(self) -> int:
@@ -104,7 +111,7 @@ class Pose:
         pts = []
         for i, (J, T) in enumerate(zip(self.joint_frames, self.T_0_i)):
             p = self.parents[i]
-            pts += [np.zeros(3) if p is None else self.T_0_i[p][:3, 3], J[:3, 3], T[:3, 3], gap]
+            pts += [self.origin if p is None else self.T_0_i[p][:3, 3], J[:3, 3], T[:3, 3], gap]
         if self.tool is not None:
             pts += [self.T_0_i[-1][:3, 3], self.tool[:3, 3]]
         return np.array(pts)
@@ -112,7 +119,7 @@ class Pose:
     @property
     def points(self) -> np.ndarray:
         """(2n + 1 [+ 1], 3): the links' polyline — base, joint 1, frame 1, …, frame n [, tool]."""
-        pts = [np.zeros(3)]
+        pts = [self.origin]
         for J, T in zip(self.joint_frames, self.T_0_i):
             pts += [J[:3, 3], T[:3, 3]]
         if self.tool is not None:
@@ -159,9 +166,12 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None, tool=
     robot : Robot or ChainNumbers
         Every parameter must have a value.
     q : array_like, shape (n,)
+        The coordinates; of a floating robot the configuration, shape (nq,) = (7 + n,): the
+        base's position and unit quaternion (x, y, z, w) in the world, then the joints; the
+        frames are then drawn in the world frame.
     model : NumericModel, optional, keyword-only
         A compiled model (``krondyn.compile``); its ``fk`` gives the link
-        frames and the tool frame when it has one.
+        frames and the tool frame when it has one (of the joints only, on a floating base).
     chain : ChainNumbers, optional, keyword-only
         ``chain_numbers(robot)``, if already at hand (saves re-evaluating the
         description, e.g. for every frame of an animation).
@@ -180,6 +190,16 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None, tool=
     """
     chain = _chain(robot) if chain is None else chain
     n = chain.n
+    base = None
+    if getattr(robot, "floating", False):     # q = [p_WB, quaternion (x, y, z, w), joints]
+        from ..configuration import ConfigurationSpace
+        from ..lie import quat_to_matrix
+        q = ConfigurationSpace.of(robot).check(q)
+        if q.ndim != 1:
+            raise StateError(f"q: expected one configuration, shape ({robot.nq},), got {q.shape}")
+        base = np.eye(4)
+        base[:3, :3], base[:3, 3] = quat_to_matrix(q[3:7]), q[:3]
+        q = q[7:]
     try:
         q = np.asarray(q, dtype=float)
     except (TypeError, ValueError):
@@ -203,6 +223,9 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None, tool=
         if tool is None and not isinstance(robot, ChainNumbers):
             tool = tool_transform(robot)
         tool = None if tool is None else T[-1] @ np.asarray(tool, dtype=float).reshape(4, 4)
+    if base is not None:                      # a floating base: every frame from the base's pose
+        T = base @ T
+        tool = None if tool is None else base @ tool
     joints = np.array([Ti @ np.linalg.inv(link.tip) for Ti, link in zip(T, chain.links)]).reshape(n, 4, 4)
     axes = np.array([J[:3, :3] @ link.axis for J, link in zip(joints, chain.links)]).reshape(n, 3)
     coms = np.array([Ti[:3, :3] @ link.com + Ti[:3, 3] for Ti, link in zip(T, chain.links)]).reshape(n, 3)
@@ -210,7 +233,8 @@ def robot_pose(robot, q, *, model=None, chain: ChainNumbers | None = None, tool=
                 p_C0_i=_frozen(coms), tool=None if tool is None else _frozen(tool),
                 kinds=tuple(link.kind for link in chain.links),
                 masses=_frozen([link.mass for link in chain.links]), source=source,
-                parents=tuple(chain.parents), names=tuple(link.name for link in chain.links))
+                parents=tuple(chain.parents), names=tuple(link.name for link in chain.links),
+                base=None if base is None else _frozen(base))
 
 
 def agg_figure(figsize, *, install: str = _INSTALL):
@@ -308,7 +332,7 @@ class _Artists:
         self.joints.set_data_3d(j[:, 0], j[:, 1], j[:, 2])
         c = pose.p_C0_i[pose.masses > 0]
         self.coms.set_data_3d(c[:, 0], c[:, 1], c[:, 2])
-        frames = np.concatenate([np.eye(4)[None], pose.T_0_i])          # the base frame too
+        frames = np.concatenate([(np.eye(4) if pose.base is None else pose.base)[None], pose.T_0_i])  # the base frame too
         for k, coll in enumerate(self.triads):
             coll.set_segments([[T[:3, 3], T[:3, 3] + L * T[:3, k]] for T in frames])
         rev = [[p - 0.8 * L * a, p + 0.8 * L * a] for p, a, kind in zip(j, pose.joint_axes, pose.kinds)
@@ -446,9 +470,11 @@ def draw_robot(robot, q=None, *, model=None, ax=None, title: str | None = None, 
     b'\\x89PNG'
     """
     chain = _chain(robot)
-    q = np.zeros(chain.n) if q is None else q
+    floating = getattr(robot, "floating", False)
+    if q is None:
+        q = np.concatenate([[0.0] * 6 + [1.0], np.zeros(robot.n)]) if floating else np.zeros(chain.n)
     tool = None if isinstance(robot, ChainNumbers) else tool_transform(robot)
-    pose = robot_pose(chain, q, model=model, chain=chain, tool=tool)
+    pose = robot_pose(robot if floating else chain, q, model=model, chain=chain, tool=tool)
     if title is None:
         title = f"{chain.name}: q = [" + ", ".join(f"{x:.3g}" for x in pose.q) + "]"
     _check_extent(pose, None if isinstance(robot, ChainNumbers) else getattr(robot, "source", None))
