@@ -474,7 +474,7 @@ def _screenshot(url: str, out: Path) -> np.ndarray:
     the scene has not settled (a loaded machine may be slow to connect and fade it in)."""
     from PIL import Image
     hung = 0
-    for budget in (8000, 20000, 40000):
+    for budget in (8000, 20000, 40000, 80000):   # the last for a machine under heavy load (seen: two CI runs at once)
         out.unlink(missing_ok=True)
         with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
             cmd = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
