@@ -224,8 +224,7 @@ def test_load_floating_flag_on_robot_files(tmp_path):
 
 def test_dynamics_refuse_a_floating_robot():
     robot = robot_from_mapping(FLOATING_FILE, source="hopper.yaml")
-    calls = [("krondyn.compile", lambda: krondyn.compile(robot, backend="numpy")),
-             ("krondyn.derive", lambda: krondyn.derive(robot)),
+    calls = [("krondyn.derive", lambda: krondyn.derive(robot)),
              ("krondyn.kinematics", lambda: krondyn.kinematics(robot)),
              ("krondyn.regressor", lambda: krondyn.regressor(robot)),
              ("krondyn.excite", lambda: krondyn.excite(robot, duration=1.0)),
@@ -259,7 +258,20 @@ def test_cli_floating(tmp_path):
     assert "base: floating (trunk, mass 3.5 kg; Pinocchio's free-flyer): nq = 9, nv = 8" in out.stdout
     fixed = run_cli("info", path)
     assert "base: fixed to the world (frame 0)" in fixed.stdout
-    for command in (["eval", path, "--floating", "--q", "0,0"], ["derive", path, "--floating"],
+    # eval: q = [p, quaternion, joints], v of nv; M is nv x nv (tests/test_floating_compiled.py has the numbers)
+    out = run_cli("eval", path, "--floating", "--q", "0,0,1,0,0,0,1,0.3,0.2", "--qd", "0,0,0,0,0,1,0,0",
+                  "--qdd", "0,0,0,0,0,0,0,0", "--format", "json", "--backend", "numpy")
+    assert out.returncode == 0, out.stderr
+    import json
+    assert np.asarray(json.loads(out.stdout)["M"]).shape == (8, 8)
+    for command, message in ((["--q", "0,0"], "--q: expected 9 comma-separated values, got 2"),
+                             (["--q", "0,0,1,0,0,0,2,0.3,0.2"], "the base quaternion (entries 4..7, x y z w) has norm 2"),
+                             (["--q", "0,0,1,0,0,0,1,0.3,0.2", "--include", "derivatives"],
+                              "floating bases: tau_derivatives is not compiled yet")):
+        out = run_cli("eval", path, "--floating", "--qd", "0,0,0,0,0,1,0,0", "--qdd", "0,0,0,0,0,0,0,0",
+                      "--backend", "numpy", *command)
+        assert out.returncode == 2 and message in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
+    for command in (["derive", path, "--floating"],
                     ["export", path, "--floating", "--lang", "c", "--output", tmp_path / "x"]):
         out = run_cli(*command)
         assert out.returncode == 2, (command, out.stderr)

@@ -45,11 +45,11 @@ def run(args):
     missing = robot.free_symbols
     if missing:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing(missing)}")
-    n = robot.n
-    q = parse_state(args.q, n, "--q")
-    qd = parse_state(args.qd, n, "--qd")
-    qdd = parse_state(args.qdd, n, "--qdd")
-    tau = parse_state(args.tau, n, "--tau") if args.tau is not None else None
+    # a floating base: q = [p, quaternion (x, y, z, w), joints] (nq), the rates v, v̇ and τ of nv
+    q = parse_state(args.q, robot.nq, "--q")
+    qd = parse_state(args.qd, robot.nv, "--qd")
+    qdd = parse_state(args.qdd, robot.nv, "--qdd")
+    tau = parse_state(args.tau, robot.nv, "--tau") if args.tau is not None else None
     res = evaluate_once(robot, q, qd, qdd, backend=args.backend, quiet=args.quiet, include=include, tau=tau)
     if args.format == "json":
         print(json.dumps({k: np.asarray(v).tolist() for k, v in res.items()}, indent=1))

@@ -78,8 +78,8 @@ class CompileRequest:
         if not isinstance(self.robot, Robot):
             from ..robot import require_robot
             require_robot(self.robot)                       # the API's one error for what is not a Robot
-        from ..robot import require_fixed_base
-        require_fixed_base(self.robot, "krondyn.compile")
+        if self.robot.floating:
+            _check_floating(self.robot, self.method)
         if self.backend not in BACKENDS:
             raise OptionError(f"backend: expected one of {', '.join(map(repr, BACKENDS))}, got {self.backend!r}")
         if self.method not in METHODS:
@@ -96,6 +96,17 @@ class CompileRequest:
     def options(self) -> str:
         """The code-generation options that enter the cache key."""
         return f"method={self.method};cse={self.cse}"
+
+
+def _check_floating(robot, method) -> None:
+    """What a floating base does not take yet: the closed-form method, mimic joints."""
+    from ..errors import FloatingBaseError
+    if method != "spatial":
+        raise OptionError(f"method: {method!r} takes a fixed base only; a floating base is compiled by "
+                          "method='spatial' (the default)")
+    if robot.has_mimic:
+        raise FloatingBaseError(f"{robot.source}: base: floating bases with mimic joints are not compiled yet "
+                                "(load the robot with mimic=False: the mimic joints become independent joints)")
 
 
 # --- methods: name -> function(robot, free, *, cse) -> {kernel name: Program} -----------------
@@ -120,7 +131,7 @@ def _sources_of(part):
     robot = part.prepared.robot
     revolute = revolute_flags(robot) if part.name == "extra" else ()
     support = support_flags(robot) if part.name == "extra" else ()
-    return dict(n=robot.n, m=len(part.prepared.free), robot_name=robot.name, param_names=part.prepared.free,
+    return dict(n=robot.nv, m=len(part.prepared.free), robot_name=robot.name, param_names=part.prepared.free,
                 version=part.version, part=part.name, revolute=revolute, support=support)
 
 
@@ -200,10 +211,12 @@ class _TracedBackend(_PythonModule):
         from .jax_backend import jax_source
         write = {"jax": jax_source, "casadi": casadi_source}[self.name]
         robot = part.prepared.robot
-        return write(part.programs, n=robot.n, m=len(part.prepared.free), robot_name=robot.name,
+        # a floating base's frames and derivatives come from its fixed-base model (codegen/floating.py)
+        extra = None if robot.floating else extra_programs(part.prepared)
+        return write(part.programs, n=robot.nv, m=len(part.prepared.free), robot_name=robot.name,
                      version=part.version, param_names=part.prepared.free, has_friction=_has_friction(robot),
-                     extra=extra_programs(part.prepared), revolute=revolute_flags(robot),
-                     support=support_flags(robot))
+                     extra=extra, revolute=revolute_flags(robot) if extra else (),
+                     support=support_flags(robot) if extra else ())
 
     def model(self, module, **kwargs):
         if self.name == "jax":
@@ -402,7 +415,7 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Compil
     robot = prepared.robot
     check_joint_count(robot.n, robot.name)
     base = {"krondyn": __version__, "backend": backend.name, "robot": robot.name,
-            "robot_hash": prepared.robot_hash, "n": robot.n, "free": list(prepared.free)}
+            "robot_hash": prepared.robot_hash, "n": robot.nv, "free": list(prepared.free)}
     # mimic joints: the programs of the full robot, projected onto the coordinates (codegen/mimic.py)
     main = PartRequest(backend, "main", lambda: mimic_programs(
                            robot, lambda r: METHODS[request.method](r, prepared.free, cse=request.cse)),
@@ -411,7 +424,7 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Compil
     module, manifest, path, status = build_part(main, progress)
     # the task-space and derivative part, built on first use (codegen/extras.py)
     extra = None
-    if "extra" in backend.parts:
+    if "extra" in backend.parts and not robot.floating:
         extra = replace(main, part="extra", key=part_key(key, "extra"),
                         programs=lambda: extra_programs(prepared, cse=request.cse),
                         manifest=dict(base, part="extra"))
@@ -430,9 +443,27 @@ def _load(request: CompileRequest, module, manifest: dict, path: Path, prepared,
             "compiler": manifest.get("compiler"), "n": manifest["n"], "build_id": manifest.get("build_id"),
             "robot_hash": prepared.robot_hash}
     if hasattr(backend, "model"):
-        return _with_mimic(backend.model(module, robot=request.robot, free=prepared.free, params=defaults,
-                                         has_friction=has_friction, info=info), request)
-    threads = {"threads": request.threads} if backend.threaded else {}
-    kernel = backend.kernel(module, "main", defaults, **threads)
-    return _with_mimic(NumericModel(kernel, backend=backend.name, robot=request.robot, free=prepared.free,
-                                    has_friction=has_friction, info=info, extra=extra), request)
+        model = backend.model(module, robot=request.robot, free=prepared.free, params=defaults,
+                              has_friction=has_friction, info=info)
+    else:
+        threads = {"threads": request.threads} if backend.threaded else {}
+        kernel = backend.kernel(module, "main", defaults, **threads)
+        model = NumericModel(kernel, backend=backend.name, robot=request.robot, free=prepared.free,
+                             has_friction=has_friction, info=info, extra=extra)
+    if request.robot.floating:
+        return _floating(model, request)
+    return _with_mimic(model, request)
+
+
+def _floating(inner, request: CompileRequest):
+    """The model of a floating robot: :class:`~krondyn.codegen.floating.FloatingModel` over the
+    kernels of z = [g_B, 0, joints] (*inner*), its frames from the model of the same robot on a
+    fixed base, same backend, made on first use."""
+    from .floating import FloatingModel, fixed_base
+    made = []
+
+    def fixed():
+        if not made:
+            made.append(compile_request(replace(request, robot=fixed_base(request.robot), quiet=True)))
+        return made[0]
+    return FloatingModel(inner, fixed)

@@ -75,7 +75,7 @@ from .algebra import (SpatialInertia, add, compose, crf, crm, cross, dot, mat, m
 from .program import Program, Tape, input_symbols, is_atom, upper_index
 
 __all__ = ["spatial_programs", "spatial_recursion", "Recursion", "ChainValues", "Velocities", "NewtonEuler",
-           "program_symbols", "root_frame", "RootFrame", "subtree_sums", "joint_origin", "joint_step",
+           "program_symbols", "root_frame", "RootFrame", "base_gravity", "base_axes", "BASE_DOF", "subtree_sums", "joint_origin", "joint_step",
            "chain_kinematics", "composite_inertias", "kin_stage", "gravity_vector", "mass_matrix",
            "velocities", "coriolis_matrix", "newton_euler", "inverse_dynamics", "rotor_inertias", "friction_exprs"]
 
@@ -93,6 +93,8 @@ class ChainValues:
     g0: list
     #: λ(i) per link (None: the base), the robot's :attr:`~krondyn.robot.Robot.parents`
     parents: tuple = ()
+    #: the free-flyer joint's columns in front of the links (6 on a floating base, else 0)
+    base: int = 0
 
     def support(self, i: int) -> frozenset:
         """κ(i): link *i* and its ancestors (0-based)."""
@@ -109,11 +111,16 @@ class ChainValues:
 
 
 def program_symbols(robot: Robot, free):
-    """The internal input symbols and the renaming of the robot's q and parameter names."""
-    n = robot.n
-    q = [se.Symbol(f"_q_{k}") for k in range(n)]
-    qd = [se.Symbol(f"_qd_{k}") for k in range(n)]
-    qdd = [se.Symbol(f"_qdd_{k}") for k in range(n)]
+    """The internal input symbols and the renaming of the robot's q and parameter names.
+
+    On a floating base the kernels' arrays have nv = n + 6 entries (:func:`base_gravity`): q
+    (the joint angles, returned) reads entries 6..nv − 1 of the kernels' ``q`` input, q̇ and q̈
+    are the whole v and v̇."""
+    n, nv = robot.n, robot.nv
+    first = nv - n
+    q = [se.Symbol(f"_q_{first + k}") for k in range(n)]
+    qd = [se.Symbol(f"_qd_{k}") for k in range(nv)]
+    qdd = [se.Symbol(f"_qdd_{k}") for k in range(nv)]
     ren = {se.Symbol(name): se.Symbol(f"_p_{k}") for k, name in enumerate(free)}
     ren.update({robot.q[k]: q[k] for k in range(n)})
 
@@ -167,7 +174,30 @@ def root_frame(robot: Robot) -> RootFrame:
     constants and gravity is turned into E_1 — else the base frame (a tree with several links on
     the base: their joint frames are constants there). The one place that knows the base: a
     floating root joint would be added here."""
-    return RootFrame(moved=robot.children(None) == (0,))
+    return RootFrame(moved=robot.children(None) == (0,) and not robot.floating)
+
+
+#: The columns of the free-flyer joint: v's first six entries, [linear; angular] velocity of the base
+BASE_DOF = 6
+
+
+def base_gravity() -> list:
+    """Gravity in the base frame, g_B = R_WBᵀ g_W, on a floating base: the first three entries of
+    the kernels' ``q`` input (entries 3..5 are unused; 6.. the joint angles). The base's pose
+    enters M, C, g and τ only through g_B (``docs/architecture.md``, the floating-base recursion),
+    so the front (:mod:`krondyn.codegen.floating`) turns q = [p, quaternion, joints] into
+    z = [g_B, 0, 0, 0, joints] and the kernels keep one size, nv."""
+    return [se.Symbol(f"_q_{k}") for k in range(3)]
+
+
+def base_axes() -> tuple[list, list]:
+    r"""S_b, the six motion axes of the free-flyer joint in base coordinates, in v's order: the
+    linear velocity's [0; e_k], then the angular velocity's [e_k; 0] (Featherstone's [angular;
+    linear] spatial vectors). Returns (S_w, S_u), six 3-vectors each."""
+    z, o = se.Integer(0), se.Integer(1)
+    e = [[o, z, z], [z, o, z], [z, z, o]]
+    zero = [[z, z, z] for _ in range(3)]
+    return zero + e, e + zero
 
 
 def joint_origin(robot: Robot, i: int):
@@ -228,18 +258,49 @@ def chain_kinematics(robot: Robot, f, q, tape: Tape) -> ChainValues:
         com = vec(add(p_E, mul_Rv(R_E, vec(rc))))
         A = [vec(row) for row in mul_R(R_E, sym_full(It))]
         JC = vec([dot(A[r], R_E[c]) for r, c in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))])
-        h = vec(scale(com, mass))
-        hc = let(dot(h, com))
-        JO = vec([JC[0] + hc - h[0] * com[0], JC[1] + hc - h[1] * com[1], JC[2] + hc - h[2] * com[2],
-                  JC[3] - h[0] * com[1], JC[4] - h[0] * com[2], JC[5] - h[1] * com[2]])
-        links.append(SpatialInertia(mass, h, JO))
-    comp = composite_inertias(links, tape, robot.parents)
+        links.append(_about_origin(mass, com, JC, tape))
+    parents = tuple(robot.parents)
+    if robot.floating:
+        S_w, S_u, links, parents = _floating_root(robot, f, S_w, S_u, links, tape)
+        g_F = base_gravity()
+    comp = composite_inertias(links, tape, parents)
     # I^c_j S_j, used by M and C
     FM = []
-    for j in range(n):
+    for j in range(len(S_w)):
         nn, ff = comp[j].apply(S_w[j], S_u[j])
         FM.append(vec(nn) + vec(ff))
-    return ChainValues(S_w, S_u, links, comp, FM, g_F, tuple(robot.parents))
+    return ChainValues(S_w, S_u, links, comp, FM, g_F, parents, BASE_DOF if robot.floating else 0)
+
+
+def _about_origin(mass, com, JC, tape: Tape) -> SpatialInertia:
+    """The spatial inertia about the origin of a body of *mass* with its centre of mass at *com*
+    and rotational inertia *JC* about it (both in the recursion's coordinates): h = m p_C,
+    J̄ = J_C + m(|p_C|² 1 − p_C p_Cᵀ)."""
+    let, vec = tape.let, tape.vec
+    h = vec(scale(com, mass))
+    hc = let(dot(h, com))
+    JO = vec([JC[0] + hc - h[0] * com[0], JC[1] + hc - h[1] * com[1], JC[2] + hc - h[2] * com[2],
+              JC[3] - h[0] * com[1], JC[4] - h[0] * com[2], JC[5] - h[1] * com[2]])
+    return SpatialInertia(mass, h, JO)
+
+
+def _floating_root(robot: Robot, f, S_w, S_u, links, tape: Tape):
+    """The chain with the free-flyer joint in front: six columns (:func:`base_axes`) that form a
+    chain of their own, the base body's inertia on the last (the first five carry none), and the
+    links on the base hung from it. Every later stage then treats the base's columns as joints:
+    M_bb = S_bᵀ I^c_0 S_b with I^c_0 the composite of every body, the base body included."""
+    Sb_w, Sb_u = base_axes()
+    zero = se.Integer(0)
+    bodies = [SpatialInertia(zero, [zero] * 3, [zero] * 6) for _ in range(BASE_DOF - 1)]
+    inert = robot.base.inertial
+    if inert is None:
+        bodies.append(SpatialInertia(zero, [zero] * 3, [zero] * 6))
+    else:
+        J = [se.sympify(f(x)) for x in inert.inertia]
+        bodies.append(_about_origin(f(inert.mass), tape.vec([f(x) for x in inert.com]), tape.vec(J), tape))
+    parents = tuple(None if k == 0 else k - 1 for k in range(BASE_DOF))
+    parents += tuple(BASE_DOF - 1 if p is None else p + BASE_DOF for p in robot.parents)
+    return Sb_w + list(S_w), Sb_u + list(S_u), bodies + list(links), parents
 
 
 def subtree_sums(own: list, parents, combine, done=None) -> list:
@@ -287,7 +348,7 @@ def kin_stage(ch: ChainValues, params_set) -> tuple[ChainValues, list]:
         return SpatialInertia(keep(L.m), [keep(x) for x in L.h], [keep(x) for x in L.J])
     out = ChainValues([[keep(x) for x in v] for v in ch.S_w], [[keep(x) for x in v] for v in ch.S_u],
                  [inertia(L) for L in ch.links], [inertia(L) for L in ch.comp],
-                 [[keep(x) for x in v] for v in ch.FM], [keep(x) for x in ch.g0], ch.parents)
+                 [[keep(x) for x in v] for v in ch.FM], [keep(x) for x in ch.g0], ch.parents, ch.base)
     return out, kin_values
 
 
@@ -321,13 +382,20 @@ class Velocities:
 
 
 def velocities(ch: ChainValues, qd, vec) -> Velocities:
-    """v_i = v_{λ(i)} + S_i q̇_i (v = 0 on the base), Ṡ_i = v_i × S_i."""
+    """v_i = v_{λ(i)} + S_i q̇_i (v = 0 on a fixed base), Ṡ_i = v_i × S_i.
+
+    On a floating base every column of the free-flyer joint moves with the base: its velocity
+    is v_0 = S_b v_b = [ω_B; v_B] and Ṡ_b = v_0 × S_b (the base's axes turn with it)."""
     om, nu, Sd_w, Sd_u = [], [], [], []
+    v0 = (vec(qd[3:6]), vec(qd[0:3])) if ch.base else None
     for i in range(len(ch.S_w)):
         p = ch.parent(i)
-        w_prev, u_prev = ([se.Integer(0)] * 3, [se.Integer(0)] * 3) if p is None else (om[p], nu[p])
-        w_i = vec(add(w_prev, scale(ch.S_w[i], qd[i])))
-        u_i = vec(add(u_prev, scale(ch.S_u[i], qd[i])))
+        if i < ch.base:
+            w_i, u_i = v0
+        else:
+            w_prev, u_prev = ([se.Integer(0)] * 3, [se.Integer(0)] * 3) if p is None else (om[p], nu[p])
+            w_i = vec(add(w_prev, scale(ch.S_w[i], qd[i])))
+            u_i = vec(add(u_prev, scale(ch.S_u[i], qd[i])))
         om.append(w_i)
         nu.append(u_i)
         a, b = crm(w_i, u_i, ch.S_w[i], ch.S_u[i])
@@ -399,8 +467,12 @@ def newton_euler(ch: ChainValues, v: Velocities, qd, qdd, vec) -> NewtonEuler:
         p = ch.parent(i)
         acc_w, acc_u = a_base if p is None else acc[p]
         a_par.append((acc_w, acc_u))
-        acc_w = vec(add(add(acc_w, scale(v.Sd_w[i], qd[i])), scale(ch.S_w[i], qdd[i])))
-        acc_u = vec(add(add(acc_u, scale(v.Sd_u[i], qd[i])), scale(ch.S_u[i], qdd[i])))
+        if i < ch.base:         # the base: a_0 = S_b v̇_b − [0; g_B], as Σ_b Ṡ_b v_b = v_0 × v_0 = 0
+            acc_w = vec(add(acc_w, scale(ch.S_w[i], qdd[i])))
+            acc_u = vec(add(acc_u, scale(ch.S_u[i], qdd[i])))
+        else:
+            acc_w = vec(add(add(acc_w, scale(v.Sd_w[i], qd[i])), scale(ch.S_w[i], qdd[i])))
+            acc_u = vec(add(add(acc_u, scale(v.Sd_u[i], qd[i])), scale(ch.S_u[i], qdd[i])))
         acc.append((acc_w, acc_u))
         L = ch.links[i]
         n1, f1 = L.apply(acc_w, acc_u)
@@ -426,9 +498,10 @@ def inverse_dynamics(ch: ChainValues, ne: NewtonEuler, qdd, rotor, let, vec) -> 
 
 
 def rotor_inertias(robot: Robot, f) -> list:
-    """G² Jm per joint (0 without an actuator)."""
-    return [se.Integer(0) if link.actuator is None else f(link.actuator.gear_ratio ** 2 * link.actuator.rotor_inertia)
-            for link in robot.links]
+    """G² Jm per entry of v (0 without an actuator and on the base's six)."""
+    return [se.Integer(0)] * (robot.nv - robot.n) + [
+        se.Integer(0) if link.actuator is None else f(link.actuator.gear_ratio ** 2 * link.actuator.rotor_inertia)
+        for link in robot.links]
 
 
 @dataclass(frozen=True)
@@ -463,8 +536,9 @@ class Recursion:
 
 
 def spatial_recursion(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> Recursion:
-    """Record the recursion of *robot* and its programs (see :func:`spatial_programs`)."""
-    n, m = robot.n, len(free)
+    """Record the recursion of *robot* and its programs (see :func:`spatial_programs`); on a
+    floating base every array has nv entries (:func:`base_gravity`)."""
+    n, m = robot.nv, len(free)
     syms = input_symbols(n, m)
     q, qd, qdd, ren, f = program_symbols(robot, free)
 
@@ -531,7 +605,7 @@ def friction_exprs(robot: Robot, f):
     without an actuator or a sigmoid). Every backend evaluates from them
     τ_f = G²B q̇ + |G|Tc± + φ1/2 (tanh(φ2 (q̇ + φ3)/2) − tanh(φ2 φ3/2)) (``FRICTION_ROWS``)."""
     zero = se.Integer(0)
-    rows = [[] for _ in FRICTION_ROWS]
+    rows = [[zero] * (robot.nv - robot.n) for _ in FRICTION_ROWS]      # none on a floating base's six
     for link in robot.links:
         a = link.actuator
         if a is None:

@@ -1,0 +1,337 @@
+r"""The compiled model of a robot on a floating base (Pinocchio's free-flyer convention).
+
+The configuration is q = [p_WB, quaternion (x, y, z, w), joints] (nq = n + 7), the velocity
+v = [v_B, ω_B, q̇] with both base velocities in the base frame (nv = n + 6), and τ's first six
+entries are the wrench on the base in the base frame (``docs/conventions.md``, "Floating bases").
+
+Written in the base frame, M depends on the joint angles only and g on the base orientation only,
+through gravity in the base frame g_B = R_WBᵀ g_W. So the kernels (the floating recursion of
+:mod:`krondyn.codegen.spatial`) take one array of nv entries in q's place,
+z = [g_B, 0, 0, 0, q_1 … q_n] (:func:`krondyn.codegen.spatial.base_gravity`), and every backend's
+kernels, batches and checks serve a floating robot unchanged. :class:`FloatingModel` is the front
+that turns q into z, and composes with the base's pose:
+
+* the frames (fk, jacobian, J̇ v) of the model of the same robot on a fixed base — the base
+  frame's view — with T_WB, and the base's own columns of each Jacobian;
+* the centre of mass, the centroidal map A_G and Ȧ_G v from the first six rows of M, which are
+  the whole robot's momentum in the base frame about the base origin, [linear; angular].
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..errors import FloatingBaseError, StateError
+from ..robot import Base, Robot
+from .front import CompiledModel, check_states
+
+__all__ = ["FloatingModel", "fixed_base", "base_gravity_numbers"]
+
+
+def fixed_base(robot: Robot) -> Robot:
+    """*robot* with its base fixed where the floating base's frame is: its links' frames (fk, the
+    Jacobians' joint columns) in the base frame."""
+    return replace(robot, base=Base(name=robot.base.name))
+
+
+def base_gravity_numbers(robot: Robot, free) -> np.ndarray:
+    """g_W, the robot's gravity in the world frame, as numbers (a floating base's gravity is
+    turned into the base frame by the front, so it cannot be a runtime parameter)."""
+    from ..robot import substitute
+    names = {str(s) for e in robot.gravity for s in getattr(e, "free_symbols", ())}
+    if names & set(free):
+        raise FloatingBaseError(f"{robot.source}: gravity: on a floating base gravity cannot be a runtime "
+                                f"parameter ({sorted(names & set(free))[0]} is in free)")
+    return np.array([float(e) for e in substitute(robot).gravity], dtype=float)
+
+
+def _kind(x) -> str:
+    module = type(x).__module__
+    return "casadi" if module.startswith("casadi") else "jax" if module.startswith("jax") else "numpy"
+
+
+class _CasadiOps:
+    """The few array operations of the front on CasADi column vectors (one state)."""
+
+    @staticmethod
+    def stack(parts, axis=-1):
+        import casadi as ca
+        return ca.vertcat(*parts)
+
+
+def _rotate_back(quat, g):
+    r"""R(quat)ᵀ g for quaternions (x, y, z, w) over the last axis and a constant 3-vector g,
+    entry by entry (NumPy, JAX or CasADi entries)."""
+    x, y, z, w = quat
+    R = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+    return [R[0][i] * g[0] + R[1][i] * g[1] + R[2][i] * g[2] for i in range(3)]
+
+
+def _quat_matrix(quat, xp):
+    """R(quat) (..., 3, 3) of quaternions (..., 4) in (x, y, z, w) order."""
+    x, y, z, w = (quat[..., k] for k in range(4))
+    rows = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+    return xp.stack([xp.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def _cross(a, b, xp):
+    return xp.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def _skew(p, xp):
+    """[p]× (..., 3, 3)."""
+    z = xp.zeros_like(p[..., 0])
+    x, y, w = p[..., 0], p[..., 1], p[..., 2]
+    return xp.stack([xp.stack([z, -w, y], -1), xp.stack([w, z, -x], -1), xp.stack([-y, x, z], -1)], axis=-2)
+
+
+def _mv(A, x, xp):
+    return xp.einsum("...ij,...j->...i", A, x)
+
+
+class FloatingModel(CompiledModel):
+    """A compiled model of a floating robot: the methods of :class:`CompiledModel` with q of nq
+    entries and v (the ``qd`` arguments), v̇ (``qdd``), τ of nv.
+
+    Attributes
+    ----------
+    n : int
+        Number of joints.
+    nq, nv : int
+        n + 7 and n + 6.
+    """
+
+    def __init__(self, inner: CompiledModel, fixed, *, g_world=None):
+        self._inner = inner
+        self._fixed_model = fixed
+        robot = inner.robot
+        self._setup(robot=robot, free=inner.free, has_friction=inner.has_friction, info=inner.info, n=robot.n)
+        self.nq, self.nv = robot.nq, robot.nv
+        self.backend = inner.backend
+        self._xp = inner._xp
+        self._g = base_gravity_numbers(robot, inner.free) if g_world is None else g_world
+
+    # ---- parameters: the inner model's, passed on to the fixed-base model explicitly
+    def _default_params(self):
+        return self._inner.params
+
+    def _with_defaults(self, values):
+        fixed = self._fixed_model
+        return FloatingModel(self._inner.with_params(values), lambda: fixed().with_params(values), g_world=self._g)
+
+    def _repr_backend(self) -> str:
+        return f", floating, backend={self.backend!r}"
+
+    # ---- q → z
+    def _z(self, fn: str, q):
+        """z = [g_B, 0, 0, 0, joints] of q (the quaternion rule checked on numbers)."""
+        kind = _kind(q)
+        if kind == "casadi":
+            import casadi as ca
+            if q.shape != (self.nq, 1):
+                raise StateError(f"{fn}: q: expected a column of {self.nq} entries, got shape {q.shape}")
+            g = _rotate_back([q[3], q[4], q[5], q[6]], self._g)
+            return ca.vertcat(*g, 0, 0, 0, q[7:])
+        if kind == "jax":
+            import jax.numpy as jnp
+            from .jax_backend import _jax_array
+            q = check_states(fn, ("q",), (q,), self.nq, asarray=_jax_array, finite=False)[0]
+            xp = jnp
+        else:
+            q = self._check_q(fn, q)
+            xp = np
+        g = _rotate_back([q[..., 3 + k] for k in range(4)], self._g)
+        zero = xp.zeros_like(q[..., 0])
+        return xp.concatenate([xp.stack(g + [zero, zero, zero], axis=-1), q[..., 7:]], axis=-1)
+
+    def _check_q(self, fn, q):
+        from ..configuration import _state
+        q = check_states(fn, ("q",), (q,), self.nq)[0]
+        return _state(q, self.nq, f"{fn}: q", quaternion=True)
+
+    # ---- the dynamics: the kernels at z
+    def M(self, q, *, params=None):
+        return self._inner.M(self._z("M", q), params=params)
+
+    def C(self, q, qd, *, params=None):
+        return self._inner.C(self._z("C", q), qd, params=params)
+
+    def g(self, q, *, params=None):
+        return self._inner.g(self._z("g", q), params=params)
+
+    def MCg(self, q, qd, *, params=None):
+        return self._inner.MCg(self._z("MCg", q), qd, params=params)
+
+    def tau(self, q, qd, qdd, *, params=None):
+        return self._inner.tau(self._z("tau", q), qd, qdd, params=params)
+
+    def qdd(self, q, qd, tau, *, params=None):
+        return self._inner.qdd(self._z("qdd", q), qd, tau, params=params)
+
+    def Mdot(self, q, qd, *, params=None):
+        return self._inner.Mdot(self._z("Mdot", q), qd, params=params)
+
+    def dM_dq(self, q, *, params=None):
+        r"""∂M/∂q in the tangent space (nv columns per column of M, as Definition 2's layout):
+        M does not depend on the base's pose, so the base's six columns are the exact 0 (the
+        kernels' C(e_k) + C(e_k)ᵀ leaves rounding there)."""
+        out = self._inner.dM_dq(self._z("dM_dq", q), params=params)
+        joints = (np.arange(self.nv * self.nv) % self.nv) >= self.nv - self.n
+        if _kind(out) == "casadi":
+            import casadi as ca
+            return out * ca.DM(joints.astype(float)).T
+        xp = np if isinstance(out, np.ndarray) else self._xp
+        return xp.where(joints, out, 0.0)
+
+    def friction(self, qd, *, params=None):
+        return self._inner.friction(qd, params=params)
+
+    def tau_derivatives(self, q, qd, qdd, *, params=None):
+        raise FloatingBaseError(f"{self.robot.source}: base: floating bases: tau_derivatives is not compiled yet")
+
+    def qdd_derivatives(self, q, qd, tau, *, params=None):
+        raise FloatingBaseError(f"{self.robot.source}: base: floating bases: qdd_derivatives is not compiled yet")
+
+    def linearize(self, q, qd, tau, *, params=None):
+        raise FloatingBaseError(f"{self.robot.source}: base: floating bases: linearize is not compiled yet")
+
+    # ---- the base's pose and the frames (from the fixed-base model, in the base frame)
+    def _fixed(self) -> CompiledModel:
+        return self._fixed_model()
+
+    def _pose(self, fn, q):
+        """(q, joints, R_WB, p_WB, xp) of a checked configuration (numbers or JAX arrays)."""
+        if _kind(q) == "casadi":
+            raise FloatingBaseError(f"{fn}: a floating base's frames and centroidal quantities take numbers or "
+                                    "JAX arrays; on CasADi symbols use M, C, g, tau, qdd")
+        if _kind(q) == "jax":
+            import jax.numpy as jnp
+            from .jax_backend import _jax_array
+            q, xp = check_states(fn, ("q",), (q,), self.nq, asarray=_jax_array, finite=False)[0], jnp
+        else:
+            q, xp = self._check_q(fn, q), np
+        return q, q[..., 7:], _quat_matrix(q[..., 3:7], xp), q[..., :3], xp
+
+    def _velocity(self, fn, q, v, xp):
+        if _kind(v) == "casadi":
+            raise FloatingBaseError(f"{fn}: a floating base's frames take numbers or JAX arrays")
+        if xp is np:
+            v = check_states(fn, ("qd",), (v,), self.nv)[0]
+        else:
+            from .jax_backend import _jax_array
+            v = check_states(fn, ("qd",), (v,), self.nv, asarray=_jax_array, finite=False)[0]
+        if v.shape[:-1] != q.shape[:-1]:
+            raise StateError(f"{fn}: qd: expected {'one state' if q.ndim == 1 else f'{q.shape[0]} states'} like q")
+        return v
+
+    def fk(self, q, link=None, *, params=None):
+        r"""Forward kinematics in the world frame: T_WB · T_B_i, T_B_i the frame in the base frame
+        (``link=None``: every link frame, shape (..., n, 4, 4))."""
+        q, qJ, R, p, xp = self._pose("fk", q)
+        T = self._fixed().fk(qJ, link, params=params)
+        top = xp.concatenate([R, p[..., :, None]], axis=-1)
+        bottom = xp.broadcast_to(xp.asarray([0.0, 0.0, 0.0, 1.0], dtype=top.dtype), top.shape[:-2] + (1, 4))
+        TW = xp.concatenate([top, bottom], axis=-2)
+        if link is None:
+            TW = TW[..., None, :, :]
+        return TW @ T
+
+    def _base_columns(self, qJ, link, params, xp):
+        """The frame's Jacobian in the base frame (6 × nv: [I, −[r]×, J_T; 0, I, J_R]), J and r."""
+        fixed = self._fixed()
+        J = fixed.jacobian(qJ, link, params=params)
+        r = fixed.fk(qJ, link, params=params)[..., :3, 3]
+        eye = xp.broadcast_to(xp.eye(3, dtype=J.dtype), r.shape[:-1] + (3, 3))
+        lin = xp.concatenate([eye, -_skew(r, xp), J[..., :3, :]], axis=-1)
+        ang = xp.concatenate([xp.zeros_like(eye), eye, J[..., 3:, :]], axis=-1)
+        return lin, ang, J, r
+
+    def jacobian(self, q, link="tool", *, params=None):
+        r"""The frame origin's Jacobian (6 × nv), rows [linear velocity of the origin; angular
+        velocity] in the world frame (Pinocchio's LOCAL_WORLD_ALIGNED): the base's columns
+        R_WB [I, −[r]×; 0, I] (r the origin in the base frame), the joints' R_WB J_B."""
+        q, qJ, R, p, xp = self._pose("jacobian", q)
+        lin, ang, _, _ = self._base_columns(qJ, link, params, xp)
+        return xp.concatenate([R @ lin, R @ ang], axis=-2)
+
+    def jacobians(self, q, links, *, params=None):
+        if not isinstance(links, (list, tuple)):
+            raise StateError(f"jacobians: links: expected a list or tuple of frames, got {type(links).__name__}")
+        if not 1 <= len(links) <= self.MAX_JACOBIANS:
+            raise StateError(f"jacobians: links: {len(links)} frames: expected 1 to {self.MAX_JACOBIANS}")
+        Js = [self.jacobian(q, link, params=params) for link in links]
+        return (np if isinstance(Js[0], np.ndarray) else self._xp).stack(Js, axis=-3)
+
+    def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
+        r"""J̇ v, the frame origin's classical acceleration at v̇ = 0, in the world frame: with u the
+        origin's velocity in the base frame, R_WB [ω_B × u + ω_B × J_T q̇ + a_T; ω_B × J_R q̇ + a_R]
+        ([a_T; a_R] the fixed-base J̇ q̇)."""
+        q, qJ, R, p, xp = self._pose("jacobian_dot_qd", q)
+        v = self._velocity("jacobian_dot_qd", q, qd, xp)
+        vB, wB, vJ = v[..., :3], v[..., 3:6], v[..., 6:]
+        fixed = self._fixed()
+        J = fixed.jacobian(qJ, link, params=params)
+        r = fixed.fk(qJ, link, params=params)[..., :3, 3]
+        a = fixed.jacobian_dot_qd(qJ, vJ, link, params=params)
+        vrel, wrel = _mv(J[..., :3, :], vJ, xp), _mv(J[..., 3:, :], vJ, xp)
+        u = vB + _cross(wB, r, xp) + vrel
+        lin = _cross(wB, u, xp) + _cross(wB, vrel, xp) + a[..., :3]
+        ang = _cross(wB, wrel, xp) + a[..., 3:]
+        return xp.concatenate([_mv(R, lin, xp), _mv(R, ang, xp)], axis=-1)
+
+    # ---- the centre of mass and the centroidal momentum, from M's first six rows
+    def mass(self, *, params=None) -> float:
+        """Total mass: the base body and every link (M's first entry)."""
+        z = np.zeros(self.nv)
+        z[2] = -1.0
+        return float(np.asarray(self._inner.M(z, params=params))[0, 0])
+
+    def _momentum_rows(self, fn, q, params):
+        """(q, R, p, xp, M, m, c_B): M's first six rows hold the momentum in the base frame about
+        its origin; m = M_00, the first moment h = m c_B read off M_vω = −[h]×."""
+        q, qJ, R, p, xp = self._pose(fn, q)
+        M = self._inner.M(self._z(fn, q), params=params)
+        m = M[..., 0, 0]
+        h = xp.stack([M[..., 1, 5], M[..., 2, 3], M[..., 0, 4]], axis=-1)
+        return q, R, p, xp, M, m, h / m[..., None]
+
+    def com(self, q, *, params=None):
+        """The centre of mass in the world frame (base body included), shape (3,) or (N, 3)."""
+        q, R, p, xp, M, m, c = self._momentum_rows("com", q, params)
+        return p + _mv(R, c, xp)
+
+    def com_jacobian(self, q, *, params=None):
+        """J_com (3 × nv), ċ = J_com v in the world frame: R_WB M[:3, :] / m."""
+        q, R, p, xp, M, m, c = self._momentum_rows("com_jacobian", q, params)
+        return R @ (M[..., :3, :] / m[..., None, None])
+
+    def centroidal_map(self, q, *, params=None):
+        r"""A_G (6 × nv): h_G = A_G v, [linear; angular momentum about the centre of mass] in the
+        world frame (Pinocchio's ``computeCentroidalMap``): R_WB [M_v; M_ω − [c_B]× M_v]."""
+        q, R, p, xp, M, m, c = self._momentum_rows("centroidal_map", q, params)
+        lin, ang = M[..., :3, :], M[..., 3:6, :]
+        return xp.concatenate([R @ lin, R @ (ang - _skew(c, xp) @ lin)], axis=-2)
+
+    def centroidal_map_dot_v(self, q, qd, *, params=None):
+        r"""Ȧ_G v = d h_G/dt at v̇ = 0 (Pinocchio's ``computeCentroidalMapTimeVariation`` times v):
+        with P, L the momentum rows of M v, Ṗ', L̇' those of Ṁ v and ċ the centre of mass's
+        velocity relative to the base, R_WB [ω × P + Ṗ'; ω × (L − c × P) − ċ × P + L̇' − c × Ṗ']."""
+        q, _, R, p, xp = self._pose("centroidal_map_dot_v", q)
+        v = self._velocity("centroidal_map_dot_v", q, qd, xp)
+        M, C, _ = self._inner.MCg(self._z("centroidal_map_dot_v", q), v, params=params)
+        m = M[..., 0, 0]
+        c = xp.stack([M[..., 1, 5], M[..., 2, 3], M[..., 0, 4]], axis=-1) / m[..., None]
+        Mv = _mv(M[..., :6, :], v, xp)
+        Mdv = _mv(C[..., :6, :], v, xp) + _mv(xp.swapaxes(C, -1, -2)[..., :6, :], v, xp)
+        P, L, Pd, Ld = Mv[..., :3], Mv[..., 3:], Mdv[..., :3], Mdv[..., 3:]
+        w = v[..., 3:6]
+        cdot = _mv(M[..., :3, 6:], v[..., 6:], xp) / m[..., None]
+        lin = _cross(w, P, xp) + Pd
+        ang = _cross(w, L - _cross(c, P, xp), xp) - _cross(cdot, P, xp) + Ld - _cross(c, Pd, xp)
+        return xp.concatenate([_mv(R, lin, xp), _mv(R, ang, xp)], axis=-1)

@@ -1,0 +1,224 @@
+"""Floating bases compiled (issue #21, items 2 and 4): M, C, g, MCg, τ, q̈, Ṁ, ∂M/∂q, the frames'
+fk / J / J̇ v and the centroidal quantities of a free-flyer robot, in every backend, one state and
+batches — against Pinocchio built from the same URDF with ``JointModelFreeFlyer()`` (real robots
+of example-robot-data, random floating trees), to 1e-10 of each array's scale; Ṁ − 2C skew along v
+(Ṁ by central differences along q ⊕ h v); M independent of the base's pose.
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import krondyn
+from krondyn.configuration import ConfigurationSpace
+from krondyn.errors import FloatingBaseError, OptionError, StateError
+from krondyn.io.urdf import robot_from_urdf_string
+from krondyn.validate.pinocchio import robot_model
+from test_floating import REAL, load_real
+from test_trees import random_tree_urdf
+
+LWA = pin.LOCAL_WORLD_ALIGNED
+RTOL = 1e-10
+
+
+def close(got, want, rtol=RTOL, what=""):
+    got, want = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+    assert got.shape == want.shape, (what, got.shape, want.shape)
+    scale = max(np.abs(want).max(), 1.0)
+    np.testing.assert_allclose(got, want, rtol=0, atol=rtol * scale, err_msg=what)
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("floating-cache")
+
+
+def build(robot, backend, cache):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", krondyn.CompilerWarning)
+        return krondyn.compile(robot, backend=backend, cache_dir=cache, quiet=True)
+
+
+def random_floating(seed):
+    text, _ = random_tree_urdf(seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = robot_from_urdf_string(text, source=f"tree{seed}.urdf", tree=True, floating=True)
+    # Pinocchio's model of the same numbers (its URDF reader gives continuous joints two q entries)
+    return robot, robot_model(robot)
+
+
+def states(robot, count, seed):
+    rng = np.random.default_rng(seed)
+    space = ConfigurationSpace.of(robot)
+    Q = space.random_configuration(rng, count, position_box=(-2.0, 2.0))
+    return Q, rng.standard_normal((count, robot.nv)), rng.standard_normal((count, robot.nv))
+
+
+def symmetric(M):
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def check_dynamics(model, ref, Q, V, A):
+    """M, C, g, MCg, τ, q̈, Ṁ against Pinocchio, each state alone and the batch."""
+    data = ref.createData()
+    M_b, C_b, g_b = (np.asarray(x) for x in model.MCg(Q, V))
+    tau_b = np.asarray(model.tau(Q, V, A))
+    for k, (q, v, a) in enumerate(zip(Q, V, A)):
+        M = symmetric(pin.crba(ref, data, q))
+        C = pin.computeCoriolisMatrix(ref, data, q, v)
+        g = pin.computeGeneralizedGravity(ref, data, q)
+        tau = pin.rnea(ref, data, q, v, a)
+        close(model.M(q), M, what="M")
+        close(model.C(q, v), C, what="C")
+        close(model.g(q), g, what="g")
+        close(model.tau(q, v, a), tau, what="tau")
+        if np.linalg.eigvalsh(M)[0] > 1e-9 * np.abs(M).max():     # Romeo's massless links: M singular
+            close(model.qdd(q, v, tau), a, what="qdd")
+        else:
+            with pytest.raises(StateError, match="not positive definite"):
+                model.qdd(q, v, tau)
+        close(model.Mdot(q, v), C + C.T, what="Mdot")
+        close(M_b[k], M, what="batch M")
+        close(C_b[k], C, what="batch C")
+        close(g_b[k], g, what="batch g")
+        close(tau_b[k], tau, what="batch tau")
+        # C v = nle − g: the Coriolis vector of the same C
+        close(np.asarray(model.C(q, v)) @ v, pin.nonLinearEffects(ref, data, q, v) - g, what="C v")
+
+
+@pytest.mark.parametrize("relative", [r for r, _ in REAL], ids=[r.split("/")[-1][:-5] for r, _ in REAL])
+def test_real_robots_match_pinocchio_free_flyer(relative, cache):
+    """Every real floating robot of example-robot-data, NumPy backend (Solo12 to Romeo's 55 joints)."""
+    robot, ref = load_real(relative)
+    model = build(robot, "numpy", cache)
+    assert (model.n, model.nq, model.nv) == (robot.n, ref.nq, ref.nv)
+    check_dynamics(model, ref, *states(robot, 2, 7))
+
+
+@pytest.mark.parametrize("seed", [3, 11, 29])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
+def test_random_floating_trees_match_pinocchio(seed, backend, cache):
+    robot, ref = random_floating(seed)
+    check_dynamics(build(robot, backend, cache), ref, *states(robot, 3, seed))
+
+
+@pytest.mark.parametrize("relative", ["solo_description/robots/solo12.urdf", "talos_data/robots/talos_reduced.urdf"])
+def test_compiled_c_of_real_robots(relative, cache):
+    robot, ref = load_real(relative)
+    check_dynamics(build(robot, "c", cache), ref, *states(robot, 2, 5))
+
+
+@pytest.fixture(scope="module")
+def solo(cache):
+    robot, ref = load_real("solo_description/robots/solo12.urdf")
+    return robot, ref, build(robot, "c", cache)
+
+
+def test_M_is_independent_of_the_base_pose_and_g_of_its_position(solo):
+    robot, _, model = solo
+    Q, _, _ = states(robot, 4, 1)
+    joints = Q[0, 7:]
+    Q[:, 7:] = joints
+    M = np.asarray(model.M(Q))
+    assert all(np.array_equal(M[0], M[k]) for k in range(4))
+    g = np.asarray(model.g(Q))
+    moved = Q.copy()
+    moved[:, :3] += 3.0
+    assert np.array_equal(np.asarray(model.g(moved)), g)
+
+
+def test_Mdot_minus_2C_is_skew_along_v(solo):
+    """Ṁ by central differences of M along q ⊕ h v (h = 1e-6) equals C + Cᵀ; Ṁ − 2C is skew."""
+    robot, _, model = solo
+    space = ConfigurationSpace.of(robot)
+    Q, V, _ = states(robot, 3, 2)
+    h = 1e-6
+    for q, v in zip(Q, V):
+        Md = (np.asarray(model.M(space.integrate(q, h * v))) - np.asarray(model.M(space.integrate(q, -h * v)))) / (2 * h)
+        C = np.asarray(model.C(q, v))
+        close(Md, C + C.T, rtol=1e-7, what="Mdot by differences")
+        S = Md - 2 * C
+        close(S + S.T, np.zeros_like(S), rtol=1e-7, what="skew")
+        # ∂M/∂q in the tangent space: the base's six columns are zero, the joints' as differences
+        dM = np.asarray(model.dM_dq(q)).reshape(robot.nv, robot.nv, robot.nv)
+        assert not dM[:, :, :6].any()
+        close(np.einsum("ijk,k->ij", dM, v), Md, rtol=1e-7, what="dM_dq v")
+
+
+def test_frames_and_centroidal_quantities_match_pinocchio(solo):
+    """fk, J (LOCAL_WORLD_ALIGNED), J̇ v (classical acceleration at v̇ = 0) of feet and links; mass,
+    com, J_com, A_G and Ȧ_G v — one state and a batch."""
+    robot, ref, model = solo
+    Q, V, _ = states(robot, 3, 4)
+    names = ["FL_FOOT", "HR_FOOT", robot.links[4].name]
+    Jall = np.asarray(model.jacobians(Q, names))
+    assert model.mass() == pytest.approx(pin.computeTotalMass(ref), rel=1e-14)
+    for k, (q, v) in enumerate(zip(Q, V)):
+        data = ref.createData()
+        pin.forwardKinematics(ref, data, q, v, np.zeros(robot.nv))
+        pin.updateFramePlacements(ref, data)
+        for f, name in enumerate(names):
+            fid = ref.getFrameId(name)
+            close(model.fk(q, name), data.oMf[fid].homogeneous, what="fk")
+            J = pin.computeFrameJacobian(ref, ref.createData(), q, fid, LWA)
+            close(model.jacobian(q, name), J, what="J")
+            close(Jall[k, f], J, what="jacobians")
+            close(model.jacobian_dot_qd(q, v, name), pin.getFrameClassicalAcceleration(ref, data, fid, LWA).vector,
+                  what="Jdot v")
+        T = np.asarray(model.fk(q))
+        assert T.shape == (robot.n, 4, 4)
+        close(T[4], data.oMf[ref.getFrameId(robot.links[4].name)].homogeneous, what="fk of every link")
+        close(model.com(q), pin.centerOfMass(ref, ref.createData(), q), what="com")
+        close(model.com_jacobian(q), pin.jacobianCenterOfMass(ref, ref.createData(), q), what="J_com")
+        close(model.centroidal_map(q), pin.computeCentroidalMap(ref, ref.createData(), q), what="A_G")
+        dA = pin.computeCentroidalMapTimeVariation(ref, ref.createData(), q, v)
+        close(model.centroidal_map_dot_v(q, v), dA @ v, what="dA_G v")
+    close(np.asarray(model.centroidal_map_dot_v(Q, V))[1], model.centroidal_map_dot_v(Q[1], V[1]), what="batch")
+    close(np.asarray(model.com(Q))[2], model.com(Q[2]), what="batch com")
+
+
+def test_jax_and_casadi_backends(cache):
+    """The same numbers from JAX (one state, a batch, under jit) and CasADi (numbers and symbols)."""
+    import casadi as ca
+    import jax
+    jax.config.update("jax_enable_x64", True)            # as tests/test_jax_backend.py: float64 results
+    robot, ref = random_floating(3)
+    Q, V, A = states(robot, 2, 9)
+    jm = build(robot, "jax", cache)
+    check_dynamics(jm, ref, Q, V, A)
+    f = jax.jit(lambda q, v: jm.C(q, v))
+    close(f(Q[0], V[0]), jm.C(Q[0], V[0]), rtol=1e-14, what="jit")
+    close(jm.centroidal_map(Q[0]), pin.computeCentroidalMap(ref, ref.createData(), Q[0]), what="jax A_G")
+    cm = build(robot, "casadi", cache)
+    check_dynamics(cm, ref, Q, V, A)
+    q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv), ca.SX.sym("a", robot.nv)
+    fn = ca.Function("tau", [q, v, a], [cm.tau(q, v, a)])
+    close(np.array(fn(Q[1], V[1], A[1])).ravel(), pin.rnea(ref, ref.createData(), Q[1], V[1], A[1]), what="casadi SX")
+
+
+def test_bad_states_and_what_is_not_compiled_yet(solo, cache):
+    robot, _, model = solo
+    q = ConfigurationSpace.of(robot).neutral()
+    with pytest.raises(StateError, match=r"M: q: expected shape \(19,\) or \(N, 19\)"):
+        model.M(q[:-1])
+    bad = q.copy()
+    bad[6] = 1.1
+    with pytest.raises(StateError, match="the base quaternion .* has norm 1.1"):
+        model.g(bad)
+    with pytest.raises(StateError, match="qd"):
+        model.C(q, np.zeros(robot.n))
+    with pytest.raises(StateError, match="like q"):
+        model.jacobian_dot_qd(q, np.zeros((2, robot.nv)), "FL_FOOT")
+    for call in (lambda: model.tau_derivatives(q, np.zeros(18), np.zeros(18)), lambda: model.linearize(
+            q, np.zeros(18), np.zeros(18))):
+        with pytest.raises(FloatingBaseError, match="not compiled yet"):
+            call()
+    with pytest.raises(OptionError, match="method: 'closed-form' takes a fixed base only"):
+        krondyn.compile(robot, backend="numpy", method="closed-form", cache=False)
+    other = model.with_params([])
+    assert np.array_equal(np.asarray(other.M(q)), np.asarray(model.M(q)))
+    assert "floating" in repr(model)
