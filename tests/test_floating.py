@@ -225,8 +225,6 @@ def test_load_floating_flag_on_robot_files(tmp_path):
 def test_dynamics_refuse_a_floating_robot():
     robot = robot_from_mapping(FLOATING_FILE, source="hopper.yaml")
     calls = [("krondyn.compile", lambda: krondyn.compile(robot, backend="numpy")),
-             ("krondyn.derive", lambda: krondyn.derive(robot)),
-             ("krondyn.kinematics", lambda: krondyn.kinematics(robot)),
              ("krondyn.regressor", lambda: krondyn.regressor(robot)),
              ("krondyn.excite", lambda: krondyn.excite(robot, duration=1.0)),
              ("krondyn export", lambda: __import__("krondyn.codegen.export", fromlist=["export"]).export(
@@ -259,7 +257,7 @@ def test_cli_floating(tmp_path):
     assert "base: floating (trunk, mass 3.5 kg; Pinocchio's free-flyer): nq = 9, nv = 8" in out.stdout
     fixed = run_cli("info", path)
     assert "base: fixed to the world (frame 0)" in fixed.stdout
-    for command in (["eval", path, "--floating", "--q", "0,0"], ["derive", path, "--floating"],
+    for command in (["eval", path, "--floating", "--q", "0,0"],
                     ["export", path, "--floating", "--lang", "c", "--output", tmp_path / "x"]):
         out = run_cli(*command)
         assert out.returncode == 2, (command, out.stderr)

@@ -137,7 +137,8 @@ def gravity_line(robot) -> str:
         parts.append(str(e))
     used = sorted({str(s) for e in robot.gravity for s in e.free_symbols})
     given = ", ".join(f"{k} = {values[k]:g}" for k in used if k in values)
-    return (f"# gravity = ({', '.join(parts)}) m/s^2 in the base frame" + (f", {given}" if given else "")
+    frame = "world frame (a floating base)" if robot.floating else "base frame"
+    return (f"# gravity = ({', '.join(parts)}) m/s^2 in the {frame}" + (f", {given}" if given else "")
             + "; change it with --gravity X,Y,Z" + (f" or --set {used[0]}=VALUE" if used else ""))
 
 

@@ -183,7 +183,7 @@ def _estimate(model, entries, include, limit):
     d = model.dynamics
 
     def exprs():
-        for name, (i, *j) in _selection(entries, model.n):
+        for name, (i, *j) in _selection(entries, model.nv):
             if name == "M" and j and j[0] < i and (name, None) in entries:
                 continue                       # the text form prints M's upper triangle
             yield getattr(d, name)[i, j[0] if j else 0]
@@ -208,7 +208,7 @@ def run(args):
     if args.simplify and args.cse:
         raise OptionError("--cse: cannot be combined with --simplify (which prints the full form)")
     robot = load_robot(args)
-    entries = parse_entries(args.entries, robot.n) if args.entries is not None else \
+    entries = parse_entries(args.entries, robot.nv) if args.entries is not None else \
         [("M", None), ("C", None), ("g", None)]
     with Progress(quiet=args.quiet) as progress:
         progress.stage("deriving")
@@ -225,8 +225,7 @@ def run(args):
             raise LimitError(f"{printable(robot.name)}: {why} the full closed form, over "
                              f"{FULL_MAX_CHARS // 10**6} M characters (estimated); print the compact form "
                              "(--cse, the default for big models) or chosen entries (--entries M[1,1],g)")
-        header = [f"{printable(robot.name)}: tau = M(q) qdd + C(q, qd) qd + g(q), C by eq. (52)",
-                  gravity_line(robot)[2:]]
+        header = [_equation_line(robot), gravity_line(robot)[2:]]
         if compact:
             text = _compact(model, entries, include, args, header, progress)
         else:
@@ -241,10 +240,22 @@ def run(args):
     return 0
 
 
+def _equation_line(robot) -> str:
+    """The header's first line: what is printed, and on a floating base over which symbols."""
+    name = printable(robot.name)
+    if not robot.floating:
+        return f"{name}: tau = M(q) qdd + C(q, qd) qd + g(q), C by eq. (52)"
+    return (f"{name}: floating base (Pinocchio's free-flyer): tau = M(q) vd + C(q, v) v + g(q), "
+            "v = [vx, vy, vz, wx, wy, wz, qd1, ...] (the base's linear and angular velocity in the base "
+            "frame, then the joint rates), tau's first six the base wrench [force; torque] in the base "
+            "frame; M depends on the joints only, g on the base quaternion (qx, qy, qz, qw) through "
+            "R^T gravity; C by eq. (52) over v plus the base's Boltzmann-Hamel term (docs/conventions.md)")
+
+
 def _convert(model, entries, progress) -> None:
     """Convert the printed entries of M, C, g to SymPy one by one, telling *progress*
     (the model keeps them: :func:`collect` then finds them converted)."""
-    chosen = [(name, index) for name, index in _selection(entries, model.n)]
+    chosen = [(name, index) for name, index in _selection(entries, model.nv)]
     for k, (name, index) in enumerate(chosen):
         if k % 4 == 0:
             progress.stage(f"converting to SymPy ({k}/{len(chosen)} entries)", k / len(chosen))
@@ -328,7 +339,7 @@ def _compact(model, entries, include, args, header, progress) -> str:
         progress.stage(stage, fraction)
     extras = [(k, model.dynamics.P if k == "P" else v.se) for k, v in _extras(model, include).items()
               if k not in ("dM_dq", "C_christoffel")]
-    form = pr.compact_form(model.dynamics, _selection(entries, model.n), extras=extras,
+    form = pr.compact_form(model.dynamics, _selection(entries, model.nv), extras=extras,
                            derivatives_all="dM_dq" in include, christoffel="Christoffel" in include,
                            progress=say)
     whole = {name for name, index in entries if index is None}

@@ -24,6 +24,13 @@ r"""The dynamic model τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (paper §4, eqs 28–
   τ_s = φ1/(1 + e^(−φ2(q̇+φ3))) − φ1/(1 + e^(−φ2φ3)) = φ1/2 (tanh(φ2(q̇+φ3)/2) − tanh(φ2φ3/2)),
   and :meth:`Dynamics.friction` gives the whole τ_f(q̇) as expressions.
 
+On a floating base (:mod:`krondyn.symbolic.floating`) every quantity is over the velocity
+v = [ν, q̇] (nv = n + 6; ν the base's velocity in the base frame, symbols ``vx … wz``): M (28) with
+the base's six columns and the base body, ∂M/∂q over the nv coordinates (the base's blocks zero),
+U, V along v, g (45) with gravity in the base frame R_WBᵀ g_W (the quaternion's symbols
+``qx, qy, qz, qw``), and C = (52) + H, the base's Boltzmann–Hamel term (``hamel``), also in
+``C_christoffel`` and ``C_factor``.
+
 (52) and the Christoffel matrix are the same matrix, entry by entry:
 :math:`U_{ij} = \sum_k \partial_k M_{ij}\dot q_k`, :math:`V_{ij} = \sum_k \partial_j M_{ik}\dot q_k`,
 :math:`V_{ji} = \sum_k \partial_i M_{jk}\dot q_k`; ``tests/test_dynamics.py`` checks it symbolically.
@@ -34,6 +41,7 @@ from dataclasses import dataclass
 
 import symengine as se
 
+from .floating import floating_gravity, floating_inertia_matrix, hamel_term, velocities
 from .kinematics import Kinematics
 from .matcalc import column, identity, kron, matrix_derivative
 from ..robot import Robot
@@ -61,13 +69,16 @@ class Dynamics:
     viscous: Matrix        # n×1, G² B per joint (0 without actuator)
     coulomb: Matrix        # n×2, |G| Tc+, |G| Tc- per joint
     sigmoid: Matrix        # n×3, φ1, φ2, φ3 per joint (joint side; 0 without a sigmoid friction)
+    #: a floating base's Boltzmann–Hamel term of C (nv × nv, in C, C_christoffel and C_factor;
+    #: :mod:`krondyn.symbolic.floating`); None on a fixed base
+    hamel: Matrix | None = None
 
     def friction(self) -> Matrix:
         r"""The joint friction τ_f(q̇), n×1, as expressions in ``qd1..qdn``:
         :math:`G^2 B\dot q + |G| T_c^\pm + \tfrac{\varphi_1}2(\tanh\tfrac{\varphi_2(\dot q+\varphi_3)}2 - \tanh\tfrac{\varphi_2\varphi_3}2)`,
         the Coulomb term as Piecewise (Tc+ for q̇ > 0, Tc− for q̇ < 0, 0 at rest)."""
-        out = se.zeros(self.robot.n, 1)
-        for i, w in enumerate(self.robot.qd):
+        out = se.zeros(self.robot.nv, 1)                # a floating base's six rows: 0
+        for i, w in enumerate(velocities(self.robot)):
             coul = se.Piecewise((self.coulomb[i, 0], w > 0), (self.coulomb[i, 1], w < 0), (se.Integer(0), True))
             p1, p2, p3 = (self.sigmoid[i, k] for k in range(3))
             sig = p1 / 2 * (se.tanh(p2 * (w + p3) / 2) - se.tanh(p2 * p3 / 2))
@@ -132,32 +143,47 @@ def dynamics(kin: Kinematics) -> Dynamics:
         raise KrondynError(f"kin: expected the Kinematics of krondyn.kinematics(robot), got "
                            f"{'None' if kin is None else 'a ' + type(kin).__name__}")
     robot: Robot = kin.robot
-    n, q, qd = robot.n, robot.q, robot.qd
-    M = inertia_matrix(kin)
-    dM = matrix_derivative(M, q)                                    # Definition 2
-    qdv = column(qd)
-    U = dM * kron(identity(n), qdv)                                 # (53), = Mdot (40)
-    V = dM * kron(qdv, identity(n))                                 # (53)
+    n, q = robot.n, robot.q
+    v = velocities(robot)                                           # q̇, or [ν, q̇] on a floating base
+    nv = len(v)
+    if robot.floating:
+        M = floating_inertia_matrix(kin)
+        # ∂M/∂q over the nv velocity coordinates: M does not depend on the base pose, so the
+        # base's six blocks are the zeros of derivatives by symbols M does not contain
+        coords = tuple(se.Dummy(f"base{k}") for k in range(6)) + tuple(q)
+        H = hamel_term(M, v)                                        # the base's Boltzmann–Hamel term
+    else:
+        M, coords, H = inertia_matrix(kin), q, None
+    dM = matrix_derivative(M, coords)                               # Definition 2
+    qdv = column(v)
+    U = dM * kron(identity(nv), qdv)                                # (53), = Mdot (40)
+    V = dM * kron(qdv, identity(nv))                                # (53)
     C = (U + V - V.T) / 2                                           # (52)
-    Cc = se.zeros(n, n)
-    for i in range(n):
-        for j in range(n):
-            Cc[i, j] = sum((dM[i, j * n + k] + dM[i, k * n + j] - dM[j, k * n + i]) * qd[k]
-                           for k in range(n)) / 2
     Cf = U - V.T / 2                                                # refs [11, 12], from (46)
-    g0 = column(list(robot.gravity))
-    P = se.Integer(0)
-    for i, link in enumerate(robot.links):
-        P = P - link.inertial.mass * (g0.T * se.DenseMatrix(kin.p_C0_i[i]))[0, 0]   # (17)
-    g = column([P.diff(qk) for qk in q])                            # (45)
+    if H is not None:
+        C, Cf = C + H, Cf + H
+    Cc = se.zeros(nv, nv)
+    for i in range(nv):
+        for j in range(nv):
+            Cc[i, j] = sum((dM[i, j * nv + k] + dM[i, k * nv + j] - dM[j, k * nv + i]) * v[k]
+                           for k in range(nv)) / 2 + (0 if H is None else H[i, j])
+    if robot.floating:
+        g, P = floating_gravity(kin)                                # (45), (17) with g_B = R_WBᵀ g_W
+    else:
+        g0 = column(list(robot.gravity))
+        P = se.Integer(0)
+        for i, link in enumerate(robot.links):
+            P = P - link.inertial.mass * (g0.T * se.DenseMatrix(kin.p_C0_i[i]))[0, 0]   # (17)
+        g = column([P.diff(qk) for qk in q])                        # (45)
     K = (qdv.T * M * qdv)[0, 0] / 2                                 # (27)
-    viscous, coulomb, sigmoid = se.zeros(n, 1), se.zeros(n, 2), se.zeros(n, 3)
+    base = nv - n                                                   # the base's rows: 6 or 0
+    viscous, coulomb, sigmoid = se.zeros(nv, 1), se.zeros(nv, 2), se.zeros(nv, 3)
     for i, link in enumerate(robot.links):
         a = link.actuator
         if a is not None:
             # a mimic joint's friction, at q̇_f = a q̇_l, mapped onto its leader by virtual work:
             # a² G²B viscous, a |G|Tc± on the leader's Tc± (a > 0) or Tc∓ (a < 0); no sigmoid
-            c, k = robot.coordinate_of[i], _multiplier(link)
+            c, k = base + robot.coordinate_of[i], _multiplier(link)
             viscous[c, 0] = viscous[c, 0] + k**2 * a.gear_ratio**2 * a.viscous
             pos, neg = se.Abs(a.gear_ratio) * a.coulomb[0], se.Abs(a.gear_ratio) * a.coulomb[1]
             if float(k) < 0:
@@ -168,4 +194,4 @@ def dynamics(kin: Kinematics) -> Dynamics:
                 sigmoid[c, j] = e
     return Dynamics(robot, kin, Matrix(M), Matrix(dM), Matrix(U), Matrix(V), Matrix(C),
                     Matrix(Cc), Matrix(Cf), Matrix(g), P, K, Matrix(viscous), Matrix(coulomb),
-                    Matrix(sigmoid))
+                    Matrix(sigmoid), None if H is None else Matrix(H))

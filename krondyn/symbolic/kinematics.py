@@ -104,8 +104,8 @@ def kinematics(robot: Robot, *, method: Literal["recursive", "definition"] = "re
     [0, -qd1, 0]
     <BLANKLINE>
     """
-    from ..robot import require_fixed_base, require_robot
-    robot = require_fixed_base(require_robot(robot), "krondyn.kinematics")
+    from ..robot import require_robot
+    robot = require_robot(robot)          # on a floating base: every quantity relative to the base (frame 0)
     if method not in ("recursive", "definition"):
         raise OptionError(f"method: expected 'recursive' or 'definition', got {method!r}")
     q, qd = robot.q, robot.qd

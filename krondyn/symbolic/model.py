@@ -172,6 +172,10 @@ del _name, _fn, _f, _r
 class Model:
     """M(q), C(q, q̇), g(q) of a robot, and the stages' results.
 
+    On a floating base M, C, g are over v = [ν, q̇] (nv = n + 6 rows, the base's first: eqs (28),
+    (45), (52) with the base's columns and C's Boltzmann–Hamel term,
+    :mod:`krondyn.symbolic.floating`); the link frames and Jacobians stay relative to the base.
+
     The matrices ``M, C, g, dM_dq, U, V, Mdot, C_christoffel, C_factor`` and the
     per-link tuples ``T_0_i, R_0_i, p_C0_i, omega_i, omega0_i, J_T0_i, J_R_i,
     J_R0_i`` are :class:`SymbolicMatrix` views: SymPy entries converted one by one
@@ -192,9 +196,21 @@ class Model:
     def n(self) -> int:
         return self.robot.n
 
+    @property
+    def nv(self) -> int:
+        """The size of M, C, g: n, or n + 6 on a floating base (the base's six velocities first)."""
+        return self.robot.nv
+
     @cached_property
     def q(self):
         return sp.symbols(f"q1:{self.n + 1}")
+
+    @cached_property
+    def v(self):
+        """The velocity's symbols, M's row order: ``qd1..qdn``, on a floating base after the base's
+        ``vx, vy, vz, wx, wy, wz`` (ν in the base frame, :mod:`krondyn.symbolic.floating`)."""
+        from .floating import velocities
+        return tuple(sp.Symbol(str(s)) for s in velocities(self.robot))
 
     @cached_property
     def qd(self):
@@ -336,7 +352,7 @@ class Model:
         (True, ['dM_1_1_1', 'dM_1_1_2'])
         """
         from .printing import compact_form
-        n = self.n
+        n = self.nv
         selection = ([("M", (i, j)) for i in range(n) for j in range(n)]
                      + [("C", (i, j)) for i in range(n) for j in range(n)] + [("g", (i,)) for i in range(n)])
         return compact_form(self.dynamics, selection)
@@ -363,7 +379,7 @@ class Model:
 
     @cached_property
     def _latex_view(self) -> str:
-        n = self.n
+        n = self.nv
         summary = (r"$\text{" + _latex_text(self.robot.name) + r": } n = " + str(n)
                    + r",\ \mathbf{M}, \mathbf{C} \in \mathbb{R}^{" + f"{n} \\times {n}" + r"},\ \mathbf{g} \in "
                    r"\mathbb{R}^{" + str(n) + r"}\ \text{(too large to display: print single entries, "
@@ -448,13 +464,34 @@ def derive(robot: Robot, *, numeric: bool = False, keep=()) -> Model:
     >>> model.g[0]
     0
     """
-    from ..robot import require_fixed_base, require_robot
-    robot = require_fixed_base(require_robot(robot), "krondyn.derive")
+    from ..robot import require_robot
+    robot = require_robot(robot)
     work = substitute(robot, keep=keep) if numeric else robot
+    if work.floating:
+        _require_free_base_symbols(work)
     dyn = dynamics(kinematics(work))
     if _largest_number(work) > SAFE_MAGNITUDE:
         check_finite(dyn)
     return Model(robot=robot, dynamics=dyn, numeric=numeric)
+
+
+def _require_free_base_symbols(robot: Robot) -> None:
+    """A floating base's symbols (:func:`~krondyn.symbolic.floating.base_symbols`) must not
+    also be a parameter of *robot*: one clear error naming the first such parameter."""
+    from ..errors import KrondynError
+    from ..robot import map_expressions
+    from .floating import base_symbols
+    taken = {str(s) for s in base_symbols()}
+    used: set = set()
+
+    def look(e):
+        used.update(str(s) for s in e.free_symbols)
+        return e
+    map_expressions(robot, look)
+    clash = sorted(taken & used)
+    if clash:
+        raise KrondynError(f"{robot.source}: parameter {clash[0]!r}: on a floating base krondyn.derive names the "
+                           f"base's symbols {', '.join(sorted(taken))}; rename the parameter")
 
 
 #: M, C, g multiply a few numbers of the description each (m l², ½ m l² q̇, m g l, G² Jm; rotation

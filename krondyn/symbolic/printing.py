@@ -50,6 +50,21 @@ C_FORMULA_LATEX = (r"\mathbf{C} = \tfrac{1}{2}\Big[\frac{\partial \mathbf{M}}{\p
                    r"C_{i,j} = \tfrac{1}{2} \sum_{k} \big(\partial_{k} M_{i,j} + \partial_{j} M_{i,k}"
                    r" - \partial_{i} M_{j,k}\big) \dot{q}_{k}")
 
+#: what a floating base adds to C's formula (text and JSON) ...
+C_FLOATING_TEXT = ("; on a floating base qd = v = [vx, vy, vz, wx, wy, wz, qd1, ...] (the base's velocity in the "
+                   "base frame first; dq_k for k > 6 is d/dq_(k-6), M does not depend on the base pose) and C[i,j] "
+                   "adds H[i,j] = [1/2 (M A - A^T M) - 1/2 Hbar][i,j], the base's Boltzmann-Hamel term "
+                   "(A = diag(ad_nu, 0), Hbar = diag([[0, S(p)], [S(p), S(l)]], 0), [p; l] = M[1:6,:] v), "
+                   "printed with C's entries")
+#: ... and in LaTeX
+C_FLOATING_LATEX = (r"\quad + H_{i,j}, \quad \mathbf{H} = 	frac{1}{2}(\mathbf{M}\hat{\mathbf{A}} - "
+                    r"\hat{\mathbf{A}}^{T}\mathbf{M}) - 	frac{1}{2}ar{\mathbf{H}}")
+
+
+def _c_formula(form) -> str:
+    """C's formula in words, with the floating base's term where there is one."""
+    return C_FORMULA_TEXT + (C_FLOATING_TEXT if form.floating else "")
+
 
 @dataclass(frozen=True)
 class Entry:
@@ -69,7 +84,7 @@ class CompactForm:
     Attributes
     ----------
     n : int
-        The number of joints.
+        The number of joints (on a floating base: of velocities, nv).
     definitions : tuple of (Symbol, expr)
         In evaluation order: the common subexpressions ``x1 … xK`` (each over the
         robot's symbols and earlier x's), then the ∂M/∂q entries ``dM_i_j_k``.
@@ -85,6 +100,9 @@ class CompactForm:
     derivatives: tuple[tuple[se.Symbol, tuple[int, int, int]], ...]
     entries: tuple[Entry, ...]
     shapes: tuple[tuple[str, tuple[int, int]], ...]
+    #: a floating base: n counts v's entries (the base's six first) and C adds the base's
+    #: Boltzmann–Hamel term H (:mod:`krondyn.symbolic.floating`), printed over the x's
+    floating: bool = False
 
     @property
     def subexpressions(self) -> int:
@@ -135,7 +153,10 @@ def compact_form(dyn, selection, *, extras=(), derivatives_all: bool = False, ch
     -------
     CompactForm
     """
-    n = dyn.robot.n
+    from .floating import velocities
+    n = dyn.M.rows                     # n, or nv on a floating base
+    rates = velocities(dyn.robot)      # qd1..qdn, on a floating base after vx..wz
+    hamel = dyn.hamel
     dM = dyn.dM_dq
     say = progress or (lambda stage, fraction=None: None)
 
@@ -155,7 +176,7 @@ def compact_form(dyn, selection, *, extras=(), derivatives_all: bool = False, ch
 
     taken = {str(s) for row in (dyn.M, dyn.g) for e in row for s in e.free_symbols}
     taken |= {str(s) for _, m in extras for e in _flat(m) for s in e.free_symbols}
-    taken |= {f"qd{k + 1}" for k in range(n)}
+    taken |= {str(w) for w in rates}
     xp = _fresh_prefix(taken, "x")
     dp = _fresh_prefix(taken | {xp}, "dM")
     dsym = {t: se.Symbol(f"{dp}_{t[0] + 1}_{t[1] + 1}_{t[2] + 1}") for t in needed_sorted}
@@ -177,6 +198,10 @@ def compact_form(dyn, selection, *, extras=(), derivatives_all: bool = False, ch
             slot(("g", idx), dyn.g[idx[0], 0])
     for t in needed_sorted:
         slot(("dM", t), dM[t[0], t[1] * n + t[2]])
+    if hamel is not None:
+        for i, j in c_entries:
+            if hamel[i, j] != 0:
+                slot(("H", (i, j)), hamel[i, j])
     for name, m in extras:
         for pos, e in enumerate(_flat(m)):
             slot((name, pos), e)
@@ -206,8 +231,11 @@ def compact_form(dyn, selection, *, extras=(), derivatives_all: bool = False, ch
         for k in range(n):
             coefficient = D(i, j, k) + D(i, k, j) - D(j, k, i)
             if coefficient != 0:
-                total = total + coefficient * se.Symbol(f"qd{k + 1}")
-        return se.Rational(1, 2) * total
+                total = total + coefficient * rates[k]
+        total = se.Rational(1, 2) * total
+        if ("H", (i, j)) in slots:
+            total = total + shared[slots[("H", (i, j))]]
+        return total
 
     entries = []
     shapes = {}
@@ -231,7 +259,8 @@ def compact_form(dyn, selection, *, extras=(), derivatives_all: bool = False, ch
         for pos, _ in enumerate(_flat(m)):
             index = (pos,) if cols in (0, 1) else divmod(pos, cols)
             entries.append(Entry(name, tuple(index), shared[slots[(name, pos)]]))
-    return CompactForm(n, tuple(definitions), tuple(derivatives), tuple(entries), tuple(shapes.items()))
+    return CompactForm(n, tuple(definitions), tuple(derivatives), tuple(entries), tuple(shapes.items()),
+                       floating=hamel is not None)
 
 
 def _flat(m):
@@ -558,7 +587,7 @@ def compact_text(header, form: CompactForm, whole: set, *, progress=None) -> str
     out = [f"# {line}\n" for line in header]
     out.append(f"# compact form: {_summary(form)}\n")
     if any(e.quantity in ("C", "C_christoffel") for e in form.entries):
-        out.append(f"# {C_FORMULA_TEXT}\n")
+        out.append(f"# {_c_formula(form)}\n")
     total = len(form.definitions) + len(form.entries)
     for k, (sym, expr) in enumerate(form.definitions):
         if k % 256 == 0:
@@ -581,7 +610,7 @@ def compact_json(form: CompactForm, whole: set, *, progress=None) -> str:
     say("printing JSON", 0.0)
     data: dict = {"form": "compact", "n": form.n, "summary": _summary(form)}
     if any(e.quantity in ("C", "C_christoffel") for e in form.entries):
-        data["C_formula"] = C_FORMULA_TEXT
+        data["C_formula"] = _c_formula(form)
     data["definitions"] = [[str(s), text_expr(e)] for s, e in form.definitions]
     data["derivatives"] = {str(s): [i + 1, j + 1, k + 1] for s, (i, j, k) in form.derivatives}
     say("printing JSON", 0.5)
@@ -641,7 +670,13 @@ def compact_latex_intro(form: CompactForm) -> list[str]:
     out = ["".join(text)]
     if any(e.quantity in ("C", "C_christoffel") for e in form.entries):
         first, second = C_FORMULA_LATEX.split(r", \quad ")
-        out.append(r"C by eq.~(52), entry by entry as computed:")
+        if form.floating:
+            second += C_FLOATING_LATEX
+            out.append(r"C by eq.~(52) over $\mathbf{v} = [\boldsymbol{\nu}; \dot{\mathbf{q}}]$ (the base's velocity "
+                       r"in the base frame first) plus the base's Boltzmann--Hamel term $\mathbf{H}$ "
+                       r"(docs/conventions.md), entry by entry as computed:")
+        else:
+            out.append(r"C by eq.~(52), entry by entry as computed:")
         out.append(r"\begin{gather*}" + "\n" + first + r",\\" + "\n" + second + "\n" + r"\end{gather*}")
     return out
 
