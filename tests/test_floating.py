@@ -257,7 +257,7 @@ def test_cli_floating(tmp_path):
     assert "base: floating (trunk, mass 3.5 kg; Pinocchio's free-flyer): nq = 9, nv = 8" in out.stdout
     fixed = run_cli("info", path)
     assert "base: fixed to the world (frame 0)" in fixed.stdout
-    for command in (["eval", path, "--floating", "--q", "0,0"],
+    for command in (["eval", path, "--floating", "--q", "0,0"], ["check", path, "--floating"],
                     ["export", path, "--floating", "--lang", "c", "--output", tmp_path / "x"]):
         out = run_cli(*command)
         assert out.returncode == 2, (command, out.stderr)

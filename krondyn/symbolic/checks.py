@@ -154,7 +154,11 @@ MAX_CHECK_JOINTS = 7
 
 def check_size(robot) -> None:
     """Refuse (:class:`~krondyn.errors.LimitError`) a chain longer than :data:`MAX_CHECK_JOINTS`
-    before any symbolic work."""
+    before any symbolic work, and a floating base (:class:`~krondyn.errors.FloatingBaseError`: the
+    checks evaluate over q̇ = v; a floating base's closed form is checked against Pinocchio in
+    ``tests/test_floating_symbolic.py``)."""
+    from ..robot import require_fixed_base
+    require_fixed_base(robot, "krondyn check")
     if robot.n > MAX_CHECK_JOINTS:
         from ..errors import LimitError
         raise LimitError(f"{robot.source}: check evaluates the symbolic model, at most {MAX_CHECK_JOINTS} joints; "

@@ -6,39 +6,41 @@ linear and angular velocity **in the base frame**; τ = [f_B; n_B; τ_1 … τ_n
 quantity of :func:`~krondyn.symbolic.kinematics.kinematics` is relative to the base
 (frame 0 = the base frame), so it holds unchanged; the base adds:
 
-* **Jacobians.** The centre of mass C_l of body l (every link and the base body itself) moves
-  in the base frame with :math:`\mathbf v_{C_l} = \mathbf v_B + \boldsymbol\omega_B\times\mathbf p^0_{C_l}
-  + \mathbf J^0_{T_l}\dot{\mathbf q}` and turns with :math:`\boldsymbol\omega_l = (\mathbf R^0_l)^T\boldsymbol\omega_B
-  + \mathbf J_{R_l}\dot{\mathbf q}` (link frame), so over v
+**Jacobians.** The centre of mass C_l of body l (every link and the base body itself) moves
+in the base frame with :math:`\mathbf v_{C_l} = \mathbf v_B + \boldsymbol\omega_B\times\mathbf p^0_{C_l}
++ \mathbf J^0_{T_l}\dot{\mathbf q}` and turns with :math:`\boldsymbol\omega_l = (\mathbf R^0_l)^T\boldsymbol\omega_B
++ \mathbf J_{R_l}\dot{\mathbf q}` (link frame), so over v
 
-  .. math:: \bar{\mathbf J}_{T_l} = [\mathbf 1_3,\ -\mathbf S(\mathbf p^0_{C_l}),\ \mathbf J^0_{T_l}],
-     \qquad \bar{\mathbf J}_{R_l} = [\mathbf 0,\ (\mathbf R^0_l)^T,\ \mathbf J_{R_l}].
+.. math:: \bar{\mathbf J}_{T_l} = [\mathbf 1_3,\ -\mathbf S(\mathbf p^0_{C_l}),\ \mathbf J^0_{T_l}],
+   \qquad \bar{\mathbf J}_{R_l} = [\mathbf 0,\ (\mathbf R^0_l)^T,\ \mathbf J_{R_l}].
 
-* **M (28)** :math:`= \sum_l m_l\bar{\mathbf J}_{T_l}^T\bar{\mathbf J}_{T_l} + \bar{\mathbf J}_{R_l}^T\mathbf I_l
-  \bar{\mathbf J}_{R_l}` over the base body and the links: functions of the joint angles only,
-  never of the base pose.
-* **g (45)** :math:`= -\sum_l m_l\bar{\mathbf J}_{T_l}^T\mathbf g_B` with gravity in the base frame
-  :math:`\mathbf g_B = \mathbf R(x, y, z, w)^T\mathbf g_W`, quadratic in the quaternion's symbols:
-  base rows :math:`[-m\,\mathbf g_B;\ -\mathbf h_c\times\mathbf g_B]` (m the total mass, h_c its first
-  moment about the base origin), joint rows ∂P/∂q_j of eq. (45) with g⁰ = g_B.
-* **C (52) and the Boltzmann–Hamel term.** ν is a quasi-velocity (not the derivative of
-  coordinates), so Lagrange's equations gain, in the base rows, Euler–Poincaré's
-  :math:`[\boldsymbol\omega_B\times\mathbf p;\ \boldsymbol\omega_B\times\mathbf l + \mathbf v_B\times\mathbf p]`
-  with :math:`[\mathbf p; \mathbf l] = \mathbf M_{b,:}\mathbf v` the base's momentum. With
-  ∂M/∂q over the nv velocity coordinates (the base's six blocks zero: M does not depend on the
-  base pose) and U, V of (53) along v,
+**M (28)** :math:`= \sum_l m_l\bar{\mathbf J}_{T_l}^T\bar{\mathbf J}_{T_l} + \bar{\mathbf J}_{R_l}^T\mathbf I_l
+\bar{\mathbf J}_{R_l}` over the base body and the links: functions of the joint angles only,
+never of the base pose.
 
-  .. math:: \mathbf C = \tfrac12(\mathbf U + \mathbf V - \mathbf V^T) + \mathbf H,\qquad
-     \mathbf H = \tfrac12(\mathbf M\hat{\mathbf A} - \hat{\mathbf A}^T\mathbf M) - \tfrac12\bar{\mathbf H},
+**g (45)** :math:`= -\sum_l m_l\bar{\mathbf J}_{T_l}^T\mathbf g_B` with gravity in the base frame
+:math:`\mathbf g_B = \mathbf R(x, y, z, w)^T\mathbf g_W`, quadratic in the quaternion's symbols:
+base rows :math:`[-m\,\mathbf g_B;\ -\mathbf h_c\times\mathbf g_B]` (m the total mass, h_c its first
+moment about the base origin), joint rows ∂P/∂q_j of eq. (45) with g⁰ = g_B.
 
-  :math:`\hat{\mathbf A} = \mathrm{diag}(\mathrm{ad}_\nu, \mathbf 0)`,
-  :math:`\mathrm{ad}_\nu = [[\mathbf S(\boldsymbol\omega_B), \mathbf S(\mathbf v_B)], [\mathbf 0, \mathbf S(\boldsymbol\omega_B)]]`,
-  :math:`\bar{\mathbf H} = \mathrm{diag}([[\mathbf 0, \mathbf S(\mathbf p)], [\mathbf S(\mathbf p), \mathbf S(\mathbf l)]], \mathbf 0)`.
-  H is skew-symmetric, so Ṁ − 2C = Vᵀ − V − 2H stays skew (55) with Ṁ = U (the joints' rates
-  only), and H v = −ad_νᵀ [p; l] is the Euler–Poincaré term (:math:`\hat{\mathbf A}\mathbf v = 0`,
-  :math:`\hat{\mathbf A}^T\mathbf M\mathbf v = \bar{\mathbf H}\mathbf v`). Of the skew splits with that
-  H v, this one is Pinocchio's ``computeCoriolisMatrix`` (Echeandia & Wensing's C) entry by
-  entry (``tests/test_floating_symbolic.py``).
+**C (52) and the Boltzmann–Hamel term.** ν is a quasi-velocity (not the derivative of
+coordinates), so Lagrange's equations gain, in the base rows, Euler–Poincaré's
+:math:`[\boldsymbol\omega_B\times\mathbf p;\ \boldsymbol\omega_B\times\mathbf l + \mathbf v_B\times\mathbf p]`
+with :math:`[\mathbf p; \mathbf l] = \mathbf M_{b,:}\mathbf v` the base's momentum. With
+∂M/∂q over the nv velocity coordinates (the base's six blocks zero: M does not depend on the
+base pose) and U, V of (53) along v,
+
+.. math:: \mathbf C = \tfrac12(\mathbf U + \mathbf V - \mathbf V^T) + \mathbf H,\qquad
+   \mathbf H = \tfrac12(\mathbf M\hat{\mathbf A} - \hat{\mathbf A}^T\mathbf M) - \tfrac12\bar{\mathbf H},
+
+:math:`\hat{\mathbf A} = \mathrm{diag}(\mathrm{ad}_\nu, \mathbf 0)`,
+:math:`\mathrm{ad}_\nu = [[\mathbf S(\boldsymbol\omega_B), \mathbf S(\mathbf v_B)], [\mathbf 0, \mathbf S(\boldsymbol\omega_B)]]`,
+:math:`\bar{\mathbf H} = \mathrm{diag}([[\mathbf 0, \mathbf S(\mathbf p)], [\mathbf S(\mathbf p), \mathbf S(\mathbf l)]], \mathbf 0)`.
+H is skew-symmetric, so Ṁ − 2C = Vᵀ − V − 2H stays skew (55) with Ṁ = U (the joints' rates
+only), and H v = −ad_νᵀ [p; l] is the Euler–Poincaré term (:math:`\hat{\mathbf A}\mathbf v = 0`,
+:math:`\hat{\mathbf A}^T\mathbf M\mathbf v = \bar{\mathbf H}\mathbf v`). Of the skew splits with that
+H v, this one is Pinocchio's ``computeCoriolisMatrix`` (Echeandia & Wensing's C) entry by
+entry (``tests/test_floating_symbolic.py``).
 
 The base's symbols: the quaternion ``qx, qy, qz, qw`` (:data:`BASE_QUATERNION`), the base
 velocity ``vx, vy, vz, wx, wy, wz`` (:data:`BASE_VELOCITY`, ν in the base frame), the base

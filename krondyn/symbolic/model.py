@@ -380,7 +380,8 @@ class Model:
     @cached_property
     def _latex_view(self) -> str:
         n = self.nv
-        summary = (r"$\text{" + _latex_text(self.robot.name) + r": } n = " + str(n)
+        size = (r"n_v = " if self.robot.floating else "n = ") + str(n)     # a floating base: over v
+        summary = (r"$\text{" + _latex_text(self.robot.name) + r": } " + size
                    + r",\ \mathbf{M}, \mathbf{C} \in \mathbb{R}^{" + f"{n} \\times {n}" + r"},\ \mathbf{g} \in "
                    r"\mathbb{R}^{" + str(n) + r"}\ \text{(too large to display: print single entries, "
                    r"e.g. model.M[0, 0])}$")
@@ -453,6 +454,15 @@ def derive(robot: Robot, *, numeric: bool = False, keep=()) -> Model:
     Returns
     -------
     Model
+        On a floating base M, C, g are over v = [ν, q̇] (nv = n + 6, the base's velocity in the
+        base frame first, Pinocchio's free-flyer): M of the joint angles only, g of the base
+        quaternion ``qx, qy, qz, qw`` too, C with the base's Boltzmann–Hamel term
+        (:mod:`krondyn.symbolic.floating`).
+
+    Raises
+    ------
+    KrondynError
+        On a floating base, a robot parameter named as one of the base's symbols.
 
     Examples
     --------
