@@ -179,6 +179,9 @@ def test_text_printer_is_exact_and_python_like():
     assert text_expr(-x * (y - 1)) == "-x*(-1 + y)"
     assert text_expr(qd1 * x) == "qd1*x"                                         # rates first
     assert text_expr(se.Integer(0)) == "0"
+    # a term -1*(a sum) that substituting the x's left undistributed keeps its parentheses
+    assert text_expr(y + se.Mul(-1, x - 2 * q2)) == "-(-2*q2 + x) + y"
+    assert latex_expr(y + se.Mul(-1, x - 2 * q2)) == "-(-2 q_{2} + x) + y"
 
 
 def test_latex_printer_hand_spellings():

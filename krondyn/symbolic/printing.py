@@ -295,6 +295,13 @@ def _is_negative(e) -> bool:
     return bool(e.is_Number and e.is_real and e < 0)
 
 
+def _minus_binding(t) -> int:
+    """The binding for printing −t after a minus sign: a product's (2) when −t is itself a sum, so
+    that it is parenthesised (a term −1·(a + b) that was not distributed, as substitutions of the
+    common subexpressions can leave), else a sum's (1)."""
+    return 2 if isinstance(-t, se.Add) else 1
+
+
 def _function_name(e) -> str:
     name = e.get_name() if hasattr(e, "get_name") else type(e).__name__
     return "".join(ch for ch in name if ch.isascii() and ch.isalnum()) or "f"
@@ -355,7 +362,8 @@ def _text(e, outer: int = 0) -> str:
     if e.is_Symbol:
         return str(e)
     if isinstance(e, se.Add):
-        s = _join_sum([(True, _text(-t, 1)) if _is_negative(t) else (False, _text(t, 1)) for t in e.args])
+        s = _join_sum([(True, _text(-t, _minus_binding(t))) if _is_negative(t) else (False, _text(t, 1))
+                       for t in e.args])
         return f"({s})" if outer >= 2 else s
     if isinstance(e, se.Mul):
         sign, coeff, args = _split_mul(e)
@@ -449,8 +457,8 @@ class _Latex:
         if e.is_Symbol:
             return latex_symbol(str(e), x_prefix=self.x_prefix, d_prefix=self.d_prefix)
         if isinstance(e, se.Add):
-            s = _join_sum([(True, self(-t, 1, breakable)) if _is_negative(t) else (False, self(t, 1, breakable))
-                           for t in e.args], mark=_BREAK if breakable else "")
+            s = _join_sum([(True, self(-t, _minus_binding(t), breakable)) if _is_negative(t)
+                           else (False, self(t, 1, breakable)) for t in e.args], mark=_BREAK if breakable else "")
             return f"({s})" if outer >= 2 else s
         if isinstance(e, se.Mul):
             return self._mul(e, outer, breakable)
