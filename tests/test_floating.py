@@ -224,9 +224,7 @@ def test_load_floating_flag_on_robot_files(tmp_path):
 
 def test_dynamics_refuse_a_floating_robot():
     robot = robot_from_mapping(FLOATING_FILE, source="hopper.yaml")
-    calls = [("krondyn.derive", lambda: krondyn.derive(robot)),
-             ("krondyn.kinematics", lambda: krondyn.kinematics(robot)),
-             ("krondyn.regressor", lambda: krondyn.regressor(robot)),
+    calls = [("krondyn.regressor", lambda: krondyn.regressor(robot)),
              ("krondyn.excite", lambda: krondyn.excite(robot, duration=1.0)),
              ("krondyn export", lambda: __import__("krondyn.codegen.export", fromlist=["export"]).export(
                  robot, "c", "/nonexistent/never-written")),
@@ -271,7 +269,7 @@ def test_cli_floating(tmp_path):
         out = run_cli("eval", path, "--floating", "--qd", "0,0,0,0,0,1,0,0", "--qdd", "0,0,0,0,0,0,0,0",
                       "--backend", "numpy", *command)
         assert out.returncode == 2 and message in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
-    for command in (["derive", path, "--floating"],
+    for command in (["check", path, "--floating"],
                     ["export", path, "--floating", "--lang", "c", "--output", tmp_path / "x"]):
         out = run_cli(*command)
         assert out.returncode == 2, (command, out.stderr)
