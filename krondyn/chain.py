@@ -21,7 +21,8 @@ import numpy as np
 
 from .errors import KrondynError
 
-__all__ = ["LinkNumbers", "ChainNumbers", "chain_numbers", "link_transforms", "potential_energy"]
+__all__ = ["LinkNumbers", "ChainNumbers", "chain_numbers", "link_transforms", "potential_energy", "base_numbers",
+           "floating_potential_energy"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,3 +166,48 @@ def potential_energy(chain: ChainNumbers, q) -> np.ndarray:
         p = T[:3, :3] @ link.com + T[:3, 3]
         P -= link.mass * float(chain.gravity @ p)
     return P
+
+
+def base_numbers(robot) -> tuple[float, np.ndarray, np.ndarray]:
+    """A floating robot's base body as floats: (mass, centre of mass (3,), inertia about it (3, 3)),
+    in the base frame (:attr:`krondyn.robot.Base.inertial`); zeros for a massless base.
+
+    Raises
+    ------
+    KrondynError
+        A parameter of the base body without a value.
+    """
+    from .robot import substitute
+
+    if robot.base.inertial is None:
+        return 0.0, np.zeros(3), np.zeros((3, 3))
+    work = substitute(robot).base.inertial
+    try:
+        m = float(work.mass)
+        c = np.array([float(e) for e in work.com])
+        xx, yy, zz, xy, xz, yz = (float(e) for e in work.inertia)
+    except (TypeError, RuntimeError) as exc:
+        raise KrondynError(f"{robot.source}: base: no value for a parameter of the base body ({exc})") from None
+    return m, c, np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def floating_potential_energy(chain: ChainNumbers, base, q) -> np.ndarray:
+    r"""P(q) of a floating robot: :math:`-g_W^T \sum_l m_l\,p_{W,C_l}` over every body, the base
+    body (*base*: :func:`base_numbers`) included, with
+    :math:`p_{W,C_l} = p_{WB} + R_{WB}\,p^0_{C_l}` (``chain.gravity`` is in the world frame).
+
+    q : array_like, shape (7 + n,) or (N, 7 + n): [p_WB, quaternion (x, y, z, w), joints].
+    Returns a float or shape (N,).
+    """
+    from .lie import quat_to_matrix
+
+    q = np.asarray(q, dtype=float)
+    if q.ndim == 2:
+        return np.array([floating_potential_energy(chain, base, row) for row in q])
+    m_b, c_b = float(base[0]), np.asarray(base[1], dtype=float)
+    moment = m_b * c_b                        # Σ m_l p⁰_C_l, base frame
+    for link, T in zip(chain.links, link_transforms(chain, q[7:])):
+        moment = moment + link.mass * (T[:3, :3] @ link.com + T[:3, 3])
+    mass = m_b + sum(link.mass for link in chain.links)
+    R = quat_to_matrix(q[3:7])
+    return -float(chain.gravity @ (mass * q[:3] + R @ moment))

@@ -231,7 +231,6 @@ def test_dynamics_refuse_a_floating_robot():
              ("krondyn.excite", lambda: krondyn.excite(robot, duration=1.0)),
              ("krondyn export", lambda: __import__("krondyn.codegen.export", fromlist=["export"]).export(
                  robot, "c", "/nonexistent/never-written")),
-             ("the Pinocchio plant", lambda: krondyn.validate.pinocchio_plant(robot)),
              ("the MuJoCo plant", lambda: krondyn.validate.mujoco_plant(robot))]
     import krondyn.validate  # noqa: F401
     for what, call in calls:

@@ -14,6 +14,15 @@ r"""The two typed interfaces of the simulation stage (:class:`typing.Protocol`).
 Both are ``runtime_checkable``: ``isinstance(model, Plant)`` checks that the
 attributes exist, not their signatures.
 
+**Floating bases.** A plant of a floating robot (Pinocchio's free-flyer, ``docs/conventions.md``)
+also has ``nq`` and ``nv``, the sizes of its configuration q = [p_WB, quaternion (x, y, z, w),
+joints] and velocity v = [v_B, ω_B, joint rates]: ``nq = n + 7``, ``nv = n + 6``, where ``n``
+stays the number of joints. Its ``M(q)`` is nv × nv and ``qdd(q, v, tau)`` returns v̇ (nv entries)
+for the generalized force τ (nv: the wrench on the base, in the base frame, then the joint
+torques). A plant without ``nq``/``nv`` is a fixed-base one (nq = nv = n); :func:`plant_sizes`
+reads the three numbers, and :func:`krondyn.simulate` integrates on the manifold exactly when
+``nq != nv`` — whatever the plant's type.
+
 >>> import krondyn
 >>> from krondyn.sim.plant import DynamicsModel, Plant
 >>> model = krondyn.compile(krondyn.load("planar2r"), backend="numpy", cache=False)
@@ -26,7 +35,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Plant", "DynamicsModel"]
+__all__ = ["Plant", "DynamicsModel", "plant_sizes"]
 
 
 @runtime_checkable
@@ -41,14 +50,39 @@ class Plant(Protocol):
     ----------
     n : int
         Number of joints.
+    nq, nv : int, optional
+        A floating robot's configuration and velocity sizes (n + 7, n + 6); absent (or both n) on
+        a fixed base. Not part of the runtime check, so every fixed-base plant stays a plant.
     """
     n: int
 
     def M(self, q) -> np.ndarray:
-        """Inertia matrix, shape (n, n) or (N, n, n)."""
+        """Inertia matrix, shape (nv, nv) or (N, nv, nv) (nv = n on a fixed base)."""
 
     def qdd(self, q, qd, tau) -> np.ndarray:
-        """Forward dynamics, shape (n,) or (N, n)."""
+        """Forward dynamics: q̈ (on a floating base v̇), shape (nv,) or (N, nv)."""
+
+
+def plant_sizes(plant) -> tuple[int, int, int]:
+    """(n, nq, nv) of *plant*: its ``n`` and its ``nq``, ``nv`` where it has them (else n, n).
+
+    Raises
+    ------
+    SimulationError
+        Sizes that are not those of a fixed base (nq = nv = n) or of a free-flyer
+        (nq = n + 7, nv = n + 6).
+
+    >>> import krondyn
+    >>> plant_sizes(krondyn.compile(krondyn.load("planar2r"), backend="numpy", cache=False))
+    (2, 2, 2)
+    """
+    from ..errors import SimulationError
+    n = int(plant.n)
+    nq, nv = int(getattr(plant, "nq", n)), int(getattr(plant, "nv", n))
+    if (nq, nv) not in ((n, n), (n + 7, n + 6)):
+        raise SimulationError(f"model: nq = {nq}, nv = {nv} with n = {n} joints: expected nq = nv = n (a fixed "
+                              "base) or nq = n + 7, nv = n + 6 (a floating base, Pinocchio's free-flyer)")
+    return n, nq, nv
 
 
 @runtime_checkable

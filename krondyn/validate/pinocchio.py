@@ -97,6 +97,16 @@ def _project(plant) -> None:
     plant.qdd = qdd
 
 
+def _checked_configuration(plant, method):
+    """*method* with its first argument checked by the quaternion rule (a floating plant's q)."""
+    import functools
+
+    @functools.wraps(method)
+    def wrapper(q, *rest):
+        return method(plant.space.check(q, "q"), *rest)
+    return wrapper
+
+
 def robot_model(robot):
     """A ``pinocchio.Model`` of *robot*, fixed or floating (a free-flyer root carrying the base body's
     inertial data, :class:`~krondyn.robot.Base`): q, v in Pinocchio's layout, which is krondyn's
@@ -110,20 +120,8 @@ def robot_model(robot):
     chain = chain_numbers(robot, tree=True)
     floating_base = None
     if robot.floating:
-        from ..robot import substitute
-        from ..errors import KrondynError
-        b = robot.base.inertial
-        if b is None:
-            floating_base = (0.0, np.zeros(3), np.zeros((3, 3)))
-        else:
-            work = substitute(robot).base.inertial
-            try:
-                m = float(work.mass)
-                c = np.array([float(e) for e in work.com])
-                xx, yy, zz, xy, xz, yz = (float(e) for e in work.inertia)
-            except (TypeError, RuntimeError) as exc:
-                raise KrondynError(f"{robot.source}: base: no value for a parameter of the base body ({exc})") from None
-            floating_base = (m, c, np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+        from ..chain import base_numbers
+        floating_base = base_numbers(robot)
     return build_model(chain, floating_base=floating_base)
 
 
@@ -135,23 +133,44 @@ class PinocchioPlant:
     ``potential``; every method takes q of shape (n,) or (N, n). Pass it to
     :func:`krondyn.simulate` as the plant.
 
+    A floating robot becomes Pinocchio's free-flyer model (:func:`robot_model`): ``nq = n + 7``,
+    ``nv = n + 6``; q of shape (nq,) or (N, nq) (its quaternion of unit norm within 1e-9, the
+    quaternion rule), v, v̇ and τ of shape (nv,) (τ: the wrench on the base in the base frame,
+    then the joint torques); M is nv × nv, ``qdd(q, v, tau)`` is ABA's v̇, ``potential`` sums
+    over every body, the base body included.
+
     Parameters
     ----------
     robot : Robot
         Every parameter must have a value.
+
+    Raises
+    ------
+    PlantError
+        A floating robot with mimic joints (not taken yet).
     """
     name = "pinocchio"
     description = "Pinocchio ABA, integrated by scipy solve_ivp"
 
     def __init__(self, robot):
-        from ..robot import require_fixed_base
-        require_fixed_base(robot, "the Pinocchio plant")
         self.pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
         self.robot = robot
         self.chain = chain_numbers(robot, tree=True)
-        self.model = build_model(self.chain)
-        self.data = self.model.createData()
         self.n = robot.n
+        if robot.floating:
+            if self.chain.mimic:
+                from . import PlantError
+                raise PlantError(f"{robot.source}: the Pinocchio plant does not take a floating base with "
+                                 "mimic joints yet; load with --no-mimic (mimic=False)")
+            from ..configuration import ConfigurationSpace
+            self.model = robot_model(robot)
+            self.nq, self.nv = robot.nq, robot.nv
+            self.space = ConfigurationSpace.of(robot)
+            for name in ("M", "C", "g", "Cqd", "tau", "qdd", "Mdot", "potential"):
+                setattr(self, name, _checked_configuration(self, getattr(self, name)))
+        else:
+            self.model = build_model(self.chain)
+        self.data = self.model.createData()
         if self.chain.mimic:
             # mimic joints: Pinocchio's model of the full robot (every joint independent), projected
             # by q_full = G q + b (virtual work: M = Gᵀ M_full G, τ = Gᵀ τ_full, …) — exact, where
