@@ -76,7 +76,7 @@ def chain_numbers(robot, *, tree: bool = False) -> ChainNumbers:
     """Evaluate *robot*'s description (its parameter values folded in) as floats.
 
     *tree*: accept a kinematic tree (its parents in :attr:`ChainNumbers.parents`), for a
-    consumer that handles trees (the Pinocchio plant).
+    consumer that handles trees (the Pinocchio and MuJoCo plants).
 
     Raises
     ------
@@ -87,8 +87,8 @@ def chain_numbers(robot, *, tree: bool = False) -> ChainNumbers:
     from .robot import substitute
 
     if not robot.is_chain and not tree:
-        raise KrondynError(f"{robot.source}: the numeric chain (the MuJoCo plant, the 3-D view) takes serial "
-                           "chains only; kinematic trees take the compiled models and the Pinocchio plant")
+        raise KrondynError(f"{robot.source}: the numeric chain (the 3-D view) takes serial chains only; "
+                           "kinematic trees take the compiled models and the Pinocchio and MuJoCo plants")
     work = substitute(robot)
 
     def num(e, where):

@@ -230,9 +230,7 @@ def test_dynamics_refuse_a_floating_robot():
              ("krondyn.regressor", lambda: krondyn.regressor(robot)),
              ("krondyn.excite", lambda: krondyn.excite(robot, duration=1.0)),
              ("krondyn export", lambda: __import__("krondyn.codegen.export", fromlist=["export"]).export(
-                 robot, "c", "/nonexistent/never-written")),
-             ("the MuJoCo plant", lambda: krondyn.validate.mujoco_plant(robot))]
-    import krondyn.validate  # noqa: F401
+                 robot, "c", "/nonexistent/never-written"))]
     for what, call in calls:
         with pytest.raises(FloatingBaseError) as info:
             call()

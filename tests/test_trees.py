@@ -484,7 +484,7 @@ def test_regressor_on_a_tree_against_rnea(tmp_path, seed):
 
 def test_numeric_plants_on_a_tree(tmp_path, capsys):
     """The Pinocchio plant builds the tree from krondyn's description (and agrees with Pinocchio's
-    own URDF parser); the MuJoCo plant refuses it; ``krondyn check --tree`` checks against Pinocchio."""
+    own URDF parser); so does the MuJoCo plant (agreeing with the Pinocchio plant); ``krondyn check --tree`` checks against Pinocchio."""
     text, n = random_tree_urdf(0)
     path = _write(tmp_path, "t.urdf", text)
     robot = krondyn.load(path, tree=True)
@@ -497,9 +497,13 @@ def test_numeric_plants_on_a_tree(tmp_path, capsys):
         assert_close(plant.tau(q, qd, qdd), pin.rnea(ref, data, qp, qd, qdd), what="plant tau")
         assert_close(plant.M(q), np.triu(pin.crba(ref, data, qp)) + np.triu(pin.crba(ref, data, qp), 1).T,
                      what="plant M")
-    with pytest.raises(KrondynError, match=r"the numeric chain \(the MuJoCo plant, the 3-D view\) takes serial chains "
-                                           r"only; kinematic trees take the compiled models and the Pinocchio plant"):
-        mujoco_plant(robot)
+    # the MuJoCo plant nests the tree's bodies (MuJoCo's own joint order is Pinocchio's here)
+    mj = mujoco_plant(robot)
+    for q, qd, qdd in random_states(n, 3, seed=6):
+        tau = plant.tau(q, qd, qdd)
+        assert_close(mj.M(q), plant.M(q), what="MuJoCo M")
+        assert_close(mj.qdd(q, qd, tau), qdd, what="MuJoCo qdd")
+        assert_close(mj.tau(q, qd, qdd), tau, what="MuJoCo tau")
     from krondyn.cli import main
     assert main(["check", str(path), "--tree", "--states", "5"]) == 0
     out = capsys.readouterr().out

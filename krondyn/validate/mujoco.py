@@ -10,7 +10,8 @@ disabled, gravity is the robot's, the integrator is RK4.
 
 Floating bases: :func:`to_mujoco` and :func:`from_mujoco` convert states between krondyn's
 (Pinocchio's free-flyer) layout and MuJoCo's free joint (quaternion w first, linear velocity in
-the world frame; ``docs/conventions.md``, "Floating bases"); the plant itself takes fixed bases.
+the world frame; ``docs/conventions.md``, "Floating bases"); the plant takes a floating robot through them
+(its base a body with a ``<freejoint/>``, every state converted on the way in and out).
 
 Two ways to move it:
 
@@ -37,7 +38,8 @@ import numpy as np
 
 from . import PlantError, batch, chain_numbers, joint_placement, require
 
-__all__ = ["MujocoPlant", "mjcf", "inertia_problems", "regularized_chain", "MJMINVAL", "route_mujoco_warnings",
+__all__ = ["MujocoPlant", "mjcf", "mujoco_order", "inertia_problems", "regularized_chain", "MJMINVAL",
+           "route_mujoco_warnings",
            "MujocoState", "FreeFlyerState", "to_mujoco", "from_mujoco"]
 
 
@@ -136,8 +138,15 @@ def _quat(R) -> np.ndarray:
     return quat
 
 
-def mjcf(chain, *, timestep: float = 1e-4, name: str | None = None) -> str:
-    """MJCF text of a :class:`~krondyn.validate.ChainNumbers` (module docstring)."""
+def mjcf(chain, *, timestep: float = 1e-4, name: str | None = None, base=None) -> str:
+    """MJCF text of a :class:`~krondyn.validate.ChainNumbers` (module docstring).
+
+    A tree nests each link's body in its parent's, the children in link order (MuJoCo numbers the
+    joints depth first in the order of the file: :func:`mujoco_order`). *base*: a floating base
+    body, ``(mass, com (3,), inertia (3, 3))`` in the base frame (:func:`krondyn.chain.base_numbers`),
+    written as a body ``base`` with a ``<freejoint/>`` that every link hangs from; the gravity is
+    then in the world frame.
+    """
     from xml.sax.saxutils import quoteattr
 
     model_name = name or chain.name or "robot"
@@ -148,24 +157,83 @@ def mjcf(chain, *, timestep: float = 1e-4, name: str | None = None) -> str:
              "  </option>",
              "  <worldbody>"]
     indent = "    "
-    for i, link in enumerate(chain.links):
-        P = joint_placement(chain, i)
-        lines.append(f'{indent}<body name="link{i + 1}" pos="{_vec(P[:3, 3])}" quat="{_vec(_quat(P[:3, :3]))}">')
-        kind = "hinge" if link.kind == "revolute" else "slide"
-        lines.append(f'{indent}  <joint name="joint{i + 1}" type="{kind}" pos="0 0 0" axis="{_vec(link.axis)}" '
-                     f'damping="0" armature="{_f(link.armature)}" frictionloss="0" stiffness="0" limited="false"/>')
-        tip = link.tip
-        com = tip[:3, :3] @ link.com + tip[:3, 3]
-        w, V = _principal(link)
-        axes = tip[:3, :3] @ V
-        lines.append(f'{indent}  <inertial pos="{_vec(com)}" quat="{_vec(_quat(axes))}" mass="{_f(link.mass)}" '
-                     f'diaginertia="{_vec(w)}"/>')
+    if base is not None:
+        lines.append(f'{indent}<body name="base" pos="0 0 0">')
+        lines.append(f'{indent}  <freejoint name="root"/>')
+        lines.append(_inertial_line(indent + "  ", np.eye(4), base[0], base[1], base[2]))
         indent += "  "
-    for i in range(chain.n):
-        indent = indent[:-2]
-        lines.append(f"{indent}</body>")
+    if chain.parents:
+        _tree_bodies(chain, lines, indent)
+    else:
+        for i, link in enumerate(chain.links):
+            _open_body(chain, i, joint_placement(chain, i), lines, indent)
+            indent += "  "
+        for i in range(chain.n):
+            indent = indent[:-2]
+            lines.append(f"{indent}</body>")
+    if base is not None:
+        lines.append(f"{indent[:-2]}</body>")
     lines += ["  </worldbody>", "</mujoco>", ""]
     return "\n".join(lines)
+
+
+def _inertial_line(indent, tip, mass, com, inertia) -> str:
+    """The ``<inertial>`` of a body whose mass data are given in the frame *tip* of the body frame."""
+    w, V = np.linalg.eigh(inertia)
+    if np.linalg.det(V) < 0:
+        V[:, 0] = -V[:, 0]
+    c = tip[:3, :3] @ com + tip[:3, 3]
+    axes = tip[:3, :3] @ V
+    return (f'{indent}<inertial pos="{_vec(c)}" quat="{_vec(_quat(axes))}" mass="{_f(mass)}" '
+            f'diaginertia="{_vec(w)}"/>')
+
+
+def _open_body(chain, i, placement, lines, indent) -> None:
+    """Link i's ``<body>`` (left open), its joint and its inertial, at *placement* in the parent body."""
+    link = chain.links[i]
+    P = placement
+    lines.append(f'{indent}<body name="link{i + 1}" pos="{_vec(P[:3, 3])}" quat="{_vec(_quat(P[:3, :3]))}">')
+    kind = "hinge" if link.kind == "revolute" else "slide"
+    lines.append(f'{indent}  <joint name="joint{i + 1}" type="{kind}" pos="0 0 0" axis="{_vec(link.axis)}" '
+                 f'damping="0" armature="{_f(link.armature)}" frictionloss="0" stiffness="0" limited="false"/>')
+    tip = link.tip
+    com = tip[:3, :3] @ link.com + tip[:3, 3]
+    w, V = _principal(link)
+    axes = tip[:3, :3] @ V
+    lines.append(f'{indent}  <inertial pos="{_vec(com)}" quat="{_vec(_quat(axes))}" mass="{_f(link.mass)}" '
+                 f'diaginertia="{_vec(w)}"/>')
+
+
+def _children(chain) -> dict:
+    out: dict = {}
+    for i, p in enumerate(chain.parents):
+        out.setdefault(p, []).append(i)
+    return out
+
+
+def _tree_bodies(chain, lines, indent, parent=None) -> None:
+    """The bodies below *parent* (None: the base), depth first, each placed at tip_λ(i) · origin_i."""
+    for i in _children(chain).get(parent, []):
+        link = chain.links[i]
+        placement = (np.eye(4) if parent is None else chain.links[parent].tip) @ link.origin
+        _open_body(chain, i, placement, lines, indent)
+        _tree_bodies(chain, lines, indent + "  ", i)
+        lines.append(f"{indent}</body>")
+
+
+def mujoco_order(chain) -> tuple[int, ...]:
+    """The link (joint) indices in MuJoCo's order for :func:`mjcf`'s model: depth first, children in
+    link order — the identity for a chain and for a tree numbered as Pinocchio numbers a URDF."""
+    if not chain.parents:
+        return tuple(range(chain.n))
+    children, out = _children(chain), []
+
+    def visit(parent):
+        for i in children.get(parent, []):
+            out.append(i)
+            visit(i)
+    visit(None)
+    return tuple(out)
 
 
 # --- floating bases: Pinocchio's free-flyer ⇄ MuJoCo's free joint ----------------------------------
@@ -298,13 +366,36 @@ def from_mujoco(qpos, qvel=None, *, qacc=None, qfrc=None) -> FreeFlyerState:
     return FreeFlyerState(q, v, a, tau)
 
 
+def _check_base(robot, base) -> None:
+    """A floating base body MuJoCo can take (mass and principal moments above mjMINVAL, the
+    triangle inequality), else a :class:`PlantError` naming it."""
+    m, _, inertia = base
+    w = np.linalg.eigvalsh(inertia)
+    msgs = []
+    if m < MJMINVAL:
+        msgs.append(f"mass {m:g} kg is below MuJoCo's minimum {MJMINVAL:g} (a massless base)")
+    elif w[0] < MJMINVAL or w[0] + w[1] < w[2] * (1 - 1e-12):
+        msgs.append(f"principal moments ({w[0]:g}, {w[1]:g}, {w[2]:g}) kg m^2 are not a rigid body's")
+    if msgs:
+        raise PlantError(f"{robot.source}: MuJoCo cannot take the floating base body ({robot.base.name}): "
+                         f"{'; '.join(msgs)}")
+
+
 class MujocoPlant:
     """M, C q̇, g and forward dynamics of a robot, computed by MuJoCo.
 
     The plant protocol of :func:`krondyn.simulate` (``n``, ``robot``, ``M``,
     ``g``, ``Cqd``, ``bias``, ``qdd``, ``potential``; q of shape (n,) or
     (N, n)), plus :meth:`rollout` for MuJoCo's own RK4 stepping. MuJoCo has
-    no C matrix, only C q̇.
+    no C matrix, only C q̇. A tree nests its bodies as :func:`mjcf` writes them, and every state
+    goes through MuJoCo's joint order (:func:`mujoco_order`) and back.
+
+    A floating robot's base is a body with a ``<freejoint/>``; the plant then takes and returns
+    krondyn's (Pinocchio's) layout — ``nq = n + 7``, ``nv = n + 6``, q = [p_WB, quaternion
+    (x, y, z, w), joints], v = [v_B, ω_B, joint rates], τ the wrench on the base in the base frame
+    then the joint torques — converting every state with :func:`to_mujoco` / :func:`from_mujoco`:
+    M is nv × nv (Tᵀ M_mj T with qvel = T v, T = diag(R_WB, I, I)), ``qdd`` is v̇ (MuJoCo's qacc
+    converted: see :meth:`qdd` for why it is not simply rotated).
 
     Parameters
     ----------
@@ -315,20 +406,19 @@ class MujocoPlant:
         False (default): a link MuJoCo cannot take raises PlantError.
         True or a float eps: change the offending numbers minimally (see
         :func:`regularized_chain`) and list the changes in ``regularization``.
+        A floating base body MuJoCo cannot take is always an error.
     """
     name = "mujoco"
     description = "MuJoCo mj_forward (qacc), integrated by scipy solve_ivp"
 
     def __init__(self, robot, *, timestep: float = 1e-4, regularize: bool | float = False):
-        from ..robot import require_fixed_base
-        require_fixed_base(robot, "the MuJoCo plant (convert states with krondyn.validate.mujoco.to_mujoco)")
         self.mujoco = _mujoco()
         self.robot = robot
         if robot.has_mimic:
             raise PlantError(f"{robot.source}: the MuJoCo plant does not take mimic joints (MuJoCo couples joints "
                              "by soft equality constraints, not exactly); use the Pinocchio plant, or load "
                              "with --no-mimic (mimic=False)")
-        self.original_chain = chain_numbers(robot)
+        self.original_chain = chain_numbers(robot, tree=True)
         problems = inertia_problems(self.original_chain)
         self.regularization: tuple[str, ...] = ()
         chain = self.original_chain
@@ -343,8 +433,17 @@ class MujocoPlant:
             chain, self.regularization = regularized_chain(chain, eps)
         self.chain = chain
         self.n = chain.n
+        self.floating = bool(robot.floating)
+        self.base = None
+        if self.floating:
+            from ..chain import base_numbers
+            self.base = base_numbers(robot)
+            _check_base(robot, self.base)
+            self.nq, self.nv = self.n + 7, self.n + 6
+        order = mujoco_order(chain)
+        self._order = None if order == tuple(range(self.n)) else np.array(order)
         self.timestep = float(timestep)
-        self.xml = mjcf(chain, timestep=self.timestep)
+        self.xml = mjcf(chain, timestep=self.timestep, base=self.base)
         try:
             self.model = self.mujoco.MjModel.from_xml_string(self.xml)
         except ValueError as exc:
@@ -352,55 +451,143 @@ class MujocoPlant:
                              f"{str(exc).splitlines()[0]}") from None
         self.data = self.mujoco.MjData(self.model)
 
+    # --- MuJoCo's joint order (a tree's bodies depth first) ---------------------------------------
+
+    def _to_mj(self, x, head):
+        """Joint entries (after *head* base entries) from krondyn's order to MuJoCo's."""
+        if self._order is None:
+            return x
+        return np.concatenate([x[:head], x[head:][self._order]])
+
+    def _index(self, head) -> np.ndarray:
+        """x_krondyn = x_mujoco[index] (the joints after *head* base entries)."""
+        return np.concatenate([np.arange(head), head + np.argsort(self._order)])
+
+    def _from_mj(self, x, head):
+        if self._order is None:
+            return x
+        return x[self._index(head)]
+
     def _set(self, q, qd=None, tau=None):
         d = self.data
-        d.qpos[:] = q
-        d.qvel[:] = 0.0 if qd is None else qd
-        d.qfrc_applied[:] = 0.0 if tau is None else tau
+        d.qpos[:] = self._to_mj(q, 0)
+        d.qvel[:] = 0.0 if qd is None else self._to_mj(qd, 0)
+        d.qfrc_applied[:] = 0.0 if tau is None else self._to_mj(tau, 0)
         d.ctrl[:] = 0.0
         self.mujoco.mj_forward(self.model, d)
         return d
 
+    def _set_floating(self, q, v=None, tau=None) -> MujocoState:
+        """Set krondyn's (q, v, τ) of a floating robot, converted, and run ``mj_forward``."""
+        if v is None:
+            v = np.zeros(self.nv)
+        mj = to_mujoco(q, v, tau=tau)
+        d = self.data
+        d.qpos[:] = self._to_mj(mj.qpos, 7)
+        d.qvel[:] = self._to_mj(mj.qvel, 6)
+        d.qfrc_applied[:] = 0.0 if tau is None else self._to_mj(mj.qfrc, 6)
+        d.ctrl[:] = 0.0
+        self.mujoco.mj_forward(self.model, d)
+        return mj
+
     @batch
     def M(self, q):
-        """M(q) from MuJoCo's ``mj_fullM`` (armature included), as a dense matrix."""
+        """M(q) from MuJoCo's ``mj_fullM`` (armature included), as a dense matrix; on a floating
+        base Tᵀ M_mj T, T = diag(R_WB, I, I) (K = ½ qvelᵀ M_mj qvel with qvel = T v)."""
+        if self.floating:
+            return self._floating_M(q)
         d = self._set(q)
         M = np.zeros((self.n, self.n))
         self.mujoco.mj_fullM(self.model, d, M)
-        return M
+        return self._permuted_matrix(M, 0)
+
+    def _permuted_matrix(self, M, head):
+        if self._order is None:
+            return M
+        index = self._index(head)
+        return M[np.ix_(index, index)]
+
+    def _floating_M(self, q):
+        from ..lie import quat_to_matrix
+        self._set_floating(q)
+        M = np.zeros((self.nv, self.nv))
+        self.mujoco.mj_fullM(self.model, self.data, M)
+        M = self._permuted_matrix(M, 6)
+        T = np.eye(self.nv)
+        T[:3, :3] = quat_to_matrix(q[3:7])
+        return T.T @ M @ T
 
     @batch
     def bias(self, q, qd):
-        """``qfrc_bias`` = C(q, q̇) q̇ + g(q)."""
-        return self._set(q, qd).qfrc_bias.copy()
+        """``qfrc_bias`` = C(q, q̇) q̇ + g(q) (on a floating base: τ(q, v, 0), below)."""
+        if self.floating:
+            return self._floating_tau(q, qd, np.zeros(self.nv))
+        return self._from_mj(self._set(q, qd).qfrc_bias.copy(), 0)
 
     @batch
     def g(self, q):
         """g(q): ``qfrc_bias`` at q̇ = 0."""
-        return self._set(q).qfrc_bias.copy()
+        if self.floating:
+            return self._floating_tau(q, np.zeros(self.nv), np.zeros(self.nv))
+        return self._from_mj(self._set(q).qfrc_bias.copy(), 0)
 
     @batch
     def Cqd(self, q, qd):
         """C(q, q̇) q̇ = bias(q, q̇) − bias(q, 0)."""
+        if self.floating:
+            z = np.zeros(self.nv)
+            return self._floating_tau(q, qd, z) - self._floating_tau(q, z, z)
         b = self._set(q, qd).qfrc_bias.copy()
-        return b - self._set(q).qfrc_bias
+        return self._from_mj(b - self._set(q).qfrc_bias, 0)
 
     @batch
     def tau(self, q, qd, qdd):
         """Inverse dynamics M q̈ + C q̇ + g (``mj_inverse``)."""
+        if self.floating:
+            return self._floating_tau(q, qd, qdd)
         d = self.data
-        d.qpos[:], d.qvel[:], d.qacc[:] = q, qd, qdd
+        d.qpos[:], d.qvel[:], d.qacc[:] = self._to_mj(q, 0), self._to_mj(qd, 0), self._to_mj(qdd, 0)
         self.mujoco.mj_inverse(self.model, d)
-        return d.qfrc_inverse.copy()
+        return self._from_mj(d.qfrc_inverse.copy(), 0)
+
+    def _floating_tau(self, q, v, a):
+        mj = to_mujoco(q, v, a=a)
+        d = self.data
+        d.qpos[:], d.qvel[:], d.qacc[:] = (self._to_mj(x, h) for x, h in ((mj.qpos, 7), (mj.qvel, 6), (mj.qacc, 6)))
+        self.mujoco.mj_inverse(self.model, d)
+        return from_mujoco(mj.qpos, mj.qvel, qfrc=self._from_mj(d.qfrc_inverse.copy(), 6)).tau
 
     @batch
     def qdd(self, q, qd, tau):
-        """Forward dynamics: ``qacc`` of ``mj_forward`` with ``qfrc_applied = tau``."""
-        return self._set(q, qd, tau).qacc.copy()
+        r"""Forward dynamics: ``qacc`` of ``mj_forward`` with ``qfrc_applied = tau``.
+
+        On a floating base, v̇ from MuJoCo's qacc by :func:`from_mujoco`. Why not Rᵀ qacc: MuJoCo
+        integrates qvel += h·qacc (``mj_Euler``; RK4 combines the same qacc), so qacc is the time
+        derivative of qvel's own components: for the free joint d/dt of
+        :math:`v^W = R\,v_B` (world frame) and of :math:`\omega_B` (body frame). Pinocchio's v̇ is the
+        derivative of :math:`[v_B, \omega_B]`, the base-frame components. With
+        :math:`\dot R = R\,\hat\omega_B`,
+
+        .. math::
+           \dot v^W = \dot R\,v_B + R\,\dot v_B = R\,(\omega_B 	imes v_B + \dot v_B)
+           \quad\Rightarrow\quad \dot v_B = R^T \dot v^W - \omega_B 	imes v_B,
+
+        while :math:`\dot\omega_B` is MuJoCo's angular qacc itself (the same components). The
+        term ω_B × v_B is what a mere rotation of qacc would miss
+        (``tests/test_floating_sim.py`` checks it against finite differences of a MuJoCo run).
+        """
+        if self.floating:
+            mj = self._set_floating(q, qd, tau)
+            return from_mujoco(mj.qpos, mj.qvel, qacc=self._from_mj(self.data.qacc.copy(), 6)).a
+        return self._from_mj(self._set(q, qd, tau).qacc.copy(), 0)
 
     @batch
     def potential(self, q):
-        """Potential energy from MuJoCo's ``energy[0]`` (gravity only: no springs)."""
+        """Potential energy from MuJoCo's ``energy[0]`` (gravity only: no springs; the base body
+        included on a floating base)."""
+        if self.floating:
+            self._set_floating(q)
+            return float(self.data.energy[0])
         return float(self._set(q).energy[0])
 
     def friction(self, qd):
@@ -420,26 +607,57 @@ class MujocoPlant:
             return {"M": 0.0, "Cqd": 0.0, "g": 0.0, "M_scale": 0.0, "Cqd_scale": 0.0, "g_scale": 0.0}
         a = PinocchioPlant(self.robot)
         b = PinocchioPlant(self.robot)
-        b.model = build_model(self.chain)
+        b.model = build_model(self.chain, floating_base=self.base)
         b.data = b.model.createData()
         rng = np.random.default_rng(seed)
         out = dict.fromkeys(("M", "Cqd", "g", "M_scale", "Cqd_scale", "g_scale"), 0.0)
+        space = None
+        if self.floating:
+            from ..configuration import ConfigurationSpace
+            space = ConfigurationSpace(self.n, floating=True)
         for _ in range(count):
-            q, qd = rng.uniform(-np.pi, np.pi, self.n), rng.uniform(-2, 2, self.n)
+            if space is None:
+                q, qd = rng.uniform(-np.pi, np.pi, self.n), rng.uniform(-2, 2, self.n)
+            else:
+                q, qd = space.random_configuration(rng), rng.uniform(-2, 2, self.nv)
             for key, fa, fb in (("M", a.M(q), b.M(q)), ("Cqd", a.Cqd(q, qd), b.Cqd(q, qd)), ("g", a.g(q), b.g(q))):
                 out[key] = max(out[key], float(np.abs(fa - fb).max()))
                 out[key + "_scale"] = max(out[key + "_scale"], float(np.abs(fa).max()))
         return out
 
+    def _theirs(self, q, v):
+        """krondyn's (q, v) as MuJoCo's (qpos, qvel), in MuJoCo's joint order."""
+        if not self.floating:
+            return self._to_mj(q, 0), self._to_mj(v, 0)
+        mj = to_mujoco(q, v)
+        return self._to_mj(mj.qpos, 7), self._to_mj(mj.qvel, 6)
+
+    def _ours(self, qpos, qvel):
+        """MuJoCo's (qpos, qvel) as krondyn's (q, v)."""
+        if not self.floating:
+            return self._from_mj(qpos, 0), self._from_mj(qvel, 0)
+        state = from_mujoco(self._from_mj(qpos, 7), self._from_mj(qvel, 6))
+        return state.q, state.v
+
+    def _force(self, q, tau):
+        """krondyn's generalized force τ at q as MuJoCo's ``qfrc_applied``."""
+        if not self.floating:
+            return self._to_mj(tau, 0) if self._order is not None else tau
+        return self._to_mj(to_mujoco(q, tau=np.asarray(tau, dtype=float)).qfrc, 6)
+
     def rollout(self, torque, t_span, q0, qd0, *, sample_every: float = 1e-3,
                 stage_torque: bool = True):
         """Simulate with MuJoCo's own stepping (``mj_step``, RK4, ``timestep``).
+
+        On a floating base the states and torques are krondyn's layout (q0 (nq,), v0 (nv,),
+        ``torque(t, q, v)`` of shape (nv,)), converted at every stage; MuJoCo integrates its own
+        free joint (position in the world frame, quaternion by the body angular velocity).
 
         Parameters
         ----------
         torque : callable ``torque(t, q, qd) -> tau``
         t_span : (t0, t1); t1 − t0 should be a multiple of ``timestep``
-        q0, qd0 : array_like, shape (n,)
+        q0, qd0 : array_like, shape (n,) (floating: (nq,), (nv,))
         sample_every : float
             Sample interval (rounded to a multiple of the timestep).
         stage_torque : bool
@@ -460,15 +678,21 @@ class MujocoPlant:
         dt = self.timestep
         steps = int(round((t1 - t0) / dt))
         every = max(1, int(round(sample_every / dt)))
-        d.qpos[:], d.qvel[:], d.time = np.asarray(q0, float), np.asarray(qd0, float), t0
-        n = self.n
-        T, Q, QD = [t0], [d.qpos.copy()], [d.qvel.copy()]
+        qpos0, qvel0 = self._theirs(np.asarray(q0, float), np.asarray(qd0, float))
+        d.qpos[:], d.qvel[:], d.time = qpos0, qvel0, t0
+        nq, nv = (self.nq, self.nv) if self.floating else (self.n, self.n)
+        first = self._ours(d.qpos.copy(), d.qvel.copy())
+        T, Q, QD = [t0], [first[0]], [first[1]]
         failure: list = []
+
+        def applied(time_, data):
+            q, v = self._ours(data.qpos.copy(), data.qvel.copy())
+            return self._force(q, torque(time_, q, v))
 
         def control(model, data):
             try:
                 if not failure:
-                    data.qfrc_applied[:] = torque(data.time, data.qpos.copy(), data.qvel.copy())
+                    data.qfrc_applied[:] = applied(data.time, data)
             except BaseException as exc:      # raised again after mj_step
                 failure.append(exc)
 
@@ -480,7 +704,7 @@ class MujocoPlant:
                 mujoco.set_mjcb_control(control)
             for k in range(1, steps + 1):
                 if not stage_torque:
-                    d.qfrc_applied[:] = torque(d.time, d.qpos.copy(), d.qvel.copy())
+                    d.qfrc_applied[:] = applied(d.time, d)
                 mujoco.mj_step(m, d)
                 if failure:
                     raise failure[0]
@@ -489,12 +713,13 @@ class MujocoPlant:
                     break
                 if k % every == 0 or k == steps:
                     T.append(t0 + k * dt)
-                    Q.append(d.qpos.copy())
-                    QD.append(d.qvel.copy())
+                    q, v = self._ours(d.qpos.copy(), d.qvel.copy())
+                    Q.append(q)
+                    QD.append(v)
         finally:
             mujoco.set_mjcb_control(previous)
         how = "torque at every RK4 stage" if stage_torque else "torque held over each step"
-        return result_from_samples(self, torque, np.array(T), np.array(Q).reshape(-1, n), np.array(QD).reshape(-1, n),
+        return result_from_samples(self, torque, np.array(T), np.array(Q).reshape(-1, nq), np.array(QD).reshape(-1, nv),
                         success=success, status=0 if success else -1, message=message, nfev=steps * 4,
                         plant="mujoco-rk4" if stage_torque else "mujoco-rk4-hold",
                         method=f"MuJoCo mj_step RK4, timestep {dt:g} s, {how}",
