@@ -22,7 +22,7 @@ import numpy as np
 from .errors import KrondynError
 
 __all__ = ["LinkNumbers", "ChainNumbers", "chain_numbers", "link_transforms", "potential_energy", "base_numbers",
-           "floating_potential_energy"]
+           "floating_potential_energy", "depth_first_order"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,3 +211,22 @@ def floating_potential_energy(chain: ChainNumbers, base, q) -> np.ndarray:
     mass = m_b + sum(link.mass for link in chain.links)
     R = quat_to_matrix(q[3:7])
     return -float(chain.gravity @ (mass * q[:3] + R @ moment))
+
+
+def depth_first_order(chain: ChainNumbers) -> tuple[int, ...]:
+    """The link indices depth first, children in link order — the order in which Pinocchio and
+    MuJoCo number a tree's joints (both need each subtree's velocities contiguous). The identity
+    for a chain and for a tree read from a URDF (krondyn numbers it as Pinocchio does); a robot
+    file's tree may differ (links 1 and 2 on the base, link 3 on link 1: (0, 2, 1))."""
+    if not chain.parents:
+        return tuple(range(chain.n))
+    children: dict = {}
+    for i, p in enumerate(chain.parents):
+        children.setdefault(p, []).append(i)
+    out: list[int] = []
+    stack = list(reversed(children.get(None, [])))
+    while stack:
+        i = stack.pop()
+        out.append(i)
+        stack.extend(reversed(children.get(i, [])))
+    return tuple(out)

@@ -223,17 +223,10 @@ def _tree_bodies(chain, lines, indent, parent=None) -> None:
 
 def mujoco_order(chain) -> tuple[int, ...]:
     """The link (joint) indices in MuJoCo's order for :func:`mjcf`'s model: depth first, children in
-    link order — the identity for a chain and for a tree numbered as Pinocchio numbers a URDF."""
-    if not chain.parents:
-        return tuple(range(chain.n))
-    children, out = _children(chain), []
-
-    def visit(parent):
-        for i in children.get(parent, []):
-            out.append(i)
-            visit(i)
-    visit(None)
-    return tuple(out)
+    link order (:func:`krondyn.chain.depth_first_order`) — the identity for a chain and for a tree
+    numbered as Pinocchio numbers a URDF."""
+    from ..chain import depth_first_order
+    return depth_first_order(chain)
 
 
 # --- floating bases: Pinocchio's free-flyer ⇄ MuJoCo's free joint ----------------------------------

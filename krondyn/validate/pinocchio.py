@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..chain import depth_first_order
 from . import batch as _batch, chain_numbers, joint_placement, require
 
 __all__ = ["PinocchioPlant", "build_model", "robot_model"]
@@ -31,7 +32,12 @@ def build_model(chain, *, floating_base=None):
 
     *floating_base*: ``(mass, com (3,), inertia (3, 3))`` of a floating base body, which becomes a
     ``JointModelFreeFlyer`` root (named ``root_joint``, as ``buildModelFromUrdf`` names it) that
-    every link hangs from; the gravity is then in the world frame."""
+    every link hangs from; the gravity is then in the world frame.
+
+    The joints are added depth first (:func:`krondyn.chain.depth_first_order`: Pinocchio's
+    algorithms need each subtree's velocities contiguous), which is the links' order for a chain
+    and a URDF's tree; a robot file's tree numbered otherwise has its joints permuted (joint i
+    keeps the name ``joint{i+1}``; :class:`PinocchioPlant` maps the coordinates)."""
     pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
     model = pin.Model()
     root = 0
@@ -41,11 +47,14 @@ def build_model(chain, *, floating_base=None):
         model.appendBodyToJoint(root, pin.Inertia(float(m), np.array(c, dtype=float), np.array(inertia, dtype=float)),
                                 pin.SE3.Identity())
     parent = root
-    for i, link in enumerate(chain.links):
+    order = depth_first_order(chain)          # Pinocchio needs each subtree's velocities contiguous
+    joint_id = {i: k + 1 + root for k, i in enumerate(order)}
+    for i in order:
+        link = chain.links[i]
         placement = joint_placement(chain, i)
         if chain.parents:                      # a tree: joint i hangs from its parent's joint
             p = chain.parents[i]
-            parent = root if p is None else p + 1 + root
+            parent = root if p is None else joint_id[p]
             placement = (np.eye(4) if p is None else chain.links[p].tip) @ link.origin
         key = tuple(float(a) for a in link.axis)
         letter = _AXES.get(key)
@@ -95,6 +104,35 @@ def _project(plant) -> None:
         h = plant.tau(q, qd, np.zeros_like(qd))
         return np.linalg.solve(M, (tau - h)[..., None])[..., 0]
     plant.qdd = qdd
+
+
+def _permute(plant, order, head) -> None:
+    """Wrap *plant*'s methods for a model whose joints are in *order* (depth first, not the links'):
+    x_pin = x[order] on the joint entries (after *head* base entries of q; head − 1 of v)."""
+    def to_pin(x, h):
+        x = np.asarray(x, dtype=float)
+        return np.concatenate([x[..., :h], x[..., h:][..., order]], -1)
+
+    index = np.argsort(order)
+
+    def back(x, h):
+        return np.asarray(x)[..., np.concatenate([np.arange(h), h + index])]
+
+    hv = head - 1 if head else 0
+    full = {name: getattr(plant, name) for name in ("M", "C", "g", "Cqd", "tau", "qdd", "Mdot", "potential")}
+    cols = np.concatenate([np.arange(hv), hv + index])
+
+    def matrix(f):
+        return lambda q, *v: np.asarray(f(to_pin(q, head), *(to_pin(x, hv) for x in v)))[..., cols[:, None], cols]
+
+    def vector(f):
+        return lambda q, *v: back(f(to_pin(q, head), *(to_pin(x, hv) for x in v)), hv)
+
+    for name in ("M", "C", "Mdot"):
+        setattr(plant, name, matrix(full[name]))
+    for name in ("g", "Cqd", "tau", "qdd"):
+        setattr(plant, name, vector(full[name]))
+    plant.potential = lambda q: full["potential"](to_pin(q, head))
 
 
 def _checked_configuration(plant, method):
@@ -166,16 +204,20 @@ class PinocchioPlant:
             self.model = robot_model(robot)
             self.nq, self.nv = robot.nq, robot.nv
             self.space = ConfigurationSpace.of(robot)
-            for name in ("M", "C", "g", "Cqd", "tau", "qdd", "Mdot", "potential"):
-                setattr(self, name, _checked_configuration(self, getattr(self, name)))
         else:
             self.model = build_model(self.chain)
         self.data = self.model.createData()
+        order = depth_first_order(self.chain)
+        if order != tuple(range(self.chain.n)):
+            _permute(self, np.array(order), 7 if robot.floating else 0)
         if self.chain.mimic:
             # mimic joints: Pinocchio's model of the full robot (every joint independent), projected
             # by q_full = G q + b (virtual work: M = Gᵀ M_full G, τ = Gᵀ τ_full, …) — exact, where
             # Pinocchio's own mimic models lack ABA (and its Coriolis matrix is not Gᵀ C_full G)
             _project(self)
+        if robot.floating:
+            for name in ("M", "C", "g", "Cqd", "tau", "qdd", "Mdot", "potential"):
+                setattr(self, name, _checked_configuration(self, getattr(self, name)))
 
     @_batch
     def M(self, q):
