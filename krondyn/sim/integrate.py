@@ -451,7 +451,7 @@ class _Coordinates:
 
 class _Tangent:
     r"""A floating base: the integrator's state is y = (ξ, v) in the tangent space of a reference
-    configuration q̄, with q = q̄ ⊕ ξ (:meth:`ConfigurationSpace.integrate`: the base moves by
+    configuration q̄, with q = q̄ ⊕ ξ (:meth:`~krondyn.configuration.ConfigurationSpace.integrate`: the base moves by
     the SE(3) exponential in its own frame, the joints by addition).
 
     With :math:`M_{WB}(t) = \bar M_{WB}\exp(\hat\xi_b(t))` the base's body twist is
