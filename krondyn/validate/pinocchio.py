@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..chain import depth_first_order
 from . import batch as _batch, chain_numbers, joint_placement, require
 
 __all__ = ["PinocchioPlant", "build_model", "robot_model"]
@@ -31,7 +32,12 @@ def build_model(chain, *, floating_base=None):
 
     *floating_base*: ``(mass, com (3,), inertia (3, 3))`` of a floating base body, which becomes a
     ``JointModelFreeFlyer`` root (named ``root_joint``, as ``buildModelFromUrdf`` names it) that
-    every link hangs from; the gravity is then in the world frame."""
+    every link hangs from; the gravity is then in the world frame.
+
+    The joints are added depth first (:func:`krondyn.chain.depth_first_order`: Pinocchio's
+    algorithms need each subtree's velocities contiguous), which is the links' order for a chain
+    and a URDF's tree; a robot file's tree numbered otherwise has its joints permuted (joint i
+    keeps the name ``joint{i+1}``; :class:`PinocchioPlant` maps the coordinates)."""
     pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
     model = pin.Model()
     root = 0
@@ -41,11 +47,14 @@ def build_model(chain, *, floating_base=None):
         model.appendBodyToJoint(root, pin.Inertia(float(m), np.array(c, dtype=float), np.array(inertia, dtype=float)),
                                 pin.SE3.Identity())
     parent = root
-    for i, link in enumerate(chain.links):
+    order = depth_first_order(chain)          # Pinocchio needs each subtree's velocities contiguous
+    joint_id = {i: k + 1 + root for k, i in enumerate(order)}
+    for i in order:
+        link = chain.links[i]
         placement = joint_placement(chain, i)
         if chain.parents:                      # a tree: joint i hangs from its parent's joint
             p = chain.parents[i]
-            parent = root if p is None else p + 1 + root
+            parent = root if p is None else joint_id[p]
             placement = (np.eye(4) if p is None else chain.links[p].tip) @ link.origin
         key = tuple(float(a) for a in link.axis)
         letter = _AXES.get(key)
@@ -97,6 +106,45 @@ def _project(plant) -> None:
     plant.qdd = qdd
 
 
+def _permute(plant, order, head) -> None:
+    """Wrap *plant*'s methods for a model whose joints are in *order* (depth first, not the links'):
+    x_pin = x[order] on the joint entries (after *head* base entries of q; head − 1 of v)."""
+    def to_pin(x, h):
+        x = np.asarray(x, dtype=float)
+        return np.concatenate([x[..., :h], x[..., h:][..., order]], -1)
+
+    index = np.argsort(order)
+
+    def back(x, h):
+        return np.asarray(x)[..., np.concatenate([np.arange(h), h + index])]
+
+    hv = head - 1 if head else 0
+    full = {name: getattr(plant, name) for name in ("M", "C", "g", "Cqd", "tau", "qdd", "Mdot", "potential")}
+    cols = np.concatenate([np.arange(hv), hv + index])
+
+    def matrix(f):
+        return lambda q, *v: np.asarray(f(to_pin(q, head), *(to_pin(x, hv) for x in v)))[..., cols[:, None], cols]
+
+    def vector(f):
+        return lambda q, *v: back(f(to_pin(q, head), *(to_pin(x, hv) for x in v)), hv)
+
+    for name in ("M", "C", "Mdot"):
+        setattr(plant, name, matrix(full[name]))
+    for name in ("g", "Cqd", "tau", "qdd"):
+        setattr(plant, name, vector(full[name]))
+    plant.potential = lambda q: full["potential"](to_pin(q, head))
+
+
+def _checked_configuration(plant, method):
+    """*method* with its first argument checked by the quaternion rule (a floating plant's q)."""
+    import functools
+
+    @functools.wraps(method)
+    def wrapper(q, *rest):
+        return method(plant.space.check(q, "q"), *rest)
+    return wrapper
+
+
 def robot_model(robot):
     """A ``pinocchio.Model`` of *robot*, fixed or floating (a free-flyer root carrying the base body's
     inertial data, :class:`~krondyn.robot.Base`): q, v in Pinocchio's layout, which is krondyn's
@@ -110,20 +158,8 @@ def robot_model(robot):
     chain = chain_numbers(robot, tree=True)
     floating_base = None
     if robot.floating:
-        from ..robot import substitute
-        from ..errors import KrondynError
-        b = robot.base.inertial
-        if b is None:
-            floating_base = (0.0, np.zeros(3), np.zeros((3, 3)))
-        else:
-            work = substitute(robot).base.inertial
-            try:
-                m = float(work.mass)
-                c = np.array([float(e) for e in work.com])
-                xx, yy, zz, xy, xz, yz = (float(e) for e in work.inertia)
-            except (TypeError, RuntimeError) as exc:
-                raise KrondynError(f"{robot.source}: base: no value for a parameter of the base body ({exc})") from None
-            floating_base = (m, c, np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+        from ..chain import base_numbers
+        floating_base = base_numbers(robot)
     return build_model(chain, floating_base=floating_base)
 
 
@@ -135,28 +171,53 @@ class PinocchioPlant:
     ``potential``; every method takes q of shape (n,) or (N, n). Pass it to
     :func:`krondyn.simulate` as the plant.
 
+    A floating robot becomes Pinocchio's free-flyer model (:func:`robot_model`): ``nq = n + 7``,
+    ``nv = n + 6``; q of shape (nq,) or (N, nq) (its quaternion of unit norm within 1e-9, the
+    quaternion rule), v, v̇ and τ of shape (nv,) (τ: the wrench on the base in the base frame,
+    then the joint torques); M is nv × nv, ``qdd(q, v, tau)`` is ABA's v̇, ``potential`` sums
+    over every body, the base body included.
+
     Parameters
     ----------
     robot : Robot
         Every parameter must have a value.
+
+    Raises
+    ------
+    PlantError
+        A floating robot with mimic joints (not taken yet).
     """
     name = "pinocchio"
     description = "Pinocchio ABA, integrated by scipy solve_ivp"
 
     def __init__(self, robot):
-        from ..robot import require_fixed_base
-        require_fixed_base(robot, "the Pinocchio plant")
         self.pin = require("pinocchio", "Pinocchio (PyPI package 'pin')")
         self.robot = robot
         self.chain = chain_numbers(robot, tree=True)
-        self.model = build_model(self.chain)
-        self.data = self.model.createData()
         self.n = robot.n
+        if robot.floating:
+            if self.chain.mimic:
+                from . import PlantError
+                raise PlantError(f"{robot.source}: the Pinocchio plant does not take a floating base with "
+                                 "mimic joints yet; load with --no-mimic (mimic=False)")
+            from ..configuration import ConfigurationSpace
+            self.model = robot_model(robot)
+            self.nq, self.nv = robot.nq, robot.nv
+            self.space = ConfigurationSpace.of(robot)
+        else:
+            self.model = build_model(self.chain)
+        self.data = self.model.createData()
+        order = depth_first_order(self.chain)
+        if order != tuple(range(self.chain.n)):
+            _permute(self, np.array(order), 7 if robot.floating else 0)
         if self.chain.mimic:
             # mimic joints: Pinocchio's model of the full robot (every joint independent), projected
             # by q_full = G q + b (virtual work: M = Gᵀ M_full G, τ = Gᵀ τ_full, …) — exact, where
             # Pinocchio's own mimic models lack ABA (and its Coriolis matrix is not Gᵀ C_full G)
             _project(self)
+        if robot.floating:
+            for name in ("M", "C", "g", "Cqd", "tau", "qdd", "Mdot", "potential"):
+                setattr(self, name, _checked_configuration(self, getattr(self, name)))
 
     @_batch
     def M(self, q):
