@@ -57,7 +57,12 @@ def tree():
 
 
 ROBOTS = {"solo12": solo, "tree": tree}
-PLANTS = {"pinocchio": PinocchioPlant, "mujoco": MujocoPlant}
+def compiled(robot):
+    """krondyn's own floating-base model (the C backend), as a plant."""
+    return krondyn.compile(robot, quiet=True)
+
+
+PLANTS = {"pinocchio": PinocchioPlant, "mujoco": MujocoPlant, "krondyn": compiled}
 
 
 @pytest.fixture(scope="module", params=list(ROBOTS))
@@ -173,15 +178,16 @@ def test_pinocchio_and_mujoco_runs_agree(robot_and_ref):
     robot = robot.with_parameters(g=9.81)
     q0, v0 = initial_state(robot, seed=3)
     tau = lambda t, q, v: np.concatenate([np.zeros(6), 0.3 * np.cos(4 * t + np.arange(robot.n))])   # noqa: E731
-    runs = [krondyn.simulate(Plant(robot), tau, (0, DURATION), q0, v0, rtol=RTOL, atol=RTOL)
-            for Plant in PLANTS.values()]
+    runs = [krondyn.simulate(make(robot), tau, (0, DURATION), q0, v0, rtol=RTOL, atol=RTOL)
+            for make in PLANTS.values()]
     space = ConfigurationSpace.of(robot)
-    a, b = runs
-    assert a.success and b.success
-    scale = 1 + np.abs(a.qd).max()
-    np.testing.assert_allclose(space.difference(a.q, b.q), 0.0, rtol=0, atol=GLOBAL * scale)
-    np.testing.assert_allclose(b.qd, a.qd, rtol=0, atol=GLOBAL * scale)
-    np.testing.assert_allclose(b.energy, a.energy, rtol=0, atol=GLOBAL * np.abs(a.energy).max())
+    a = runs[0]
+    for b in runs[1:]:              # MuJoCo's and krondyn's own model against Pinocchio's
+        assert a.success and b.success
+        scale = 1 + np.abs(a.qd).max()
+        np.testing.assert_allclose(space.difference(a.q, b.q), 0.0, rtol=0, atol=GLOBAL * scale)
+        np.testing.assert_allclose(b.qd, a.qd, rtol=0, atol=GLOBAL * scale)
+        np.testing.assert_allclose(b.energy, a.energy, rtol=0, atol=GLOBAL * np.abs(a.energy).max())
 
 
 def test_mujocos_own_rk4_converges_to_the_krondyn_run():
@@ -259,8 +265,8 @@ def test_the_run_does_not_depend_on_where_the_chart_is_recentred(monkeypatch):
 
 def test_the_plant_protocol_on_a_floating_base():
     robot, _ = tree()
-    for Plant in PLANTS.values():
-        plant = Plant(robot)
+    for make in PLANTS.values():
+        plant = make(robot)
         assert isinstance(plant, Plant) and plant_sizes(plant) == (robot.n, robot.nq, robot.nv)
         q = ConfigurationSpace.of(robot).random_configuration(0)
         assert plant.M(q).shape == (robot.nv, robot.nv)
