@@ -259,10 +259,15 @@ def test_cli_floating(tmp_path):
     assert out.returncode == 0, out.stderr
     import json
     assert np.asarray(json.loads(out.stdout)["M"]).shape == (8, 8)
+    out = run_cli("eval", path, "--floating", "--q", "0,0,1,0,0,0,1,0.3,0.2", "--qd", "0,0,0,0,0,1,0,0",
+                  "--qdd", "0,0,0,0,0,0,0,0", "--format", "json", "--backend", "numpy", "--include",
+                  "derivatives,fk,jacobian")
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)
+    assert np.asarray(result["dtau_dq"]).shape == (8, 8) and np.asarray(result["jacobian"]).shape == (6, 8)
     for command, message in ((["--q", "0,0"], "--q: expected 9 comma-separated values, got 2"),
                              (["--q", "0,0,1,0,0,0,2,0.3,0.2"], "the base quaternion (entries 4..7, x y z w) has norm 2"),
-                             (["--q", "0,0,1,0,0,0,1,0.3,0.2", "--include", "derivatives"],
-                              "floating bases: tau_derivatives is not compiled yet")):
+ ):
         out = run_cli("eval", path, "--floating", "--qd", "0,0,0,0,0,1,0,0", "--qdd", "0,0,0,0,0,0,0,0",
                       "--backend", "numpy", *command)
         assert out.returncode == 2 and message in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr

@@ -14,7 +14,7 @@ import pytest
 
 import krondyn
 from krondyn.configuration import ConfigurationSpace
-from krondyn.errors import FloatingBaseError, OptionError, StateError
+from krondyn.errors import OptionError, StateError
 from krondyn.io.urdf import robot_from_urdf_string
 from krondyn.validate.pinocchio import robot_model
 from test_floating import REAL, load_real
@@ -201,6 +201,7 @@ def test_jax_and_casadi_backends(cache):
 
 
 def test_bad_states_and_what_is_not_compiled_yet(solo, cache):
+    """One-line errors; the closed-form method takes a fixed base only."""
     robot, _, model = solo
     q = ConfigurationSpace.of(robot).neutral()
     with pytest.raises(StateError, match=r"M: q: expected shape \(19,\) or \(N, 19\)"):
@@ -213,12 +214,72 @@ def test_bad_states_and_what_is_not_compiled_yet(solo, cache):
         model.C(q, np.zeros(robot.n))
     with pytest.raises(StateError, match="like q"):
         model.jacobian_dot_qd(q, np.zeros((2, robot.nv)), "FL_FOOT")
-    for call in (lambda: model.tau_derivatives(q, np.zeros(18), np.zeros(18)), lambda: model.linearize(
-            q, np.zeros(18), np.zeros(18))):
-        with pytest.raises(FloatingBaseError, match="not compiled yet"):
-            call()
     with pytest.raises(OptionError, match="method: 'closed-form' takes a fixed base only"):
         krondyn.compile(robot, backend="numpy", method="closed-form", cache=False)
     other = model.with_params([])
     assert np.array_equal(np.asarray(other.M(q)), np.asarray(model.M(q)))
     assert "floating" in repr(model)
+
+
+def check_derivatives(model, ref, Q, V, A):
+    """∂τ/∂q (tangent space), ∂τ/∂v; ∂v̇/∂q, ∂v̇/∂v, M⁻¹ against Pinocchio's computeRNEADerivatives
+    and computeABADerivatives, each state and the batch."""
+    data = ref.createData()
+    dq_b, dv_b = (np.asarray(x) for x in model.tau_derivatives(Q, V, A))
+    for k, (q, v, a) in enumerate(zip(Q, V, A)):
+        dq, dv, _ = (x.copy() for x in pin.computeRNEADerivatives(ref, data, q, v, a))
+        got = model.tau_derivatives(q, v, a)
+        close(got[0], dq, what="dtau_dq")
+        close(got[1], dv, what="dtau_dv")
+        close(dq_b[k], dq, what="batch dtau_dq")
+        close(dv_b[k], dv, what="batch dtau_dv")
+        tau = pin.rnea(ref, data, q, v, a)
+        pin.computeABADerivatives(ref, data, q, v, tau)
+        Minv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
+        aq, av, minv = model.qdd_derivatives(q, v, tau)
+        close(aq, data.ddq_dq, what="dqdd_dq")
+        close(av, data.ddq_dv, what="dqdd_dv")
+        close(minv, Minv, what="Minv")
+
+
+@pytest.mark.parametrize("backend", ["c", "numpy", "jax"])
+def test_derivatives_match_pinocchio(backend, cache):
+    import jax
+    jax.config.update("jax_enable_x64", True)
+    robot, ref = load_real("solo_description/robots/solo12.urdf")
+    check_derivatives(build(robot, backend, cache), ref, *states(robot, 2, 21))
+
+
+@pytest.mark.parametrize("seed", [3, 11])
+def test_derivatives_of_random_floating_trees(seed, cache):
+    robot, ref = random_floating(seed)
+    check_derivatives(build(robot, "c", cache), ref, *states(robot, 2, seed))
+
+
+def test_derivatives_of_talos(cache):
+    robot, ref = load_real("talos_data/robots/talos_reduced.urdf")
+    check_derivatives(build(robot, "numpy", cache), ref, *states(robot, 1, 8))
+
+
+def test_linearize_in_the_tangent_space_equals_finite_differences(solo):
+    """A, B against central differences of the flow in the chart at q: δ̇ = J_r(δ_b)⁻¹ v_b
+    (krondyn.lie's SE(3) right Jacobian), δ̇_J = v_J, v̇ = qdd(q ⊕ δ, v, τ)."""
+    from krondyn.lie import se3_right_jacobian
+    robot, _, model = solo
+    space = ConfigurationSpace.of(robot)
+    Q, V, T = states(robot, 2, 13)
+    nv = robot.nv
+    A_b, B_b = model.linearize(Q, V, T)
+    for k, (q, v, tau) in enumerate(zip(Q, V, T)):
+        def flow(x, t):
+            d, w = x[:nv], x[nv:]
+            top = np.concatenate([np.linalg.solve(se3_right_jacobian(d[:6]), w[:6]), w[6:]])
+            return np.concatenate([top, model.qdd(space.integrate(q, d), w, t)])
+        x0, h = np.concatenate([np.zeros(nv), v]), 1e-6
+        An = np.stack([(flow(x0 + h * e, tau) - flow(x0 - h * e, tau)) / (2 * h) for e in np.eye(2 * nv)], axis=1)
+        Bn = np.stack([(flow(x0, tau + h * e) - flow(x0, tau - h * e)) / (2 * h) for e in np.eye(nv)], axis=1)
+        A, B = model.linearize(q, v, tau)
+        close(A, An, rtol=1e-7, what="A")
+        close(B, Bn, rtol=1e-7, what="B")
+        close(A[:6, :6], An[:6, :6], rtol=1e-8, what="the kinematic block")
+        assert np.array_equal(A_b[k], A) and np.array_equal(B_b[k], B)

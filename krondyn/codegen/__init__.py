@@ -211,12 +211,10 @@ class _TracedBackend(_PythonModule):
         from .jax_backend import jax_source
         write = {"jax": jax_source, "casadi": casadi_source}[self.name]
         robot = part.prepared.robot
-        # a floating base's frames and derivatives come from its fixed-base model (codegen/floating.py)
-        extra = None if robot.floating else extra_programs(part.prepared)
         return write(part.programs, n=robot.nv, m=len(part.prepared.free), robot_name=robot.name,
                      version=part.version, param_names=part.prepared.free, has_friction=_has_friction(robot),
-                     extra=extra, revolute=revolute_flags(robot) if extra else (),
-                     support=support_flags(robot) if extra else ())
+                     extra=extra_programs(part.prepared), revolute=revolute_flags(robot),
+                     support=support_flags(robot))
 
     def model(self, module, **kwargs):
         if self.name == "jax":
@@ -424,7 +422,7 @@ def _build(request: CompileRequest, prepared, toolchain, progress, t0) -> Compil
     module, manifest, path, status = build_part(main, progress)
     # the task-space and derivative part, built on first use (codegen/extras.py)
     extra = None
-    if "extra" in backend.parts and not robot.floating:
+    if "extra" in backend.parts:
         extra = replace(main, part="extra", key=part_key(key, "extra"),
                         programs=lambda: extra_programs(prepared, cse=request.cse),
                         manifest=dict(base, part="extra"))

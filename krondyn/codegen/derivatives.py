@@ -29,7 +29,8 @@ from .program import Program, Tape, input_symbols, needed_steps
 from .spatial import (ChainValues, NewtonEuler, Velocities, chain_kinematics, coriolis_matrix, inverse_dynamics,
                       newton_euler, program_symbols, rotor_inertias, spatial_recursion, subtree_sums, velocities)
 
-__all__ = ["forward_derivatives", "derivative_programs", "rnea_derivatives", "spatial_derivative_programs"]
+__all__ = ["forward_derivatives", "derivative_programs", "rnea_derivatives", "spatial_derivative_programs",
+           "floating_derivative_programs"]
 
 _ZERO = se.Integer(0)
 
@@ -298,3 +299,56 @@ def spatial_derivative_programs(robot: Robot, free: tuple[str, ...], *, cse: boo
     ne = newton_euler(rec.chain, rec.velocities, rec.qd, rec.qdd, tape.vec)
     dq, dqd = rnea_derivatives(rec.chain, rec.velocities, ne, tape.let, tape.vec)
     return {"dtau": tape.program("dtau", [("dtau_dq", dq), ("dtau_dqd", dqd)], rec.ksyms, cse=cse)} | rec.programs
+
+
+def floating_derivative_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:
+    r"""The programs of a floating robot's derivative part: ``kin`` (q → k and ∂k/∂z), ``M``,
+    ``tau``, ``friction`` and ``dtau`` (k, v, v̇ → ∂τ/∂z then ∂τ/∂v, nv × nv each, row-major).
+
+    The kernels' configuration input is z = [g_B, 0, 0, 0, joints]
+    (:func:`krondyn.codegen.spatial.base_gravity`). The closed form of :func:`rnea_derivatives`
+    rests on ∂τ/∂q̇ = 2C, the symmetry of Christoffel symbols, which the base's quasi-velocities do
+    not have; so ∂τ/∂z and ∂τ/∂v are taken by forward-mode differentiation of the recursion
+    (:func:`forward_derivatives`): the kinematic stage in the directions of z (g_B's three
+    entries and the joint angles; column 3..5 are 0), its outputs' derivatives stored after k,
+    then τ's program in those directions and the nv of v. The front
+    (:class:`krondyn.codegen.floating.FloatingModel`) turns ∂τ/∂g_B into the tangent space's
+    orientation columns."""
+    rec = spatial_recursion(robot, free, cse=cse)
+    nv, n = robot.nv, robot.n
+    one = se.Integer(1)
+    zdirs = list(se.Symbol(f"_q_{k}") for k in range(3)) + list(rec.q)
+    nz = len(zdirs)
+    seeds = {s: [one if d == k else _ZERO for d in range(nz)] for k, s in enumerate(zdirs)}
+    dk = forward_derivatives(rec.kin_tape, list(rec.kin_values), seeds, nz)
+    nk = len(rec.kin_values)
+    extra, kseeds = [], {}
+    ksyms = dict(rec.ksyms)
+    for j, row in enumerate(dk):
+        vals = []
+        for d in range(nz):
+            e = se.sympify(row[d])
+            if e.free_symbols:
+                sym = se.Symbol(f"_k_{nk + len(extra)}")
+                ksyms[sym] = ("k", nk + len(extra))
+                extra.append(e)
+                vals.append(sym)
+            else:
+                vals.append(e)
+        kseeds[se.Symbol(f"_k_{j}")] = vals + [_ZERO] * nv
+    syms = input_symbols(nv, len(free))
+    kin = rec.kin_tape.program("kin", [("k", list(rec.kin_values) + extra)], syms, cse=cse)
+    tape = rec.tape
+    ne = newton_euler(rec.chain, rec.velocities, rec.qd, rec.qdd, tape.vec)
+    tau = inverse_dynamics(rec.chain, ne, rec.qdd, rotor_inertias(robot, program_symbols(robot, free)[4]),
+                           tape.let, tape.vec)
+    for k, s in enumerate(rec.qd):
+        kseeds[s] = [_ZERO] * nz + [one if d == k else _ZERO for d in range(nv)]
+    d = forward_derivatives(tape, tau, kseeds, nz + nv)
+    col = [0, 1, 2, None, None, None] + list(range(3, nz))
+    dq = [_ZERO if col[j] is None else d[i][col[j]] for i in range(nv) for j in range(nv)]
+    dv = [d[i][nz + j] for i in range(nv) for j in range(nv)]
+    programs = {k: rec.programs[k] for k in ("M", "tau", "friction")}
+    programs["kin"] = kin
+    programs["dtau"] = tape.program("dtau", [("dtau_dq", dq), ("dtau_dqd", dv)], ksyms, cse=cse)
+    return programs

@@ -24,6 +24,9 @@ def extra_programs(prepared, *, cse: bool = True) -> dict:
     ``tau``, ``friction``, ``dtau`` (:func:`~krondyn.codegen.derivatives.spatial_derivative_programs`), ``fk``, ``fkd`` (:mod:`krondyn.codegen.taskspace`)."""
     from .mimic import mimic_programs
     robot, free = prepared.robot, prepared.free
+    if robot.floating:          # the derivatives in z and v (codegen/derivatives.py); no mimic joints
+        from .derivatives import floating_derivative_programs
+        return floating_derivative_programs(robot, free, cse=cse) | taskspace_programs(robot, free, cse=cse)
 
     def build(r):
         programs = {k: v for k, v in spatial_derivative_programs(r, free, cse=cse).items()

@@ -91,6 +91,14 @@ def _skew(p, xp):
     return xp.stack([xp.stack([z, -w, y], -1), xp.stack([w, z, -x], -1), xp.stack([-y, x, z], -1)], axis=-2)
 
 
+def _put(block, base, xp):
+    """*block* (..., nv, nv) with its top-left 6 × 6 replaced by *base*."""
+    if xp is np:
+        block[..., :6, :6] = base
+        return block
+    return block.at[..., :6, :6].set(base)
+
+
 def _mv(A, x, xp):
     return xp.einsum("...ij,...j->...i", A, x)
 
@@ -192,14 +200,62 @@ class FloatingModel(CompiledModel):
     def friction(self, qd, *, params=None):
         return self._inner.friction(qd, params=params)
 
+    def _tangent(self, z, dz):
+        r"""∂/∂z (nv columns, 3..5 zero) → the tangent space of q ⊕ δ (Pinocchio's): no position
+        columns (nothing depends on p_WB), the orientation's through g_B, whose perturbation is
+        g_B(q ⊕ δ) = exp(−δθ̂) g_B ≈ g_B + g_B × δθ (∂g_B/∂δθ = [g_B]×), the joints' as they are."""
+        xp = np if isinstance(dz, np.ndarray) else self._xp
+        gB = z[..., :3]
+        rot = dz[..., :, :3] @ _skew(gB, xp)
+        return xp.concatenate([xp.zeros_like(dz[..., :, :3]), rot, dz[..., :, 6:]], axis=-1)
+
     def tau_derivatives(self, q, qd, qdd, *, params=None):
-        raise FloatingBaseError(f"{self.robot.source}: base: floating bases: tau_derivatives is not compiled yet")
+        r"""∂τ/∂q in the tangent space of q (nv columns: q ⊕ δ, δ = [δp, δθ in the base frame,
+        δq_J], as Pinocchio's ``computeRNEADerivatives``) and ∂τ/∂v; exact, by forward-mode
+        differentiation of the floating recursion (friction as in the fixed base's)."""
+        self._numbers_only("tau_derivatives", q)
+        z = self._z("tau_derivatives", q)
+        dz, dv = self._inner.tau_derivatives(z, qd, qdd, params=params)
+        return self._tangent(z, dz), dv
 
     def qdd_derivatives(self, q, qd, tau, *, params=None):
-        raise FloatingBaseError(f"{self.robot.source}: base: floating bases: qdd_derivatives is not compiled yet")
+        r"""∂v̇/∂q (tangent space, as :meth:`tau_derivatives`), ∂v̇/∂v and ∂v̇/∂τ = M⁻¹ (Pinocchio's
+        ``computeABADerivatives``)."""
+        self._numbers_only("qdd_derivatives", q)
+        z = self._z("qdd_derivatives", q)
+        dz, dv, minv = self._inner.qdd_derivatives(z, qd, tau, params=params)
+        return self._tangent(z, dz), dv, minv
+
+    def _numbers_only(self, fn, q):
+        if _kind(q) == "casadi":
+            raise FloatingBaseError(f"{fn}: a floating base's derivatives take numbers or JAX arrays")
 
     def linearize(self, q, qd, tau, *, params=None):
-        raise FloatingBaseError(f"{self.robot.source}: base: floating bases: linearize is not compiled yet")
+        r"""The continuous-time linearisation in the tangent space at q: the state is x = (δ, v)
+        with q(t) = q ⊕ δ(t), so δ = 0 at the expansion point, and
+
+        .. math:: A = \begin{bmatrix} -\tfrac12 \operatorname{ad}_{v_b} \oplus 0 & 1 \\
+                  ∂\dot v/∂q & ∂\dot v/∂v \end{bmatrix},\quad
+                  B = \begin{bmatrix} 0 \\ M^{-1} \end{bmatrix}
+
+        (2nv × 2nv and 2nv × nv). The top rows are the kinematics δ̇ = J_r(δ_b)⁻¹ v_b (the SE(3)
+        right Jacobian, :func:`krondyn.lie.se3_right_jacobian`; J_r⁻¹ = 1 + ½ ad_δ + O(δ²), and
+        ad_δ v_b = −ad_{v_b} δ), δ̇_J = v_J; ad_{v_b} = [[ω̂, v̂], [0, ω̂]] for v_b = [v_B; ω_B];
+        the bottom rows are :meth:`qdd_derivatives`. This is the chart
+        :func:`krondyn.simulate` integrates a floating robot in (``docs/simulation.md``)."""
+        dq, dv, minv = self.qdd_derivatives(q, qd, tau, params=params)
+        xp = np if isinstance(dq, np.ndarray) else self._xp
+        v = xp.asarray(qd, dtype=dq.dtype)
+        nv, lead = self.nv, dq.shape[:-2]
+        w, u = _skew(v[..., 3:6], xp), _skew(v[..., :3], xp)
+        z3 = xp.zeros_like(w)
+        ad = xp.concatenate([xp.concatenate([w, u], axis=-1), xp.concatenate([z3, w], axis=-1)], axis=-2)
+        top_left = xp.zeros(lead + (nv, nv), dtype=dq.dtype)
+        top_left = _put(top_left, -0.5 * ad, xp)
+        eye = xp.broadcast_to(xp.eye(nv, dtype=dq.dtype), lead + (nv, nv))
+        A = xp.concatenate([xp.concatenate([top_left, eye], axis=-1), xp.concatenate([dq, dv], axis=-1)], axis=-2)
+        B = xp.concatenate([xp.zeros_like(minv), minv], axis=-2)
+        return A, B
 
     # ---- the base's pose and the frames (from the fixed-base model, in the base frame)
     def _fixed(self) -> CompiledModel:

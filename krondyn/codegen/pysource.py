@@ -296,7 +296,8 @@ def support_flags(robot) -> tuple[tuple[bool, ...], ...]:
 def revolute_flags(robot) -> tuple[bool, ...]:
     """Per coordinate, whether its joint is revolute (a mimic joint has no coordinate: the
     flags of a robot with mimic joints are its independent joints')."""
-    return tuple(link.joint is JointType.REVOLUTE for link in robot.links if link.mimic is None)
+    base = (False,) * 3 + (True,) * 3 if robot.floating else ()      # the free-flyer's v_B, ω_B columns
+    return base + tuple(link.joint is JointType.REVOLUTE for link in robot.links if link.mimic is None)
 
 
 def doc_programs():

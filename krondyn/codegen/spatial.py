@@ -524,6 +524,12 @@ class Recursion:
         τ's forward pass.
     qd, qdd : list of Symbol
         The internal rate and acceleration symbols.
+    kin_tape : Tape
+        The kinematic stage's tape (q → k; temporaries ``_s_…``).
+    kin_values : list of Expr
+        The values ``kin`` outputs (over *kin_tape*'s steps), in the order of the ``_k_j``.
+    q : list of Symbol
+        The joint-angle symbols (on a floating base entries 6.. of the ``q`` input).
     """
     programs: dict
     tape: Tape
@@ -533,6 +539,9 @@ class Recursion:
     newton_euler: NewtonEuler
     qd: list
     qdd: list
+    kin_tape: Tape = None
+    kin_values: list = ()
+    q: list = ()
 
 
 def spatial_recursion(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> Recursion:
@@ -542,7 +551,7 @@ def spatial_recursion(robot: Robot, free: tuple[str, ...], *, cse: bool = True) 
     syms = input_symbols(n, m)
     q, qd, qdd, ren, f = program_symbols(robot, free)
 
-    tape = Tape("s")
+    tape = kin_tape = Tape("s")
     ch = chain_kinematics(robot, f, q, tape)
     g_direct = gravity_vector(ch, ch.g0, tape.let)
     params_set = set(ren[se.Symbol(name)] for name in free)
@@ -572,7 +581,7 @@ def spatial_recursion(robot: Robot, free: tuple[str, ...], *, cse: bool = True) 
         "tau": tape.program("tau", [("tau", tau_out)], ksyms, cse=cse),
         "friction": Tape("f").program("friction", friction_exprs(robot, f), syms, cse=False),
     }
-    return Recursion(programs, tape, ksyms, ck, v, ne, qd, qdd)
+    return Recursion(programs, tape, ksyms, ck, v, ne, qd, qdd, kin_tape, kin_values, q)
 
 
 def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:

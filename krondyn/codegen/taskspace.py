@@ -51,6 +51,9 @@ def support_table(robot: Robot) -> tuple[tuple[bool, ...], ...]:
     ((True, False), (True, True), (True, True))
     """
     rows = [tuple(j in robot.support(i) for j in range(robot.n)) for i in range(robot.n)]
+    if robot.floating:          # the base's six columns (taskspace_programs): frames 1..6, then the links
+        base = [tuple(j <= k for j in range(6)) + (False,) * robot.n for k in range(6)]
+        rows = base + [(True,) * 6 + r for r in rows]
     return tuple(rows + [rows[-1]])
 
 
@@ -69,11 +72,21 @@ def taskspace_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True)
     dict of str → Program
     """
     n, m = robot.n, len(free)
-    syms = input_symbols(n, m)
+    syms = input_symbols(robot.nv, m)
     q, qd, _, _, f = program_symbols(robot, free)
     tape = Tape("s")
     vec = tape.vec
     frames, z, o, E = [], [], [], []
+    if robot.floating:
+        # in the base frame, the free-flyer's six columns: prismatic along e_k (v_B), then revolute
+        # about e_k through the origin (ω_B), their frames the base's; the joints' rates are q̇ =
+        # v[6:] (J̇ v of these kernels leaves out the base's own turning: codegen/floating.py)
+        Rb, pb = _identity()
+        for k in range(6):
+            frames.append((Rb, pb))
+            z.append(Rb[k % 3])
+            o.append(pb)
+        qd = qd[6:]
     for i, link in enumerate(robot.links):
         p = robot.parents[i]
         R_P, p_P = _identity() if p is None else E[p]
@@ -95,8 +108,8 @@ def taskspace_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True)
     fk = tape.program("fk", [("T", out_T), ("z", out_z), ("o", out_o)], syms, cse=cse)
     seeds = {q[k]: [qd[k]] for k in range(n)}
     rates = forward_derivatives(tape, out_z + out_o, seeds, 1)
-    out_zd = [r[0] for r in rates[:3 * n]]
-    out_od = [r[0] for r in rates[3 * n:]]
+    out_zd = [r[0] for r in rates[:len(out_z)]]
+    out_od = [r[0] for r in rates[len(out_z):]]
     fkd = tape.program("fkd", [("T", out_T), ("z", out_z), ("o", out_o), ("zd", out_zd), ("od", out_od)],
                        syms, cse=cse)
     return {"fk": fk, "fkd": fkd}
