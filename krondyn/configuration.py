@@ -274,11 +274,7 @@ class ConfigurationSpace:
 
         Base block: :math:`\mathrm{Ad}_{\exp(v)}^{-1}` and the right Jacobian :math:`J_r(v)`
         of SE(3) (:func:`krondyn.lie.se3_right_jacobian`); the joints' block is the identity.
-
-        Parameters
-        ----------
-        q : array_like, shape (nq,) or (N, nq)
-        v : array_like, shape (nv,) or (N, nv)
+        *q* and *v* as in :meth:`integrate`.
 
         Returns
         -------

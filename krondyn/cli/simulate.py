@@ -96,7 +96,7 @@ def run(args):
     from ..io.files import json_text, output_directory, write_atomic
     from ..experiments.paper import numeric_model
     from ..progress import Progress
-    from ..sim.integrate import METHODS, simulate
+    from ..sim.integrate import METHODS
     from . import load_robot
 
     for option, value in (("--duration", args.duration), ("--rtol", args.rtol), ("--atol", args.atol),
@@ -163,14 +163,7 @@ def run(args):
         q_r0, qd_r0, _ = reference(0.0)
         q0 = q_r0 if args.q0 is None else initial_state(args.q0, n, "--q0")
         qd0 = qd_r0 if args.qd0 is None else initial_state(args.qd0, n, "--qd0")
-        steps = int(math.floor(args.duration / args.sample + 1e-9))
-        t_eval = np.append(args.sample * np.arange(steps + 1), [] if steps * args.sample >= args.duration - 1e-12
-                           else [args.duration])
-        progress.stage("simulating", 0.0)
-        res = simulate(plant, controller, (0.0, args.duration), q0, qd0, method=args.method, rtol=args.rtol,
-                       atol=args.atol, t_eval=t_eval, max_wall_time=args.max_seconds,
-                       progress=lambda f: progress.stage(_bar(f), f))
-        progress.stage("writing")
+        res = _run(plant, controller, q0, qd0, args, progress)
         q_r, qd_r, _ = reference.sample(res.t) if len(res.t) else (np.empty((0, n)),) * 3
         e = q_r - res.q
         _write_run(out / "run.csv", robot, res, q_r, e)
@@ -194,14 +187,9 @@ def run(args):
         write_atomic(out / "summary.json", json_text(summary, str(out / "summary.json")))
         if len(res.t) and plots:
             _plots(res, q_r, e, robot, args, out)
-        if args.animate and len(res.t):
-            progress.stage("animating")
-            from ..viz.animate import animate_result
-            animate_result(robot, res, out / f"animation.{args.animate}", model=model, option="--animate")
+        _animate(args, res, robot, model, out, progress)
     _say_skipped(args, plots, ["q.png", "error.png", "torque.png"])
-    if not res.success:
-        print(f"krondyn: error: {printable(res.message, limit=2000)} (wrote what was done to {printable(out)})",
-              file=sys.stderr)
+    if _failed(res, out):
         return 1
     if len(e):
         print(f"{args.controller} on {args.plant}: max |e| = {float(np.abs(e).max()):.3e}, "
@@ -292,7 +280,6 @@ def _task_space(args, robot, model, plant, friction, out, progress, plots=True):
     from ..errors import KrondynError
     from ..io.files import json_text, write_atomic
     from ..sim.control import SineReference
-    from ..sim.integrate import simulate
     from ..sim.taskspace import CartesianCircle, TaskSpaceInverseDynamics, tool_positions
 
     n = robot.n
@@ -317,14 +304,7 @@ def _task_space(args, robot, model, plant, friction, out, progress, plots=True):
     controller = TaskSpaceInverseDynamics(model, reference, kp=_gain(args.kp, 3, "--kp"),
                                           kd=_gain(args.kd, 3, "--kd"), null_kd=_gain(args.null_kd, n, "--null-kd"),
                                           friction=friction)
-    steps = int(math.floor(args.duration / args.sample + 1e-9))
-    t_eval = np.append(args.sample * np.arange(steps + 1), [] if steps * args.sample >= args.duration - 1e-12
-                       else [args.duration])
-    progress.stage("simulating", 0.0)
-    res = simulate(plant, controller, (0.0, args.duration), q0, qd0, method=args.method, rtol=args.rtol,
-                   atol=args.atol, t_eval=t_eval, max_wall_time=args.max_seconds,
-                   progress=lambda f: progress.stage(_bar(f), f))
-    progress.stage("writing")
+    res = _run(plant, controller, q0, qd0, args, progress)
     x_d = reference.sample(res.t)[0] if len(res.t) else np.empty((0, 3))
     x = tool_positions(model, res.q) if len(res.t) else np.empty((0, 3))
     e = x_d - x
@@ -358,14 +338,9 @@ def _task_space(args, robot, model, plant, friction, out, progress, plots=True):
     write_atomic(out / "summary.json", json_text(summary, str(out / "summary.json")))
     if len(res.t) and plots:
         _task_plots(res, x_d, x, norm, robot, args, out)
-    if args.animate and len(res.t):
-        progress.stage("animating")
-        from ..viz.animate import animate_result
-        animate_result(robot, res, out / f"animation.{args.animate}", model=model, option="--animate")
+    _animate(args, res, robot, model, out, progress)
     _say_skipped(args, plots, ["tool.png", "error.png", "torque.png"])
-    if not res.success:
-        print(f"krondyn: error: {printable(res.message, limit=2000)} (wrote what was done to {printable(out)})",
-              file=sys.stderr)
+    if _failed(res, out):
         return 1
     if len(norm):
         print(f"task-space on {args.plant}: max |e| = {norm.max():.3e} m, final |e| = {norm[-1]:.3e} m; "
@@ -428,3 +403,39 @@ def _task_plots(res, x_d, x, norm, robot, args, out):
     fig.tight_layout()
     save_figure(fig, out / "torque.png")
     plt.close(fig)
+
+
+def _animate(args, res, robot, model, out, progress) -> None:
+    """``--animate``: the run drawn into ``animation.<format>``."""
+    if args.animate and len(res.t):
+        progress.stage("animating")
+        from ..viz.animate import animate_result
+        animate_result(robot, res, out / f"animation.{args.animate}", model=model, option="--animate")
+
+
+def _failed(res, out) -> bool:
+    """Say on stderr that the run stopped early (what was done is written); True if it did."""
+    import sys
+    if not res.success:
+        print(f"krondyn: error: {printable(res.message, limit=2000)} (wrote what was done to {printable(out)})",
+              file=sys.stderr)
+        return True
+    return False
+
+
+def _run(plant, controller, q0, qd0, args, progress):
+    """The closed loop from (q0, q̇0) over ``--duration``, sampled every ``--sample`` (and at the end)."""
+    import math
+
+    import numpy as np
+
+    from ..sim.integrate import simulate
+    steps = int(math.floor(args.duration / args.sample + 1e-9))
+    t_eval = np.append(args.sample * np.arange(steps + 1), [] if steps * args.sample >= args.duration - 1e-12
+                       else [args.duration])
+    progress.stage("simulating", 0.0)
+    res = simulate(plant, controller, (0.0, args.duration), q0, qd0, method=args.method, rtol=args.rtol,
+                   atol=args.atol, t_eval=t_eval, max_wall_time=args.max_seconds,
+                   progress=lambda f: progress.stage(_bar(f), f))
+    progress.stage("writing")
+    return res
