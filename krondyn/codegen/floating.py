@@ -18,10 +18,12 @@ that turns q into z, and composes with the base's pose:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
 
+from ..configuration import QUATERNION_TOLERANCE
 from ..errors import FloatingBaseError, StateError
 from ..robot import Base, Robot
 from .front import CompiledModel, check_states
@@ -63,11 +65,12 @@ class _CasadiOps:
 def _rotate_back(quat, g):
     r"""R(quat)ᵀ g for quaternions (x, y, z, w) over the last axis and a constant 3-vector g,
     entry by entry (NumPy, JAX or CasADi entries)."""
+    # R(u, w)ᵀ g = R(−u, w) g = g + w t − u × t with t = −2 u × g (the rotation of a vector by a
+    # unit quaternion in 15 products, not the 36 of R's entries)
     x, y, z, w = quat
-    R = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
-    return [R[0][i] * g[0] + R[1][i] * g[1] + R[2][i] * g[2] for i in range(3)]
+    gx, gy, gz = g
+    tx, ty, tz = 2 * (z * gy - y * gz), 2 * (x * gz - z * gx), 2 * (y * gx - x * gy)
+    return [gx + w * tx - (y * tz - z * ty), gy + w * ty - (z * tx - x * tz), gz + w * tz - (x * ty - y * tx)]
 
 
 def _quat_matrix(quat, xp):
@@ -124,6 +127,7 @@ class FloatingModel(CompiledModel):
         self.backend = inner.backend
         self._xp = inner._xp
         self._g = base_gravity_numbers(robot, inner.free) if g_world is None else g_world
+        self._g_floats = tuple(float(x) for x in self._g)
 
     # ---- parameters: the inner model's, passed on to the fixed-base model explicitly
     def _default_params(self):
@@ -139,6 +143,10 @@ class FloatingModel(CompiledModel):
     # ---- q → z
     def _z(self, fn: str, q):
         """z = [g_B, 0, 0, 0, joints] of q (the quaternion rule checked on numbers)."""
+        if type(q) is np.ndarray and q.shape == (self.nq,) and q.dtype == np.float64:
+            z = self._z_one(q)
+            if z is not None:
+                return z
         kind = _kind(q)
         if kind == "casadi":
             import casadi as ca
@@ -157,6 +165,22 @@ class FloatingModel(CompiledModel):
         g = _rotate_back([q[..., 3 + k] for k in range(4)], self._g)
         zero = xp.zeros_like(q[..., 0])
         return xp.concatenate([xp.stack(g + [zero, zero, zero], axis=-1), q[..., 7:]], axis=-1)
+
+    def _z_one(self, q):
+        """:meth:`_z` of one valid state in Python floats (the same operations in the same order,
+        so the same bits, at a tenth of the cost of array arithmetic); None for anything the
+        checks of the general path must see (a non-finite entry, a quaternion off unit norm)."""
+        values = q.tolist()
+        if not math.isfinite(sum(values)):           # a NaN or an infinity (or an overflowing sum)
+            return None
+        x, y, z, w = values[3:7]
+        if abs(math.sqrt(x * x + y * y + z * z + w * w) - 1) > QUATERNION_TOLERANCE:
+            return None
+        out = np.empty(self.nv)
+        out[:3] = _rotate_back((x, y, z, w), self._g_floats)
+        out[3:6] = 0.0
+        out[6:] = q[7:]
+        return out
 
     def _check_q(self, fn, q):
         from ..configuration import _state
