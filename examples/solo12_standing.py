@@ -4,7 +4,8 @@ contact-constrained dynamics and checked against Pinocchio.
 Solo12 (example-robot-data's URDF, floating base: q = [p_WB, quaternion xyzw, 12 joints], v =
 [v_B, ω_B, q̇], docs/conventions.md "Floating bases") stands on point contacts at FL_FOOT,
 FR_FOOT, HL_FOOT and HR_FOOT, which stay where they are at t = 0 (the ground z = 0). The base
-moves its height by ±2 cm at 1 Hz and rolls by ±0.15 rad at 0.5 Hz while the feet stay put.
+moves its height by ±3 cm at 1 Hz and sideways by ±1.5 cm at 1.5 Hz, and rolls by ±0.15 rad
+at 0.5 Hz, while the feet stay put.
 
 **Controller** (whole-body inverse dynamics, at every evaluation, on krondyn's compiled model):
 
@@ -63,7 +64,7 @@ MU = 0.7                                   # friction coefficient of the lineari
 OMEGA = 10.0                               # base PD: Kp = ω², Kd = 2ω (critically damped)
 KP, KD = OMEGA ** 2, 2 * OMEGA
 HEIGHT = (0.03, 1.0)                       # base height: amplitude (m), frequency (Hz)
-SWAY = (0.02, 1.5)                         # base sideways (y): amplitude (m), frequency (Hz)
+SWAY = (0.015, 1.5)                        # base sideways (y): amplitude (m), frequency (Hz)
 ROLL = (0.15, 0.5)                         # base roll: amplitude (rad), frequency (Hz)
 PINOCCHIO_STATES = 5                       # states of the run checked against Pinocchio
 TOLERANCE = 1e-9
@@ -413,6 +414,7 @@ def plot(run, path):
     ax[0, 0].plot(t, 1e3 * (run["height"] - z0), "C0", lw=1.3, label=f"height − {1e3 * z0:.1f} mm")
     ax[0, 0].plot(t, 1e3 * (run["sway"] - y0), "C1", lw=1.3, label="sway (y)")
     ax[0, 0].set_ylabel("base position (mm)")
+    ax[0, 0].set_ylim(-40, 50)
     ax[0, 0].set_title(f"max |e|: height {1e3 * s['max_height_error_m']:.2f} mm, "
                        f"sway {1e3 * s['max_sway_error_m']:.2f} mm", fontsize=9)
     ax[0, 1].plot(t, run["roll_ref"], "k--", lw=1, label="reference")
@@ -441,7 +443,7 @@ def plot(run, path):
     for key, label, color in (("height", "height (m)", "C0"), ("sway", "sway (m)", "C1"), ("roll", "roll (rad)", "C2")):
         ax[2, 0].semilogy(t, np.maximum(np.abs(run[key + "_ref"] - run[key]), 1e-16), color=color, lw=1.2,
                           label=f"|e| {label}")
-    ax[2, 0].semilogy(t, np.maximum(run["error_gap"], 1e-16), "k", lw=0.8, label="|e − ė(0) t exp(−10 t)|")
+    ax[2, 0].semilogy(t, np.maximum(run["error_gap"], 1e-16), "k", lw=0.8, label="|e − e′(0) t exp(−10 t)|, each")
     ax[2, 0].set_ylim(1e-15, 0.1)
     ax[2, 0].set_ylabel("tracking error")
     ax[2, 0].set_title("errors, and their deviation from the closed form", fontsize=9)
@@ -467,17 +469,20 @@ def main(argv=None):
     s = run["summary"]
     print(f"Solo12, {s['duration_s']:g} s{' (static)' if s['static'] else ''}: {s['samples']} samples, "
           f"{s['nfev']} evaluations, {s['wall_time_s']:.1f} s; mass {s['mass_kg']:.4f} kg")
-    print(f"tracking error: height {s['max_height_error_m']:.3e} m, sway {s['max_sway_error_m']:.3e} m, roll {s['max_roll_error_rad']:.3e} rad; "
+    print(f"tracking error: height {s['max_height_error_m']:.3e} m, sway {s['max_sway_error_m']:.3e} m, "
+          f"roll {s['max_roll_error_rad']:.3e} rad; "
           f"|error - closed form| {s['max_error_minus_closed_form']:.3e}; foot drift {s['max_foot_drift_m']:.3e} m")
     print(f"normal force min {s['min_normal_force_N']:.3f} N, max {s['max_normal_force_N']:.3f} N; "
           f"friction-pyramid margin {s['friction_pyramid_margin_N']:.3f} N (mu = {MU}, "
           f"max |f_t|/f_z {s['max_tangential_over_normal']:.3f}); QP solves {s['qp_solves']}")
-    print(f"sum f_z at t = 0: {s['sum_fz_N'][0]:.6f} N, weight m g = {s['weight_N']:.6f} N")
+    print(f"sum f_z: {s['sum_fz_N'][0]:.6f} N at t = 0, {s['sum_fz_N'][1]:.6f} N at the end; weight m g = "
+          f"{s['weight_N']:.6f} N (sum f_z = m (g + c_z''), equal to the weight when static: --static)")
     print(f"centroidal rate identity: {s['centroidal_rate_identity_dev']:.3e}; "
           f"controller vs constrained dynamics: {s['controller_vs_plant_vdot']:.3e} (v̇), "
           f"{s['controller_vs_plant_force_N']:.3e} N")
     print(f"KKT vs Pinocchio ({s['pinocchio_states']} states): constraintDynamics "
-          f"{s['pinocchio_constraint_dynamics_dev']:.3e}, own KKT of Pinocchio's M, nle, J {s['pinocchio_kkt_dev']:.3e}")
+          f"{s['pinocchio_constraint_dynamics_dev']:.3e}, own KKT of Pinocchio's M, nle, J "
+          f"{s['pinocchio_kkt_dev']:.3e}")
     assert max(s["pinocchio_constraint_dynamics_dev"], s["pinocchio_kkt_dev"]) < TOLERANCE, s
     assert s["centroidal_rate_identity_dev"] < TOLERANCE, s
     assert s["friction_pyramid_margin_N"] > 0 and s["min_normal_force_N"] > 0, s

@@ -7,6 +7,7 @@
   on the MuJoCo plant: it converges, and for small perturbations the nonlinear
   run differs from the linear prediction by O(ε²) (A and B from krondyn's
   ``linearize`` are right to first order; a wrong A or B would leave O(ε)).
+* examples/solo12_standing.py — Solo12 on four point contacts: tests/test_example_solo12.py.
 """
 from __future__ import annotations
 
