@@ -83,7 +83,7 @@ def solo12_urdf() -> Path:
         pass
     try:
         import example_robot_data
-        path = Path(example_robot_data.getModelPath(URDF)) / URDF.split("/", 1)[1]
+        path = Path(example_robot_data.getModelPath(URDF)) / URDF        # the directory holding URDF
         if path.exists():
             return path
     except (ImportError, AttributeError, OSError, ValueError):
