@@ -73,12 +73,17 @@ def _rotate_back(quat, g):
     return [gx + w * tx - (y * tz - z * ty), gy + w * ty - (z * tx - x * tz), gz + w * tz - (x * ty - y * tx)]
 
 
-def _quat_matrix(quat, xp):
-    """R(quat) (..., 3, 3) of quaternions (..., 4) in (x, y, z, w) order."""
-    x, y, z, w = (quat[..., k] for k in range(4))
-    rows = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+def _quat_rows(quat):
+    """The rows of R(quat) for a quaternion (x, y, z, w) given as four numbers or arrays."""
+    x, y, z, w = quat
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
             [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+
+
+def _quat_matrix(quat, xp):
+    """R(quat) (..., 3, 3) of quaternions (..., 4) in (x, y, z, w) order."""
+    rows = _quat_rows([quat[..., k] for k in range(4)])
     return xp.stack([xp.stack(r, axis=-1) for r in rows], axis=-2)
 
 
@@ -89,6 +94,9 @@ def _cross(a, b, xp):
 
 def _skew(p, xp):
     """[p]× (..., 3, 3)."""
+    if xp is np and p.ndim == 1:
+        x, y, w = p.tolist()
+        return np.array([[0.0, -w, y], [w, 0.0, -x], [-y, x, 0.0]])
     z = xp.zeros_like(p[..., 0])
     x, y, w = p[..., 0], p[..., 1], p[..., 2]
     return xp.stack([xp.stack([z, -w, y], -1), xp.stack([w, z, -x], -1), xp.stack([-y, x, z], -1)], axis=-2)
@@ -128,6 +136,12 @@ class FloatingModel(CompiledModel):
         self._xp = inner._xp
         self._g = base_gravity_numbers(robot, inner.free) if g_world is None else g_world
         self._g_floats = tuple(float(x) for x in self._g)
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """g_W, gravity in the world frame (m/s²), shape (3,): the kernels take it in the base
+        frame, R_WBᵀ g_W, computed from each q's quaternion."""
+        return self._g.copy()
 
     # ---- parameters: the inner model's, passed on to the fixed-base model explicitly
     def _default_params(self):
@@ -287,6 +301,9 @@ class FloatingModel(CompiledModel):
 
     def _pose(self, fn, q):
         """(q, joints, R_WB, p_WB, xp) of a checked configuration (numbers or JAX arrays)."""
+        if type(q) is np.ndarray and q.shape == (self.nq,) and q.dtype == np.float64 and self._z_one(q) is not None:
+            R = np.array(_quat_rows(q[3:7].tolist()))         # one valid state: R in Python floats
+            return q, q[7:], R, q[:3], np
         if _kind(q) == "casadi":
             raise FloatingBaseError(f"{fn}: a floating base's frames and centroidal quantities take numbers or "
                                     "JAX arrays; on CasADi symbols use M, C, g, tau, qdd")
@@ -341,12 +358,21 @@ class FloatingModel(CompiledModel):
         return xp.concatenate([R @ lin, R @ ang], axis=-2)
 
     def jacobians(self, q, links, *, params=None):
+        r"""The Jacobians of several frames (k × 6 × nv), each :meth:`jacobian`'s: the fixed-base
+        model's stacked Jacobians (one kinematic pass for one state) with the base's columns."""
         if not isinstance(links, (list, tuple)):
             raise StateError(f"jacobians: links: expected a list or tuple of frames, got {type(links).__name__}")
         if not 1 <= len(links) <= self.MAX_JACOBIANS:
             raise StateError(f"jacobians: links: {len(links)} frames: expected 1 to {self.MAX_JACOBIANS}")
-        Js = [self.jacobian(q, link, params=params) for link in links]
-        return (np if isinstance(Js[0], np.ndarray) else self._xp).stack(Js, axis=-3)
+        q, qJ, R, p, xp = self._pose("jacobians", q)
+        fixed = self._fixed()
+        J = fixed.jacobians(qJ, list(links), params=params)                   # (..., k, 6, n)
+        r = xp.stack([fixed.fk(qJ, link, params=params)[..., :3, 3] for link in links], axis=-2)
+        eye = xp.broadcast_to(xp.eye(3, dtype=J.dtype), r.shape[:-1] + (3, 3))
+        lin = xp.concatenate([eye, -_skew(r, xp), J[..., :3, :]], axis=-1)
+        ang = xp.concatenate([xp.zeros_like(eye), eye, J[..., 3:, :]], axis=-1)
+        R = R[..., None, :, :]
+        return xp.concatenate([R @ lin, R @ ang], axis=-2)
 
     def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
         r"""J̇ v, the frame origin's classical acceleration at v̇ = 0, in the world frame: with u the
