@@ -2,8 +2,8 @@
 """Floating bases: krondyn's compiled free-flyer models against Pinocchio on real robots, in one run.
 
 Robots (example-robot-data, floating base, the whole tree; a ``<mimic>`` element is removed, so
-that its joint is independent — Pinocchio's default reading): Solo12 (12 joints), TALOS
-``talos_reduced`` (32), TALOS ``talos_full_v2`` (44); ANYmal C and G1 with ``--robots``.
+that its joint is independent — Pinocchio's default reading): Solo12 (12 joints), ANYmal C (12),
+Unitree G1 (29), TALOS ``talos_reduced`` (32), TALOS ``talos_full_v2`` (44).
 krondyn reads the text with ``robot_from_urdf_string(text, tree=True, floating=True,
 massless_ok=True)``; Pinocchio builds the same text with ``buildModelFromXML(text,
 JointModelFreeFlyer())``, gravity (0, 0, −9.80665). Conventions: Pinocchio's free-flyer,
@@ -18,7 +18,8 @@ q = [p, quaternion x y z w, joints] (nq = n + 7), v = [v_B, ω_B, q̇] (nv = n +
    (LOCAL_WORLD_ALIGNED). And, in the same rounds, where krondyn's time goes: the front's
    q → z (``model._z``) alone, the kernels at z (``model._inner.M(z)`` …) alone, the base's pose
    (``model._pose``) and the fixed-base model's ``jacobian`` / ``fk`` of one foot.
-2. A batch of 10⁵ Solo12 states: ``MCg`` and ``qdd`` in one call (C backend) and the JAX
+2. A batch of 10⁵ Solo12 states: ``MCg`` and ``qdd`` in one call (C backend; and ``MCg`` in
+   batches of 100, whose outputs stay in the cache, for the kernels' own cost) and the JAX
    backend (``jax_enable_x64``, ``jax.jit`` of the batched call, timed after the warm-up; the
    jit time is reported) against Python loops over Pinocchio (median of rounds, µs per state).
 3. Cold compiles of TALOS full (a new process, an empty cache, ``quiet=True``): C backend and
@@ -69,7 +70,7 @@ ROBOTS = {
     "anymal_c": "anymal_c_simple_description/urdf/anymal.urdf",
     "g1": "g1_description/urdf/g1_29dof_rev_1_0.urdf",
 }
-DEFAULT = "solo12,talos_reduced,talos_full"
+DEFAULT = "solo12,anymal_c,g1,talos_reduced,talos_full"
 COLD = "talos_full"
 FEET = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
 G = 9.80665
@@ -180,10 +181,23 @@ def batch(robot, pm, model, N, rounds, jax_model):
     def loop_aba():
         for i in range(N):
             pin.aba(pm, pd, Q[i], V[i], TAU[i])
+
+    def touch():
+        """Fresh arrays of MCg's output size (M, C, g: 8 (2 nv² + nv) bytes a state), written once."""
+        for shape in ((N, robot.nv, robot.nv), (N, robot.nv, robot.nv), (N, robot.nv)):
+            np.empty(shape).fill(0.0)
+    small = 100
+    Qs, Vs = Q[:small].copy(), V[:small].copy()
+
+    def small_batches():
+        for _ in range(N // small):
+            model.MCg(Qs, Vs)
     cands = {"krondyn C MCg (one call)": lambda: model.MCg(Q, V),
+             "krondyn C MCg, batches of 100": small_batches,
              "krondyn C qdd (one call)": lambda: model.qdd(Q, V, TAU),
              "front _z of the batch": lambda: model._z("MCg", Q),
-             "pinocchio loop crba+C+g": loop_mcg, "pinocchio loop aba": loop_aba}
+             "pinocchio loop crba+C+g": loop_mcg, "pinocchio loop aba": loop_aba,
+             "write fresh arrays of MCg's output size": touch}
     jit = {}
     if jax_model is not None:
         import jax
@@ -206,6 +220,7 @@ def batch(robot, pm, model, N, rounds, jax_model):
             t0 = time.perf_counter()
             fn()
             samples[k].append((time.perf_counter() - t0) / N * 1e6)
+    jit["samples (µs per state)"] = {k: [round(x, 4) for x in v] for k, v in samples.items()}
     return {k: statistics.median(v) for k, v in samples.items()}, jit
 
 
@@ -224,7 +239,8 @@ model = krondyn.compile(robot, backend, cache_dir=cache, quiet=True)
 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
 cc = resource.getrusage(resource.RUSAGE_CHILDREN)
 print(json.dumps({"backend": backend, "n": robot.n, "compile (s)": wall, "compile: process CPU (s)": cpu,
-                  "compile: compilers CPU (s)": cc.ru_utime + cc.ru_stime, "model": type(model).__name__}))
+                  "compile: compilers CPU (s)": cc.ru_utime + cc.ru_stime, "model": type(model).__name__,
+                  "cache": model.info.get("cache"), "method": model.info.get("method"), "ops": model.info.get("ops")}))
 """
 
 
@@ -296,6 +312,8 @@ def report(results: dict, meta: dict) -> str:
         L += ["", f"### A batch of {N} Solo12 states (µs per state, median of {meta['batch_rounds']})", "",
               "| candidate | µs per state | Pinocchio loop | speed-up | target |", "|---|---|---|---|---|"]
         rows = [("krondyn C `MCg` (one call)", b["krondyn C MCg (one call)"], pm, "crba + C + g", 10),
+                ("krondyn C `MCg`, batches of 100 (outputs stay in the cache)", b["krondyn C MCg, batches of 100"],
+                 pm, "crba + C + g", 10),
                 ("krondyn C `qdd` (one call)", b["krondyn C qdd (one call)"], pa, "aba", 10)]
         if "JAX MCg (jit, batched call)" in b:
             rows += [("JAX `MCg` (jit of the batched call)", b["JAX MCg (jit, batched call)"], pm, "crba + C + g", 2),
@@ -303,13 +321,17 @@ def report(results: dict, meta: dict) -> str:
         for label, k, p, what, target in rows:
             L.append(f"| {label} | {k:.3f} | {p:.3f} ({what}) | **{p / k:.1f}×** | ≥ {target}× "
                      f"{'met' if p / k >= target else '**missed**'} |")
-        L += ["", f"The front's q → z of the whole batch: {b['front _z of the batch']:.3f} µs per state."]
-        if jit:
+        touch = "write fresh arrays of MCg's output size"
+        L += ["", f"The front's q → z of the whole batch: {b['front _z of the batch']:.3f} µs per state; writing fresh "
+              f"arrays of MCg's output size ({8 * (2 * 18 * 18 + 18) * N / 1e6:.0f} MB) alone, in the same rounds: "
+              f"{b[touch]:.3f} µs per state (samples "
+              + ", ".join(f"{x:.2f}" for x in jit["samples (µs per state)"][touch]) + ")."]
+        if "MCg" in jit:
             L += [f"JAX jit (trace + XLA compile + first run): MCg {jit['MCg']:.1f} s, qdd {jit['qdd']:.1f} s; "
                   f"JAX M against C M: {jit['max |M_jax - M_c| (first 50 states)']:.1e} at most."]
     for c in meta.get("cold", []):
         L += ["", f"Cold compile of {COLD} ({c['n']} joints, floating; a new process, an empty cache), backend "
-              f"`{c['backend']}`: **{c['compile (s)']:.1f} s** wall (the process {c['compile: process CPU (s)']:.1f} s "
+              f"`{c['backend']}` (cache {c['cache']}): **{c['compile (s)']:.1f} s** wall (the process {c['compile: process CPU (s)']:.1f} s "
               f"of CPU, the C compilers {c['compile: compilers CPU (s)']:.1f} s of CPU on 2 cores)."]
     return "\n".join(L)
 
@@ -329,7 +351,7 @@ def main(argv=None):
     start = time.perf_counter()
     rounds = args.rounds or (3 if args.quick else 7)
     N = args.batch or (10_000 if args.quick else 100_000)
-    batch_rounds = args.batch_rounds or (2 if args.quick else 3)
+    batch_rounds = args.batch_rounds or (2 if args.quick else 5)
     use_jax = not (args.no_jax or args.quick)
     meta = {"rounds": rounds, "block": args.block, "N": N, "batch_rounds": batch_rounds, "load0": load_average(),
             "machine": machine(), "feet": FEET, "gravity": G}
