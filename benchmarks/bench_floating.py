@@ -18,7 +18,8 @@ q = [p, quaternion x y z w, joints] (nq = n + 7), v = [v_B, ω_B, q̇] (nv = n +
    (LOCAL_WORLD_ALIGNED). And, in the same rounds, where krondyn's time goes: the front's
    q → z (``model._z``) alone, the kernels at z (``model._inner.M(z)`` …) alone, the base's pose
    (``model._pose``) and the fixed-base model's ``jacobian`` / ``fk`` of one foot.
-2. A batch of 10⁵ Solo12 states: ``MCg`` and ``qdd`` in one call (C backend; and ``MCg`` in
+2. A batch of 10⁵ Solo12 states: ``MCg`` and ``qdd`` in one call (C backend, batches on every
+   processor; and ``MCg`` of a model compiled with ``threads=1``, and in
    batches of 100, whose outputs stay in the cache, for the kernels' own cost) and the JAX
    backend (``jax_enable_x64``, ``jax.jit`` of the batched call, timed after the warm-up; the
    jit time is reported) against Python loops over Pinocchio (median of rounds, µs per state).
@@ -165,7 +166,7 @@ def single_state(robot, pm, model, rounds, block, feet):
     return interleaved(cands, rounds, block)
 
 
-def batch(robot, pm, model, N, rounds, jax_model):
+def batch(robot, pm, model, N, rounds, jax_model, serial):
     """µs per state of one batch call against Python loops over Pinocchio, interleaved rounds."""
     import pinocchio as pin
     pd = pm.createData()
@@ -193,6 +194,7 @@ def batch(robot, pm, model, N, rounds, jax_model):
         for _ in range(N // small):
             model.MCg(Qs, Vs)
     cands = {"krondyn C MCg (one call)": lambda: model.MCg(Q, V),
+             "krondyn C MCg (one call, threads=1)": lambda: serial.MCg(Q, V),
              "krondyn C MCg, batches of 100": small_batches,
              "krondyn C qdd (one call)": lambda: model.qdd(Q, V, TAU),
              "front _z of the batch": lambda: model._z("MCg", Q),
@@ -312,6 +314,8 @@ def report(results: dict, meta: dict) -> str:
         L += ["", f"### A batch of {N} Solo12 states (µs per state, median of {meta['batch_rounds']})", "",
               "| candidate | µs per state | Pinocchio loop | speed-up | target |", "|---|---|---|---|---|"]
         rows = [("krondyn C `MCg` (one call)", b["krondyn C MCg (one call)"], pm, "crba + C + g", 10),
+                ("krondyn C `MCg` (one call, a model compiled with threads=1)", b["krondyn C MCg (one call, threads=1)"],
+                 pm, "crba + C + g", 10),
                 ("krondyn C `MCg`, batches of 100 (outputs stay in the cache)", b["krondyn C MCg, batches of 100"],
                  pm, "crba + C + g", 10),
                 ("krondyn C `qdd` (one call)", b["krondyn C qdd (one call)"], pa, "aba", 10)]
@@ -383,7 +387,8 @@ def main(argv=None):
                     jax.config.update("jax_enable_x64", True)
                     jm = krondyn.compile(robot, "jax", cache_dir=cache, quiet=True)
                 print(f"  batch of {N}{' (and JAX)' if jm is not None else ''} ...", flush=True)
-                meta["batch"], meta["jit"] = batch(robot, pm, model, N, batch_rounds, jm)
+                serial = krondyn.compile(robot, "c", cache_dir=cache, quiet=True, threads=1)
+                meta["batch"], meta["jit"] = batch(robot, pm, model, N, batch_rounds, jm, serial)
             results[name] = r
     meta["load1"] = load_average()
     meta["total (s)"] = time.perf_counter() - start
