@@ -287,7 +287,7 @@ def report(results: dict, meta: dict) -> str:
             else:
                 cells.append("—")
         L.append(f"| {label} | {'—' if target is None else f'≤ {target}×'} | " + " | ".join(cells) + " |")
-    L.append(f"| tau_derivatives | ≤ 0.5× | " + " | ".join(results[n]["tau_derivatives"].split(" (")[0]
+    L.append("| tau_derivatives | ≤ 0.5× | " + " | ".join(results[n]["tau_derivatives"].split(" (")[0]
                                                        for n in names) + " |")
     L += ["", "### Where krondyn's time goes (one state, µs per call, median)", "",
           "| robot | front `_z` (q → z) | kernel `M(z)` | `M(q)` | kernel `MCg(z, v)` | `MCg(q, v)` "
