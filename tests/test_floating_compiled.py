@@ -283,3 +283,24 @@ def test_linearize_in_the_tangent_space_equals_finite_differences(solo):
         close(B, Bn, rtol=1e-7, what="B")
         close(A[:6, :6], An[:6, :6], rtol=1e-8, what="the kinematic block")
         assert np.array_equal(A_b[k], A) and np.array_equal(B_b[k], B)
+
+
+def test_the_c_extension_takes_q_itself(solo):
+    """The C kernels turn q into z themselves (templates/common.c): the same bits as the front's z,
+    the same one-line errors (the quaternion rule per row, non-finite entries, an array of nv)."""
+    robot, _, model = solo
+    Q, V, A = states(robot, 4, 17)
+    Z = np.stack([model._z("M", q) for q in Q])
+    assert np.array_equal(model.MCg(Q, V)[1], model._inner.MCg(Z, V)[1])
+    assert np.array_equal(model.tau(Q[2], V[2], A[2]), model._inner.tau(Z[2], V[2], A[2]))
+    bad = Q.copy()
+    bad[2, 5] += 1e-6
+    with pytest.raises(StateError, match=r"^MCg: q: row 2: the base quaternion \(entries 4..7, x y z w\) has norm"):
+        model.MCg(bad, V)
+    bad = Q.copy()
+    bad[1, 9] = np.inf
+    with pytest.raises(StateError, match=r"^tau: q: entry \[1, 9\] is not finite$"):
+        model.tau(bad, V, A)
+    for wrong in (np.zeros(robot.nv), np.zeros((2, robot.nv)), np.zeros(robot.nq + 1)):
+        with pytest.raises(StateError, match=r"q: expected shape \(19,\) or \(N, 19\)"):
+            model.M(wrong)

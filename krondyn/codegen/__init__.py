@@ -151,7 +151,12 @@ class _CBackend:
         from .c_backend import build_extension, iter_sources
         from .numeric_model import method_docs
         # the units are compiled as they are printed (a long chain's first while the others print)
-        sources = iter_sources(part.programs, module=part.module, docs=method_docs(), **_sources_of(part))
+        kwargs = _sources_of(part)
+        robot = part.prepared.robot
+        if robot.floating:          # its methods also take q (nq entries): templates/common.c
+            from .floating import base_gravity_numbers
+            kwargs["world_gravity"] = tuple(base_gravity_numbers(robot, part.prepared.free))
+        sources = iter_sources(part.programs, module=part.module, docs=method_docs(), **kwargs)
         t_cc = time.perf_counter()
         target = build_extension(sources, part.module, build_dir, comp)
         return {"file": target.name, "compiler": comp.path, "flags": comp.flags(),

@@ -323,22 +323,26 @@ def _support_c(support, n: int) -> str:
 def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: str, robot_name: str,
                      param_names: tuple[str, ...], version: str, part: str = "main",
                      docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = (),
-                     support=()) -> dict[str, str]:
+                     support=(), world_gravity=None) -> dict[str, str]:
     """The C sources of the extension module ``module`` (file name → text).
 
     *part* is ``"main"`` (M, C, g, τ, q̈, Ṁ, ∂M/∂q, friction) or ``"extra"``
     (fk, Jacobians, derivatives; needs *revolute*, one flag per joint, and *support*, per frame
     the joints that move it — :func:`krondyn.codegen.taskspace.support_table`, empty for a
     chain's); *docs*
-    gives the docstring of each method (``help()`` shows it).
+    gives the docstring of each method (``help()`` shows it). *world_gravity* (g_W, three
+    numbers) marks a floating base's model: its methods also take q of nv + 1 entries
+    (``templates/common.c``, ``get_configuration``).
     """
     return dict(iter_sources(programs, n=n, m=m, module=module, robot_name=robot_name, param_names=param_names,
-                             version=version, part=part, docs=docs, revolute=revolute, support=support))
+                             version=version, part=part, docs=docs, revolute=revolute, support=support,
+                             world_gravity=world_gravity))
 
 
 def iter_sources(programs: dict[str, Program], *, n: int, m: int, module: str, robot_name: str,
                  param_names: tuple[str, ...], version: str, part: str = "main",
-                 docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = (), support=()):
+                 docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = (), support=(),
+                 world_gravity=None):
     """The (file name, text) pairs of :func:`generate_sources`, ``kd.h`` first, each unit as soon
     as it is printed: :func:`build_extension` compiles the first units of a long chain while the
     others are printed (the printing of a 50-joint chain takes 0.6 s)."""
@@ -370,6 +374,11 @@ def iter_sources(programs: dict[str, Program], *, n: int, m: int, module: str, r
                             nk=nk, nk_alloc=max(nk, 1), nu=nu, costs=costs, prototypes="\n".join(protos))
     if large:
         header = header.replace("#include <math.h>\n", "#include <math.h>\n#define KD_NO_VECTOR 1\n", 1)
+    if world_gravity is not None:
+        gx, gy, gz = (repr(float(x)) for x in world_gravity)
+        header = header.replace("#include <math.h>\n", "#include <math.h>\n#define KD_FLOATING 1\n"
+                                f"#define KD_NQ (KD_N + 1)\n#define KD_GX {gx}\n#define KD_GY {gy}\n"
+                                f"#define KD_GZ {gz}\n", 1)
     yield "kd.h", header
     # the module glue first: it needs only kd.h (compiled while the kernels are printed)
     names = ", ".join(_c_string(s) for s in param_names) or "0"

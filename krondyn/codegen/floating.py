@@ -136,6 +136,8 @@ class FloatingModel(CompiledModel):
         self._xp = inner._xp
         self._g = base_gravity_numbers(robot, inner.free) if g_world is None else g_world
         self._g_floats = tuple(float(x) for x in self._g)
+        # the C extension of a floating base takes q (nq entries) itself
+        self._native = inner.backend == "c"
 
     @property
     def gravity(self) -> np.ndarray:
@@ -202,32 +204,39 @@ class FloatingModel(CompiledModel):
         return _state(q, self.nq, f"{fn}: q", quaternion=True)
 
     # ---- the dynamics: the kernels at z
+    def _in(self, fn, q):
+        """What the kernels are called with: q itself where the C extension turns it into z (with
+        the same checks and bits, ``templates/common.c``), else :meth:`_z`."""
+        if self._native and type(q) is np.ndarray and q.shape[-1:] == (self.nq,):
+            return q                # (an array of nv entries is z to the kernels: it goes to _z's checks)
+        return self._z(fn, q)
+
     def M(self, q, *, params=None):
-        return self._inner.M(self._z("M", q), params=params)
+        return self._inner.M(self._in("M", q), params=params)
 
     def C(self, q, qd, *, params=None):
-        return self._inner.C(self._z("C", q), qd, params=params)
+        return self._inner.C(self._in("C", q), qd, params=params)
 
     def g(self, q, *, params=None):
-        return self._inner.g(self._z("g", q), params=params)
+        return self._inner.g(self._in("g", q), params=params)
 
     def MCg(self, q, qd, *, params=None):
-        return self._inner.MCg(self._z("MCg", q), qd, params=params)
+        return self._inner.MCg(self._in("MCg", q), qd, params=params)
 
     def tau(self, q, qd, qdd, *, params=None):
-        return self._inner.tau(self._z("tau", q), qd, qdd, params=params)
+        return self._inner.tau(self._in("tau", q), qd, qdd, params=params)
 
     def qdd(self, q, qd, tau, *, params=None):
-        return self._inner.qdd(self._z("qdd", q), qd, tau, params=params)
+        return self._inner.qdd(self._in("qdd", q), qd, tau, params=params)
 
     def Mdot(self, q, qd, *, params=None):
-        return self._inner.Mdot(self._z("Mdot", q), qd, params=params)
+        return self._inner.Mdot(self._in("Mdot", q), qd, params=params)
 
     def dM_dq(self, q, *, params=None):
         r"""∂M/∂q in the tangent space (nv columns per column of M, as Definition 2's layout):
         M does not depend on the base's pose, so the base's six columns are the exact 0 (the
         kernels' C(e_k) + C(e_k)ᵀ leaves rounding there)."""
-        out = self._inner.dM_dq(self._z("dM_dq", q), params=params)
+        out = self._inner.dM_dq(self._in("dM_dq", q), params=params)
         joints = (np.arange(self.nv * self.nv) % self.nv) >= self.nv - self.n
         if _kind(out) == "casadi":
             import casadi as ca

@@ -139,6 +139,51 @@ static PyObject *finish(const char *fn, npy_intp bad, int ndim, int nout, PyArra
     return result;
 }
 
+#ifdef KD_FLOATING
+/* A floating base's configuration q = [p, quaternion (x, y, z, w), joints] (KD_NQ entries per
+   state), checked by the quaternion rule and turned into the kernels' z = [g_B, 0, 0, 0, joints]
+   (KD_N entries), g_B = R(quaternion)^T g_W: the operations of codegen/floating.py's _rotate_back,
+   in its order (the same bits). */
+static int get_configuration(const char *fn, const char *arg, PyArrayObject *a, int nd, npy_intp *dims,
+                             int *ndim, npy_intp *N, In *in)
+{
+    npy_intp count = nd == 2 ? dims[0] : 1;
+    const double *x = (const double *)PyArray_DATA(a);
+    for (npy_intp i = 0; i < count * KD_NQ; i++)
+        if (!isfinite(x[i])) {
+            Py_DECREF(a);
+            if (nd == 1) return fail(fn, arg, "entry %" NPY_INTP_FMT " is not finite", i);
+            return fail(fn, arg, "entry [%" NPY_INTP_FMT ", %" NPY_INTP_FMT "] is not finite", i / KD_NQ, i % KD_NQ);
+        }
+    npy_intp zdims[2] = {count, KD_N};
+    PyArrayObject *z = (PyArrayObject *)PyArray_SimpleNew(nd, nd == 2 ? zdims : zdims + 1, NPY_DOUBLE);
+    if (z == NULL) { Py_DECREF(a); return -1; }
+    double *o = (double *)PyArray_DATA(z);
+    const double gx = KD_GX, gy = KD_GY, gz = KD_GZ;
+    for (npy_intp s = 0; s < count; s++, x += KD_NQ, o += KD_N) {
+        const double qx = x[3], qy = x[4], qz = x[5], qw = x[6];
+        const double norm = sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
+        if (fabs(norm - 1) > 1e-9) {
+            Py_DECREF(a); Py_DECREF(z);
+            char where[64] = "";
+            if (nd == 2) PyOS_snprintf(where, sizeof where, "row %" NPY_INTP_FMT ": ", s);
+            return fail(fn, arg, "%sthe base quaternion (entries 4..7, x y z w) has norm %.12g, not 1 within 1e-09 "
+                        "(normalise it first: ConfigurationSpace.normalize)", where, norm);
+        }
+        const double tx = 2 * (qz * gy - qy * gz), ty = 2 * (qx * gz - qz * gx), tz = 2 * (qy * gx - qx * gy);
+        o[0] = gx + qw * tx - (qy * tz - qz * ty);
+        o[1] = gy + qw * ty - (qz * tx - qx * tz);
+        o[2] = gz + qw * tz - (qx * ty - qy * tx);
+        o[3] = o[4] = o[5] = 0.0;
+        for (int j = 0; j < KD_N - 6; j++) o[6 + j] = x[7 + j];
+    }
+    Py_DECREF(a);
+    *ndim = nd; *N = count;
+    in->arr = z; in->data = (const double *)PyArray_DATA(z);
+    return 0;
+}
+#endif
+
 static int get_state(const char *fn, const char *arg, PyObject *obj, int *ndim, npy_intp *N, In *in)
 {
     PyArrayObject *a;
@@ -156,6 +201,11 @@ static int get_state(const char *fn, const char *arg, PyObject *obj, int *ndim, 
     }
     int nd = PyArray_NDIM(a);
     npy_intp *dims = PyArray_DIMS(a);
+#ifdef KD_FLOATING
+    /* the first argument q of a floating base: nq entries (z of nv entries is taken as well) */
+    if (arg[0] == 'q' && arg[1] == '\0' && *ndim == 0 && (nd == 1 || nd == 2) && dims[nd - 1] == KD_NQ)
+        return get_configuration(fn, arg, a, nd, dims, ndim, N, in);
+#endif
     if ((nd != 1 && nd != 2) || dims[nd - 1] != KD_N) {
         char shape[120] = "";
         for (int d = 0; d < nd && d < 6; d++) {
@@ -163,7 +213,11 @@ static int get_state(const char *fn, const char *arg, PyObject *obj, int *ndim, 
             PyOS_snprintf(shape + len, sizeof shape - len, d ? ", %" NPY_INTP_FMT : "%" NPY_INTP_FMT, dims[d]);
         }
         Py_DECREF(a);
-        return fail(fn, arg, "expected shape (%d,) or (N, %d), got (%s%s)", KD_N, KD_N, shape, nd == 1 ? "," : "");
+        int width = KD_N;
+#ifdef KD_FLOATING
+        if (arg[0] == 'q' && arg[1] == '\0') width = KD_NQ;      /* what a user passes: q */
+#endif
+        return fail(fn, arg, "expected shape (%d,) or (N, %d), got (%s%s)", width, width, shape, nd == 1 ? "," : "");
     }
     npy_intp count = nd == 2 ? dims[0] : 1;
     if (*ndim == 0) { *ndim = nd; *N = count; }
