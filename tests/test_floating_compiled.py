@@ -292,6 +292,8 @@ def test_the_c_extension_takes_q_itself(solo):
     Q, V, A = states(robot, 4, 17)
     Z = np.stack([model._z("M", q) for q in Q])
     assert np.array_equal(model.MCg(Q, V)[1], model._inner.MCg(Z, V)[1])
+    # the C backend's threads= goes to the kernels (the same bits in one thread or two)
+    assert np.array_equal(model.qdd(Q, V, A, threads=1), model.qdd(Q, V, A, threads=2))
     assert np.array_equal(model.tau(Q[2], V[2], A[2]), model._inner.tau(Z[2], V[2], A[2]))
     bad = Q.copy()
     bad[2, 5] += 1e-6

@@ -116,7 +116,8 @@ def _mv(A, x, xp):
 
 class FloatingModel(CompiledModel):
     """A compiled model of a floating robot: the methods of :class:`CompiledModel` with q of nq
-    entries and v (the ``qd`` arguments), v̇ (``qdd``), τ of nv.
+    entries and v (the ``qd`` arguments), v̇ (``qdd``), τ of nv. Keywords other than ``params``
+    (the C backend's ``threads``) go to the kernels.
 
     Attributes
     ----------
@@ -211,32 +212,32 @@ class FloatingModel(CompiledModel):
             return q                # (an array of nv entries is z to the kernels: it goes to _z's checks)
         return self._z(fn, q)
 
-    def M(self, q, *, params=None):
-        return self._inner.M(self._in("M", q), params=params)
+    def M(self, q, *, params=None, **options):
+        return self._inner.M(self._in("M", q), params=params, **options)
 
-    def C(self, q, qd, *, params=None):
-        return self._inner.C(self._in("C", q), qd, params=params)
+    def C(self, q, qd, *, params=None, **options):
+        return self._inner.C(self._in("C", q), qd, params=params, **options)
 
-    def g(self, q, *, params=None):
-        return self._inner.g(self._in("g", q), params=params)
+    def g(self, q, *, params=None, **options):
+        return self._inner.g(self._in("g", q), params=params, **options)
 
-    def MCg(self, q, qd, *, params=None):
-        return self._inner.MCg(self._in("MCg", q), qd, params=params)
+    def MCg(self, q, qd, *, params=None, **options):
+        return self._inner.MCg(self._in("MCg", q), qd, params=params, **options)
 
-    def tau(self, q, qd, qdd, *, params=None):
-        return self._inner.tau(self._in("tau", q), qd, qdd, params=params)
+    def tau(self, q, qd, qdd, *, params=None, **options):
+        return self._inner.tau(self._in("tau", q), qd, qdd, params=params, **options)
 
-    def qdd(self, q, qd, tau, *, params=None):
-        return self._inner.qdd(self._in("qdd", q), qd, tau, params=params)
+    def qdd(self, q, qd, tau, *, params=None, **options):
+        return self._inner.qdd(self._in("qdd", q), qd, tau, params=params, **options)
 
-    def Mdot(self, q, qd, *, params=None):
-        return self._inner.Mdot(self._in("Mdot", q), qd, params=params)
+    def Mdot(self, q, qd, *, params=None, **options):
+        return self._inner.Mdot(self._in("Mdot", q), qd, params=params, **options)
 
-    def dM_dq(self, q, *, params=None):
+    def dM_dq(self, q, *, params=None, **options):
         r"""∂M/∂q in the tangent space (nv columns per column of M, as Definition 2's layout):
         M does not depend on the base's pose, so the base's six columns are the exact 0 (the
         kernels' C(e_k) + C(e_k)ᵀ leaves rounding there)."""
-        out = self._inner.dM_dq(self._in("dM_dq", q), params=params)
+        out = self._inner.dM_dq(self._in("dM_dq", q), params=params, **options)
         joints = (np.arange(self.nv * self.nv) % self.nv) >= self.nv - self.n
         if _kind(out) == "casadi":
             import casadi as ca
@@ -244,8 +245,8 @@ class FloatingModel(CompiledModel):
         xp = np if isinstance(out, np.ndarray) else self._xp
         return xp.where(joints, out, 0.0)
 
-    def friction(self, qd, *, params=None):
-        return self._inner.friction(qd, params=params)
+    def friction(self, qd, *, params=None, **options):
+        return self._inner.friction(qd, params=params, **options)
 
     def _tangent(self, z, dz):
         r"""∂/∂z (nv columns, 3..5 zero) → the tangent space of q ⊕ δ (Pinocchio's): no position
