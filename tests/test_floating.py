@@ -225,9 +225,7 @@ def test_load_floating_flag_on_robot_files(tmp_path):
 def test_dynamics_refuse_a_floating_robot():
     robot = robot_from_mapping(FLOATING_FILE, source="hopper.yaml")
     calls = [("krondyn.regressor", lambda: krondyn.regressor(robot)),
-             ("krondyn.excite", lambda: krondyn.excite(robot, duration=1.0)),
-             ("krondyn export", lambda: __import__("krondyn.codegen.export", fromlist=["export"]).export(
-                 robot, "c", "/nonexistent/never-written"))]
+             ("krondyn.excite", lambda: krondyn.excite(robot, duration=1.0))]
     for what, call in calls:
         with pytest.raises(FloatingBaseError) as info:
             call()
@@ -271,14 +269,17 @@ def test_cli_floating(tmp_path):
         out = run_cli("eval", path, "--floating", "--qd", "0,0,0,0,0,1,0,0", "--qdd", "0,0,0,0,0,0,0,0",
                       "--backend", "numpy", *command)
         assert out.returncode == 2 and message in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
-    for command in (["check", path, "--floating"],
-                    ["export", path, "--floating", "--lang", "c", "--output", tmp_path / "x"]):
-        out = run_cli(*command)
-        assert out.returncode == 2, (command, out.stderr)
-        lines = out.stderr.strip().splitlines()
-        assert len(lines) == 1 and "floating bases:" in lines[0] and "not yet compiled" in lines[0], out.stderr
-        assert "Traceback" not in out.stderr
-    assert not (tmp_path / "x").exists()
+    out = run_cli("check", path, "--floating")
+    assert out.returncode == 2, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "floating bases:" in lines[0] and "not yet compiled" in lines[0], out.stderr
+    assert "Traceback" not in out.stderr
+    # export: kernels of q = [p, quaternion, joints] (tests/test_floating_compiled.py runs them)
+    out = run_cli("export", path, "--floating", "--lang", "c", "--output", tmp_path / "x")
+    assert out.returncode == 0, out.stderr
+    assert "q has 9 entries" in (tmp_path / "x" / "float2.h").read_text()
+    out = run_cli("export", path, "--floating", "--lang", "jax", "--output", tmp_path / "y")
+    assert out.returncode == 2 and "--lang jax is not there yet" in out.stderr and not (tmp_path / "y").exists()
     out = run_cli("info", "planar2r", "--floating")
     assert out.returncode == 2 and "--floating: a robot file gives its base itself" in out.stderr
     out = run_cli("convert", path, "--floating", "--to", "yaml", "--output", tmp_path / "f.yaml")

@@ -306,3 +306,101 @@ def test_the_c_extension_takes_q_itself(solo):
     for wrong in (np.zeros(robot.nv), np.zeros((2, robot.nv)), np.zeros(robot.nq + 1)):
         with pytest.raises(StateError, match=r"q: expected shape \(19,\) or \(N, 19\)"):
             model.M(wrong)
+
+
+# --- the standalone exports: kernels of q = [p, quaternion, joints] itself ----------------------
+
+def _exported_rows(text, nv):
+    rows = [np.array(r.split(), dtype=float) for r in text.strip().splitlines() if r.strip()]
+    return [(x[:nv * nv].reshape(nv, nv), x[nv * nv:2 * nv * nv].reshape(nv, nv), x[2 * nv * nv:2 * nv * nv + nv],
+             x[2 * nv * nv + nv:]) for x in rows]
+
+
+def _against_pinocchio(rows, ref, Q, V, A, what):
+    data = ref.createData()
+    assert len(rows) == len(Q), what
+    for (M, C, g, tau), q, v, a in zip(rows, Q, V, A):
+        close(M, symmetric(pin.crba(ref, data, q)), what=f"{what} M")
+        close(C, pin.computeCoriolisMatrix(ref, data, q, v), what=f"{what} C")
+        close(g, pin.computeGeneralizedGravity(ref, data, q), what=f"{what} g")
+        close(tau, pin.rnea(ref, data, q, v, a), what=f"{what} tau")
+
+
+def test_c_and_python_exports_of_a_floating_base(tmp_path):
+    import importlib.util
+    import shutil
+    import subprocess
+    from krondyn.codegen.export import export
+    robot, ref = random_floating(11)
+    Q, V, A = states(robot, 3, 4)
+    nq, nv = robot.nq, robot.nv
+    (path,) = export(robot, "python", tmp_path / "py", quiet=True)
+    assert f"q has {nq} entries" in path.read_text()
+    spec = importlib.util.spec_from_file_location("exported_floating", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rows = [(np.array(mod.M(list(q))), np.array(mod.C(list(q), list(v))), np.array(mod.g(list(q))),
+             np.array(mod.tau(list(q), list(v), list(a)))) for q, v, a in zip(Q, V, A)]
+    _against_pinocchio(rows, ref, Q, V, A, "Python export")
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    out = tmp_path / "c"
+    export(robot, "c", out, name="tree", quiet=True)
+    driver = f"""
+#include <stdio.h>
+#include "tree.h"
+int main(void) {{
+    double q[{nq}], v[{nv}], a[{nv}], M[{nv * nv}], C[{nv * nv}], g[{nv}], tau[{nv}];
+    int i;
+    while (1) {{
+        for (i = 0; i < {nq}; i++) if (scanf("%lf", &q[i]) != 1) return 0;
+        for (i = 0; i < {nv}; i++) if (scanf("%lf", &v[i]) != 1) return 1;
+        for (i = 0; i < {nv}; i++) if (scanf("%lf", &a[i]) != 1) return 1;
+        tree_M(q, M); tree_C(q, v, C); tree_g(q, g); tree_tau(q, v, a, tau);
+        for (i = 0; i < {nv * nv}; i++) printf("%.17g ", M[i]);
+        for (i = 0; i < {nv * nv}; i++) printf("%.17g ", C[i]);
+        for (i = 0; i < {nv}; i++) printf("%.17g ", g[i]);
+        for (i = 0; i < {nv}; i++) printf("%.17g ", tau[i]);
+        printf("\\n");
+    }}
+}}
+"""
+    (out / "driver.c").write_text(driver)
+    subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "driver.c", "tree.c", "-lm", "-o",
+                    "driver"], cwd=out, check=True, capture_output=True)
+    lines = [" ".join(repr(float(x)) for x in np.concatenate([q, v, a])) for q, v, a in zip(Q, V, A)]
+    res = subprocess.run([str(out / "driver")], input="\n".join(lines) + "\n", capture_output=True, text=True,
+                         check=True)
+    _against_pinocchio(_exported_rows(res.stdout, nv), ref, Q, V, A, "C export")
+
+
+def test_octave_export_of_a_floating_base(tmp_path):
+    import shutil
+    import subprocess
+    from krondyn.codegen.export import export
+    octave = shutil.which("octave-cli") or shutil.which("octave")
+    if octave is None:
+        pytest.skip("octave not installed (CI installs it)")
+    robot, ref = random_floating(3)
+    Q, V, A = states(robot, 2, 6)
+    export(robot, "octave", tmp_path, name="tree", quiet=True)
+    script = []
+    for q, v, a in zip(Q, V, A):
+        vec = lambda x: "[" + " ".join(repr(float(e)) for e in x) + "]"           # noqa: E731
+        script += [f"q = {vec(q)}; v = {vec(v)}; a = {vec(a)};",
+                   "M = tree_M(q); C = tree_C(q, v); g = tree_g(q); t = tree_tau(q, v, a);",
+                   "printf('%.17g ', reshape(M.', 1, []), reshape(C.', 1, []), g(:)', t(:)'); printf('\\n');"]
+    res = subprocess.run([octave, "--no-gui", "--norc", "--quiet", "--no-window-system", "--eval", "\n".join(script)],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    _against_pinocchio(_exported_rows(res.stdout, robot.nv), ref, Q, V, A, "Octave export")
+
+
+def test_exports_a_floating_base_does_not_take_yet(tmp_path):
+    from krondyn.codegen.export import export
+    from krondyn.errors import FloatingBaseError
+    robot, _ = random_floating(3)
+    for lang in ("jax", "casadi"):
+        with pytest.raises(FloatingBaseError, match=f"--lang {lang} is not there yet"):
+            export(robot, lang, tmp_path / lang, quiet=True)
+        assert not (tmp_path / lang).exists()

@@ -116,9 +116,11 @@ def _header_lines(robot: Robot, prepared, version: str, lang: str, has_friction:
     """The header comment's lines; text from the robot's description (name, source,
     parameter names) only through the language's escaping function."""
     esc = _ESCAPE[lang]
-    n = robot.n
+    n = robot.nv
     lines = [
-        f"krondyn {esc(version)}: closed-form dynamics of \"{esc(robot.name)}\" (n = {n}), generated; do not edit.",
+        f"krondyn {esc(version)}: closed-form dynamics of \"{esc(robot.name)}\" "
+        + (f"(a floating base, {robot.n} joints: nv = {n})" if robot.floating else f"(n = {n})")
+        + ", generated; do not edit.",
         f"Robot description sha256: {prepared.robot_hash}",
         f"Source: {esc(robot.source)}",
         "",
@@ -131,6 +133,15 @@ def _header_lines(robot: Robot, prepared, version: str, lang: str, has_friction:
         lines += ["  friction: G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0), 0 at rest,",
                   "    + phi1/2 (tanh(phi2 (qd + phi3)/2) - tanh(phi2 phi3/2)), the sigmoid friction",
                   "    phi1/(1 + exp(-phi2 (qd + phi3))) - phi1/(1 + exp(-phi2 phi3)) in a form that cannot overflow"]
+    if robot.floating:
+        nq, nv = robot.nq, robot.nv
+        lines += ["", f"A floating base (Pinocchio's free-flyer): q has {nq} entries, [x, y, z (the base's position",
+                  "  in the world, m; M, C, g, tau do not depend on it), qx, qy, qz, qw (the base's orientation,",
+                  "  a unit quaternion: not checked here, normalise it), q1 .. q" + f"{robot.n}];",
+                  f"  qd, qdd and tau have {nv}: [vx, vy, vz, wx, wy, wz (the base's linear and angular",
+                  "  velocity, both in the base frame) or their rates, or the wrench on the base in the base",
+                  f"  frame (force N, torque N m)] + the joints'; M, C are {nv} x {nv}. Gravity is given in the world",
+                  "  frame; M depends on the joint angles only, g on the orientation (docs/conventions.md)."]
     lines += ["", "Joint order and units (SI):"] + ["  " + u for u in _units(robot)]
     if prepared.free:
         lines += ["", f"p: runtime parameters, {len(prepared.free)} values in this order:",
@@ -183,10 +194,10 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
     from .mimic import mimic_programs
     from .spatial import spatial_programs
 
-    from ..robot import require_fixed_base
     if lang not in LANGUAGES:
         raise OptionError(f"--lang: expected one of {', '.join(LANGUAGES)}, got {lang!r}")
-    require_fixed_base(robot, "krondyn export")
+    if robot.floating:
+        _check_floating_export(robot, lang)
     ident = export_identifier(robot.name, lang, name)
     out = Path(output)
     with Progress(quiet=quiet) as progress:
@@ -194,14 +205,29 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
         prepared = prepare(robot, free, options="export")
         progress.stage("generating code")
         # mimic joints: the full robot's programs, projected onto the coordinates (codegen/mimic.py)
-        programs = mimic_programs(prepared.robot, lambda r: spatial_programs(r, prepared.free))
+        # a floating base: kernels of q = [p, quaternion, joints] itself (spatial.base_gravity)
+        programs = mimic_programs(prepared.robot, lambda r: spatial_programs(r, prepared.free,
+                                                                             quaternion=r.floating))
         has_friction = any(link.actuator is not None for link in robot.links)
         header = _header_lines(robot, prepared, __version__, lang, has_friction)
         writer = {"c": _c, "python": _python, "octave": _octave, "julia": _julia}.get(lang) \
             or _module_writer(lang, prepared, __version__)
-        files = writer(programs, robot.n, len(prepared.free), ident, header, has_friction)
+        files = writer(programs, robot.nv, len(prepared.free), ident, header, has_friction)
         written = _write_files(out, files)
     return written
+
+
+def _check_floating_export(robot: Robot, lang: str) -> None:
+    """What the export of a floating base does not take: the JAX and CasADi modules (the
+    compiled backends are), mimic joints."""
+    from ..errors import FloatingBaseError
+    if lang in ("jax", "casadi"):
+        raise FloatingBaseError(f"{robot.source}: base: floating bases: krondyn export --lang {lang} is not "
+                                f"there yet: use krondyn.compile(robot, backend={lang!r}), or --lang c, "
+                                "python, octave or julia")
+    if robot.has_mimic:
+        raise FloatingBaseError(f"{robot.source}: base: floating bases with mimic joints: krondyn export is not "
+                                "there yet (load the robot with mimic=False)")
 
 
 def _write_files(out: Path, files: dict[str, str]) -> list[Path]:

@@ -153,14 +153,14 @@ def upper_index(n: int) -> list[tuple[int, int]]:
     return [(i, j) for i in range(n) for j in range(i, n)]
 
 
-def input_symbols(n: int, m: int) -> dict:
+def input_symbols(n: int, m: int, nq: int | None = None) -> dict:
     """Internal input symbols: ``_q_k``, ``_qd_k``, ``_qdd_k``, ``_p_k`` → (array, index).
 
     The leading underscore keeps them apart from cse's temporaries ``x0, x1, …``
-    and from any parameter name a robot file may use.
+    and from any parameter name a robot file may use. ``q`` has *nq* entries (default *n*).
     """
     out = {}
-    for arr, size in (("q", n), ("qd", n), ("qdd", n), ("p", m)):
+    for arr, size in (("q", n if nq is None else nq), ("qd", n), ("qdd", n), ("p", m)):
         for k in range(size):
             out[se.Symbol(f"_{arr}_{k}")] = (arr, k)
     return out

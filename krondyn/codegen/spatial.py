@@ -110,14 +110,15 @@ class ChainValues:
         return self.parents[i] if self.parents else (i - 1 if i else None)
 
 
-def program_symbols(robot: Robot, free):
+def program_symbols(robot: Robot, free, *, quaternion: bool = False):
     """The internal input symbols and the renaming of the robot's q and parameter names.
 
     On a floating base the kernels' arrays have nv = n + 6 entries (:func:`base_gravity`): q
     (the joint angles, returned) reads entries 6..nv − 1 of the kernels' ``q`` input, q̇ and q̈
-    are the whole v and v̇."""
+    are the whole v and v̇; with *quaternion* (the standalone exports) the kernels read q =
+    [p, quaternion, joints] itself, the joint angles from entry 7 (:func:`base_gravity`)."""
     n, nv = robot.n, robot.nv
-    first = nv - n
+    first = (robot.nq if quaternion else nv) - n
     q = [se.Symbol(f"_q_{first + k}") for k in range(n)]
     qd = [se.Symbol(f"_qd_{k}") for k in range(nv)]
     qdd = [se.Symbol(f"_qdd_{k}") for k in range(nv)]
@@ -181,13 +182,22 @@ def root_frame(robot: Robot) -> RootFrame:
 BASE_DOF = 6
 
 
-def base_gravity() -> list:
+def base_gravity(g_world=None) -> list:
     """Gravity in the base frame, g_B = R_WBᵀ g_W, on a floating base: the first three entries of
     the kernels' ``q`` input (entries 3..5 are unused; 6.. the joint angles). The base's pose
     enters M, C, g and τ only through g_B (``docs/architecture.md``, the floating-base recursion),
     so the front (:mod:`krondyn.codegen.floating`) turns q = [p, quaternion, joints] into
-    z = [g_B, 0, 0, 0, joints] and the kernels keep one size, nv."""
-    return [se.Symbol(f"_q_{k}") for k in range(3)]
+    z = [g_B, 0, 0, 0, joints] and the kernels keep one size, nv.
+
+    Given *g_world* (g_W's three expressions), the kernels read q = [p, quaternion (x, y, z, w),
+    joints] itself instead (the standalone exports: nq entries, the quaternion of unit norm, not
+    checked) and g_B is R(quaternion)ᵀ g_W = g + w t − u × t, t = −2 u × g, over ``_q_3 … _q_6``."""
+    if g_world is None:
+        return [se.Symbol(f"_q_{k}") for k in range(3)]
+    x, y, z, w = (se.Symbol(f"_q_{k}") for k in range(3, 7))
+    gx, gy, gz = g_world
+    tx, ty, tz = 2 * (z * gy - y * gz), 2 * (x * gz - z * gx), 2 * (y * gx - x * gy)
+    return [gx + w * tx - (y * tz - z * ty), gy + w * ty - (z * tx - x * tz), gz + w * tz - (x * ty - y * tx)]
 
 
 def base_axes() -> tuple[list, list]:
@@ -212,7 +222,7 @@ def _identity():
     return [[se.Integer(int(r == c)) for c in range(3)] for r in range(3)], [se.Integer(0)] * 3
 
 
-def chain_kinematics(robot: Robot, f, q, tape: Tape) -> ChainValues:
+def chain_kinematics(robot: Robot, f, q, tape: Tape, *, quaternion: bool = False) -> ChainValues:
     """Stage 1 (q → world-frame axes and inertias, in the coordinates of :func:`root_frame`).
 
     W_i = E_{λ(i)} K_i is the frame the joint moves in (:func:`joint_origin`), E_i = W_i motion_i
@@ -262,7 +272,7 @@ def chain_kinematics(robot: Robot, f, q, tape: Tape) -> ChainValues:
     parents = tuple(robot.parents)
     if robot.floating:
         S_w, S_u, links, parents = _floating_root(robot, f, S_w, S_u, links, tape)
-        g_F = base_gravity()
+        g_F = vec(base_gravity([f(x) for x in robot.gravity] if quaternion else None))
     comp = composite_inertias(links, tape, parents)
     # I^c_j S_j, used by M and C
     FM = []
@@ -544,15 +554,16 @@ class Recursion:
     q: list = ()
 
 
-def spatial_recursion(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> Recursion:
+def spatial_recursion(robot: Robot, free: tuple[str, ...], *, cse: bool = True,
+                      quaternion: bool = False) -> Recursion:
     """Record the recursion of *robot* and its programs (see :func:`spatial_programs`); on a
-    floating base every array has nv entries (:func:`base_gravity`)."""
+    floating base every array has nv entries (:func:`base_gravity`), but q nq with *quaternion*."""
     n, m = robot.nv, len(free)
-    syms = input_symbols(n, m)
-    q, qd, qdd, ren, f = program_symbols(robot, free)
+    syms = input_symbols(n, m, robot.nq if quaternion else None)
+    q, qd, qdd, ren, f = program_symbols(robot, free, quaternion=quaternion)
 
     tape = kin_tape = Tape("s")
-    ch = chain_kinematics(robot, f, q, tape)
+    ch = chain_kinematics(robot, f, q, tape, quaternion=quaternion)
     g_direct = gravity_vector(ch, ch.g0, tape.let)
     params_set = set(ren[se.Symbol(name)] for name in free)
     ck, kin_values = kin_stage(ch, params_set)
@@ -584,7 +595,8 @@ def spatial_recursion(robot: Robot, free: tuple[str, ...], *, cse: bool = True) 
     return Recursion(programs, tape, ksyms, ck, v, ne, qd, qdd, kin_tape, kin_values, q)
 
 
-def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:
+def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True,
+                     quaternion: bool = False) -> dict[str, Program]:
     """The kernels of *robot*: ``g`` (q → g), ``kin`` (q → k, the kinematic
     stage), ``M`` (k → unique M entries), ``gk`` (k → g), ``C`` (k, q̇ → C),
     ``tau`` (k, q̇, q̈ → τ without friction) and ``friction`` (constants).
@@ -599,13 +611,16 @@ def spatial_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -
         Runtime parameter names, in the order of the ``p`` input.
     cse : bool
         Run ``cse`` over the recorded steps.
+    quaternion : bool
+        A floating base's kernels read q = [p, quaternion, joints] itself (nq entries; the
+        standalone exports), not z (:func:`base_gravity`).
 
     Returns
     -------
     dict of str → Program
         Layouts in :mod:`krondyn.codegen.program`.
     """
-    return spatial_recursion(robot, free, cse=cse).programs
+    return spatial_recursion(robot, free, cse=cse, quaternion=quaternion).programs
 
 
 def friction_exprs(robot: Robot, f):
