@@ -26,8 +26,7 @@ q = [p, quaternion x y z w, joints] (nq = n + 7), v = [v_B, ω_B, q̇] (nv = n +
 3. Cold compiles of TALOS full (a new process, an empty cache, ``quiet=True``): C backend and
    NumPy backend, wall time and the CPU time of the process and of the compilers.
 
-``tau_derivatives`` of a floating base is not compiled yet (``FloatingBaseError``): recorded as
-not available.
+``tau_derivatives`` against ``computeRNEADerivatives`` (both in the tangent space).
 
 The machine is shared: figures move with its load (the load average is recorded).
 
@@ -82,6 +81,7 @@ TARGETS = {          # (krondyn candidate, Pinocchio candidate): ratio at most
     "M + C + g (three calls)": ("krondyn M+C+g", "pinocchio crba+C+g", 0.5),
     "tau": ("krondyn tau", "pinocchio rnea", 0.5),
     "qdd": ("krondyn qdd", "pinocchio aba", 0.8),
+    "tau_derivatives": ("krondyn tau_derivatives", "pinocchio computeRNEADerivatives", 0.5),
     "centroidal_map": ("krondyn centroidal_map", "pinocchio computeCentroidalMap", 0.5),
     "com": ("krondyn com", "pinocchio centerOfMass", None),
     "centroidal_map_dot_v": ("krondyn centroidal_map_dot_v", "pinocchio computeCentroidalMapTimeVariation", None),
@@ -136,6 +136,8 @@ def single_state(robot, pm, model, rounds, block, feet):
         "pinocchio rnea": lambda: pin.rnea(pm, pd, q, v, a),
         "krondyn qdd": lambda: model.qdd(q, v, tau),
         "pinocchio aba": lambda: pin.aba(pm, pd, q, v, tau),
+        "krondyn tau_derivatives": lambda: model.tau_derivatives(q, v, a),
+        "pinocchio computeRNEADerivatives": lambda: pin.computeRNEADerivatives(pm, pd, q, v, a),
         "krondyn centroidal_map": lambda: model.centroidal_map(q),
         "pinocchio computeCentroidalMap": lambda: pin.computeCentroidalMap(pm, pd, q),
         "krondyn com": lambda: model.com(q),
@@ -253,15 +255,6 @@ def cold_compile(rel: str, backend: str, cache: Path) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def tau_derivatives_status(model, robot) -> str:
-    q, v, a = (x[0] for x in states(robot, 1, 3))
-    try:
-        model.tau_derivatives(q, v, a)
-    except krondyn.KrondynError as e:
-        return f"not available ({type(e).__name__}: {e})"
-    return "available"
-
-
 # --------------------------------------------------------------------------- report
 
 def _status(ratio, target):
@@ -287,8 +280,6 @@ def report(results: dict, meta: dict) -> str:
             else:
                 cells.append("—")
         L.append(f"| {label} | {'—' if target is None else f'≤ {target}×'} | " + " | ".join(cells) + " |")
-    L.append("| tau_derivatives | ≤ 0.5× | " + " | ".join(results[n]["tau_derivatives"].split(" (")[0]
-                                                       for n in names) + " |")
     L += ["", "### Where krondyn's time goes (one state, µs per call, median)", "",
           "| robot | front `_z` (q → z) | kernel `M(z)` | `M(q)` | kernel `MCg(z, v)` | `MCg(q, v)` "
           "| kernel `tau` | `tau` | kernel `qdd` | `qdd` | front `_pose` "
@@ -376,7 +367,7 @@ def main(argv=None):
             t0 = time.perf_counter()
             model = krondyn.compile(robot, "c", cache_dir=cache, quiet=True)
             r["compile in this process (s)"] = time.perf_counter() - t0
-            r["tau_derivatives"] = tau_derivatives_status(model, robot)
+            model.tau_derivatives(*(x[0] for x in states(robot, 1, 3)))      # the derivative part, built here
             feet = FEET if all(f in [fr.name for fr in pm.frames] for f in FEET) and name == "solo12" else None
             print("  one state ...", flush=True)
             r["single"] = single_state(robot, pm, model, rounds, args.block, feet)
