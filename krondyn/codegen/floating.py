@@ -26,6 +26,7 @@ import numpy as np
 from ..configuration import QUATERNION_TOLERANCE
 from ..errors import FloatingBaseError, StateError
 from ..robot import Base, Robot
+from . import floating_casadi
 from .front import CompiledModel, check_states
 
 __all__ = ["FloatingModel", "fixed_base", "base_gravity_numbers"]
@@ -261,7 +262,10 @@ class FloatingModel(CompiledModel):
         r"""∂τ/∂q in the tangent space of q (nv columns: q ⊕ δ, δ = [δp, δθ in the base frame,
         δq_J], as Pinocchio's ``computeRNEADerivatives``) and ∂τ/∂v; exact, by forward-mode
         differentiation of the floating recursion (friction as in the fixed base's)."""
-        self._numbers_only("tau_derivatives", q)
+        if _kind(q) == "casadi":
+            z = self._z("tau_derivatives", q)
+            dz, dv = self._inner.tau_derivatives(z, qd, qdd, params=params)
+            return floating_casadi.tangent(z, dz), dv
         z = self._z("tau_derivatives", q)
         dz, dv = self._inner.tau_derivatives(z, qd, qdd, params=params)
         return self._tangent(z, dz), dv
@@ -269,14 +273,13 @@ class FloatingModel(CompiledModel):
     def qdd_derivatives(self, q, qd, tau, *, params=None):
         r"""∂v̇/∂q (tangent space, as :meth:`tau_derivatives`), ∂v̇/∂v and ∂v̇/∂τ = M⁻¹ (Pinocchio's
         ``computeABADerivatives``)."""
-        self._numbers_only("qdd_derivatives", q)
+        if _kind(q) == "casadi":
+            z = self._z("qdd_derivatives", q)
+            dz, dv, minv = self._inner.qdd_derivatives(z, qd, tau, params=params)
+            return floating_casadi.tangent(z, dz), dv, minv
         z = self._z("qdd_derivatives", q)
         dz, dv, minv = self._inner.qdd_derivatives(z, qd, tau, params=params)
         return self._tangent(z, dz), dv, minv
-
-    def _numbers_only(self, fn, q):
-        if _kind(q) == "casadi":
-            raise FloatingBaseError(f"{fn}: a floating base's derivatives take numbers or JAX arrays")
 
     def linearize(self, q, qd, tau, *, params=None):
         r"""The continuous-time linearisation in the tangent space at q: the state is x = (δ, v)
@@ -291,6 +294,8 @@ class FloatingModel(CompiledModel):
         ad_δ v_b = −ad_{v_b} δ), δ̇_J = v_J; ad_{v_b} = [[ω̂, v̂], [0, ω̂]] for v_b = [v_B; ω_B];
         the bottom rows are :meth:`qdd_derivatives`. This is the chart
         :func:`krondyn.simulate` integrates a floating robot in (``docs/simulation.md``)."""
+        if _kind(q) == "casadi":
+            return floating_casadi.linearize(*self.qdd_derivatives(q, qd, tau, params=params), qd)
         dq, dv, minv = self.qdd_derivatives(q, qd, tau, params=params)
         xp = np if isinstance(dq, np.ndarray) else self._xp
         v = xp.asarray(qd, dtype=dq.dtype)
@@ -314,9 +319,6 @@ class FloatingModel(CompiledModel):
         if type(q) is np.ndarray and q.shape == (self.nq,) and q.dtype == np.float64 and self._z_one(q) is not None:
             R = np.array(_quat_rows(q[3:7].tolist()))         # one valid state: R in Python floats
             return q, q[7:], R, q[:3], np
-        if _kind(q) == "casadi":
-            raise FloatingBaseError(f"{fn}: a floating base's frames and centroidal quantities take numbers or "
-                                    "JAX arrays; on CasADi symbols use M, C, g, tau, qdd")
         if _kind(q) == "jax":
             import jax.numpy as jnp
             from .jax_backend import _jax_array
@@ -340,6 +342,8 @@ class FloatingModel(CompiledModel):
     def fk(self, q, link=None, *, params=None):
         r"""Forward kinematics in the world frame: T_WB · T_B_i, T_B_i the frame in the base frame
         (``link=None``: every link frame, shape (..., n, 4, 4))."""
+        if _kind(q) == "casadi":
+            return floating_casadi.fk(self, q, link, params)
         q, qJ, R, p, xp = self._pose("fk", q)
         T = self._fixed().fk(qJ, link, params=params)
         top = xp.concatenate([R, p[..., :, None]], axis=-1)
@@ -363,6 +367,8 @@ class FloatingModel(CompiledModel):
         r"""The frame origin's Jacobian (6 × nv), rows [linear velocity of the origin; angular
         velocity] in the world frame (Pinocchio's LOCAL_WORLD_ALIGNED): the base's columns
         R_WB [I, −[r]×; 0, I] (r the origin in the base frame), the joints' R_WB J_B."""
+        if _kind(q) == "casadi":
+            return floating_casadi.jacobian(self, q, link, params)
         q, qJ, R, p, xp = self._pose("jacobian", q)
         lin, ang, _, _ = self._base_columns(qJ, link, params, xp)
         return xp.concatenate([R @ lin, R @ ang], axis=-2)
@@ -374,6 +380,8 @@ class FloatingModel(CompiledModel):
             raise StateError(f"jacobians: links: expected a list or tuple of frames, got {type(links).__name__}")
         if not 1 <= len(links) <= self.MAX_JACOBIANS:
             raise StateError(f"jacobians: links: {len(links)} frames: expected 1 to {self.MAX_JACOBIANS}")
+        if _kind(q) == "casadi":
+            return floating_casadi.jacobians(self, q, links, params)
         q, qJ, R, p, xp = self._pose("jacobians", q)
         fixed = self._fixed()
         J = fixed.jacobians(qJ, list(links), params=params)                   # (..., k, 6, n)
@@ -388,6 +396,8 @@ class FloatingModel(CompiledModel):
         r"""J̇ v, the frame origin's classical acceleration at v̇ = 0, in the world frame: with u the
         origin's velocity in the base frame, R_WB [ω_B × u + ω_B × J_T q̇ + a_T; ω_B × J_R q̇ + a_R]
         ([a_T; a_R] the fixed-base J̇ q̇)."""
+        if _kind(q) == "casadi":
+            return floating_casadi.jacobian_dot_qd(self, q, qd, link, params)
         q, qJ, R, p, xp = self._pose("jacobian_dot_qd", q)
         v = self._velocity("jacobian_dot_qd", q, qd, xp)
         vB, wB, vJ = v[..., :3], v[..., 3:6], v[..., 6:]
@@ -419,17 +429,23 @@ class FloatingModel(CompiledModel):
 
     def com(self, q, *, params=None):
         """The centre of mass in the world frame (base body included), shape (3,) or (N, 3)."""
+        if _kind(q) == "casadi":
+            return floating_casadi.com(self, q, params)
         q, R, p, xp, M, m, c = self._momentum_rows("com", q, params)
         return p + _mv(R, c, xp)
 
     def com_jacobian(self, q, *, params=None):
         """J_com (3 × nv), ċ = J_com v in the world frame: R_WB M[:3, :] / m."""
+        if _kind(q) == "casadi":
+            return floating_casadi.com_jacobian(self, q, params)
         q, R, p, xp, M, m, c = self._momentum_rows("com_jacobian", q, params)
         return R @ (M[..., :3, :] / m[..., None, None])
 
     def centroidal_map(self, q, *, params=None):
         r"""A_G (6 × nv): h_G = A_G v, [linear; angular momentum about the centre of mass] in the
         world frame (Pinocchio's ``computeCentroidalMap``): R_WB [M_v; M_ω − [c_B]× M_v]."""
+        if _kind(q) == "casadi":
+            return floating_casadi.centroidal_map(self, q, params)
         q, R, p, xp, M, m, c = self._momentum_rows("centroidal_map", q, params)
         lin, ang = M[..., :3, :], M[..., 3:6, :]
         return xp.concatenate([R @ lin, R @ (ang - _skew(c, xp) @ lin)], axis=-2)
@@ -438,6 +454,8 @@ class FloatingModel(CompiledModel):
         r"""Ȧ_G v = d h_G/dt at v̇ = 0 (Pinocchio's ``computeCentroidalMapTimeVariation`` times v):
         with P, L the momentum rows of M v, Ṗ', L̇' those of Ṁ v and ċ the centre of mass's
         velocity relative to the base, R_WB [ω × P + Ṗ'; ω × (L − c × P) − ċ × P + L̇' − c × Ṗ']."""
+        if _kind(q) == "casadi":
+            return floating_casadi.centroidal_map_dot_v(self, q, qd, params)
         q, _, R, p, xp = self._pose("centroidal_map_dot_v", q)
         v = self._velocity("centroidal_map_dot_v", q, qd, xp)
         M, C, _ = self._inner.MCg(self._z("centroidal_map_dot_v", q), v, params=params)
