@@ -1,6 +1,7 @@
 """A grammar fuzzer for robot files and URDFs (docs/security.md).
 
-Hypothesis generates robot files (YAML) and URDFs with hostile strings in every
+Hypothesis generates robot files (YAML; one in six on a floating base, then evaluated at
+q = [p, a unit quaternion, joints] with v of nq − 1) and URDFs with hostile strings in every
 text field (name, source, notes, link and joint names, parameter names,
 expressions) and random numbers in every numeric field (sane, huge, tiny,
 negative, non-finite), then runs the command line in-process in a sandbox
@@ -148,6 +149,13 @@ def robot_file(draw):
         doc["parameters"][draw(st.sampled_from(sorted(PARAMS) + ["q1", "pi", "bad name"]))] = draw(wild)
     if draw(st.integers(0, 5)) == 0:
         doc["gravity"] = [draw(expression(wild_mode)) for _ in range(3)]
+    if draw(st.integers(0, 5)) == 0:                # a floating base, massless or with a body
+        base = {"type": _pick(draw, wild_mode, st.just("floating"), st.sampled_from(["free", "", "fixed"]))}
+        if draw(st.booleans()):
+            base.update({"mass": _pick(draw, wild_mode, st.floats(0.1, 5.0), wild),
+                         "com": [draw(expression(wild_mode)) for _ in range(3)],
+                         "inertia": [_pick(draw, wild_mode, st.floats(0.05, 0.5), wild) for _ in range(3)]})
+        doc["base"] = base
     return doc
 
 
@@ -244,10 +252,17 @@ def _run_case(path: Path, sandbox: Path, case: int):
         _one_line_error(rc, err, "eval")
         event("refused with a one-line error")
         return
-    q = ",".join(["0.3"] * (n or 1))
-    qd = ",".join(["-0.7"] * (n or 1))
+    q_list = [0.3] * (n or 1)
+    q, qd = ",".join(["0.3"] * (n or 1)), ",".join(["-0.7"] * (n or 1))
     rc, out, err = _cli(["eval", str(path), "--q", q, "--qd", qd, "--qdd", q, "--format", "json", "--quiet",
                          "--backend", "numpy"])
+    if rc == 2 and "--qd: expected" in err and n and n > 7:
+        # a floating base: q = [p, a unit quaternion, joints] (nq = n), v and v-dot of nq - 1
+        q_list = [0.3, -0.2, 0.1, 0.0, 0.6, 0.0, 0.8] + [0.3] * (n - 7)
+        q, qd = ",".join(map(repr, q_list)), ",".join(["-0.7"] * (n - 1))
+        rc, out, err = _cli(["eval", str(path), "--q", q, "--qd", qd, "--qdd", qd, "--format", "json", "--quiet",
+                             "--backend", "numpy"])
+        event("a floating base")
     if rc != 0:
         _one_line_error(rc, err, "eval json")
         event("refused with a one-line error (at the state)")
@@ -258,8 +273,9 @@ def _run_case(path: Path, sandbox: Path, case: int):
     assert np.shape(data["M"]) == (n, n) and np.shape(data["C"]) == (n, n) and np.shape(data["tau"]) == (n,)
     for v in data.values():
         assert np.all(np.isfinite(np.asarray(v, dtype=float)))
+    qdd = qd if len(q_list) != n else q
     if case % C_EVERY == 0 and CC:
-        rc, out2, err = _cli(["eval", str(path), "--q", q, "--qd", qd, "--qdd", q, "--format", "json",
+        rc, out2, err = _cli(["eval", str(path), "--q", q, "--qd", qd, "--qdd", qdd, "--format", "json",
                               "--quiet", "--backend", "c"])
         assert rc == 0, err
         event("evaluated by the C backend")
@@ -269,6 +285,10 @@ def _run_case(path: Path, sandbox: Path, case: int):
         for lang in ("python", "c", "octave", "julia", "jax", "casadi"):
             dest = sandbox / f"export-{lang}"
             rc, out, err = _cli(["export", str(path), "--lang", lang, "--output", str(dest), "--quiet"])
+            if len(q_list) != n and lang in ("jax", "casadi"):          # a floating base: not there yet
+                _one_line_error(rc, err, f"export {lang}")
+                assert rc == 2 and "floating bases" in err and not dest.exists(), err
+                continue
             assert rc == 0, (lang, err)
             assert all(line.startswith("wrote ") for line in out.splitlines()), out
             files = [Path(line.removeprefix("wrote ")) for line in out.splitlines()]
@@ -278,7 +298,7 @@ def _run_case(path: Path, sandbox: Path, case: int):
                 spec = importlib.util.spec_from_file_location(f"fuzz_export_{case}", files[0])
                 mod = importlib.util.module_from_spec(spec)
                 spec.loader.exec_module(mod)
-                M = np.array(mod.M([0.3] * n))
+                M = np.array(mod.M(q_list))
                 np.testing.assert_allclose(M, data["M"], rtol=1e-9, atol=1e-12)
             if lang in ("jax", "casadi"):
                 import ast
@@ -291,7 +311,7 @@ def _run_case(path: Path, sandbox: Path, case: int):
                                 str(dest / "x.o")], check=True, capture_output=True, timeout=CASE_BUDGET)
             if lang == "octave" and OCTAVE and case % C_EVERY == 0:
                 fn = [f.stem for f in files if f.stem.endswith("_M")][0]
-                subprocess.run([OCTAVE, "--no-gui", "--quiet", "--eval", f"addpath('{dest}'); {fn}({[0.3] * n});"],
+                subprocess.run([OCTAVE, "--no-gui", "--quiet", "--eval", f"addpath('{dest}'); {fn}({q_list});"],
                                check=True, capture_output=True, timeout=CASE_BUDGET)
     assert time.monotonic() - t0 < CASE_BUDGET
 
