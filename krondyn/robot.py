@@ -923,7 +923,8 @@ def require_robot(value, argument: str = "robot") -> Robot:
 
 def require_fixed_base(robot: Robot, what: str) -> Robot:
     """*robot* if its base is fixed; on a floating base the one error of every stage that does
-    not take one yet (:class:`~krondyn.errors.FloatingBaseError`, naming *what*, e.g.
+    not take one yet (the regressor, the excitation, ``krondyn check``, the controllers of
+    ``krondyn simulate``) (:class:`~krondyn.errors.FloatingBaseError`, naming *what*, e.g.
     ``"krondyn.compile"``).
 
     >>> import krondyn
@@ -933,9 +934,9 @@ def require_fixed_base(robot: Robot, what: str) -> Robot:
     """
     if robot.floating:
         from .errors import FloatingBaseError
-        raise FloatingBaseError(f"{robot.source}: base: floating bases: {what}: the dynamics are not yet compiled "
-                                "(the description, the configuration space and the MuJoCo/Pinocchio "
-                                "conversions are; docs/conventions.md, 'Floating bases')")
+        raise FloatingBaseError(f"{robot.source}: base: floating bases: {what} does not take one yet (krondyn.compile, "
+                                "krondyn.derive, krondyn.simulate, eval and export do; docs/conventions.md, "
+                                "'Floating bases')")
     return robot
 
 

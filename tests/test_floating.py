@@ -230,7 +230,7 @@ def test_dynamics_refuse_a_floating_robot():
         with pytest.raises(FloatingBaseError) as info:
             call()
         text = str(info.value)
-        assert text.startswith(f"hopper.yaml: base: floating bases: {what}") and "not yet compiled" in text, text
+        assert text.startswith(f"hopper.yaml: base: floating bases: {what} does not take one yet"), text
         assert "\n" not in text and isinstance(info.value, KrondynError)
 
 
@@ -272,7 +272,13 @@ def test_cli_floating(tmp_path):
     out = run_cli("check", path, "--floating")
     assert out.returncode == 2, out.stderr
     lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and "floating bases:" in lines[0] and "not yet compiled" in lines[0], out.stderr
+    assert len(lines) == 1 and "floating bases:" in lines[0] and "does not take one yet" in lines[0], out.stderr
+    for command in (["simulate", path, "--floating", "--controller", "pd-gravity", "--output", tmp_path / "s"],
+                    ["regressor", path, "--floating", "--q", "0,0,0,0,0,0,1,0,0"]):
+        out = run_cli(*command)
+        assert out.returncode == 2 and "does not take one yet" in out.stderr, out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "s").exists()
     assert "Traceback" not in out.stderr
     # export: kernels of q = [p, quaternion, joints] (tests/test_floating_compiled.py runs them)
     out = run_cli("export", path, "--floating", "--lang", "c", "--output", tmp_path / "x")

@@ -70,6 +70,8 @@ def run(args):
     from . import load_robot
 
     robot = load_robot(args)
+    from ..robot import require_fixed_base
+    require_fixed_base(robot, "krondyn regressor")
     n = robot.n
     q = parse_state(args.q, n, "--q")
     qd = parse_state(args.qd, n, "--qd")

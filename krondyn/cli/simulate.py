@@ -113,6 +113,8 @@ def run(args):
         require_matplotlib("--animate")
     plots = not args.no_plots and have_matplotlib()
     robot = load_robot(args)
+    from ..robot import require_fixed_base
+    require_fixed_base(robot, "krondyn simulate (its controllers)")
     if robot.free_symbols:
         raise KrondynError(f"{robot.source}: parameters: {robot.describe_missing()}")
     n = robot.n
