@@ -21,7 +21,7 @@ from __future__ import annotations
 import symengine as se
 
 __all__ = ["mat", "mul_R", "mul_Rv", "transpose", "compose", "cross", "dot", "add", "scale", "sym_mv", "sym_full",
-           "rodrigues", "SpatialInertia", "crm", "crf", "omega_cross"]
+           "rodrigues", "SpatialInertia", "crm", "crf", "omega_cross", "quaternion_rows"]
 
 
 def mat(t, f):
@@ -136,3 +136,12 @@ def omega_cross(w, Jf):
         for r in range(3):
             X[r][c] = col[r]
     return X
+
+
+def quaternion_rows(quat):
+    """The rows of the rotation R(q) of a unit quaternion q = (x, y, z, w), its four entries given
+    as numbers, arrays or expressions of any kind (the floating base's front, NumPy, JAX, CasADi)."""
+    x, y, z, w = quat
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]

@@ -27,6 +27,7 @@ from ..configuration import QUATERNION_TOLERANCE
 from ..errors import FloatingBaseError, StateError
 from ..robot import Base, Robot
 from . import floating_casadi
+from .algebra import quaternion_rows
 from .front import CompiledModel, check_states
 
 __all__ = ["FloatingModel", "fixed_base", "base_gravity_numbers"]
@@ -74,17 +75,9 @@ def _rotate_back(quat, g):
     return [gx + w * tx - (y * tz - z * ty), gy + w * ty - (z * tx - x * tz), gz + w * tz - (x * ty - y * tx)]
 
 
-def _quat_rows(quat):
-    """The rows of R(quat) for a quaternion (x, y, z, w) given as four numbers or arrays."""
-    x, y, z, w = quat
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
-
-
 def _quat_matrix(quat, xp):
     """R(quat) (..., 3, 3) of quaternions (..., 4) in (x, y, z, w) order."""
-    rows = _quat_rows([quat[..., k] for k in range(4)])
+    rows = quaternion_rows([quat[..., k] for k in range(4)])
     return xp.stack([xp.stack(r, axis=-1) for r in rows], axis=-2)
 
 
@@ -317,7 +310,7 @@ class FloatingModel(CompiledModel):
     def _pose(self, fn, q):
         """(q, joints, R_WB, p_WB, xp) of a checked configuration (numbers or JAX arrays)."""
         if type(q) is np.ndarray and q.shape == (self.nq,) and q.dtype == np.float64 and self._z_one(q) is not None:
-            R = np.array(_quat_rows(q[3:7].tolist()))         # one valid state: R in Python floats
+            R = np.array(quaternion_rows(q[3:7].tolist()))         # one valid state: R in Python floats
             return q, q[7:], R, q[:3], np
         if _kind(q) == "jax":
             import jax.numpy as jnp

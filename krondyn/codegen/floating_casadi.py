@@ -10,6 +10,7 @@ pose and the base's columns.
 from __future__ import annotations
 
 from ..errors import StateError
+from .algebra import quaternion_rows
 
 __all__ = ["pose", "fk", "jacobian", "jacobians", "jacobian_dot_qd", "com", "com_jacobian", "centroidal_map",
            "centroidal_map_dot_v", "tangent", "linearize"]
@@ -29,10 +30,9 @@ def _column(fn: str, name: str, x, size: int):
 def pose(model, fn: str, q):
     """(joints, R_WB, p_WB) of a configuration column q = [p, quaternion (x, y, z, w), joints]
     (the quaternion rule cannot be checked on symbols)."""
-    from .floating import _quat_rows
     ca = _ca()
     q = _column(fn, "q", q, model.nq)
-    R = ca.vertcat(*[ca.horzcat(*row) for row in _quat_rows([q[3], q[4], q[5], q[6]])])
+    R = ca.vertcat(*[ca.horzcat(*row) for row in quaternion_rows([q[3], q[4], q[5], q[6]])])
     return q[7:], R, q[0:3]
 
 

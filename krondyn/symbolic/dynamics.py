@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import symengine as se
 
 from .floating import floating_gravity, floating_inertia_matrix, hamel_term, velocities
-from .kinematics import Kinematics
+from .kinematics import Kinematics, mimic_multiplier
 from .matcalc import column, identity, kron, matrix_derivative
 from ..robot import Robot
 
@@ -86,14 +86,6 @@ class Dynamics:
         return Matrix(out)
 
 
-def _multiplier(link):
-    """The mimic multiplier a of *link* as an exact number (1 for an independent joint)."""
-    if link.mimic is None:
-        return se.Integer(1)
-    x = float(link.mimic.multiplier)
-    return se.Integer(int(x)) if x.is_integer() and abs(x) < 2**53 else se.RealDouble(x)
-
-
 def inertia_matrix(kin: Kinematics, *, mirror: bool = True) -> se.DenseMatrix:
     """M of eq. (28), built symmetric (upper triangle mirrored); ``mirror=False``: the
     sum of eq. (28) as computed, both triangles (for checking its symmetry)."""
@@ -117,7 +109,7 @@ def inertia_matrix(kin: Kinematics, *, mirror: bool = True) -> se.DenseMatrix:
                 for b, cb in enumerate(S):
                     M[ra, cb] = M[ra, cb] + block[a, b]
         if link.actuator is not None:
-            c, a = robot.coordinate_of[i], _multiplier(link)        # a mimic joint's rotor: a² G² Jm on its leader's
+            c, a = robot.coordinate_of[i], mimic_multiplier(link)        # a mimic joint's rotor: a² G² Jm on its leader's
             M[c, c] = M[c, c] + a**2 * link.actuator.gear_ratio**2 * link.actuator.rotor_inertia
     if mirror:
         for r in range(n):
@@ -183,7 +175,7 @@ def dynamics(kin: Kinematics) -> Dynamics:
         if a is not None:
             # a mimic joint's friction, at q̇_f = a q̇_l, mapped onto its leader by virtual work:
             # a² G²B viscous, a |G|Tc± on the leader's Tc± (a > 0) or Tc∓ (a < 0); no sigmoid
-            c, k = base + robot.coordinate_of[i], _multiplier(link)
+            c, k = base + robot.coordinate_of[i], mimic_multiplier(link)
             viscous[c, 0] = viscous[c, 0] + k**2 * a.gear_ratio**2 * a.viscous
             pos, neg = se.Abs(a.gear_ratio) * a.coulomb[0], se.Abs(a.gear_ratio) * a.coulomb[1]
             if float(k) < 0:

@@ -50,7 +50,7 @@ from __future__ import annotations
 
 import symengine as se
 
-from .kinematics import Kinematics, skew
+from .kinematics import Kinematics, mimic_multiplier, skew
 from .matcalc import column
 
 __all__ = ["BASE_POSITION", "BASE_QUATERNION", "BASE_VELOCITY", "base_symbols", "velocities",
@@ -118,7 +118,6 @@ def _rotational(R, JR) -> se.DenseMatrix:
 def floating_inertia_matrix(kin: Kinematics) -> se.DenseMatrix:
     """M of eq. (28) over v = [ν, q̇] (nv × nv, symmetric: the upper triangle mirrored), the base
     body included; rotor inertias G² Jm on the joints' diagonal as on a fixed base."""
-    from .dynamics import _multiplier
     robot = kin.robot
     nv = robot.nv
     M = se.zeros(nv, nv)
@@ -131,7 +130,7 @@ def floating_inertia_matrix(kin: Kinematics) -> se.DenseMatrix:
     for i, link in enumerate(robot.links):
         if link.actuator is not None:
             c = 6 + robot.coordinate_of[i]
-            M[c, c] = M[c, c] + _multiplier(link)**2 * link.actuator.gear_ratio**2 * link.actuator.rotor_inertia
+            M[c, c] = M[c, c] + mimic_multiplier(link)**2 * link.actuator.gear_ratio**2 * link.actuator.rotor_inertia
     for r in range(nv):
         for c in range(r + 1, nv):
             M[c, r] = M[r, c]

@@ -164,3 +164,11 @@ def _trig_reduce(qs):
             expr = expr.subs({s**2: 1 - c**2}).expand()
         return expr
     return reduce
+
+
+def mimic_multiplier(link):
+    """The mimic multiplier a of *link* as an exact number (1 for an independent joint)."""
+    if link.mimic is None:
+        return se.Integer(1)
+    x = float(link.mimic.multiplier)
+    return se.Integer(int(x)) if x.is_integer() and abs(x) < 2**53 else se.RealDouble(x)
