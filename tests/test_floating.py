@@ -284,8 +284,8 @@ def test_cli_floating(tmp_path):
     out = run_cli("export", path, "--floating", "--lang", "c", "--output", tmp_path / "x")
     assert out.returncode == 0, out.stderr
     assert "q has 9 entries" in (tmp_path / "x" / "float2.h").read_text()
-    out = run_cli("export", path, "--floating", "--lang", "jax", "--output", tmp_path / "y")
-    assert out.returncode == 2 and "--lang jax is not there yet" in out.stderr and not (tmp_path / "y").exists()
+    out = run_cli("export", path, "--floating", "--lang", "casadi", "--output", tmp_path / "y")
+    assert out.returncode == 0 and "NQ = 9" in (tmp_path / "y" / "float2_casadi.py").read_text(), out.stderr
     out = run_cli("info", "planar2r", "--floating")
     assert out.returncode == 2 and "--floating: a robot file gives its base itself" in out.stderr
     out = run_cli("convert", path, "--floating", "--to", "yaml", "--output", tmp_path / "f.yaml")

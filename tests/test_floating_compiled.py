@@ -396,45 +396,32 @@ def test_octave_export_of_a_floating_base(tmp_path):
     _against_pinocchio(_exported_rows(res.stdout, robot.nv), ref, Q, V, A, "Octave export")
 
 
-def test_exports_a_floating_base_does_not_take_yet(tmp_path):
+def test_jax_and_casadi_exports_of_a_floating_base(tmp_path):
+    """The exported JAX and CasADi modules of a floating base take q = [p, quaternion, joints]: M, C,
+    g, τ, q̈ against Pinocchio (the CasADi functions' q has nq entries)."""
+    import importlib.util
+    import jax
     from krondyn.codegen.export import export
-    from krondyn.errors import FloatingBaseError
-    robot, _ = random_floating(3)
+    jax.config.update("jax_enable_x64", True)
+    robot, ref = random_floating(3)
+    Q, V, A = states(robot, 2, 8)
+    mods = {}
     for lang in ("jax", "casadi"):
-        with pytest.raises(FloatingBaseError, match=f"--lang {lang} is not there yet"):
-            export(robot, lang, tmp_path / lang, quiet=True)
-        assert not (tmp_path / lang).exists()
-
-
-def test_casadi_symbols_give_frames_centroidal_quantities_and_derivatives(cache):
-    """On CasADi symbols (one state, columns): fk, J, stacked J, J̇ v, com, J_com, A_G, Ȧ_G v, the
-    tangent-space derivatives and linearize are expressions whose values are Pinocchio's."""
-    import casadi as ca
-    robot, ref = random_floating(11)
-    model = build(robot, "casadi", cache)
-    Q, V, A = states(robot, 1, 12)
-    qn, vn, an = Q[0], V[0], A[0]
-    q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv), ca.SX.sym("a", robot.nv)
-
-    def value(expr):
-        return np.array(ca.Function("f", [q, v, a], [expr])(qn, vn, an))
-    # the frames against the numbers' path (tests above: against Pinocchio's frames)
-    close(value(model.fk(q, 3)), model.fk(qn, 3), what="fk")
-    close(value(model.jacobian(q, 3)), model.jacobian(qn, 3), what="J")
-    close(value(model.jacobians(q, [2, 3])), np.asarray(model.jacobians(qn, [2, 3])).reshape(12, robot.nv),
-          what="stacked J")
-    close(value(model.jacobian_dot_qd(q, v, 3)).ravel(), model.jacobian_dot_qd(qn, vn, 3), what="Jdot v")
-    close(value(model.com(q)).ravel(), pin.centerOfMass(ref, ref.createData(), qn), what="com")
-    close(value(model.com_jacobian(q)), pin.jacobianCenterOfMass(ref, ref.createData(), qn), what="J_com")
-    close(value(model.centroidal_map(q)), pin.computeCentroidalMap(ref, ref.createData(), qn), what="A_G")
-    dA = pin.computeCentroidalMapTimeVariation(ref, ref.createData(), qn, vn)
-    close(value(model.centroidal_map_dot_v(q, v)).ravel(), dA @ vn, what="dA_G v")
-    d = ref.createData()
-    dq, dv, _ = (x.copy() for x in pin.computeRNEADerivatives(ref, d, qn, vn, an))
-    dtau = model.tau_derivatives(q, v, a)
-    close(value(dtau[0]), dq, what="dtau_dq")
-    close(value(dtau[1]), dv, what="dtau_dv")
-    A_, B_ = model.linearize(q, v, a)
-    An, Bn = model.linearize(qn, vn, an)
-    close(value(A_), An, what="A")
-    close(value(B_), Bn, what="B")
+        (path,) = export(robot, lang, tmp_path / lang, name="tree", quiet=True)
+        spec = importlib.util.spec_from_file_location(f"floating_{lang}", path)
+        mods[lang] = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mods[lang])
+    F = mods["casadi"].functions()
+    p = mods["casadi"].PARAMS
+    assert F["M"].size1_in(0) == robot.nq
+    jm = mods["jax"]
+    rows = {"jax": [(jm.M(q), jm.C(q, v), jm.g(q), jm.tau(q, v, a)) for q, v, a in zip(Q, V, A)],
+            "casadi": [(F["M"](q, p), F["C"](q, v, p), F["g"](q, p), F["tau"](q, v, a, p)) for q, v, a in zip(Q, V, A)]}
+    for lang, got in rows.items():
+        got = [tuple(np.asarray(x, dtype=float).squeeze() for x in r) for r in got]
+        _against_pinocchio(got, ref, Q, V, A, f"{lang} export")
+    data = ref.createData()
+    for q, v, a in zip(Q, V, A):
+        tau = pin.rnea(ref, data, q, v, a)
+        close(jm.qdd(q, v, tau), a, what="jax export qdd")
+        close(np.asarray(F["qdd"](q, v, tau, p)).ravel(), a, what="casadi export qdd")

@@ -285,10 +285,6 @@ def _run_case(path: Path, sandbox: Path, case: int):
         for lang in ("python", "c", "octave", "julia", "jax", "casadi"):
             dest = sandbox / f"export-{lang}"
             rc, out, err = _cli(["export", str(path), "--lang", lang, "--output", str(dest), "--quiet"])
-            if len(q_list) != n and lang in ("jax", "casadi"):          # a floating base: not there yet
-                _one_line_error(rc, err, f"export {lang}")
-                assert rc == 2 and "floating bases" in err and not dest.exists(), err
-                continue
             assert rc == 0, (lang, err)
             assert all(line.startswith("wrote ") for line in out.splitlines()), out
             files = [Path(line.removeprefix("wrote ")) for line in out.splitlines()]

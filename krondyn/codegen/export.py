@@ -218,13 +218,8 @@ def export(robot: Robot, lang: Language, output: str | os.PathLike, *, free=None
 
 
 def _check_floating_export(robot: Robot, lang: str) -> None:
-    """What the export of a floating base does not take: the JAX and CasADi modules (the
-    compiled backends are), mimic joints."""
+    """What the export of a floating base does not take: mimic joints."""
     from ..errors import FloatingBaseError
-    if lang in ("jax", "casadi"):
-        raise FloatingBaseError(f"{robot.source}: base: floating bases: krondyn export --lang {lang} is not "
-                                f"there yet: use krondyn.compile(robot, backend={lang!r}), or --lang c, "
-                                "python, octave or julia")
     if robot.has_mimic:
         raise FloatingBaseError(f"{robot.source}: base: floating bases with mimic joints: krondyn export is not "
                                 "there yet (load the robot with mimic=False)")

@@ -165,7 +165,8 @@ class ModuleKind:
 
 def module_source(kind: ModuleKind, programs: dict[str, Program], *, n: int, m: int, robot_name: str,
                   version: str, param_names: tuple[str, ...] = (), params=None, has_friction: bool = False,
-                  header: list[str] | None = None, extra: dict | None = None, revolute=(), support=()) -> str:
+                  header: list[str] | None = None, extra: dict | None = None, revolute=(), support=(),
+                  nq: int | None = None) -> str:
     """The source of the Python kernel module *kind* of a model.
 
     Parameters
@@ -191,6 +192,8 @@ def module_source(kind: ModuleKind, programs: dict[str, Program], *, n: int, m: 
     support : sequence of sequence of bool
         Per frame, per joint, whether the joint moves the frame (the Jacobian's non-zero
         columns; :func:`krondyn.codegen.taskspace.support_table`); empty: a chain's.
+    nq : int, optional
+        The size of q where it is not n (a floating base's export: ``NQ``).
     """
     nk = dict(programs["kin"].groups)["k"]
     title = (f"krondyn {python_text(version)}: {kind.title} dynamics of \"{python_text(robot_name)}\" (n = {n}); "
@@ -198,6 +201,7 @@ def module_source(kind: ModuleKind, programs: dict[str, Program], *, n: int, m: 
     doc = [title, ""] + list(header or []) + list(kind.doc)
     lines = ['"""' + "\n".join(doc) + '\n"""', *kind.imports, "",
              f"N = {n}",
+             *([f"NQ = {nq}"] if nq is not None else []),
              f"NP = {m}",
              f"NK = {nk}",
              f"PARAM_NAMES = {names_literal(param_names)}",
@@ -214,10 +218,15 @@ def export_module(kind: ModuleKind, programs, n, m, ident, header, has_friction,
     """``krondyn export --lang jax`` / ``casadi``: ``<ident>_<suffix>.py``, the module with the
     robot's parameter values as the default ``p`` (``PARAMS``)."""
     from .extras import extra_programs
+    # a floating base's module: its kernels take q = [p, quaternion, joints] (export.py); the
+    # frames and derivatives, which the compiled model composes with the base's pose, are left out
+    fixed = not prepared.robot.floating
     text = module_source(kind, programs, n=n, m=m, robot_name=ident, version=version, param_names=prepared.free,
                          params=prepared.defaults, has_friction=has_friction, header=header,
-                         extra=extra_programs(prepared), revolute=revolute_flags(prepared.robot),
-                         support=support_flags(prepared.robot))
+                         extra=extra_programs(prepared) if fixed else None,
+                         revolute=revolute_flags(prepared.robot) if fixed else (),
+                         support=support_flags(prepared.robot) if fixed else (),
+                         nq=None if fixed else prepared.robot.nq)
     return {f"{ident}_{kind.suffix}.py": text}
 
 
