@@ -139,7 +139,7 @@ def tangent(z, dz):
 
 
 def linearize(dq, dv, minv, v):
-    """(A, B) of :meth:`FloatingModel.linearize` from the blocks, on symbols."""
+    """(A, B) of :meth:`krondyn.codegen.floating.FloatingModel.linearize` from the blocks, on symbols."""
     ca = _ca()
     nv = dq.shape[0]
     w, u = ca.skew(v[3:6]), ca.skew(v[0:3])
