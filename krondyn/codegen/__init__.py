@@ -467,6 +467,13 @@ def _floating(inner, request: CompileRequest):
 
     def fixed():
         if not made:
-            made.append(compile_request(replace(request, robot=fixed_base(request.robot), quiet=True)))
+            robot = fixed_base(request.robot)
+            # the names in free the base body alone uses are not the fixed-base robot's (the
+            # front passes it the values of the others: FloatingModel._fixed_params)
+            base_only = set(request.robot.symbols) - set(robot.symbols)
+            free = request.free
+            if free is not None:
+                free = [name for name in ((free,) if isinstance(free, str) else free) if name not in base_only]
+            made.append(compile_request(replace(request, robot=robot, free=free, quiet=True)))
         return made[0]
     return FloatingModel(inner, fixed)

@@ -145,8 +145,30 @@ class FloatingModel(CompiledModel):
         return self._inner.params
 
     def _with_defaults(self, values):
-        fixed = self._fixed_model
-        return FloatingModel(self._inner.with_params(values), lambda: fixed().with_params(values), g_world=self._g)
+        fixed, mine = self._fixed_model, self._fixed_params
+        return FloatingModel(self._inner.with_params(values), lambda: fixed().with_params(mine(values)), g_world=self._g)
+
+    def _fixed_params(self, params):
+        """The fixed-base model's params of this model's: the entries of its free names (a name
+        the base body alone uses is not one), from numbers, JAX or CasADi values."""
+        if params is None:
+            return None
+        names = self._fixed().free
+        if names == self.free:
+            return params
+        index = [self.free.index(name) for name in names]
+        kind = _kind(params)
+        if kind == "casadi":
+            import casadi as ca
+            return ca.vertcat(*[params[i] for i in index]) if index else ca.DM.zeros(0, 1)
+        if kind == "jax":
+            import jax.numpy as xp
+        else:
+            xp = np
+        values = xp.asarray(params, dtype=float).reshape(-1)
+        if values.shape != (len(self.free),):
+            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+        return values[xp.asarray(index, dtype=int)]
 
     def _repr_backend(self) -> str:
         return f", floating, backend={self.backend!r}"
@@ -338,7 +360,7 @@ class FloatingModel(CompiledModel):
         if _kind(q) == "casadi":
             return floating_casadi.fk(self, q, link, params)
         q, qJ, R, p, xp = self._pose("fk", q)
-        T = self._fixed().fk(qJ, link, params=params)
+        T = self._fixed().fk(qJ, link, params=self._fixed_params(params))
         top = xp.concatenate([R, p[..., :, None]], axis=-1)
         bottom = xp.broadcast_to(xp.asarray([0.0, 0.0, 0.0, 1.0], dtype=top.dtype), top.shape[:-2] + (1, 4))
         TW = xp.concatenate([top, bottom], axis=-2)
@@ -363,7 +385,7 @@ class FloatingModel(CompiledModel):
         if _kind(q) == "casadi":
             return floating_casadi.jacobian(self, q, link, params)
         q, qJ, R, p, xp = self._pose("jacobian", q)
-        lin, ang, _, _ = self._base_columns(qJ, link, params, xp)
+        lin, ang, _, _ = self._base_columns(qJ, link, self._fixed_params(params), xp)
         return xp.concatenate([R @ lin, R @ ang], axis=-2)
 
     def jacobians(self, q, links, *, params=None):
@@ -376,7 +398,7 @@ class FloatingModel(CompiledModel):
         if _kind(q) == "casadi":
             return floating_casadi.jacobians(self, q, links, params)
         q, qJ, R, p, xp = self._pose("jacobians", q)
-        fixed = self._fixed()
+        fixed, params = self._fixed(), self._fixed_params(params)
         J = fixed.jacobians(qJ, list(links), params=params)                   # (..., k, 6, n)
         r = xp.stack([fixed.fk(qJ, link, params=params)[..., :3, 3] for link in links], axis=-2)
         eye = xp.broadcast_to(xp.eye(3, dtype=J.dtype), r.shape[:-1] + (3, 3))
@@ -394,7 +416,7 @@ class FloatingModel(CompiledModel):
         q, qJ, R, p, xp = self._pose("jacobian_dot_qd", q)
         v = self._velocity("jacobian_dot_qd", q, qd, xp)
         vB, wB, vJ = v[..., :3], v[..., 3:6], v[..., 6:]
-        fixed = self._fixed()
+        fixed, params = self._fixed(), self._fixed_params(params)
         J = fixed.jacobian(qJ, link, params=params)
         r = fixed.fk(qJ, link, params=params)[..., :3, 3]
         a = fixed.jacobian_dot_qd(qJ, vJ, link, params=params)

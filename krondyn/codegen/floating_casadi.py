@@ -39,7 +39,7 @@ def pose(model, fn: str, q):
 def _base_columns(model, qJ, link, params):
     """[1, −[r]×, J_T; 0, 1, J_R]: the frame's Jacobian in the base frame, with J and r."""
     ca = _ca()
-    fixed = model._fixed()
+    fixed, params = model._fixed(), model._fixed_params(params)
     J = fixed.jacobian(qJ, link, params=params)
     r = fixed.fk(qJ, link, params=params)[0:3, 3]
     eye = ca.DM.eye(3)
@@ -55,7 +55,7 @@ def fk(model, q, link, params):
         raise StateError("fk: on CasADi symbols a floating base's fk takes one frame (link=...)")
     qJ, R, p = pose(model, "fk", q)
     TW = ca.vertcat(ca.horzcat(R, p), ca.DM([[0.0, 0.0, 0.0, 1.0]]))
-    return ca.mtimes(TW, model._fixed().fk(qJ, link, params=params))
+    return ca.mtimes(TW, model._fixed().fk(qJ, link, params=model._fixed_params(params)))
 
 
 def jacobian(model, q, link, params):
@@ -78,7 +78,7 @@ def jacobian_dot_qd(model, q, v, link, params):
     qJ, R, _ = pose(model, "jacobian_dot_qd", q)
     v = _column("jacobian_dot_qd", "qd", v, model.nv)
     vB, wB, vJ = v[0:3], v[3:6], v[6:]
-    fixed = model._fixed()
+    fixed, params = model._fixed(), model._fixed_params(params)
     J = fixed.jacobian(qJ, link, params=params)
     r = fixed.fk(qJ, link, params=params)[0:3, 3]
     a = fixed.jacobian_dot_qd(qJ, vJ, link, params=params)
