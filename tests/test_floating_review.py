@@ -1,5 +1,5 @@
 """Floating bases compiled, as users call them (a review): runtime parameters of the base body
-alongside the links' reaching the frames — against Pinocchio's
+alongside the links' reaching the frames, ∂M/∂q on CasADi symbols — against Pinocchio's
 free-flyer model of the same robot (:func:`krondyn.validate.pinocchio.robot_model`) or central
 differences of Pinocchio's CRBA.
 """
@@ -104,3 +104,28 @@ def test_a_parameter_of_the_base_body_on_jax(cache):
         close(f(q, np.array([6.5, 0.3])), J, what="jit J")
         close(model.jacobian(q, "shin", params=np.array([6.5, 0.3])), J, what="J")
 
+
+def test_dM_dq_on_casadi_symbols(cache):
+    """∂M/∂q of a floating base on SX and MX symbols (it was a CasADi dimension mismatch: an
+    nv × nv² matrix times a 1 × nv² row): the base's columns 0, the joints' central differences
+    of Pinocchio's CRBA."""
+    import casadi as ca
+    robot = robot_from_mapping(HOPPER, source="hopper.yaml")
+    ref = robot_model(robot)
+    model = build(robot, "casadi", cache)
+    nq, nv = robot.nq, robot.nv
+    Q, _, _ = states(robot, 2, 5)
+    h = 1e-6
+    for sym in (ca.SX, ca.MX):
+        q = sym.sym("q", nq)
+        fn = ca.Function("dM", [q], [model.dM_dq(q)])
+        for x in Q:
+            dM = np.array(fn(x)).reshape(nv, nv, nv)
+            assert not dM[:, :, :6].any()
+            for k in range(robot.n):
+                e = np.zeros(nq)
+                e[7 + k] = h
+                want = (pin.crba(ref, ref.createData(), x + e) - pin.crba(ref, ref.createData(), x - e)) / (2 * h)
+                want = np.triu(want) + np.triu(want, 1).T
+                close(dM[:, :, 6 + k], want, rtol=1e-7, what=f"{sym.__name__} dM/dq{k + 1}")
+            close(dM, np.asarray(model.dM_dq(x)).reshape(nv, nv, nv), rtol=1e-14, what="numbers")

@@ -257,7 +257,7 @@ class FloatingModel(CompiledModel):
         joints = (np.arange(self.nv * self.nv) % self.nv) >= self.nv - self.n
         if _kind(out) == "casadi":
             import casadi as ca
-            return out * ca.DM(joints.astype(float)).T
+            return out * ca.repmat(ca.DM(joints.astype(float)).T, out.shape[0], 1)      # (no broadcasting)
         xp = np if isinstance(out, np.ndarray) else self._xp
         return xp.where(joints, out, 0.0)
 
