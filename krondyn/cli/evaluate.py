@@ -20,7 +20,8 @@ def add_parser(sub, name):
     p.add_argument("--include", default="", metavar="LIST",
                    help=f"comma-separated extras: {', '.join(EXTRAS)} (fk: n x 4 x 4 link frames; "
                         "jacobian: 6 x n of the tool frame, [linear; angular] in the base frame; "
-                        "derivatives: dtau_dq, dtau_dqd)")
+                        "derivatives: dtau_dq, dtau_dqd; a floating base: 6 x nv in the world frame, "
+                        "derivatives in the tangent space)")
     p.add_argument("--format", choices=["text", "json"], default="text")
     p.add_argument("--backend", choices=["c", "numpy"], default=None,
                    help="numeric backend (default: compiled C where a compiler is found)")
