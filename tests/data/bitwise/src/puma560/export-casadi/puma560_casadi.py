@@ -2725,9 +2725,11 @@ class CasadiMethods:
                 "qdd": self._cho_solve(M, tau - bias - fr), "Mdot": C + C.T, "dM_dq": dM, "friction": fr}
 
     def functions(self):
-        """A dict of casadi.Function: M, C, g, MCg, bias, tau, qdd, Mdot, dM_dq, friction."""
+        """A dict of casadi.Function: M, C, g, MCg, bias, tau, qdd, Mdot, dM_dq, friction (q of NQ
+        entries where the module says, a floating base's exported q = [p, quaternion, joints])."""
         n = self.n
-        q, qd, qdd, tau = (_ca.SX.sym(s, n) for s in ("q", "qd", "qdd", "tau"))
+        q, qd, qdd, tau = (_ca.SX.sym(s, size) for s, size in (("q", getattr(self.k, "NQ", n)), ("qd", n), ("qdd", n),
+                                                                ("tau", n)))
         p = _ca.SX.sym("p", self.k.NP)
         e = self.expressions(q, qd, qdd, tau, p)
         F = _ca.Function
