@@ -92,11 +92,35 @@ def check_dynamics(model, ref, Q, V, A):
 
 @pytest.mark.parametrize("relative", [r for r, _ in REAL], ids=[r.split("/")[-1][:-5] for r, _ in REAL])
 def test_real_robots_match_pinocchio_free_flyer(relative, cache):
-    """Every real floating robot of example-robot-data, NumPy backend (Solo12 to Romeo's 55 joints)."""
+    """Every real floating robot of example-robot-data, NumPy backend (Solo12 to Romeo's 55 joints):
+    the dynamics at two states and a batch, then a frame, the centroidal quantities and the
+    derivatives at one."""
     robot, ref = load_real(relative)
     model = build(robot, "numpy", cache)
     assert (model.n, model.nq, model.nv) == (robot.n, ref.nq, ref.nv)
-    check_dynamics(model, ref, *states(robot, 2, 7))
+    Q, V, A = states(robot, 2, 7)
+    check_dynamics(model, ref, Q, V, A)
+    # one state of everything else: a link frame (the last link), the centroidal quantities and the
+    # tangent-space derivatives
+    q, v, a = Q[0], V[0], A[0]
+    name = robot.links[-1].name
+    data = ref.createData()
+    pin.forwardKinematics(ref, data, q, v, np.zeros(robot.nv))
+    pin.updateFramePlacements(ref, data)
+    fid = ref.getFrameId(name)
+    close(model.fk(q, name), data.oMf[fid].homogeneous, what="fk")
+    close(model.jacobian(q, name), pin.computeFrameJacobian(ref, ref.createData(), q, fid, LWA), what="J")
+    close(model.jacobian_dot_qd(q, v, name), pin.getFrameClassicalAcceleration(ref, data, fid, LWA).vector,
+          what="Jdot v")
+    close(model.com(q), pin.centerOfMass(ref, ref.createData(), q), what="com")
+    close(model.centroidal_map(q), pin.computeCentroidalMap(ref, ref.createData(), q), what="A_G")
+    dA = pin.computeCentroidalMapTimeVariation(ref, ref.createData(), q, v)
+    close(model.centroidal_map_dot_v(q, v), dA @ v, what="dA_G v")
+    d = ref.createData()
+    dq, dv, _ = (x.copy() for x in pin.computeRNEADerivatives(ref, d, q, v, a))
+    got = model.tau_derivatives(q, v, a)
+    close(got[0], dq, what="dtau_dq")
+    close(got[1], dv, what="dtau_dv")
 
 
 @pytest.mark.parametrize("seed", [3, 11, 29])
