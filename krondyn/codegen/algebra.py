@@ -21,7 +21,8 @@ from __future__ import annotations
 import symengine as se
 
 __all__ = ["mat", "mul_R", "mul_Rv", "transpose", "compose", "cross", "dot", "add", "scale", "sym_mv", "sym_full",
-           "rodrigues", "SpatialInertia", "crm", "crf", "omega_cross", "quaternion_rows"]
+           "rodrigues", "SpatialInertia", "crm", "crf", "omega_cross", "quaternion_rows",
+           "rotate_back"]
 
 
 def mat(t, f):
@@ -145,3 +146,16 @@ def quaternion_rows(quat):
     return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
             [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+
+
+def rotate_back(quat, g):
+    r"""R(q)ᵀ g for a unit quaternion q = (x, y, z, w) and a 3-vector g, entries of any kind
+    (numbers, arrays, expressions): R(u, w)ᵀ = R(−u, w), so R(q)ᵀ g = g + w t − u × t with
+    t = −2 u × g (15 products, not the 36 of R's entries). The one formula of a floating base's
+    gravity in the base frame g_B = R_WBᵀ g_W: the front, the exports' kernels and the C
+    extension's ``get_configuration`` (``templates/common.c``, the same operations in the same
+    order) compute it so."""
+    x, y, z, w = quat
+    gx, gy, gz = g
+    tx, ty, tz = 2 * (z * gy - y * gz), 2 * (x * gz - z * gx), 2 * (y * gx - x * gy)
+    return [gx + w * tx - (y * tz - z * ty), gy + w * ty - (z * tx - x * tz), gz + w * tz - (x * ty - y * tx)]

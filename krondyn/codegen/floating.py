@@ -27,8 +27,8 @@ from ..configuration import QUATERNION_TOLERANCE
 from ..errors import FloatingBaseError, StateError
 from ..robot import Base, Robot
 from . import floating_casadi
-from .algebra import quaternion_rows
-from .front import CompiledModel, check_states
+from .algebra import quaternion_rows, rotate_back
+from .front import CompiledModel, _cross, check_states
 
 __all__ = ["FloatingModel", "fixed_base", "base_gravity_numbers"]
 
@@ -55,35 +55,10 @@ def _kind(x) -> str:
     return "casadi" if module.startswith("casadi") else "jax" if module.startswith("jax") else "numpy"
 
 
-class _CasadiOps:
-    """The few array operations of the front on CasADi column vectors (one state)."""
-
-    @staticmethod
-    def stack(parts, axis=-1):
-        import casadi as ca
-        return ca.vertcat(*parts)
-
-
-def _rotate_back(quat, g):
-    r"""R(quat)ᵀ g for quaternions (x, y, z, w) over the last axis and a constant 3-vector g,
-    entry by entry (NumPy, JAX or CasADi entries)."""
-    # R(u, w)ᵀ g = R(−u, w) g = g + w t − u × t with t = −2 u × g (the rotation of a vector by a
-    # unit quaternion in 15 products, not the 36 of R's entries)
-    x, y, z, w = quat
-    gx, gy, gz = g
-    tx, ty, tz = 2 * (z * gy - y * gz), 2 * (x * gz - z * gx), 2 * (y * gx - x * gy)
-    return [gx + w * tx - (y * tz - z * ty), gy + w * ty - (z * tx - x * tz), gz + w * tz - (x * ty - y * tx)]
-
-
 def _quat_matrix(quat, xp):
     """R(quat) (..., 3, 3) of quaternions (..., 4) in (x, y, z, w) order."""
     rows = quaternion_rows([quat[..., k] for k in range(4)])
     return xp.stack([xp.stack(r, axis=-1) for r in rows], axis=-2)
-
-
-def _cross(a, b, xp):
-    return xp.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
 def _skew(p, xp):
@@ -185,7 +160,7 @@ class FloatingModel(CompiledModel):
             import casadi as ca
             if q.shape != (self.nq, 1):
                 raise StateError(f"{fn}: q: expected a column of {self.nq} entries, got shape {q.shape}")
-            g = _rotate_back([q[3], q[4], q[5], q[6]], self._g)
+            g = rotate_back([q[3], q[4], q[5], q[6]], self._g)
             return ca.vertcat(*g, 0, 0, 0, q[7:])
         if kind == "jax":
             import jax.numpy as jnp
@@ -195,7 +170,7 @@ class FloatingModel(CompiledModel):
         else:
             q = self._check_q(fn, q)
             xp = np
-        g = _rotate_back([q[..., 3 + k] for k in range(4)], self._g)
+        g = rotate_back([q[..., 3 + k] for k in range(4)], self._g)
         zero = xp.zeros_like(q[..., 0])
         return xp.concatenate([xp.stack(g + [zero, zero, zero], axis=-1), q[..., 7:]], axis=-1)
 
@@ -210,7 +185,7 @@ class FloatingModel(CompiledModel):
         if abs(math.sqrt(x * x + y * y + z * z + w * w) - 1) > QUATERNION_TOLERANCE:
             return None
         out = np.empty(self.nv)
-        out[:3] = _rotate_back((x, y, z, w), self._g_floats)
+        out[:3] = rotate_back((x, y, z, w), self._g_floats)
         out[3:6] = 0.0
         out[6:] = q[7:]
         return out

@@ -71,7 +71,7 @@ import symengine as se
 from ..robot import JointType, Robot
 from ..symbolic.transforms import matmul4
 from .algebra import (SpatialInertia, add, compose, crf, crm, cross, dot, mat, mul_R, mul_Rv, omega_cross,
-                      rodrigues, scale, sym_full)
+                      rodrigues, rotate_back, scale, sym_full)
 from .program import Program, Tape, input_symbols, is_atom, upper_index
 
 __all__ = ["spatial_programs", "spatial_recursion", "Recursion", "ChainValues", "Velocities", "NewtonEuler",
@@ -191,13 +191,10 @@ def base_gravity(g_world=None) -> list:
 
     Given *g_world* (g_W's three expressions), the kernels read q = [p, quaternion (x, y, z, w),
     joints] itself instead (the standalone exports: nq entries, the quaternion of unit norm, not
-    checked) and g_B is R(quaternion)ᵀ g_W = g + w t − u × t, t = −2 u × g, over ``_q_3 … _q_6``."""
+    checked) and g_B is R(quaternion)ᵀ g_W over ``_q_3 … _q_6`` (:func:`~krondyn.codegen.algebra.rotate_back`)."""
     if g_world is None:
         return [se.Symbol(f"_q_{k}") for k in range(3)]
-    x, y, z, w = (se.Symbol(f"_q_{k}") for k in range(3, 7))
-    gx, gy, gz = g_world
-    tx, ty, tz = 2 * (z * gy - y * gz), 2 * (x * gz - z * gx), 2 * (y * gx - x * gy)
-    return [gx + w * tx - (y * tz - z * ty), gy + w * ty - (z * tx - x * tz), gz + w * tz - (x * ty - y * tx)]
+    return rotate_back([se.Symbol(f"_q_{k}") for k in range(3, 7)], g_world)
 
 
 def base_axes() -> tuple[list, list]:

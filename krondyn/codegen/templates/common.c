@@ -142,7 +142,7 @@ static PyObject *finish(const char *fn, npy_intp bad, int ndim, int nout, PyArra
 #ifdef KD_FLOATING
 /* A floating base's configuration q = [p, quaternion (x, y, z, w), joints] (KD_NQ entries per
    state), checked by the quaternion rule and turned into the kernels' z = [g_B, 0, 0, 0, joints]
-   (KD_N entries), g_B = R(quaternion)^T g_W: the operations of codegen/floating.py's _rotate_back,
+   (KD_N entries), g_B = R(quaternion)^T g_W: the operations of codegen/algebra.py's rotate_back,
    in its order (the same bits). */
 static int get_configuration(const char *fn, const char *arg, PyArrayObject *a, int nd, npy_intp *dims,
                              int *ndim, npy_intp *N, In *in)
