@@ -79,25 +79,56 @@ static int chol_factor(double *M)
     return 0;
 }
 
+/* x = (L L^T)^-1 b (b and x read and written with strides bs and xs; they may be the same). */
+static void chol_apply(const double *L, const double *b, int bs, double *x, int xs)
+{
+    double y[KD_N];
+    for (int i = 0; i < KD_N; i++) {            /* L y = b */
+        double s = b[i * bs];
+        for (int k = 0; k < i; k++) s -= L[i * KD_N + k] * y[k];
+        y[i] = s / L[i * KD_N + i];
+    }
+    for (int i = KD_N - 1; i >= 0; i--) {       /* L^T x = y */
+        double s = y[i];
+        for (int k = i + 1; k < KD_N; k++) s -= L[k * KD_N + i] * y[k];
+        y[i] = s / L[i * KD_N + i];
+    }
+    for (int i = 0; i < KD_N; i++) x[i * xs] = y[i];
+}
+
 /* Cholesky solve M x = b in place (M overwritten by L). 0 on success. */
 static int chol_solve(double *M, double *b)
 {
     if (chol_factor(M) != 0) return -1;
-    for (int i = 0; i < KD_N; i++) {            /* L y = b */
-        double s = b[i];
-        for (int k = 0; k < i; k++) s -= M[i * KD_N + k] * b[k];
-        b[i] = s / M[i * KD_N + i];
-    }
-    for (int i = KD_N - 1; i >= 0; i--) {       /* L^T x = y */
-        double s = b[i];
-        for (int k = i + 1; k < KD_N; k++) s -= M[k * KD_N + i] * b[k];
-        b[i] = s / M[i * KD_N + i];
-    }
+    chol_apply(M, b, 1, b, 1);
     return 0;
 }
 
 /* ---- one state (scalar kernels) and blocks of KD_W states (vector kernels) */
 typedef struct { const double *in[3]; double *out[3]; const double *p; const double *fr; int fric; int link; npy_intp bad; } Job;
+
+/* out += friction(qd) (one state), if the robot has friction */
+static void add_friction(const Job *j, const double *qd, double *out)
+{
+    if (!j->fric) return;
+    double f[KD_N];
+    friction_one(j->fr, qd, f);
+    for (int i = 0; i < KD_N; i++) out[i] += f[i];
+}
+
+/* D += d friction / d qd on the diagonal of the KD_N x KD_N row-major D (one state) */
+static void add_friction_dqd(const Job *j, const double *qd, double *D)
+{
+    if (!j->fric) return;
+    for (int i = 0; i < KD_N; i++) D[i * KD_N + i] += friction_dqd(j->fr, qd, i);
+}
+
+/* out[a rs + b cs] = C_ab + C_ba: Mdot = C + C^T (eq. 55) from the row-major C */
+static void c_plus_ct(const double *C, double *out, int rs, int cs)
+{
+    for (int a = 0; a < KD_N; a++)
+        for (int b = 0; b < KD_N; b++) out[a * rs + b * cs] = C[a * KD_N + b] + C[b * KD_N + a];
+}
 
 #if KD_W > 1
 static void gather(const double *x, kd_v *v)

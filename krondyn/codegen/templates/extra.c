@@ -103,8 +103,7 @@ static void dtau_one(const double *k, const double *qd, const double *qdd, const
     kd_dtau(k, qd, qdd, j->p, buf);
     memcpy(dq, buf, KD_N * KD_N * sizeof(double));
     memcpy(dqd, buf + KD_N * KD_N, KD_N * KD_N * sizeof(double));
-    if (j->fric)
-        for (int i = 0; i < KD_N; i++) dqd[i * KD_N + i] += friction_dqd(j->fr, qd, i);
+    add_friction_dqd(j, qd, dqd);
 }
 
 static void one_dtau(const double *const *in, double *const *out, const Job *j)
@@ -124,30 +123,12 @@ static void blk_dtau(const double *const *in, double *const *out, const Job *j)
     for (int l = 0; l < KD_W; l++) {
         double *a = out[0] + l * KD_N * KD_N, *b = out[1] + l * KD_N * KD_N;
         for (int i = 0; i < KD_N * KD_N; i++) { a[i] = d[i][l]; b[i] = d[KD_N * KD_N + i][l]; }
-        if (j->fric)
-            for (int i = 0; i < KD_N; i++) b[i * KD_N + i] += friction_dqd(j->fr, in[1] + l * KD_N, i);
+        add_friction_dqd(j, in[1] + l * KD_N, b);
     }
 }
 #endif
 
-/* chol_factor: common.c */
-
-/* x = (L L^T)^-1 b (b and x read and written with strides bs and xs). */
-static void chol_apply(const double *L, const double *b, int bs, double *x, int xs)
-{
-    double y[KD_N];
-    for (int i = 0; i < KD_N; i++) {
-        double s = b[i * bs];
-        for (int k = 0; k < i; k++) s -= L[i * KD_N + k] * y[k];
-        y[i] = s / L[i * KD_N + i];
-    }
-    for (int i = KD_N - 1; i >= 0; i--) {
-        double s = y[i];
-        for (int k = i + 1; k < KD_N; k++) s -= L[k * KD_N + i] * y[k];
-        y[i] = s / L[i * KD_N + i];
-    }
-    for (int i = 0; i < KD_N; i++) x[i * xs] = y[i];
-}
+/* chol_factor, chol_apply: common.c */
 
 /* X = (L L^T)^-1 B for B of shape (KD_N, 3 KD_N), row-major, in place: the columns side by side,
    so that the inner loops run over them. */
@@ -183,11 +164,7 @@ static void one_dqdd(const double *const *in, double *const *out, Job *j, npy_in
     memset(zero, 0, sizeof zero);
     kd_kin(in[0], j->p, k); kd_M(k, j->p, mu); sym_full(mu, L);
     kd_tau(k, in[1], zero, j->p, bias);
-    if (j->fric) {
-        double f[KD_N];
-        friction_one(j->fr, in[1], f);
-        for (int i = 0; i < KD_N; i++) bias[i] += f[i];
-    }
+    add_friction(j, in[1], bias);
     if (chol_factor(L) != 0) {
         if (j->bad < 0) j->bad = index;
         for (int o = 0; o < 3; o++) for (int i = 0; i < KD_N * KD_N; i++) out[o][i] = NAN;

@@ -20,18 +20,13 @@ static void one_tau(const double *const *in, double *const *out, const Job *j)
 {
     double k[KD_NKA];
     kd_kin(in[0], j->p, k); kd_tau(k, in[1], in[2], j->p, out[0]);
-    if (j->fric) {
-        double f[KD_N];
-        friction_one(j->fr, in[1], f);
-        for (int i = 0; i < KD_N; i++) out[0][i] += f[i];
-    }
+    add_friction(j, in[1], out[0]);
 }
 static void one_Mdot(const double *const *in, double *const *out, const Job *j)
 {
     double k[KD_NKA], C[KD_N * KD_N];
     kd_kin(in[0], j->p, k); kd_C(k, in[1], j->p, C);
-    for (int a = 0; a < KD_N; a++)
-        for (int b = 0; b < KD_N; b++) out[0][a * KD_N + b] = C[a * KD_N + b] + C[b * KD_N + a];
+    c_plus_ct(C, out[0], KD_N, 1);
 }
 static void one_dM(const double *const *in, double *const *out, const Job *j)
 {
@@ -42,9 +37,7 @@ static void one_dM(const double *const *in, double *const *out, const Job *j)
     for (int c = 0; c < KD_N; c++) {
         memset(e, 0, sizeof e); e[c] = 1.0;
         kd_C(k, e, j->p, C);
-        for (int a = 0; a < KD_N; a++)
-            for (int b = 0; b < KD_N; b++)
-                out[0][a * KD_N * KD_N + b * KD_N + c] = C[a * KD_N + b] + C[b * KD_N + a];
+        c_plus_ct(C, out[0] + c, KD_N * KD_N, KD_N);
     }
 }
 static int qdd_solve(double *M, const double *tau, const double *bias, double *qdd)
@@ -58,11 +51,7 @@ static void one_qdd(const double *const *in, double *const *out, Job *j, npy_int
     memset(zero, 0, sizeof zero);
     kd_kin(in[0], j->p, k); kd_M(k, j->p, mu); sym_full(mu, M);
     kd_tau(k, in[1], zero, j->p, bias);
-    if (j->fric) {
-        double f[KD_N];
-        friction_one(j->fr, in[1], f);
-        for (int i = 0; i < KD_N; i++) bias[i] += f[i];
-    }
+    add_friction(j, in[1], bias);
     if (qdd_solve(M, in[2], bias, out[0]) != 0 && j->bad < 0) j->bad = index;
 }
 static void one_friction(const double *const *in, double *const *out, const Job *j) { friction_one(j->fr, in[0], out[0]); }
@@ -108,12 +97,7 @@ static void blk_tau(const double *const *in, double *const *out, const Job *j)
     kd_v q[KD_N], qd[KD_N], qdd[KD_N], k[KD_NKA], t[KD_N];
     gather(in[0], q); gather(in[1], qd); gather(in[2], qdd); kv_kin(q, j->p, k);
     kv_tau(k, qd, qdd, j->p, t); scatter(t, KD_N, out[0]);
-    if (j->fric)
-        for (int l = 0; l < KD_W; l++) {
-            double f[KD_N];
-            friction_one(j->fr, in[1] + l * KD_N, f);
-            for (int i = 0; i < KD_N; i++) out[0][l * KD_N + i] += f[i];
-        }
+    for (int l = 0; l < KD_W; l++) add_friction(j, in[1] + l * KD_N, out[0] + l * KD_N);
 }
 static void blk_qdd(const double *const *in, double *const *out, Job *j, npy_intp index)
 {
@@ -124,11 +108,7 @@ static void blk_qdd(const double *const *in, double *const *out, Job *j, npy_int
     kv_M(k, j->p, mu); kv_tau(k, qd, zero, j->p, bias);
     scatter_sym(mu, Ms); scatter(bias, KD_N, b);
     for (int l = 0; l < KD_W; l++) {
-        if (j->fric) {
-            double f[KD_N];
-            friction_one(j->fr, in[1] + l * KD_N, f);
-            for (int i = 0; i < KD_N; i++) b[l * KD_N + i] += f[i];
-        }
+        add_friction(j, in[1] + l * KD_N, b + l * KD_N);
         if (qdd_solve(Ms + l * KD_N * KD_N, in[2] + l * KD_N, b + l * KD_N, out[0] + l * KD_N) != 0 && j->bad < 0)
             j->bad = index + l;
     }
