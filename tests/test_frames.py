@@ -489,3 +489,33 @@ frames:
     for P in (0.05, 0.2):
         T = model.fk(q, link="mark", params=[P])
         np.testing.assert_allclose(T[:3, 3], [P * np.cos(0.4), P * np.sin(0.4), 0.5], rtol=0, atol=1e-15)
+
+
+HOSTILE_NAMES = ('cam "left" */ ??= %s', "back\\slash\\0", "ünïcødé ⚙", "tool2'; exit(1); //")
+
+
+def test_hostile_frame_and_link_names_resolve_in_the_c_extension_as_in_python(tmp_path_factory):
+    """The C extension resolves link and frame names itself, from a table printed into its glue
+    through the one C escaping function: names with quotes, comment ends, trigraphs, format
+    directives, backslashes and non-ASCII text compile, and every name gives the frame the NumPy
+    model (which resolves names in Python) gives, bit for bit; a prefix of a name is not that name."""
+    frames = {name: dict(link=f"link {k} \"{name}\"" if k < 2 else None, xyz=[0.1 * (k + 1), -0.05, 0.02 * k],
+                         rpy=[0.2, -0.1 * k, 0.3]) for k, name in enumerate(HOSTILE_NAMES)}
+    data = dict(name='arm "*/', convention="standard",
+                links=[dict(joint="revolute", name=f"link {k} \"{HOSTILE_NAMES[k]}\"", a=0.3, alpha="pi/2", mass=1,
+                            com=[0.1, 0, 0], inertia=[0.01, 0.02, 0.02]) for k in range(3)],
+                frames=frames)
+    robot = robot_from_mapping(data, source="hostile.yaml")
+    c = compiled(robot, "c", tmp_path_factory)
+    py = compiled(robot, "numpy", tmp_path_factory)
+    rng = np.random.default_rng(4)
+    q, qd = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    names = list(HOSTILE_NAMES) + [lk.name for lk in robot.links]
+    for name in names:
+        assert np.array_equal(c.fk(q, name), py.fk(q, name)), name
+        assert np.array_equal(c.jacobian(q, name), py.jacobian(q, name)), name
+        np.testing.assert_allclose(c.jacobian_dot_qd(q, qd, name), py.jacobian_dot_qd(q, qd, name), rtol=0, atol=1e-15)
+    assert np.array_equal(c.jacobians(q, names), py.jacobians(q, names))
+    for model in (c, py):
+        with pytest.raises(krondyn.StateError, match="no frame"):
+            model.fk(q, HOSTILE_NAMES[0][:-2])

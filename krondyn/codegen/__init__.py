@@ -156,6 +156,9 @@ class _CBackend:
         if robot.floating:          # its methods also take q (nq entries): templates/common.c
             from .floating import base_gravity_numbers
             kwargs["world_gravity"] = tuple(base_gravity_numbers(robot, part.prepared.free))
+        if part.name == "extra":    # the names its link argument takes (codegen/taskspace.py)
+            from .taskspace import frame_numbers
+            kwargs["frame_names"] = frame_numbers(robot)
         sources = iter_sources(part.programs, module=part.module, docs=method_docs(), **kwargs)
         t_cc = time.perf_counter()
         target = build_extension(sources, part.module, build_dir, comp)

@@ -320,29 +320,37 @@ def _support_c(support, n: int) -> str:
     return ", ".join("{" + ", ".join("1" if x else "0" for x in row) + "}" for row in support) or "{0}"
 
 
+def _frame_names_c(pairs) -> str:
+    """The entries of ``frame_names[]`` (extra.c): {name, its UTF-8 size, frame number}, the name
+    through the one C escaping function, then the end {NULL, 0, 0}."""
+    rows = [f"{{{_c_string(name)}, {len(str(name).encode('utf-8', 'replace'))}, {int(number)}}}" for name, number in pairs]
+    return ", ".join(rows + ["{NULL, 0, 0}"])
+
+
 def generate_sources(programs: dict[str, Program], *, n: int, m: int, module: str, robot_name: str,
                      param_names: tuple[str, ...], version: str, part: str = "main",
                      docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = (),
-                     support=(), world_gravity=None) -> dict[str, str]:
+                     support=(), world_gravity=None, frame_names=()) -> dict[str, str]:
     """The C sources of the extension module ``module`` (file name → text).
 
     *part* is ``"main"`` (M, C, g, τ, q̈, Ṁ, ∂M/∂q, friction) or ``"extra"``
     (fk, Jacobians, derivatives; needs *revolute*, one flag per joint, and *support*, per frame
     the joints that move it — :func:`krondyn.codegen.taskspace.support_table`, empty for a
-    chain's); *docs*
+    chain's; and *frame_names*, the (name, frame number) pairs its link argument takes,
+    :func:`krondyn.codegen.taskspace.frame_numbers`); *docs*
     gives the docstring of each method (``help()`` shows it). *world_gravity* (g_W, three
     numbers) marks a floating base's model: its methods also take q of nv + 1 entries
     (``templates/common.c``, ``get_configuration``).
     """
     return dict(iter_sources(programs, n=n, m=m, module=module, robot_name=robot_name, param_names=param_names,
                              version=version, part=part, docs=docs, revolute=revolute, support=support,
-                             world_gravity=world_gravity))
+                             world_gravity=world_gravity, frame_names=frame_names))
 
 
 def iter_sources(programs: dict[str, Program], *, n: int, m: int, module: str, robot_name: str,
                  param_names: tuple[str, ...], version: str, part: str = "main",
                  docs: dict[str, str] | None = None, revolute: tuple[bool, ...] = (), support=(),
-                 world_gravity=None):
+                 world_gravity=None, frame_names=()):
     """The (file name, text) pairs of :func:`generate_sources`, ``kd.h`` first, each unit as soon
     as it is printed: :func:`build_extension` compiles the first units of a long chain while the
     others are printed (the printing of a 50-joint chain takes 0.6 s)."""
@@ -388,7 +396,9 @@ def iter_sources(programs: dict[str, Program], *, n: int, m: int, module: str, r
     yield "kd_module.c", text.replace("@MODULE@", module).replace("@PARAM_NAMES@", names) \
         .replace("@ROBOT@", _c_string(robot_name)).replace("@VERSION@", version) \
         .replace("@REVOLUTE@", ", ".join("1" if r else "0" for r in revolute) or "0") \
-        .replace("@SUPPORT@", _support_c(support, n))
+        .replace("@SUPPORT@", _support_c(support, n)) \
+        .replace("@NF@", str(len(support) if support else n + 1)) \
+        .replace("@FRAME_NAMES@", _frame_names_c(frame_names))
     # Kernels packed into translation units of about equal size, so that the
     # compiler runs in parallel on a big robot and starts few processes on a small one;
     # kernels over SPLIT_ABOVE statements are cut into parts (c_split.py) that go into

@@ -53,8 +53,7 @@ def _upper_table(n: int) -> list[str]:
 
 def _functions_tail(xnames) -> list[str]:
     return [f"HAS_TASK = {TASK_KERNELS <= set(xnames)}", "", ""] + bound_methods(
-        "casadi_methods", "CasadiMethods", ("expressions", "functions", "task_functions", "derivative_functions",
-                                          "frame_functions"))
+        "casadi_methods", "CasadiMethods", ("expressions", "functions", "task_functions", "derivative_functions"))
 
 
 CASADI_MODULE = ModuleKind(
@@ -243,23 +242,6 @@ class CasadiModel(CompiledModel):
         if key not in self._maps:
             self._maps[key] = self._methods.task_functions(link)
         return self._maps[key][fn]
-
-    def _named_frames(self, fn, frame, states, params):
-        """A named frame's fk / jacobian / jacobian_dot_qd as CasADi functions (on numbers and on
-        symbols alike; ``CasadiMethods.frame_functions``), built once per frame."""
-        import casadi as ca
-        if "tau_derivatives" not in self.functions:
-            raise KrondynError(f"{fn}: this CasADi module was generated without the task-space programs")
-        numeric = params is not None and not isinstance(params, (ca.SX, ca.MX))
-        varies = numeric and any(e.free_symbols for row in frame.transform for e in row)
-        key = ("frame", frame.name)
-        functions = self._maps.get(key)
-        if functions is None or varies:         # X from the parameters of this call, or the defaults
-            X = self._numbers(frame.transform, params if numeric else None, f"frame {frame.name[:60]!r}")
-            functions = self._methods.frame_functions(0 if frame.link is None else frame.link + 1, X)
-            if not varies:
-                self._maps[key] = functions
-        return self._call(fn, states, params, f=functions[fn])
 
     def _fk(self, q, link=None, *, params=None):
         import numpy as np

@@ -16,7 +16,7 @@ import textwrap
 import numpy as np
 import symengine as se
 
-from ..errors import KrondynError, StateError
+from ..errors import StateError
 from .escape import python_text
 
 __all__ = ["CompiledModel", "frame_index", "check_states", "check_params", "METHODS", "EXTRA_METHODS"]
@@ -29,7 +29,7 @@ EXTRA_METHODS = ("fk", "jacobian", "jacobian_dot_qd", "tau_derivatives", "qdd_de
 FRONT_METHODS = ("com", "com_jacobian", "mass", "centroidal_map", "centroidal_map_dot_v")
 
 
-def frame_index(fn: str, link, default: int, n: int) -> int:
+def frame_index(fn: str, link, default: int, n: int, last: int | None = None) -> int:
     """The frame index of *link* for method *fn* of an *n*-joint model.
 
     Parameters
@@ -41,6 +41,9 @@ def frame_index(fn: str, link, default: int, n: int) -> int:
         ``"tool"`` the tool frame, n + 1.
     default : int
     n : int
+    last : int, optional
+        The largest integer taken (default *n*): a backend's kernels also take the frame
+        numbers the front resolves names to (n + 1 the tool, n + 2 … the named frames).
 
     Raises
     ------
@@ -57,7 +60,7 @@ def frame_index(fn: str, link, default: int, n: int) -> int:
     if isinstance(link, (bool, float)) or not hasattr(link, "__index__"):
         raise StateError(f"{fn}: link: expected an integer 1..{n} or 'tool'")
     v = link.__index__()
-    if not 1 <= v <= n:
+    if not 1 <= v <= (n if last is None else last):
         raise StateError(f"{fn}: link: {v} is out of range: expected 1..{n} or 'tool'")
     return v
 
@@ -320,7 +323,7 @@ class CompiledModel:
         raise NotImplementedError
 
     def _link(self, fn, link, default):
-        return frame_index(fn, link, default, self.n)
+        return frame_index(fn, link, default, self.n, self._frame_count())
 
     def __repr__(self):
         free = f", free={len(self.free)}" if self.free else ""
@@ -383,15 +386,7 @@ class CompiledModel:
         T_0_i · X, X its fixed transform from its link's frame)."""
         if self._mimic is not None:
             return self._mimic_frames("fk", (q,), link, params)
-        which, frame = self._resolve("fk", link)
-        if frame is None:
-            return self._fk(q, which, params=params)
-        if self._named_frames is not None:
-            return self._named_frames("fk", frame, (q,), params)
-        T, X = self._on_link(q, frame, params)
-        if frame.link is None:
-            return self._xp.broadcast_to(X, T.shape)
-        return T @ X
+        return self._fk(q, self._resolve("fk", link), params=params)
 
     @_sections("q", "ndarray, shape (6, n) or (N, 6, n)", link='``"tool"`` (the default) or ' + _FRAME,
                raises=_FRAME_ERRORS)
@@ -404,13 +399,7 @@ class CompiledModel:
         0 for joints that do not move the frame's link."""
         if self._mimic is not None:
             return self._mimic_frames("jacobian", (q,), link, params)
-        which, frame = self._resolve("jacobian", link)
-        if frame is None:
-            return self._jacobian(q, which, params=params)
-        if self._named_frames is not None:
-            return self._named_frames("jacobian", frame, (q,), params)
-        J, r = self._point_jacobian(q, frame, params)
-        return J
+        return self._jacobian(q, self._resolve("jacobian", link, "tool"), params=params)
 
     @_sections("q, qd", "ndarray, shape (6,) or (N, 6)", link='As :meth:`jacobian`.', raises=_FRAME_ERRORS)
     def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
@@ -420,21 +409,7 @@ class CompiledModel:
         a = a_i + α × r + ω × (ω × r), α = J̇_R q̇ and ω = J_R q̇ of link i."""
         if self._mimic is not None:
             return self._mimic_frames("jacobian_dot_qd", (q, qd), link, params)
-        which, frame = self._resolve("jacobian_dot_qd", link)
-        if frame is None:
-            return self._jacobian_dot_qd(q, qd, which, params=params)
-        if self._named_frames is not None:
-            return self._named_frames("jacobian_dot_qd", frame, (q, qd), params)
-        xp = self._xp
-        J, r = self._point_jacobian(q, frame, params, origin=True)
-        a = self._jacobian_dot_qd(q, qd, 1 if frame.link is None else frame.link + 1, params=params)
-        if frame.link is None:
-            return xp.zeros_like(a)
-        qd = xp.asarray(qd, dtype=a.dtype)
-        w = xp.einsum("...an,...n->...a", J[..., 3:, :], qd)
-        alpha = a[..., 3:]
-        lin = a[..., :3] + _cross(alpha, r, xp) + _cross(w, _cross(w, r, xp), xp)
-        return xp.concatenate([lin, alpha], axis=-1)
+        return self._jacobian_dot_qd(q, qd, self._resolve("jacobian_dot_qd", link, "tool"), params=params)
 
     #: the most frames one call of :meth:`jacobians` takes
     MAX_JACOBIANS = 4096
@@ -487,43 +462,19 @@ class CompiledModel:
             raise StateError(f"jacobians: links: {len(links)} frames: expected 1 to {self.MAX_JACOBIANS}")
         if self._mimic is not None:
             return self._mimic_frames("jacobians", (q,), list(links), params)
-        resolved = [self._resolve("jacobians", link) for link in links]
-        for which, frame in resolved:               # integers checked here, for every backend
-            if frame is None:
-                frame_index("jacobians", which, self.n + 1, self.n)
+        frames = self._frame_numbers("jacobians", links)
         every = getattr(self, "_jacobian_all", None)
-        # one pass for one state (measured: 2.3x faster than a call per frame for Solo12's feet);
-        # a batch pays for the every-frame pass in memory, so it takes a call per frame
+        # one pass for one state (the fk program's every frame, then the rows asked); a batch pays
+        # for the every-frame pass in memory, so it takes a call per frame
         # (benchmarks/bench_contacts.py, docs/benchmarks.md)
         if every is None or type(q).__module__.startswith("casadi") or np.ndim(q) != 1:
-            Js = [self.jacobian(q, link, params=params) for link in links]
+            Js = [self._jacobian(q, int(f), params=params) for f in frames]
             if any(type(J).__module__.startswith("casadi") for J in Js):
                 import casadi as ca
                 return ca.vertcat(*Js)
             return (np if isinstance(Js[0], np.ndarray) else self._xp).stack(Js, axis=-3)
-        xp = self._xp
-        JA = every(q, params=params)                      # (..., n + 1, 6, n): links 1..n, the tool
-        # a named frame on link i: [J_T + J_R × r; J_R] of link i, r = R_0_i p (p its offset),
-        # composed for all such frames at once
-        picks, on_links, offsets = [], [], []
-        for which, frame in resolved:
-            if frame is None:
-                picks.append(("link", frame_index("jacobians", which, self.n + 1, self.n) - 1))
-            elif frame.link is None:                      # fixed to the base: it does not move
-                picks.append(("base", 0))
-            else:
-                picks.append(("named", len(on_links)))
-                on_links.append(frame.link)
-                offsets.append(self._frame_X(frame, params)[:3, 3])
-        if on_links:
-            T = self._fk(q, None, params=params)
-            r = _rotate(T[..., on_links, :3, :3], xp.asarray(np.array(offsets), dtype=T.dtype))
-            J = JA[..., on_links, :, :]
-            named = xp.concatenate([J[..., :3, :] + _cross_columns(J[..., 3:, :], r, xp), J[..., 3:, :]], axis=-2)
-        zero = xp.zeros_like(JA[..., 0, :, :])
-        out = [JA[..., i, :, :] if kind == "link" else zero if kind == "base" else named[..., i, :, :]
-               for kind, i in picks]
-        return xp.stack(out, axis=-3)
+        JA = every(q, params=params)                      # (frames, 6, n): links, tool, named frames
+        return JA[frames - 1]
 
     @_sections("q, qd, qdd", "(dtau_dq, dtau_dqd) : ndarrays, shape (n, n) or (N, n, n)\n"
                              "    Entry [i, j] is ∂τ_i/∂q_j (∂τ_i/∂q̇_j).")
@@ -570,27 +521,51 @@ class CompiledModel:
             return ca.mtimes(out, ca.DM(G))
         return out @ G
 
-    # ---- named frames: resolved and composed here, once, for every backend (which evaluate link
-    # frames 1..n and the tool, n + 1)
+    # ---- frames: names resolved here, once, for every backend (whose kernels evaluate the link
+    # frames 1..n, the tool n + 1 and the named frames n + 2 … of the fk program, codegen/taskspace.py)
     _xp = np
-    #: a backend that composes named frames itself (CasADi: as functions of symbols) sets this to
-    #: its method (fn, frame, states, params) → result
-    _named_frames = None
 
-    def _resolve(self, fn, link):
-        """(what the backend takes, None) for None, an integer, ``"tool"`` or a link's name;
-        (None, Frame) for a named frame of :attr:`Robot.frames`."""
-        if not isinstance(link, str) or link == "tool":
-            return link, None
+    def _resolve(self, fn, link, default=None):
+        """The frame number the backends' kernels take for *link*: None (*default*), an integer
+        1..n (checked here, so that a user's integer never names the tool or a named frame),
+        ``"tool"`` (n + 1), a link's name, or the name of the k-th frame of :attr:`Robot.frames`
+        (n + 2 + k; a frame's name wins over a link's)."""
+        if link is None:
+            link = default
+            if link is None:
+                return None
+        if not isinstance(link, str):
+            return frame_index(fn, link, 0, self.n)
         names = self.__dict__.get("_names")
         if names is None:
+            n = self.n
             names = {lk.name: i + 1 for i, lk in enumerate(self.robot.links)}
-            names.update({fr.name: fr for fr in self.robot.frames})
+            names.update({fr.name: n + 2 + k for k, fr in enumerate(self.robot.frames)})
+            names["tool"] = n + 1
             self.__dict__["_names"] = names
         hit = names.get(link)
         if hit is None:
             frame_index(fn, link, 0, self.n)        # the one message for an unknown name
-        return (hit, None) if isinstance(hit, int) else (None, hit)
+        return hit
+
+    def _frame_numbers(self, fn, links) -> np.ndarray:
+        """The frame numbers of *links* (:meth:`_resolve` of each), remembered for the last few
+        lists asked (a controller asks for the same feet at every step)."""
+        memo = self.__dict__.setdefault("_frame_lists", {})
+        try:
+            key = tuple((type(link), link) for link in links)      # 1, 1.0 and True are not one key
+            hit = memo.get(key)
+        except TypeError:                   # an unhashable entry: resolved (and refused) below
+            key, hit = None, None
+        if hit is None:
+            hit = np.array([self._resolve(fn, link, "tool") for link in links], dtype=np.intp)
+            if key is not None and len(memo) < 64:
+                memo[key] = hit
+        return hit
+
+    def _frame_count(self) -> int:
+        """How many frames the kernels take: the links, the tool and the named frames."""
+        return self.n + 1 + len(self.robot.frames)
 
     def _numbers(self, exprs, params, what: str) -> np.ndarray:
         """The float values of description expressions *exprs* (a nested list) with the runtime
@@ -606,37 +581,6 @@ class CompiledModel:
         if not np.isfinite(out).all():
             raise StateError(f"{what}: not finite with these parameters")
         return out
-
-    def _on_link(self, q, frame, params):
-        """(T_0_i of the frame's link (of link 1 for the base, for the shape), the frame's X)."""
-        X = self._frame_X(frame, params)
-        T = self._fk(q, 1 if frame.link is None else frame.link + 1, params=params)
-        if not hasattr(T, "dtype"):
-            raise KrondynError(f"frame {python_text(frame.name[:60])!r}: a named frame takes numbers, not symbols; "
-                               "on CasADi symbols take its link's frame and compose")
-        return T, self._xp.asarray(X, dtype=T.dtype)
-
-    def _frame_X(self, frame, params) -> np.ndarray:
-        """A named frame's fixed transform X (4 × 4 numbers) with the runtime parameters (cached
-        for the defaults)."""
-        X = self.__dict__.setdefault("_X", {}).get(frame.name) if params is None else None
-        if X is None:
-            X = self._numbers(frame.transform, params, f"frame {python_text(frame.name[:60])!r}")
-            if params is None:
-                self.__dict__["_X"][frame.name] = X
-        return X
-
-    def _point_jacobian(self, q, frame, params, origin=False):
-        """(the Jacobian (6, n) of the frame's origin, r = its offset from its link's origin in
-        the base frame): [J_T + J_R × r; J_R] of the link."""
-        xp = self._xp
-        T, X = self._on_link(q, frame, params)
-        J = self._jacobian(q, 1 if frame.link is None else frame.link + 1, params=params)
-        if frame.link is None:
-            return xp.zeros_like(J), None
-        r = _rotate(T[..., :3, :3], X[:3, 3])
-        lin = J[..., :3, :] + _cross_columns(J[..., 3:, :], r, xp)
-        return xp.concatenate([lin, J[..., 3:, :]], axis=-2), r
 
     # ---- the centre of mass: composed here from fk and the Jacobians of points on the links
     def mass(self, *, params=None) -> float:

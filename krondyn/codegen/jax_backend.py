@@ -217,7 +217,8 @@ class JaxModel(CompiledModel):
         return self._task("jacobian", ("q",), (q,), params, link=self._link("jacobian", link, self.n + 1))
 
     def _jacobian_all(self, q, *, params=None):
-        """The Jacobians (n + 1, 6, n) of the link frames and the tool from one ``_x_fk`` pass."""
+        """The Jacobians (frames, 6, n) of the link frames, the tool and the named frames from one
+        ``_x_fk`` pass."""
         import jax
         import jax.numpy as jnp
         if not hasattr(self.module, "_x_fk"):
@@ -226,7 +227,7 @@ class JaxModel(CompiledModel):
 
         def every(q, p):
             buf = m.k._x_fk(q, m._p(p))
-            return jnp.stack([m._jac(buf, f)[0] for f in range(1, n + 2)])
+            return jnp.stack([m._jac(buf, f)[0] for f in range(1, len(m.k.SUPPORT) + 1)])
         (q,) = check_states("jacobians", ("q",), (q,), n, asarray=_jax_array, finite=False)
         p = check_params("jacobians", params, self._defaults, self.free, asarray=jnp.asarray, finite=False)
         return every(q, p) if q.ndim == 1 else jax.vmap(lambda a: every(a, p))(q)

@@ -105,23 +105,23 @@ class JaxMethods:
 
     # ---- task space and derivatives (the kernels _x_*)
     def _frames(self, buf):
-        """Rotations (N+1, 3, 3) and origins (N+1, 3) of the link frames 1..N and the tool."""
-        n = self.n
-        t = buf[:12 * (n + 1)].reshape(n + 1, 12)
-        return t[:, :9].reshape(n + 1, 3, 3), t[:, 9:]
+        """Rotations (F, 3, 3) and origins (F, 3) of the F frames: the links 1..N, the tool, the named frames."""
+        nf = len(self.k.SUPPORT)
+        t = buf[:12 * nf].reshape(nf, 12)
+        return t[:, :9].reshape(nf, 3, 3), t[:, 9:]
 
     def fk(self, q, link=0, p=None):
-        """T_0_i (eq. 15): link=0 every link frame (N, 4, 4); 1..N that link's; N + 1 the tool frame (4, 4)."""
-        n = self.n
+        """T_0_i (eq. 15): link=0 every link frame (N, 4, 4); 1..N that link's; N + 1 the tool frame, N + 2 ... the named frames (4, 4)."""
+        n, nf = self.n, len(self.k.SUPPORT)
         R, o = self._frames(self.k._x_fk(q, self._p(p)))
         T = _jnp.concatenate([_jnp.concatenate([R, o[:, :, None]], axis=2),
-                              _jnp.broadcast_to(_jnp.asarray([0.0, 0.0, 0.0, 1.0], dtype=R.dtype), (n + 1, 1, 4))],
+                              _jnp.broadcast_to(_jnp.asarray([0.0, 0.0, 0.0, 1.0], dtype=R.dtype), (nf, 1, 4))],
                              axis=1)
         return T[:n] if link == 0 else T[link - 1]
 
     def _jac(self, buf, link):
         n, rev = self.n, self.k.REVOLUTE
-        base = 12 * (n + 1)
+        base = 12 * len(self.k.SUPPORT)
         z = buf[base:base + 3 * n].reshape(n, 3)
         o = buf[base + 3 * n:base + 6 * n].reshape(n, 3)
         pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
@@ -148,7 +148,7 @@ class JaxMethods:
         link = n + 1 if link is None else link
         buf = self.k._x_fkd(q, qd, self._p(p))
         J, pos, z, o, last = self._jac(buf, link)
-        base = 12 * (n + 1) + 6 * n
+        base = 12 * len(self.k.SUPPORT) + 6 * n
         zd = buf[base:base + 3 * n].reshape(n, 3)
         od = buf[base + 3 * n:base + 6 * n].reshape(n, 3)
         pd = J[:3] @ qd

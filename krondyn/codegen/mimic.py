@@ -72,7 +72,7 @@ def mimic_programs(robot: Robot, build) -> dict:
     full = build(robot.without_mimic())
     G, b = robot.mimic_map()
     rows = _friction_map(robot)
-    return {name: project_program(prog, G, b, friction=rows) for name, prog in full.items()}
+    return {name: project_program(prog, G, b, friction=rows, frames=len(robot.frames)) for name, prog in full.items()}
 
 
 def _number(x: float):
@@ -86,7 +86,7 @@ def _friction_map(robot: Robot):
             for i, (link, c) in enumerate(zip(robot.links, robot.coordinate_of))]
 
 
-def project_program(prog: Program, G, b, *, friction=None) -> Program:
+def project_program(prog: Program, G, b, *, friction=None, frames: int = 0) -> Program:
     """*prog* (written for the n_f full joints) as a program of the n independent coordinates.
 
     Parameters
@@ -97,6 +97,8 @@ def project_program(prog: Program, G, b, *, friction=None) -> Program:
     b : sequence of float, shape (n_f,)
     friction : list of (int, float, int), optional
         Per full joint: its index, multiplier and coordinate (for the friction rows).
+    frames : int
+        The robot's named frames (the task-space programs' frames after the links and the tool).
 
     Returns
     -------
@@ -147,7 +149,7 @@ def project_program(prog: Program, G, b, *, friction=None) -> Program:
         if fric is not None and name in fric:
             out = fric[name]
         elif prog.name in _TASKSPACE:
-            size_n = {"T": 12 * (n + 1)}.get(name, 3 * n)
+            size_n = {"T": 12 * (n + 1 + frames)}.get(name, 3 * n)
             out = [se.Integer(0)] * size_n
         elif name in _KEPT:
             out = block

@@ -133,17 +133,24 @@ class NumericModel(CompiledModel):
         return self._kernel.friction(qd, params=params)
 
     # ---- task space and derivatives (built on first use)
+    def _frame_arg(self, link):
+        """A frame number of the front (n + 1 the tool, n + 2 … the named frames) as the C
+        extension's link argument takes it: by name (it takes the user's integers 1..n only)."""
+        if self.backend != "c" or not isinstance(link, int) or link <= self.n:
+            return link
+        return "tool" if link == self.n + 1 else self.robot.frames[link - self.n - 2].name
+
     def _fk(self, q, link=None, *, params=None):
-        return self._extra_kernel().fk(q, link, params=params)
+        return self._extra_kernel().fk(q, self._frame_arg(link), params=params)
 
     def _jacobian(self, q, link="tool", *, params=None):
-        return self._extra_kernel().jacobian(q, link, params=params)
+        return self._extra_kernel().jacobian(q, self._frame_arg(link), params=params)
 
     def _jacobian_all(self, q, *, params=None):
         return self._extra_kernel().jacobian_all(q, params=params)
 
     def _jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
-        return self._extra_kernel().jacobian_dot_qd(q, qd, link, params=params)
+        return self._extra_kernel().jacobian_dot_qd(q, qd, self._frame_arg(link), params=params)
 
     def tau_derivatives(self, q, qd, qdd, *, params=None):
         return self._extra_kernel().tau_derivatives(q, qd, qdd, params=params)

@@ -332,9 +332,10 @@ class NumpyExtraKernel(NumpyKernel):
         super().__init__(module, params)
         self._rev = np.array(module.REVOLUTE, dtype=bool)
         self._support = module.SUPPORT
+        self._nf = len(module.SUPPORT)         # frames of fk: the links, the tool, the named frames
 
     def _link(self, fn, link, default):
-        return frame_index(fn, link, default, self.n)
+        return frame_index(fn, link, default, self.n, self._nf)
 
     def _run(self, kernel, pl, *states):
         """The kernel over a batch: states (N, n) each → (N, size)."""
@@ -348,7 +349,7 @@ class NumpyExtraKernel(NumpyKernel):
     def _jac(self, buf, link):
         """(N, 6, n) Jacobians of frame *link* from fk buffers (N, size)."""
         n, N = self.n, buf.shape[0]
-        base = 12 * (n + 1)
+        base = 12 * self._nf
         z = buf[:, base:base + 3 * n].reshape(N, n, 3)
         o = buf[:, base + 3 * n:base + 6 * n].reshape(N, n, 3)
         p = buf[:, 12 * (link - 1) + 9:12 * (link - 1) + 12]
@@ -388,11 +389,12 @@ class NumpyExtraKernel(NumpyKernel):
         return J[0] if q.ndim == 1 else J
 
     def jacobian_all(self, q, *, params=None):
-        """The Jacobians (n + 1, 6, n) of the link frames and the tool from one kinematic pass."""
+        """The Jacobians (frames, 6, n) of the link frames, the tool and the named frames from one
+        kinematic pass."""
         (q,) = self._states("jacobians", ("q",), (q,))
         p, _ = self._params("jacobians", params)
         buf = self._run("fk", list(p), self._batch(q))
-        J = np.stack([self._jac(buf, f)[0] for f in range(1, self.n + 2)], axis=1)
+        J = np.stack([self._jac(buf, f)[0] for f in range(1, self._nf + 1)], axis=1)
         return J[0] if q.ndim == 1 else J
 
     def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
@@ -403,7 +405,7 @@ class NumpyExtraKernel(NumpyKernel):
         buf = self._run("fkd", list(p), Q, QD)
         n, N = self.n, buf.shape[0]
         J, pos, z, o, last = self._jac(buf, which)
-        base = 12 * (n + 1) + 6 * n
+        base = 12 * self._nf + 6 * n
         zd = buf[:, base:base + 3 * n].reshape(N, n, 3)
         od = buf[:, base + 3 * n:base + 6 * n].reshape(N, n, 3)
         pd = np.einsum("Nak,Nk->Na", J[:, :3], QD)

@@ -6,7 +6,9 @@ r"""Task-space programs: forward kinematics, joint axes and their rates, in the 
   T_0_i = T_0_{λ(i)} · origin_i · motion_i · tip_i, each computed once), then the tool frame
   T_0_tool = T_0_n · T_n_tool (:attr:`krondyn.robot.Robot.tool`, on link n — on a tree the
   last link in depth-first order, so ``"tool"`` names a frame there only as the robot declares
-  it; name the link otherwise): 12 numbers each, the rotation row-major then the origin;
+  it; name the link otherwise), then the named frames of :attr:`krondyn.robot.Robot.frames`
+  in their order (T_0_i · X, X the frame's fixed transform; frame n + 2 + k is the k-th):
+  12 numbers each, the rotation row-major then the origin;
 * the joint axes z_j (unit vectors, 3 each) and a point o_j on each axis (3
   each), j = 1 … n, in the base frame.
 
@@ -35,26 +37,48 @@ from .derivatives import forward_derivatives
 from .program import Program, Tape, input_symbols
 from .spatial import _identity, joint_origin, joint_step, program_symbols
 
-__all__ = ["taskspace_programs", "FRAME_SIZE", "support_table"]
+__all__ = ["taskspace_programs", "FRAME_SIZE", "support_table", "frame_numbers"]
 
 #: numbers per frame in the output of ``fk``: rotation (row-major) then origin
 FRAME_SIZE = 12
 
 
 def support_table(robot: Robot) -> tuple[tuple[bool, ...], ...]:
-    """Per frame f = 1 … n + 1 (the links, then the tool on link n), per joint j: whether joint
-    j moves frame f (j ∈ κ(f)) — the Jacobian's columns that are not 0. The backends read it as
-    ``SUPPORT[f - 1][j]``.
+    """Per frame f = 1 … n + 1 + k (the links, the tool on link n, then the k named frames of
+    :attr:`Robot.frames <krondyn.robot.Robot.frames>`, each its link's row), per joint j: whether
+    joint j moves frame f (j ∈ κ(f)) — the Jacobian's columns that are not 0. The backends read it
+    as ``SUPPORT[f - 1][j]``; its length is the number of frames the ``fk`` program writes.
 
     >>> import krondyn
     >>> support_table(krondyn.load("planar2r"))
     ((True, False), (True, True), (True, True))
     """
     rows = [tuple(j in robot.support(i) for j in range(robot.n)) for i in range(robot.n)]
+    shift = 0
     if robot.floating:          # the base's six columns (taskspace_programs): frames 1..6, then the links
         base = [tuple(j <= k for j in range(6)) + (False,) * robot.n for k in range(6)]
         rows = base + [(True,) * 6 + r for r in rows]
-    return tuple(rows + [rows[-1]])
+        shift = 6
+    still = base[-1] if robot.floating else (False,) * robot.n     # what moves a frame on the base
+    # (a robot with mimic joints has its frames' rows only for the layout: its frames come from
+    # the full robot's model, CompiledModel._mimic_frames)
+    named = [still if fr.link is None or robot.has_mimic else rows[shift + fr.link] for fr in robot.frames]
+    return tuple(rows + [rows[-1]] + named)
+
+
+def frame_numbers(robot: Robot) -> tuple[tuple[str, int], ...]:
+    """(name, frame number of the ``fk`` program) of every named frame, then of every link: the
+    names a backend's link argument takes besides ``"tool"``, a frame's first (its name wins over
+    a link's, as in :meth:`krondyn.codegen.front.CompiledModel.fk`).
+
+    >>> import krondyn
+    >>> frame_numbers(krondyn.load("planar2r"))
+    (('link1', 1), ('link2', 2))
+    """
+    shift = 6 if robot.floating else 0          # a floating base's six pseudo-frames come first
+    nv = robot.n + shift
+    named = tuple((fr.name, nv + 2 + k) for k, fr in enumerate(robot.frames))
+    return named + tuple((lk.name, shift + i + 1) for i, lk in enumerate(robot.links))
 
 
 def taskspace_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True) -> dict[str, Program]:
@@ -102,6 +126,16 @@ def taskspace_programs(robot: Robot, free: tuple[str, ...], *, cse: bool = True)
     R_K, p_K = mat(matmul4(robot.links[-1].tip, robot.tool), f)
     R_T, p_T = compose(*E[-1], R_K, p_K)
     frames.append(([vec(row) for row in R_T], vec(p_T)))
+    # the named frames (Robot.frames, in order): T_0_frame = T_0_i · X, X fixed (from link i's
+    # frame E_i · tip_i; or from the base)
+    for frame in robot.frames:
+        R_X, p_X = mat(frame.transform, f)
+        if frame.link is None:
+            R_F, p_F = R_X, p_X
+        else:
+            R_t, p_t = mat(matmul4(robot.links[frame.link].tip, frame.transform), f)
+            R_F, p_F = compose(*E[frame.link], R_t, p_t)
+        frames.append(([vec(row) for row in R_F], vec(p_F)))
     out_T = [e for R, p in frames for e in [x for row in R for x in row] + list(p)]
     out_z = [e for v in z for e in v]
     out_o = [e for v in o for e in v]

@@ -123,12 +123,6 @@ static void add_friction_dqd(const Job *j, const double *qd, double *D)
     for (int i = 0; i < KD_N; i++) D[i * KD_N + i] += friction_dqd(j->fr, qd, i);
 }
 
-/* out[a rs + b cs] = C_ab + C_ba: Mdot = C + C^T (eq. 55) from the row-major C */
-static void c_plus_ct(const double *C, double *out, int rs, int cs)
-{
-    for (int a = 0; a < KD_N; a++)
-        for (int b = 0; b < KD_N; b++) out[a * rs + b * cs] = C[a * KD_N + b] + C[b * KD_N + a];
-}
 
 #if KD_W > 1
 static void gather(const double *x, kd_v *v)

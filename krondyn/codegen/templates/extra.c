@@ -1,11 +1,15 @@
 /* ---- task space and derivatives (the module built on first use; see codegen/taskspace.py,
-   codegen/derivatives.py: rnea_derivatives). Frames 1..KD_N are the links, KD_N + 1 the tool. */
-#define KD_NF (KD_N + 1)
+   codegen/derivatives.py: rnea_derivatives). Frames 1..KD_N are the links, KD_N + 1 the tool,
+   KD_N + 2 .. KD_NF the named frames (Robot.frames, in order). */
+#define KD_NF @NF@
 #define KD_FK (12 * KD_NF + 6 * KD_N)
 #define KD_FKD (12 * KD_NF + 12 * KD_N)
 static const int revolute[KD_N] = {@REVOLUTE@};
 /* support[f - 1][j]: whether joint j moves frame f (its Jacobian's non-zero columns; on a chain j < f) */
 static const unsigned char support[KD_NF][KD_N] = {@SUPPORT@};
+/* the names the link argument takes besides "tool": the named frames first (a frame's name wins
+   over a link's, as in the Python front), then the links; {NULL, 0} ends it */
+static const struct { const char *name; Py_ssize_t size; int frame; } frame_names[] = {@FRAME_NAMES@};
 
 static void frame44(const double *f, double *T)
 {
@@ -60,7 +64,7 @@ static void one_jac(const double *const *in, double *const *out, const Job *j)
     jac_from(buf, j->link, out[0]);
 }
 
-/* the Jacobians of every frame 1..KD_NF (links, then the tool) from one kinematic pass */
+/* the Jacobians of every frame 1..KD_NF (links, the tool, the named frames) from one kinematic pass */
 static void one_jall(const double *const *in, double *const *out, const Job *j)
 {
     double buf[KD_FK];
@@ -188,15 +192,21 @@ static void one_dqdd(const double *const *in, double *const *out, Job *j, npy_in
         }
 }
 
-/* link: None (dflt), an integer 1..KD_N, or "tool" (KD_N + 1); another name: 1 (the Python front
-   resolves it, when the kernel has one) */
+/* link: None (dflt), an integer 1..KD_N, "tool" (KD_N + 1), or the name of a link or a named frame
+   (frame_names); another name: 1 (the Python front gives the message, when the kernel has one) */
 static int get_link(const char *fn, PyObject *obj, int dflt, int *link, int front)
 {
     if (obj == NULL || obj == Py_None) { *link = dflt; return 0; }
     if (PyUnicode_Check(obj)) {
-        const char *s = PyUnicode_AsUTF8(obj);
-        if (s == NULL) { PyErr_Clear(); s = "?"; }
-        if (strcmp(s, "tool") == 0) { *link = KD_N + 1; return 0; }
+        Py_ssize_t size = 0;
+        const char *s = PyUnicode_AsUTF8AndSize(obj, &size);
+        if (s == NULL) { PyErr_Clear(); s = "?"; size = 1; }
+        if (size == 4 && memcmp(s, "tool", 4) == 0) { *link = KD_N + 1; return 0; }
+        for (int i = 0; frame_names[i].name != NULL; i++)
+            if (frame_names[i].size == size && memcmp(frame_names[i].name, s, (size_t)size) == 0) {
+                *link = frame_names[i].frame;
+                return 0;
+            }
         if (front) return 1;
         return fail(fn, "link", "no frame '%.60s': expected an integer 1..%d or 'tool'", s, KD_N);
     }
@@ -339,7 +349,7 @@ static PyMethodDef kernel_methods[] = {
     {"tau_derivatives", (PyCFunction)(void (*)(void))m_dtau, METH_FASTCALL | METH_KEYWORDS, @DOC:tau_derivatives@},
     {"qdd_derivatives", (PyCFunction)(void (*)(void))m_dqdd, METH_FASTCALL | METH_KEYWORDS, @DOC:qdd_derivatives@},
     {"jacobian_all", (PyCFunction)(void (*)(void))m_jall, METH_FASTCALL | METH_KEYWORDS,
-     "jacobian_all(q, *, params=None, threads=None)\n--\n\nThe Jacobians (n + 1, 6, n) of the link frames 1..n and the tool frame from one kinematic pass (CompiledModel.jacobians)."},
+     "jacobian_all(q, *, params=None, threads=None)\n--\n\nThe Jacobians (frames, 6, n) of the link frames 1..n, the tool frame and the named frames from one kinematic pass (CompiledModel.jacobians)."},
     {"_set_front", m_set_front, METH_O, "_set_front(f): the Python front of named frames (f(fn, args, kwargs))"},
     {NULL, NULL, 0, NULL}
 };

@@ -26,7 +26,8 @@ static void one_Mdot(const double *const *in, double *const *out, const Job *j)
 {
     double k[KD_NKA], C[KD_N * KD_N];
     kd_kin(in[0], j->p, k); kd_C(k, in[1], j->p, C);
-    c_plus_ct(C, out[0], KD_N, 1);
+    for (int a = 0; a < KD_N; a++)
+        for (int b = 0; b < KD_N; b++) out[0][a * KD_N + b] = C[a * KD_N + b] + C[b * KD_N + a];
 }
 static void one_dM(const double *const *in, double *const *out, const Job *j)
 {
@@ -37,7 +38,9 @@ static void one_dM(const double *const *in, double *const *out, const Job *j)
     for (int c = 0; c < KD_N; c++) {
         memset(e, 0, sizeof e); e[c] = 1.0;
         kd_C(k, e, j->p, C);
-        c_plus_ct(C, out[0] + c, KD_N * KD_N, KD_N);
+        for (int a = 0; a < KD_N; a++)
+            for (int b = 0; b < KD_N; b++)
+                out[0][a * KD_N * KD_N + b * KD_N + c] = C[a * KD_N + b] + C[b * KD_N + a];
     }
 }
 static int qdd_solve(double *M, const double *tau, const double *bias, double *qdd)

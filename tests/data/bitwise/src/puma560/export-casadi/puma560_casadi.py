@@ -2753,7 +2753,7 @@ class CasadiMethods:
 
     def _jac(self, buf, link):
         n, rev = self.n, self.k.REVOLUTE
-        base = 12 * (n + 1)
+        base = 12 * len(self.k.SUPPORT)
         pos = buf[12 * (link - 1) + 9:12 * (link - 1) + 12]
         z = [buf[base + 3 * j:base + 3 * j + 3] for j in range(n)]
         o = [buf[base + 3 * n + 3 * j:base + 3 * n + 3 * j + 3] for j in range(n)]
@@ -2769,7 +2769,7 @@ class CasadiMethods:
         return _ca.horzcat(*cols), pos, z, o, last
 
     def task_functions(self, link):
-        """fk (the 4 x 4 T_0_link), jacobian (6 x N) and jacobian_dot_qd (6) of frame *link* (1..N, N + 1 the tool)."""
+        """fk (the 4 x 4 T_0_link), jacobian (6 x N) and jacobian_dot_qd (6) of frame *link* (1..N, N + 1 the tool, N + 2 ... the named frames)."""
         K, n, rev = self.k, self.n, self.k.REVOLUTE
         q, qd = _ca.SX.sym("q", n), _ca.SX.sym("qd", n)
         p = _ca.SX.sym("p", K.NP)
@@ -2779,7 +2779,7 @@ class CasadiMethods:
         J = self._jac(buf, link)[0]
         bufd = K._x_fkd(q, qd, p)
         Jd, pos, z, o, last = self._jac(bufd, link)
-        base = 12 * (n + 1) + 6 * n
+        base = 12 * len(self.k.SUPPORT) + 6 * n
         zd = [bufd[base + 3 * j:base + 3 * j + 3] for j in range(n)]
         od = [bufd[base + 3 * n + 3 * j:base + 3 * n + 3 * j + 3] for j in range(n)]
         pd = _ca.mtimes(Jd[:3, :], qd)
@@ -2822,33 +2822,9 @@ class CasadiMethods:
                 "qdd_derivatives": F("qdd_derivatives", [q, qd, tau, p], [sol(-dq), sol(-dqd), sol(_ca.SX.eye(n))],
                                      ["q", "qd", "tau", "p"], ["dqdd_dq", "dqdd_dqd", "dqdd_dtau"])}
 
-    def frame_functions(self, link, X):
-        """fk (4 x 4), jacobian (6 x N) and jacobian_dot_qd (6) of a frame at the fixed transform X
-        (4 x 4 numbers) from link frame *link* (1..N; 0: the base): T_link X, [J_T + J_R x r; J_R]
-        and [a + alpha x r + w x (w x r); alpha] with r = R_link X[:3, 3], w = J_R qd."""
-        n = self.n
-        q, qd = _ca.SX.sym("q", n), _ca.SX.sym("qd", n)
-        p = _ca.SX.sym("p", self.k.NP)
-        Xd = _ca.DM(X)
-        if link == 0:
-            T, J, acc = Xd, _ca.SX.zeros(6, n), _ca.SX.zeros(6, 1)
-        else:
-            F = self.task_functions(link)
-            T_l, J_l, a_l = F["fk"](q, p), F["jacobian"](q, p), F["jacobian_dot_qd"](q, qd, p)
-            T = _ca.mtimes(T_l, Xd)
-            r = _ca.mtimes(T_l[:3, :3], Xd[:3, 3])
-            J = _ca.vertcat(J_l[:3, :] + _ca.horzcat(*[_ca.cross(J_l[3:, j], r) for j in range(n)]), J_l[3:, :])
-            w, alpha = _ca.mtimes(J_l[3:, :], qd), a_l[3:]
-            acc = _ca.vertcat(a_l[:3] + _ca.cross(alpha, r) + _ca.cross(w, _ca.cross(w, r)), alpha)
-        F = _ca.Function
-        return {"fk": F("fk", [q, p], [T], ["q", "p"], ["T"]),
-                "jacobian": F("jacobian", [q, p], [J], ["q", "p"], ["J"]),
-                "jacobian_dot_qd": F("jacobian_dot_qd", [q, qd, p], [acc], ["q", "qd", "p"], ["Jdot_qd"])}
-
 
 _methods = CasadiMethods(_types.SimpleNamespace(**globals()))
 expressions = _methods.expressions
 functions = _methods.functions
 task_functions = _methods.task_functions
 derivative_functions = _methods.derivative_functions
-frame_functions = _methods.frame_functions

@@ -79,25 +79,50 @@ static int chol_factor(double *M)
     return 0;
 }
 
+/* x = (L L^T)^-1 b (b and x read and written with strides bs and xs; they may be the same). */
+static void chol_apply(const double *L, const double *b, int bs, double *x, int xs)
+{
+    double y[KD_N];
+    for (int i = 0; i < KD_N; i++) {            /* L y = b */
+        double s = b[i * bs];
+        for (int k = 0; k < i; k++) s -= L[i * KD_N + k] * y[k];
+        y[i] = s / L[i * KD_N + i];
+    }
+    for (int i = KD_N - 1; i >= 0; i--) {       /* L^T x = y */
+        double s = y[i];
+        for (int k = i + 1; k < KD_N; k++) s -= L[k * KD_N + i] * y[k];
+        y[i] = s / L[i * KD_N + i];
+    }
+    for (int i = 0; i < KD_N; i++) x[i * xs] = y[i];
+}
+
 /* Cholesky solve M x = b in place (M overwritten by L). 0 on success. */
 static int chol_solve(double *M, double *b)
 {
     if (chol_factor(M) != 0) return -1;
-    for (int i = 0; i < KD_N; i++) {            /* L y = b */
-        double s = b[i];
-        for (int k = 0; k < i; k++) s -= M[i * KD_N + k] * b[k];
-        b[i] = s / M[i * KD_N + i];
-    }
-    for (int i = KD_N - 1; i >= 0; i--) {       /* L^T x = y */
-        double s = b[i];
-        for (int k = i + 1; k < KD_N; k++) s -= M[k * KD_N + i] * b[k];
-        b[i] = s / M[i * KD_N + i];
-    }
+    chol_apply(M, b, 1, b, 1);
     return 0;
 }
 
 /* ---- one state (scalar kernels) and blocks of KD_W states (vector kernels) */
 typedef struct { const double *in[3]; double *out[3]; const double *p; const double *fr; int fric; int link; npy_intp bad; } Job;
+
+/* out += friction(qd) (one state), if the robot has friction */
+static void add_friction(const Job *j, const double *qd, double *out)
+{
+    if (!j->fric) return;
+    double f[KD_N];
+    friction_one(j->fr, qd, f);
+    for (int i = 0; i < KD_N; i++) out[i] += f[i];
+}
+
+/* D += d friction / d qd on the diagonal of the KD_N x KD_N row-major D (one state) */
+static void add_friction_dqd(const Job *j, const double *qd, double *D)
+{
+    if (!j->fric) return;
+    for (int i = 0; i < KD_N; i++) D[i * KD_N + i] += friction_dqd(j->fr, qd, i);
+}
+
 
 #if KD_W > 1
 static void gather(const double *x, kd_v *v)
@@ -139,6 +164,51 @@ static PyObject *finish(const char *fn, npy_intp bad, int ndim, int nout, PyArra
     return result;
 }
 
+#ifdef KD_FLOATING
+/* A floating base's configuration q = [p, quaternion (x, y, z, w), joints] (KD_NQ entries per
+   state), checked by the quaternion rule and turned into the kernels' z = [g_B, 0, 0, 0, joints]
+   (KD_N entries), g_B = R(quaternion)^T g_W: the operations of codegen/algebra.py's rotate_back,
+   in its order (the same bits). */
+static int get_configuration(const char *fn, const char *arg, PyArrayObject *a, int nd, npy_intp *dims,
+                             int *ndim, npy_intp *N, In *in)
+{
+    npy_intp count = nd == 2 ? dims[0] : 1;
+    const double *x = (const double *)PyArray_DATA(a);
+    for (npy_intp i = 0; i < count * KD_NQ; i++)
+        if (!isfinite(x[i])) {
+            Py_DECREF(a);
+            if (nd == 1) return fail(fn, arg, "entry %" NPY_INTP_FMT " is not finite", i);
+            return fail(fn, arg, "entry [%" NPY_INTP_FMT ", %" NPY_INTP_FMT "] is not finite", i / KD_NQ, i % KD_NQ);
+        }
+    npy_intp zdims[2] = {count, KD_N};
+    PyArrayObject *z = (PyArrayObject *)PyArray_SimpleNew(nd, nd == 2 ? zdims : zdims + 1, NPY_DOUBLE);
+    if (z == NULL) { Py_DECREF(a); return -1; }
+    double *o = (double *)PyArray_DATA(z);
+    const double gx = KD_GX, gy = KD_GY, gz = KD_GZ;
+    for (npy_intp s = 0; s < count; s++, x += KD_NQ, o += KD_N) {
+        const double qx = x[3], qy = x[4], qz = x[5], qw = x[6];
+        const double norm = sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
+        if (fabs(norm - 1) > 1e-9) {
+            Py_DECREF(a); Py_DECREF(z);
+            char where[64] = "";
+            if (nd == 2) PyOS_snprintf(where, sizeof where, "row %" NPY_INTP_FMT ": ", s);
+            return fail(fn, arg, "%sthe base quaternion (entries 4..7, x y z w) has norm %.12g, not 1 within 1e-09 "
+                        "(normalise it first: ConfigurationSpace.normalize)", where, norm);
+        }
+        const double tx = 2 * (qz * gy - qy * gz), ty = 2 * (qx * gz - qz * gx), tz = 2 * (qy * gx - qx * gy);
+        o[0] = gx + qw * tx - (qy * tz - qz * ty);
+        o[1] = gy + qw * ty - (qz * tx - qx * tz);
+        o[2] = gz + qw * tz - (qx * ty - qy * tx);
+        o[3] = o[4] = o[5] = 0.0;
+        for (int j = 0; j < KD_N - 6; j++) o[6 + j] = x[7 + j];
+    }
+    Py_DECREF(a);
+    *ndim = nd; *N = count;
+    in->arr = z; in->data = (const double *)PyArray_DATA(z);
+    return 0;
+}
+#endif
+
 static int get_state(const char *fn, const char *arg, PyObject *obj, int *ndim, npy_intp *N, In *in)
 {
     PyArrayObject *a;
@@ -156,6 +226,11 @@ static int get_state(const char *fn, const char *arg, PyObject *obj, int *ndim, 
     }
     int nd = PyArray_NDIM(a);
     npy_intp *dims = PyArray_DIMS(a);
+#ifdef KD_FLOATING
+    /* the first argument q of a floating base: nq entries (z of nv entries is taken as well) */
+    if (arg[0] == 'q' && arg[1] == '\0' && *ndim == 0 && (nd == 1 || nd == 2) && dims[nd - 1] == KD_NQ)
+        return get_configuration(fn, arg, a, nd, dims, ndim, N, in);
+#endif
     if ((nd != 1 && nd != 2) || dims[nd - 1] != KD_N) {
         char shape[120] = "";
         for (int d = 0; d < nd && d < 6; d++) {
@@ -163,7 +238,11 @@ static int get_state(const char *fn, const char *arg, PyObject *obj, int *ndim, 
             PyOS_snprintf(shape + len, sizeof shape - len, d ? ", %" NPY_INTP_FMT : "%" NPY_INTP_FMT, dims[d]);
         }
         Py_DECREF(a);
-        return fail(fn, arg, "expected shape (%d,) or (N, %d), got (%s%s)", KD_N, KD_N, shape, nd == 1 ? "," : "");
+        int width = KD_N;
+#ifdef KD_FLOATING
+        if (arg[0] == 'q' && arg[1] == '\0') width = KD_NQ;      /* what a user passes: q */
+#endif
+        return fail(fn, arg, "expected shape (%d,) or (N, %d), got (%s%s)", width, width, shape, nd == 1 ? "," : "");
     }
     npy_intp count = nd == 2 ? dims[0] : 1;
     if (*ndim == 0) { *ndim = nd; *N = count; }
@@ -504,11 +583,7 @@ static void one_tau(const double *const *in, double *const *out, const Job *j)
 {
     double k[KD_NKA];
     kd_kin(in[0], j->p, k); kd_tau(k, in[1], in[2], j->p, out[0]);
-    if (j->fric) {
-        double f[KD_N];
-        friction_one(j->fr, in[1], f);
-        for (int i = 0; i < KD_N; i++) out[0][i] += f[i];
-    }
+    add_friction(j, in[1], out[0]);
 }
 static void one_Mdot(const double *const *in, double *const *out, const Job *j)
 {
@@ -542,11 +617,7 @@ static void one_qdd(const double *const *in, double *const *out, Job *j, npy_int
     memset(zero, 0, sizeof zero);
     kd_kin(in[0], j->p, k); kd_M(k, j->p, mu); sym_full(mu, M);
     kd_tau(k, in[1], zero, j->p, bias);
-    if (j->fric) {
-        double f[KD_N];
-        friction_one(j->fr, in[1], f);
-        for (int i = 0; i < KD_N; i++) bias[i] += f[i];
-    }
+    add_friction(j, in[1], bias);
     if (qdd_solve(M, in[2], bias, out[0]) != 0 && j->bad < 0) j->bad = index;
 }
 static void one_friction(const double *const *in, double *const *out, const Job *j) { friction_one(j->fr, in[0], out[0]); }
@@ -592,12 +663,7 @@ static void blk_tau(const double *const *in, double *const *out, const Job *j)
     kd_v q[KD_N], qd[KD_N], qdd[KD_N], k[KD_NKA], t[KD_N];
     gather(in[0], q); gather(in[1], qd); gather(in[2], qdd); kv_kin(q, j->p, k);
     kv_tau(k, qd, qdd, j->p, t); scatter(t, KD_N, out[0]);
-    if (j->fric)
-        for (int l = 0; l < KD_W; l++) {
-            double f[KD_N];
-            friction_one(j->fr, in[1] + l * KD_N, f);
-            for (int i = 0; i < KD_N; i++) out[0][l * KD_N + i] += f[i];
-        }
+    for (int l = 0; l < KD_W; l++) add_friction(j, in[1] + l * KD_N, out[0] + l * KD_N);
 }
 static void blk_qdd(const double *const *in, double *const *out, Job *j, npy_intp index)
 {
@@ -608,11 +674,7 @@ static void blk_qdd(const double *const *in, double *const *out, Job *j, npy_int
     kv_M(k, j->p, mu); kv_tau(k, qd, zero, j->p, bias);
     scatter_sym(mu, Ms); scatter(bias, KD_N, b);
     for (int l = 0; l < KD_W; l++) {
-        if (j->fric) {
-            double f[KD_N];
-            friction_one(j->fr, in[1] + l * KD_N, f);
-            for (int i = 0; i < KD_N; i++) b[l * KD_N + i] += f[i];
-        }
+        add_friction(j, in[1] + l * KD_N, b + l * KD_N);
         if (qdd_solve(Ms + l * KD_N * KD_N, in[2] + l * KD_N, b + l * KD_N, out[0] + l * KD_N) != 0 && j->bad < 0)
             j->bad = index + l;
     }
