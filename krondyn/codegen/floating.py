@@ -29,6 +29,7 @@ from ..robot import Base, Robot
 from . import floating_casadi
 from .algebra import quaternion_rows, rotate_back
 from .front import CompiledModel, _cross, check_states
+from .spatial import BASE_DOF
 
 __all__ = ["FloatingModel", "fixed_base", "base_gravity_numbers"]
 
@@ -77,6 +78,14 @@ def _put(block, base, xp):
         block[..., :6, :6] = base
         return block
     return block.at[..., :6, :6].set(base)
+
+
+def _to_world(R, J, xp):
+    """[R J_lin; R J_ang]: a Jacobian (..., 6, nv) in the base frame, rows [linear; angular], in the
+    world frame (R = R_WB, broadcast over the leading axes)."""
+    shape = J.shape
+    W = R[..., None, :, :] @ J.reshape(shape[:-2] + (2, 3, shape[-1]))
+    return W.reshape(shape)
 
 
 def _mv(A, x, xp):
@@ -304,9 +313,29 @@ class FloatingModel(CompiledModel):
     def _fixed(self) -> CompiledModel:
         return self._fixed_model()
 
+    def _frame_params(self, params):
+        """*params* of the frames' methods, refused with the names when they have the wrong size
+        (as the fixed-base model's frames refused them)."""
+        if params is not None and _kind(params) == "numpy":
+            self._fixed_params_check(params)
+        return params
+
+    def _fixed_params_check(self, params):
+        values = np.asarray(params, dtype=float).reshape(-1)
+        if values.shape != (len(self.free),):
+            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
+
+    def _frame(self, fn, link, default):
+        """The floating model's frame number of *link* (its fk program writes the base's six
+        pseudo-frames first, then the frames of the fixed-base numbering: codegen/taskspace.py)."""
+        f = self._resolve(fn, link, default)
+        return None if f is None else f + BASE_DOF
+
     def _pose(self, fn, q):
         """(q, joints, R_WB, p_WB, xp) of a checked configuration (numbers or JAX arrays)."""
-        if type(q) is np.ndarray and q.shape == (self.nq,) and q.dtype == np.float64 and self._z_one(q) is not None:
+        if type(q) is np.ndarray and q.shape == (self.nq,) and q.dtype == np.float64 and (
+                self._native or self._z_one(q) is not None):
+            # (the C extension checks q itself, with the same messages, before any frame is read)
             R = np.array(quaternion_rows(q[3:7].tolist()))         # one valid state: R in Python floats
             return q, q[7:], R, q[:3], np
         if _kind(q) == "jax":
@@ -335,23 +364,20 @@ class FloatingModel(CompiledModel):
         if _kind(q) == "casadi":
             return floating_casadi.fk(self, q, link, params)
         q, qJ, R, p, xp = self._pose("fk", q)
-        T = self._fixed().fk(qJ, link, params=self._fixed_params(params))
-        top = xp.concatenate([R, p[..., :, None]], axis=-1)
-        bottom = xp.broadcast_to(xp.asarray([0.0, 0.0, 0.0, 1.0], dtype=top.dtype), top.shape[:-2] + (1, 4))
-        TW = xp.concatenate([top, bottom], axis=-2)
+        f = self._frame("fk", link, None)
+        T = self._inner._fk(self._in("fk", q), f, params=self._frame_params(params))      # in the base frame
+        if f is None:
+            T = T[..., BASE_DOF:, :, :]                              # the links (after the base's six)
+        if xp is np and q.ndim == 1:
+            TW = np.eye(4)
+            TW[:3, :3], TW[:3, 3] = R, p
+        else:
+            top = xp.concatenate([R, p[..., :, None]], axis=-1)
+            bottom = xp.broadcast_to(xp.asarray([0.0, 0.0, 0.0, 1.0], dtype=top.dtype), top.shape[:-2] + (1, 4))
+            TW = xp.concatenate([top, bottom], axis=-2)
         if link is None:
             TW = TW[..., None, :, :]
         return TW @ T
-
-    def _base_columns(self, qJ, link, params, xp):
-        """The frame's Jacobian in the base frame (6 × nv: [I, −[r]×, J_T; 0, I, J_R]), J and r."""
-        fixed = self._fixed()
-        J = fixed.jacobian(qJ, link, params=params)
-        r = fixed.fk(qJ, link, params=params)[..., :3, 3]
-        eye = xp.broadcast_to(xp.eye(3, dtype=J.dtype), r.shape[:-1] + (3, 3))
-        lin = xp.concatenate([eye, -_skew(r, xp), J[..., :3, :]], axis=-1)
-        ang = xp.concatenate([xp.zeros_like(eye), eye, J[..., 3:, :]], axis=-1)
-        return lin, ang, J, r
 
     def jacobian(self, q, link="tool", *, params=None):
         r"""The frame origin's Jacobian (6 × nv), rows [linear velocity of the origin; angular
@@ -360,8 +386,9 @@ class FloatingModel(CompiledModel):
         if _kind(q) == "casadi":
             return floating_casadi.jacobian(self, q, link, params)
         q, qJ, R, p, xp = self._pose("jacobian", q)
-        lin, ang, _, _ = self._base_columns(qJ, link, self._fixed_params(params), xp)
-        return xp.concatenate([R @ lin, R @ ang], axis=-2)
+        J = self._inner._jacobian(self._in("jacobian", q), self._frame("jacobian", link, "tool"),
+                                  params=self._frame_params(params))
+        return _to_world(R, J, xp)
 
     def jacobians(self, q, links, *, params=None):
         r"""The Jacobians of several frames (k × 6 × nv), each :meth:`jacobian`'s: the fixed-base
@@ -373,28 +400,30 @@ class FloatingModel(CompiledModel):
         if _kind(q) == "casadi":
             return floating_casadi.jacobians(self, q, links, params)
         q, qJ, R, p, xp = self._pose("jacobians", q)
-        fixed, params = self._fixed(), self._fixed_params(params)
-        J = fixed.jacobians(qJ, list(links), params=params)                   # (..., k, 6, n)
-        r = xp.stack([fixed.fk(qJ, link, params=params)[..., :3, 3] for link in links], axis=-2)
-        eye = xp.broadcast_to(xp.eye(3, dtype=J.dtype), r.shape[:-1] + (3, 3))
-        lin = xp.concatenate([eye, -_skew(r, xp), J[..., :3, :]], axis=-1)
-        ang = xp.concatenate([xp.zeros_like(eye), eye, J[..., 3:, :]], axis=-1)
-        R = R[..., None, :, :]
-        return xp.concatenate([R @ lin, R @ ang], axis=-2)
+        rows = self._frame_numbers("jacobians", links) + (BASE_DOF - 1)      # of fk's frames
+        z, inner, params = self._in("jacobians", q), self._inner, self._frame_params(params)
+        every = getattr(inner, "_jacobian_all", None)
+        if every is not None and q.ndim == 1:              # one pass over every frame of fk
+            J = every(z, params=params)[rows]
+        else:
+            J = xp.stack([inner._jacobian(z, int(r) + 1, params=params) for r in rows], axis=-3)
+        return _to_world(R[..., None, :, :], J, xp)
 
     def jacobian_dot_qd(self, q, qd, link="tool", *, params=None):
         r"""J̇ v, the frame origin's classical acceleration at v̇ = 0, in the world frame: with u the
         origin's velocity in the base frame, R_WB [ω_B × u + ω_B × J_T q̇ + a_T; ω_B × J_R q̇ + a_R]
-        ([a_T; a_R] the fixed-base J̇ q̇)."""
+        ([a_T; a_R] the fixed-base J̇ q̇: the kernels' J̇ v at the base at rest)."""
         if _kind(q) == "casadi":
             return floating_casadi.jacobian_dot_qd(self, q, qd, link, params)
         q, qJ, R, p, xp = self._pose("jacobian_dot_qd", q)
         v = self._velocity("jacobian_dot_qd", q, qd, xp)
         vB, wB, vJ = v[..., :3], v[..., 3:6], v[..., 6:]
-        fixed, params = self._fixed(), self._fixed_params(params)
-        J = fixed.jacobian(qJ, link, params=params)
-        r = fixed.fk(qJ, link, params=params)[..., :3, 3]
-        a = fixed.jacobian_dot_qd(qJ, vJ, link, params=params)
+        inner, z, params = self._inner, self._in("jacobian_dot_qd", q), self._frame_params(params)
+        f = self._frame("jacobian_dot_qd", link, "tool")
+        J = inner._jacobian(z, f, params=params)[..., BASE_DOF:]
+        r = inner._fk(z, f, params=params)[..., :3, 3]
+        at_rest = xp.concatenate([xp.zeros_like(v[..., :BASE_DOF]), vJ], axis=-1)
+        a = inner._jacobian_dot_qd(z, at_rest, f, params=params)
         vrel, wrel = _mv(J[..., :3, :], vJ, xp), _mv(J[..., 3:, :], vJ, xp)
         u = vB + _cross(wB, r, xp) + vrel
         lin = _cross(wB, u, xp) + _cross(wB, vrel, xp) + a[..., :3]
