@@ -80,7 +80,7 @@ static int chol_factor(double *M)
 }
 
 /* x = (L L^T)^-1 b (b and x read and written with strides bs and xs; they may be the same). */
-static void chol_apply(const double *L, const double *b, int bs, double *x, int xs)
+static inline void chol_apply(const double *L, const double *b, int bs, double *x, int xs)
 {
     double y[KD_N];
     for (int i = 0; i < KD_N; i++) {            /* L y = b */
@@ -108,7 +108,7 @@ static int chol_solve(double *M, double *b)
 typedef struct { const double *in[3]; double *out[3]; const double *p; const double *fr; int fric; int link; npy_intp bad; } Job;
 
 /* out += friction(qd) (one state), if the robot has friction */
-static void add_friction(const Job *j, const double *qd, double *out)
+static inline void add_friction(const Job *j, const double *qd, double *out)
 {
     if (!j->fric) return;
     double f[KD_N];
@@ -117,7 +117,7 @@ static void add_friction(const Job *j, const double *qd, double *out)
 }
 
 /* D += d friction / d qd on the diagonal of the KD_N x KD_N row-major D (one state) */
-static void add_friction_dqd(const Job *j, const double *qd, double *D)
+static inline void add_friction_dqd(const Job *j, const double *qd, double *D)
 {
     if (!j->fric) return;
     for (int i = 0; i < KD_N; i++) D[i * KD_N + i] += friction_dqd(j->fr, qd, i);
