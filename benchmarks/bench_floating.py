@@ -17,7 +17,8 @@ q = [p, quaternion x y z w, joints] (nq = n + 7), v = [v_B, ω_B, q̇] (nv = n +
    (then Ȧ_G v); Solo12's four feet, ``jacobians`` against ``computeFrameJacobian`` × 4
    (LOCAL_WORLD_ALIGNED). And, in the same rounds, where krondyn's time goes: the front's
    q → z (``model._z``) alone, the kernels at z (``model._inner.M(z)`` …) alone, the base's pose
-   (``model._pose``) and the fixed-base model's ``jacobian`` / ``fk`` of one foot.
+   (``model._pose``) and, for comparison, the same robot compiled on a fixed base: its ``jacobian`` /
+   ``fk`` of one foot.
 2. A batch of 10⁵ Solo12 states: ``MCg`` and ``qdd`` in one call (C backend, batches on every
    processor; and ``MCg`` of a model compiled with ``threads=1``, and in
    batches of 100, whose outputs stay in the cache, for the kernels' own cost) and the JAX
@@ -155,9 +156,15 @@ def single_state(robot, pm, model, rounds, block, feet):
     }
     if feet:
         ids = [pm.getFrameId(f) for f in feet]
-        fixed = model._fixed()
+        from dataclasses import replace
+
+        from krondyn.robot import Base
+        # the same robot on a fixed base, for comparison (the floating model reads its frames
+        # from its own fk program)
+        fixed = krondyn.compile(replace(model.robot, base=Base(name=model.robot.base.name)), "c", quiet=True)
         qJ = q[7:]
-        model.jacobians(q, feet)                    # the fixed-base frames, built on first use
+        model.jacobians(q, feet)                    # the task-space part, built on first use
+        fixed.jacobians(qJ, feet)
         cands.update({
             "krondyn jacobians (4 feet)": lambda: model.jacobians(q, feet),
             "pinocchio computeFrameJacobian x4": lambda: [pin.computeFrameJacobian(pm, pd, q, i, LWA) for i in ids],

@@ -449,3 +449,35 @@ def test_jax_and_casadi_exports_of_a_floating_base(tmp_path):
         tau = pin.rnea(ref, data, q, v, a)
         close(jm.qdd(q, v, tau), a, what="jax export qdd")
         close(np.asarray(F["qdd"](q, v, tau, p)).ravel(), a, what="casadi export qdd")
+
+
+def test_casadi_frames_and_centroidal_quantities_on_symbols(cache):
+    """Solo12 on a floating base in the CasADi backend: fk, jacobian, jacobians and J̇ v of named
+    frames (the feet) and of a link, com and A_G as expressions of q and v (casadi.SX), made into
+    one casadi.Function and evaluated at random states — Pinocchio's free-flyer values."""
+    import casadi as ca
+    robot, ref = load_real("solo_description/robots/solo12.urdf")
+    model = build(robot, "casadi", cache)
+    q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+    names = ["FL_FOOT", "HR_FOOT", robot.links[4].name]
+    outs = [e for name in names for e in (model.fk(q, name), model.jacobian(q, name), model.jacobian_dot_qd(q, v, name))]
+    outs += [model.jacobians(q, names), model.com(q), model.centroidal_map(q)]
+    f = ca.Function("frames", [q, v], outs)
+    Q, V, _ = states(robot, 2, 12)
+    for x, w in zip(Q, V):
+        got = [np.asarray(o) for o in f(x, w)]
+        data = ref.createData()
+        pin.forwardKinematics(ref, data, x, w, np.zeros(robot.nv))
+        pin.updateFramePlacements(ref, data)
+        Js = []
+        for k, name in enumerate(names):
+            fid = ref.getFrameId(name)
+            J = pin.computeFrameJacobian(ref, ref.createData(), x, fid, LWA)
+            Js.append(J)
+            close(got[3 * k], data.oMf[fid].homogeneous, what=f"fk {name}")
+            close(got[3 * k + 1], J, what=f"J {name}")
+            close(got[3 * k + 2].ravel(), pin.getFrameClassicalAcceleration(ref, data, fid, LWA).vector,
+                  what=f"Jdot v {name}")
+        close(got[9], np.vstack(Js), what="jacobians")
+        close(got[10].ravel(), pin.centerOfMass(ref, ref.createData(), x), what="com")
+        close(got[11], pin.computeCentroidalMap(ref, ref.createData(), x), what="A_G")

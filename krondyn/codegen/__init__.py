@@ -463,20 +463,6 @@ def _load(request: CompileRequest, module, manifest: dict, path: Path, prepared,
 
 def _floating(inner, request: CompileRequest):
     """The model of a floating robot: :class:`~krondyn.codegen.floating.FloatingModel` over the
-    kernels of z = [g_B, 0, joints] (*inner*), its frames from the model of the same robot on a
-    fixed base, same backend, made on first use."""
-    from .floating import FloatingModel, fixed_base
-    made = []
-
-    def fixed():
-        if not made:
-            robot = fixed_base(request.robot)
-            # the names in free the base body alone uses are not the fixed-base robot's (the
-            # front passes it the values of the others: FloatingModel._fixed_params)
-            base_only = set(request.robot.symbols) - set(robot.symbols)
-            free = request.free
-            if free is not None:
-                free = [name for name in ((free,) if isinstance(free, str) else free) if name not in base_only]
-            made.append(compile_request(replace(request, robot=robot, free=free, quiet=True)))
-        return made[0]
-    return FloatingModel(inner, fixed)
+    kernels of z = [g_B, 0, joints] (*inner*; its frames from the same kernels' fk program)."""
+    from .floating import FloatingModel
+    return FloatingModel(inner)

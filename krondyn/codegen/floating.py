@@ -11,33 +11,27 @@ z = [g_B, 0, 0, 0, q_1 … q_n] (:func:`krondyn.codegen.spatial.base_gravity`), 
 kernels, batches and checks serve a floating robot unchanged. :class:`FloatingModel` is the front
 that turns q into z, and composes with the base's pose:
 
-* the frames (fk, jacobian, J̇ v) of the model of the same robot on a fixed base — the base
-  frame's view — with T_WB, and the base's own columns of each Jacobian;
+* the frames (fk, jacobian, J̇ v) from the kernels' own fk program, in the base frame (its first
+  six frames are the base's columns: a Jacobian in the base frame is [1, −[r]×, J_T; 0, 1, J_R]),
+  with T_WB and R_WB;
 * the centre of mass, the centroidal map A_G and Ȧ_G v from the first six rows of M, which are
   the whole robot's momentum in the base frame about the base origin, [linear; angular].
 """
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
 from ..configuration import QUATERNION_TOLERANCE
 from ..errors import FloatingBaseError, StateError
-from ..robot import Base, Robot
+from ..robot import Robot
 from . import floating_casadi
 from .algebra import quaternion_rows, rotate_back
 from .front import CompiledModel, _cross, check_states
 from .spatial import BASE_DOF
 
-__all__ = ["FloatingModel", "fixed_base", "base_gravity_numbers"]
-
-
-def fixed_base(robot: Robot) -> Robot:
-    """*robot* with its base fixed where the floating base's frame is: its links' frames (fk, the
-    Jacobians' joint columns) in the base frame."""
-    return replace(robot, base=Base(name=robot.base.name))
+__all__ = ["FloatingModel", "base_gravity_numbers"]
 
 
 def base_gravity_numbers(robot: Robot, free) -> np.ndarray:
@@ -105,9 +99,8 @@ class FloatingModel(CompiledModel):
         n + 7 and n + 6.
     """
 
-    def __init__(self, inner: CompiledModel, fixed, *, g_world=None):
+    def __init__(self, inner: CompiledModel, *, g_world=None):
         self._inner = inner
-        self._fixed_model = fixed
         robot = inner.robot
         self._setup(robot=robot, free=inner.free, has_friction=inner.has_friction, info=inner.info, n=robot.n)
         self.nq, self.nv = robot.nq, robot.nv
@@ -124,35 +117,12 @@ class FloatingModel(CompiledModel):
         frame, R_WBᵀ g_W, computed from each q's quaternion."""
         return self._g.copy()
 
-    # ---- parameters: the inner model's, passed on to the fixed-base model explicitly
+    # ---- parameters: the inner model's
     def _default_params(self):
         return self._inner.params
 
     def _with_defaults(self, values):
-        fixed, mine = self._fixed_model, self._fixed_params
-        return FloatingModel(self._inner.with_params(values), lambda: fixed().with_params(mine(values)), g_world=self._g)
-
-    def _fixed_params(self, params):
-        """The fixed-base model's params of this model's: the entries of its free names (a name
-        the base body alone uses is not one), from numbers, JAX or CasADi values."""
-        if params is None:
-            return None
-        names = self._fixed().free
-        if names == self.free:
-            return params
-        index = [self.free.index(name) for name in names]
-        kind = _kind(params)
-        if kind == "casadi":
-            import casadi as ca
-            return ca.vertcat(*[params[i] for i in index]) if index else ca.DM.zeros(0, 1)
-        if kind == "jax":
-            import jax.numpy as xp
-        else:
-            xp = np
-        values = xp.asarray(params, dtype=float).reshape(-1)
-        if values.shape != (len(self.free),):
-            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
-        return values[xp.asarray(index, dtype=int)]
+        return FloatingModel(self._inner.with_params(values), g_world=self._g)
 
     def _repr_backend(self) -> str:
         return f", floating, backend={self.backend!r}"
@@ -309,21 +279,15 @@ class FloatingModel(CompiledModel):
         B = xp.concatenate([xp.zeros_like(minv), minv], axis=-2)
         return A, B
 
-    # ---- the base's pose and the frames (from the fixed-base model, in the base frame)
-    def _fixed(self) -> CompiledModel:
-        return self._fixed_model()
-
+    # ---- the base's pose and the frames (the kernels' fk program, in the base frame)
     def _frame_params(self, params):
-        """*params* of the frames' methods, refused with the names when they have the wrong size
-        (as the fixed-base model's frames refused them)."""
+        """*params* of the frames' methods, numbers refused with the names when they have the
+        wrong size."""
         if params is not None and _kind(params) == "numpy":
-            self._fixed_params_check(params)
+            values = np.asarray(params, dtype=float).reshape(-1)
+            if values.shape != (len(self.free),):
+                raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
         return params
-
-    def _fixed_params_check(self, params):
-        values = np.asarray(params, dtype=float).reshape(-1)
-        if values.shape != (len(self.free),):
-            raise StateError(f"params: expected {len(self.free)} values ({', '.join(self.free)})")
 
     def _frame(self, fn, link, default):
         """The floating model's frame number of *link* (its fk program writes the base's six
@@ -391,8 +355,8 @@ class FloatingModel(CompiledModel):
         return _to_world(R, J, xp)
 
     def jacobians(self, q, links, *, params=None):
-        r"""The Jacobians of several frames (k × 6 × nv), each :meth:`jacobian`'s: the fixed-base
-        model's stacked Jacobians (one kinematic pass for one state) with the base's columns."""
+        r"""The Jacobians of several frames (k × 6 × nv), each :meth:`jacobian`'s: for one state
+        read from one pass of the kernels' fk program over every frame."""
         if not isinstance(links, (list, tuple)):
             raise StateError(f"jacobians: links: expected a list or tuple of frames, got {type(links).__name__}")
         if not 1 <= len(links) <= self.MAX_JACOBIANS:

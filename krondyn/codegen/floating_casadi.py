@@ -3,9 +3,9 @@ r"""A floating base's frames, centroidal quantities and derivatives on CasADi sy
 The formulas of :class:`krondyn.codegen.floating.FloatingModel` written with CasADi's matrix
 operations (one state: q a column of nq entries, v of nv, SX or MX), so that a trajectory
 optimisation of a legged robot (``casadi.Opti``) gets contact Jacobians, J̇ v, the centroidal
-momentum matrix and the tangent-space derivatives as expressions. The fixed-base model's frames
-and the floating kernels are CasADi functions already; what is composed here is the base's
-pose and the base's columns.
+momentum matrix and the tangent-space derivatives as expressions. The floating kernels (the
+frames' too: the base's columns are the first six frames of their fk program) are CasADi
+functions already; what is composed here is the base's pose.
 """
 from __future__ import annotations
 
@@ -36,16 +36,10 @@ def pose(model, fn: str, q):
     return q[7:], R, q[0:3]
 
 
-def _base_columns(model, qJ, link, params):
-    """[1, −[r]×, J_T; 0, 1, J_R]: the frame's Jacobian in the base frame, with J and r."""
-    ca = _ca()
-    fixed, params = model._fixed(), model._fixed_params(params)
-    J = fixed.jacobian(qJ, link, params=params)
-    r = fixed.fk(qJ, link, params=params)[0:3, 3]
-    eye = ca.DM.eye(3)
-    lin = ca.horzcat(eye, -ca.skew(r), J[0:3, :])
-    ang = ca.horzcat(ca.DM.zeros(3, 3), eye, J[3:6, :])
-    return lin, ang, J, r
+def _frame_kernels(model, fn, q, link, params, default):
+    """(the floating kernels' input z, the frame number) of a frame: the floating model's own fk
+    kernels (the base's six pseudo-frames first, FloatingModel._frame) on CasADi symbols."""
+    return model._z(fn, q), model._frame(fn, link, default)
 
 
 def fk(model, q, link, params):
@@ -55,15 +49,17 @@ def fk(model, q, link, params):
         raise StateError("fk: on CasADi symbols a floating base's fk takes one frame (link=...)")
     qJ, R, p = pose(model, "fk", q)
     TW = ca.vertcat(ca.horzcat(R, p), ca.DM([[0.0, 0.0, 0.0, 1.0]]))
-    return ca.mtimes(TW, model._fixed().fk(qJ, link, params=model._fixed_params(params)))
+    z, f = _frame_kernels(model, "fk", q, link, params, None)
+    return ca.mtimes(TW, model._inner._fk(z, f, params=params))
 
 
 def jacobian(model, q, link, params):
     """The frame's 6 × nv Jacobian, world-aligned ([linear; angular])."""
     ca = _ca()
     qJ, R, _ = pose(model, "jacobian", q)
-    lin, ang, _, _ = _base_columns(model, qJ, link, params)
-    return ca.vertcat(ca.mtimes(R, lin), ca.mtimes(R, ang))
+    z, f = _frame_kernels(model, "jacobian", q, link, params, "tool")
+    J = model._inner._jacobian(z, f, params=params)          # [1, −[r]×, J_T; 0, 1, J_R], base frame
+    return ca.vertcat(ca.mtimes(R, J[0:3, :]), ca.mtimes(R, J[3:6, :]))
 
 
 def jacobians(model, q, links, params):
@@ -78,10 +74,11 @@ def jacobian_dot_qd(model, q, v, link, params):
     qJ, R, _ = pose(model, "jacobian_dot_qd", q)
     v = _column("jacobian_dot_qd", "qd", v, model.nv)
     vB, wB, vJ = v[0:3], v[3:6], v[6:]
-    fixed, params = model._fixed(), model._fixed_params(params)
-    J = fixed.jacobian(qJ, link, params=params)
-    r = fixed.fk(qJ, link, params=params)[0:3, 3]
-    a = fixed.jacobian_dot_qd(qJ, vJ, link, params=params)
+    z, f = _frame_kernels(model, "jacobian_dot_qd", q, link, params, "tool")
+    inner = model._inner
+    J = inner._jacobian(z, f, params=params)[:, 6:]
+    r = inner._fk(z, f, params=params)[0:3, 3]
+    a = inner._jacobian_dot_qd(z, ca.vertcat(ca.DM.zeros(6, 1), vJ), f, params=params)    # the base at rest
     vrel, wrel = ca.mtimes(J[0:3, :], vJ), ca.mtimes(J[3:6, :], vJ)
     u = vB + ca.cross(wB, r) + vrel
     lin = ca.cross(wB, u) + ca.cross(wB, vrel) + a[0:3]
