@@ -405,7 +405,7 @@ class FloatingModel(CompiledModel):
         """(q, R, p, xp, M, m, c_B): M's first six rows hold the momentum in the base frame about
         its origin; m = M_00, the first moment h = m c_B read off M_vω = −[h]×."""
         q, qJ, R, p, xp = self._pose(fn, q)
-        M = self._inner.M(self._z(fn, q), params=params)
+        M = self._inner.M(self._in(fn, q), params=params)
         m = M[..., 0, 0]
         h = xp.stack([M[..., 1, 5], M[..., 2, 3], M[..., 0, 4]], axis=-1)
         return q, R, p, xp, M, m, h / m[..., None]
