@@ -36,7 +36,7 @@ def pose(model, fn: str, q):
     return q[7:], R, q[0:3]
 
 
-def _frame_kernels(model, fn, q, link, params, default):
+def _frame_kernels(model, fn, q, link, default):
     """(the floating kernels' input z, the frame number) of a frame: the floating model's own fk
     kernels (the base's six pseudo-frames first, FloatingModel._frame) on CasADi symbols."""
     return model._z(fn, q), model._frame(fn, link, default)
@@ -49,7 +49,7 @@ def fk(model, q, link, params):
         raise StateError("fk: on CasADi symbols a floating base's fk takes one frame (link=...)")
     qJ, R, p = pose(model, "fk", q)
     TW = ca.vertcat(ca.horzcat(R, p), ca.DM([[0.0, 0.0, 0.0, 1.0]]))
-    z, f = _frame_kernels(model, "fk", q, link, params, None)
+    z, f = _frame_kernels(model, "fk", q, link, None)
     return ca.mtimes(TW, model._inner._fk(z, f, params=params))
 
 
@@ -57,7 +57,7 @@ def jacobian(model, q, link, params):
     """The frame's 6 × nv Jacobian, world-aligned ([linear; angular])."""
     ca = _ca()
     qJ, R, _ = pose(model, "jacobian", q)
-    z, f = _frame_kernels(model, "jacobian", q, link, params, "tool")
+    z, f = _frame_kernels(model, "jacobian", q, link, "tool")
     J = model._inner._jacobian(z, f, params=params)          # [1, −[r]×, J_T; 0, 1, J_R], base frame
     return ca.vertcat(ca.mtimes(R, J[0:3, :]), ca.mtimes(R, J[3:6, :]))
 
@@ -74,7 +74,7 @@ def jacobian_dot_qd(model, q, v, link, params):
     qJ, R, _ = pose(model, "jacobian_dot_qd", q)
     v = _column("jacobian_dot_qd", "qd", v, model.nv)
     vB, wB, vJ = v[0:3], v[3:6], v[6:]
-    z, f = _frame_kernels(model, "jacobian_dot_qd", q, link, params, "tool")
+    z, f = _frame_kernels(model, "jacobian_dot_qd", q, link, "tool")
     inner = model._inner
     J = inner._jacobian(z, f, params=params)[:, 6:]
     r = inner._fk(z, f, params=params)[0:3, 3]
